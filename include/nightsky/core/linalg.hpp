@@ -1,0 +1,36 @@
+// Fixed-size linear algebra aliases and SO(3) helpers used everywhere in nightsky.
+//
+// Rotations are passive direction-cosine matrices: C_b_a maps coordinates in frame a to frame b
+// (v_b = C_b_a * v_a), so compositions chain visibly: C_c_a = C_c_b * C_b_a (method.md section 2).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace nightsky {
+
+using Vec3 = Eigen::Matrix<double, 3, 1>;
+using Mat3 = Eigen::Matrix<double, 3, 3>;
+using Vec4 = Eigen::Matrix<double, 4, 1>;
+
+/// Cross-product matrix [v x]: skew(v) * w == v.cross(w).
+Mat3 skew(const Vec3& v);
+
+/// Rotation matrix exp([phi x]) (Rodrigues), exact for every angle, well conditioned near 0.
+Mat3 so3_exp(const Vec3& phi_rad);
+
+/// Rotation vector phi with so3_exp(phi) == R, |phi| <= pi. Accurate to machine precision for
+/// small angles (no acos of a number near 1): the angle comes from atan2(|axis|, trace term).
+Vec3 so3_log(const Mat3& R);
+
+/// Nearest rotation matrix to A in the Frobenius sense (orthogonal polar factor with det +1):
+/// A = U S V^T, R = U diag(1, 1, det(U V^T)) V^T. This is the exact Wahba solution (method.md 4).
+Mat3 nearest_rotation(const Mat3& A);
+
+/// Angle between two vectors, atan2(|a x b|, a.b): exact down to zero (method.md section 4).
+double angle_between(const Vec3& a, const Vec3& b);
+
+/// Rotation about the body z axis by angle: the passive R3 of ERFA (eraRz convention).
+Mat3 rot_z_passive(double angle_rad);
+
+}  // namespace nightsky

@@ -1,0 +1,51 @@
+// GCRS -> ITRS (IAU 2006/2000A, CIO based) as ERFA computes it (method.md section 3):
+//     C_itrs_gcrs = W(xp, yp, s') * R3(ERA(UT1)) * C_cirs_gcrs(TT)
+// C_cirs_gcrs (bias-precession-nutation, eraC2i06a) changes by < 1 mas per 10 min, so the cached
+// path interpolates it linearly between nodes on a fixed grid (multiples of bpn_node_interval_s
+// since the POSIX epoch, so the result does not depend on the order of queries: live == replay);
+// its error is < 0.01 mas for the default 600 s (tests/unit/earth). The Earth rotation angle is
+// computed exactly (eraEra00) for every sample. Polar motion W is constant over a night.
+#pragma once
+
+#include <cstdint>
+
+#include "nightsky/app/config.hpp"
+#include "nightsky/core/linalg.hpp"
+#include "nightsky/core/time.hpp"
+#include "nightsky/earth/time_scales.hpp"
+
+namespace nightsky {
+
+class EarthOrientation {
+ public:
+  explicit EarthOrientation(const EarthConfig& cfg = {});
+
+  /// Earth rotation angle, rad, exact (eraEra00 on UT1).
+  double era_rad(UtcNs t) const;
+
+  /// Full computation, every term, every call (the "naive path"): eraC2i06a + eraEra00 + W.
+  Mat3 C_cirs_gcrs_full(UtcNs t) const;
+  Mat3 C_itrs_gcrs_full(UtcNs t) const;
+
+  /// Cached path: interpolated C_cirs_gcrs, exact ERA. Not thread-safe (owns a cache).
+  Mat3 C_cirs_gcrs(UtcNs t);
+  Mat3 C_itrs_gcrs(UtcNs t);
+  /// C_itrs_cirs = W * R3(ERA): ITRS from CIRS.
+  Mat3 C_itrs_cirs(UtcNs t) const;
+
+  const TimeScales& time_scales() const { return ts_; }
+  /// Number of full eraC2i06a evaluations made by the cache (for benchmarks and tests).
+  std::uint64_t node_evaluations() const { return node_evaluations_; }
+
+ private:
+  Mat3 node(std::int64_t k);
+
+  TimeScales ts_;
+  Mat3 W_;  ///< polar motion, C_itrs_tirs (eraPom00; s' ~ 47 uas/century: taken at J2000+26 y)
+  std::int64_t node_interval_ns_;
+  std::int64_t node_k_ = INT64_MIN;  ///< cached nodes k and k+1
+  Mat3 node_a_, node_b_;
+  std::uint64_t node_evaluations_ = 0;
+};
+
+}  // namespace nightsky

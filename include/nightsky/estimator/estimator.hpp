@@ -1,0 +1,99 @@
+// The running Earth-fixed-frame estimator (method.md sections 3-7): everything nightsky publishes
+// about one night is computed here, from timestamped attitudes, without ever reading a clock.
+// Live acquisition and replay feed the same samples in the same order, so their figures agree
+// exactly.
+#pragma once
+
+#include <array>
+#include <deque>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nightsky/app/config.hpp"
+#include "nightsky/core/rejection.hpp"
+#include "nightsky/core/time.hpp"
+#include "nightsky/estimator/frame_accumulator.hpp"
+#include "nightsky/estimator/observation.hpp"
+#include "nightsky/estimator/series_stats.hpp"
+
+namespace nightsky {
+
+struct AxisCheck {
+  std::optional<double> dec_std_arcsec;  ///< std of the axis' CIRS declination (constant ideally)
+  std::optional<double> ra_rate_rad_s;   ///< LSQ slope of unwrapped RA (the Earth rate ideally)
+};
+
+enum class EarthRateVerdict { pass, fail, insufficient };
+
+struct EarthRateCheck {
+  std::optional<double> measured_rad_s;  ///< boresight (Z) RA slope
+  double reference_rad_s = 0.0;          ///< ERA rate
+  std::optional<double> relative_error;  ///< (measured - reference) / reference
+  std::optional<double> slope_sigma_rad_s;  ///< standard error of the measured slope
+  EarthRateVerdict verdict = EarthRateVerdict::insufficient;
+  std::string reason;                    ///< why it failed (empty on pass)
+};
+
+struct WindowFigures {
+  double seconds = 0.0;
+  ErrorFigures figures;
+};
+
+struct EstimatorSummary {
+  std::uint64_t accepted = 0;
+  RejectionCounts rejected;
+  std::uint64_t pending_startup = 0;     ///< samples still awaiting the start-up consensus
+  std::optional<UtcNs> first_t, last_t;  ///< of accepted samples
+  AberrationMode aberration = AberrationMode::annual;
+  ErrorFigures figures;
+  std::array<AxisCheck, 3> axes;
+  EarthRateCheck earth_rate;
+  std::vector<WindowFigures> windows;
+};
+
+class Estimator {
+ public:
+  Estimator(const EstimatorConfig& est, const EarthConfig& earth);
+
+  /// A sample with a valid, unit quaternion (already C_body_gcrs at the protocol boundary).
+  void add(UtcNs t, const Mat3& C_body_gcrs_reported);
+  /// A sample that produced no usable attitude (crc, timeout, nack, invalid, clock).
+  void reject(Rejection r) { rejected_.add(r); }
+
+  EstimatorSummary summary() const;
+  std::uint64_t accepted() const { return acc_.count(); }
+  const EstimatorConfig& config() const { return cfg_; }
+
+  /// The observation pipeline (Earth orientation + aberration), shared with tools that need the
+  /// same per-sample quantities (CSV export, report).
+  ObservationBuilder& observations() { return builder_; }
+
+ private:
+  void resolve_startup(bool final);
+  void accept(const Observation& o);
+  bool gate_passes(const Mat3& M) const;
+  void add_checks(const Observation& o, bool accepted);
+  void finalize(EstimatorSummary& s) const;
+
+  EstimatorConfig cfg_;
+  ObservationBuilder builder_;
+  double gate_rad_;
+  FrameAccumulator acc_;
+  RejectionCounts rejected_;
+  std::vector<Observation> startup_;  ///< buffered until the consensus is reached
+  std::optional<UtcNs> first_t_, last_t_;
+  // RA/Dec checks (method.md section 6).
+  std::array<Welford, 3> dec_;
+  std::array<RunningLine, 3> ra_line_;
+  std::array<double, 3> ra_prev_{}, ra_turns_{};
+  std::optional<UtcNs> check_t0_;
+  std::uint64_t valid_seen_ = 0;
+  // Rolling windows: the samples of the longest window (bounded by its duration).
+  double longest_window_s_ = 0.0;
+  std::deque<std::pair<UtcNs, Mat3>> window_;
+};
+
+std::string to_string(EarthRateVerdict v);
+
+}  // namespace nightsky

@@ -1,0 +1,103 @@
+// Every number of the ST-16RT2 NSP link in one place (st16-protocol.md). The vendor ICD is not
+// public: these are the values that agree across public Sinclair drivers, kept as defaults that
+// configuration can override, so that a correction against the ICD touches nothing else.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace nightsky::nsp {
+
+// SLIP framing (RFC 1055 byte values).
+inline constexpr std::uint8_t kFend = 0xC0;
+inline constexpr std::uint8_t kFesc = 0xDB;
+inline constexpr std::uint8_t kTfend = 0xDC;
+inline constexpr std::uint8_t kTfesc = 0xDD;
+
+// Message control field bits.
+inline constexpr std::uint8_t kMcfPoll = 0x80;  ///< P: reply wanted; in a reply, the final frame
+inline constexpr std::uint8_t kMcfB = 0x40;
+inline constexpr std::uint8_t kMcfAck = 0x20;   ///< A: in a reply, set = ACK, clear = NACK
+inline constexpr std::uint8_t kMcfCommandMask = 0x1F;
+
+// Command codes.
+inline constexpr std::uint8_t kCmdPing = 0x00;
+inline constexpr std::uint8_t kCmdInit = 0x01;
+inline constexpr std::uint8_t kCmdPeek = 0x02;
+inline constexpr std::uint8_t kCmdPoke = 0x03;
+inline constexpr std::uint8_t kCmdTelemetry = 0x04;
+inline constexpr std::uint8_t kCmdCrc = 0x06;
+inline constexpr std::uint8_t kCmdGo = 0x0B;
+inline constexpr std::uint8_t kCmdReadResult = 0x0D;
+inline constexpr std::uint8_t kCmdReadImage = 0x10;
+inline constexpr std::uint8_t kCmdCombination = 0x12;
+
+// Message layout: dst, src, mcf, data..., crc16 LE.
+inline constexpr std::size_t kHeaderBytes = 3;
+inline constexpr std::size_t kCrcBytes = 2;
+inline constexpr std::size_t kMinMessageBytes = kHeaderBytes + kCrcBytes;
+
+// Result-selection bits (COMBINATION / READ_RESULT).
+inline constexpr std::uint32_t kSelSequence = 0x001;
+inline constexpr std::uint32_t kSelReturnCode = 0x002;
+inline constexpr std::uint32_t kSelQuaternion = 0x004;
+inline constexpr std::uint32_t kSelAngularVelocity = 0x008;
+inline constexpr std::uint32_t kSelEpoch = 0x010;
+inline constexpr std::uint32_t kSelHardwareTelemetry = 0x020;
+
+// Result image offsets (operational image, little-endian).
+inline constexpr std::size_t kOffSequence = 0x00;        ///< u32
+inline constexpr std::size_t kOffReturnCode = 0x04;      ///< u32
+inline constexpr std::size_t kOffQuaternion = 0x08;      ///< 4 x f64, scalar first per S3S manual
+inline constexpr std::size_t kOffAngularVelocity = 0x28; ///< 3 x f64, rad/s, sensor frame
+inline constexpr std::size_t kOffEpoch = 0x40;           ///< f64, tracker clock seconds
+inline constexpr std::size_t kOffHardwareTelemetry = 0x48;
+inline constexpr std::size_t kHwDetectorTempOff = 0x0C;  ///< i16, raw units, from telemetry start
+inline constexpr std::size_t kHwProcessorTempOff = 0x0E; ///< u16, raw units
+inline constexpr std::size_t kHwStatusOff = 0x10;        ///< u32
+inline constexpr std::size_t kHwTelemetryBytes = 0x14;
+
+// Return-code flags.
+inline constexpr std::uint32_t kRcConsistentSolution = 0x40;
+
+// Sizes of the result-image fields above (their types, st16-protocol.md "Result image").
+inline constexpr std::size_t kSequenceBytes = 4;         ///< u32
+inline constexpr std::size_t kReturnCodeBytes = 4;       ///< u32
+inline constexpr std::size_t kQuaternionBytes = 4 * 8;   ///< 4 x f64
+inline constexpr std::size_t kAngularVelocityBytes = 3 * 8;  ///< 3 x f64
+inline constexpr std::size_t kEpochBytes = 8;            ///< f64
+/// Each COMBINATION / READ_RESULT reply frame's data starts with a u16 LE image offset.
+inline constexpr std::size_t kChunkOffsetBytes = 2;
+/// The selection is sent as the low 3 bytes (LE) of a u32 (st16-protocol.md "Commands used here").
+inline constexpr std::size_t kSelectionWireBytes = 3;
+inline constexpr std::uint32_t kSelectionWireMask = 0x00FF'FFFF;
+
+// Result-selection bits whose image offsets are not publicly known (not parsed here).
+inline constexpr std::uint32_t kSelStatistics = 0x040;
+inline constexpr std::uint32_t kSelImageTelemetry = 0x080;
+inline constexpr std::uint32_t kSelErs = 0x100;
+inline constexpr std::uint32_t kSelCentroids = 0x200;
+inline constexpr std::uint32_t kSelMatching = 0x400;
+inline constexpr std::uint32_t kSelSelfTest = 0x800;
+
+// GO flags (COMBINATION request byte 0).
+inline constexpr std::uint8_t kGoOn = 0x01;
+inline constexpr std::uint8_t kGoLoadNand = 0x02;
+inline constexpr std::uint8_t kGoNotOff = 0x04;
+inline constexpr std::uint8_t kGoCommand = 0x08;
+inline constexpr std::uint8_t kGoTest = 0x10;
+inline constexpr std::uint8_t kGoNoReset = 0x20;
+
+/// Link parameters that configuration may override (config key in brackets).
+struct ProtocolConfig {
+  std::uint8_t host_address = 0x11;       ///< [protocol.host_address]
+  std::uint8_t tracker_address = 0x0E;    ///< [protocol.tracker_address]
+  std::uint8_t go_flags = 0x2F;           ///< [protocol.go_flags] ON|LOAD_NAND|NOT_OFF|COMMAND|NO_RESET
+  std::uint32_t selection = 0x01F;        ///< [protocol.selection] 24-bit result selection
+  std::uint32_t valid_mask = kRcConsistentSolution;  ///< [protocol.valid_mask] all bits must be set
+  std::uint32_t init_address = 0x00002000;  ///< [protocol.init_address] INIT application start
+  std::size_t max_data_bytes = 2048;      ///< [protocol.max_data_bytes] longer frames are errors
+  std::int64_t latency_ns = 0;            ///< [protocol.latency_ns] added to each time tag
+};
+
+}  // namespace nightsky::nsp

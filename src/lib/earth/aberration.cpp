@@ -1,0 +1,93 @@
+#include "nightsky/earth/aberration.hpp"
+
+#include <erfa.h>
+#include <erfam.h>
+
+#include <cmath>
+
+namespace nightsky {
+
+namespace {
+constexpr std::int64_t kNodeIntervalNs = 3600 * kNsPerSecond;
+
+std::int64_t floor_div(std::int64_t a, std::int64_t b) {
+  std::int64_t q = a / b;
+  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
+  return q;
+}
+}  // namespace
+
+AberrationState AnnualAberration::state_full(UtcNs t) const {
+  // TDB ~ TT to < 2 ms: irrelevant for a velocity (method.md 5; eraApcg takes TDB likewise).
+  const JulianDate tt = ts_.tt(t);
+  double pvh[2][3];
+  double pvb[2][3];
+  eraEpv00(tt.jd1, tt.jd2, pvh, pvb);
+  // As eraApcs does for a geocentric observer: v = barycentric velocity in units of c.
+  AberrationState s{};
+  const double r = std::sqrt(pvh[0][0] * pvh[0][0] + pvh[0][1] * pvh[0][1] + pvh[0][2] * pvh[0][2]);
+  s.sun_dist_au = r;
+  for (int i = 0; i < 3; ++i) s.v_over_c[i] = pvb[1][i] * (ERFA_DAU / ERFA_DAYSEC) / ERFA_CMPS;
+  s.bm1 = std::sqrt(1.0 - s.v_over_c.squaredNorm());
+  return s;
+}
+
+AberrationState AnnualAberration::node(std::int64_t k) const {
+  return state_full(UtcNs{k * kNodeIntervalNs});
+}
+
+AberrationState AnnualAberration::state(UtcNs t) {
+  const std::int64_t k = floor_div(t.ns, kNodeIntervalNs);
+  if (k != node_k_) {
+    a_ = (k == node_k_ + 1) ? b_ : node(k);
+    b_ = node(k + 1);
+    node_k_ = k;
+  }
+  const double f =
+      static_cast<double>(t.ns - k * kNodeIntervalNs) / static_cast<double>(kNodeIntervalNs);
+  AberrationState s{};
+  s.v_over_c = a_.v_over_c + f * (b_.v_over_c - a_.v_over_c);
+  s.sun_dist_au = a_.sun_dist_au + f * (b_.sun_dist_au - a_.sun_dist_au);
+  s.bm1 = std::sqrt(1.0 - s.v_over_c.squaredNorm());
+  return s;
+}
+
+Vec3 AnnualAberration::apply(const Vec3& p, const AberrationState& s) {
+  double pnat[3] = {p.x(), p.y(), p.z()};
+  double v[3] = {s.v_over_c.x(), s.v_over_c.y(), s.v_over_c.z()};
+  double ppr[3];
+  eraAb(pnat, v, s.sun_dist_au, s.bm1, ppr);
+  return Vec3(ppr[0], ppr[1], ppr[2]).normalized();
+}
+
+Vec3 AnnualAberration::unapply(const Vec3& p_apparent, const AberrationState& s) {
+  Vec3 p = p_apparent;
+  for (int i = 0; i < 4; ++i) p = (p - (apply(p, s) - p_apparent)).normalized();
+  return p;
+}
+
+Mat3 AnnualAberration::boresight_rotation(const Vec3& b, const AberrationState& s) {
+  const Vec3 b_ab = apply(b, s);
+  const Vec3 axis = b.cross(b_ab);
+  const double sin_theta = axis.norm();
+  if (sin_theta == 0.0) return Mat3::Identity();
+  const double theta = std::atan2(sin_theta, b.dot(b_ab));
+  // Active rotation of vectors about `axis` by theta: exp([theta u x]) b = b_ab.
+  return so3_exp(axis * (theta / sin_theta));
+}
+
+Mat3 AnnualAberration::correct(const Mat3& C_body_gcrs_reported, UtcNs t) {
+  const Vec3 boresight = C_body_gcrs_reported.row(2).transpose();
+  const Mat3 delta = boresight_rotation(boresight, state(t));
+  return C_body_gcrs_reported * delta.transpose();
+}
+
+Mat3 AnnualAberration::inject(const Mat3& C_body_gcrs_true, UtcNs t) {
+  const AberrationState s = state(t);
+  const Vec3 b_true = C_body_gcrs_true.row(2).transpose();
+  const Vec3 b_cat = unapply(b_true, s);
+  const Mat3 delta = boresight_rotation(b_cat, s);  // b_cat -> b_true
+  return C_body_gcrs_true * delta;
+}
+
+}  // namespace nightsky

@@ -1,0 +1,91 @@
+#include "nightsky/earth/earth_orientation.hpp"
+
+#include <erfa.h>
+
+#include <cmath>
+
+#include "nightsky/core/units.hpp"
+
+namespace nightsky {
+
+namespace {
+Mat3 from_erfa(const double r[3][3]) {
+  Mat3 m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m(i, j) = r[i][j];
+  return m;
+}
+
+std::int64_t floor_div(std::int64_t a, std::int64_t b) {
+  std::int64_t q = a / b;
+  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
+  return q;
+}
+}  // namespace
+
+EarthOrientation::EarthOrientation(const EarthConfig& cfg)
+    : ts_(cfg.dut1_s),
+      node_interval_ns_(static_cast<std::int64_t>(std::llround(cfg.bpn_node_interval_s * 1e9))) {
+  if (node_interval_ns_ <= 0) node_interval_ns_ = 600 * kNsPerSecond;
+  // s' (TIO locator) is -47 uas per century: over any decade it moves by < 5 uas, so one value
+  // (at 2026.0) serves; W is then a constant matrix.
+  const double sp = eraSp00(2451545.0, 26.0 * 365.25);
+  double rpom[3][3];
+  eraPom00(arcsec_to_rad(cfg.xp_arcsec), arcsec_to_rad(cfg.yp_arcsec), sp, rpom);
+  W_ = from_erfa(rpom);
+}
+
+double EarthOrientation::era_rad(UtcNs t) const {
+  const JulianDate u = ts_.ut1(t);
+  return eraEra00(u.jd1, u.jd2);
+}
+
+Mat3 EarthOrientation::C_cirs_gcrs_full(UtcNs t) const {
+  const JulianDate tt = ts_.tt(t);
+  double rc2i[3][3];
+  eraC2i06a(tt.jd1, tt.jd2, rc2i);
+  return from_erfa(rc2i);
+}
+
+Mat3 EarthOrientation::C_itrs_gcrs_full(UtcNs t) const {
+  const JulianDate tt = ts_.tt(t);
+  const JulianDate ut = ts_.ut1(t);
+  double rc2i[3][3];
+  eraC2i06a(tt.jd1, tt.jd2, rc2i);
+  const double era = eraEra00(ut.jd1, ut.jd2);
+  double rpom[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) rpom[i][j] = W_(i, j);
+  double rc2t[3][3];
+  eraC2tcio(rc2i, era, rpom, rc2t);
+  return from_erfa(rc2t);
+}
+
+Mat3 EarthOrientation::node(std::int64_t k) {
+  ++node_evaluations_;
+  return C_cirs_gcrs_full(UtcNs{k * node_interval_ns_});
+}
+
+Mat3 EarthOrientation::C_cirs_gcrs(UtcNs t) {
+  const std::int64_t k = floor_div(t.ns, node_interval_ns_);
+  if (k != node_k_) {
+    if (k == node_k_ + 1) {
+      node_a_ = node_b_;
+    } else {
+      node_a_ = node(k);
+    }
+    node_b_ = node(k + 1);
+    node_k_ = k;
+  }
+  const double f =
+      static_cast<double>(t.ns - k * node_interval_ns_) / static_cast<double>(node_interval_ns_);
+  // Linear interpolation of the matrix: the rotation between nodes is < 2 mas, so the result is
+  // orthonormal to < 1e-17 and within 0.01 mas of eraC2i06a (see tests/unit/earth).
+  return node_a_ + f * (node_b_ - node_a_);
+}
+
+Mat3 EarthOrientation::C_itrs_cirs(UtcNs t) const { return W_ * rot_z_passive(era_rad(t)); }
+
+Mat3 EarthOrientation::C_itrs_gcrs(UtcNs t) { return C_itrs_cirs(t) * C_cirs_gcrs(t); }
+
+}  // namespace nightsky

@@ -1,0 +1,206 @@
+#include "nightsky/estimator/estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "nightsky/core/units.hpp"
+
+namespace nightsky {
+
+namespace {
+constexpr double kMinCheckSpanS = 60.0;  ///< below this the Earth-rate slope is not judged
+constexpr double kSlopeSignificance = 5.0;  ///< a failure must also be this many sigma away
+}  // namespace
+
+std::string to_string(EarthRateVerdict v) {
+  switch (v) {
+    case EarthRateVerdict::pass: return "pass";
+    case EarthRateVerdict::fail: return "fail";
+    default: return "insufficient";
+  }
+}
+
+Estimator::Estimator(const EstimatorConfig& est, const EarthConfig& earth)
+    : cfg_(est),
+      builder_(earth, est.aberration),
+      gate_rad_(arcsec_to_rad(est.outlier_gate_arcsec)) {
+  for (double w : cfg_.windows_s) longest_window_s_ = std::max(longest_window_s_, w);
+}
+
+void Estimator::add(UtcNs t, const Mat3& C_body_gcrs_reported) {
+  const Observation o = builder_.build(t, C_body_gcrs_reported);
+  // Earth-rate check over every sample with a valid quaternion: it must detect a wrong
+  // convention even when such a convention makes every sample an outlier.
+  add_checks(o, false);
+  if (acc_.count() == 0) {
+    startup_.push_back(o);
+    resolve_startup(false);
+    return;
+  }
+  if (gate_passes(o.C_body_itrs)) {
+    accept(o);
+  } else {
+    rejected_.add(Rejection::outlier);
+  }
+}
+
+bool Estimator::gate_passes(const Mat3& M) const {
+  return acc_.current_error(M).norm() <= gate_rad_;
+}
+
+void Estimator::resolve_startup(bool final) {
+  // Consensus among the first samples (method.md section 7): an outlier may be the very first
+  // sample, so the frame is seeded by the largest group that agrees within the gate, and only
+  // a strict majority of a full buffer (or, at the end of the data, the largest group) counts.
+  const std::size_t want = std::max<std::size_t>(cfg_.startup_samples, 1);
+  while (!startup_.empty()) {
+    if (startup_.size() < want && !final) return;
+    const std::size_t n = startup_.size();
+    std::size_t best = 0, best_count = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      std::size_t count = 0;
+      for (std::size_t j = 0; j < n; ++j) {
+        const Vec3 d = so3_log(startup_[i].C_body_itrs * startup_[j].C_body_itrs.transpose());
+        if (d.norm() <= gate_rad_) ++count;
+      }
+      if (count > best_count) {
+        best = i;
+        best_count = count;
+      }
+    }
+    if (2 * best_count <= n && !final) {
+      // No majority yet: the oldest sample cannot be judged against anything; it is an outlier
+      // (counted) and the window slides.
+      rejected_.add(Rejection::outlier);
+      startup_.erase(startup_.begin());
+      continue;
+    }
+    Mat3 sum = Mat3::Zero();
+    for (const Observation& o : startup_) {
+      if (so3_log(startup_[best].C_body_itrs * o.C_body_itrs.transpose()).norm() <= gate_rad_)
+        sum += o.C_body_itrs;
+    }
+    const Mat3 R0 = nearest_rotation(sum);
+    std::vector<Observation> buffered;
+    buffered.swap(startup_);
+    for (const Observation& o : buffered) {
+      const bool inlier = so3_log(o.C_body_itrs * R0.transpose()).norm() <= gate_rad_;
+      if (inlier) {
+        accept(o);
+      } else {
+        rejected_.add(Rejection::outlier);
+      }
+    }
+    return;
+  }
+}
+
+void Estimator::accept(const Observation& o) {
+  acc_.add(o.C_body_itrs);
+  if (!first_t_) first_t_ = o.t;
+  last_t_ = o.t;
+  for (int k = 0; k < 3; ++k)
+    dec_[static_cast<std::size_t>(k)].add(axis_ra_dec(o.C_body_cirs, k).dec_rad);
+  if (longest_window_s_ > 0.0) {
+    window_.emplace_back(o.t, o.C_body_itrs);
+    const auto horizon_ns = static_cast<std::int64_t>(longest_window_s_ * 1e9);
+    while (!window_.empty() && window_.front().first.ns <= o.t.ns - horizon_ns)
+      window_.pop_front();
+  }
+}
+
+void Estimator::add_checks(const Observation& o, bool /*accepted*/) {
+  ++valid_seen_;
+  if (!check_t0_) check_t0_ = o.t;
+  const double x = seconds_between(*check_t0_, o.t);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const double ra = axis_ra_dec(o.C_body_cirs, static_cast<int>(k)).ra_rad;
+    if (ra_line_[k].n > 0) {
+      const double delta = ra - ra_prev_[k];
+      if (delta > kPi) ra_turns_[k] -= 2.0 * kPi;
+      if (delta < -kPi) ra_turns_[k] += 2.0 * kPi;
+    }
+    ra_prev_[k] = ra;
+    ra_line_[k].add(x, ra + ra_turns_[k]);
+  }
+}
+
+EstimatorSummary Estimator::summary() const {
+  if (!startup_.empty()) {
+    Estimator settled = *this;
+    settled.resolve_startup(true);
+    return settled.summary();
+  }
+  EstimatorSummary s;
+  finalize(s);
+  return s;
+}
+
+void Estimator::finalize(EstimatorSummary& s) const {
+  s.accepted = acc_.count();
+  s.rejected = rejected_;
+  s.pending_startup = startup_.size();
+  s.first_t = first_t_;
+  s.last_t = last_t_;
+  s.aberration = cfg_.aberration;
+  if (acc_.count() > 0) s.figures = acc_.figures();
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (auto sd = dec_[k].stddev()) s.axes[k].dec_std_arcsec = *sd * kArcsecPerRad;
+    s.axes[k].ra_rate_rad_s = ra_line_[k].slope();
+  }
+  EarthRateCheck& er = s.earth_rate;
+  er.reference_rad_s = kEraRateRadPerS;
+  er.measured_rad_s = ra_line_[2].slope();
+  er.slope_sigma_rad_s = ra_line_[2].slope_sigma();
+  const double span_s = ra_line_[2].n > 1 ? 2.0 * std::sqrt(3.0 * ra_line_[2].m2_x /
+                                                            static_cast<double>(ra_line_[2].n))
+                                          : 0.0;  // ~ time span for uniform sampling
+  if (er.measured_rad_s) {
+    const double diff = *er.measured_rad_s - er.reference_rad_s;
+    er.relative_error = diff / er.reference_rad_s;
+    const bool significant =
+        !er.slope_sigma_rad_s || std::abs(diff) > kSlopeSignificance * *er.slope_sigma_rad_s;
+    if (span_s < kMinCheckSpanS) {
+      er.verdict = EarthRateVerdict::insufficient;
+      er.reason = "less than 60 s of data: the Earth-rate check needs a longer span";
+    } else if (std::abs(*er.relative_error) > cfg_.earth_rate_tolerance && significant) {
+      er.verdict = EarthRateVerdict::fail;
+      char buf[400];
+      std::snprintf(buf, sizeof buf,
+                    "boresight RA rate %.6e rad/s differs from the Earth rotation rate %.6e rad/s "
+                    "by %.3g %% (tolerance %.3g %%): the quaternion order or direction is wrong "
+                    "(tracker.quaternion_order / quaternion_direction), the sensor is not fixed, "
+                    "or the clock drifts (method.md section 6)",
+                    *er.measured_rad_s, er.reference_rad_s, 100.0 * *er.relative_error,
+                    100.0 * cfg_.earth_rate_tolerance);
+      er.reason = buf;
+    } else {
+      er.verdict = EarthRateVerdict::pass;
+    }
+  }
+  const std::uint64_t outliers = rejected_[Rejection::outlier];
+  if (valid_seen_ >= 10 && 2 * outliers > valid_seen_) {
+    if (!er.reason.empty()) er.reason += "; ";
+    er.reason += "most samples are outliers about one Earth-fixed frame: the quaternion "
+                 "convention is wrong or the sensor moved";
+    if (er.verdict == EarthRateVerdict::pass) er.verdict = EarthRateVerdict::fail;
+  }
+  if (!window_.empty()) {
+    const UtcNs t_end = window_.back().first;
+    for (double w : cfg_.windows_s) {
+      const auto horizon_ns = static_cast<std::int64_t>(w * 1e9);
+      std::vector<Mat3> Ms;
+      for (auto it = window_.rbegin(); it != window_.rend(); ++it) {
+        if (it->first.ns <= t_end.ns - horizon_ns) break;
+        Ms.push_back(it->second);
+      }
+      std::reverse(Ms.begin(), Ms.end());
+      s.windows.push_back({w, exact_figures(Ms)});
+    }
+  } else {
+    for (double w : cfg_.windows_s) s.windows.push_back({w, ErrorFigures{}});
+  }
+}
+
+}  // namespace nightsky

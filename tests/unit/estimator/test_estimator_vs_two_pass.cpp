@@ -1,0 +1,130 @@
+// Tier 1: the incremental estimator against the independent exact two-pass computation
+// (method.md section 4: every figure to 0.001" or 0.01 %, whichever is larger), and the paper's
+// claims about what the result must not depend on.
+#include <gtest/gtest.h>
+
+#include "nightsky/core/units.hpp"
+#include "nightsky/estimator/estimator.hpp"
+#include "support/sim_night.hpp"
+#include "support/two_pass.hpp"
+
+using namespace nightsky;
+using namespace nightsky::testing;
+
+namespace {
+
+struct NightRun {
+  EstimatorSummary summary;
+  RefResult ref;
+  std::size_t ref_outliers = 0;
+};
+
+/// Runs the estimator and the two-pass reference (with its own iterative gate about its final R).
+NightRun run_both(const std::vector<NightSample>& night, const EstimatorConfig& ecfg,
+             const EarthConfig& earth = {}) {
+  Estimator est(ecfg, earth);
+  for (const auto& s : night) est.add(s.t, s.C_body_gcrs);
+  NightRun r;
+  r.summary = est.summary();
+  std::vector<M3> all;
+  for (const auto& s : night)
+    all.push_back(ref_M({s.t.ns, s.C_body_gcrs}, ecfg.aberration == AberrationMode::annual,
+                        earth.dut1_s, earth.xp_arcsec, earth.yp_arcsec));
+  std::vector<M3> kept = all;
+  for (int iter = 0; iter < 10; ++iter) {
+    const RefResult rr = ref_two_pass(kept);
+    std::vector<M3> next;
+    for (const auto& M : all)
+      if (ref_log(M * rr.R.transpose()).norm() * kAs <= ecfg.outlier_gate_arcsec) next.push_back(M);
+    const bool stable = next.size() == kept.size();
+    kept = std::move(next);
+    if (stable) break;
+  }
+  r.ref = ref_two_pass(kept);
+  r.ref_outliers = all.size() - kept.size();
+  return r;
+}
+
+void expect_stats(const std::optional<SeriesStats>& got, const RefStats& want, const char* what) {
+  ASSERT_TRUE(got.has_value()) << what;
+  EXPECT_NEAR(got->mean_arcsec, want.mean, tolerance(want.mean)) << what << " mean";
+  EXPECT_NEAR(got->rms_arcsec, want.rms, tolerance(want.rms)) << what << " rms";
+  EXPECT_NEAR(got->std_arcsec, want.std, tolerance(want.std)) << what << " std";
+  EXPECT_NEAR(got->three_sigma_arcsec, want.three_sigma, tolerance(want.three_sigma))
+      << what << " 3sigma";
+  EXPECT_NEAR(got->max_abs_arcsec, want.max_abs, tolerance(want.max_abs)) << what << " max";
+}
+
+void expect_agree(const NightRun& r) {
+  const ErrorFigures& f = r.summary.figures;
+  ASSERT_EQ(f.count, r.ref.n);
+  EXPECT_EQ(r.summary.rejected[Rejection::outlier], r.ref_outliers);
+  const char* names[3] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    expect_stats(f.error[static_cast<std::size_t>(k)], r.ref.err[static_cast<std::size_t>(k)], names[k]);
+    expect_stats(f.axis_angle[static_cast<std::size_t>(k)], r.ref.ang[static_cast<std::size_t>(k)], names[k]);
+  }
+  ASSERT_TRUE(f.cross_boresight);
+  EXPECT_NEAR(f.cross_boresight->rms_arcsec, r.ref.cross_rms, tolerance(r.ref.cross_rms));
+  EXPECT_NEAR(f.cross_boresight->three_sigma_arcsec, r.ref.cross_3s, tolerance(r.ref.cross_3s));
+  EXPECT_LT(rad_to_arcsec(so3_log(f.C_body_itrs_opt * r.ref.R.transpose()).norm()), 0.001);
+}
+
+sim::SkyConfig base_sky() {
+  sim::SkyConfig c;
+  c.noise.white_arcsec = Vec3(5.0, 5.0, 55.0);
+  c.seed = 42;
+  return c;
+}
+
+const UtcNs kDusk = utc("2026-12-18T17:00:00Z");
+
+}  // namespace
+
+TEST(EstimatorVsTwoPass, NoisyNightWithOutliersAgreesOnEveryFigure) {
+  const auto night = simulate_night(base_sky(), kDusk, 24000, 1.5, 997, 13);
+  const NightRun r = run_both(night, EstimatorConfig{});
+  EXPECT_GT(r.ref_outliers, 20u);
+  expect_agree(r);
+}
+
+TEST(EstimatorVsTwoPass, SlowDriftAndFewSamplesStillAgree) {
+  sim::SkyConfig c = base_sky();
+  c.noise.slow_arcsec = Vec3(8.0, -6.0, 30.0);
+  c.noise.slow_period_s = 4 * 3600.0;
+  expect_agree(run_both(simulate_night(c, kDusk, 9000, 4.0), EstimatorConfig{}));
+  // Still in the exact phase (fewer samples than its capacity).
+  expect_agree(run_both(simulate_night(c, kDusk, 300, 10.0), EstimatorConfig{}));
+}
+
+TEST(EstimatorVsTwoPass, RollingWindowsUseTheirOwnFrame) {
+  sim::SkyConfig c = base_sky();
+  c.noise.slow_arcsec = Vec3(20.0, 0.0, 0.0);
+  c.noise.slow_period_s = 3 * 3600.0;
+  const auto night = simulate_night(c, kDusk, 7200, 1.0);
+  EstimatorConfig ecfg;
+  ecfg.windows_s = {600.0, 3600.0};
+  const NightRun r = run_both(night, ecfg);
+  ASSERT_EQ(r.summary.windows.size(), 2u);
+  for (const auto& w : r.summary.windows) {
+    std::vector<M3> Ms;
+    for (const auto& s : night)
+      if (s.t.ns > night.back().t.ns - static_cast<std::int64_t>(w.seconds * 1e9))
+        Ms.push_back(ref_M({s.t.ns, s.C_body_gcrs}, true));
+    const RefResult ref = ref_two_pass(Ms);
+    ASSERT_EQ(w.figures.count, ref.n);
+    for (std::size_t k = 0; k < 3; ++k) expect_stats(w.figures.error[k], ref.err[k], "window");
+  }
+  // The slow 20" error makes the hour's x sigma larger than the last ten minutes'.
+  EXPECT_GT(r.summary.windows[1].figures.error[0]->std_arcsec,
+            r.summary.windows[0].figures.error[0]->std_arcsec);
+}
+
+TEST(EstimatorStartup, SurvivesAnOutlierAsTheVeryFirstSample) {
+  // Samples 0, 7, 14, ... are misidentifications: the very first one among them.
+  const auto night = simulate_night(base_sky(), kDusk, 3000, 2.0, 7, 0);
+  const NightRun r = run_both(night, EstimatorConfig{});
+  EXPECT_EQ(r.summary.rejected[Rejection::outlier], 429u);
+  expect_agree(r);
+  EXPECT_NEAR(r.summary.figures.error[0]->std_arcsec, 5.0, 0.3);
+}
