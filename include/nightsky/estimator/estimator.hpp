@@ -73,7 +73,11 @@ class Estimator {
   void resolve_startup(bool final);
   void accept(const Observation& o);
   bool gate_passes(const Mat3& M) const;
-  void add_checks(const Observation& o, bool accepted);
+  struct RaTrack {
+    std::array<RunningLine, 3> line;
+    std::array<double, 3> prev{}, turns{};
+    void add(const Observation& o, UtcNs t0);
+  };
   void finalize(EstimatorSummary& s) const;
 
   EstimatorConfig cfg_;
@@ -85,8 +89,8 @@ class Estimator {
   std::optional<UtcNs> first_t_, last_t_;
   // RA/Dec checks (method.md section 6).
   std::array<Welford, 3> dec_;
-  std::array<RunningLine, 3> ra_line_;
-  std::array<double, 3> ra_prev_{}, ra_turns_{};
+  RaTrack ra_accepted_;  ///< RA lines of accepted samples (the published rates)
+  RaTrack ra_valid_;     ///< of every valid sample: tells a wrong convention that makes outliers
   std::optional<UtcNs> check_t0_;
   std::uint64_t valid_seen_ = 0;
   // Rolling windows: the samples of the longest window (bounded by its duration).

@@ -30,9 +30,11 @@ Estimator::Estimator(const EstimatorConfig& est, const EarthConfig& earth)
 
 void Estimator::add(UtcNs t, const Mat3& C_body_gcrs_reported) {
   const Observation o = builder_.build(t, C_body_gcrs_reported);
-  // Earth-rate check over every sample with a valid quaternion: it must detect a wrong
-  // convention even when such a convention makes every sample an outlier.
-  add_checks(o, false);
+  // RA lines over every sample with a valid quaternion too: a wrong convention makes most
+  // samples outliers, and the check must still see it.
+  ++valid_seen_;
+  if (!check_t0_) check_t0_ = o.t;
+  ra_valid_.add(o, *check_t0_);
   if (acc_.count() == 0) {
     startup_.push_back(o);
     resolve_startup(false);
@@ -102,6 +104,8 @@ void Estimator::accept(const Observation& o) {
   last_t_ = o.t;
   for (int k = 0; k < 3; ++k)
     dec_[static_cast<std::size_t>(k)].add(axis_ra_dec(o.C_body_cirs, k).dec_rad);
+  if (!check_t0_) check_t0_ = o.t;
+  ra_accepted_.add(o, *check_t0_);
   if (longest_window_s_ > 0.0) {
     window_.emplace_back(o.t, o.C_body_itrs);
     const auto horizon_ns = static_cast<std::int64_t>(longest_window_s_ * 1e9);
@@ -110,19 +114,17 @@ void Estimator::accept(const Observation& o) {
   }
 }
 
-void Estimator::add_checks(const Observation& o, bool /*accepted*/) {
-  ++valid_seen_;
-  if (!check_t0_) check_t0_ = o.t;
-  const double x = seconds_between(*check_t0_, o.t);
+void Estimator::RaTrack::add(const Observation& o, UtcNs t0) {
+  const double x = seconds_between(t0, o.t);
   for (std::size_t k = 0; k < 3; ++k) {
     const double ra = axis_ra_dec(o.C_body_cirs, static_cast<int>(k)).ra_rad;
-    if (ra_line_[k].n > 0) {
-      const double delta = ra - ra_prev_[k];
-      if (delta > kPi) ra_turns_[k] -= 2.0 * kPi;
-      if (delta < -kPi) ra_turns_[k] += 2.0 * kPi;
+    if (line[k].n > 0) {
+      const double delta = ra - prev[k];
+      if (delta > kPi) turns[k] -= 2.0 * kPi;
+      if (delta < -kPi) turns[k] += 2.0 * kPi;
     }
-    ra_prev_[k] = ra;
-    ra_line_[k].add(x, ra + ra_turns_[k]);
+    prev[k] = ra;
+    line[k].add(x, ra + turns[k]);
   }
 }
 
@@ -145,17 +147,23 @@ void Estimator::finalize(EstimatorSummary& s) const {
   s.last_t = last_t_;
   s.aberration = cfg_.aberration;
   if (acc_.count() > 0) s.figures = acc_.figures();
+  // Outliers (misidentifications, up to degrees) would bias a least-squares slope, so the rates
+  // come from accepted samples -- unless most samples are outliers, which is itself the sign of a
+  // wrong convention: then every valid sample tells the rate.
+  const std::uint64_t outliers = rejected_[Rejection::outlier];
+  const bool mostly_outliers = valid_seen_ >= 10 && 2 * outliers > valid_seen_;
+  const RaTrack& ra = mostly_outliers ? ra_valid_ : ra_accepted_;
   for (std::size_t k = 0; k < 3; ++k) {
     if (auto sd = dec_[k].stddev()) s.axes[k].dec_std_arcsec = *sd * kArcsecPerRad;
-    s.axes[k].ra_rate_rad_s = ra_line_[k].slope();
+    s.axes[k].ra_rate_rad_s = ra.line[k].slope();
   }
   EarthRateCheck& er = s.earth_rate;
   er.reference_rad_s = kEraRateRadPerS;
-  er.measured_rad_s = ra_line_[2].slope();
-  er.slope_sigma_rad_s = ra_line_[2].slope_sigma();
-  const double span_s = ra_line_[2].n > 1 ? 2.0 * std::sqrt(3.0 * ra_line_[2].m2_x /
-                                                            static_cast<double>(ra_line_[2].n))
-                                          : 0.0;  // ~ time span for uniform sampling
+  const RunningLine& z = ra.line[2];
+  er.measured_rad_s = z.slope();
+  er.slope_sigma_rad_s = z.slope_sigma();
+  const double span_s = z.n > 1 ? 2.0 * std::sqrt(3.0 * z.m2_x / static_cast<double>(z.n))
+                                : 0.0;  // ~ time span for uniform sampling
   if (er.measured_rad_s) {
     const double diff = *er.measured_rad_s - er.reference_rad_s;
     er.relative_error = diff / er.reference_rad_s;
@@ -179,8 +187,7 @@ void Estimator::finalize(EstimatorSummary& s) const {
       er.verdict = EarthRateVerdict::pass;
     }
   }
-  const std::uint64_t outliers = rejected_[Rejection::outlier];
-  if (valid_seen_ >= 10 && 2 * outliers > valid_seen_) {
+  if (mostly_outliers) {
     if (!er.reason.empty()) er.reason += "; ";
     er.reason += "most samples are outliers about one Earth-fixed frame: the quaternion "
                  "convention is wrong or the sensor moved";

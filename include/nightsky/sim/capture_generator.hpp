@@ -1,0 +1,41 @@
+// Writes a simulated night as a capture (capture-format.md), exactly as nightskyd would have
+// recorded it from a real tracker: INIT and PING at start-up, then COMBINATION requests at the
+// configured rate, each answered after a latency, the reply bytes split into reads the way a
+// USB-serial adapter delivers them. Deterministic for a seed.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "nightsky/capture/capture_writer.hpp"
+#include "nightsky/protocol/protocol_config.hpp"
+#include "nightsky/sim/responder.hpp"
+#include "nightsky/sim/sky_model.hpp"
+
+namespace nightsky::sim {
+
+struct GeneratorConfig {
+  SkyConfig sky;
+  FaultModel faults;
+  nsp::ProtocolConfig protocol;
+  UtcNs start{1797620400000000000};  ///< 2026-12-18T19:00:00Z
+  double duration_s = 3600.0;
+  double rate_hz = 2.0;
+  double reply_latency_s = 0.15;     ///< request -> first reply byte
+  bool split_reads = true;           ///< deliver replies in random read-sized pieces
+  bool telemetry = false;            ///< select hardware telemetry (detector temperature)
+};
+
+struct GeneratorResult {
+  std::uint64_t records = 0;
+  InjectedCounts injected;
+  nlohmann::json truth;  ///< the sidecar: truth, configuration and injected counts
+};
+
+/// Writes the capture to `path` (replacing it) and returns the truth; throws std::runtime_error
+/// when the file cannot be written.
+GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& path);
+
+}  // namespace nightsky::sim

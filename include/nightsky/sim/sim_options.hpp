@@ -1,0 +1,28 @@
+// Command-line options of nightsky-sim shared by its capture generator and live (pty) modes.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+#include "nightsky/sim/capture_generator.hpp"
+
+namespace nightsky::sim {
+
+struct SimOptions {
+  GeneratorConfig gen;
+  std::string start_iso = "2026-12-18T19:00:00Z";
+  std::vector<double> noise{5.0, 5.0, 55.0};
+  std::vector<double> slow{0.0, 0.0, 0.0};
+  std::string aberration = "annual";
+  std::string order = "scalar-first";
+  std::string direction = "inertial-to-body";
+  std::string frame = "gcrs";
+};
+
+/// Adds the model options (site, mounting, noise, faults, conventions, seed) to `app`.
+void add_model_options(CLI::App& app, SimOptions& o);
+/// Validates and folds the string options into o.gen; throws CLI::ValidationError.
+void finish_model_options(SimOptions& o);
+
+}  // namespace nightsky::sim

@@ -1,0 +1,102 @@
+// nightsky-replay CAPTURE...: the daemon's decoder and estimator over recorded serial streams.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+
+#include "nightsky/app/config.hpp"
+#include "nightsky/app/pipeline.hpp"
+#include "nightsky/app/replay.hpp"
+#include "nightsky/app/samples_csv.hpp"
+
+using namespace nightsky;
+
+int main(int argc, char** argv) {
+  CLI::App app{"nightsky-replay: star-tracker relative accuracy from captured serial streams"};
+  std::vector<std::string> captures;
+  std::string config_path, aberration, order, direction, frame, csv_path;
+  std::optional<double> gate;
+  bool json = false, no_progress = false;
+  app.add_option("captures", captures, "capture files (format v1), replayed in order")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--config", config_path, "TOML configuration (config/nightsky.toml)");
+  app.add_option("--aberration", aberration, "annual|none (default annual)");
+  app.add_option("--quaternion-order", order, "scalar-first|scalar-last");
+  app.add_option("--quaternion-direction", direction, "inertial-to-body|body-to-inertial");
+  app.add_option("--inertial-frame", frame, "gcrs|j2000");
+  app.add_option("--outlier-gate-arcsec", gate, "outlier gate (default 300)");
+  app.add_option("--samples-csv", csv_path, "write every sample with its errors to this CSV");
+  app.add_flag("--json", json, "print the stats document (nightsky-stats/1) instead of a summary");
+  app.add_flag("--no-progress", no_progress, "never draw a progress bar");
+  CLI11_PARSE(app, argc, argv);
+
+  Config cfg;
+  try {
+    if (!config_path.empty()) cfg = load_config_file(config_path);
+    std::vector<std::string> problems;
+    if (!aberration.empty()) {
+      if (auto m = parse_aberration_mode(aberration)) cfg.estimator.aberration = *m;
+      else problems.push_back("--aberration: expected annual or none, got '" + aberration + "'");
+    }
+    if (!order.empty()) {
+      if (auto o = parse_quat_order(order)) cfg.tracker.convention.order = *o;
+      else problems.push_back("--quaternion-order: expected scalar-first or scalar-last");
+    }
+    if (!direction.empty()) {
+      if (auto d = parse_quat_direction(direction)) cfg.tracker.convention.direction = *d;
+      else problems.push_back("--quaternion-direction: expected inertial-to-body or body-to-inertial");
+    }
+    if (!frame.empty()) {
+      if (auto f = parse_inertial_frame(frame)) cfg.tracker.convention.frame = *f;
+      else problems.push_back("--inertial-frame: expected gcrs or j2000");
+    }
+    if (gate) cfg.estimator.outlier_gate_arcsec = *gate;
+    if (!problems.empty()) throw ConfigError(problems);
+    validate_config(cfg);
+  } catch (const ConfigError& e) {
+    std::cerr << "nightsky-replay: configuration error:\n" << e.what() << "\n";
+    return 2;
+  }
+
+  Pipeline pipeline(cfg, Pipeline::Source::replay);
+  const bool tty = isatty(STDERR_FILENO) && !no_progress;
+  auto progress = [&](const ReplayProgress& p) {
+    if (!tty || p.bytes_total < (20u << 20)) return;
+    const double f = static_cast<double>(p.bytes_done) / static_cast<double>(p.bytes_total);
+    const int w = 40, filled = static_cast<int>(f * w);
+    std::fprintf(stderr, "\r[%.*s%*s] %3.0f%%", filled, "========================================",
+                 w - filled, "", 100.0 * f);
+    if (p.bytes_done >= p.bytes_total) std::fputc('\n', stderr);
+  };
+  auto rep = replay_captures(captures, pipeline, progress);
+  if (!rep) {
+    std::cerr << "nightsky-replay: " << rep.error().to_string() << "\n";
+    return 1;
+  }
+  for (const auto& w : rep.value().warnings) std::cerr << "nightsky-replay: warning: " << w << "\n";
+  if (rep.value().skipped_records)
+    std::cerr << "nightsky-replay: note: " << rep.value().skipped_records
+              << " records of unknown type skipped\n";
+
+  const auto stats = pipeline.stats_json();
+  if (!csv_path.empty()) {
+    const EstimatorSummary s = pipeline.summary();
+    auto rows = write_samples_csv(captures, cfg, s.figures.C_body_itrs_opt, csv_path);
+    if (!rows) {
+      std::cerr << "nightsky-replay: " << rows.error() << "\n";
+      return 1;
+    }
+  }
+  if (json) {
+    std::cout << stats.dump(2) << "\n";
+  } else {
+    std::cout << format_stats_text(stats);
+  }
+  if (stats["earth_rate"]["check"] == "fail") {
+    std::cerr << "nightsky-replay: EARTH-RATE CHECK FAILED: "
+              << stats["earth_rate"]["reason"].get<std::string>() << "\n";
+  }
+  return 0;
+}

@@ -1,0 +1,71 @@
+// nightsky-sim: a simulated ST-16RT2. `nightsky-sim capture -o night.cap` writes a simulated night
+// as a capture with a JSON sidecar of the injected truth; `nightsky-sim pty` serves the protocol
+// live on a pseudo-terminal.
+#include <CLI/CLI.hpp>
+#include <fstream>
+#include <iostream>
+
+#include "nightsky/sim/capture_generator.hpp"
+#include "nightsky/sim/sim_options.hpp"
+
+#if __has_include("nightsky/sim/pty_sim.hpp")
+#include "nightsky/sim/pty_sim.hpp"
+#define NIGHTSKY_HAVE_PTY_SIM 1
+#endif
+
+using namespace nightsky;
+
+int main(int argc, char** argv) {
+  CLI::App app{"nightsky-sim: a simulated Sinclair ST-16RT2 star tracker"};
+  app.require_subcommand(1);
+  sim::SimOptions opt;
+
+  auto* cap = app.add_subcommand("capture", "write a simulated night as a capture file");
+  std::string out, truth;
+  cap->add_option("-o,--out", out, "capture file to write")->required();
+  cap->add_option("--truth", truth, "JSON sidecar with the injected truth (default OUT.truth.json)");
+  cap->add_option("--duration-s", opt.gen.duration_s, "length of the night")->capture_default_str();
+  cap->add_flag("!--no-split-reads", opt.gen.split_reads, "deliver each reply in one read");
+  sim::add_model_options(*cap, opt);
+
+#ifdef NIGHTSKY_HAVE_PTY_SIM
+  sim::PtyOptions pty_opt;
+  auto* pty = app.add_subcommand("pty", "serve the protocol live on a pseudo-terminal");
+  sim::add_pty_options(*pty, pty_opt);
+  sim::add_model_options(*pty, opt);
+#endif
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    sim::finish_model_options(opt);
+  } catch (const CLI::ValidationError& e) {
+    std::cerr << "nightsky-sim: " << e.what() << "\n";
+    return 2;
+  }
+  if (cap->parsed()) {
+    if (!(opt.gen.duration_s > 0.0)) {
+      std::cerr << "nightsky-sim: --duration-s must be positive\n";
+      return 2;
+    }
+    try {
+      const auto res = sim::generate_capture(opt.gen, out);
+      if (truth.empty()) truth = out + ".truth.json";
+      std::ofstream t(truth);
+      t << res.truth.dump(2) << "\n";
+      if (!t) {
+        std::cerr << "nightsky-sim: cannot write " << truth << "\n";
+        return 1;
+      }
+      std::cerr << "nightsky-sim: wrote " << out << " (" << res.records << " records, "
+                << res.injected.requests << " samples) and " << truth << "\n";
+    } catch (const std::exception& e) {
+      std::cerr << "nightsky-sim: " << e.what() << "\n";
+      return 1;
+    }
+    return 0;
+  }
+#ifdef NIGHTSKY_HAVE_PTY_SIM
+  if (pty->parsed()) return sim::run_pty_sim(opt, pty_opt);
+#endif
+  return 2;
+}
