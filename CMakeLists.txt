@@ -72,5 +72,6 @@ if(NIGHTSKY_BUILD_BENCHMARKS AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.t
   add_subdirectory(bench)
 endif()
 if(NIGHTSKY_FUZZ)
+  enable_testing()
   add_subdirectory(tests/fuzz)
 endif()

@@ -74,7 +74,12 @@ class FrameAccumulator {
     std::array<Vec3, kCandidates> d;
     std::array<double, kCandidates> key;
     std::size_t size = 0;
-    void offer(const Vec3& d_i, double value);
+    double floor = -1e300;  ///< smallest key once full: values below it are not kept
+    void offer(const Vec3& d_i, double value) {
+      if (value > floor) insert(d_i, value);
+    }
+    void insert(const Vec3& d_i, double value);
+    void refresh_floor();
   };
 
   void fold_exact_phase();

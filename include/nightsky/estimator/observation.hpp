@@ -5,6 +5,8 @@
 //   and C_body_cirs = C_body_gcrs * C_cirs_gcrs(t)^T for the RA/Dec checks (eq. 7-15).
 #pragma once
 
+#include <array>
+
 #include "nightsky/app/config.hpp"
 #include "nightsky/core/linalg.hpp"
 #include "nightsky/core/time.hpp"
@@ -13,18 +15,19 @@
 
 namespace nightsky {
 
-struct Observation {
-  UtcNs t;
-  Mat3 C_body_itrs;  ///< M_i
-  Mat3 C_body_cirs;
-};
-
 /// RA and Dec (rad) of body axis k in CIRS: atan2(y, x), atan2(z, hypot(x, y)) of row k.
 struct RaDec {
   double ra_rad;
   double dec_rad;
 };
 RaDec axis_ra_dec(const Mat3& C_body_cirs, int k);
+
+struct Observation {
+  UtcNs t;
+  Mat3 C_body_itrs;  ///< M_i
+  Mat3 C_body_cirs;
+  std::array<RaDec, 3> axis;  ///< RA/Dec of the body x, y, z axes in CIRS (eq. 7-15)
+};
 
 class ObservationBuilder {
  public:

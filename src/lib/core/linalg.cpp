@@ -33,6 +33,12 @@ Vec3 so3_log(const Mat3& R) {
   const Vec3 w(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
   const double s2 = w.norm();            // 2 sin(theta)
   const double c2 = R.trace() - 1.0;     // 2 cos(theta)
+  if (s2 < 2e-3 && c2 > 0.0) {
+    // theta / sin(theta) = asin(s)/s by its series in s = sin(theta) < 1e-3: the first omitted
+    // term is 35 s^8 / 1152 < 1e-25 -- exact, and no atan2 in the per-sample path.
+    const double s = 0.5 * s2, q = s * s;
+    return 0.5 * (1.0 + q * (1.0 / 6.0 + q * (3.0 / 40.0 + q * (5.0 / 112.0)))) * w;
+  }
   const double theta = std::atan2(s2, c2);
   if (theta < 1e-4) {
     // theta / sin(theta) by series: exact to < 1e-20 relative here.
@@ -62,7 +68,17 @@ Mat3 nearest_rotation(const Mat3& A) {
   return U * D * V.transpose();
 }
 
-double angle_between(const Vec3& a, const Vec3& b) { return std::atan2(a.cross(b).norm(), a.dot(b)); }
+double angle_between(const Vec3& a, const Vec3& b) {
+  const double s = a.cross(b).norm();
+  const double c = a.dot(b);
+  const double n2 = a.squaredNorm() * b.squaredNorm();
+  if (c > 0.0 && s * s < 1e-6 * n2) {
+    // asin(x) series for x = sin(angle) < 1e-3 (first omitted term < 1e-25 relative): exact.
+    const double x = s / std::sqrt(n2), q = x * x;
+    return x * (1.0 + q * (1.0 / 6.0 + q * (3.0 / 40.0 + q * (5.0 / 112.0))));
+  }
+  return std::atan2(s, c);
+}
 
 Mat3 rot_z_passive(double angle_rad) {
   const double s = std::sin(angle_rad);

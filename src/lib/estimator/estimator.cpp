@@ -102,8 +102,7 @@ void Estimator::accept(const Observation& o) {
   acc_.add(o.C_body_itrs);
   if (!first_t_) first_t_ = o.t;
   last_t_ = o.t;
-  for (int k = 0; k < 3; ++k)
-    dec_[static_cast<std::size_t>(k)].add(axis_ra_dec(o.C_body_cirs, k).dec_rad);
+  for (std::size_t k = 0; k < 3; ++k) dec_[k].add(o.axis[k].dec_rad);
   if (!check_t0_) check_t0_ = o.t;
   ra_accepted_.add(o, *check_t0_);
   if (longest_window_s_ > 0.0) {
@@ -117,7 +116,7 @@ void Estimator::accept(const Observation& o) {
 void Estimator::RaTrack::add(const Observation& o, UtcNs t0) {
   const double x = seconds_between(t0, o.t);
   for (std::size_t k = 0; k < 3; ++k) {
-    const double ra = axis_ra_dec(o.C_body_cirs, static_cast<int>(k)).ra_rad;
+    const double ra = o.axis[k].ra_rad;
     if (line[k].n > 0) {
       const double delta = ra - prev[k];
       if (delta > kPi) turns[k] -= 2.0 * kPi;

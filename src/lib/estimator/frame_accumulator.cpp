@@ -78,20 +78,28 @@ ErrorFigures exact_figures(std::span<const Mat3> Ms) {
   return f;
 }
 
-void FrameAccumulator::Candidates::offer(const Vec3& d_i, double value) {
+void FrameAccumulator::Candidates::insert(const Vec3& d_i, double value) {
   if (size < kCandidates) {
     d[size] = d_i;
     key[size] = value;
     ++size;
-    return;
-  }
-  std::size_t worst = 0;
-  for (std::size_t i = 1; i < size; ++i)
-    if (key[i] < key[worst]) worst = i;
-  if (value > key[worst]) {
+  } else {
+    std::size_t worst = 0;
+    for (std::size_t i = 1; i < size; ++i)
+      if (key[i] < key[worst]) worst = i;
     d[worst] = d_i;
     key[worst] = value;
   }
+  refresh_floor();
+}
+
+void FrameAccumulator::Candidates::refresh_floor() {
+  if (size < kCandidates) {
+    floor = -1e300;
+    return;
+  }
+  floor = key[0];
+  for (std::size_t i = 1; i < size; ++i) floor = std::min(floor, key[i]);
 }
 
 FrameAccumulator::FrameAccumulator(std::size_t exact_capacity, double reanchor_rad)
@@ -193,6 +201,7 @@ void FrameAccumulator::reanchor() {
       cand.d[i] = -so3_log(so3_exp(-cand.d[i]) * Q);
       cand.key[i] = extreme_value(j, cand.d[i]);
     }
+    cand.refresh_floor();
   }
   A_ = so3_exp(-c) * A_;
   ++reanchors_;

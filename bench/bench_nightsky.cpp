@@ -1,0 +1,167 @@
+// nightsky-bench: the measurement core's speed and memory (issue "measurement core", item 8).
+//   nightsky-bench --dir /tmp/nightsky-bench
+// generates (once) a 12 h night at 10 Hz (432,000 samples), a 1 h and a 24 h night, then reports:
+//   * end-to-end replay (parse + decode + estimate), samples per CPU second, one core;
+//   * estimator update cost per sample (Estimator::add on prepared attitudes);
+//   * the per-sample Earth-orientation cost, cached path vs the naive full IAU 2006/2000A path;
+//   * peak resident memory of a replay of the 1 h and the 24 h capture (child processes).
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <vector>
+
+#include "nightsky/app/pipeline.hpp"
+#include "nightsky/app/replay.hpp"
+#include "nightsky/sim/capture_generator.hpp"
+
+using namespace nightsky;
+
+namespace {
+
+double cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double wall_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::string ensure_capture(const std::string& dir, const std::string& name, double hours,
+                           double rate) {
+  const std::string path = dir + "/" + name;
+  if (std::filesystem::exists(path)) return path;
+  std::printf("generating %s (%.0f h at %.0f Hz) ...\n", path.c_str(), hours, rate);
+  sim::GeneratorConfig g;
+  g.duration_s = hours * 3600.0;
+  g.rate_hz = rate;
+  g.faults.outlier = 0.001;
+  g.faults.crc = 0.001;
+  g.faults.timeout = 0.001;
+  g.faults.junk = 0.005;
+  g.sky.seed = 99;
+  sim::generate_capture(g, path);
+  return path;
+}
+
+/// Replays in a child and returns its peak RSS (KiB).
+long child_peak_rss_kib(const std::string& capture) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    Pipeline p(Config{}, Pipeline::Source::replay);
+    auto r = replay_captures({capture}, p);
+    const auto j = p.stats_json();
+    _exit(r && j.contains("samples") ? 0 : 1);
+  }
+  int status = 0;
+  rusage ru{};
+  wait4(pid, &status, 0, &ru);
+  return ru.ru_maxrss;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"nightsky-bench: speed and memory of the measurement core"};
+  std::string dir = "/tmp/nightsky-bench";
+  int repeats = 3;
+  bool skip_memory = false;
+  app.add_option("--dir", dir, "where the benchmark captures are kept")->capture_default_str();
+  app.add_option("--repeats", repeats, "replays of the 12 h night (best is reported)")->capture_default_str();
+  app.add_flag("--skip-memory", skip_memory, "skip the 1 h / 24 h peak-memory comparison");
+  CLI11_PARSE(app, argc, argv);
+  std::filesystem::create_directories(dir);
+  const std::string night = ensure_capture(dir, "night-12h-10hz.cap", 12, 10);
+
+  // 1. End to end.
+  double best_cpu = 1e300, best_wall = 1e300;
+  std::uint64_t samples = 0;
+  std::vector<std::pair<UtcNs, Mat3>> attitudes;
+  for (int r = 0; r < repeats; ++r) {
+    Pipeline p(Config{}, Pipeline::Source::replay);
+    const double c0 = cpu_s(), w0 = wall_s();
+    auto rep = replay_captures({night}, p);
+    const auto stats = p.stats_json();
+    const double c1 = cpu_s(), w1 = wall_s();
+    if (!rep) {
+      std::fprintf(stderr, "%s\n", rep.error().to_string().c_str());
+      return 1;
+    }
+    best_cpu = std::min(best_cpu, c1 - c0);
+    best_wall = std::min(best_wall, w1 - w0);
+    samples = stats["samples"]["accepted"].get<std::uint64_t>();
+    for (const auto& [k, v] : stats["samples"]["rejected"].items()) samples += v.get<std::uint64_t>();
+  }
+  std::printf("end-to-end replay: %llu samples, best of %d: %.3f s CPU (%.3f s wall) -> %.0f samples/s\n",
+              static_cast<unsigned long long>(samples), repeats, best_cpu, best_wall,
+              static_cast<double>(samples) / best_cpu);
+
+  // 2. Estimator update alone, on the night's attitudes.
+  {
+    Pipeline p(Config{}, Pipeline::Source::replay);
+    p.set_sample_hook([&](const SampleEvent& ev) {
+      if (!ev.rejected) attitudes.emplace_back(ev.t, *ev.C_body_gcrs);
+    });
+    (void)replay_captures({night}, p);
+  }
+  {
+    Config cfg;
+    Estimator est(cfg.estimator, cfg.earth);
+    const double c0 = cpu_s();
+    for (const auto& [t, C] : attitudes) est.add(t, C);
+    const double c1 = cpu_s();
+    const auto s = est.summary();
+    const double c2 = cpu_s();
+    std::printf("estimator update: %.0f ns/sample over %zu samples (incl. Earth orientation, "
+                "aberration, frame, windows); summary %.1f ms; cross-boresight rms %.3f\"\n",
+                1e9 * (c1 - c0) / static_cast<double>(attitudes.size()), attitudes.size(),
+                1e3 * (c2 - c1), s.figures.cross_boresight ? s.figures.cross_boresight->rms_arcsec : 0.0);
+    FrameAccumulator acc;
+    std::vector<Mat3> Ms;
+    ObservationBuilder b(cfg.earth, cfg.estimator.aberration);
+    for (const auto& [t, C] : attitudes) Ms.push_back(b.build(t, C).C_body_itrs);
+    const double c3 = cpu_s();
+    for (const Mat3& M : Ms) acc.add(M);
+    const double c4 = cpu_s();
+    std::printf("frame accumulator alone: %.0f ns/sample (%llu re-anchors)\n",
+                1e9 * (c4 - c3) / static_cast<double>(Ms.size()),
+                static_cast<unsigned long long>(acc.reanchor_count()));
+  }
+
+  // 3. Cached vs naive Earth orientation (per sample).
+  {
+    Config cfg;
+    ObservationBuilder cached(cfg.earth, cfg.estimator.aberration);
+    ObservationBuilder naive(cfg.earth, cfg.estimator.aberration);
+    const std::size_t n = std::min<std::size_t>(attitudes.size(), 20000);
+    double sink = 0.0;
+    const double c0 = cpu_s();
+    for (std::size_t i = 0; i < n; ++i) sink += cached.build(attitudes[i].first, attitudes[i].second).C_body_itrs(0, 0);
+    const double c1 = cpu_s();
+    for (std::size_t i = 0; i < n; ++i) sink += naive.build_full(attitudes[i].first, attitudes[i].second).C_body_itrs(0, 0);
+    const double c2 = cpu_s();
+    const double per_cached = (c1 - c0) / static_cast<double>(n);
+    const double per_naive = (c2 - c1) / static_cast<double>(n);
+    std::printf("observation (Earth orientation + aberration): cached %.0f ns, naive %.0f ns per "
+                "sample: naive/cached = %.0fx; naive end to end ~ %.0f samples/s (%g)\n",
+                1e9 * per_cached, 1e9 * per_naive, per_naive / per_cached,
+                static_cast<double>(samples) / (best_cpu + static_cast<double>(samples) * (per_naive - per_cached)),
+                sink * 0.0);
+  }
+
+  // 4. Peak memory, 1 h vs 24 h.
+  if (!skip_memory) {
+    const std::string h1 = ensure_capture(dir, "night-1h-10hz.cap", 1, 10);
+    const std::string h24 = ensure_capture(dir, "night-24h-10hz.cap", 24, 10);
+    std::printf("peak RSS of a replay: 1 h capture %ld KiB, 24 h capture %ld KiB\n",
+                child_peak_rss_kib(h1), child_peak_rss_kib(h24));
+  }
+  return 0;
+}
