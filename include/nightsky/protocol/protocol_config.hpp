@@ -61,11 +61,11 @@ inline constexpr std::size_t kHwTelemetryBytes = 0x14;
 inline constexpr std::uint32_t kRcConsistentSolution = 0x40;
 
 // Sizes of the result-image fields above (their types, st16-protocol.md "Result image").
-inline constexpr std::size_t kSequenceBytes = 4;         ///< u32
-inline constexpr std::size_t kReturnCodeBytes = 4;       ///< u32
-inline constexpr std::size_t kQuaternionBytes = 4 * 8;   ///< 4 x f64
+inline constexpr std::size_t kSequenceBytes = 4;             ///< u32
+inline constexpr std::size_t kReturnCodeBytes = 4;           ///< u32
+inline constexpr std::size_t kQuaternionBytes = 4 * 8;       ///< 4 x f64
 inline constexpr std::size_t kAngularVelocityBytes = 3 * 8;  ///< 3 x f64
-inline constexpr std::size_t kEpochBytes = 8;            ///< f64
+inline constexpr std::size_t kEpochBytes = 8;                ///< f64
 /// Each COMBINATION / READ_RESULT reply frame's data starts with a u16 LE image offset.
 inline constexpr std::size_t kChunkOffsetBytes = 2;
 /// The selection is sent as the low 3 bytes (LE) of a u32 (st16-protocol.md "Commands used here").

@@ -1,0 +1,69 @@
+// Streaming reader of capture files, version 1 (capture-format.md). Built for whole nights
+// (~100 MB, ~864k records, parsed well above 200 MB/s): large read(2) calls into one buffer,
+// lines found with memchr, table-driven hex, and no allocation per record once the caller's
+// CaptureRecord has grown (its vector and strings are reused). Also reads from memory (tests,
+// fuzzing) through the same code path.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "nightsky/capture/capture_record.hpp"
+#include "nightsky/core/result.hpp"
+
+namespace nightsky {
+
+struct CaptureReaderOptions {
+  bool return_other = false;              ///< return unknown record types as Dir::other (else skip)
+  std::size_t buffer_bytes = 4 << 20;     ///< read(2) size
+  std::size_t max_line_bytes = 64 << 20;  ///< a longer line is a (fatal) error
+};
+
+class CaptureReader {
+ public:
+  /// Opens a file and reads its header: the magic line and the comment block that follows it.
+  static Expected<CaptureReader, CaptureError> open(const std::string& path,
+                                                    const CaptureReaderOptions& options = {});
+  /// Reads a capture held in memory; data must outlive the reader. name is used in errors.
+  static Expected<CaptureReader, CaptureError> from_memory(
+      std::string_view data, std::string name = "<memory>",
+      const CaptureReaderOptions& options = {});
+
+  CaptureReader(CaptureReader&&) noexcept;
+  CaptureReader& operator=(CaptureReader&&) noexcept;
+  CaptureReader(const CaptureReader&) = delete;
+  CaptureReader& operator=(const CaptureReader&) = delete;
+  ~CaptureReader();
+
+  /// true: rec holds the next tx / rx / ev record (or other, with return_other); false: end of
+  /// input. An error names the malformed line; the next call continues after it, except after a
+  /// read error or an over-long line (fatal(): every later call returns false).
+  Expected<bool, CaptureError> next(CaptureRecord& rec);
+
+  /// `# key: value` comments seen so far (after open: those of the header block).
+  const CaptureMetadata& metadata() const noexcept;
+  /// The first value for key, if any.
+  std::optional<std::string_view> metadata_value(std::string_view key) const noexcept;
+
+  const std::string& path() const noexcept;
+  std::size_t line() const noexcept;       ///< last line number consumed
+  std::uint64_t records() const noexcept;  ///< records returned
+  /// Records of unknown types (skipped; with return_other, returned as Dir::other).
+  std::uint64_t skipped_records() const noexcept;
+  std::uint64_t bytes_consumed() const noexcept;  ///< bytes of input processed so far
+  bool fatal() const noexcept;
+  /// The last line had no newline (a crash mid-write): ignored, with warning().
+  bool torn_last_line() const noexcept;
+  const std::string& warning() const noexcept;  ///< empty when there is none
+
+ private:
+  struct Impl;
+  explicit CaptureReader(std::unique_ptr<Impl> impl) noexcept;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace nightsky

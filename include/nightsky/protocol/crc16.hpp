@@ -1,0 +1,21 @@
+// The NSP message check: CRC-16/MCRF4XX (st16-protocol.md "Message"): CRC-16/CCITT reflected,
+// polynomial 0x8408 in LSB-first form, initial value 0xFFFF, no final XOR; check value 0x6F91
+// for ASCII "123456789". Computed over destination, source, MCF and data; sent little-endian.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+namespace nightsky::nsp {
+
+inline constexpr std::uint16_t kCrc16Init = 0xFFFF;
+
+/// Continues a CRC over more bytes: crc16_mcrf4xx(a ++ b) == crc16_update(crc16_mcrf4xx(a), b).
+std::uint16_t crc16_update(std::uint16_t crc, std::span<const std::uint8_t> bytes) noexcept;
+
+/// CRC-16/MCRF4XX of bytes.
+inline std::uint16_t crc16_mcrf4xx(std::span<const std::uint8_t> bytes) noexcept {
+  return crc16_update(kCrc16Init, bytes);
+}
+
+}  // namespace nightsky::nsp

@@ -1,0 +1,403 @@
+#include "nightsky/capture/capture_reader.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+namespace nightsky {
+namespace {
+
+constexpr std::uint8_t kBadNibble = 0xFF;
+
+constexpr std::array<std::uint8_t, 256> make_hex_table() {
+  std::array<std::uint8_t, 256> t{};
+  t.fill(kBadNibble);
+  for (int c = '0'; c <= '9'; ++c)
+    t[static_cast<std::size_t>(c)] = static_cast<std::uint8_t>(c - '0');
+  // Writers emit lower case (capture-format.md); upper case from other tools is accepted.
+  for (int c = 'a'; c <= 'f'; ++c)
+    t[static_cast<std::size_t>(c)] = static_cast<std::uint8_t>(c - 'a' + 10);
+  for (int c = 'A'; c <= 'F'; ++c)
+    t[static_cast<std::size_t>(c)] = static_cast<std::uint8_t>(c - 'A' + 10);
+  return t;
+}
+constexpr std::array<std::uint8_t, 256> kHex = make_hex_table();
+
+std::string printable(char c) {
+  const auto u = static_cast<unsigned char>(c);
+  if (u >= 0x20 && u < 0x7F) return std::string("'") + c + "'";
+  static constexpr char kDigits[] = "0123456789abcdef";
+  return std::string("byte 0x") + kDigits[u >> 4] + kDigits[u & 0xF];
+}
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
+  return s;
+}
+
+}  // namespace
+
+struct CaptureReader::Impl {
+  std::string path;
+  CaptureReaderOptions options;
+
+  // Input window. File mode: storage holds [0, end) of which [begin, end) is unconsumed.
+  // Memory mode: data points at the caller's bytes and eof is set from the start.
+  int fd = -1;
+  std::vector<char> storage;
+  const char* data = nullptr;
+  std::size_t begin = 0;
+  std::size_t end = 0;
+  std::size_t scanned = 0;  ///< [begin, scanned) is known to hold no newline
+  bool eof = false;
+
+  std::size_t line = 0;
+  std::uint64_t records = 0;
+  std::uint64_t skipped = 0;
+  std::uint64_t consumed = 0;
+  bool fatal = false;
+  bool torn = false;
+  std::string warning;
+  CaptureMetadata metadata;
+
+  ~Impl() {
+    if (fd >= 0) ::close(fd);
+  }
+
+  enum class Fetch : std::uint8_t { line, end, torn, error };
+
+  CaptureError error_at(std::size_t at_line, std::string message, int err = 0) const {
+    return CaptureError{path, at_line, err, std::move(message)};
+  }
+
+  /// Reads more input into storage; false with errno on a read error.
+  bool refill(CaptureError& err) {
+    if (begin > 0) {  // keep the partial line at the front
+      std::memmove(storage.data(), storage.data() + begin, end - begin);
+      end -= begin;
+      scanned -= begin;
+      begin = 0;
+    }
+    if (end == storage.size()) {
+      if (storage.size() >= options.max_line_bytes) {
+        err = error_at(line + 1,
+                       "line longer than " + std::to_string(options.max_line_bytes) + " bytes");
+        return false;
+      }
+      storage.resize(std::min(storage.size() * 2, options.max_line_bytes));
+    }
+    data = storage.data();
+    while (end < storage.size()) {
+      const ssize_t n = ::read(fd, storage.data() + end, storage.size() - end);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        err = error_at(0, "read failed", errno);
+        return false;
+      }
+      if (n == 0) {
+        eof = true;
+        break;
+      }
+      end += static_cast<std::size_t>(n);
+    }
+    return true;
+  }
+
+  /// The next line without its newline.
+  Fetch fetch(std::string_view& out, CaptureError& err) {
+    for (;;) {
+      const void* nl = scanned < end ? std::memchr(data + scanned, '\n', end - scanned) : nullptr;
+      if (nl != nullptr) {
+        const auto at = static_cast<std::size_t>(static_cast<const char*>(nl) - data);
+        out = std::string_view(data + begin, at - begin);
+        consumed += at + 1 - begin;
+        begin = scanned = at + 1;
+        ++line;
+        return Fetch::line;
+      }
+      scanned = end;
+      if (eof) {
+        if (begin == end) return Fetch::end;
+        out = std::string_view(data + begin, end - begin);
+        consumed += end - begin;
+        begin = scanned = end;
+        ++line;
+        return Fetch::torn;
+      }
+      if (!refill(err)) return Fetch::error;
+    }
+  }
+
+  void note_torn(std::string_view text) {
+    torn = true;
+    warning = path + ":" + std::to_string(line) + ": last line has no newline (" +
+              std::to_string(text.size()) + " bytes, torn write?); ignored";
+  }
+
+  void add_comment(std::string_view comment) {
+    // `# key: value` with a one-word key is metadata; any other comment is free text.
+    comment.remove_prefix(1);
+    const std::size_t colon = comment.find(':');
+    if (colon == std::string_view::npos) return;
+    const std::string_view key = trim(comment.substr(0, colon));
+    if (key.empty() || key.find_first_of(" \t") != std::string_view::npos) return;
+    metadata.emplace_back(std::string(key), std::string(trim(comment.substr(colon + 1))));
+  }
+
+  Expected<void, CaptureError> read_header() {
+    CaptureError err;
+    std::string_view first;
+    switch (fetch(first, err)) {
+      case Fetch::end:
+        return Unexpected{error_at(0, "empty file (no '# nightsky-capture 1' header)")};
+      case Fetch::error:
+        fatal = true;
+        return Unexpected{err};
+      case Fetch::torn:
+        note_torn(first);
+        return Unexpected{error_at(1, "truncated header: no complete first line")};
+      case Fetch::line:
+        break;
+    }
+    if (first != kCaptureMagicV1) {
+      constexpr std::string_view kPrefix = "# nightsky-capture ";
+      if (first.starts_with(kPrefix)) {
+        return Unexpected{error_at(1, "unsupported capture version '" +
+                                          std::string(first.substr(kPrefix.size())) +
+                                          "' (this reader knows version 1)")};
+      }
+      return Unexpected{error_at(
+          1, "missing header: the first line must be '" + std::string(kCaptureMagicV1) + "'")};
+    }
+    // The comment block that follows is the header metadata; stop before the first record.
+    for (;;) {
+      const std::size_t save_line = line;
+      const std::uint64_t save_consumed = consumed;
+      std::string_view l;
+      const Fetch f = fetch(l, err);
+      // An unreadable or over-long line after the header is the first record's problem:
+      // next() meets it again and reports it with its line number.
+      if (f == Fetch::error || f == Fetch::end) return {};
+      if (f == Fetch::torn || (!l.empty() && l.front() != '#')) {
+        // Give the line back to next(). fetch() does not move the buffer after it has found a
+        // line, so its bytes are still at l.data().
+        begin = scanned = static_cast<std::size_t>(l.data() - data);
+        line = save_line;
+        consumed = save_consumed;
+        return {};
+      }
+      if (!l.empty()) add_comment(l);
+    }
+  }
+
+  Expected<bool, CaptureError> next(CaptureRecord& rec) {
+    CaptureError err;
+    for (;;) {
+      if (fatal) return false;
+      std::string_view l;
+      switch (fetch(l, err)) {
+        case Fetch::end:
+          return false;
+        case Fetch::torn:
+          note_torn(l);
+          return false;
+        case Fetch::error:
+          fatal = true;
+          return Unexpected{err};
+        case Fetch::line:
+          break;
+      }
+      if (l.empty()) continue;
+      if (l.front() == '#') {
+        add_comment(l);
+        continue;
+      }
+      auto r = parse_record(l, rec);
+      if (!r) return Unexpected{std::move(r).error()};
+      if (*r) {
+        ++records;
+        return true;
+      }
+      // else: unknown type skipped
+    }
+  }
+
+  /// true: rec filled; false: unknown type skipped.
+  Expected<bool, CaptureError> parse_record(std::string_view l, CaptureRecord& rec) {
+    const char* p = l.data();
+    const std::size_t n = l.size();
+
+    // <t_ns>: decimal digits, int64 (capture-format.md: integer ns since the POSIX epoch).
+    std::size_t i = 0;
+    std::uint64_t t = 0;
+    constexpr auto kMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+    while (i < n && p[i] >= '0' && p[i] <= '9') {
+      t = t * 10 + static_cast<std::uint64_t>(p[i] - '0');
+      if (t > kMax || i >= 19) {
+        return Unexpected{error_at(line, "malformed time: more than int64 nanoseconds")};
+      }
+      ++i;
+    }
+    if (i == 0 || (i < n && p[i] != ' ')) {
+      const std::size_t sp = l.find(' ');
+      return Unexpected{error_at(line, "malformed time '" +
+                                           std::string(l.substr(0, std::min<std::size_t>(sp, 40))) +
+                                           "': expected decimal nanoseconds")};
+    }
+    if (i == n) {
+      return Unexpected{
+          error_at(line, "missing fields after the time: expected '<t_ns> <dir> <hex>'")};
+    }
+    ++i;  // the single space
+
+    // <dir>
+    const std::size_t type_begin = i;
+    while (i < n && p[i] != ' ') ++i;
+    const std::string_view type(p + type_begin, i - type_begin);
+    if (type.empty()) {
+      return Unexpected{
+          error_at(line, "empty record type (fields must be separated by single spaces)")};
+    }
+    const bool has_rest = i < n;
+    const std::string_view rest =
+        has_rest ? std::string_view(p + i + 1, n - i - 1) : std::string_view{};
+
+    CaptureRecord::Dir dir;
+    if (type == "tx") {
+      dir = CaptureRecord::Dir::tx;
+    } else if (type == "rx") {
+      dir = CaptureRecord::Dir::rx;
+    } else if (type == "ev") {
+      dir = CaptureRecord::Dir::ev;
+    } else {
+      // Room for future record types: v1 readers skip and count them (capture-format.md).
+      ++skipped;
+      if (!options.return_other) return false;
+      rec.t_ns = static_cast<std::int64_t>(t);
+      rec.dir = CaptureRecord::Dir::other;
+      rec.type.assign(type);
+      rec.text.assign(rest);
+      rec.bytes.clear();
+      rec.line = line;
+      return true;
+    }
+
+    if (rest.empty() && dir != CaptureRecord::Dir::ev) {  // an event's text may be empty
+      return Unexpected{error_at(line, "missing hex bytes after '" + std::string(type) +
+                                           "': expected '<t_ns> <dir> <hex>'")};
+    }
+    rec.t_ns = static_cast<std::int64_t>(t);
+    rec.dir = dir;
+    rec.type.assign(type);
+    rec.line = line;
+    if (dir == CaptureRecord::Dir::ev) {
+      rec.text.assign(rest);
+      rec.bytes.clear();
+      return true;
+    }
+    rec.text.clear();
+    if (rest.size() % 2 != 0) {
+      return Unexpected{
+          error_at(line, "odd-length hex (" + std::to_string(rest.size()) + " digits)")};
+    }
+    const std::size_t nb = rest.size() / 2;
+    rec.bytes.resize(nb);
+    std::uint8_t* out = rec.bytes.data();
+    const auto* s = reinterpret_cast<const unsigned char*>(rest.data());
+    unsigned bad = 0;
+    for (std::size_t k = 0; k < nb; ++k) {
+      const unsigned hi = kHex[s[2 * k]];
+      const unsigned lo = kHex[s[2 * k + 1]];
+      bad |= hi | lo;
+      out[k] = static_cast<std::uint8_t>((hi << 4) | lo);
+    }
+    if ((bad & 0xF0U) != 0) {  // only kBadNibble has high bits set: report the first one
+      std::size_t k = 0;
+      while (kHex[s[k]] != kBadNibble) ++k;
+      const std::size_t column = static_cast<std::size_t>(rest.data() - l.data()) + k + 1;
+      return Unexpected{error_at(line, "non-hex character " + printable(rest[k]) + " at column " +
+                                           std::to_string(column))};
+    }
+    return true;
+  }
+};
+
+CaptureReader::CaptureReader(std::unique_ptr<Impl> impl) noexcept : impl_(std::move(impl)) {}
+CaptureReader::CaptureReader(CaptureReader&&) noexcept = default;
+CaptureReader& CaptureReader::operator=(CaptureReader&&) noexcept = default;
+CaptureReader::~CaptureReader() = default;
+
+Expected<CaptureReader, CaptureError> CaptureReader::open(const std::string& path,
+                                                          const CaptureReaderOptions& options) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  impl->options = options;
+  impl->options.buffer_bytes = std::max<std::size_t>(options.buffer_bytes, 4096);
+  impl->options.max_line_bytes = std::max(options.max_line_bytes, impl->options.buffer_bytes);
+  impl->fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (impl->fd < 0) return Unexpected{CaptureError{path, 0, errno, "cannot open"}};
+  (void)::posix_fadvise(impl->fd, 0, 0, POSIX_FADV_SEQUENTIAL);
+  impl->storage.resize(impl->options.buffer_bytes);
+  impl->data = impl->storage.data();
+  if (auto h = impl->read_header(); !h) return Unexpected{h.error()};
+  return CaptureReader(std::move(impl));
+}
+
+Expected<CaptureReader, CaptureError> CaptureReader::from_memory(
+    std::string_view data, std::string name, const CaptureReaderOptions& options) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = std::move(name);
+  impl->options = options;
+  impl->data = data.data();
+  impl->end = data.size();
+  impl->eof = true;
+  if (auto h = impl->read_header(); !h) return Unexpected{h.error()};
+  return CaptureReader(std::move(impl));
+}
+
+Expected<bool, CaptureError> CaptureReader::next(CaptureRecord& rec) {
+  return impl_->next(rec);
+}
+const CaptureMetadata& CaptureReader::metadata() const noexcept {
+  return impl_->metadata;
+}
+std::optional<std::string_view> CaptureReader::metadata_value(std::string_view key) const noexcept {
+  for (const auto& [k, v] : impl_->metadata) {
+    if (k == key) return std::string_view(v);
+  }
+  return std::nullopt;
+}
+const std::string& CaptureReader::path() const noexcept {
+  return impl_->path;
+}
+std::size_t CaptureReader::line() const noexcept {
+  return impl_->line;
+}
+std::uint64_t CaptureReader::records() const noexcept {
+  return impl_->records;
+}
+std::uint64_t CaptureReader::skipped_records() const noexcept {
+  return impl_->skipped;
+}
+std::uint64_t CaptureReader::bytes_consumed() const noexcept {
+  return impl_->consumed;
+}
+bool CaptureReader::fatal() const noexcept {
+  return impl_->fatal;
+}
+bool CaptureReader::torn_last_line() const noexcept {
+  return impl_->torn;
+}
+const std::string& CaptureReader::warning() const noexcept {
+  return impl_->warning;
+}
+
+}  // namespace nightsky
