@@ -31,9 +31,9 @@ namespace nightsky {
 
 /// The published curve: only levels with at least AllanAccumulator::kMinDifferences differences.
 struct AllanResult {
-  std::vector<double> tau_s;                      ///< averaging times, 2^k * tau0, ascending
+  std::vector<double> tau_s;                       ///< averaging times, 2^k * tau0, ascending
   std::array<std::vector<double>, 3> adev_arcsec;  ///< ADEV per body axis x, y, z at tau_s[i]
-  std::vector<std::uint64_t> differences;         ///< D_k at tau_s[i] (confidence ~ 1/sqrt(2 D_k))
+  std::vector<std::uint64_t> differences;          ///< D_k at tau_s[i] (confidence ~ 1/sqrt(2 D_k))
 };
 
 class AllanAccumulator {

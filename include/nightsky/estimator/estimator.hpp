@@ -73,9 +73,11 @@ class Estimator {
   void resolve_startup(bool final);
   void accept(const Observation& o);
   bool gate_passes(const Mat3& M) const;
+  /// Unwrapped RA of each body axis against time, and its least-squares line.
   struct RaTrack {
     std::array<RunningLine, 3> line;
-    std::array<double, 3> prev{}, turns{};
+    std::array<double, 3> ra{};            ///< unwrapped RA of the previous sample, rad
+    std::array<double, 3> px{}, py{};      ///< its CIRS x, y
     void add(const Observation& o, UtcNs t0);
   };
   void finalize(EstimatorSummary& s) const;

@@ -25,8 +25,7 @@ RaDec axis_ra_dec(const Mat3& C_body_cirs, int k);
 struct Observation {
   UtcNs t;
   Mat3 C_body_itrs;  ///< M_i
-  Mat3 C_body_cirs;
-  std::array<RaDec, 3> axis;  ///< RA/Dec of the body x, y, z axes in CIRS (eq. 7-15)
+  Mat3 C_body_cirs;  ///< row k = body axis k in CIRS (RA/Dec, eq. 7-15: axis_ra_dec)
 };
 
 class ObservationBuilder {

@@ -102,7 +102,15 @@ void Estimator::accept(const Observation& o) {
   acc_.add(o.C_body_itrs);
   if (!first_t_) first_t_ = o.t;
   last_t_ = o.t;
-  for (std::size_t k = 0; k < 3; ++k) dec_[k].add(o.axis[k].dec_rad);
+  for (int k = 0; k < 3; ++k) {
+    // Dec = asin(z) of a unit row; atan2(z, hypot(x, y)) near the poles, where asin is ill
+    // conditioned.
+    const double z = o.C_body_cirs(k, 2);
+    const double dec = std::abs(z) < 0.9
+                           ? std::asin(z)
+                           : std::atan2(z, std::hypot(o.C_body_cirs(k, 0), o.C_body_cirs(k, 1)));
+    dec_[static_cast<std::size_t>(k)].add(dec);
+  }
   if (!check_t0_) check_t0_ = o.t;
   ra_accepted_.add(o, *check_t0_);
   if (longest_window_s_ > 0.0) {
@@ -114,16 +122,32 @@ void Estimator::accept(const Observation& o) {
 }
 
 void Estimator::RaTrack::add(const Observation& o, UtcNs t0) {
-  const double x = seconds_between(t0, o.t);
+  const double t = seconds_between(t0, o.t);
   for (std::size_t k = 0; k < 3; ++k) {
-    const double ra = o.axis[k].ra_rad;
-    if (line[k].n > 0) {
-      const double delta = ra - prev[k];
-      if (delta > kPi) turns[k] -= 2.0 * kPi;
-      if (delta < -kPi) turns[k] += 2.0 * kPi;
+    const auto row = static_cast<Eigen::Index>(k);
+    const double x = o.C_body_cirs(row, 0), y = o.C_body_cirs(row, 1);
+    if (line[k].n == 0) {
+      ra[k] = std::atan2(y, x);
+    } else {
+      // Unwrapped RA advances by the signed angle between consecutive xy projections, in
+      // (-pi, pi]: the same as unwrapping atan2(y, x), without an atan2 per sample when the step
+      // is small (asin series, exact to 1e-25 relative below 1e-3 rad).
+      const double cross = px[k] * y - py[k] * x;
+      const double dot = px[k] * x + py[k] * y;
+      const double rr = std::sqrt((px[k] * px[k] + py[k] * py[k]) * (x * x + y * y));
+      const double s = rr > 0.0 ? cross / rr : 0.0;
+      double step;
+      if (dot > 0.0 && std::abs(s) < 1e-3) {
+        const double q = s * s;
+        step = s * (1.0 + q * (1.0 / 6.0 + q * (3.0 / 40.0 + q * (5.0 / 112.0))));
+      } else {
+        step = std::atan2(cross, dot);
+      }
+      ra[k] += step;
     }
-    prev[k] = ra;
-    line[k].add(x, ra + turns[k]);
+    px[k] = x;
+    py[k] = y;
+    line[k].add(t, ra[k]);
   }
 }
 

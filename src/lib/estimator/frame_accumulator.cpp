@@ -121,7 +121,12 @@ double FrameAccumulator::extreme_value(std::size_t j, const Vec3& e) {
     case 3: return -e.y();
     case 4: return e.z();
     case 5: return -e.z();
-    default: return e.cross(unit(j - 6)).norm();
+    default: {
+      const std::size_t k = j - 6;
+      const double ea = e[static_cast<Eigen::Index>((k + 1) % 3)];
+      const double eb = e[static_cast<Eigen::Index>((k + 2) % 3)];
+      return std::sqrt(ea * ea + eb * eb);  // |e x u_k|
+    }
   }
 }
 
@@ -159,15 +164,32 @@ void FrameAccumulator::add_anchored(const Mat3& M) {
   sd_ += d;
   Sdd_ += d * d.transpose();
   for (std::size_t k = 0; k < 3; ++k) {
-    S0_[k] += axis_angle(D, k);
-    // theta_k ~ |P d|, P = I - u u^T: gradient P d / |P d|, Hessian (P - g g^T) / |P d|.
-    const Vec3 Pd = d - unit(k) * d[static_cast<Eigen::Index>(k)];
-    const double r = Pd.norm();
+    const auto ki = static_cast<Eigen::Index>(k);
+    const auto a = static_cast<Eigen::Index>((k + 1) % 3), b = static_cast<Eigen::Index>((k + 2) % 3);
+    // Exact axis angle: row k of D is a unit vector, |row x u_k| = hypot(D_ka, D_kb).
+    const double sa = D(ki, a), sb = D(ki, b), sin_t = std::sqrt(sa * sa + sb * sb);
+    const double ck = D(ki, ki);
+    if (ck > 0.0 && sin_t < 1e-3) {
+      const double q = sin_t * sin_t;  // asin series, exact to 1e-25 relative
+      S0_[k] += sin_t * (1.0 + q * (1.0 / 6.0 + q * (3.0 / 40.0 + q * (5.0 / 112.0))));
+    } else {
+      S0_[k] += std::atan2(sin_t, ck);
+    }
+    // theta_k ~ |P d| with P = I - u u^T: only components a, b. Gradient g = P d / |P d|,
+    // Hessian (P - g g^T) / |P d|, i.e. in the (a, b) plane [[g_b^2, -g_a g_b], [., g_a^2]] / r.
+    const double da = d[a], db = d[b];
+    const double r = std::sqrt(da * da + db * db);
     if (r > 1e-13) {
-      const Vec3 g = Pd / r;
-      Mat3 P = Mat3::Identity() - unit(k) * unit(k).transpose();
-      S1_[k] += g;
-      S2_[k] += (P - g * g.transpose()) / r;
+      const double ga = da / r, gb = db / r;
+      S1_[k][a] += ga;
+      S1_[k][b] += gb;
+      S2_[k](a, a) += gb * gb / r;
+      S2_[k](b, b) += ga * ga / r;
+      S2_[k](a, b) -= ga * gb / r;
+      S2_[k](b, a) -= ga * gb / r;
+      Vec3 g = Vec3::Zero();
+      g[a] = ga;
+      g[b] = gb;
       S1x_[k] += g.cross(d);
     }
   }

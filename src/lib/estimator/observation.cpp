@@ -18,8 +18,7 @@ Observation ObservationBuilder::build(UtcNs t, const Mat3& C_reported) {
   const Mat3 C_cirs_gcrs = earth_.C_cirs_gcrs(t);
   const Mat3 C_body_cirs = C_body_gcrs * C_cirs_gcrs.transpose();
   const Mat3 C_itrs_cirs = earth_.C_itrs_cirs(t);
-  return {t, C_body_cirs * C_itrs_cirs.transpose(), C_body_cirs,
-          {axis_ra_dec(C_body_cirs, 0), axis_ra_dec(C_body_cirs, 1), axis_ra_dec(C_body_cirs, 2)}};
+  return {t, C_body_cirs * C_itrs_cirs.transpose(), C_body_cirs};
 }
 
 Observation ObservationBuilder::build_full(UtcNs t, const Mat3& C_reported) {
@@ -30,8 +29,7 @@ Observation ObservationBuilder::build_full(UtcNs t, const Mat3& C_reported) {
                   AnnualAberration::boresight_rotation(b, aberration_.state_full(t)).transpose();
   }
   const Mat3 C_body_cirs = C_body_gcrs * earth_.C_cirs_gcrs_full(t).transpose();
-  return {t, C_body_gcrs * earth_.C_itrs_gcrs_full(t).transpose(), C_body_cirs,
-          {axis_ra_dec(C_body_cirs, 0), axis_ra_dec(C_body_cirs, 1), axis_ra_dec(C_body_cirs, 2)}};
+  return {t, C_body_gcrs * earth_.C_itrs_gcrs_full(t).transpose(), C_body_cirs};
 }
 
 }  // namespace nightsky

@@ -1,0 +1,138 @@
+// nightskyd (issues 3 and 4): the single-threaded event loop that owns the serial port, the
+// session (capture + stats.json), the clock and PPS monitors, the control socket and systemd
+// notifications, and wires them to the RequestEngine and the Pipeline.
+//
+// Every capture record the daemon writes (tx, rx, ev) is fed to the Pipeline in the same order,
+// so `nightsky-replay --json DIR/current/capture` reproduces the published figures.
+//
+// Device loss (read() == 0, EIO/ENXIO/ENODEV, EPOLLHUP/EPOLLERR, a failed write, or the path
+// vanishing or pointing at another node): the port is closed, a `{"event":"link","state":
+// "closed"}` record is written and fed, and reopening is tried with back-off (1 s doubling to
+// 30 s); the path is also checked every second, and an attempt is made at once when it
+// reappears, so acquisition resumes within about a second of the device coming back.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "nightsky/app/config.hpp"
+#include "nightsky/app/pipeline.hpp"
+#include "nightsky/capture/capture_writer.hpp"
+#include "nightsky/daemon/clock_monitor.hpp"
+#include "nightsky/daemon/clock_recorder.hpp"
+#include "nightsky/daemon/control_server.hpp"
+#include "nightsky/daemon/event_loop.hpp"
+#include "nightsky/daemon/io_error.hpp"
+#include "nightsky/daemon/pps_monitor.hpp"
+#include "nightsky/daemon/request_engine.hpp"
+#include "nightsky/daemon/serial_port.hpp"
+#include "nightsky/daemon/session.hpp"
+#include "nightsky/daemon/unique_fd.hpp"
+
+namespace nightsky {
+
+struct DaemonOptions {
+  Config config;            ///< validated; acquisition.device and daemon.state_dir are used
+  std::string socket_path;  ///< resolved (see resolve_socket_path)
+  bool new_session = false; ///< do not resume DIR/current
+};
+
+/// --socket, else daemon.socket, else $RUNTIME_DIRECTORY/nightsky.sock (first entry), else
+/// state_dir/nightsky.sock.
+std::string resolve_socket_path(const std::string& flag, const Config& cfg);
+
+/// Counters of the daemon itself (published in status and in stats.json's "daemon" key).
+struct DaemonCounters {
+  std::uint64_t reconnects = 0;       ///< successful reopenings after a device loss
+  std::uint64_t device_losses = 0;
+  std::uint64_t open_failures = 0;    ///< failed reopen attempts
+  std::uint64_t stats_writes = 0;
+  std::uint64_t stats_write_errors = 0;
+  std::uint64_t clock_events = 0;     ///< clock ev records written
+  std::uint64_t clock_read_errors = 0;
+  std::uint64_t sessions = 0;         ///< sessions opened by this process
+};
+
+class Daemon final : public ControlHandler, private RequestPort {
+ public:
+  /// Start-up: locks the state directory, opens the port, opens or resumes the session (replays
+  /// its capture), binds the control socket. Any failure is a clear message; nothing is left
+  /// running.
+  static IoResult<std::unique_ptr<Daemon>> create(DaemonOptions opts);
+  ~Daemon() override;
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  /// Runs until SIGTERM/SIGINT; then writes the final records, stats.json and syncs. 0 on a
+  /// clean stop.
+  int run();
+
+  // ControlHandler
+  nlohmann::json handle(const ControlRequest& request, const ControlClientInfo& client) override;
+
+ private:
+  explicit Daemon(DaemonOptions opts);
+
+  // RequestPort
+  IoResult<UtcNs> send_request(std::span<const std::uint8_t> wire) override;
+  bool reply_pending() const override;
+
+  IoResult<void> start_session(bool new_session);
+  void end_session();
+  void emit(CaptureRecord rec);  ///< append to the capture and feed the pipeline
+  void emit_event(const nlohmann::json& ev);
+  void install_port(SerialPort port);
+  void on_port_event(IoEvents ev);
+  void lose_device(const std::string& why);
+  void try_reopen();
+  void schedule_reopen(std::chrono::milliseconds delay);
+  void service_engine();
+  void rearm_engine_timer();
+  void check_clock(bool force);
+  void check_pps();
+  void housekeeping();  ///< once a second: device path, watch lines
+  void write_stats();
+  void watchdog_tick();
+  nlohmann::json stats_document() const;
+  nlohmann::json status_document() const;
+  nlohmann::json watch_line() const;
+
+  DaemonOptions opts_;
+  const Config& cfg_;
+  std::unique_ptr<EventLoop> loop_;
+  UniqueFd state_lock_;
+  std::optional<SerialPort> port_;
+  WatchId port_watch_ = 0;
+  std::string port_node_;  ///< resolved node of the open port (a change means a new device)
+  std::string ident_logged_;
+  SessionDir session_;
+  std::unique_ptr<Pipeline> pipeline_;
+  std::optional<CaptureWriter> capture_;
+  RequestEngine engine_;
+  KernelClockSource clock_src_;
+  ClockRecorder clock_rec_;
+  std::optional<ClockState> clock_now_;  ///< latest read (not necessarily written)
+  std::unique_ptr<KernelPpsSource> pps_;
+  std::optional<PpsSample> pps_last_;
+  std::string pps_error_;
+  std::unique_ptr<ControlServer> control_;
+  TimerId engine_timer_ = 0;
+  TimerId reopen_timer_ = 0;
+  std::chrono::milliseconds backoff_{1000};
+  bool path_present_at_last_attempt_ = true;
+  bool device_lost_pending_ = false;
+  std::string device_lost_reason_;
+  bool disk_error_logged_ = false;
+  bool clock_error_logged_ = false;
+  std::uint64_t watchdog_progress_mark_ = 0;
+  DaemonCounters counters_;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
+  int exit_code_ = 0;
+};
+
+}  // namespace nightsky

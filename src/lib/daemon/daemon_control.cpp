@@ -1,0 +1,155 @@
+// nightskyd's answers on the control socket (issue 4, item 2): the ControlHandler of Daemon.
+#include <unistd.h>
+
+#include <spdlog/spdlog.h>
+
+#include "nightsky/daemon/daemon.hpp"
+#include "nightsky/daemon/sd_notify.hpp"
+
+namespace nightsky {
+
+nlohmann::json Daemon::watch_line() const {
+  // The estimator's global summary only (no rolling windows): cheap enough for 1 Hz.
+  const auto s = pipeline_->summary();
+  nlohmann::json j;
+  j["class"] = "watch";
+  j["t"] = format_utc_iso(UtcNs{std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                    std::chrono::system_clock::now().time_since_epoch())
+                                    .count()});
+  j["accepted"] = s.accepted;
+  j["rejected"] = s.rejected.total();
+  j["cross_boresight_rms_arcsec"] =
+      s.figures.cross_boresight ? nlohmann::json(s.figures.cross_boresight->rms_arcsec)
+                                : nlohmann::json(nullptr);
+  j["z_std_arcsec"] = s.figures.error[2] ? nlohmann::json(s.figures.error[2]->std_arcsec)
+                                        : nlohmann::json(nullptr);
+  j["acquiring"] = port_.has_value();
+  j["slots_missed"] = engine_.counters().slots_missed;
+  return j;
+}
+
+nlohmann::json Daemon::status_document() const {
+  using nlohmann::json;
+  const auto& l = pipeline_->link();
+  const auto& e = engine_.counters();
+  json j;
+  j["class"] = "status";
+  j["version"] = NIGHTSKY_VERSION;
+  j["pid"] = static_cast<long long>(::getpid());
+  j["uptime_s"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  j["device"] = {{"path", cfg_.acquisition.device},
+                 {"open", port_.has_value()},
+                 {"node", port_ ? port_node_ : std::string{}},
+                 {"description", port_ ? describe(port_->info()) : std::string{}},
+                 {"identification", pipeline_->ident()},
+                 {"reconnects", counters_.reconnects},
+                 {"losses", counters_.device_losses},
+                 {"open_failures", counters_.open_failures}};
+  j["link"] = {{"requests", l.requests},       {"replies", l.replies},
+               {"bad_frames", l.bad_frames},   {"crc_errors", l.crc_errors},
+               {"frames_ok", l.frames_ok},     {"bytes_rx", l.bytes_rx},
+               {"bytes_tx", l.bytes_tx},       {"solutions", l.solutions},
+               {"nacks", l.nacks},             {"timeouts", l.timeouts},
+               {"crc_rejections", l.crc_rejections}};
+  j["acquisition"] = {{"phase", std::string(to_string(engine_.phase()))},
+                      {"poll_interval_s", cfg_.acquisition.poll_interval_s},
+                      {"polls_sent", e.polls_sent},
+                      {"slots_missed", e.slots_missed},
+                      {"requests_sent", e.requests_sent},
+                      {"timeouts_waited", e.timeouts},
+                      {"send_errors", e.send_errors},
+                      {"last_reply_latency_s",
+                       engine_.last_reply_latency()
+                           ? json(std::chrono::duration<double>(*engine_.last_reply_latency())
+                                      .count())
+                           : json(nullptr)}};
+  const auto s = pipeline_->summary();
+  j["samples"] = {{"accepted", s.accepted}, {"pending_startup", s.pending_startup}};
+  if (clock_now_) {
+    j["clock"] = {{"synchronised", clock_now_->synchronised},
+                  {"ok", clock_ok(*clock_now_, cfg_.clock)},
+                  {"state", std::string(clock_state_name(clock_now_->state))},
+                  {"esterror_s", clock_now_->esterror_s},
+                  {"maxerror_s", clock_now_->maxerror_s},
+                  {"offset_s", clock_now_->offset_s},
+                  {"frequency_ppm", clock_now_->frequency_ppm},
+                  {"events_written", counters_.clock_events},
+                  {"read_errors", counters_.clock_read_errors}};
+  } else {
+    j["clock"] = {{"ok", nullptr}, {"read_errors", counters_.clock_read_errors}};
+  }
+  if (cfg_.clock.pps_device.empty()) {
+    j["pps"] = nullptr;
+  } else {
+    j["pps"] = {{"device", cfg_.clock.pps_device},
+                {"open", pps_ != nullptr},
+                {"error", pps_error_},
+                {"sequence", pps_last_ ? json(pps_last_->sequence) : json(nullptr)},
+                {"offset_s", pps_last_ ? json(pps_last_->offset_s) : json(nullptr)},
+                {"assert_utc", pps_last_ ? json(format_utc_iso(pps_last_->assert_time))
+                                         : json(nullptr)}};
+  }
+  j["session"] = {{"dir", session_.path}, {"resumed", session_.resumed}};
+  if (capture_) {
+    const auto& c = capture_->status();
+    j["capture"] = {{"path", capture_->path()},         {"ok", c.ok},
+                    {"backlog_bytes", c.backlog_bytes}, {"last_errno", c.last_errno},
+                    {"records", c.records},             {"bytes_written", c.bytes_written},
+                    {"write_errors", c.write_errors},   {"dropped_records", c.dropped_records}};
+  }
+  if (control_) {
+    const auto& c = control_->counters();
+    j["socket"] = {{"path", control_->path()},
+                   {"clients", control_->client_count()},
+                   {"watchers", control_->watcher_count()},
+                   {"requests", c.requests},
+                   {"error_replies", c.error_replies},
+                   {"dropped_slow", c.dropped_slow}};
+  }
+  return j;
+}
+
+nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClientInfo& client) {
+  switch (request.command) {
+    case ControlCommand::stats: {
+      auto j = stats_document();
+      j["class"] = "stats";
+      return j;
+    }
+    case ControlCommand::status:
+      return status_document();
+    case ControlCommand::watch:
+      return watch_line();
+    case ControlCommand::mark: {
+      emit_event({{"event", "mark"}, {"text", request.text}});
+      spdlog::info("mark from pid {}: {}", client.peer.pid, request.text);
+      return {{"class", "ok"}, {"command", "mark"}, {"text", request.text}};
+    }
+    case ControlCommand::new_session: {
+      const std::string old = session_.path;
+      end_session();
+      if (auto s = start_session(true); !s) {
+        spdlog::error("new session failed: {}; stopping", s.error().message);
+        exit_code_ = 1;
+        loop_->stop();
+        return control_error("new session failed: " + s.error().message);
+      }
+      check_clock(true);
+      if (port_) {
+        emit_event({{"event", "link"}, {"state", "open"}, {"device", port_->path()},
+                    {"node", port_node_}});
+        engine_.start(std::chrono::steady_clock::now());
+        service_engine();
+      }
+      write_stats();
+      spdlog::info("new session {} (requested by pid {}, uid {}); previous {}", session_.path,
+                   client.peer.pid, client.peer.uid, old);
+      return {{"class", "ok"}, {"command", "new-session"}, {"session", session_.path},
+              {"previous", old}};
+    }
+  }
+  return control_error("unknown command");
+}
+
+}  // namespace nightsky

@@ -1,0 +1,124 @@
+#include "nightsky/daemon/request_engine.hpp"
+
+#include <cmath>
+#include <vector>
+
+#include "nightsky/protocol/nsp.hpp"
+
+namespace nightsky {
+
+namespace {
+std::chrono::nanoseconds seconds_to_ns(double s) {
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(s * 1e9)));
+}
+}  // namespace
+
+std::string_view to_string(RequestEngine::Phase p) {
+  switch (p) {
+    case RequestEngine::Phase::stopped:
+      return "stopped";
+    case RequestEngine::Phase::init:
+      return "init";
+    case RequestEngine::Phase::ping:
+      return "ping";
+    case RequestEngine::Phase::polling:
+      return "polling";
+  }
+  return "unknown";
+}
+
+RequestEngine::RequestEngine(const AcquisitionConfig& acq, const nsp::ProtocolConfig& proto)
+    : period_(seconds_to_ns(acq.poll_interval_s)),
+      timeout_(seconds_to_ns(acq.reply_timeout_s)),
+      send_init_(acq.send_init),
+      init_wire_(nsp::encode_message(nsp::make_init_request(proto))),
+      ping_wire_(nsp::encode_message(nsp::make_ping_request(proto))),
+      poll_wire_(nsp::encode_message(nsp::make_combination_request(proto))) {}
+
+void RequestEngine::start(MonoTime now) {
+  ++counters_.starts;
+  phase_ = send_init_ ? Phase::init : Phase::ping;
+  in_flight_ = false;
+  next_slot_ = now;
+}
+
+void RequestEngine::stop() {
+  phase_ = Phase::stopped;
+  in_flight_ = false;
+}
+
+void RequestEngine::send(MonoTime now, RequestPort& port, std::span<const std::uint8_t> wire,
+                         bool poll) {
+  auto r = port.send_request(wire);
+  if (!r) {
+    ++counters_.send_errors;
+    last_error_ = r.error();
+    if (!poll) next_slot_ = now + period_;  // retry the start-up request a period later
+    return;
+  }
+  ++counters_.requests_sent;
+  if (poll) ++counters_.polls_sent;
+  in_flight_ = true;
+  sent_at_ = now;
+}
+
+void RequestEngine::service(MonoTime now, RequestPort& port) {
+  if (phase_ == Phase::stopped) return;
+  if (in_flight_) {
+    if (!port.reply_pending()) {
+      in_flight_ = false;
+      ++counters_.replies;
+      last_latency_ = now - sent_at_;
+    } else if (now - sent_at_ >= timeout_) {
+      // Stop waiting; the tracker counts the timeout when the next request is written.
+      in_flight_ = false;
+      ++counters_.timeouts;
+    }
+  }
+  switch (phase_) {
+    case Phase::stopped:
+      return;
+    case Phase::init:
+      if (in_flight_ || now < next_slot_) return;
+      send(now, port, init_wire_, false);
+      if (in_flight_) phase_ = Phase::ping;
+      return;
+    case Phase::ping:
+      if (in_flight_ || now < next_slot_) return;
+      send(now, port, ping_wire_, false);
+      if (in_flight_) {
+        phase_ = Phase::polling;
+        next_slot_ = now;  // the first slot comes as soon as the PING is answered
+      }
+      return;
+    case Phase::polling:
+      break;
+  }
+  if (now < next_slot_) return;
+  if (period_.count() <= 0) return;
+  // Slots whose time has passed: next_slot_ + k * period_ <= now.
+  const auto behind = now - next_slot_;
+  const std::int64_t k = behind / period_;
+  const auto lateness = behind - k * period_;
+  counters_.slots_missed += static_cast<std::uint64_t>(k);  // passed without a call at all
+  next_slot_ += (k + 1) * period_;
+  if (in_flight_ || lateness * 2 > period_) {
+    ++counters_.slots_missed;
+    return;
+  }
+  send(now, port, poll_wire_, true);
+}
+
+std::optional<MonoTime> RequestEngine::next_wakeup() const {
+  if (phase_ == Phase::stopped) return std::nullopt;
+  std::optional<MonoTime> t;
+  if (in_flight_) t = sent_at_ + timeout_;
+  if (phase_ == Phase::polling) {
+    if (!t || next_slot_ < *t) t = next_slot_;
+  } else if (!in_flight_) {
+    t = next_slot_;  // a start-up request is due (now, or a period after a failed send)
+  }
+  return t;
+}
+
+}  // namespace nightsky

@@ -1,0 +1,128 @@
+#include "nightsky/daemon/session.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <system_error>
+
+#include "nightsky/daemon/errno_text.hpp"
+
+namespace nightsky {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+IoResult<void> write_all_fd(int fd, std::string_view s, const std::string& what) {
+  while (!s.empty()) {
+    const ssize_t n = ::write(fd, s.data(), s.size());
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return Unexpected{last_os_error("cannot write ", what)};
+    }
+    s.remove_prefix(static_cast<std::size_t>(n));
+  }
+  return {};
+}
+
+IoResult<void> fsync_dir(const std::string& dir) {
+  UniqueFd d(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (!d) return Unexpected{last_os_error("cannot open directory ", dir)};
+  if (::fsync(d.get()) != 0) return Unexpected{last_os_error("cannot fsync directory ", dir)};
+  return {};
+}
+
+}  // namespace
+
+IoResult<UniqueFd> lock_state_dir(const std::string& state_dir) {
+  std::error_code ec;
+  fs::create_directories(state_dir, ec);
+  if (ec) {
+    return Unexpected{os_error(ec.value(), "cannot create state directory " + state_dir)};
+  }
+  if (::access(state_dir.c_str(), W_OK | X_OK) != 0) {
+    return Unexpected{last_os_error("state directory is not writable: ", state_dir)};
+  }
+  const std::string lock_path = state_dir + "/.lock";
+  UniqueFd fd(::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644));
+  if (!fd) return Unexpected{last_os_error("cannot open lock file ", lock_path)};
+  if (::flock(fd.get(), LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char buf[32] = {};
+    const ssize_t n = ::pread(fd.get(), buf, sizeof buf - 1, 0);
+    std::string holder = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string{};
+    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+    if (err == EWOULDBLOCK) {
+      return Unexpected{IoError{
+          EBUSY, "state directory " + state_dir + " is in use by another nightskyd" +
+                     (holder.empty() ? std::string{} : " (pid " + holder + ")") + " (lock " +
+                     lock_path + ")"}};
+    }
+    return Unexpected{os_error(err, "cannot lock " + lock_path)};
+  }
+  if (::ftruncate(fd.get(), 0) == 0) {
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    (void)::pwrite(fd.get(), pid.data(), pid.size(), 0);
+  }
+  return fd;
+}
+
+std::string session_name(UtcNs t) {
+  const std::time_t secs = static_cast<std::time_t>(t.ns / kNsPerSecond);
+  std::tm tm{};
+  ::gmtime_r(&secs, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H-%M-%SZ", &tm);
+  return buf;
+}
+
+IoResult<SessionDir> open_session(const std::string& state_dir, bool new_session, UtcNs now) {
+  const std::string current = state_dir + "/current";
+  std::error_code ec;
+  if (!new_session && fs::is_directory(current, ec)) {
+    const auto target = fs::canonical(current, ec);
+    if (!ec) return SessionDir{target.string(), true};
+  }
+  const std::string base = session_name(now);
+  std::string name = base;
+  for (int i = 2; fs::exists(state_dir + "/" + name, ec); ++i) {
+    name = base + "-" + std::to_string(i);
+  }
+  const std::string dir = state_dir + "/" + name;
+  if (::mkdir(dir.c_str(), 0755) != 0) {
+    return Unexpected{last_os_error("cannot create session directory ", dir)};
+  }
+  const std::string tmp = current + ".tmp";
+  ::unlink(tmp.c_str());
+  if (::symlink(name.c_str(), tmp.c_str()) != 0) {
+    return Unexpected{last_os_error("cannot create symlink ", tmp)};
+  }
+  if (::rename(tmp.c_str(), current.c_str()) != 0) {
+    return Unexpected{last_os_error("cannot point ", current, " at ", dir)};
+  }
+  (void)fsync_dir(state_dir);
+  return SessionDir{dir, false};
+}
+
+IoResult<void> write_file_atomic(const std::string& path, std::string_view content) {
+  const std::string tmp = path + ".tmp";
+  UniqueFd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+  if (!fd) return Unexpected{last_os_error("cannot create ", tmp)};
+  if (auto w = write_all_fd(fd.get(), content, tmp); !w) return w;
+  if (::fsync(fd.get()) != 0) return Unexpected{last_os_error("cannot fsync ", tmp)};
+  fd.reset();
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    return Unexpected{last_os_error("cannot rename ", tmp, " to ", path)};
+  }
+  const auto slash = path.rfind('/');
+  if (slash != std::string::npos) (void)fsync_dir(path.substr(0, slash));
+  return {};
+}
+
+}  // namespace nightsky

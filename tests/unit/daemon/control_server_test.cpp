@@ -1,0 +1,528 @@
+// ControlServer over real Unix sockets. Everything runs in the test's thread: clients are
+// non-blocking sockets, and the event loop is pumped while a client waits for its reply, which
+// is exactly how the daemon's single thread serves them.
+#include "nightsky/daemon/control_server.hpp"
+
+#include <fcntl.h>
+#include <stdlib.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace nightsky {
+namespace {
+
+using namespace std::chrono_literals;
+using Json = nlohmann::json;
+
+class RecordingHandler : public ControlHandler {
+ public:
+  Json handle(const ControlRequest& r, const ControlClientInfo& client) override {
+    requests.push_back(r);
+    clients.push_back(client);
+    if (throw_next) {
+      throw_next = false;
+      throw std::runtime_error("boom");
+    }
+    if (no_class_next) {
+      no_class_next = false;
+      return Json{{"value", 1}};
+    }
+    Json j{{"class", std::string(to_string(r.command))}, {"n", requests.size()}};
+    if (r.command == ControlCommand::mark) j["text"] = r.text;
+    if (r.command == ControlCommand::stats) j["pad"] = std::string(stats_padding, 'x');
+    return j;
+  }
+  std::vector<ControlRequest> requests;
+  std::vector<ControlClientInfo> clients;
+  bool throw_next = false;
+  bool no_class_next = false;
+  std::size_t stats_padding = 0;
+};
+
+class TempDir {
+ public:
+  TempDir() {
+    char t[] = "/tmp/nightsky-ctl-XXXXXX";
+    path_ = ::mkdtemp(t);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+UniqueFd connect_to(const std::string& path) {
+  UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+  if (::connect(fd.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) return UniqueFd();
+  ::fcntl(fd.get(), F_SETFL, ::fcntl(fd.get(), F_GETFL) | O_NONBLOCK);
+  return fd;
+}
+
+class ControlServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto l = EventLoop::create();
+    ASSERT_TRUE(l);
+    loop = std::move(l).value();
+    opts.path = dir / "nightsky.sock";
+  }
+
+  void start() {
+    auto s = ControlServer::start(*loop, opts, handler);
+    ASSERT_TRUE(s) << s.error().message;
+    server = std::move(s).value();
+  }
+
+  struct Client {
+    UniqueFd fd;
+    std::string buffer;
+    bool eof = false;
+  };
+
+  Client connect() {
+    Client c;
+    c.fd = connect_to(opts.path);
+    EXPECT_TRUE(c.fd.valid()) << std::strerror(errno);
+    return c;
+  }
+
+  static void send(Client& c, const std::string& text) {
+    ASSERT_EQ(::send(c.fd.get(), text.data(), text.size(), MSG_NOSIGNAL),
+              static_cast<ssize_t>(text.size()));
+  }
+
+  // Drains whatever the server has sent, without waiting.
+  static void drain(Client& c) {
+    char buf[65536];
+    for (;;) {
+      const ssize_t n = ::read(c.fd.get(), buf, sizeof buf);
+      if (n > 0) {
+        c.buffer.append(buf, static_cast<std::size_t>(n));
+      } else {
+        if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK)) c.eof = true;
+        return;
+      }
+    }
+  }
+
+  void pump(std::chrono::milliseconds for_how_long) {
+    const auto end = std::chrono::steady_clock::now() + for_how_long;
+    while (std::chrono::steady_clock::now() < end) ASSERT_TRUE(loop->run_once(5ms));
+  }
+
+  // The next reply line, pumping the server meanwhile; nullopt on EOF or timeout.
+  std::optional<Json> reply(Client& c, std::chrono::milliseconds timeout = 2000ms) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      const auto nl = c.buffer.find('\n');
+      if (nl != std::string::npos) {
+        const std::string line = c.buffer.substr(0, nl);
+        c.buffer.erase(0, nl + 1);
+        return Json::parse(line);
+      }
+      if (c.eof || std::chrono::steady_clock::now() > end) return std::nullopt;
+      EXPECT_TRUE(loop->run_once(5ms));
+      drain(c);
+    }
+  }
+
+  // True once the server has closed the connection (pending lines are left in the buffer).
+  bool closed_by_server(Client& c, std::chrono::milliseconds timeout = 2000ms) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (!c.eof && std::chrono::steady_clock::now() < end) {
+      EXPECT_TRUE(loop->run_once(5ms));
+      drain(c);
+    }
+    return c.eof;
+  }
+
+  TempDir dir;
+  std::unique_ptr<EventLoop> loop;
+  ControlServerOptions opts;
+  RecordingHandler handler;
+  std::unique_ptr<ControlServer> server;
+};
+
+TEST_F(ControlServerTest, AnswersBareWordAndJsonRequests) {
+  start();
+  Client c = connect();
+  send(c, "stats\n");
+  auto r1 = reply(c);
+  ASSERT_TRUE(r1);
+  EXPECT_EQ((*r1)["class"], "stats");
+
+  send(c, "mark focus adjusted\n{\"cmd\":\"mark\",\"text\":\"dew heater on\",\"id\":\"m2\"}\n");
+  auto r2 = reply(c);
+  auto r3 = reply(c);
+  ASSERT_TRUE(r2 && r3);
+  EXPECT_EQ((*r2)["text"], "focus adjusted");
+  EXPECT_EQ((*r3)["text"], "dew heater on");
+  EXPECT_EQ((*r3)["id"], "m2");  // echoed
+  ASSERT_EQ(handler.requests.size(), 3u);
+  EXPECT_EQ(handler.requests[1].command, ControlCommand::mark);
+
+  // Blank lines are skipped, CRLF is accepted.
+  send(c, "\r\n\nstatus\r\n");
+  auto r4 = reply(c);
+  ASSERT_TRUE(r4);
+  EXPECT_EQ((*r4)["class"], "status");
+  EXPECT_EQ(server->counters().requests, 4u);
+}
+
+TEST_F(ControlServerTest, MalformedRequestsGetErrorRepliesAndTheConnectionStays) {
+  start();
+  Client c = connect();
+  send(c, "{\"cmd\":\"stats\"\nreboot\n{\"cmd\":\"mark\"}\n");
+  for (const char* needle : {"malformed JSON", "unknown command", "mark needs a text"}) {
+    auto r = reply(c);
+    ASSERT_TRUE(r) << needle;
+    EXPECT_EQ((*r)["class"], "error");
+    EXPECT_NE((*r)["error"].get<std::string>().find(needle), std::string::npos) << *r;
+  }
+  EXPECT_TRUE(handler.requests.empty());  // the handler never saw them
+  send(c, "stats\n");
+  auto ok = reply(c);
+  ASSERT_TRUE(ok);
+  EXPECT_EQ((*ok)["class"], "stats");
+  EXPECT_EQ(server->counters().error_replies, 3u);
+}
+
+TEST_F(ControlServerTest, HandlerFaultsBecomeErrorReplies) {
+  start();
+  Client c = connect();
+  handler.throw_next = true;
+  send(c, "status\n");
+  auto r = reply(c);
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["class"], "error");
+  EXPECT_NE((*r)["error"].get<std::string>().find("boom"), std::string::npos);
+  handler.no_class_next = true;
+  send(c, "status\n");
+  auto r2 = reply(c);
+  ASSERT_TRUE(r2);
+  EXPECT_EQ((*r2)["class"], "error");
+  send(c, "status\n");
+  auto r3 = reply(c);
+  ASSERT_TRUE(r3);
+  EXPECT_EQ((*r3)["class"], "status");
+}
+
+TEST_F(ControlServerTest, ServesConcurrentClientsInOrder) {
+  start();
+  constexpr int kClients = 20;
+  constexpr int kRequests = 5;
+  std::vector<Client> clients;
+  for (int i = 0; i < kClients; ++i) clients.push_back(connect());
+  // Interleave: every client has requests in flight at once.
+  for (int k = 0; k < kRequests; ++k) {
+    for (int i = 0; i < kClients; ++i) {
+      send(clients[static_cast<std::size_t>(i)],
+           "{\"cmd\":\"status\",\"id\":" + std::to_string(i * 100 + k) + "}\n");
+    }
+  }
+  for (int i = 0; i < kClients; ++i) {
+    for (int k = 0; k < kRequests; ++k) {
+      auto r = reply(clients[static_cast<std::size_t>(i)]);
+      ASSERT_TRUE(r) << "client " << i << " request " << k;
+      EXPECT_EQ((*r)["id"], i * 100 + k);
+    }
+  }
+  EXPECT_EQ(handler.requests.size(), static_cast<std::size_t>(kClients * kRequests));
+  EXPECT_EQ(server->client_count(), static_cast<std::size_t>(kClients));
+}
+
+TEST_F(ControlServerTest, PipelinedRequestsWithLargeRepliesAreThrottledNotDropped) {
+  opts.client_queue_bytes = 64 * 1024;
+  handler.stats_padding = 20'000;  // 200 replies = 4 MB, far over the queue limit
+  start();
+  Client c = connect();
+  std::string burst;
+  for (int i = 0; i < 200; ++i) burst += "stats\n";
+  send(c, burst);
+  for (int i = 0; i < 200; ++i) {
+    auto r = reply(c);
+    ASSERT_TRUE(r) << "reply " << i;
+    EXPECT_EQ((*r)["class"], "stats");
+  }
+  EXPECT_EQ(server->counters().dropped_slow, 0u);
+}
+
+TEST_F(ControlServerTest, OversizeRequestGetsAnErrorAndIsClosed) {
+  start();
+  Client big = connect();
+  Client other = connect();
+  send(big, std::string(5000, 'a'));  // no newline, over 4096
+  auto r = reply(big);
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["class"], "error");
+  EXPECT_NE((*r)["error"].get<std::string>().find("longer than 4096"), std::string::npos);
+  EXPECT_TRUE(closed_by_server(big));
+  EXPECT_EQ(server->counters().dropped_oversize, 1u);
+
+  // A long line with its newline is just as oversize.
+  Client big2 = connect();
+  send(big2, "mark " + std::string(4100, 'b') + "\n");
+  auto r2 = reply(big2);
+  ASSERT_TRUE(r2);
+  EXPECT_EQ((*r2)["class"], "error");
+  EXPECT_TRUE(closed_by_server(big2));
+
+  send(other, "status\n");
+  auto ok = reply(other);
+  ASSERT_TRUE(ok);
+  EXPECT_EQ((*ok)["class"], "status");
+}
+
+TEST_F(ControlServerTest, AWatcherThatNeverReadsIsDroppedAndOthersAreServed) {
+  opts.client_queue_bytes = 64 * 1024;
+  start();
+  Client deaf = connect();
+  Client watcher = connect();
+  Client other = connect();
+  send(deaf, "watch\n");
+  send(watcher, "watch\n");
+  pump(20ms);
+  ASSERT_EQ(server->watcher_count(), 2u);
+  auto first = reply(watcher);
+  ASSERT_TRUE(first);
+  EXPECT_EQ((*first)["class"], "watch");
+
+  const Json line{{"class", "watch"}, {"pad", std::string(2000, 'w')}};
+  int broadcasts = 0;
+  while (server->counters().dropped_slow == 0 && broadcasts < 5000) {
+    server->broadcast(line);
+    ++broadcasts;
+    ASSERT_TRUE(loop->run_once(0ms));
+    drain(watcher);  // this watcher keeps up
+    watcher.buffer.clear();
+  }
+  EXPECT_EQ(server->counters().dropped_slow, 1u);
+  EXPECT_EQ(server->watcher_count(), 1u);
+  // The socket buffers (hundreds of kB) plus the 64 kB queue, at ~2 kB a line.
+  EXPECT_GT(broadcasts, 32);
+
+  send(other, "status\n");
+  auto ok = reply(other);
+  ASSERT_TRUE(ok);
+  EXPECT_EQ((*ok)["class"], "status");
+  server->broadcast(line);
+  auto still = reply(watcher);
+  ASSERT_TRUE(still);
+  EXPECT_EQ((*still)["class"], "watch");
+  EXPECT_EQ(server->client_count(), 2u);
+}
+
+TEST_F(ControlServerTest, TooManyClientsGetAnErrorLineAndAreClosed) {
+  opts.max_clients = 2;
+  start();
+  Client a = connect();
+  Client b = connect();
+  pump(20ms);
+  Client c = connect();
+  auto r = reply(c);
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["class"], "error");
+  EXPECT_NE((*r)["error"].get<std::string>().find("too many clients"), std::string::npos);
+  EXPECT_TRUE(closed_by_server(c));
+  EXPECT_EQ(server->counters().rejected_too_many, 1u);
+  EXPECT_EQ(server->client_count(), 2u);
+
+  // A slot frees when a client leaves.
+  a.fd.reset();
+  pump(20ms);
+  Client d = connect();
+  send(d, "status\n");
+  auto ok = reply(d);
+  ASSERT_TRUE(ok);
+  EXPECT_EQ((*ok)["class"], "status");
+}
+
+TEST_F(ControlServerTest, IdleClientsAreClosedButWatchersAreNot) {
+  opts.idle_timeout = 100ms;
+  start();
+  Client idle = connect();
+  Client watcher = connect();
+  send(watcher, "watch\n");
+  ASSERT_TRUE(reply(watcher));
+  pump(400ms);
+  auto r = reply(idle);
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["class"], "error");
+  EXPECT_NE((*r)["error"].get<std::string>().find("idle"), std::string::npos);
+  EXPECT_TRUE(closed_by_server(idle));
+  EXPECT_EQ(server->counters().closed_idle, 1u);
+  EXPECT_EQ(server->watcher_count(), 1u);
+}
+
+TEST_F(ControlServerTest, HalfClosedClientStillGetsItsReplies) {
+  start();
+  Client c = connect();
+  send(c, "status\nstats");  // the last request has no newline
+  ASSERT_EQ(::shutdown(c.fd.get(), SHUT_WR), 0);
+  auto r1 = reply(c);
+  auto r2 = reply(c);
+  ASSERT_TRUE(r1 && r2);
+  EXPECT_EQ((*r1)["class"], "status");
+  EXPECT_EQ((*r2)["class"], "stats");
+  EXPECT_TRUE(closed_by_server(c));
+}
+
+TEST_F(ControlServerTest, HandlerSeesPeerCredentials) {
+  start();
+  Client c = connect();
+  send(c, "status\n");
+  ASSERT_TRUE(reply(c));
+  ASSERT_EQ(handler.clients.size(), 1u);
+  EXPECT_EQ(handler.clients[0].peer.uid, ::getuid());
+  EXPECT_EQ(handler.clients[0].peer.gid, ::getgid());
+  EXPECT_EQ(handler.clients[0].peer.pid, ::getpid());
+
+  // Our own uid is privileged: new-session reaches the handler.
+  send(c, "new-session\n");
+  auto r = reply(c);
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["class"], "new-session");
+}
+
+TEST(ControlServerPolicy, PrivilegedPeerIsRootOrTheDaemonsUid) {
+  EXPECT_TRUE(is_privileged_peer(PeerCredentials{1, 0, 0}, 1000));
+  EXPECT_TRUE(is_privileged_peer(PeerCredentials{1, 1000, 1000}, 1000));
+  EXPECT_FALSE(is_privileged_peer(PeerCredentials{1, 1001, 1000}, 1000));
+}
+
+// Another uid, for real: a child that has dropped root connects. Needs root to set up.
+TEST_F(ControlServerTest, NewSessionIsRefusedToOtherUsers) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to connect as another uid";
+  opts.socket_mode = 0666;
+  ASSERT_EQ(::chmod(dir.path().c_str(), 0755), 0);
+  start();
+  int pipefd[2];
+  ASSERT_EQ(::pipe(pipefd), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::close(pipefd[0]);
+    if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(2);
+    UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM, 0));
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, opts.path.c_str(), sizeof addr.sun_path - 1);
+    if (::connect(fd.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) ::_exit(3);
+    const std::string req = "new-session\nstatus\n";
+    if (::write(fd.get(), req.data(), req.size()) != static_cast<ssize_t>(req.size())) ::_exit(4);
+    std::string got;
+    char buf[4096];
+    while (std::count(got.begin(), got.end(), '\n') < 2) {
+      const ssize_t n = ::read(fd.get(), buf, sizeof buf);
+      if (n <= 0) break;
+      got.append(buf, static_cast<std::size_t>(n));
+    }
+    [[maybe_unused]] ssize_t w = ::write(pipefd[1], got.data(), got.size());
+    ::_exit(0);
+  }
+  ::close(pipefd[1]);
+  int status = 0;
+  const auto end = std::chrono::steady_clock::now() + 5s;
+  while (::waitpid(child, &status, WNOHANG) == 0 && std::chrono::steady_clock::now() < end) {
+    ASSERT_TRUE(loop->run_once(5ms));
+  }
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0);
+  std::string got;
+  char buf[4096];
+  ssize_t n;
+  while ((n = ::read(pipefd[0], buf, sizeof buf)) > 0) got.append(buf, static_cast<std::size_t>(n));
+  ::close(pipefd[0]);
+  const auto nl = got.find('\n');
+  ASSERT_NE(nl, std::string::npos) << got;
+  const Json refused = Json::parse(got.substr(0, nl));
+  EXPECT_EQ(refused["class"], "error");
+  EXPECT_NE(refused["error"].get<std::string>().find("you are uid 65534"), std::string::npos);
+  const Json allowed = Json::parse(got.substr(nl + 1, got.find('\n', nl + 1) - nl - 1));
+  EXPECT_EQ(allowed["class"], "status");
+  // The handler saw only the allowed request, with the child's credentials.
+  ASSERT_EQ(handler.requests.size(), 1u);
+  EXPECT_EQ(handler.clients[0].peer.uid, 65534u);
+  EXPECT_EQ(handler.clients[0].peer.pid, child);
+}
+
+TEST_F(ControlServerTest, SocketFileHasMode0660AndIsRemovedAtExit) {
+  start();
+  struct stat st {};
+  ASSERT_EQ(::stat(opts.path.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISSOCK(st.st_mode));
+  EXPECT_EQ(st.st_mode & 0777, 0660u);
+  server.reset();
+  EXPECT_FALSE(std::filesystem::exists(opts.path));
+}
+
+TEST_F(ControlServerTest, StaleSocketIsReplacedLiveOneIsNot) {
+  // A socket file left by a killed daemon: bound, never unlinked, nobody listening.
+  {
+    UniqueFd stale(::socket(AF_UNIX, SOCK_STREAM, 0));
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, opts.path.c_str(), sizeof addr.sun_path - 1);
+    ASSERT_EQ(::bind(stale.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  }
+  ASSERT_TRUE(std::filesystem::exists(opts.path));
+  start();
+  Client c = connect();
+  send(c, "status\n");
+  ASSERT_TRUE(reply(c));
+
+  // A second server on the same path: someone is listening, so it refuses.
+  RecordingHandler h2;
+  auto second = ControlServer::start(*loop, opts, h2);
+  ASSERT_FALSE(second);
+  EXPECT_NE(second.error().message.find("already listening"), std::string::npos)
+      << second.error().message;
+  // ... and the first one still works.
+  send(c, "status\n");
+  ASSERT_TRUE(reply(c));
+}
+
+TEST_F(ControlServerTest, APathThatIsNotASocketIsNeverReplaced) {
+  { std::ofstream(opts.path) << "precious\n"; }
+  auto s = ControlServer::start(*loop, opts, handler);
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("not a socket"), std::string::npos) << s.error().message;
+  std::ifstream in(opts.path);
+  std::string content;
+  std::getline(in, content);
+  EXPECT_EQ(content, "precious");
+}
+
+TEST(ControlServerOptions, FromDaemonConfig) {
+  DaemonConfig d;
+  d.max_clients = 7;
+  d.client_idle_timeout_s = 2.5;
+  const auto o = control_server_options(d, "/run/nightsky/nightsky.sock");
+  EXPECT_EQ(o.path, "/run/nightsky/nightsky.sock");
+  EXPECT_EQ(o.max_clients, 7u);
+  EXPECT_EQ(o.max_request_bytes, 4096u);
+  EXPECT_EQ(o.client_queue_bytes, 1u << 20);
+  EXPECT_EQ(o.idle_timeout, 2500ms);
+  EXPECT_EQ(o.socket_mode, 0660u);
+}
+
+}  // namespace
+}  // namespace nightsky

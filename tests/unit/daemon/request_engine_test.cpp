@@ -1,0 +1,226 @@
+// RequestEngine with a fake port (a real LinkTracker fed with what is "written") and a fake
+// monotonic clock: start-up sequence, the poll grid, timeouts, NACK, late replies, a reply to
+// an old request.
+#include "nightsky/daemon/request_engine.hpp"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "nightsky/protocol/link_tracker.hpp"
+#include "nightsky/protocol/nsp.hpp"
+#include "nightsky/sim/responder.hpp"
+
+namespace nightsky {
+namespace {
+
+using namespace std::chrono_literals;
+
+constexpr std::int64_t kT0 = 1'797'620'400'000'000'000;  // a night in December 2026
+
+struct FakePort final : RequestPort {
+  nsp::ProtocolConfig cfg;
+  std::vector<nsp::LinkOutcome> outcomes;
+  nsp::LinkTracker link{cfg, [this](const nsp::LinkOutcome& o) { outcomes.push_back(o); }};
+  std::vector<std::vector<std::uint8_t>> sent;
+  std::int64_t now_ns = kT0;
+  bool fail = false;
+
+  IoResult<UtcNs> send_request(std::span<const std::uint8_t> wire) override {
+    if (fail) return Unexpected{IoError{5, "write: EIO"}};
+    sent.emplace_back(wire.begin(), wire.end());
+    link.on_tx(UtcNs{now_ns}, wire);
+    return UtcNs{now_ns};
+  }
+  bool reply_pending() const override { return link.request_pending(); }
+  void rx(const std::vector<std::uint8_t>& bytes) { link.on_rx(UtcNs{now_ns}, bytes); }
+  std::uint8_t last_command() const {
+    return static_cast<std::uint8_t>(sent.back().at(3) & nsp::kMcfCommandMask);
+  }
+  std::size_t count(nsp::LinkOutcome::Kind k, Rejection r = Rejection::timeout) const {
+    std::size_t n = 0;
+    for (const auto& o : outcomes) {
+      if (o.kind == k && (k != nsp::LinkOutcome::Kind::rejected || o.reason == r)) ++n;
+    }
+    return n;
+  }
+};
+
+class RequestEngineTest : public ::testing::Test {
+ protected:
+  AcquisitionConfig acq;  // 0.5 s period, 1 s timeout, INIT on
+  FakePort port;
+  MonoTime now{std::chrono::seconds(1000)};
+  sim::SkyConfig sky;
+  sim::TrackerResponder responder{sky, sim::FaultModel{}, port.cfg};
+
+  void advance(std::chrono::nanoseconds d) {
+    now += d;
+    port.now_ns += d.count();
+  }
+  std::vector<std::uint8_t> solution_reply() {
+    auto r = responder.respond(UtcNs{port.now_ns}, nsp::make_combination_request(port.cfg));
+    std::vector<std::uint8_t> all;
+    for (const auto& f : r.frames) all.insert(all.end(), f.begin(), f.end());
+    return all;
+  }
+  std::vector<std::uint8_t> nack_reply() {
+    return nsp::make_reply(port.cfg, nsp::kCmdCombination, false, true, {});
+  }
+  /// Runs INIT and PING with immediate replies; leaves the engine polling with nothing sent.
+  void start_up(RequestEngine& e) {
+    e.start(now);
+    e.service(now, port);
+    ASSERT_EQ(port.last_command(), nsp::kCmdInit);
+    port.rx(nsp::make_init_reply(port.cfg));
+    e.service(now, port);
+    ASSERT_EQ(port.last_command(), nsp::kCmdPing);
+    port.rx(nsp::make_ping_reply(port.cfg, "ST-16RT2 test"));
+    e.service(now, port);
+    ASSERT_EQ(e.phase(), RequestEngine::Phase::polling);
+  }
+};
+
+TEST_F(RequestEngineTest, StartsWithInitThenPingThenPollsOnTheGrid) {
+  RequestEngine e(acq, port.cfg);
+  EXPECT_FALSE(e.next_wakeup());
+  start_up(e);
+  // The first COMBINATION goes out right after the PING reply.
+  ASSERT_EQ(port.sent.size(), 3u);
+  EXPECT_EQ(port.last_command(), nsp::kCmdCombination);
+  for (int i = 0; i < 10; ++i) {
+    advance(100ms);
+    port.rx(solution_reply());
+    e.service(now, port);
+    EXPECT_FALSE(e.in_flight());
+    ASSERT_TRUE(e.next_wakeup());
+    const auto wake = *e.next_wakeup();
+    EXPECT_EQ(wake - now, 400ms);
+    advance(wake - now);
+    e.service(now, port);
+    EXPECT_TRUE(e.in_flight());
+  }
+  EXPECT_EQ(e.counters().polls_sent, 11u);
+  EXPECT_EQ(e.counters().slots_missed, 0u);
+  EXPECT_EQ(port.count(nsp::LinkOutcome::Kind::solution), 10u);
+  ASSERT_TRUE(e.last_reply_latency());
+  EXPECT_EQ(*e.last_reply_latency(), 100ms);
+}
+
+TEST_F(RequestEngineTest, WithoutInitStartsWithPing) {
+  acq.send_init = false;
+  RequestEngine e(acq, port.cfg);
+  e.start(now);
+  e.service(now, port);
+  EXPECT_EQ(port.last_command(), nsp::kCmdPing);
+}
+
+TEST_F(RequestEngineTest, UnansweredStartupRequestTimesOutAndMovesOn) {
+  RequestEngine e(acq, port.cfg);
+  e.start(now);
+  e.service(now, port);
+  EXPECT_EQ(*e.next_wakeup() - now, 1s);
+  advance(999ms);
+  e.service(now, port);
+  EXPECT_EQ(port.sent.size(), 1u);
+  advance(1ms);
+  e.service(now, port);
+  EXPECT_EQ(port.last_command(), nsp::kCmdPing);
+  EXPECT_EQ(e.counters().timeouts, 1u);
+}
+
+TEST_F(RequestEngineTest, TimeoutMissesOneSlotAndIsCountedByTheTrackerAtTheNextRequest) {
+  RequestEngine e(acq, port.cfg);
+  start_up(e);  // COMBINATION #1 in flight at t = 0
+  advance(500ms);
+  e.service(now, port);  // slot at 0.5 s: still waiting (within the 1 s timeout)
+  EXPECT_EQ(e.counters().slots_missed, 1u);
+  EXPECT_EQ(*e.next_wakeup() - now, 500ms);
+  EXPECT_EQ(port.count(nsp::LinkOutcome::Kind::rejected, Rejection::timeout), 0u);
+  advance(500ms);
+  e.service(now, port);  // t = 1 s: timeout reached and slot 2 due: give up, send #2
+  EXPECT_EQ(e.counters().timeouts, 1u);
+  EXPECT_EQ(e.counters().polls_sent, 2u);
+  EXPECT_EQ(port.count(nsp::LinkOutcome::Kind::rejected, Rejection::timeout), 1u);
+}
+
+TEST_F(RequestEngineTest, NackClosesTheRequestAndTheNextSlotIsServed) {
+  RequestEngine e(acq, port.cfg);
+  start_up(e);
+  advance(50ms);
+  port.rx(nack_reply());
+  e.service(now, port);
+  EXPECT_FALSE(e.in_flight());
+  EXPECT_EQ(port.count(nsp::LinkOutcome::Kind::rejected, Rejection::nack), 1u);
+  advance(450ms);
+  e.service(now, port);
+  EXPECT_EQ(e.counters().polls_sent, 2u);
+  EXPECT_EQ(e.counters().slots_missed, 0u);
+  EXPECT_EQ(e.counters().replies, 3u);  // INIT, PING, the NACK
+}
+
+TEST_F(RequestEngineTest, LateReplyWithinTimeoutCompletesButCostsTheSlot) {
+  RequestEngine e(acq, port.cfg);
+  start_up(e);
+  advance(700ms);  // slot at 0.5 s passed; the engine was not called (no byte came)
+  port.rx(solution_reply());
+  e.service(now, port);
+  // The reply completed; the 0.5 s slot passed 200 ms ago (< half a period): served now.
+  EXPECT_EQ(port.count(nsp::LinkOutcome::Kind::solution), 1u);
+  EXPECT_EQ(e.counters().polls_sent, 2u);
+  EXPECT_EQ(e.counters().slots_missed, 0u);
+}
+
+TEST_F(RequestEngineTest, LoopLateByMoreThanHalfAPeriodSkipsTheSlot) {
+  RequestEngine e(acq, port.cfg);
+  start_up(e);
+  advance(100ms);
+  port.rx(solution_reply());
+  e.service(now, port);
+  advance(1200ms);  // t = 1.3 s: slots 0.5 and 1.0 passed; 1.0 is 300 ms late (> 250 ms)
+  e.service(now, port);
+  EXPECT_EQ(e.counters().slots_missed, 2u);
+  EXPECT_EQ(e.counters().polls_sent, 1u);
+  EXPECT_EQ(*e.next_wakeup() - now, 200ms);  // the 1.5 s slot
+  advance(200ms);
+  e.service(now, port);
+  EXPECT_EQ(e.counters().polls_sent, 2u);
+}
+
+TEST_F(RequestEngineTest, ReplyToAnOldRequestAfterItsTimeoutIsAStrayFrame) {
+  RequestEngine e(acq, port.cfg);
+  start_up(e);
+  const auto old_reply = solution_reply();
+  advance(1s);
+  e.service(now, port);  // #1 given up, #2 sent
+  // The tracker's answer to #1 would be indistinguishable (same command code), so the old
+  // request is represented by a PING reply arriving now: it answers nothing pending.
+  port.rx(nsp::make_ping_reply(port.cfg, "late"));
+  EXPECT_TRUE(port.reply_pending());
+  EXPECT_GE(port.link.counters().stray_frames, 1u);
+  port.rx(old_reply);  // and a COMBINATION reply completes the pending #2 (documented limit)
+  e.service(now, port);
+  EXPECT_FALSE(e.in_flight());
+  EXPECT_EQ(port.count(nsp::LinkOutcome::Kind::solution), 1u);
+  EXPECT_EQ(port.count(nsp::LinkOutcome::Kind::rejected, Rejection::timeout), 1u);
+}
+
+TEST_F(RequestEngineTest, SendFailureIsCountedAndRetriedAfterStart) {
+  RequestEngine e(acq, port.cfg);
+  port.fail = true;
+  e.start(now);
+  e.service(now, port);
+  EXPECT_EQ(e.counters().send_errors, 1u);
+  ASSERT_TRUE(e.last_send_error());
+  EXPECT_EQ(*e.next_wakeup() - now, 500ms);
+  e.stop();
+  EXPECT_FALSE(e.next_wakeup());
+  port.fail = false;
+  e.start(now);
+  e.service(now, port);
+  EXPECT_EQ(port.last_command(), nsp::kCmdInit);
+  EXPECT_EQ(e.counters().starts, 2u);
+}
+
+}  // namespace
+}  // namespace nightsky
