@@ -62,7 +62,12 @@ foreach(prog nightsky-replay nightsky-sim nightskyd nightskyctl nightsky-report)
   endif()
 endforeach()
 
-install(FILES config/nightsky.toml DESTINATION ${CMAKE_INSTALL_DATADIR}/nightsky/examples OPTIONAL)
+install(FILES config/nightsky.toml config/chrony.conf.example config/gpsd.example
+              systemd/99-nightsky.rules
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/nightsky/examples)
+install(FILES systemd/nightsky@.service DESTINATION lib/systemd/system)
+install(FILES systemd/nightsky.sysusers DESTINATION lib/sysusers.d RENAME nightsky.conf)
+install(FILES README.md docs/clock.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 if(NIGHTSKY_BUILD_TESTS)
   enable_testing()

@@ -13,12 +13,14 @@ echo "== tests"
 ctest --test-dir build --output-on-failure -j"$JOBS"
 
 echo "== sanitizer build (ASan + UBSan)"
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DNIGHTSKY_SANITIZE=ON \
+# Optimised (-O2) so that the maths tests stay quick; tiers 1-3 (every unit, component and replay
+# test) run under the sanitizers. The end-to-end tests (real binaries, real time) run above.
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DNIGHTSKY_SANITIZE=ON \
   -DNIGHTSKY_BUILD_BENCHMARKS=OFF >/dev/null
-cmake --build build-asan -j"$JOBS"
-echo "== tests under sanitizers"
+cmake --build build-asan -j"$JOBS" --target nightsky_unit_tests
+echo "== unit, component and replay tests under sanitizers"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure -j"$JOBS"
+  ./build-asan/tests/nightsky_unit_tests --gtest_brief=1
 
 if [[ -f tests/fuzz/CMakeLists.txt ]]; then
   echo "== fuzzing the capture parser and decoder (bounded)"

@@ -6,12 +6,8 @@
 #include <iostream>
 
 #include "nightsky/sim/capture_generator.hpp"
-#include "nightsky/sim/sim_options.hpp"
-
-#if __has_include("nightsky/sim/pty_sim.hpp")
 #include "nightsky/sim/pty_sim.hpp"
-#define NIGHTSKY_HAVE_PTY_SIM 1
-#endif
+#include "nightsky/sim/sim_options.hpp"
 
 using namespace nightsky;
 
@@ -28,12 +24,10 @@ int main(int argc, char** argv) {
   cap->add_flag("!--no-split-reads", opt.gen.split_reads, "deliver each reply in one read");
   sim::add_model_options(*cap, opt);
 
-#ifdef NIGHTSKY_HAVE_PTY_SIM
   sim::PtyOptions pty_opt;
   auto* pty = app.add_subcommand("pty", "serve the protocol live on a pseudo-terminal");
   sim::add_pty_options(*pty, pty_opt);
   sim::add_model_options(*pty, opt);
-#endif
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -64,8 +58,6 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
-#ifdef NIGHTSKY_HAVE_PTY_SIM
   if (pty->parsed()) return sim::run_pty_sim(opt, pty_opt);
-#endif
   return 2;
 }

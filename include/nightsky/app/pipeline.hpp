@@ -63,6 +63,8 @@ class Pipeline {
 
   const Estimator& estimator() const { return estimator_; }
   const nsp::LinkCounters& link() const { return link_.counters(); }
+  /// A request is waiting for its reply (nightskyd's request engine: one request in flight).
+  bool request_pending() const { return link_.request_pending(); }
   const std::string& ident() const { return ident_; }
   const ClockSummary& clock() const { return clock_; }
   const std::vector<Mark>& marks() const { return marks_; }

@@ -37,9 +37,9 @@
 namespace nightsky {
 
 struct DaemonOptions {
-  Config config;            ///< validated; acquisition.device and daemon.state_dir are used
-  std::string socket_path;  ///< resolved (see resolve_socket_path)
-  bool new_session = false; ///< do not resume DIR/current
+  Config config;             ///< validated; acquisition.device and daemon.state_dir are used
+  std::string socket_path;   ///< resolved (see resolve_socket_path)
+  bool new_session = false;  ///< do not resume DIR/current
 };
 
 /// --socket, else daemon.socket, else $RUNTIME_DIRECTORY/nightsky.sock (first entry), else
@@ -48,14 +48,14 @@ std::string resolve_socket_path(const std::string& flag, const Config& cfg);
 
 /// Counters of the daemon itself (published in status and in stats.json's "daemon" key).
 struct DaemonCounters {
-  std::uint64_t reconnects = 0;       ///< successful reopenings after a device loss
+  std::uint64_t reconnects = 0;  ///< successful reopenings after a device loss
   std::uint64_t device_losses = 0;
-  std::uint64_t open_failures = 0;    ///< failed reopen attempts
+  std::uint64_t open_failures = 0;  ///< failed reopen attempts
   std::uint64_t stats_writes = 0;
   std::uint64_t stats_write_errors = 0;
-  std::uint64_t clock_events = 0;     ///< clock ev records written
+  std::uint64_t clock_events = 0;  ///< clock ev records written
   std::uint64_t clock_read_errors = 0;
-  std::uint64_t sessions = 0;         ///< sessions opened by this process
+  std::uint64_t sessions = 0;  ///< sessions opened by this process
 };
 
 class Daemon final : public ControlHandler, private RequestPort {
@@ -86,6 +86,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   void end_session();
   void emit(CaptureRecord rec);  ///< append to the capture and feed the pipeline
   void emit_event(const nlohmann::json& ev);
+  void emit_event_text(std::string text);  ///< an `ev` record's payload as written
   void install_port(SerialPort port);
   void on_port_event(IoEvents ev);
   void lose_device(const std::string& why);
@@ -124,7 +125,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   TimerId engine_timer_ = 0;
   TimerId reopen_timer_ = 0;
   std::chrono::milliseconds backoff_{1000};
-  bool path_present_at_last_attempt_ = true;
+  std::string node_at_last_attempt_;  ///< resolved device path at the last open attempt
   bool device_lost_pending_ = false;
   std::string device_lost_reason_;
   bool disk_error_logged_ = false;

@@ -5,7 +5,7 @@
 //
 // Sequence: INIT (when acquisition.send_init), then PING, each sent as soon as the previous
 // request is answered or timed out; then COMBINATION on a fixed grid of poll slots,
-// acquisition.poll_interval_s apart, the first one right after the PING.
+// acquisition.poll_interval_s apart, the first one as soon as the PING is answered or given up.
 //
 // One request in flight (RS-485 is half duplex). Whether the reply has completed is not decided
 // here but by the LinkTracker that the capture records are fed to (RequestPort::reply_pending):
@@ -94,6 +94,7 @@ class RequestEngine {
 
   Phase phase_ = Phase::stopped;
   bool in_flight_ = false;
+  bool grid_pending_ = false;  ///< polling starts once the PING is answered or given up
   MonoTime sent_at_{};
   MonoTime next_slot_{};
   RequestEngineCounters counters_;

@@ -19,8 +19,8 @@ namespace nightsky {
 IoResult<UniqueFd> lock_state_dir(const std::string& state_dir);
 
 struct SessionDir {
-  std::string path;     ///< the session directory
-  bool resumed = false; ///< an existing session (DIR/current) is continued
+  std::string path;      ///< the session directory
+  bool resumed = false;  ///< an existing session (DIR/current) is continued
   std::string capture_path() const { return path + "/capture"; }
   std::string stats_path() const { return path + "/stats.json"; }
 };

@@ -13,6 +13,7 @@
 #include "nightsky/app/config.hpp"
 #include "nightsky/core/rejection.hpp"
 #include "nightsky/core/time.hpp"
+#include "nightsky/estimator/allan.hpp"
 #include "nightsky/estimator/frame_accumulator.hpp"
 #include "nightsky/estimator/observation.hpp"
 #include "nightsky/estimator/series_stats.hpp"
@@ -50,6 +51,7 @@ struct EstimatorSummary {
   std::array<AxisCheck, 3> axes;
   EarthRateCheck earth_rate;
   std::vector<WindowFigures> windows;
+  AllanResult allan;  ///< Allan deviation of e per axis (empty until enough samples)
 };
 
 class Estimator {
@@ -95,6 +97,14 @@ class Estimator {
   RaTrack ra_valid_;     ///< of every valid sample: tells a wrong convention that makes outliers
   std::optional<UtcNs> check_t0_;
   std::uint64_t valid_seen_ = 0;
+  // Allan deviation (issue 5): errors about a fixed reference (the first accepted frame; a
+  // constant offset cancels in block differences), at the nominal period: the median of the first
+  // intervals. A gap longer than 5 periods breaks the series' continuity.
+  void add_allan(const Observation& o);
+  std::optional<AllanAccumulator> allan_;
+  std::vector<double> allan_intervals_s_;
+  Mat3 allan_ref_ = Mat3::Identity();
+  std::optional<UtcNs> allan_prev_t_;
   // Rolling windows: the samples of the longest window (bounded by its duration).
   double longest_window_s_ = 0.0;
   std::deque<std::pair<UtcNs, Mat3>> window_;

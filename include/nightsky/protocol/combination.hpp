@@ -7,7 +7,6 @@
 #pragma once
 
 #include <array>
-#include <bitset>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -80,7 +79,10 @@ class ResultAssembler {
 
   bool final_seen() const noexcept { return final_seen_; }
   /// Every selected known field fully covered (whether or not the final frame has arrived).
-  bool fields_covered() const noexcept;
+  bool fields_covered() const noexcept {
+    return (covered_[0] & required_[0]) == required_[0] &&
+           (covered_[1] & required_[1]) == required_[1];
+  }
   bool complete() const noexcept { return final_seen_ && fields_covered(); }
   std::uint32_t selection() const noexcept { return selection_; }
   std::size_t chunks() const noexcept { return chunks_; }
@@ -88,8 +90,16 @@ class ResultAssembler {
   std::span<const std::uint8_t> image() const noexcept { return image_; }
 
  private:
+  // One bit per image byte (bit i % 64 of word i / 64), so that a chunk marks its bytes and
+  // completeness is checked with a few word operations rather than a loop over bytes.
+  using ByteMask = std::array<std::uint64_t, (kKnownResultImageBytes + 63) / 64>;
+  static_assert(kKnownResultImageBytes <= 128, "fields_covered() checks two words");
+  /// Sets the bits of bytes [begin, end), end <= 128.
+  static void mark(ByteMask& mask, std::size_t begin, std::size_t end) noexcept;
+
   std::array<std::uint8_t, kKnownResultImageBytes> image_{};
-  std::bitset<kKnownResultImageBytes> covered_;
+  ByteMask covered_{};   ///< bytes placed by a chunk
+  ByteMask required_{};  ///< bytes of the selected known fields
   std::uint32_t selection_ = 0;
   std::size_t chunks_ = 0;
   bool final_seen_ = false;

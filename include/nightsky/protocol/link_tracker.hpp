@@ -105,6 +105,8 @@ class LinkTracker {
   void handle_rx_frame(UtcNs t, std::span<const std::uint8_t> frame);
   void rx_link_event(std::uint64_t& breakdown);
   void close_unanswered(UtcNs t);
+  /// An outcome of the pending request, closed at t.
+  LinkOutcome outcome(UtcNs t, LinkOutcome::Kind kind) const;
   void emit_rejected(UtcNs t, Rejection reason);
 
   ProtocolConfig cfg_;

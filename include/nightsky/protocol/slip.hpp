@@ -65,10 +65,10 @@ class SlipDecoder {
   void reset() noexcept;
 
   /// Unescaped bytes of the frame in progress (0 between frames and while resynchronising).
-  std::size_t partial_bytes() const noexcept { return buf_.size(); }
+  std::size_t partial_bytes() const noexcept { return len_; }
   /// Bytes of an unfinished frame have been received (what a stream cut off now would lose).
   bool has_partial_frame() const noexcept {
-    return state_ == State::escape || (state_ == State::frame && !buf_.empty());
+    return state_ == State::escape || (state_ == State::frame && len_ != 0);
   }
   /// True once a FEND has been seen since construction or reset().
   bool synchronised() const noexcept { return state_ != State::hunt; }
@@ -96,7 +96,10 @@ class SlipDecoder {
   };
 
   std::size_t max_frame_bytes_;
-  std::vector<std::uint8_t> buf_;  ///< capacity max_frame_bytes_, never grows past it
+  /// Sized max_frame_bytes_ once; [0, len_) is the frame in progress. A frame that arrives whole
+  /// in one feed() without escapes is handed out in place and never copied here.
+  std::vector<std::uint8_t> buf_;
+  std::size_t len_ = 0;
   State state_ = State::hunt;
   bool junk_reported_ = false;  ///< the current junk run has been reported
   SlipCounters counters_;

@@ -100,6 +100,11 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
                                       {"error_arcsec", error_block(w.figures)}};
   }
   j["windows"] = windows;
+  j["allan_deviation_arcsec"] = {{"tau_s", s.allan.tau_s},
+                                 {"x", s.allan.adev_arcsec[0]},
+                                 {"y", s.allan.adev_arcsec[1]},
+                                 {"z", s.allan.adev_arcsec[2]},
+                                 {"differences", s.allan.differences}};
   const ClockSummary& c = p.clock();
   j["clock"] = {{"events", c.events},
                 {"unsynchronised_events", c.unsynchronised_events},

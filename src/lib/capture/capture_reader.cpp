@@ -5,10 +5,15 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cerrno>
 #include <cstring>
 #include <limits>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace nightsky {
 namespace {
@@ -28,6 +33,89 @@ constexpr std::array<std::uint8_t, 256> make_hex_table() {
   return t;
 }
 constexpr std::array<std::uint8_t, 256> kHex = make_hex_table();
+
+// Word-at-a-time ("SWAR") helpers for the two hot loops of parse_record: the 19-digit time and
+// the hex bytes, which are most of every line. They read eight characters as one little-endian
+// word, so the first character is in the low byte; a big-endian host takes the byte-wise loops.
+constexpr bool kSwar = std::endian::native == std::endian::little;
+constexpr std::uint64_t kOnes = 0x0101'0101'0101'0101;
+constexpr std::uint64_t kHighBits = 0x8080'8080'8080'8080;
+
+std::uint64_t load_word(const char* p) noexcept {
+  std::uint64_t w;
+  std::memcpy(&w, p, sizeof w);
+  return w;
+}
+
+/// All eight characters are '0'..'9': each byte's high nibble is 3 and stays 3 after adding 6
+/// (only a low nibble of 0..9 does not carry). A byte that carries out of itself already fails
+/// the first test, so a carry into its neighbour cannot make a bad word pass.
+bool eight_digits(std::uint64_t w) noexcept {
+  constexpr std::uint64_t kHighNibbles = 0xF0F0'F0F0'F0F0'F0F0;
+  return ((w & kHighNibbles) | (((w + 6 * kOnes) & kHighNibbles) >> 4)) == 0x33 * kOnes;
+}
+
+/// The value of eight decimal digits (eight_digits(w)), the first the most significant: pairs,
+/// then quads, then the whole, each step combining neighbours without carries (99, 9999 and
+/// 99999999 fit their 8-, 16- and 32-bit lanes).
+std::uint64_t parse_eight_digits(std::uint64_t w) noexcept {
+  w -= 0x30 * kOnes;
+  w = (w * 10 + (w >> 8)) & 0x00FF'00FF'00FF'00FF;
+  w = (w * 100 + (w >> 16)) & 0x0000'FFFF'0000'FFFF;
+  return (w * 10000 + (w >> 32)) & 0xFFFF'FFFF;
+}
+
+/// Eight hex digits to four bytes, the first digit the high nibble of the first byte (in the low
+/// byte of the result). Sets high bits of bad for characters that are not hex digits; the value
+/// is then meaningless. Every per-byte sum below stays under 0x100, so no lane carries into the
+/// next: the range tests run on the low seven bits (a set high bit is bad by itself).
+std::uint32_t decode_eight_hex(std::uint64_t w, std::uint64_t& bad) noexcept {
+  const std::uint64_t low7 = w & ~kHighBits;
+  // Bit 7 of x + (0x80 - lo) is set iff x >= lo; of x + (0x7F - hi), iff x > hi.
+  const std::uint64_t digit = (low7 + (0x80 - '0') * kOnes) & ~(low7 + (0x7F - '9') * kOnes);
+  const std::uint64_t folded = low7 | 0x20 * kOnes;  // 'A'..'F' -> 'a'..'f'
+  const std::uint64_t letter = (folded + (0x80 - 'a') * kOnes) & ~(folded + (0x7F - 'f') * kOnes);
+  bad |= (w | ~(digit | letter)) & kHighBits;
+  // '0'..'9' have bit 6 clear and their value in the low nibble; letters have bit 6 set and a
+  // low nibble of 1..6 for 10..15.
+  const std::uint64_t nibbles = (w & 0x0F * kOnes) + 9 * ((w >> 6) & kOnes);
+  // Byte k becomes nibble k << 4 | nibble k+1; the even bytes are the results: gather them.
+  std::uint64_t b = ((nibbles << 4) | (nibbles >> 8)) & 0x00FF'00FF'00FF'00FF;
+  b = (b | (b >> 8)) & 0x0000'FFFF'0000'FFFF;
+  return static_cast<std::uint32_t>(b | (b >> 16));
+}
+
+#if defined(__SSE2__)
+/// Sixteen hex digits to eight bytes with SSE2 (every x86-64 host): decode_eight_hex's steps
+/// with one character per lane. false if a character is not a hex digit (out is then garbage).
+bool decode_sixteen_hex(const char* in, std::uint8_t* out) noexcept {
+  const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in));
+  // Signed compares: bytes >= 0x80 are negative, so they fall outside both ranges.
+  const __m128i digit = _mm_and_si128(_mm_cmpgt_epi8(c, _mm_set1_epi8('0' - 1)),
+                                      _mm_cmplt_epi8(c, _mm_set1_epi8('9' + 1)));
+  const __m128i folded = _mm_or_si128(c, _mm_set1_epi8(0x20));  // 'A'..'F' -> 'a'..'f'
+  const __m128i letter = _mm_and_si128(_mm_cmpgt_epi8(folded, _mm_set1_epi8('a' - 1)),
+                                       _mm_cmplt_epi8(folded, _mm_set1_epi8('f' + 1)));
+  // Digits carry their value in the low nibble; letters 1..6 there, plus 9.
+  const __m128i nibbles =
+      _mm_add_epi8(_mm_and_si128(c, _mm_set1_epi8(0x0F)), _mm_and_si128(letter, _mm_set1_epi8(9)));
+  // Each 16-bit lane holds a digit pair, the first in the low byte: first << 4 | second.
+  const __m128i pairs = _mm_or_si128(
+      _mm_and_si128(_mm_slli_epi16(nibbles, 4), _mm_set1_epi16(0xF0)), _mm_srli_epi16(nibbles, 8));
+  _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(pairs, pairs));
+  return _mm_movemask_epi8(_mm_or_si128(digit, letter)) == 0xFFFF;
+}
+#endif
+
+/// rec.type = type. Records alternate between a few two-letter types, so the string usually
+/// has the right length already: overwrite its characters instead of calling assign().
+void assign_type(std::string& to, std::string_view type) {
+  if (to.size() == type.size()) {
+    std::memcpy(to.data(), type.data(), type.size());
+  } else {
+    to.assign(type);
+  }
+}
 
 std::string printable(char c) {
   const auto u = static_cast<unsigned char>(c);
@@ -239,6 +327,16 @@ struct CaptureReader::Impl {
     std::size_t i = 0;
     std::uint64_t t = 0;
     constexpr auto kMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+    // The first 16 digits eight at a time: below 10^16 they can neither overflow nor exceed
+    // kMax, so the checks of the loop below are only needed from the 17th digit on.
+    if constexpr (kSwar) {
+      while (i < 16 && n - i >= 8) {
+        const std::uint64_t w = load_word(p + i);
+        if (!eight_digits(w)) break;
+        t = t * 100'000'000 + parse_eight_digits(w);
+        i += 8;
+      }
+    }
     while (i < n && p[i] >= '0' && p[i] <= '9') {
       t = t * 10 + static_cast<std::uint64_t>(p[i] - '0');
       if (t > kMax || i >= 19) {
@@ -296,7 +394,7 @@ struct CaptureReader::Impl {
     }
     rec.t_ns = static_cast<std::int64_t>(t);
     rec.dir = dir;
-    rec.type.assign(type);
+    assign_type(rec.type, type);
     rec.line = line;
     if (dir == CaptureRecord::Dir::ev) {
       rec.text.assign(rest);
@@ -313,17 +411,31 @@ struct CaptureReader::Impl {
     std::uint8_t* out = rec.bytes.data();
     const auto* s = reinterpret_cast<const unsigned char*>(rest.data());
     unsigned bad = 0;
-    for (std::size_t k = 0; k < nb; ++k) {
+    std::size_t k = 0;
+#if defined(__SSE2__)
+    for (; k + 8 <= nb; k += 8) {  // eight bytes at a time, then four, then byte-wise
+      if (!decode_sixteen_hex(rest.data() + 2 * k, out + k)) bad = kBadNibble;
+    }
+#endif
+    if constexpr (kSwar) {
+      std::uint64_t bad_bits = 0;
+      for (; k + 4 <= nb; k += 4) {  // four bytes at a time, then the tail byte-wise
+        const std::uint32_t four = decode_eight_hex(load_word(rest.data() + 2 * k), bad_bits);
+        std::memcpy(out + k, &four, sizeof four);
+      }
+      if (bad_bits != 0) bad = kBadNibble;
+    }
+    for (; k < nb; ++k) {
       const unsigned hi = kHex[s[2 * k]];
       const unsigned lo = kHex[s[2 * k + 1]];
       bad |= hi | lo;
       out[k] = static_cast<std::uint8_t>((hi << 4) | lo);
     }
     if ((bad & 0xF0U) != 0) {  // only kBadNibble has high bits set: report the first one
-      std::size_t k = 0;
-      while (kHex[s[k]] != kBadNibble) ++k;
-      const std::size_t column = static_cast<std::size_t>(rest.data() - l.data()) + k + 1;
-      return Unexpected{error_at(line, "non-hex character " + printable(rest[k]) + " at column " +
+      std::size_t at = 0;
+      while (kHex[s[at]] != kBadNibble) ++at;
+      const std::size_t column = static_cast<std::size_t>(rest.data() - l.data()) + at + 1;
+      return Unexpected{error_at(line, "non-hex character " + printable(rest[at]) + " at column " +
                                            std::to_string(column))};
     }
     return true;

@@ -8,8 +8,8 @@ namespace {
 bool moved(double before, double after) {
   if (before == after) return false;
   const double scale = std::max(std::fabs(before), std::fabs(after));
-  return std::fabs(after - before) > kClockEventRelativeChange * std::fabs(before) || scale == 0.0 ||
-         before == 0.0;
+  return std::fabs(after - before) > kClockEventRelativeChange * std::fabs(before) ||
+         scale == 0.0 || before == 0.0;
 }
 }  // namespace
 

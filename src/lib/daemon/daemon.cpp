@@ -83,8 +83,8 @@ IoResult<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions opts) {
 
   if (auto s = d->start_session(d->opts_.new_session); !s) return Unexpected{s.error()};
 
-  auto server = ControlServer::start(
-      *d->loop_, control_server_options(cfg.daemon, d->opts_.socket_path), *d);
+  auto server =
+      ControlServer::start(*d->loop_, control_server_options(cfg.daemon, d->opts_.socket_path), *d);
   if (!server) return Unexpected{server.error()};
   d->control_ = std::move(server.value());
 
@@ -159,13 +159,15 @@ void Daemon::end_session() {
 }
 
 void Daemon::emit(CaptureRecord rec) {
+  if (!capture_) return;  // only after a failed new-session, while stopping
   capture_->append(rec);
   const auto& st = capture_->status();
   if (!st.ok && !disk_error_logged_) {
     disk_error_logged_ = true;
-    spdlog::error("capture {}: writing fails ({}); records are kept in memory (backlog {} bytes) "
-                  "and written when possible; acquisition continues",
-                  capture_->path(), errno_name(st.last_errno), st.backlog_bytes);
+    spdlog::error(
+        "capture {}: writing fails ({}); records are kept in memory (backlog {} bytes) "
+        "and written when possible; acquisition continues",
+        capture_->path(), errno_name(st.last_errno), st.backlog_bytes);
   } else if (st.ok && disk_error_logged_) {
     disk_error_logged_ = false;
     spdlog::info("capture {}: writing again (dropped {} records)", capture_->path(),
@@ -175,11 +177,15 @@ void Daemon::emit(CaptureRecord rec) {
 }
 
 void Daemon::emit_event(const nlohmann::json& ev) {
+  emit_event_text(ev.dump());
+}
+
+void Daemon::emit_event_text(std::string text) {
   CaptureRecord r;
   r.t_ns = realtime_now().ns;
   r.dir = CaptureRecord::Dir::ev;
   r.type = "ev";
-  r.text = ev.dump();
+  r.text = std::move(text);
   emit(std::move(r));
 }
 
@@ -221,8 +227,8 @@ void Daemon::install_port(SerialPort port) {
   }
   port_watch_ = w.value();
   backoff_ = kBackoffFirst;
-  emit_event({{"event", "link"}, {"state", "open"}, {"device", port_->path()},
-              {"node", port_node_}});
+  emit_event(
+      {{"event", "link"}, {"state", "open"}, {"device", port_->path()}, {"node", port_node_}});
   engine_.start(std::chrono::steady_clock::now());
   service_engine();
 }
@@ -265,7 +271,7 @@ void Daemon::lose_device(const std::string& why) {
   emit_event({{"event", "link"}, {"state", "closed"}, {"reason", why}});
   spdlog::warn("device {} lost: {}; reopening with back-off", cfg_.acquisition.device, why);
   backoff_ = kBackoffFirst;
-  path_present_at_last_attempt_ = !node_of(cfg_.acquisition.device).empty();
+  node_at_last_attempt_ = node_of(cfg_.acquisition.device);
   schedule_reopen(backoff_);
 }
 
@@ -281,7 +287,7 @@ void Daemon::schedule_reopen(std::chrono::milliseconds delay) {
 void Daemon::try_reopen() {
   if (port_) return;
   auto p = SerialPort::open(cfg_.acquisition.device, cfg_.acquisition.baud);
-  path_present_at_last_attempt_ = !node_of(cfg_.acquisition.device).empty();
+  node_at_last_attempt_ = node_of(cfg_.acquisition.device);
   if (!p) {
     ++counters_.open_failures;
     spdlog::debug("reopen failed: {}", p.error().message);
@@ -320,8 +326,8 @@ void Daemon::rearm_engine_timer() {
   }
   auto delay = *wake - std::chrono::steady_clock::now();
   if (delay.count() < 1) delay = 1ns;
-  (void)loop_->rearm_timer(engine_timer_, std::chrono::duration_cast<std::chrono::nanoseconds>(delay),
-                           1h);
+  (void)loop_->rearm_timer(engine_timer_,
+                           std::chrono::duration_cast<std::chrono::nanoseconds>(delay), 1h);
 }
 
 void Daemon::check_clock(bool force) {
@@ -341,7 +347,7 @@ void Daemon::check_clock(bool force) {
   clock_now_ = st.value();
   if (clock_rec_.should_record(st.value(), now)) {
     ++counters_.clock_events;
-    emit_event(nlohmann::json::parse(format_clock_event(st.value())));
+    emit_event_text(format_clock_event(st.value()));
     const bool ok = clock_ok(st.value(), cfg_.clock);
     if (ok != was_ok || force) {
       if (ok) {
@@ -373,8 +379,8 @@ void Daemon::housekeeping() {
     } else if (node != port_node_) {
       lose_device("device path now names " + node);
     }
-  } else if (!node.empty() && !path_present_at_last_attempt_) {
-    // The device came back: try now instead of waiting for the back-off.
+  } else if (!node.empty() && node != node_at_last_attempt_) {
+    // The device came back (or the path names a new node): try now, not after the back-off.
     try_reopen();
   }
   if (control_ && control_->watcher_count() > 0) control_->broadcast(watch_line());

@@ -18,11 +18,11 @@ nlohmann::json Daemon::watch_line() const {
                                     .count()});
   j["accepted"] = s.accepted;
   j["rejected"] = s.rejected.total();
-  j["cross_boresight_rms_arcsec"] =
-      s.figures.cross_boresight ? nlohmann::json(s.figures.cross_boresight->rms_arcsec)
-                                : nlohmann::json(nullptr);
-  j["z_std_arcsec"] = s.figures.error[2] ? nlohmann::json(s.figures.error[2]->std_arcsec)
+  j["cross_boresight_rms_arcsec"] = s.figures.cross_boresight
+                                        ? nlohmann::json(s.figures.cross_boresight->rms_arcsec)
                                         : nlohmann::json(nullptr);
+  j["z_std_arcsec"] =
+      s.figures.error[2] ? nlohmann::json(s.figures.error[2]->std_arcsec) : nlohmann::json(nullptr);
   j["acquiring"] = port_.has_value();
   j["slots_missed"] = engine_.counters().slots_missed;
   return j;
@@ -46,26 +46,31 @@ nlohmann::json Daemon::status_document() const {
                  {"reconnects", counters_.reconnects},
                  {"losses", counters_.device_losses},
                  {"open_failures", counters_.open_failures}};
-  j["link"] = {{"requests", l.requests},       {"replies", l.replies},
-               {"bad_frames", l.bad_frames},   {"crc_errors", l.crc_errors},
-               {"frames_ok", l.frames_ok},     {"bytes_rx", l.bytes_rx},
-               {"bytes_tx", l.bytes_tx},       {"solutions", l.solutions},
-               {"nacks", l.nacks},             {"timeouts", l.timeouts},
+  j["link"] = {{"requests", l.requests},
+               {"replies", l.replies},
+               {"bad_frames", l.bad_frames},
+               {"crc_errors", l.crc_errors},
+               {"frames_ok", l.frames_ok},
+               {"bytes_rx", l.bytes_rx},
+               {"bytes_tx", l.bytes_tx},
+               {"solutions", l.solutions},
+               {"nacks", l.nacks},
+               {"timeouts", l.timeouts},
                {"crc_rejections", l.crc_rejections}};
-  j["acquisition"] = {{"phase", std::string(to_string(engine_.phase()))},
-                      {"poll_interval_s", cfg_.acquisition.poll_interval_s},
-                      {"polls_sent", e.polls_sent},
-                      {"slots_missed", e.slots_missed},
-                      {"requests_sent", e.requests_sent},
-                      {"timeouts_waited", e.timeouts},
-                      {"send_errors", e.send_errors},
-                      {"last_reply_latency_s",
-                       engine_.last_reply_latency()
-                           ? json(std::chrono::duration<double>(*engine_.last_reply_latency())
-                                      .count())
-                           : json(nullptr)}};
-  const auto s = pipeline_->summary();
-  j["samples"] = {{"accepted", s.accepted}, {"pending_startup", s.pending_startup}};
+  j["acquisition"] = {
+      {"phase", std::string(to_string(engine_.phase()))},
+      {"poll_interval_s", cfg_.acquisition.poll_interval_s},
+      {"polls_sent", e.polls_sent},
+      {"slots_missed", e.slots_missed},
+      {"requests_sent", e.requests_sent},
+      {"timeouts_waited", e.timeouts},
+      {"send_errors", e.send_errors},
+      {"last_reply_latency_s",
+       engine_.last_reply_latency()
+           ? json(std::chrono::duration<double>(*engine_.last_reply_latency()).count())
+           : json(nullptr)}};
+  // Not summary(): that computes every figure and window; status must stay cheap under load.
+  j["samples"] = {{"accepted", pipeline_->estimator().accepted()}};
   if (clock_now_) {
     j["clock"] = {{"synchronised", clock_now_->synchronised},
                   {"ok", clock_ok(*clock_now_, cfg_.clock)},
@@ -82,21 +87,25 @@ nlohmann::json Daemon::status_document() const {
   if (cfg_.clock.pps_device.empty()) {
     j["pps"] = nullptr;
   } else {
-    j["pps"] = {{"device", cfg_.clock.pps_device},
-                {"open", pps_ != nullptr},
-                {"error", pps_error_},
-                {"sequence", pps_last_ ? json(pps_last_->sequence) : json(nullptr)},
-                {"offset_s", pps_last_ ? json(pps_last_->offset_s) : json(nullptr)},
-                {"assert_utc", pps_last_ ? json(format_utc_iso(pps_last_->assert_time))
-                                         : json(nullptr)}};
+    j["pps"] = {
+        {"device", cfg_.clock.pps_device},
+        {"open", pps_ != nullptr},
+        {"error", pps_error_},
+        {"sequence", pps_last_ ? json(pps_last_->sequence) : json(nullptr)},
+        {"offset_s", pps_last_ ? json(pps_last_->offset_s) : json(nullptr)},
+        {"assert_utc", pps_last_ ? json(format_utc_iso(pps_last_->assert_time)) : json(nullptr)}};
   }
   j["session"] = {{"dir", session_.path}, {"resumed", session_.resumed}};
   if (capture_) {
     const auto& c = capture_->status();
-    j["capture"] = {{"path", capture_->path()},         {"ok", c.ok},
-                    {"backlog_bytes", c.backlog_bytes}, {"last_errno", c.last_errno},
-                    {"records", c.records},             {"bytes_written", c.bytes_written},
-                    {"write_errors", c.write_errors},   {"dropped_records", c.dropped_records}};
+    j["capture"] = {{"path", capture_->path()},
+                    {"ok", c.ok},
+                    {"backlog_bytes", c.backlog_bytes},
+                    {"last_errno", c.last_errno},
+                    {"records", c.records},
+                    {"bytes_written", c.bytes_written},
+                    {"write_errors", c.write_errors},
+                    {"dropped_records", c.dropped_records}};
   }
   if (control_) {
     const auto& c = control_->counters();
@@ -137,7 +146,9 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
       }
       check_clock(true);
       if (port_) {
-        emit_event({{"event", "link"}, {"state", "open"}, {"device", port_->path()},
+        emit_event({{"event", "link"},
+                    {"state", "open"},
+                    {"device", port_->path()},
                     {"node", port_node_}});
         engine_.start(std::chrono::steady_clock::now());
         service_engine();
@@ -145,7 +156,9 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
       write_stats();
       spdlog::info("new session {} (requested by pid {}, uid {}); previous {}", session_.path,
                    client.peer.pid, client.peer.uid, old);
-      return {{"class", "ok"}, {"command", "new-session"}, {"session", session_.path},
+      return {{"class", "ok"},
+              {"command", "new-session"},
+              {"session", session_.path},
               {"previous", old}};
     }
   }

@@ -39,6 +39,7 @@ void RequestEngine::start(MonoTime now) {
   ++counters_.starts;
   phase_ = send_init_ ? Phase::init : Phase::ping;
   in_flight_ = false;
+  grid_pending_ = false;
   next_slot_ = now;
 }
 
@@ -88,11 +89,16 @@ void RequestEngine::service(MonoTime now, RequestPort& port) {
       send(now, port, ping_wire_, false);
       if (in_flight_) {
         phase_ = Phase::polling;
-        next_slot_ = now;  // the first slot comes as soon as the PING is answered
+        grid_pending_ = true;  // the grid starts when the PING is answered (or times out)
       }
       return;
     case Phase::polling:
       break;
+  }
+  if (grid_pending_) {
+    if (in_flight_) return;
+    grid_pending_ = false;
+    next_slot_ = now;
   }
   if (now < next_slot_) return;
   if (period_.count() <= 0) return;
@@ -113,7 +119,9 @@ std::optional<MonoTime> RequestEngine::next_wakeup() const {
   if (phase_ == Phase::stopped) return std::nullopt;
   std::optional<MonoTime> t;
   if (in_flight_) t = sent_at_ + timeout_;
-  if (phase_ == Phase::polling) {
+  if (phase_ == Phase::polling && grid_pending_) {
+    if (!t) t = sent_at_;  // due now
+  } else if (phase_ == Phase::polling) {
     if (!t || next_slot_ < *t) t = next_slot_;
   } else if (!in_flight_) {
     t = next_slot_;  // a start-up request is due (now, or a period after a failed send)

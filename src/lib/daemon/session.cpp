@@ -59,10 +59,10 @@ IoResult<UniqueFd> lock_state_dir(const std::string& state_dir) {
     std::string holder = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string{};
     while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
     if (err == EWOULDBLOCK) {
-      return Unexpected{IoError{
-          EBUSY, "state directory " + state_dir + " is in use by another nightskyd" +
-                     (holder.empty() ? std::string{} : " (pid " + holder + ")") + " (lock " +
-                     lock_path + ")"}};
+      return Unexpected{
+          IoError{EBUSY, "state directory " + state_dir + " is in use by another nightskyd" +
+                             (holder.empty() ? std::string{} : " (pid " + holder + ")") +
+                             " (lock " + lock_path + ")"}};
     }
     return Unexpected{os_error(err, "cannot lock " + lock_path)};
   }

@@ -68,12 +68,13 @@ Vec3 AnnualAberration::unapply(const Vec3& p_apparent, const AberrationState& s)
 
 Mat3 AnnualAberration::boresight_rotation(const Vec3& b, const AberrationState& s) {
   const Vec3 b_ab = apply(b, s);
-  const Vec3 axis = b.cross(b_ab);
-  const double sin_theta = axis.norm();
-  if (sin_theta == 0.0) return Mat3::Identity();
-  const double theta = std::atan2(sin_theta, b.dot(b_ab));
-  // Active rotation of vectors about `axis` by theta: exp([theta u x]) b = b_ab.
-  return so3_exp(axis * (theta / sin_theta));
+  // The minimal rotation taking unit a = b to unit b_ab (Rodrigues, no trigonometry):
+  //   R = I + [v x] + [v x]^2 / (1 + c),  v = a x b_ab, c = a . b_ab,
+  // exact for any angle below 180 degrees (here ~20").
+  const Vec3 v = b.cross(b_ab);
+  const double c = b.dot(b_ab);
+  const Mat3 K = skew(v);
+  return Mat3::Identity() + K + (K * K) / (1.0 + c);
 }
 
 Mat3 AnnualAberration::correct(const Mat3& C_body_gcrs_reported, UtcNs t) {

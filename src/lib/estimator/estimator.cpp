@@ -113,12 +113,40 @@ void Estimator::accept(const Observation& o) {
   }
   if (!check_t0_) check_t0_ = o.t;
   ra_accepted_.add(o, *check_t0_);
+  add_allan(o);
   if (longest_window_s_ > 0.0) {
     window_.emplace_back(o.t, o.C_body_itrs);
     const auto horizon_ns = static_cast<std::int64_t>(longest_window_s_ * 1e9);
     while (!window_.empty() && window_.front().first.ns <= o.t.ns - horizon_ns)
       window_.pop_front();
   }
+}
+
+void Estimator::add_allan(const Observation& o) {
+  constexpr std::size_t kIntervalsForPeriod = 16;
+  if (!allan_prev_t_) {
+    allan_ref_ = o.C_body_itrs;
+    allan_prev_t_ = o.t;
+    return;
+  }
+  const double dt = seconds_between(*allan_prev_t_, o.t);
+  allan_prev_t_ = o.t;
+  if (!allan_) {
+    allan_intervals_s_.push_back(dt);
+    if (allan_intervals_s_.size() < kIntervalsForPeriod) return;
+    std::nth_element(allan_intervals_s_.begin(),
+                     allan_intervals_s_.begin() + kIntervalsForPeriod / 2, allan_intervals_s_.end());
+    const double tau0 = allan_intervals_s_[kIntervalsForPeriod / 2];
+    if (!(tau0 > 0.0)) {
+      allan_intervals_s_.clear();
+      return;
+    }
+    allan_.emplace(tau0);
+    allan_intervals_s_.clear();
+    allan_intervals_s_.shrink_to_fit();
+  }
+  if (dt > 5.0 * allan_->tau0_s()) allan_->break_continuity();
+  allan_->add(-so3_log(o.C_body_itrs * allan_ref_.transpose()));
 }
 
 void Estimator::RaTrack::add(const Observation& o, UtcNs t0) {
@@ -216,6 +244,7 @@ void Estimator::finalize(EstimatorSummary& s) const {
                  "convention is wrong or the sensor moved";
     if (er.verdict == EarthRateVerdict::pass) er.verdict = EarthRateVerdict::fail;
   }
+  if (allan_) s.allan = allan_->result();
   if (!window_.empty()) {
     const UtcNs t_end = window_.back().first;
     for (double w : cfg_.windows_s) {

@@ -28,8 +28,10 @@ Observation ObservationBuilder::build_full(UtcNs t, const Mat3& C_reported) {
     C_body_gcrs = C_reported *
                   AnnualAberration::boresight_rotation(b, aberration_.state_full(t)).transpose();
   }
-  const Mat3 C_body_cirs = C_body_gcrs * earth_.C_cirs_gcrs_full(t).transpose();
-  return {t, C_body_gcrs * earth_.C_itrs_gcrs_full(t).transpose(), C_body_cirs};
+  // One full eraC2i06a per sample (no cache), exact ERA and polar motion.
+  const Mat3 C_cirs_gcrs = earth_.C_cirs_gcrs_full(t);
+  const Mat3 C_body_cirs = C_body_gcrs * C_cirs_gcrs.transpose();
+  return {t, C_body_cirs * earth_.C_itrs_cirs(t).transpose(), C_body_cirs};
 }
 
 }  // namespace nightsky

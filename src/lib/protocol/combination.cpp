@@ -15,9 +15,30 @@ std::size_t result_image_bytes(std::uint32_t selection) noexcept {
   return end;
 }
 
+namespace {
+
+/// Bits [b, e) of a word, 0 <= b, e <= 64 (none when b >= e).
+constexpr std::uint64_t bit_range(std::size_t b, std::size_t e) noexcept {
+  if (b >= e) return 0;
+  const std::uint64_t below_e = e == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << e) - 1;
+  return below_e & ~((std::uint64_t{1} << b) - 1);  // b < e <= 64, so b < 64
+}
+
+}  // namespace
+
+void ResultAssembler::mark(ByteMask& mask, std::size_t begin, std::size_t end) noexcept {
+  // Bytes [begin, end) of the image are bits [begin, end) of the two words, split at 64.
+  mask[0] |= bit_range(std::min<std::size_t>(begin, 64), std::min<std::size_t>(end, 64));
+  mask[1] |= bit_range(std::max<std::size_t>(begin, 64) - 64, std::max<std::size_t>(end, 64) - 64);
+}
+
 void ResultAssembler::reset(std::uint32_t selection) noexcept {
   image_.fill(0);
-  covered_.reset();
+  covered_ = {};
+  required_ = {};
+  for (const ResultField& f : kResultFields) {
+    if ((selection & f.selection_bit) != 0) mark(required_, f.offset, f.offset + f.bytes);
+  }
   selection_ = selection;
   chunks_ = 0;
   final_seen_ = false;
@@ -32,21 +53,11 @@ ResultAssembler::ChunkStatus ResultAssembler::add_chunk(std::span<const std::uin
   if (offset < kKnownResultImageBytes) {
     const std::size_t n = std::min(bytes.size(), kKnownResultImageBytes - offset);
     std::copy_n(bytes.begin(), n, image_.begin() + static_cast<std::ptrdiff_t>(offset));
-    for (std::size_t i = 0; i < n; ++i) covered_.set(offset + i);
+    mark(covered_, offset, offset + n);
   }
   ++chunks_;
   if (final_frame) final_seen_ = true;
   return ChunkStatus::accepted;
-}
-
-bool ResultAssembler::fields_covered() const noexcept {
-  for (const ResultField& f : kResultFields) {
-    if ((selection_ & f.selection_bit) == 0) continue;
-    for (std::size_t i = f.offset; i < f.offset + f.bytes; ++i) {
-      if (!covered_.test(i)) return false;
-    }
-  }
-  return true;
 }
 
 std::optional<TrackerSolution> parse_result_image(std::span<const std::uint8_t> image,

@@ -75,13 +75,19 @@ void LinkTracker::rx_link_event(std::uint64_t& breakdown) {
   ++breakdown;
 }
 
-void LinkTracker::emit_rejected(UtcNs t, Rejection reason) {
+LinkOutcome LinkTracker::outcome(UtcNs t, LinkOutcome::Kind kind) const {
+  // Built only when one is emitted: most rx frames (the chunks before the last) emit none.
   LinkOutcome o;
-  o.kind = LinkOutcome::Kind::rejected;
+  o.kind = kind;
   o.t_request = t_request_;
   o.t_closed = t;
-  o.reason = reason;
   o.command = command_;
+  return o;
+}
+
+void LinkTracker::emit_rejected(UtcNs t, Rejection reason) {
+  LinkOutcome o = outcome(t, LinkOutcome::Kind::rejected);
+  o.reason = reason;
   switch (reason) {
     case Rejection::nack:
       ++counters_.nacks;
@@ -160,11 +166,6 @@ void LinkTracker::handle_rx_frame(UtcNs t, std::span<const std::uint8_t> frame) 
   }
   const bool final_frame = mcf_poll(m->mcf);
 
-  LinkOutcome o;
-  o.t_request = t_request_;
-  o.t_closed = t;
-  o.command = command_;
-
   if (!mcf_ack(m->mcf)) {  // NACK closes the request whatever else the frame holds
     active_ = false;
     ++counters_.replies;
@@ -172,16 +173,18 @@ void LinkTracker::handle_rx_frame(UtcNs t, std::span<const std::uint8_t> frame) 
       case PendingKind::sample:
         emit_rejected(t, Rejection::nack);
         return;
-      case PendingKind::ping:
-        o.kind = LinkOutcome::Kind::ping_reply;
+      case PendingKind::ping: {
+        LinkOutcome o = outcome(t, LinkOutcome::Kind::ping_reply);
         o.ack = false;
         sink_(o);
         return;
-      case PendingKind::init:
-        o.kind = LinkOutcome::Kind::init_reply;
+      }
+      case PendingKind::init: {
+        LinkOutcome o = outcome(t, LinkOutcome::Kind::init_reply);
         o.ack = false;
         sink_(o);
         return;
+      }
       case PendingKind::other:
         return;
     }
@@ -200,7 +203,7 @@ void LinkTracker::handle_rx_frame(UtcNs t, std::span<const std::uint8_t> frame) 
       active_ = false;
       ++counters_.replies;
       ++counters_.solutions;
-      o.kind = LinkOutcome::Kind::solution;
+      LinkOutcome o = outcome(t, LinkOutcome::Kind::solution);
       o.solution = *s;
       sink_(o);
       return;
@@ -210,7 +213,7 @@ void LinkTracker::handle_rx_frame(UtcNs t, std::span<const std::uint8_t> frame) 
       if (!final_frame) return;
       active_ = false;
       ++counters_.replies;
-      o.kind = LinkOutcome::Kind::ping_reply;
+      LinkOutcome o = outcome(t, LinkOutcome::Kind::ping_reply);
       o.ident = std::move(ident_);
       ident_.clear();
       sink_(o);
@@ -221,10 +224,7 @@ void LinkTracker::handle_rx_frame(UtcNs t, std::span<const std::uint8_t> frame) 
       if (!final_frame) return;
       active_ = false;
       ++counters_.replies;
-      if (kind_ == PendingKind::init) {
-        o.kind = LinkOutcome::Kind::init_reply;
-        sink_(o);
-      }
+      if (kind_ == PendingKind::init) sink_(outcome(t, LinkOutcome::Kind::init_reply));
       return;
     }
   }

@@ -1,0 +1,494 @@
+#include "nightsky/sim/pty_sim.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <sys/signalfd.h>
+#include <sys/stat.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <iostream>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "nightsky/daemon/unique_fd.hpp"
+#include "nightsky/protocol/nsp.hpp"
+#include "nightsky/protocol/slip.hpp"
+#include "nightsky/sim/responder.hpp"
+
+namespace nightsky::sim {
+
+void add_pty_options(CLI::App& app, PtyOptions& o) {
+  app.add_option("--link", o.link,
+                 "symlink to the pty slave (replaced atomically, removed at exit)");
+  app.add_option("--duration-s", o.duration_s, "run time in seconds (0 = until SIGTERM/SIGINT)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--reply-delay-ms", o.reply_delay_ms,
+                 "request -> reply delay (capped at 0.4 / --rate-hz)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  auto* hang = app.add_option("--hangup-after", o.hangup_after_s,
+                              "close the pty after S seconds (the host sees a hang-up)")
+                   ->check(CLI::NonNegativeNumber);
+  app.add_option("--return-after", o.return_after_s,
+                 "open a new pty S seconds after the hang-up and repoint --link to it")
+      ->check(CLI::NonNegativeNumber)
+      ->needs(hang);
+  auto* gat = app.add_option("--garbage-after", o.garbage_after_s,
+                             "send a burst of random bytes (no FEND) after S seconds")
+                  ->check(CLI::NonNegativeNumber);
+  auto* gbytes = app.add_option("--garbage-bytes", o.garbage_bytes, "length of the garbage burst")
+                     ->check(CLI::PositiveNumber);
+  gat->needs(gbytes);
+  gbytes->needs(gat);
+  auto* sat = app.add_option("--stall-after", o.stall_after_s,
+                             "stop answering after S seconds (requests are read and ignored)")
+                  ->check(CLI::NonNegativeNumber);
+  auto* slen =
+      app.add_option("--stall-s", o.stall_s, "length of the stall")->check(CLI::PositiveNumber);
+  sat->needs(slen);
+  slen->needs(sat);
+}
+
+namespace {
+
+std::int64_t now_ns(clockid_t clock) {
+  timespec ts{};
+  ::clock_gettime(clock, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec;
+}
+
+std::int64_t ns_of(double s) {
+  return static_cast<std::int64_t>(std::llround(s * 1e9));
+}
+
+std::string seconds_text(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", s);
+  return buf;
+}
+
+std::string errno_text(int err) {
+  return std::strerror(err);
+}
+
+/// One pseudo-terminal. We keep a descriptor of the slave open ourselves: the tty then survives
+/// the host closing and reopening it (otherwise the master would see a hang-up of its own), and
+/// its termios (raw, set once here) persist for every host open.
+struct Pty {
+  UniqueFd master;
+  UniqueFd slave;
+  std::string path;
+};
+
+std::optional<Pty> open_pty(std::string& err) {
+  Pty p;
+  p.master.reset(::posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
+  if (!p.master) {
+    err = "posix_openpt: " + errno_text(errno);
+    return std::nullopt;
+  }
+  if (::grantpt(p.master.get()) != 0 || ::unlockpt(p.master.get()) != 0) {
+    err = "grantpt/unlockpt: " + errno_text(errno);
+    return std::nullopt;
+  }
+  char name[128];
+  if (::ptsname_r(p.master.get(), name, sizeof name) != 0) {
+    err = "ptsname_r: " + errno_text(errno);
+    return std::nullopt;
+  }
+  p.path = name;
+  p.slave.reset(::open(name, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
+  if (!p.slave) {
+    err = "cannot open " + p.path + ": " + errno_text(errno);
+    return std::nullopt;
+  }
+  // Raw 8N1 at 115200 (st16-protocol.md "Physical"): no echo, no CR/LF translation, no signals.
+  termios tio{};
+  if (::tcgetattr(p.slave.get(), &tio) != 0) {
+    err = "tcgetattr " + p.path + ": " + errno_text(errno);
+    return std::nullopt;
+  }
+  ::cfmakeraw(&tio);
+  ::cfsetispeed(&tio, B115200);
+  ::cfsetospeed(&tio, B115200);
+  if (::tcsetattr(p.slave.get(), TCSANOW, &tio) != 0) {
+    err = "tcsetattr " + p.path + ": " + errno_text(errno);
+    return std::nullopt;
+  }
+  return p;
+}
+
+/// Points `link` at `target` atomically (a temporary symlink renamed over it). An existing link
+/// is replaced; anything else at that path is left alone and reported.
+bool point_link(const std::string& link, const std::string& target, std::string& err) {
+  struct stat st {};
+  if (::lstat(link.c_str(), &st) == 0 && !S_ISLNK(st.st_mode)) {
+    err = link + " exists and is not a symlink; not replacing it";
+    return false;
+  }
+  const std::string tmp = link + ".tmp." + std::to_string(::getpid());
+  ::unlink(tmp.c_str());
+  if (::symlink(target.c_str(), tmp.c_str()) != 0) {
+    err = "cannot create symlink " + tmp + ": " + errno_text(errno);
+    return false;
+  }
+  if (::rename(tmp.c_str(), link.c_str()) != 0) {
+    err = "cannot rename " + tmp + " to " + link + ": " + errno_text(errno);
+    ::unlink(tmp.c_str());
+    return false;
+  }
+  return true;
+}
+
+/// Removes `link` if it still points at `target` (someone else may have repointed it).
+void remove_link_if_ours(const std::string& link, const std::string& target) {
+  if (link.empty() || target.empty()) return;
+  char buf[4096];
+  const ssize_t n = ::readlink(link.c_str(), buf, sizeof buf);
+  if (n > 0 && static_cast<std::size_t>(n) < sizeof buf &&
+      std::string(buf, static_cast<std::size_t>(n)) == target)
+    ::unlink(link.c_str());
+}
+
+/// A point on the fault time line (CLOCK_MONOTONIC ns), fired once.
+struct TimedEvent {
+  std::int64_t at_ns = std::numeric_limits<std::int64_t>::max();
+  bool armed = false;
+  bool due(std::int64_t now) const { return armed && now >= at_ns; }
+  void arm(std::int64_t at) {
+    at_ns = at;
+    armed = true;
+  }
+};
+
+class PtySim {
+ public:
+  PtySim(const SimOptions& opt, const PtyOptions& pty)
+      : opt_(opt),
+        pty_opt_(pty),
+        proto_(make_protocol(opt)),
+        responder_(opt.gen.sky, opt.gen.faults, proto_),
+        decoder_(nsp::max_message_bytes(proto_.max_data_bytes)),
+        garbage_rng_(opt.gen.sky.seed * 6364136223846793005ULL + 1442695040888963407ULL) {
+    const double cap_ms = 400.0 / opt.gen.rate_hz;  // a reply well inside the request period
+    reply_delay_ns_ = ns_of(std::min(pty.reply_delay_ms, cap_ms) * 1e-3);
+  }
+
+  int run();
+
+ private:
+  static nsp::ProtocolConfig make_protocol(const SimOptions& opt) {
+    nsp::ProtocolConfig p = opt.gen.protocol;
+    if (opt.gen.telemetry) p.selection |= nsp::kSelHardwareTelemetry;
+    return p;
+  }
+
+  void log(const std::string& what) const {
+    const double t = static_cast<double>(now_ns(CLOCK_MONOTONIC) - start_ns_) * 1e-9;
+    std::fprintf(stderr, "nightsky-sim: [%8.3f s] %s\n", t, what.c_str());
+  }
+
+  bool open_new_pty();
+  void hang_up();
+  void fire_events(std::int64_t now);
+  void read_master();
+  void handle_frame(std::span<const std::uint8_t> frame, std::int64_t t_real_ns);
+  void queue_out(std::span<const std::uint8_t> bytes);
+  void flush_out();
+  std::size_t backlog() const { return out_.size() - out_pos_; }
+  int poll_timeout_ms(std::int64_t now) const;
+
+  static constexpr std::size_t kMaxBacklog = 1 << 20;     ///< replies beyond this are dropped
+  static constexpr std::size_t kGarbageChunk = 4096;      ///< garbage bytes queued per turn
+  static constexpr std::size_t kGarbageLowWater = 16384;  ///< queue garbage below this backlog
+
+  const SimOptions& opt_;
+  const PtyOptions& pty_opt_;
+  nsp::ProtocolConfig proto_;
+  TrackerResponder responder_;
+  nsp::SlipDecoder decoder_;
+  std::mt19937_64 garbage_rng_;
+  std::int64_t reply_delay_ns_ = 0;
+  std::int64_t start_ns_ = 0;
+
+  Pty pty_;
+  std::string previous_path_;  ///< the hung-up pty's path, not to be reused at the return
+  std::string linked_path_;    ///< what --link points to now
+
+  struct PendingReply {
+    std::int64_t due_ns;
+    std::vector<std::uint8_t> bytes;
+  };
+  std::deque<PendingReply> pending_;
+  std::vector<std::uint8_t> out_;
+  std::size_t out_pos_ = 0;
+
+  TimedEvent hangup_, return_, garbage_, stall_begin_, stall_end_, end_;
+  bool stalled_ = false;
+  std::size_t garbage_left_ = 0;
+
+  std::uint64_t requests_ = 0, stalled_requests_ = 0, parse_errors_ = 0, dropped_backlog_ = 0,
+                garbage_sent_ = 0, ptys_ = 0;
+  bool write_error_logged_ = false;
+};
+
+bool PtySim::open_new_pty() {
+  std::string err;
+  // The device comes back as a new pty: a host that holds the old path must not mistake the
+  // new one for the old (the kernel may hand out a freed pty number again at once).
+  std::vector<Pty> same_number;
+  std::optional<Pty> p;
+  for (int tries = 0; tries < 4; ++tries) {
+    p = open_pty(err);
+    if (!p || p->path != previous_path_) break;
+    same_number.push_back(std::move(*p));
+    p.reset();
+  }
+  if (!p) {
+    log("cannot open a pseudo-terminal: " + err);
+    return false;
+  }
+  pty_ = std::move(*p);
+  ++ptys_;
+  decoder_.reset();
+  // The link first, then the path: whoever reads the line may open the link at once.
+  if (!pty_opt_.link.empty()) {
+    if (!point_link(pty_opt_.link, pty_.path, err)) {
+      log(err);
+      return false;
+    }
+    linked_path_ = pty_.path;
+  }
+  std::cout << pty_.path << std::endl;  // the first (and each new) line is the slave path
+  log("serving on " + pty_.path + (pty_opt_.link.empty() ? "" : " (link " + pty_opt_.link + ")"));
+  return true;
+}
+
+void PtySim::hang_up() {
+  const std::string old = pty_.path;
+  pty_ = Pty{};  // closing the master (and our slave) hangs up every open slave descriptor
+  pending_.clear();
+  out_.clear();
+  out_pos_ = 0;
+  decoder_.reset();
+  // A USB adapter that goes away takes its /dev node and udev symlinks with it; removing the
+  // link also keeps a host from opening whatever pty later reuses the old number.
+  remove_link_if_ours(pty_opt_.link, linked_path_);
+  linked_path_.clear();
+  previous_path_ = old;
+  log("hang-up: closed " + old +
+      (return_.armed ? "; back in " + seconds_text(*pty_opt_.return_after_s)
+                     : "; not coming back"));
+}
+
+void PtySim::fire_events(std::int64_t now) {
+  if (hangup_.due(now)) {
+    hangup_.armed = false;
+    hang_up();
+  }
+  if (return_.due(now)) {
+    return_.armed = false;
+    if (open_new_pty()) log("return: device is back on " + pty_.path);
+  }
+  if (garbage_.due(now)) {
+    garbage_.armed = false;
+    garbage_left_ = pty_opt_.garbage_bytes;
+    log("garbage burst: " + std::to_string(garbage_left_) + " random bytes");
+  }
+  if (stall_begin_.due(now)) {
+    stall_begin_.armed = false;
+    stalled_ = true;
+    log("stall: not answering for " + seconds_text(pty_opt_.stall_s));
+  }
+  if (stall_end_.due(now)) {
+    stall_end_.armed = false;
+    stalled_ = false;
+    log("stall over: answering again (" + std::to_string(stalled_requests_) + " requests ignored)");
+  }
+  // Due replies go out in arrival order.
+  while (!pending_.empty() && pending_.front().due_ns <= now) {
+    queue_out(pending_.front().bytes);
+    pending_.pop_front();
+  }
+  // The garbage burst is produced a chunk at a time, so a slow reader costs no memory.
+  if (garbage_left_ > 0 && pty_.master && backlog() < kGarbageLowWater) {
+    const std::size_t n = std::min(garbage_left_, kGarbageChunk);
+    std::uniform_int_distribution<int> byte(0, 255);
+    std::vector<std::uint8_t> chunk(n);
+    for (auto& b : chunk) {
+      b = static_cast<std::uint8_t>(byte(garbage_rng_));
+      if (b == nsp::kFend) b = 0x55;  // noise holds no frame delimiter
+    }
+    queue_out(chunk);
+    garbage_left_ -= n;
+    garbage_sent_ += n;
+    if (garbage_left_ == 0) log("garbage burst queued completely");
+  }
+}
+
+void PtySim::queue_out(std::span<const std::uint8_t> bytes) {
+  if (!pty_.master) return;
+  if (backlog() + bytes.size() > kMaxBacklog) {
+    if (dropped_backlog_++ == 0) log("host is not reading: dropping replies (counted)");
+    return;
+  }
+  out_.insert(out_.end(), bytes.begin(), bytes.end());
+}
+
+void PtySim::flush_out() {
+  while (pty_.master && backlog() > 0) {
+    const ssize_t n = ::write(pty_.master.get(), out_.data() + out_pos_, backlog());
+    if (n > 0) {
+      out_pos_ += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && errno != EAGAIN && !write_error_logged_) {
+      write_error_logged_ = true;
+      log("write to the pty master failed: " + errno_text(errno));
+    }
+    break;  // EAGAIN: wait for POLLOUT
+  }
+  if (out_pos_ == out_.size()) {
+    out_.clear();
+    out_pos_ = 0;
+  } else if (out_pos_ >= 65536) {
+    out_.erase(out_.begin(), out_.begin() + static_cast<std::ptrdiff_t>(out_pos_));
+    out_pos_ = 0;
+  }
+}
+
+void PtySim::handle_frame(std::span<const std::uint8_t> frame, std::int64_t t_real_ns) {
+  auto msg = nsp::parse_message(frame, proto_.max_data_bytes);
+  if (!msg) {
+    if (parse_errors_++ == 0) log("unparseable request frame (further ones counted only)");
+    return;
+  }
+  ++requests_;
+  if (stalled_) {
+    ++stalled_requests_;
+    return;
+  }
+  const Reply r = responder_.respond(UtcNs{t_real_ns}, msg.value());
+  PendingReply p{now_ns(CLOCK_MONOTONIC) + reply_delay_ns_, r.junk};
+  for (const auto& f : r.frames) p.bytes.insert(p.bytes.end(), f.begin(), f.end());
+  if (!p.bytes.empty()) pending_.push_back(std::move(p));
+}
+
+void PtySim::read_master() {
+  std::uint8_t buf[4096];
+  while (pty_.master) {
+    const ssize_t n = ::read(pty_.master.get(), buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return;  // EAGAIN; EIO cannot happen while we hold a slave descriptor
+    // The attitude is computed for the moment the request arrived (issue 3 item 5).
+    const std::int64_t t_real = now_ns(CLOCK_REALTIME);
+    decoder_.feed(
+        std::span<const std::uint8_t>(buf, static_cast<std::size_t>(n)),
+        [&](std::span<const std::uint8_t> frame) { handle_frame(frame, t_real); },
+        [](nsp::SlipError) {});
+  }
+}
+
+int PtySim::poll_timeout_ms(std::int64_t now) const {
+  std::int64_t next = std::numeric_limits<std::int64_t>::max();
+  for (const TimedEvent* e : {&hangup_, &return_, &garbage_, &stall_begin_, &stall_end_, &end_})
+    if (e->armed) next = std::min(next, e->at_ns);
+  if (!pending_.empty()) next = std::min(next, pending_.front().due_ns);
+  if (garbage_left_ > 0 && backlog() < kGarbageLowWater) next = now;
+  if (next == std::numeric_limits<std::int64_t>::max()) return -1;
+  if (next <= now) return 0;
+  return static_cast<int>(std::min<std::int64_t>((next - now + 999'999) / 1'000'000, 60'000));
+}
+
+int PtySim::run() {
+  // Signals arrive through a descriptor in the poll set: a clean stop, the link removed.
+  sigset_t mask;
+  sigemptyset(&mask);
+  sigaddset(&mask, SIGTERM);
+  sigaddset(&mask, SIGINT);
+  if (::sigprocmask(SIG_BLOCK, &mask, nullptr) != 0) {
+    log("sigprocmask: " + errno_text(errno));
+    return 1;
+  }
+  UniqueFd sigfd(::signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC));
+  if (!sigfd) {
+    log("signalfd: " + errno_text(errno));
+    return 1;
+  }
+  ::signal(SIGPIPE, SIG_IGN);
+
+  start_ns_ = now_ns(CLOCK_MONOTONIC);
+  if (!open_new_pty()) return 1;
+  if (pty_opt_.hangup_after_s) {
+    hangup_.arm(start_ns_ + ns_of(*pty_opt_.hangup_after_s));
+    if (pty_opt_.return_after_s) return_.arm(hangup_.at_ns + ns_of(*pty_opt_.return_after_s));
+  }
+  if (pty_opt_.garbage_after_s) garbage_.arm(start_ns_ + ns_of(*pty_opt_.garbage_after_s));
+  if (pty_opt_.stall_after_s) {
+    stall_begin_.arm(start_ns_ + ns_of(*pty_opt_.stall_after_s));
+    stall_end_.arm(stall_begin_.at_ns + ns_of(pty_opt_.stall_s));
+  }
+  if (pty_opt_.duration_s > 0.0) end_.arm(start_ns_ + ns_of(pty_opt_.duration_s));
+
+  std::string stop_reason = "duration over";
+  for (;;) {
+    std::int64_t now = now_ns(CLOCK_MONOTONIC);
+    if (end_.due(now)) break;
+    fire_events(now);
+    flush_out();
+    now = now_ns(CLOCK_MONOTONIC);
+    pollfd fds[2] = {{sigfd.get(), POLLIN, 0}, {-1, 0, 0}};
+    if (pty_.master) {
+      fds[1].fd = pty_.master.get();
+      fds[1].events = static_cast<short>(POLLIN | (backlog() > 0 ? POLLOUT : 0));
+    }
+    const int rc = ::poll(fds, 2, poll_timeout_ms(now));
+    if (rc < 0) {
+      if (errno == EINTR) continue;
+      log("poll: " + errno_text(errno));
+      break;
+    }
+    if (fds[0].revents & POLLIN) {
+      signalfd_siginfo si{};
+      if (::read(sigfd.get(), &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
+        stop_reason = si.ssi_signo == SIGINT ? "SIGINT" : "SIGTERM";
+        break;
+      }
+    }
+    if (fds[1].revents & POLLIN) read_master();
+    if (fds[1].revents & POLLOUT) flush_out();
+  }
+  remove_link_if_ours(pty_opt_.link, linked_path_);
+  nlohmann::json summary = responder_.counts().to_json();
+  summary["frames_received"] = requests_;
+  summary["ignored_in_stall"] = stalled_requests_;
+  summary["unparseable_frames"] = parse_errors_;
+  summary["dropped_backlog"] = dropped_backlog_;
+  summary["garbage_bytes_queued"] = garbage_sent_;
+  summary["ptys"] = ptys_;
+  log("stopping (" + stop_reason + "): " + summary.dump());
+  return 0;
+}
+
+}  // namespace
+
+int run_pty_sim(const SimOptions& opt, const PtyOptions& pty) {
+  PtySim sim(opt, pty);
+  return sim.run();
+}
+
+}  // namespace nightsky::sim

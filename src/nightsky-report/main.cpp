@@ -1,0 +1,70 @@
+// nightsky-report CAPTURE... -o report.html: the morning report (issue 5, docs/report.md), one
+// self-contained HTML page with the night's figures against the specification.
+#include <CLI/CLI.hpp>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+
+#include "nightsky/app/config.hpp"
+#include "nightsky/app/report.hpp"
+
+using namespace nightsky;
+
+int main(int argc, char** argv) {
+  CLI::App app{"nightsky-report: the night's relative-accuracy figures as one HTML page"};
+  std::vector<std::string> captures;
+  std::string out_path, config_path, aberration;
+  ReportOptions options;
+  app.add_option("captures", captures, "capture files (format v1), replayed in order")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("-o,--output", out_path, "HTML file to write")->required();
+  app.add_option("--config", config_path, "TOML configuration (config/nightsky.toml)");
+  app.add_option("--aberration", aberration, "annual|none (default annual)");
+  app.add_option("--title", options.title, "page title")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  Config cfg;
+  try {
+    if (!config_path.empty()) cfg = load_config_file(config_path);
+    if (!aberration.empty()) {
+      const auto m = parse_aberration_mode(aberration);
+      if (!m)
+        throw ConfigError({"--aberration: expected annual or none, got '" + aberration + "'"});
+      cfg.estimator.aberration = *m;
+    }
+    validate_config(cfg);
+  } catch (const ConfigError& e) {
+    std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
+    return 2;
+  }
+
+  auto data = collect_report_data(captures, cfg);
+  if (!data) {
+    std::cerr << "nightsky-report: " << data.error() << "\n";
+    return 1;
+  }
+  const std::string html = render_report_html(data.value(), options);
+  // Written next to the target and renamed, so that a reader never sees half a page.
+  const std::string tmp = out_path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    f.write(html.data(), static_cast<std::streamsize>(html.size()));
+    f.close();
+    if (!f) {
+      std::cerr << "nightsky-report: " << tmp << ": " << std::strerror(errno) << "\n";
+      std::remove(tmp.c_str());
+      return 1;
+    }
+  }
+  if (std::rename(tmp.c_str(), out_path.c_str()) != 0) {
+    std::cerr << "nightsky-report: " << out_path << ": " << std::strerror(errno) << "\n";
+    std::remove(tmp.c_str());
+    return 1;
+  }
+  std::cout << "nightsky-report: wrote " << out_path << " (" << html.size() << " bytes, "
+            << data.value().t_s.size() << " samples plotted)\n";
+  return 0;
+}

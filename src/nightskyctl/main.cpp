@@ -1,0 +1,72 @@
+// nightskyctl: query a running nightskyd over its local control socket (issue 4 item 3).
+//   nightskyctl [--socket PATH] stats|status|watch|mark TEXT|new-session [--json]
+#include <signal.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <cstdlib>
+#include <iostream>
+
+#include "nightsky/app/ctl_client.hpp"
+
+using namespace nightsky;
+
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void on_signal(int) {
+  g_stop = 1;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"nightskyctl: query a running nightskyd"};
+  app.require_subcommand(1);
+  app.fallthrough();  // --socket / --json also after the command
+  std::string socket;
+  ctl::CtlRequest req;
+  double timeout_s = 5.0;
+  app.add_option("--socket", socket,
+                 "control socket (default $NIGHTSKY_SOCKET, else the one under /run/nightsky)");
+  app.add_flag("--json", req.json, "print the raw JSON replies");
+  app.add_option("--timeout-s", timeout_s, "connect and reply timeout (watch: first reply only)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  auto* stats = app.add_subcommand("stats", "the stats document as a table");
+  auto* status = app.add_subcommand("status", "device, link, clock and session state");
+  auto* watch = app.add_subcommand("watch", "one line per second until interrupted");
+  auto* mark = app.add_subcommand("mark", "annotate the capture and the summary");
+  std::vector<std::string> words;
+  mark->add_option("text", words, "annotation text")->required();
+  auto* fresh = app.add_subcommand("new-session", "start a new session (daemon's uid or root)");
+  CLI11_PARSE(app, argc, argv);
+
+  if (stats->parsed()) req.command = ctl::Command::stats;
+  if (status->parsed()) req.command = ctl::Command::status;
+  if (watch->parsed()) req.command = ctl::Command::watch;
+  if (fresh->parsed()) req.command = ctl::Command::new_session;
+  if (mark->parsed()) {
+    req.command = ctl::Command::mark;
+    for (const auto& w : words) req.text += (req.text.empty() ? "" : " ") + w;
+  }
+  req.timeout = std::chrono::milliseconds(static_cast<long>(timeout_s * 1000.0));
+
+  const auto path = ctl::resolve_socket_path(socket, std::getenv("NIGHTSKY_SOCKET"));
+  if (!path) {
+    std::cerr << "nightskyctl: " << path.error() << "\n";
+    return 1;
+  }
+  auto fd = ctl::connect_unix(*path, req.timeout);
+  if (!fd) {
+    std::cerr << "nightskyctl: " << fd.error() << "\n";
+    return 1;
+  }
+  // Ctrl-C ends a watch cleanly (the refreshing line gets its newline).
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  return ctl::run_request(fd->get(), req, std::cout, std::cerr, ::isatty(STDOUT_FILENO) == 1,
+                          &g_stop);
+}

@@ -1,0 +1,70 @@
+// nightskyd: live acquisition from the ST-16RT2 (issues 3 and 4). Flags -> config -> Daemon.
+#include <signal.h>
+
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "nightsky/app/config.hpp"
+#include "nightsky/daemon/daemon.hpp"
+#include "nightsky/daemon/serial_port.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"nightskyd: polls the star tracker, captures the link, publishes figures"};
+  std::string device, state_dir, config_file, socket;
+  bool new_session = false, list = false, verbose = false;
+  app.add_option("--device", device, "serial device (e.g. /dev/serial/by-id/...)");
+  app.add_option("--state-dir", state_dir, "state directory (sessions, lock)");
+  app.add_option("--config", config_file, "TOML configuration file")->check(CLI::ExistingFile);
+  app.add_option("--socket", socket, "control socket path");
+  app.add_flag("--new-session", new_session, "start a new session instead of resuming");
+  app.add_flag("--list-ports", list, "list serial ports and exit");
+  app.add_flag("-v,--verbose", verbose, "debug logging");
+  CLI11_PARSE(app, argc, argv);
+  // Logs go to stderr (the journal under systemd); stdout is for --list-ports.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("nightskyd"));
+  spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
+
+  if (list) {
+    auto ports = nightsky::list_ports();
+    if (!ports) {
+      std::cerr << "nightskyd: " << ports.error().message << "\n";
+      return 1;
+    }
+    for (const auto& p : ports.value()) std::cout << nightsky::describe(p) << "\n";
+    return 0;
+  }
+
+  nightsky::DaemonOptions opts;
+  try {
+    if (!config_file.empty()) opts.config = nightsky::load_config_file(config_file);
+    if (!device.empty()) opts.config.acquisition.device = device;
+    if (!state_dir.empty()) opts.config.daemon.state_dir = state_dir;
+    nightsky::validate_config(opts.config);
+  } catch (const nightsky::ConfigError& e) {
+    std::cerr << "nightskyd: configuration errors:\n";
+    for (const auto& p : e.problems()) std::cerr << "  " << p << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "nightskyd: " << e.what() << "\n";
+    return 2;
+  }
+  if (opts.config.acquisition.device.empty()) {
+    std::cerr << "nightskyd: no device: give --device PATH (or acquisition.device)\n";
+    return 2;
+  }
+  opts.socket_path = nightsky::resolve_socket_path(socket, opts.config);
+  opts.new_session = new_session;
+
+  ::signal(SIGPIPE, SIG_IGN);  // sockets use MSG_NOSIGNAL; this is belt and braces
+  auto d = nightsky::Daemon::create(std::move(opts));
+  if (!d) {
+    std::cerr << "nightskyd: " << d.error().message << "\n";
+    return 1;
+  }
+  return d.value()->run();
+}

@@ -1,0 +1,130 @@
+// nightskyd end to end over the pty simulator: acquisition rate, faults by reason, live figures
+// equal to a replay of the capture, bounded memory, systemd notifications.
+#include <sys/socket.h>
+#include <sys/un.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "support/daemon_harness.hpp"
+#include "support/json_compare.hpp"
+
+namespace nightsky::test {
+namespace {
+
+/// The stats document without what only the daemon knows (or only replay counts).
+nlohmann::json comparable(nlohmann::json j) {
+  j.erase("source");
+  j.erase("daemon");
+  j.erase("class");
+  if (j.contains("link")) j["link"].erase("resets");  // replay ends one more stream (end of file)
+  return j;
+}
+
+std::string run_capture(const std::string& cmd) {
+  std::string out;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return out;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  ::pclose(p);
+  return out;
+}
+
+/// A datagram socket standing in for systemd's notify socket.
+struct NotifySocket {
+  int fd = -1;
+  std::string path;
+  explicit NotifySocket(std::string p) : path(std::move(p)) {
+    fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
+    (void)::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  }
+  ~NotifySocket() { ::close(fd); }
+  std::string drain() {
+    std::string all;
+    char buf[4096];
+    for (;;) {
+      const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+      if (n <= 0) break;
+      all.append(buf, static_cast<std::size_t>(n));
+      all += '\n';
+    }
+    return all;
+  }
+};
+
+TEST(DaemonAcquisition, ThirtySecondsAtTenHzWithFaultsMatchesReplay) {
+  TempDir tmp;
+  DaemonRig rig(tmp.path);
+  rig.write_config(0.1, 1.0, 2.0);
+  ASSERT_TRUE(rig.start_sim({"--seed", "7", "--crc", "0.03", "--timeouts", "0.03", "--nacks",
+                             "0.03", "--invalid", "0.03", "--outliers", "0.02", "--junk", "0.05",
+                             "--max-chunk", "40"}));
+  NotifySocket notify(tmp.path + "/notify.sock");
+  ASSERT_TRUE(rig.start_daemon({}, {"NOTIFY_SOCKET=" + notify.path, "WATCHDOG_USEC=2000000"}));
+
+  long rss_first = 0, rss_max = 0;
+  const auto t0 = Clock::now();
+  while (Clock::now() - t0 < 30s) {
+    std::this_thread::sleep_for(1s);
+    ASSERT_TRUE(rig.daemon.running()) << rig.daemon_log();
+    const long rss = vm_rss_kib(rig.daemon.pid());
+    if (rss_first == 0 && Clock::now() - t0 > 5s) rss_first = rss;
+    rss_max = std::max(rss_max, rss);
+  }
+  const auto status = rig.request("status");
+  ASSERT_TRUE(status);
+  rig.daemon.signal(SIGTERM);
+  ASSERT_EQ(rig.daemon.wait_exit(10s), 0) << rig.daemon_log();
+
+  const std::string session = rig.state + "/current";
+  const auto live = nlohmann::json::parse(read_file(session + "/stats.json"));
+  EXPECT_EQ(live["source"], "live");
+
+  // Rate: 30 s at 10 Hz, minus start-up; every slot served (replies take ~30 ms).
+  const auto& daemon = live["daemon"];
+  const auto polls = daemon["polls_sent"].get<std::uint64_t>();
+  EXPECT_GE(polls, 280u);
+  EXPECT_LE(polls, 320u);
+  const auto& rej = live["samples"]["rejected"];
+  const auto accepted = live["samples"]["accepted"].get<std::uint64_t>();
+  std::uint64_t rejected = 0;
+  for (const auto& [k, v] : rej.items()) rejected += v.get<std::uint64_t>();
+  EXPECT_EQ(accepted + rejected, polls);  // every request is one outcome
+  EXPECT_GT(accepted, polls * 8 / 10);
+  for (const char* reason : {"crc", "timeout", "nack", "invalid", "outlier"}) {
+    EXPECT_GT(rej[reason].get<std::uint64_t>(), 0u) << reason;
+  }
+  EXPECT_EQ(rej["clock"].get<std::uint64_t>(), 0u);
+  EXPECT_GT(live["link"]["bad_frames"].get<std::uint64_t>(), 0u);  // junk bursts
+  // A timed-out slot (reply_timeout 0.09 s < period) does not miss the next slot; a loaded
+  // test machine may still make the loop late now and then.
+  EXPECT_LE(daemon["slots_missed"].get<std::uint64_t>(), polls / 20);
+
+  // Replay of the capture gives exactly the live figures.
+  const std::string replay_out = run_capture(bin("nightsky-replay") + " --json --config " +
+                                             rig.config + " " + session + "/capture 2>/dev/null");
+  const auto replay = nlohmann::json::parse(replay_out, nullptr, false);
+  ASSERT_FALSE(replay.is_discarded()) << replay_out;
+  EXPECT_EQ(replay["source"], "replay");
+  EXPECT_EQ(nightsky::testing::json_diff(comparable(live), comparable(replay), 1e-9, 1e-9), "");
+
+  // Memory: bounded (no growth beyond a few MiB over the run).
+  EXPECT_GT(rss_first, 0);
+  EXPECT_LT(rss_max - rss_first, 8 * 1024) << "VmRSS grew from " << rss_first << " to " << rss_max;
+
+  // systemd notifications.
+  const std::string msgs = notify.drain();
+  EXPECT_NE(msgs.find("READY=1"), std::string::npos) << msgs;
+  EXPECT_NE(msgs.find("STATUS="), std::string::npos) << msgs;
+  EXPECT_NE(msgs.find("samples accepted"), std::string::npos) << msgs;
+  EXPECT_NE(msgs.find("WATCHDOG=1"), std::string::npos) << msgs;
+}
+
+}  // namespace
+}  // namespace nightsky::test

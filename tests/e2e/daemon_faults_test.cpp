@@ -1,0 +1,166 @@
+// nightskyd end to end: device hang-up and return, a garbage burst, kill -9 and resume, a second
+// daemon, start-up errors, control-socket requests.
+#include <gtest/gtest.h>
+
+#include "support/daemon_harness.hpp"
+
+namespace nightsky::test {
+namespace {
+
+TEST(DaemonFaults, HangupIsSurvivedAndAcquisitionResumesWithinThreeSeconds) {
+  TempDir tmp;
+  DaemonRig rig(tmp.path);
+  rig.write_config(0.1);
+  ASSERT_TRUE(rig.start_sim({"--seed", "3", "--hangup-after", "4", "--return-after", "3"}));
+  ASSERT_TRUE(rig.start_daemon());
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 10; }, 5s)) << rig.daemon_log();
+  // The simulator prints the new slave path when the device comes back.
+  const auto back = rig.sim.read_line(15s);
+  ASSERT_TRUE(back) << "simulator never returned";
+  const auto t_back = Clock::now();
+  const auto before = rig.accepted();
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() >= before + 5; }, 3s))
+      << "acquisition did not resume within 3 s\n"
+      << rig.daemon_log();
+  const auto resumed_after = Clock::now() - t_back;
+  const auto st = rig.request("status");
+  ASSERT_TRUE(st);
+  EXPECT_GE((*st)["device"]["reconnects"].get<std::uint64_t>(), 1u);
+  EXPECT_TRUE((*st)["device"]["open"].get<bool>());
+  EXPECT_LT(std::chrono::duration<double>(resumed_after).count(), 3.0);
+  const std::string log = rig.daemon_log();
+  EXPECT_NE(log.find("lost"), std::string::npos);
+  EXPECT_NE(log.find("is back"), std::string::npos);
+  rig.daemon.signal(SIGTERM);
+  EXPECT_EQ(rig.daemon.wait_exit(10s), 0);
+}
+
+TEST(DaemonFaults, OneMegabyteGarbageBurstNeitherCrashesNorStalls) {
+  TempDir tmp;
+  DaemonRig rig(tmp.path);
+  rig.write_config(0.1);
+  ASSERT_TRUE(rig.start_sim({"--seed", "5", "--garbage-after", "3", "--garbage-bytes", "1000000"}));
+  ASSERT_TRUE(rig.start_daemon());
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 10; }, 5s)) << rig.daemon_log();
+  // Wait past the burst (1 MB at pty speed takes well under a few seconds).
+  ASSERT_TRUE(wait_until(
+      [&] {
+        auto s = rig.request("status");
+        return s && (*s)["link"]["bytes_rx"].get<std::uint64_t>() > 1'000'000;
+      },
+      20s))
+      << rig.daemon_log();
+  const auto after_burst = rig.accepted();
+  // The decoder resynchronises: samples keep coming at about the poll rate.
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() >= after_burst + 20; }, 4s))
+      << rig.daemon_log();
+  ASSERT_TRUE(rig.daemon.running());
+  const auto st = rig.request("status");
+  ASSERT_TRUE(st);
+  EXPECT_GT((*st)["link"]["bad_frames"].get<std::uint64_t>(), 0u);
+  rig.daemon.signal(SIGTERM);
+  EXPECT_EQ(rig.daemon.wait_exit(10s), 0);
+}
+
+TEST(DaemonFaults, KillNineThenRestartResumesTheSessionWithoutLoss) {
+  TempDir tmp;
+  DaemonRig rig(tmp.path);
+  rig.write_config(0.1, 1.0);
+  ASSERT_TRUE(rig.start_sim({"--seed", "9"}));
+  ASSERT_TRUE(rig.start_daemon());
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 40; }, 10s)) << rig.daemon_log();
+  const auto session_before = std::filesystem::canonical(rig.state + "/current").string();
+  // Samples known at this instant are older than the fsync interval once we wait 1.5 s.
+  const auto known = rig.accepted();
+  std::this_thread::sleep_for(1500ms);
+  rig.daemon.reset();  // kill -9
+  ASSERT_TRUE(rig.start_daemon()) << rig.daemon_log();
+  const auto st = rig.request("status");
+  ASSERT_TRUE(st);
+  EXPECT_TRUE((*st)["session"]["resumed"].get<bool>());
+  EXPECT_EQ((*st)["session"]["dir"].get<std::string>(), session_before);
+  EXPECT_GE((*st)["samples"]["accepted"].get<std::uint64_t>(), known);
+  // And it goes on acquiring into the same session.
+  const auto resumed = rig.accepted();
+  EXPECT_TRUE(wait_until([&] { return rig.accepted() >= resumed + 10; }, 5s));
+  rig.daemon.signal(SIGTERM);
+  EXPECT_EQ(rig.daemon.wait_exit(10s), 0);
+}
+
+TEST(DaemonFaults, SecondDaemonStartupErrorsAndSocketRequests) {
+  TempDir tmp;
+  DaemonRig rig(tmp.path);
+  rig.write_config(0.1);
+  ASSERT_TRUE(rig.start_sim({"--seed", "11"}));
+  ASSERT_TRUE(rig.start_daemon());
+
+  {  // same state dir
+    Child other;
+    ASSERT_TRUE(other.start({bin("nightskyd"), "--device", rig.link, "--state-dir", rig.state,
+                             "--config", rig.config, "--socket", tmp.path + "/other.sock"},
+                            tmp.path + "/other.log"));
+    EXPECT_EQ(other.wait_exit(10s), 1);
+    EXPECT_NE(read_file(tmp.path + "/other.log").find("in use by another nightskyd"),
+              std::string::npos)
+        << read_file(tmp.path + "/other.log");
+  }
+  {  // same device, other state dir: the port lock
+    Child other;
+    ASSERT_TRUE(
+        other.start({bin("nightskyd"), "--device", rig.link, "--state-dir", tmp.path + "/state2",
+                     "--config", rig.config, "--socket", tmp.path + "/other2.sock"},
+                    tmp.path + "/other2.log"));
+    EXPECT_EQ(other.wait_exit(10s), 1);
+    const std::string log = read_file(tmp.path + "/other2.log");
+    EXPECT_TRUE(log.find("busy") != std::string::npos || log.find("in use") != std::string::npos)
+        << log;
+  }
+  {  // missing device
+    Child other;
+    ASSERT_TRUE(other.start({bin("nightskyd"), "--device", tmp.path + "/nope", "--state-dir",
+                             tmp.path + "/state3", "--socket", tmp.path + "/other3.sock"},
+                            tmp.path + "/other3.log"));
+    EXPECT_EQ(other.wait_exit(10s), 1);
+    EXPECT_NE(read_file(tmp.path + "/other3.log").find(tmp.path + "/nope"), std::string::npos);
+  }
+
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 5; }, 5s));
+  auto stats = rig.request("stats");
+  ASSERT_TRUE(stats);
+  EXPECT_EQ((*stats)["class"], "stats");
+  EXPECT_EQ((*stats)["schema"], "nightsky-stats/1");
+  EXPECT_EQ((*stats)["source"], "live");
+  auto status = rig.request(R"({"cmd":"status","id":42})");
+  ASSERT_TRUE(status);
+  EXPECT_EQ((*status)["class"], "status");
+  EXPECT_EQ((*status)["id"], 42);
+  EXPECT_EQ((*status)["version"], NIGHTSKY_VERSION);
+  EXPECT_FALSE((*status)["device"]["identification"].get<std::string>().empty());
+  auto mark = rig.request("mark focus adjusted");
+  ASSERT_TRUE(mark);
+  EXPECT_EQ((*mark)["class"], "ok");
+  auto bad = rig.request("{not json");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ((*bad)["class"], "error");
+  auto unknown = rig.request("frobnicate");
+  ASSERT_TRUE(unknown);
+  EXPECT_EQ((*unknown)["class"], "error");
+  stats = rig.request("stats");
+  ASSERT_TRUE(stats);
+  ASSERT_EQ((*stats)["marks"].size(), 1u);
+  EXPECT_EQ((*stats)["marks"][0]["text"], "focus adjusted");
+  // new-session (we are the daemon's uid): a fresh session directory.
+  auto ns = rig.request("new-session");
+  ASSERT_TRUE(ns);
+  EXPECT_EQ((*ns)["class"], "ok") << ns->dump();
+  EXPECT_NE((*ns)["session"], (*ns)["previous"]);
+  EXPECT_EQ(std::filesystem::canonical(rig.state + "/current").string(),
+            (*ns)["session"].get<std::string>());
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 3; }, 5s));
+  ASSERT_TRUE(rig.daemon.running());
+  rig.daemon.signal(SIGTERM);
+  EXPECT_EQ(rig.daemon.wait_exit(10s), 0);
+}
+
+}  // namespace
+}  // namespace nightsky::test

@@ -1,0 +1,144 @@
+// systemd/nightsky@.service passes `systemd-analyze verify` (issue 4 item 6) and keeps the
+// settings the daemon depends on (notify + watchdog, adjtimex readable, tty devices allowed).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kUnit = fs::path(NIGHTSKY_SOURCE_DIR) / "systemd" / "nightsky@.service";
+
+std::string find_in_path(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  std::stringstream dirs(path != nullptr ? path : "/usr/bin:/bin");
+  std::string d;
+  while (std::getline(dirs, d, ':'))
+    if (!d.empty() && ::access((fs::path(d) / name).c_str(), X_OK) == 0)
+      return (fs::path(d) / name).string();
+  return {};
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+/// The unit's settings as "Key=value" lines (comments and section headers left out).
+std::vector<std::string> settings(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream s(text);
+  std::string line;
+  while (std::getline(s, line))
+    if (!line.empty() && line[0] != '#' && line[0] != '[') out.push_back(line);
+  return out;
+}
+
+struct Output {
+  int status = -1;
+  std::string text;
+};
+
+Output run(const std::string& cmd) {
+  Output o;
+  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
+  if (p == nullptr) return o;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) o.text += buf;
+  const int st = ::pclose(p);
+  o.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return o;
+}
+
+TEST(SystemdUnit, HasTheSettingsTheDaemonNeeds) {
+  const auto s = settings(read_file(kUnit));
+  const std::set<std::string> have(s.begin(), s.end());
+  for (const char* want : {"Type=notify",
+                           "NotifyAccess=main",
+                           "WatchdogSec=30",
+                           "Restart=on-failure",
+                           "RestartSec=5",
+                           "StateDirectory=nightsky/%i",
+                           "RuntimeDirectory=nightsky/%i",
+                           "RuntimeDirectoryMode=0750",
+                           "SupplementaryGroups=dialout",
+                           "DynamicUser=no",
+                           "User=nightsky",
+                           "DevicePolicy=closed",
+                           "DeviceAllow=char-ttyUSB rw",
+                           "DeviceAllow=char-ttyACM rw",
+                           "DeviceAllow=/dev/%I rw",
+                           "DeviceAllow=char-pps r",
+                           "ProtectSystem=strict",
+                           "ProtectHome=yes",
+                           "PrivateTmp=yes",
+                           "NoNewPrivileges=yes",
+                           "ProtectKernelTunables=yes",
+                           "ProtectKernelModules=yes",
+                           "ProtectKernelLogs=yes",
+                           "RestrictAddressFamilies=AF_UNIX",
+                           "LockPersonality=yes",
+                           "MemoryDenyWriteExecute=yes",
+                           "RestrictRealtime=yes",
+                           "SystemCallArchitectures=native",
+                           "CapabilityBoundingSet="})
+    EXPECT_TRUE(have.count(want)) << want;
+  for (const auto& l : s) {
+    // ProtectClock's filter denies even the read-only adjtimex the clock monitor needs.
+    EXPECT_NE(l.rfind("ProtectClock", 0), 0U) << l;
+    // PrivateDevices would hide /dev/ttyUSB*.
+    EXPECT_NE(l.rfind("PrivateDevices", 0), 0U) << l;
+  }
+  EXPECT_TRUE(
+      have.count("ExecStart=/usr/local/bin/nightskyd --device /dev/%I --state-dir "
+                 "${STATE_DIRECTORY} --config /etc/nightsky.toml"));
+}
+
+TEST(SystemdUnit, SystemdAnalyzeVerifyPasses) {
+  const std::string analyze = find_in_path("systemd-analyze");
+  if (analyze.empty()) GTEST_SKIP() << "systemd-analyze not installed";
+
+  // verify checks that ExecStart's binary exists: point it at a built one.
+  std::string bin = std::string(NIGHTSKY_BIN_DIR) + "/nightskyd";
+  if (::access(bin.c_str(), X_OK) != 0) bin = std::string(NIGHTSKY_BIN_DIR) + "/nightsky-sim";
+  ASSERT_EQ(::access(bin.c_str(), X_OK), 0) << bin;
+
+  const fs::path dir = fs::temp_directory_path() / ("nightsky-unit-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string unit = read_file(kUnit);
+  const std::string from = "/usr/local/bin/nightskyd";
+  const auto at = unit.find(from);
+  ASSERT_NE(at, std::string::npos);
+  unit.replace(at, from.size(), bin);
+  {
+    std::ofstream f(dir / "nightsky@.service");
+    f << unit;
+  }
+  // The template and an instance (which expands %i / %I).
+  for (const char* name : {"nightsky@.service", "nightsky@ttyUSB0.service"}) {
+    const auto out = run(analyze + " verify --man=no " + (dir / name).string());
+    EXPECT_EQ(out.status, 0) << name << ":\n" << out.text;
+    std::stringstream lines(out.text);
+    std::string l;
+    while (std::getline(lines, l)) {
+      EXPECT_EQ(l.find("Unknown"), std::string::npos) << name << ": " << l;
+      EXPECT_EQ(l.find("Failed"), std::string::npos) << name << ": " << l;
+      EXPECT_EQ(l.find("not executable"), std::string::npos) << name << ": " << l;
+    }
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
