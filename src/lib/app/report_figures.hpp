@@ -28,26 +28,29 @@ class JsonView {
   const nlohmann::json* j_;
 };
 
-/// What every figure needs: the data, the layout and the time axis of the night.
-struct FigureContext {
-  const ReportData& data;
-  int width_px;               // a full-width plot
-  int third_px;               // one of three plots side by side
-  std::vector<double> hours;  ///< accepted samples: hours since 00:00 UTC of the first day
-  svg::Range hours_range;     ///< the whole capture (every request), hours
-  double hours_gap;           ///< a gap on the time axis, hours (ReportData::kGapPeriods)
-
-  FigureContext(const ReportData& d, int width);
-  double to_hours(double t_s) const { return data.day_offset_h + t_s / 3600.0; }
-};
-
-/// Mean and standard deviation (N-1) of the finite values; NaN when fewer than 2.
+/// Mean and standard deviation (N-1) of the finite values; NaN when there are too few (mean:
+/// none, std: fewer than 2).
 struct MeanStd {
   double mean;
   double std;
   std::size_t n;
 };
 MeanStd mean_std(const std::vector<double>& v);
+
+/// What every figure needs: the data, the layout and the time axis of the night.
+struct FigureContext {
+  const ReportData& data;
+  int width_px;                        ///< a full-width plot
+  int third_px;                        ///< one of three plots side by side
+  std::vector<double> hours;           ///< accepted samples: hours since 00:00 UTC of day 1
+  svg::Range hours_range;              ///< the whole capture (every request), hours
+  double hours_gap;                    ///< a gap on the time axis, hours (kGapPeriods)
+  std::array<MeanStd, 3> error_stats;  ///< of data.error_arcsec (computed once)
+  std::array<MeanStd, 3> dec_stats;    ///< of data.dec_dev_arcsec
+
+  FigureContext(const ReportData& d, int width);
+  double to_hours(double t_s) const { return data.day_offset_h + t_s / 3600.0; }
+};
 
 inline constexpr std::array<const char*, 3> kAxisNames = {"x", "y", "z"};
 
