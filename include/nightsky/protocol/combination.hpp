@@ -99,7 +99,7 @@ class ResultAssembler {
 
   std::array<std::uint8_t, kKnownResultImageBytes> image_{};
   ByteMask covered_{};   ///< bytes placed by a chunk
-  ByteMask required_{};  ///< bytes of the selected known fields
+  ByteMask required_{};  ///< bytes of the selected known fields (none for selection_ 0)
   std::uint32_t selection_ = 0;
   std::size_t chunks_ = 0;
   bool final_seen_ = false;

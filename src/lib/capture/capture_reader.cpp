@@ -47,18 +47,29 @@ std::uint64_t load_word(const char* p) noexcept {
   return w;
 }
 
-/// All eight characters are '0'..'9': each byte's high nibble is 3 and stays 3 after adding 6
-/// (only a low nibble of 0..9 does not carry). A byte that carries out of itself already fails
-/// the first test, so a carry into its neighbour cannot make a bad word pass.
-bool eight_digits(std::uint64_t w) noexcept {
-  constexpr std::uint64_t kHighNibbles = 0xF0F0'F0F0'F0F0'F0F0;
-  return ((w & kHighNibbles) | (((w + 6 * kOnes) & kHighNibbles) >> 4)) == 0x33 * kOnes;
+/// How many of w's characters, from the first, are '0'..'9' (0..8). The range tests run on the
+/// low seven bits of each byte so that no per-byte sum carries into the next byte (bit 7 of
+/// x + (0x80 - lo) is set iff x >= lo; of x + (0x7F - hi), iff x > hi); a set high bit is not
+/// a digit by itself.
+std::size_t leading_digits(std::uint64_t w) noexcept {
+  const std::uint64_t low7 = w & ~kHighBits;
+  const std::uint64_t digit = (low7 + (0x80 - '0') * kOnes) & ~(low7 + (0x7F - '9') * kOnes) & ~w;
+  const std::uint64_t not_digit = ~digit & kHighBits;
+  return not_digit == 0 ? 8 : static_cast<std::size_t>(std::countr_zero(not_digit)) / 8;
 }
 
-/// The value of eight decimal digits (eight_digits(w)), the first the most significant: pairs,
-/// then quads, then the whole, each step combining neighbours without carries (99, 9999 and
-/// 99999999 fit their 8-, 16- and 32-bit lanes).
-std::uint64_t parse_eight_digits(std::uint64_t w) noexcept {
+constexpr std::array<std::uint64_t, 9> kPow10 = {1,       10,        100,        1'000,      10'000,
+                                                 100'000, 1'000'000, 10'000'000, 100'000'000};
+
+/// The value of w's first d digits (1 <= d <= leading_digits(w)). They are moved to the top of
+/// the word behind 8 - d '0's, then summed as eight digits: pairs, then quads, then the whole,
+/// each step combining neighbouring lanes without carries (99, 9999 and 99999999 fit their
+/// 8-, 16- and 32-bit lanes).
+std::uint64_t parse_leading_digits(std::uint64_t w, std::size_t d) noexcept {
+  if (d < 8) {
+    const unsigned pad = 8 * static_cast<unsigned>(8 - d);  // 8..56 bits
+    w = (w << pad) | ((0x30 * kOnes) & ((std::uint64_t{1} << pad) - 1));
+  }
   w -= 0x30 * kOnes;
   w = (w * 10 + (w >> 8)) & 0x00FF'00FF'00FF'00FF;
   w = (w * 100 + (w >> 16)) & 0x0000'FFFF'0000'FFFF;
@@ -327,14 +338,23 @@ struct CaptureReader::Impl {
     std::size_t i = 0;
     std::uint64_t t = 0;
     constexpr auto kMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
-    // The first 16 digits eight at a time: below 10^16 they can neither overflow nor exceed
-    // kMax, so the checks of the loop below are only needed from the 17th digit on.
+    // Up to eight digits per step while eight characters are left. The checks are those of the
+    // byte loop below: more than 19 digits, or a value above kMax, is an error; as no step
+    // takes t past 19 digits, t < 10^19 < 2^64 cannot wrap before it is checked.
     if constexpr (kSwar) {
-      while (i < 16 && n - i >= 8) {
+      while (n - i >= 8) {
         const std::uint64_t w = load_word(p + i);
-        if (!eight_digits(w)) break;
-        t = t * 100'000'000 + parse_eight_digits(w);
-        i += 8;
+        const std::size_t d = leading_digits(w);
+        if (d == 0) break;
+        if (i + d > 19) {
+          return Unexpected{error_at(line, "malformed time: more than int64 nanoseconds")};
+        }
+        t = t * kPow10[d] + parse_leading_digits(w, d);
+        i += d;
+        if (d < 8) break;  // p[i] is not a digit
+      }
+      if (t > kMax) {
+        return Unexpected{error_at(line, "malformed time: more than int64 nanoseconds")};
       }
     }
     while (i < n && p[i] >= '0' && p[i] <= '9') {
@@ -412,18 +432,32 @@ struct CaptureReader::Impl {
     const auto* s = reinterpret_cast<const unsigned char*>(rest.data());
     unsigned bad = 0;
     std::size_t k = 0;
+    // Eight bytes at a time (SSE2), else four (SWAR), else byte-wise. The last few bytes are
+    // done by one more block ending at nb, overlapping the previous one: it rewrites those
+    // bytes with the same values and re-checks the same characters.
 #if defined(__SSE2__)
-    for (; k + 8 <= nb; k += 8) {  // eight bytes at a time, then four, then byte-wise
-      if (!decode_sixteen_hex(rest.data() + 2 * k, out + k)) bad = kBadNibble;
+    if (nb >= 8) {
+      for (; k + 8 <= nb; k += 8) {
+        if (!decode_sixteen_hex(rest.data() + 2 * k, out + k)) bad = kBadNibble;
+      }
+      if (k < nb && !decode_sixteen_hex(rest.data() + 2 * (nb - 8), out + nb - 8)) {
+        bad = kBadNibble;
+      }
+      k = nb;
     }
 #endif
     if constexpr (kSwar) {
-      std::uint64_t bad_bits = 0;
-      for (; k + 4 <= nb; k += 4) {  // four bytes at a time, then the tail byte-wise
-        const std::uint32_t four = decode_eight_hex(load_word(rest.data() + 2 * k), bad_bits);
-        std::memcpy(out + k, &four, sizeof four);
+      if (nb - k >= 4) {
+        std::uint64_t bad_bits = 0;
+        const auto four_at = [&](std::size_t at) {
+          const std::uint32_t four = decode_eight_hex(load_word(rest.data() + 2 * at), bad_bits);
+          std::memcpy(out + at, &four, sizeof four);
+        };
+        for (; k + 4 <= nb; k += 4) four_at(k);
+        if (k < nb) four_at(nb - 4);
+        k = nb;
+        if (bad_bits != 0) bad = kBadNibble;
       }
-      if (bad_bits != 0) bad = kBadNibble;
     }
     for (; k < nb; ++k) {
       const unsigned hi = kHex[s[2 * k]];

@@ -35,9 +35,11 @@ void ResultAssembler::mark(ByteMask& mask, std::size_t begin, std::size_t end) n
 void ResultAssembler::reset(std::uint32_t selection) noexcept {
   image_.fill(0);
   covered_ = {};
-  required_ = {};
-  for (const ResultField& f : kResultFields) {
-    if ((selection & f.selection_bit) != 0) mark(required_, f.offset, f.offset + f.bytes);
+  if (selection != selection_) {  // a link asks for the same fields every time: keep required_
+    required_ = {};
+    for (const ResultField& f : kResultFields) {
+      if ((selection & f.selection_bit) != 0) mark(required_, f.offset, f.offset + f.bytes);
+    }
   }
   selection_ = selection;
   chunks_ = 0;
