@@ -1,17 +1,12 @@
 #include "nightsky/core/time.hpp"
 
+#include "nightsky/core/floor_div.hpp"
+
 #include <cctype>
 #include <chrono>
 #include <cstdio>
 
 namespace nightsky {
-
-namespace {
-constexpr std::int64_t floor_div(std::int64_t a, std::int64_t b) {
-  const std::int64_t q = a / b;
-  return (a % b != 0 && ((a < 0) != (b < 0))) ? q - 1 : q;
-}
-}  // namespace
 
 std::string format_utc_iso(UtcNs t) {
   using namespace std::chrono;

@@ -1,5 +1,7 @@
 #include "nightsky/earth/aberration.hpp"
 
+#include "nightsky/core/floor_div.hpp"
+
 #include <erfa.h>
 #include <erfam.h>
 
@@ -10,11 +12,6 @@ namespace nightsky {
 namespace {
 constexpr std::int64_t kNodeIntervalNs = 3600 * kNsPerSecond;
 
-std::int64_t floor_div(std::int64_t a, std::int64_t b) {
-  std::int64_t q = a / b;
-  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
-  return q;
-}
 }  // namespace
 
 AberrationState AnnualAberration::state_full(UtcNs t) const {

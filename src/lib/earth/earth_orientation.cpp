@@ -1,5 +1,7 @@
 #include "nightsky/earth/earth_orientation.hpp"
 
+#include "nightsky/core/floor_div.hpp"
+
 #include <erfa.h>
 
 #include <cmath>
@@ -16,11 +18,6 @@ Mat3 from_erfa(const double r[3][3]) {
   return m;
 }
 
-std::int64_t floor_div(std::int64_t a, std::int64_t b) {
-  std::int64_t q = a / b;
-  if ((a % b != 0) && ((a < 0) != (b < 0))) --q;
-  return q;
-}
 }  // namespace
 
 EarthOrientation::EarthOrientation(const EarthConfig& cfg)

@@ -1,5 +1,7 @@
 #include "nightsky/earth/time_scales.hpp"
 
+#include "nightsky/core/floor_div.hpp"
+
 #include <erfa.h>
 #include <erfam.h>
 
@@ -12,11 +14,7 @@ namespace {
 constexpr std::int64_t kNsPerDay = 86400 * kNsPerSecond;
 constexpr double kJdUnixEpoch = 2440587.5;  ///< JD of 1970-01-01T00:00:00 UTC
 
-std::int64_t posix_day(UtcNs t) {
-  std::int64_t d = t.ns / kNsPerDay;
-  if (t.ns % kNsPerDay < 0) --d;
-  return d;
-}
+std::int64_t posix_day(UtcNs t) { return floor_div(t.ns, kNsPerDay); }
 }  // namespace
 
 JulianDate TimeScales::utc(UtcNs t) {
