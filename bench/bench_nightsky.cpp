@@ -4,7 +4,9 @@
 //   * end-to-end replay (parse + decode + estimate), samples per CPU second, one core;
 //   * estimator update cost per sample (Estimator::add on prepared attitudes);
 //   * the per-sample Earth-orientation cost, cached path vs the naive full IAU 2006/2000A path;
-//   * peak resident memory of a replay of the 1 h and the 24 h capture (child processes).
+//   * peak resident memory of `nightsky-replay` over the 1 h and the 24 h capture (fresh
+//     processes, so nothing of this benchmark's own memory is counted).
+#include <fcntl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -51,18 +53,23 @@ std::string ensure_capture(const std::string& dir, const std::string& name, doub
   return path;
 }
 
-/// Replays in a child and returns its peak RSS (KiB).
-long child_peak_rss_kib(const std::string& capture) {
+/// Runs `nightsky-replay --json CAPTURE` (the program a user runs, in a fresh process) and
+/// returns its peak RSS (KiB), or -1 if it could not be run or failed.
+long replay_peak_rss_kib(const std::string& replay_bin, const std::string& capture) {
   const pid_t pid = fork();
   if (pid == 0) {
-    Pipeline p(Config{}, Pipeline::Source::replay);
-    auto r = replay_captures({capture}, p);
-    const auto j = p.stats_json();
-    _exit(r && j.contains("samples") ? 0 : 1);
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    if (devnull >= 0) ::dup2(devnull, STDOUT_FILENO);
+    ::execl(replay_bin.c_str(), replay_bin.c_str(), "--json", capture.c_str(),
+            static_cast<char*>(nullptr));
+    _exit(127);
   }
+  if (pid < 0) return -1;
   int status = 0;
   rusage ru{};
-  wait4(pid, &status, 0, &ru);
+  if (wait4(pid, &status, 0, &ru) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    return -1;
+  }
   return ru.ru_maxrss;
 }
 
@@ -73,9 +80,13 @@ int main(int argc, char** argv) {
   std::string dir = "/tmp/nightsky-bench";
   int repeats = 3;
   bool skip_memory = false;
+  std::string replay_bin = NIGHTSKY_BIN_DIR "/nightsky-replay";
   app.add_option("--dir", dir, "where the benchmark captures are kept")->capture_default_str();
-  app.add_option("--repeats", repeats, "replays of the 12 h night (best is reported)")->capture_default_str();
+  app.add_option("--repeats", repeats, "replays of the 12 h night (best is reported)")
+      ->capture_default_str();
   app.add_flag("--skip-memory", skip_memory, "skip the 1 h / 24 h peak-memory comparison");
+  app.add_option("--replay-bin", replay_bin, "nightsky-replay used for the peak-memory runs")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   std::filesystem::create_directories(dir);
   const std::string night = ensure_capture(dir, "night-12h-10hz.cap", 12, 10);
@@ -97,11 +108,13 @@ int main(int argc, char** argv) {
     best_cpu = std::min(best_cpu, c1 - c0);
     best_wall = std::min(best_wall, w1 - w0);
     samples = stats["samples"]["accepted"].get<std::uint64_t>();
-    for (const auto& [k, v] : stats["samples"]["rejected"].items()) samples += v.get<std::uint64_t>();
+    for (const auto& [k, v] : stats["samples"]["rejected"].items())
+      samples += v.get<std::uint64_t>();
   }
-  std::printf("end-to-end replay: %llu samples, best of %d: %.3f s CPU (%.3f s wall) -> %.0f samples/s\n",
-              static_cast<unsigned long long>(samples), repeats, best_cpu, best_wall,
-              static_cast<double>(samples) / best_cpu);
+  std::printf(
+      "end-to-end replay: %llu samples, best of %d: %.3f s CPU (%.3f s wall) -> %.0f samples/s\n",
+      static_cast<unsigned long long>(samples), repeats, best_cpu, best_wall,
+      static_cast<double>(samples) / best_cpu);
 
   // 2. Estimator update alone, on the night's attitudes.
   {
@@ -119,10 +132,11 @@ int main(int argc, char** argv) {
     const double c1 = cpu_s();
     const auto s = est.summary();
     const double c2 = cpu_s();
-    std::printf("estimator update: %.0f ns/sample over %zu samples (incl. Earth orientation, "
-                "aberration, frame, windows); summary %.1f ms; cross-boresight rms %.3f\"\n",
-                1e9 * (c1 - c0) / static_cast<double>(attitudes.size()), attitudes.size(),
-                1e3 * (c2 - c1), s.figures.cross_boresight ? s.figures.cross_boresight->rms_arcsec : 0.0);
+    std::printf(
+        "estimator update: %.0f ns/sample over %zu samples (incl. Earth orientation, "
+        "aberration, frame, windows); summary %.1f ms; cross-boresight rms %.3f\"\n",
+        1e9 * (c1 - c0) / static_cast<double>(attitudes.size()), attitudes.size(), 1e3 * (c2 - c1),
+        s.figures.cross_boresight ? s.figures.cross_boresight->rms_arcsec : 0.0);
     FrameAccumulator acc;
     std::vector<Mat3> Ms;
     ObservationBuilder b(cfg.earth, cfg.estimator.aberration);
@@ -143,25 +157,29 @@ int main(int argc, char** argv) {
     const std::size_t n = std::min<std::size_t>(attitudes.size(), 20000);
     double sink = 0.0;
     const double c0 = cpu_s();
-    for (std::size_t i = 0; i < n; ++i) sink += cached.build(attitudes[i].first, attitudes[i].second).C_body_itrs(0, 0);
+    for (std::size_t i = 0; i < n; ++i)
+      sink += cached.build(attitudes[i].first, attitudes[i].second).C_body_itrs(0, 0);
     const double c1 = cpu_s();
-    for (std::size_t i = 0; i < n; ++i) sink += naive.build_full(attitudes[i].first, attitudes[i].second).C_body_itrs(0, 0);
+    for (std::size_t i = 0; i < n; ++i)
+      sink += naive.build_full(attitudes[i].first, attitudes[i].second).C_body_itrs(0, 0);
     const double c2 = cpu_s();
     const double per_cached = (c1 - c0) / static_cast<double>(n);
     const double per_naive = (c2 - c1) / static_cast<double>(n);
-    std::printf("observation (Earth orientation + aberration): cached %.0f ns, naive %.0f ns per "
-                "sample: naive/cached = %.0fx; naive end to end ~ %.0f samples/s (%g)\n",
-                1e9 * per_cached, 1e9 * per_naive, per_naive / per_cached,
-                static_cast<double>(samples) / (best_cpu + static_cast<double>(samples) * (per_naive - per_cached)),
-                sink * 0.0);
+    std::printf(
+        "observation (Earth orientation + aberration): cached %.0f ns, naive %.0f ns per "
+        "sample: naive/cached = %.0fx; naive end to end ~ %.0f samples/s (%g)\n",
+        1e9 * per_cached, 1e9 * per_naive, per_naive / per_cached,
+        static_cast<double>(samples) /
+            (best_cpu + static_cast<double>(samples) * (per_naive - per_cached)),
+        sink * 0.0);
   }
 
   // 4. Peak memory, 1 h vs 24 h.
   if (!skip_memory) {
     const std::string h1 = ensure_capture(dir, "night-1h-10hz.cap", 1, 10);
     const std::string h24 = ensure_capture(dir, "night-24h-10hz.cap", 24, 10);
-    std::printf("peak RSS of a replay: 1 h capture %ld KiB, 24 h capture %ld KiB\n",
-                child_peak_rss_kib(h1), child_peak_rss_kib(h24));
+    std::printf("peak RSS of `nightsky-replay --json`: 1 h capture %ld KiB, 24 h capture %ld KiB\n",
+                replay_peak_rss_kib(replay_bin, h1), replay_peak_rss_kib(replay_bin, h24));
   }
   return 0;
 }

@@ -27,6 +27,13 @@ Vec3 so3_log(const Mat3& R);
 /// A = U S V^T, R = U diag(1, 1, det(U V^T)) V^T. This is the exact Wahba solution (method.md 4).
 Mat3 nearest_rotation(const Mat3& A);
 
+/// asin(x) by its series, for |x| < 1e-3 only: the first omitted term, 35 x^9 / 1152, is below
+/// 1e-25 relative, so this is exact in double precision (and much cheaper than asin or atan2).
+inline double asin_small(double x) {
+  const double q = x * x;
+  return x * (1.0 + q * (1.0 / 6.0 + q * (3.0 / 40.0 + q * (5.0 / 112.0))));
+}
+
 /// Angle between two vectors, atan2(|a x b|, a.b): exact down to zero (method.md section 4).
 double angle_between(const Vec3& a, const Vec3& b);
 

@@ -42,10 +42,14 @@ class AnnualAberration {
   /// Delta (active rotation, GCRS) taking the reported boresight to its apparent direction.
   static Mat3 boresight_rotation(const Vec3& boresight_gcrs, const AberrationState& s);
 
-  /// Reported C_body_gcrs -> corrected C_body_gcrs (header comment).
+  /// Reported C_body_gcrs -> corrected C_body_gcrs (header comment), at the cached state of t.
   Mat3 correct(const Mat3& C_body_gcrs_reported, UtcNs t);
+  /// The same for a given state (e.g. state_full(t) for the uncached path).
+  static Mat3 correct(const Mat3& C_body_gcrs_reported, const AberrationState& s);
   /// The simulator's inverse: true C_body_gcrs -> what a clock-free tracker reports.
   Mat3 inject(const Mat3& C_body_gcrs_true, UtcNs t);
+  /// The same for a given state.
+  static Mat3 inject(const Mat3& C_body_gcrs_true, const AberrationState& s);
 
  private:
   AberrationState node(std::int64_t k) const;

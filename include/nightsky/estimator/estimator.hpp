@@ -28,12 +28,12 @@ struct AxisCheck {
 enum class EarthRateVerdict { pass, fail, insufficient };
 
 struct EarthRateCheck {
-  std::optional<double> measured_rad_s;  ///< boresight (Z) RA slope
-  double reference_rad_s = 0.0;          ///< ERA rate
-  std::optional<double> relative_error;  ///< (measured - reference) / reference
+  std::optional<double> measured_rad_s;     ///< boresight (Z) RA slope
+  double reference_rad_s = 0.0;             ///< ERA rate
+  std::optional<double> relative_error;     ///< (measured - reference) / reference
   std::optional<double> slope_sigma_rad_s;  ///< standard error of the measured slope
   EarthRateVerdict verdict = EarthRateVerdict::insufficient;
-  std::string reason;                    ///< why it failed (empty on pass)
+  std::string reason;  ///< why it failed (empty on pass)
 };
 
 struct WindowFigures {
@@ -73,14 +73,26 @@ class Estimator {
 
  private:
   void resolve_startup(bool final);
-  void accept(const Observation& o);
+  /// id: the sample's number among valid samples (0 for samples replayed from the start-up
+  /// buffer, whose RA increments are recomputed).
+  void accept(const Observation& o, std::uint64_t id = 0);
   bool gate_passes(const Mat3& M) const;
-  /// Unwrapped RA of each body axis against time, and its least-squares line.
+  /// Unwrapped RA of each body axis against time, and its least-squares lines (one time axis
+  /// shared by the three: each line is RunningLine's recurrence, term for term).
   struct RaTrack {
-    std::array<RunningLine, 3> line;
-    std::array<double, 3> ra{};            ///< unwrapped RA of the previous sample, rad
-    std::array<double, 3> px{}, py{};      ///< its CIRS x, y
-    void add(const Observation& o, UtcNs t0);
+    std::uint64_t n = 0;
+    double mean_t = 0.0, m2_t = 0.0;
+    std::array<double, 3> mean_ra{}, m2_ra{}, c_t_ra{};
+    std::array<double, 3> ra{};              ///< unwrapped RA of the previous sample, rad
+    std::array<double, 3> px{}, py{};        ///< its CIRS x, y
+    std::array<double, 3> step{};            ///< the RA increments of the last sample added
+    std::uint64_t last_id = 0, prev_id = 0;  ///< ids of the last two samples (0: unknown)
+    /// Adds sample `id` (0: unknown). If `peer` has just added the same sample after the same
+    /// previous one, its RA increments are this track's too and are taken, not recomputed.
+    void add(const Observation& o, UtcNs t0, std::uint64_t id, const RaTrack* peer = nullptr);
+    RunningLine line(std::size_t k) const {
+      return {n, mean_t, mean_ra[k], m2_t, m2_ra[k], c_t_ra[k]};
+    }
   };
   void finalize(EstimatorSummary& s) const;
 
@@ -92,7 +104,8 @@ class Estimator {
   std::vector<Observation> startup_;  ///< buffered until the consensus is reached
   std::optional<UtcNs> first_t_, last_t_;
   // RA/Dec checks (method.md section 6).
-  std::array<Welford, 3> dec_;
+  std::array<Welford, 3> dec_;                     ///< Dec - Dec0 of each body axis, rad
+  std::array<double, 3> dec0_sin_{}, dec0_cos_{};  ///< sin, cos of the first accepted Dec0
   RaTrack ra_accepted_;  ///< RA lines of accepted samples (the published rates)
   RaTrack ra_valid_;     ///< of every valid sample: tells a wrong convention that makes outliers
   std::optional<UtcNs> check_t0_;

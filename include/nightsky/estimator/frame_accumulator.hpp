@@ -88,6 +88,8 @@ class FrameAccumulator {
   /// c with R = exp(-[c x]) A (exact polar factor of the anchored sum).
   Vec3 frame_offset() const;
   static double extreme_value(std::size_t j, const Vec3& e);
+  /// extreme_value(j, e) for every j.
+  static std::array<double, kExtremes> extreme_values(const Vec3& e);
 
   std::size_t exact_capacity_;
   double reanchor_rad_;
@@ -97,15 +99,25 @@ class FrameAccumulator {
   bool anchored_ = false;
   // Phase 2 state, all relative to the anchor A_.
   Mat3 A_ = Mat3::Identity();
-  Mat3 Bd_ = Mat3::Zero();     ///< sum (M_i A^T - I)
-  Vec3 sd_ = Vec3::Zero();     ///< sum d_i
-  Mat3 Sdd_ = Mat3::Zero();    ///< sum d_i d_i^T
-  std::array<double, 3> S0_{};              ///< sum theta_k(d_i)
-  std::array<Vec3, 3> S1_{};                ///< sum grad theta_k
-  std::array<Mat3, 3> S2_{};                ///< sum Hessian theta_k
-  std::array<Vec3, 3> S1x_{};               ///< sum grad theta_k x d_i (BCH cross term)
+  Mat3 Bd_ = Mat3::Zero();      ///< sum (M_i A^T - I)
+  Vec3 sd_ = Vec3::Zero();      ///< sum d_i
+  Mat3 Sdd_ = Mat3::Zero();     ///< sum d_i d_i^T
+  std::array<double, 3> S0_{};  ///< sum theta_k(d_i)
+  std::array<Vec3, 3> S1_{};    ///< sum grad theta_k
+  std::array<Mat3, 3> S2_{};    ///< sum Hessian theta_k
+  std::array<Vec3, 3> S1x_{};   ///< sum grad theta_k x d_i (BCH cross term)
   std::array<Candidates, kExtremes> extremes_;
   std::uint64_t reanchors_ = 0;
+  /// M A^T and -log(M A^T) of the last sample current_error() saw, so that add() of that same
+  /// sample (the gate's usual next step) does not compute them again. Valid for anchor A_ only.
+  struct AnchoredSample {
+    Mat3 M, D;
+    Vec3 d;
+    bool valid = false;
+  };
+  mutable AnchoredSample last_error_;
+  /// D = M A^T and d = -log(D), from last_error_ when it holds M.
+  void anchored_terms(const Mat3& M, Mat3& D, Vec3& d) const;
 };
 
 }  // namespace nightsky

@@ -414,9 +414,14 @@ std::string error_vs_temperature(const FigureContext& c, int axis) {
   for (std::size_t i = 0; i < e.size(); ++i)
     if (std::isfinite(temp[i])) fit.add(temp[i], e[i]);
   const auto slope = fit.slope();
-  p.set_title(std::string(kAxisUpper[k]) + " vs temperature: " +
-              (slope ? (*slope >= 0 ? "+" : "") + svg::fixed(*slope, 3) + "\u2033/\u00b0C"
-                     : std::string("no slope")));
+  std::string title = std::string(kAxisUpper[k]) + " vs temperature: ";
+  if (slope) {
+    if (*slope >= 0) title += '+';
+    title += svg::fixed(*slope, 3) + "\u2033/\u00b0C";
+  } else {
+    title += "no slope";
+  }
+  p.set_title(title);
   svg::Range xr = svg::finite_range(temp);
   xr = xr.valid() ? svg::padded(xr, 0.03) : svg::padded(xr, 0.0);
   if (!xr.valid() || xr.span() < 1.0)

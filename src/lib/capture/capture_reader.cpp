@@ -166,6 +166,12 @@ struct CaptureReader::Impl {
   bool torn = false;
   std::string warning;
   CaptureMetadata metadata;
+  CaptureError fetch_error;  ///< set by fetch() when it returns Fetch::error
+  CaptureError parse_error;  ///< set by parse_record() when it returns Parsed::error
+  // Consecutive time tags share their leading digits: the first eight characters of the last
+  // record's time and their value, reused when the next record starts with the same eight.
+  std::uint64_t time_head_word = 0x3030'3030'3030'3030;  // "00000000", whose value is 0
+  std::uint64_t time_head_value = 0;
 
   ~Impl() {
     if (fd >= 0) ::close(fd);
@@ -298,11 +304,10 @@ struct CaptureReader::Impl {
   }
 
   Expected<bool, CaptureError> next(CaptureRecord& rec) {
-    CaptureError err;
     for (;;) {
       if (fatal) return false;
       std::string_view l;
-      switch (fetch(l, err)) {
+      switch (fetch(l, fetch_error)) {
         case Fetch::end:
           return false;
         case Fetch::torn:
@@ -310,7 +315,7 @@ struct CaptureReader::Impl {
           return false;
         case Fetch::error:
           fatal = true;
-          return Unexpected{err};
+          return Unexpected{fetch_error};
         case Fetch::line:
           break;
       }
@@ -319,18 +324,29 @@ struct CaptureReader::Impl {
         add_comment(l);
         continue;
       }
-      auto r = parse_record(l, rec);
-      if (!r) return Unexpected{std::move(r).error()};
-      if (*r) {
-        ++records;
-        return true;
+      switch (parse_record(l, rec)) {
+        case Parsed::record:
+          ++records;
+          return true;
+        case Parsed::error:
+          return Unexpected{std::move(parse_error)};
+        case Parsed::skipped:
+          break;
       }
-      // else: unknown type skipped
     }
   }
 
-  /// true: rec filled; false: unknown type skipped.
-  Expected<bool, CaptureError> parse_record(std::string_view l, CaptureRecord& rec) {
+  enum class Parsed : std::uint8_t { record, skipped, error };
+
+  /// Parsed::error with `message` about the current line kept in parse_error (the hot path
+  /// returns a byte, not an Expected holding a CaptureError).
+  Parsed fail(std::string message) {
+    parse_error = error_at(line, std::move(message));
+    return Parsed::error;
+  }
+
+  /// record: rec filled; skipped: unknown type; error: parse_error says why.
+  Parsed parse_record(std::string_view l, CaptureRecord& rec) {
     const char* p = l.data();
     const std::size_t n = l.size();
 
@@ -342,37 +358,43 @@ struct CaptureReader::Impl {
     // byte loop below: more than 19 digits, or a value above kMax, is an error; as no step
     // takes t past 19 digits, t < 10^19 < 2^64 cannot wrap before it is checked.
     if constexpr (kSwar) {
+      if (n >= 8 && load_word(p) == time_head_word) {  // eight digits, checked when stored
+        t = time_head_value;
+        i = 8;
+      }
       while (n - i >= 8) {
         const std::uint64_t w = load_word(p + i);
         const std::size_t d = leading_digits(w);
         if (d == 0) break;
         if (i + d > 19) {
-          return Unexpected{error_at(line, "malformed time: more than int64 nanoseconds")};
+          return fail("malformed time: more than int64 nanoseconds");
         }
         t = t * kPow10[d] + parse_leading_digits(w, d);
+        if (i == 0 && d == 8) {
+          time_head_word = w;
+          time_head_value = t;
+        }
         i += d;
         if (d < 8) break;  // p[i] is not a digit
       }
       if (t > kMax) {
-        return Unexpected{error_at(line, "malformed time: more than int64 nanoseconds")};
+        return fail("malformed time: more than int64 nanoseconds");
       }
     }
     while (i < n && p[i] >= '0' && p[i] <= '9') {
       t = t * 10 + static_cast<std::uint64_t>(p[i] - '0');
       if (t > kMax || i >= 19) {
-        return Unexpected{error_at(line, "malformed time: more than int64 nanoseconds")};
+        return fail("malformed time: more than int64 nanoseconds");
       }
       ++i;
     }
     if (i == 0 || (i < n && p[i] != ' ')) {
       const std::size_t sp = l.find(' ');
-      return Unexpected{error_at(line, "malformed time '" +
-                                           std::string(l.substr(0, std::min<std::size_t>(sp, 40))) +
-                                           "': expected decimal nanoseconds")};
+      return fail("malformed time '" + std::string(l.substr(0, std::min<std::size_t>(sp, 40))) +
+                  "': expected decimal nanoseconds");
     }
     if (i == n) {
-      return Unexpected{
-          error_at(line, "missing fields after the time: expected '<t_ns> <dir> <hex>'")};
+      return fail("missing fields after the time: expected '<t_ns> <dir> <hex>'");
     }
     ++i;  // the single space
 
@@ -381,8 +403,7 @@ struct CaptureReader::Impl {
     while (i < n && p[i] != ' ') ++i;
     const std::string_view type(p + type_begin, i - type_begin);
     if (type.empty()) {
-      return Unexpected{
-          error_at(line, "empty record type (fields must be separated by single spaces)")};
+      return fail("empty record type (fields must be separated by single spaces)");
     }
     const bool has_rest = i < n;
     const std::string_view rest =
@@ -398,19 +419,19 @@ struct CaptureReader::Impl {
     } else {
       // Room for future record types: v1 readers skip and count them (capture-format.md).
       ++skipped;
-      if (!options.return_other) return false;
+      if (!options.return_other) return Parsed::skipped;
       rec.t_ns = static_cast<std::int64_t>(t);
       rec.dir = CaptureRecord::Dir::other;
       rec.type.assign(type);
       rec.text.assign(rest);
       rec.bytes.clear();
       rec.line = line;
-      return true;
+      return Parsed::record;
     }
 
     if (rest.empty() && dir != CaptureRecord::Dir::ev) {  // an event's text may be empty
-      return Unexpected{error_at(line, "missing hex bytes after '" + std::string(type) +
-                                           "': expected '<t_ns> <dir> <hex>'")};
+      return fail("missing hex bytes after '" + std::string(type) +
+                  "': expected '<t_ns> <dir> <hex>'");
     }
     rec.t_ns = static_cast<std::int64_t>(t);
     rec.dir = dir;
@@ -419,12 +440,11 @@ struct CaptureReader::Impl {
     if (dir == CaptureRecord::Dir::ev) {
       rec.text.assign(rest);
       rec.bytes.clear();
-      return true;
+      return Parsed::record;
     }
     rec.text.clear();
     if (rest.size() % 2 != 0) {
-      return Unexpected{
-          error_at(line, "odd-length hex (" + std::to_string(rest.size()) + " digits)")};
+      return fail("odd-length hex (" + std::to_string(rest.size()) + " digits)");
     }
     const std::size_t nb = rest.size() / 2;
     rec.bytes.resize(nb);
@@ -469,10 +489,10 @@ struct CaptureReader::Impl {
       std::size_t at = 0;
       while (kHex[s[at]] != kBadNibble) ++at;
       const std::size_t column = static_cast<std::size_t>(rest.data() - l.data()) + at + 1;
-      return Unexpected{error_at(line, "non-hex character " + printable(rest[at]) + " at column " +
-                                           std::to_string(column))};
+      return fail("non-hex character " + printable(rest[at]) + " at column " +
+                  std::to_string(column));
     }
-    return true;
+    return Parsed::record;
   }
 };
 

@@ -31,8 +31,8 @@ Mat3 so3_exp(const Vec3& phi) {
 Vec3 so3_log(const Mat3& R) {
   // Axis vector w = 2 sin(theta) * u from the antisymmetric part; cos from the trace.
   const Vec3 w(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
-  const double s2 = w.norm();            // 2 sin(theta)
-  const double c2 = R.trace() - 1.0;     // 2 cos(theta)
+  const double s2 = w.norm();         // 2 sin(theta)
+  const double c2 = R.trace() - 1.0;  // 2 cos(theta)
   if (s2 < 2e-3 && c2 > 0.0) {
     // theta / sin(theta) = asin(s)/s by its series in s = sin(theta) < 1e-3: the first omitted
     // term is 35 s^8 / 1152 < 1e-25 -- exact, and no atan2 in the per-sample path.
@@ -74,8 +74,7 @@ double angle_between(const Vec3& a, const Vec3& b) {
   const double n2 = a.squaredNorm() * b.squaredNorm();
   if (c > 0.0 && s * s < 1e-6 * n2) {
     // asin(x) series for x = sin(angle) < 1e-3 (first omitted term < 1e-25 relative): exact.
-    const double x = s / std::sqrt(n2), q = x * x;
-    return x * (1.0 + q * (1.0 / 6.0 + q * (3.0 / 40.0 + q * (5.0 / 112.0))));
+    return asin_small(s / std::sqrt(n2));
   }
   return std::atan2(s, c);
 }

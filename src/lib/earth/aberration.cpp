@@ -75,13 +75,20 @@ Mat3 AnnualAberration::boresight_rotation(const Vec3& b, const AberrationState& 
 }
 
 Mat3 AnnualAberration::correct(const Mat3& C_body_gcrs_reported, UtcNs t) {
+  return correct(C_body_gcrs_reported, state(t));
+}
+
+Mat3 AnnualAberration::correct(const Mat3& C_body_gcrs_reported, const AberrationState& s) {
   const Vec3 boresight = C_body_gcrs_reported.row(2).transpose();
-  const Mat3 delta = boresight_rotation(boresight, state(t));
+  const Mat3 delta = boresight_rotation(boresight, s);
   return C_body_gcrs_reported * delta.transpose();
 }
 
 Mat3 AnnualAberration::inject(const Mat3& C_body_gcrs_true, UtcNs t) {
-  const AberrationState s = state(t);
+  return inject(C_body_gcrs_true, state(t));
+}
+
+Mat3 AnnualAberration::inject(const Mat3& C_body_gcrs_true, const AberrationState& s) {
   const Vec3 b_true = C_body_gcrs_true.row(2).transpose();
   const Vec3 b_cat = unapply(b_true, s);
   const Mat3 delta = boresight_rotation(b_cat, s);  // b_cat -> b_true

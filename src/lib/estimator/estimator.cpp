@@ -9,15 +9,18 @@
 namespace nightsky {
 
 namespace {
-constexpr double kMinCheckSpanS = 60.0;  ///< below this the Earth-rate slope is not judged
+constexpr double kMinCheckSpanS = 60.0;     ///< below this the Earth-rate slope is not judged
 constexpr double kSlopeSignificance = 5.0;  ///< a failure must also be this many sigma away
 }  // namespace
 
 std::string to_string(EarthRateVerdict v) {
   switch (v) {
-    case EarthRateVerdict::pass: return "pass";
-    case EarthRateVerdict::fail: return "fail";
-    default: return "insufficient";
+    case EarthRateVerdict::pass:
+      return "pass";
+    case EarthRateVerdict::fail:
+      return "fail";
+    default:
+      return "insufficient";
   }
 }
 
@@ -32,16 +35,16 @@ void Estimator::add(UtcNs t, const Mat3& C_body_gcrs_reported) {
   const Observation o = builder_.build(t, C_body_gcrs_reported);
   // RA lines over every sample with a valid quaternion too: a wrong convention makes most
   // samples outliers, and the check must still see it.
-  ++valid_seen_;
+  const std::uint64_t id = ++valid_seen_;
   if (!check_t0_) check_t0_ = o.t;
-  ra_valid_.add(o, *check_t0_);
+  ra_valid_.add(o, *check_t0_, id);
   if (acc_.count() == 0) {
     startup_.push_back(o);
     resolve_startup(false);
     return;
   }
   if (gate_passes(o.C_body_itrs)) {
-    accept(o);
+    accept(o, id);
   } else {
     rejected_.add(Rejection::outlier);
   }
@@ -98,27 +101,34 @@ void Estimator::resolve_startup(bool final) {
   }
 }
 
-void Estimator::accept(const Observation& o) {
+void Estimator::accept(const Observation& o, std::uint64_t id) {
   acc_.add(o.C_body_itrs);
   if (!first_t_) first_t_ = o.t;
   last_t_ = o.t;
-  for (int k = 0; k < 3; ++k) {
-    // Dec = asin(z) of a unit row; atan2(z, hypot(x, y)) near the poles, where asin is ill
-    // conditioned.
-    const double z = o.C_body_cirs(k, 2);
-    const double dec = std::abs(z) < 0.9
-                           ? std::asin(z)
-                           : std::atan2(z, std::hypot(o.C_body_cirs(k, 0), o.C_body_cirs(k, 1)));
-    dec_[static_cast<std::size_t>(k)].add(dec);
+  for (std::size_t k = 0; k < 3; ++k) {
+    // Dec of a unit row (x, y, z): sin Dec = z, cos Dec = hypot(x, y) >= 0. Its scatter is taken
+    // about the first accepted Dec0 (a shift leaves a standard deviation unchanged): sin and cos
+    // of Dec - Dec0 by the angle-difference formulas, the angle by the asin series when small
+    // (always, for a fixed sensor), else atan2. Exact, and well conditioned at the poles too.
+    const auto row = static_cast<Eigen::Index>(k);
+    const double z = o.C_body_cirs(row, 2);
+    const double h = std::sqrt(o.C_body_cirs(row, 0) * o.C_body_cirs(row, 0) +
+                               o.C_body_cirs(row, 1) * o.C_body_cirs(row, 1));
+    if (dec_[k].n == 0) {
+      dec0_sin_[k] = z;
+      dec0_cos_[k] = h;
+    }
+    const double s = z * dec0_cos_[k] - h * dec0_sin_[k];
+    const double c = h * dec0_cos_[k] + z * dec0_sin_[k];
+    dec_[k].add(c > 0.0 && std::abs(s) < 1e-3 ? asin_small(s) : std::atan2(s, c));
   }
   if (!check_t0_) check_t0_ = o.t;
-  ra_accepted_.add(o, *check_t0_);
+  ra_accepted_.add(o, *check_t0_, id, &ra_valid_);
   add_allan(o);
   if (longest_window_s_ > 0.0) {
     window_.emplace_back(o.t, o.C_body_itrs);
     const auto horizon_ns = static_cast<std::int64_t>(longest_window_s_ * 1e9);
-    while (!window_.empty() && window_.front().first.ns <= o.t.ns - horizon_ns)
-      window_.pop_front();
+    while (!window_.empty() && window_.front().first.ns <= o.t.ns - horizon_ns) window_.pop_front();
   }
 }
 
@@ -135,7 +145,8 @@ void Estimator::add_allan(const Observation& o) {
     allan_intervals_s_.push_back(dt);
     if (allan_intervals_s_.size() < kIntervalsForPeriod) return;
     std::nth_element(allan_intervals_s_.begin(),
-                     allan_intervals_s_.begin() + kIntervalsForPeriod / 2, allan_intervals_s_.end());
+                     allan_intervals_s_.begin() + kIntervalsForPeriod / 2,
+                     allan_intervals_s_.end());
     const double tau0 = allan_intervals_s_[kIntervalsForPeriod / 2];
     if (!(tau0 > 0.0)) {
       allan_intervals_s_.clear();
@@ -149,13 +160,27 @@ void Estimator::add_allan(const Observation& o) {
   allan_->add(-so3_log(o.C_body_itrs * allan_ref_.transpose()));
 }
 
-void Estimator::RaTrack::add(const Observation& o, UtcNs t0) {
+void Estimator::RaTrack::add(const Observation& o, UtcNs t0, std::uint64_t id,
+                             const RaTrack* peer) {
+  const bool reuse = peer != nullptr && id != 0 && n > 0 && last_id != 0 && peer->last_id == id &&
+                     peer->prev_id == last_id;
+  prev_id = last_id;
+  last_id = id;
   const double t = seconds_between(t0, o.t);
+  ++n;
+  const auto dn = static_cast<double>(n);
+  const double dt = t - mean_t;
+  mean_t += dt / dn;
+  m2_t += dt * (t - mean_t);
   for (std::size_t k = 0; k < 3; ++k) {
     const auto row = static_cast<Eigen::Index>(k);
     const double x = o.C_body_cirs(row, 0), y = o.C_body_cirs(row, 1);
-    if (line[k].n == 0) {
+    if (n == 1) {
       ra[k] = std::atan2(y, x);
+      step[k] = 0.0;
+    } else if (reuse) {
+      step[k] = peer->step[k];
+      ra[k] += step[k];
     } else {
       // Unwrapped RA advances by the signed angle between consecutive xy projections, in
       // (-pi, pi]: the same as unwrapping atan2(y, x), without an atan2 per sample when the step
@@ -164,18 +189,19 @@ void Estimator::RaTrack::add(const Observation& o, UtcNs t0) {
       const double dot = px[k] * x + py[k] * y;
       const double rr = std::sqrt((px[k] * px[k] + py[k] * py[k]) * (x * x + y * y));
       const double s = rr > 0.0 ? cross / rr : 0.0;
-      double step;
       if (dot > 0.0 && std::abs(s) < 1e-3) {
-        const double q = s * s;
-        step = s * (1.0 + q * (1.0 / 6.0 + q * (3.0 / 40.0 + q * (5.0 / 112.0))));
+        step[k] = asin_small(s);
       } else {
-        step = std::atan2(cross, dot);
+        step[k] = std::atan2(cross, dot);
       }
-      ra[k] += step;
+      ra[k] += step[k];
     }
     px[k] = x;
     py[k] = y;
-    line[k].add(t, ra[k]);
+    const double dy = ra[k] - mean_ra[k];
+    mean_ra[k] += dy / dn;
+    m2_ra[k] += dy * (ra[k] - mean_ra[k]);
+    c_t_ra[k] += dt * (ra[k] - mean_ra[k]);
   }
 }
 
@@ -206,11 +232,11 @@ void Estimator::finalize(EstimatorSummary& s) const {
   const RaTrack& ra = mostly_outliers ? ra_valid_ : ra_accepted_;
   for (std::size_t k = 0; k < 3; ++k) {
     if (auto sd = dec_[k].stddev()) s.axes[k].dec_std_arcsec = *sd * kArcsecPerRad;
-    s.axes[k].ra_rate_rad_s = ra.line[k].slope();
+    s.axes[k].ra_rate_rad_s = ra.line(k).slope();
   }
   EarthRateCheck& er = s.earth_rate;
   er.reference_rad_s = kEraRateRadPerS;
-  const RunningLine& z = ra.line[2];
+  const RunningLine z = ra.line(2);
   er.measured_rad_s = z.slope();
   er.slope_sigma_rad_s = z.slope_sigma();
   const double span_s = z.n > 1 ? 2.0 * std::sqrt(3.0 * z.m2_x / static_cast<double>(z.n))
@@ -240,8 +266,9 @@ void Estimator::finalize(EstimatorSummary& s) const {
   }
   if (mostly_outliers) {
     if (!er.reason.empty()) er.reason += "; ";
-    er.reason += "most samples are outliers about one Earth-fixed frame: the quaternion "
-                 "convention is wrong or the sensor moved";
+    er.reason +=
+        "most samples are outliers about one Earth-fixed frame: the quaternion "
+        "convention is wrong or the sensor moved";
     if (er.verdict == EarthRateVerdict::pass) er.verdict = EarthRateVerdict::fail;
   }
   if (allan_) s.allan = allan_->result();

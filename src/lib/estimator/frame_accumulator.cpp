@@ -71,9 +71,9 @@ ErrorFigures exact_figures(std::span<const Mat3> Ms) {
   }
   if (f.error[0] && f.error[1]) {
     const double n = static_cast<double>(f.count);
-    f.cross_boresight = CrossBoresight{
-        std::sqrt((err[0].sum_sq + err[1].sum_sq) / n),
-        3.0 * std::hypot(f.error[0]->std_arcsec, f.error[1]->std_arcsec)};
+    f.cross_boresight =
+        CrossBoresight{std::sqrt((err[0].sum_sq + err[1].sum_sq) / n),
+                       3.0 * std::hypot(f.error[0]->std_arcsec, f.error[1]->std_arcsec)};
   }
   return f;
 }
@@ -113,21 +113,22 @@ FrameAccumulator::FrameAccumulator(std::size_t exact_capacity, double reanchor_r
   }
 }
 
+std::array<double, FrameAccumulator::kExtremes> FrameAccumulator::extreme_values(const Vec3& e) {
+  const double x = e.x(), y = e.y(), z = e.z();
+  // +x -x +y -y +z -z, then |e x u_k| for k = x, y, z.
+  return {x,
+          -x,
+          y,
+          -y,
+          z,
+          -z,
+          std::sqrt(y * y + z * z),
+          std::sqrt(z * z + x * x),
+          std::sqrt(x * x + y * y)};
+}
+
 double FrameAccumulator::extreme_value(std::size_t j, const Vec3& e) {
-  switch (j) {
-    case 0: return e.x();
-    case 1: return -e.x();
-    case 2: return e.y();
-    case 3: return -e.y();
-    case 4: return e.z();
-    case 5: return -e.z();
-    default: {
-      const std::size_t k = j - 6;
-      const double ea = e[static_cast<Eigen::Index>((k + 1) % 3)];
-      const double eb = e[static_cast<Eigen::Index>((k + 2) % 3)];
-      return std::sqrt(ea * ea + eb * eb);  // |e x u_k|
-    }
-  }
+  return extreme_values(e)[j];
 }
 
 void FrameAccumulator::add(const Mat3& M) {
@@ -145,6 +146,7 @@ void FrameAccumulator::add(const Mat3& M) {
 void FrameAccumulator::fold_exact_phase() {
   A_ = nearest_rotation(sum_exact_);
   anchored_ = true;
+  last_error_.valid = false;
   [[maybe_unused]] const std::uint64_t n = n_;
   n_ = 0;
   for (const Mat3& M : exact_) {
@@ -157,21 +159,32 @@ void FrameAccumulator::fold_exact_phase() {
   reanchor();
 }
 
+void FrameAccumulator::anchored_terms(const Mat3& M, Mat3& D, Vec3& d) const {
+  if (last_error_.valid && last_error_.M == M) {
+    D = last_error_.D;
+    d = last_error_.d;
+    return;
+  }
+  D = M * A_.transpose();
+  d = -so3_log(D);
+}
+
 void FrameAccumulator::add_anchored(const Mat3& M) {
-  const Mat3 D = M * A_.transpose();
-  const Vec3 d = -so3_log(D);
+  Mat3 D;
+  Vec3 d;
+  anchored_terms(M, D, d);
   Bd_ += D - Mat3::Identity();
   sd_ += d;
   Sdd_ += d * d.transpose();
   for (std::size_t k = 0; k < 3; ++k) {
     const auto ki = static_cast<Eigen::Index>(k);
-    const auto a = static_cast<Eigen::Index>((k + 1) % 3), b = static_cast<Eigen::Index>((k + 2) % 3);
+    const auto a = static_cast<Eigen::Index>((k + 1) % 3),
+               b = static_cast<Eigen::Index>((k + 2) % 3);
     // Exact axis angle: row k of D is a unit vector, |row x u_k| = hypot(D_ka, D_kb).
     const double sa = D(ki, a), sb = D(ki, b), sin_t = std::sqrt(sa * sa + sb * sb);
     const double ck = D(ki, ki);
     if (ck > 0.0 && sin_t < 1e-3) {
-      const double q = sin_t * sin_t;  // asin series, exact to 1e-25 relative
-      S0_[k] += sin_t * (1.0 + q * (1.0 / 6.0 + q * (3.0 / 40.0 + q * (5.0 / 112.0))));
+      S0_[k] += asin_small(sin_t);
     } else {
       S0_[k] += std::atan2(sin_t, ck);
     }
@@ -194,7 +207,8 @@ void FrameAccumulator::add_anchored(const Mat3& M) {
     }
   }
   const Vec3 e_now = d - sd_ / static_cast<double>(n_);
-  for (std::size_t j = 0; j < kExtremes; ++j) extremes_[j].offer(d, extreme_value(j, e_now));
+  const std::array<double, kExtremes> v = extreme_values(e_now);
+  for (std::size_t j = 0; j < kExtremes; ++j) extremes_[j].offer(d, v[j]);
 }
 
 Vec3 FrameAccumulator::frame_offset() const {
@@ -226,6 +240,7 @@ void FrameAccumulator::reanchor() {
     cand.refresh_floor();
   }
   A_ = so3_exp(-c) * A_;
+  last_error_.valid = false;
   ++reanchors_;
 }
 
@@ -238,7 +253,11 @@ Mat3 FrameAccumulator::current_frame() const {
 Vec3 FrameAccumulator::current_error(const Mat3& M) const {
   assert(n_ > 0);
   if (!anchored_) return -so3_log(M * nearest_rotation(sum_exact_).transpose());
-  return -so3_log(M * A_.transpose()) - sd_ / static_cast<double>(n_);
+  last_error_.M = M;
+  last_error_.D = M * A_.transpose();
+  last_error_.d = -so3_log(last_error_.D);
+  last_error_.valid = true;
+  return last_error_.d - sd_ / static_cast<double>(n_);
 }
 
 ErrorFigures FrameAccumulator::figures() const {
@@ -269,17 +288,17 @@ ErrorFigures FrameAccumulator::figures() const {
   }
   for (std::size_t k = 0; k < 3; ++k) {
     const auto ki = static_cast<Eigen::Index>(k);
-    f.error[k] = stats_from_sums(n_, se[ki] * kArcsecPerRad, See(ki, ki) * a2,
-                                 max_e[k] * kArcsecPerRad);
+    f.error[k] =
+        stats_from_sums(n_, se[ki] * kArcsecPerRad, See(ki, ki) * a2, max_e[k] * kArcsecPerRad);
     const double s0 = S0_[k] - c.dot(S1_[k]) + 0.5 * c.dot(S2_[k] * c) + 0.5 * c.dot(S1x_[k]);
     // theta_k^2 = |e|^2 - e_k^2 to O(|e|^4) (relative 1e-7 at 60").
     const double s2 = (See.trace() - See(ki, ki)) * a2;
     f.axis_angle[k] = stats_from_sums(n_, s0 * kArcsecPerRad, s2, max_angle[k] * kArcsecPerRad);
   }
   if (f.error[0] && f.error[1]) {
-    f.cross_boresight = CrossBoresight{
-        std::sqrt((See(0, 0) + See(1, 1)) * a2 / n),
-        3.0 * std::hypot(f.error[0]->std_arcsec, f.error[1]->std_arcsec)};
+    f.cross_boresight =
+        CrossBoresight{std::sqrt((See(0, 0) + See(1, 1)) * a2 / n),
+                       3.0 * std::hypot(f.error[0]->std_arcsec, f.error[1]->std_arcsec)};
   }
   return f;
 }

@@ -22,12 +22,9 @@ Observation ObservationBuilder::build(UtcNs t, const Mat3& C_reported) {
 }
 
 Observation ObservationBuilder::build_full(UtcNs t, const Mat3& C_reported) {
-  Mat3 C_body_gcrs = C_reported;
-  if (mode_ == AberrationMode::annual) {
-    const Vec3 b = C_reported.row(2).transpose();
-    C_body_gcrs = C_reported *
-                  AnnualAberration::boresight_rotation(b, aberration_.state_full(t)).transpose();
-  }
+  const Mat3 C_body_gcrs = mode_ == AberrationMode::annual
+                               ? AnnualAberration::correct(C_reported, aberration_.state_full(t))
+                               : C_reported;
   // One full eraC2i06a per sample (no cache), exact ERA and polar motion.
   const Mat3 C_cirs_gcrs = earth_.C_cirs_gcrs_full(t);
   const Mat3 C_body_cirs = C_body_gcrs * C_cirs_gcrs.transpose();

@@ -73,12 +73,7 @@ Mat3 SkyModel::reported_C_body_inertial(UtcNs t_tag) {
   // points. (Evaluating the aberration at the noise-free boresight instead differs by
   // 20" x |noise| ~ 5e-4" per sample: docs/method-notes.md.)
   Mat3 C = so3_exp(-draw_error_rad(t_true)) * true_C_body_gcrs(t_true);
-  if (cfg_.aberration) {
-    const AberrationState s = aberration_.state_full(t_true);
-    const Vec3 b_apparent = C.row(2).transpose();
-    const Vec3 b_cat = AnnualAberration::unapply(b_apparent, s);
-    C = C * AnnualAberration::boresight_rotation(b_cat, s);
-  }
+  if (cfg_.aberration) C = AnnualAberration::inject(C, aberration_.state_full(t_true));
   return C;
 }
 
@@ -111,11 +106,12 @@ nlohmann::json SkyModel::truth_json() const {
                    {"elevation_deg", cfg_.mounting.elevation_deg},
                    {"roll_deg", cfg_.mounting.roll_deg}};
   j["q_body_itrs"] = {q.q0, q.q1, q.q2, q.q3};
-  j["noise_arcsec"] = {{"white", {cfg_.noise.white_arcsec.x(), cfg_.noise.white_arcsec.y(),
-                                  cfg_.noise.white_arcsec.z()}},
-                       {"slow_amplitude", {cfg_.noise.slow_arcsec.x(), cfg_.noise.slow_arcsec.y(),
-                                           cfg_.noise.slow_arcsec.z()}},
-                       {"slow_period_s", cfg_.noise.slow_period_s}};
+  j["noise_arcsec"] = {
+      {"white",
+       {cfg_.noise.white_arcsec.x(), cfg_.noise.white_arcsec.y(), cfg_.noise.white_arcsec.z()}},
+      {"slow_amplitude",
+       {cfg_.noise.slow_arcsec.x(), cfg_.noise.slow_arcsec.y(), cfg_.noise.slow_arcsec.z()}},
+      {"slow_period_s", cfg_.noise.slow_period_s}};
   j["aberration"] = cfg_.aberration ? "annual" : "none";
   j["inertial_frame"] = to_string(cfg_.convention.frame);
   j["dut1_true_s"] = cfg_.dut1_true_s;

@@ -214,6 +214,35 @@ TEST(CaptureReader, MalformedLinesNameTheirLine) {
   }
 }
 
+// The reader reuses the value of the first eight digits when a time tag starts like the last
+// one: every combination of shared and new leading digits must still parse to the exact value,
+// and a malformed tail after a reused head must still be an error.
+TEST(CaptureReader, TimesSharingLeadingDigitsParseExactly) {
+  const std::string text =
+      "# nightsky-capture 1\n"
+      "1797620400001250304 tx c0\n"
+      "1797620499999999999 tx c0\n"     // same first eight digits
+      "1797620500000000000 tx c0\n"     // new first eight
+      "17976205 tx c0\n"                // only the shared eight
+      "17976205x tx c0\n"               // malformed after a shared head
+      "1797620500000000000000 tx c0\n"  // 22 digits after a shared head
+      "00000000000000042 tx c0\n"       // leading zeros (the reader's initial head)
+      "9 tx c0\n"
+      "1797620400001250305 tx c0\n";
+  const ReadAll r = read_text(text);
+  ASSERT_FALSE(r.open_error);
+  ASSERT_EQ(r.errors.size(), 2U);
+  EXPECT_EQ(r.errors[0].line, 6U);
+  EXPECT_NE(r.errors[0].message.find("malformed time '17976205x'"), std::string::npos);
+  EXPECT_EQ(r.errors[1].line, 7U);
+  EXPECT_NE(r.errors[1].message.find("more than int64"), std::string::npos);
+  const std::vector<std::int64_t> want = {
+      1797620400001250304, 1797620499999999999, 1797620500000000000, 17976205, 42, 9,
+      1797620400001250305};
+  ASSERT_EQ(r.records.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) EXPECT_EQ(r.records[i].t_ns, want[i]) << i;
+}
+
 TEST(CaptureReader, UnknownRecordTypesAreSkippedAndCounted) {
   const std::string text =
       "# nightsky-capture 1\n1 tx c0\n2 clock {\"synced\":true}\n3 TX c0\n4 mark\n5 rx c0\n";
