@@ -67,7 +67,8 @@ inline M3 ref_M(const RefSample& s, bool aberration, double dut1 = 0.0, double x
     eraEpv00(t1, t2, pvh, pvb);
     double v[3];
     for (int i = 0; i < 3; ++i) v[i] = pvb[1][i] * ERFA_DAU / ERFA_DAYSEC / ERFA_CMPS;
-    const double em = std::sqrt(pvh[0][0] * pvh[0][0] + pvh[0][1] * pvh[0][1] + pvh[0][2] * pvh[0][2]);
+    const double em =
+        std::sqrt(pvh[0][0] * pvh[0][0] + pvh[0][1] * pvh[0][1] + pvh[0][2] * pvh[0][2]);
     const double bm1 = std::sqrt(1.0 - (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
     double b[3] = {C(2, 0), C(2, 1), C(2, 2)}, ab[3];
     eraAb(b, v, em, bm1, ab);
@@ -78,6 +79,74 @@ inline M3 ref_M(const RefSample& s, bool aberration, double dut1 = 0.0, double x
     C = C * delta.transpose();
   }
   return C * C_itrs_gcrs.transpose();
+}
+
+/// C_body_cirs = C_body_gcrs(corrected) * C_cirs_gcrs^T, from M = C_body_itrs and ERFA's
+/// one-call C_itrs_gcrs and C_cirs_gcrs (eraC2t06a, eraC2i06a): M * C_itrs_gcrs * C_cirs_gcrs^T.
+inline M3 ref_body_cirs(std::int64_t t_ns, const M3& M, double dut1 = 0.0, double xp_as = 0.0,
+                        double yp_as = 0.0) {
+  double u1, u2, t1, t2;
+  jd_parts(t_ns, 0.0, u1, u2);
+  int iy, im, id;
+  double fd, dat;
+  eraJd2cal(u1, u2, &iy, &im, &id, &fd);
+  eraDat(iy, im, id, 0.0, &dat);
+  jd_parts(t_ns, dat + 32.184, t1, t2);
+  double ut1a, ut1b;
+  jd_parts(t_ns, dut1, ut1a, ut1b);
+  double rc2t[3][3], rc2i[3][3];
+  eraC2t06a(t1, t2, ut1a, ut1b, xp_as / kAs, yp_as / kAs, rc2t);
+  eraC2i06a(t1, t2, rc2i);
+  M3 C_itrs_gcrs, C_cirs_gcrs;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      C_itrs_gcrs(i, j) = rc2t[i][j];
+      C_cirs_gcrs(i, j) = rc2i[i][j];
+    }
+  return M * C_itrs_gcrs * C_cirs_gcrs.transpose();
+}
+
+/// Dec scatter and RA rate of each body axis over samples (t, C_body_cirs), two passes: Dec by
+/// atan2, its sample standard deviation (arcsec); RA by atan2, unwrapped, and the least-squares
+/// slope against time (rad/s).
+struct RefAxes {
+  std::array<double, 3> dec_std_arcsec{}, ra_rate_rad_s{};
+};
+inline RefAxes ref_axes(const std::vector<std::int64_t>& t_ns, const std::vector<M3>& C_body_cirs) {
+  RefAxes r;
+  const std::size_t n = t_ns.size();
+  std::vector<double> t(n);
+  for (std::size_t i = 0; i < n; ++i) t[i] = static_cast<double>(t_ns[i] - t_ns[0]) * 1e-9;
+  double tm = 0;
+  for (double v : t) tm += v / static_cast<double>(n);
+  for (int k = 0; k < 3; ++k) {
+    std::vector<double> dec(n), ra(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const V3 a = C_body_cirs[i].row(k).transpose();
+      dec[i] = std::atan2(a.z(), std::hypot(a.x(), a.y()));
+      ra[i] = std::atan2(a.y(), a.x());
+      if (i > 0) {  // unwrap
+        while (ra[i] - ra[i - 1] > 3.14159265358979323846) ra[i] -= 2 * 3.14159265358979323846;
+        while (ra[i] - ra[i - 1] < -3.14159265358979323846) ra[i] += 2 * 3.14159265358979323846;
+      }
+    }
+    std::vector<double> dec_as(n);
+    for (std::size_t i = 0; i < n; ++i) dec_as[i] = dec[i] * kAs;
+    double dm = 0;
+    for (double v : dec_as) dm += v / static_cast<double>(n);
+    double var = 0;
+    for (double v : dec_as) var += (v - dm) * (v - dm);
+    r.dec_std_arcsec[k] = std::sqrt(var / static_cast<double>(n - 1));
+    double rm = 0;
+    for (double v : ra) rm += v / static_cast<double>(n);
+    double sxy = 0, sxx = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      sxy += (t[i] - tm) * (ra[i] - rm);
+      sxx += (t[i] - tm) * (t[i] - tm);
+    }
+    r.ra_rate_rad_s[k] = sxy / sxx;
+  }
+  return r;
 }
 
 inline V3 ref_log(const M3& D) {
@@ -135,6 +204,8 @@ inline RefResult ref_two_pass(const std::vector<M3>& Ms) {
 }
 
 /// The tolerance of method.md section 4: 0.001" or 0.01 %, whichever is larger.
-inline double tolerance(double reference) { return std::max(0.001, 1e-4 * std::abs(reference)); }
+inline double tolerance(double reference) {
+  return std::max(0.001, 1e-4 * std::abs(reference));
+}
 
 }  // namespace nightsky::testing

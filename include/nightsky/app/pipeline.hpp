@@ -22,9 +22,9 @@ namespace nightsky {
 
 /// One sample as it leaves the protocol boundary (for CSV export, the report, `watch`).
 struct SampleEvent {
-  UtcNs t;                              ///< time tag
-  std::optional<Rejection> rejected;    ///< link/validity/clock reason; nullopt: to the estimator
-  std::optional<Mat3> C_body_gcrs;      ///< when the quaternion was valid
+  UtcNs t;                            ///< time tag
+  std::optional<Rejection> rejected;  ///< link/validity/clock reason; nullopt: to the estimator
+  std::optional<Mat3> C_body_gcrs;    ///< when the quaternion was valid
   std::optional<nsp::TrackerSolution> solution;
 };
 
@@ -59,7 +59,9 @@ class Pipeline {
 
   /// The stats document (stats-json.md), computed now.
   nlohmann::json stats_json() const;
-  EstimatorSummary summary() const { return estimator_.summary(); }
+  EstimatorSummary summary(Estimator::Scope scope = Estimator::Scope::all) const {
+    return estimator_.summary(scope);
+  }
 
   const Estimator& estimator() const { return estimator_; }
   const nsp::LinkCounters& link() const { return link_.counters(); }

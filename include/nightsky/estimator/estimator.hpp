@@ -63,7 +63,10 @@ class Estimator {
   /// A sample that produced no usable attitude (crc, timeout, nack, invalid, clock).
   void reject(Rejection r) { rejected_.add(r); }
 
-  EstimatorSummary summary() const;
+  /// Which figures summary() computes: all of them, or all but the rolling windows (which are
+  /// exact two-pass figures over up to an hour of samples: milliseconds, not microseconds).
+  enum class Scope : std::uint8_t { all, without_windows };
+  EstimatorSummary summary(Scope scope = Scope::all) const;
   std::uint64_t accepted() const { return acc_.count(); }
   const EstimatorConfig& config() const { return cfg_; }
 
@@ -94,7 +97,7 @@ class Estimator {
       return {n, mean_t, mean_ra[k], m2_t, m2_ra[k], c_t_ra[k]};
     }
   };
-  void finalize(EstimatorSummary& s) const;
+  void finalize(EstimatorSummary& s, Scope scope) const;
 
   EstimatorConfig cfg_;
   ObservationBuilder builder_;

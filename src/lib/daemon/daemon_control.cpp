@@ -10,7 +10,7 @@ namespace nightsky {
 
 nlohmann::json Daemon::watch_line() const {
   // The estimator's global summary only (no rolling windows): cheap enough for 1 Hz.
-  const auto s = pipeline_->summary();
+  const auto s = pipeline_->summary(Estimator::Scope::without_windows);
   nlohmann::json j;
   j["class"] = "watch";
   j["t"] = format_utc_iso(UtcNs{std::chrono::duration_cast<std::chrono::nanoseconds>(

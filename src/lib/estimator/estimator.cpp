@@ -205,18 +205,18 @@ void Estimator::RaTrack::add(const Observation& o, UtcNs t0, std::uint64_t id,
   }
 }
 
-EstimatorSummary Estimator::summary() const {
+EstimatorSummary Estimator::summary(Scope scope) const {
   if (!startup_.empty()) {
     Estimator settled = *this;
     settled.resolve_startup(true);
-    return settled.summary();
+    return settled.summary(scope);
   }
   EstimatorSummary s;
-  finalize(s);
+  finalize(s, scope);
   return s;
 }
 
-void Estimator::finalize(EstimatorSummary& s) const {
+void Estimator::finalize(EstimatorSummary& s, Scope scope) const {
   s.accepted = acc_.count();
   s.rejected = rejected_;
   s.pending_startup = startup_.size();
@@ -272,6 +272,7 @@ void Estimator::finalize(EstimatorSummary& s) const {
     if (er.verdict == EarthRateVerdict::pass) er.verdict = EarthRateVerdict::fail;
   }
   if (allan_) s.allan = allan_->result();
+  if (scope == Scope::without_windows) return;
   if (!window_.empty()) {
     const UtcNs t_end = window_.back().first;
     for (double w : cfg_.windows_s) {

@@ -15,33 +15,51 @@ namespace {
 
 struct NightRun {
   EstimatorSummary summary;
+  EstimatorSummary summary_without_windows;
   RefResult ref;
+  RefAxes ref_axes;  ///< Dec scatter and RA rates of the reference's inliers
   std::size_t ref_outliers = 0;
 };
 
 /// Runs the estimator and the two-pass reference (with its own iterative gate about its final R).
 NightRun run_both(const std::vector<NightSample>& night, const EstimatorConfig& ecfg,
-             const EarthConfig& earth = {}) {
+                  const EarthConfig& earth = {}) {
   Estimator est(ecfg, earth);
   for (const auto& s : night) est.add(s.t, s.C_body_gcrs);
   NightRun r;
   r.summary = est.summary();
+  r.summary_without_windows = est.summary(Estimator::Scope::without_windows);
   std::vector<M3> all;
   for (const auto& s : night)
     all.push_back(ref_M({s.t.ns, s.C_body_gcrs}, ecfg.aberration == AberrationMode::annual,
                         earth.dut1_s, earth.xp_arcsec, earth.yp_arcsec));
-  std::vector<M3> kept = all;
+  std::vector<std::size_t> kept(all.size());
+  for (std::size_t i = 0; i < kept.size(); ++i) kept[i] = i;
+  const auto matrices = [&](const std::vector<std::size_t>& idx) {
+    std::vector<M3> Ms;
+    for (std::size_t i : idx) Ms.push_back(all[i]);
+    return Ms;
+  };
   for (int iter = 0; iter < 10; ++iter) {
-    const RefResult rr = ref_two_pass(kept);
-    std::vector<M3> next;
-    for (const auto& M : all)
-      if (ref_log(M * rr.R.transpose()).norm() * kAs <= ecfg.outlier_gate_arcsec) next.push_back(M);
+    const RefResult rr = ref_two_pass(matrices(kept));
+    std::vector<std::size_t> next;
+    for (std::size_t i = 0; i < all.size(); ++i)
+      if (ref_log(all[i] * rr.R.transpose()).norm() * kAs <= ecfg.outlier_gate_arcsec)
+        next.push_back(i);
     const bool stable = next.size() == kept.size();
     kept = std::move(next);
     if (stable) break;
   }
-  r.ref = ref_two_pass(kept);
+  r.ref = ref_two_pass(matrices(kept));
   r.ref_outliers = all.size() - kept.size();
+  std::vector<std::int64_t> t;
+  std::vector<M3> cirs;
+  for (std::size_t i : kept) {
+    t.push_back(night[i].t.ns);
+    cirs.push_back(
+        ref_body_cirs(night[i].t.ns, all[i], earth.dut1_s, earth.xp_arcsec, earth.yp_arcsec));
+  }
+  r.ref_axes = ref_axes(t, cirs);
   return r;
 }
 
@@ -61,13 +79,32 @@ void expect_agree(const NightRun& r) {
   EXPECT_EQ(r.summary.rejected[Rejection::outlier], r.ref_outliers);
   const char* names[3] = {"x", "y", "z"};
   for (int k = 0; k < 3; ++k) {
-    expect_stats(f.error[static_cast<std::size_t>(k)], r.ref.err[static_cast<std::size_t>(k)], names[k]);
-    expect_stats(f.axis_angle[static_cast<std::size_t>(k)], r.ref.ang[static_cast<std::size_t>(k)], names[k]);
+    expect_stats(f.error[static_cast<std::size_t>(k)], r.ref.err[static_cast<std::size_t>(k)],
+                 names[k]);
+    expect_stats(f.axis_angle[static_cast<std::size_t>(k)], r.ref.ang[static_cast<std::size_t>(k)],
+                 names[k]);
   }
   ASSERT_TRUE(f.cross_boresight);
   EXPECT_NEAR(f.cross_boresight->rms_arcsec, r.ref.cross_rms, tolerance(r.ref.cross_rms));
   EXPECT_NEAR(f.cross_boresight->three_sigma_arcsec, r.ref.cross_3s, tolerance(r.ref.cross_3s));
   EXPECT_LT(rad_to_arcsec(so3_log(f.C_body_itrs_opt * r.ref.R.transpose()).norm()), 0.001);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto& axis = r.summary.axes[k];
+    ASSERT_TRUE(axis.dec_std_arcsec && axis.ra_rate_rad_s) << names[k];
+    const double dec_ref = r.ref_axes.dec_std_arcsec[k];
+    EXPECT_NEAR(*axis.dec_std_arcsec, dec_ref, tolerance(dec_ref)) << names[k] << " dec std";
+    const double rate_ref = r.ref_axes.ra_rate_rad_s[k];
+    EXPECT_NEAR(*axis.ra_rate_rad_s, rate_ref, 1e-4 * std::abs(rate_ref)) << names[k] << " RA rate";
+  }
+  ASSERT_TRUE(r.summary.earth_rate.measured_rad_s);
+  EXPECT_EQ(*r.summary.earth_rate.measured_rad_s, *r.summary.axes[2].ra_rate_rad_s);
+  // Without windows: the same global figures, and no window computed.
+  const EstimatorSummary& g = r.summary_without_windows;
+  EXPECT_TRUE(g.windows.empty());
+  ASSERT_TRUE(g.figures.cross_boresight);
+  EXPECT_EQ(g.figures.cross_boresight->rms_arcsec, f.cross_boresight->rms_arcsec);
+  EXPECT_EQ(g.figures.error[2]->std_arcsec, f.error[2]->std_arcsec);
+  EXPECT_EQ(g.accepted, r.summary.accepted);
 }
 
 sim::SkyConfig base_sky() {
