@@ -1,5 +1,5 @@
 // Streaming reader of capture files, version 1 (capture-format.md). Built for whole nights
-// (~100 MB, ~864k records, parsed well above 200 MB/s): large read(2) calls into one buffer,
+// (~100 MB, ~864k records, parsed well above 200 MB/s): 256 KiB read(2) calls into one buffer,
 // lines found with memchr, table-driven hex, and no allocation per record once the caller's
 // CaptureRecord has grown (its vector and strings are reused). Also reads from memory (tests,
 // fuzzing) through the same code path.
@@ -18,8 +18,10 @@
 namespace nightsky {
 
 struct CaptureReaderOptions {
-  bool return_other = false;              ///< return unknown record types as Dir::other (else skip)
-  std::size_t buffer_bytes = 4 << 20;     ///< read(2) size
+  bool return_other = false;  ///< return unknown record types as Dir::other (else skip)
+  /// read(2) size. Larger buys nothing (a night is ~500 reads at this size) and costs page
+  /// faults: each page of the buffer is faulted in once, ~10 us apiece on a virtual machine.
+  std::size_t buffer_bytes = 256 << 10;
   std::size_t max_line_bytes = 64 << 20;  ///< a longer line is a (fatal) error
 };
 
