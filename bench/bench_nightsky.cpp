@@ -73,6 +73,59 @@ long replay_peak_rss_kib(const std::string& replay_bin, const std::string& captu
   return ru.ru_maxrss;
 }
 
+/// A small process, forked before this benchmark grows, that runs replay_peak_rss_kib for it.
+/// Needed because Linux carries a forked child's pre-exec peak (its copy of the parent's
+/// resident pages) into ru_maxrss: a child of the grown benchmark would report the benchmark's
+/// own ~100 MB, not the replay's.
+class RssProbe {
+ public:
+  explicit RssProbe(std::string replay_bin) {
+    int req[2], rep[2];
+    if (::pipe(req) != 0 || ::pipe(rep) != 0) return;
+    pid_ = fork();
+    if (pid_ == 0) {
+      ::close(req[1]);
+      ::close(rep[0]);
+      std::string path;
+      char c;
+      while (::read(req[0], &c, 1) == 1) {
+        if (c != '\n') {
+          path += c;
+          continue;
+        }
+        const long kib = replay_peak_rss_kib(replay_bin, path);
+        if (::write(rep[1], &kib, sizeof kib) != sizeof kib) break;
+        path.clear();
+      }
+      _exit(0);
+    }
+    ::close(req[0]);
+    ::close(rep[1]);
+    to_ = req[1];
+    from_ = rep[0];
+  }
+  ~RssProbe() {
+    if (to_ >= 0) ::close(to_);
+    if (from_ >= 0) ::close(from_);
+    if (pid_ > 0) ::waitpid(pid_, nullptr, 0);
+  }
+  RssProbe(const RssProbe&) = delete;
+  RssProbe& operator=(const RssProbe&) = delete;
+  long peak_rss_kib(const std::string& capture) const {
+    const std::string line = capture + "\n";
+    long kib = -1;
+    if (to_ < 0 || ::write(to_, line.data(), line.size()) != static_cast<ssize_t>(line.size()) ||
+        ::read(from_, &kib, sizeof kib) != sizeof kib) {
+      return -1;
+    }
+    return kib;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int to_ = -1, from_ = -1;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -88,6 +141,7 @@ int main(int argc, char** argv) {
   app.add_option("--replay-bin", replay_bin, "nightsky-replay used for the peak-memory runs")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  const RssProbe rss_probe(replay_bin);  // before anything large is allocated
   std::filesystem::create_directories(dir);
   const std::string night = ensure_capture(dir, "night-12h-10hz.cap", 12, 10);
 
@@ -179,7 +233,7 @@ int main(int argc, char** argv) {
     const std::string h1 = ensure_capture(dir, "night-1h-10hz.cap", 1, 10);
     const std::string h24 = ensure_capture(dir, "night-24h-10hz.cap", 24, 10);
     std::printf("peak RSS of `nightsky-replay --json`: 1 h capture %ld KiB, 24 h capture %ld KiB\n",
-                replay_peak_rss_kib(replay_bin, h1), replay_peak_rss_kib(replay_bin, h24));
+                rss_probe.peak_rss_kib(h1), rss_probe.peak_rss_kib(h24));
   }
   return 0;
 }

@@ -24,6 +24,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <vector>
@@ -49,6 +50,8 @@ struct ErrorFigures {
 
 /// The exact two-pass computation over a set of M_i (used for the exact phase and for windows).
 ErrorFigures exact_figures(std::span<const Mat3> M_body_itrs);
+/// The same over M_i = at(i), i < n: for samples kept in another container (no copy).
+ErrorFigures exact_figures(std::size_t n, const std::function<const Mat3&(std::size_t)>& at);
 
 class FrameAccumulator {
  public:

@@ -277,13 +277,14 @@ void Estimator::finalize(EstimatorSummary& s, Scope scope) const {
     const UtcNs t_end = window_.back().first;
     for (double w : cfg_.windows_s) {
       const auto horizon_ns = static_cast<std::int64_t>(w * 1e9);
-      std::vector<Mat3> Ms;
-      for (auto it = window_.rbegin(); it != window_.rend(); ++it) {
+      std::size_t count = 0;
+      for (auto it = window_.rbegin(); it != window_.rend(); ++it, ++count) {
         if (it->first.ns <= t_end.ns - horizon_ns) break;
-        Ms.push_back(it->second);
       }
-      std::reverse(Ms.begin(), Ms.end());
-      s.windows.push_back({w, exact_figures(Ms)});
+      const std::size_t first = window_.size() - count;
+      s.windows.push_back({w, exact_figures(count, [&](std::size_t i) -> const Mat3& {
+                             return window_[first + i].second;
+                           })});
     }
   } else {
     for (double w : cfg_.windows_s) s.windows.push_back({w, ErrorFigures{}});

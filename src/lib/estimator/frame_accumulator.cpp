@@ -43,16 +43,20 @@ struct Accum {
 }  // namespace
 
 ErrorFigures exact_figures(std::span<const Mat3> Ms) {
+  return exact_figures(Ms.size(), [&Ms](std::size_t i) -> const Mat3& { return Ms[i]; });
+}
+
+ErrorFigures exact_figures(std::size_t n, const std::function<const Mat3&(std::size_t)>& at) {
   ErrorFigures f;
-  f.count = Ms.size();
-  if (Ms.empty()) return f;
+  f.count = n;
+  if (n == 0) return f;
   Mat3 B = Mat3::Zero();
-  for (const Mat3& M : Ms) B += M;
+  for (std::size_t i = 0; i < n; ++i) B += at(i);
   const Mat3 R = nearest_rotation(B);
   f.C_body_itrs_opt = R;
   std::array<Accum, 3> err, ang;
-  for (const Mat3& M : Ms) {
-    const Mat3 D = M * R.transpose();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Mat3 D = at(i) * R.transpose();
     const Vec3 e = -so3_log(D) * kArcsecPerRad;
     for (std::size_t k = 0; k < 3; ++k) {
       const double ek = e[static_cast<Eigen::Index>(k)];
@@ -70,9 +74,9 @@ ErrorFigures exact_figures(std::span<const Mat3> Ms) {
     f.axis_angle[k] = stats_from_sums(f.count, ang[k].sum, ang[k].sum_sq, ang[k].max_abs);
   }
   if (f.error[0] && f.error[1]) {
-    const double n = static_cast<double>(f.count);
+    const double dn = static_cast<double>(f.count);
     f.cross_boresight =
-        CrossBoresight{std::sqrt((err[0].sum_sq + err[1].sum_sq) / n),
+        CrossBoresight{std::sqrt((err[0].sum_sq + err[1].sum_sq) / dn),
                        3.0 * std::hypot(f.error[0]->std_arcsec, f.error[1]->std_arcsec)};
   }
   return f;
