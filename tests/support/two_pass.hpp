@@ -44,18 +44,24 @@ inline void jd_parts(std::int64_t t_ns, double extra_s, double& d1, double& d2) 
   d2 = (static_cast<double>(t_ns - day * 86400000000000LL) * 1e-9 + extra_s) / 86400.0;
 }
 
-/// M_i = C_body_gcrs(corrected) * C_itrs_gcrs^T with ERFA's one-call IAU 2006/2000A matrix.
-inline M3 ref_M(const RefSample& s, bool aberration, double dut1 = 0.0, double xp_as = 0.0,
-                double yp_as = 0.0) {
-  double u1, u2, t1, t2;
-  jd_parts(s.t_ns, 0.0, u1, u2);
+/// TT (t1 + t2) and UT1 (ut1a + ut1b) of a UTC time tag, leap seconds from eraDat.
+inline void ref_dates(std::int64_t t_ns, double dut1, double& t1, double& t2, double& ut1a,
+                      double& ut1b) {
+  double u1, u2;
+  jd_parts(t_ns, 0.0, u1, u2);
   int iy, im, id;
   double fd, dat;
   eraJd2cal(u1, u2, &iy, &im, &id, &fd);
   eraDat(iy, im, id, 0.0, &dat);
-  jd_parts(s.t_ns, dat + 32.184, t1, t2);
-  double ut1a, ut1b;
-  jd_parts(s.t_ns, dut1, ut1a, ut1b);
+  jd_parts(t_ns, dat + 32.184, t1, t2);
+  jd_parts(t_ns, dut1, ut1a, ut1b);
+}
+
+/// M_i = C_body_gcrs(corrected) * C_itrs_gcrs^T with ERFA's one-call IAU 2006/2000A matrix.
+inline M3 ref_M(const RefSample& s, bool aberration, double dut1 = 0.0, double xp_as = 0.0,
+                double yp_as = 0.0) {
+  double t1, t2, ut1a, ut1b;
+  ref_dates(s.t_ns, dut1, t1, t2, ut1a, ut1b);
   double rc2t[3][3];
   eraC2t06a(t1, t2, ut1a, ut1b, xp_as / kAs, yp_as / kAs, rc2t);
   M3 C_itrs_gcrs;
@@ -85,15 +91,8 @@ inline M3 ref_M(const RefSample& s, bool aberration, double dut1 = 0.0, double x
 /// one-call C_itrs_gcrs and C_cirs_gcrs (eraC2t06a, eraC2i06a): M * C_itrs_gcrs * C_cirs_gcrs^T.
 inline M3 ref_body_cirs(std::int64_t t_ns, const M3& M, double dut1 = 0.0, double xp_as = 0.0,
                         double yp_as = 0.0) {
-  double u1, u2, t1, t2;
-  jd_parts(t_ns, 0.0, u1, u2);
-  int iy, im, id;
-  double fd, dat;
-  eraJd2cal(u1, u2, &iy, &im, &id, &fd);
-  eraDat(iy, im, id, 0.0, &dat);
-  jd_parts(t_ns, dat + 32.184, t1, t2);
-  double ut1a, ut1b;
-  jd_parts(t_ns, dut1, ut1a, ut1b);
+  double t1, t2, ut1a, ut1b;
+  ref_dates(t_ns, dut1, t1, t2, ut1a, ut1b);
   double rc2t[3][3], rc2i[3][3];
   eraC2t06a(t1, t2, ut1a, ut1b, xp_as / kAs, yp_as / kAs, rc2t);
   eraC2i06a(t1, t2, rc2i);
