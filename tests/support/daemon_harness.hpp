@@ -220,6 +220,9 @@ inline std::size_t fd_count(pid_t pid) {
 struct DaemonRig {
   std::string dir;
   std::string link, state, socket, config;
+  /// More `[daemon]` keys for write_config, one per line (e.g. "max_clients = 64\n"): TOML
+  /// does not allow the table to be opened twice, so they cannot go in write_config's `extra`.
+  std::string daemon_extra;
   Child sim, daemon;
 
   explicit DaemonRig(std::string d) : dir(std::move(d)) {
@@ -235,8 +238,8 @@ struct DaemonRig {
     std::ofstream f(config);
     f << "[acquisition]\npoll_interval_s = " << poll_s
       << "\nreply_timeout_s = " << std::min(1.0, poll_s * 0.9)
-      << "\n[daemon]\nfsync_interval_s = " << fsync_s << "\nstats_interval_s = " << stats_s
-      << "\n[clock]\nrequire_sync = false\nmax_error_s = 1000.0\n"
+      << "\n[daemon]\nfsync_interval_s = " << fsync_s << "\nstats_interval_s = " << stats_s << "\n"
+      << daemon_extra << "[clock]\nrequire_sync = false\nmax_error_s = 1000.0\n"
       << extra;
   }
 

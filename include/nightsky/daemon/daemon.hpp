@@ -1,6 +1,8 @@
 // nightskyd (issues 3 and 4): the single-threaded event loop that owns the serial port, the
 // session (capture + stats.json), the clock and PPS monitors, the control socket and systemd
-// notifications, and wires them to the RequestEngine and the Pipeline.
+// notifications, and wires them to the RequestEngine and the Pipeline. The only other thread is
+// the BackgroundWriter's, which does the blocking fdatasync/fsync calls (capture, stats.json) so
+// that a slow disk cannot make the loop miss poll slots (background_writer.hpp).
 //
 // Every capture record the daemon writes (tx, rx, ev) is fed to the Pipeline in the same order,
 // so `nightsky-replay --json DIR/current/capture` reproduces the published figures.
@@ -23,6 +25,7 @@
 #include "nightsky/app/config.hpp"
 #include "nightsky/app/pipeline.hpp"
 #include "nightsky/capture/capture_writer.hpp"
+#include "nightsky/daemon/background_writer.hpp"
 #include "nightsky/daemon/clock_monitor.hpp"
 #include "nightsky/daemon/clock_recorder.hpp"
 #include "nightsky/daemon/control_server.hpp"
@@ -51,8 +54,10 @@ struct DaemonCounters {
   std::uint64_t reconnects = 0;  ///< successful reopenings after a device loss
   std::uint64_t device_losses = 0;
   std::uint64_t open_failures = 0;  ///< failed reopen attempts
-  std::uint64_t stats_writes = 0;
+  std::uint64_t stats_writes = 0;   ///< these four: done by the background writer
   std::uint64_t stats_write_errors = 0;
+  std::uint64_t capture_syncs = 0;  ///< periodic fdatasync of the capture
+  std::uint64_t capture_sync_errors = 0;
   std::uint64_t clock_events = 0;  ///< clock ev records written
   std::uint64_t clock_read_errors = 0;
   std::uint64_t sessions = 0;  ///< sessions opened by this process
@@ -96,8 +101,9 @@ class Daemon final : public ControlHandler, private RequestPort {
   void rearm_engine_timer();
   void check_clock(bool force);
   void check_pps();
-  void housekeeping();  ///< once a second: device path, watch lines
-  void write_stats();
+  void housekeeping();        ///< once a second: device path, watch lines
+  void write_stats();         ///< queued to the background writer
+  void collect_background();  ///< the background writer's outcomes: counters, logs
   void watchdog_tick();
   nlohmann::json stats_document() const;
   nlohmann::json status_document() const;
@@ -129,6 +135,10 @@ class Daemon final : public ControlHandler, private RequestPort {
   bool device_lost_pending_ = false;
   std::string device_lost_reason_;
   bool disk_error_logged_ = false;
+  std::unique_ptr<BackgroundWriter> writer_;  ///< fdatasync and stats.json, off the loop
+  bool stats_error_logged_ = false;  ///< a failed stats.json write was logged, no success since
+  bool sync_error_logged_ = false;   ///< the same for the capture's periodic fdatasync
+  std::uint64_t stats_failures_seen_ = 0, sync_failures_seen_ = 0;
   bool clock_error_logged_ = false;
   std::uint64_t watchdog_progress_mark_ = 0;
   DaemonCounters counters_;

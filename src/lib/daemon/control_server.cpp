@@ -138,7 +138,8 @@ IoResult<void> ControlServer::bind_and_listen() {
 
   for (int attempt = 0;; ++attempt) {
     // Created 0600 (umask 0177), widened to socket_mode below: never briefly wider than asked.
-    // The daemon is single-threaded, so changing the process umask here is safe.
+    // Changing the process umask is safe here: nightskyd binds before it starts its only other
+    // thread (the background writer, which creates files).
     const mode_t old_umask = ::umask(0177);
     const int r = ::bind(listen_fd_.get(), sa, sa_len);
     const int err = errno;

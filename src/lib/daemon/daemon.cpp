@@ -98,6 +98,12 @@ IoResult<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions opts) {
     }
   }
 
+  // After the control socket is bound (that changes the process umask for a moment, which is
+  // only safe while no other thread creates files).
+  auto writer = BackgroundWriter::start();
+  if (!writer) return Unexpected{writer.error()};
+  d->writer_ = std::move(writer.value());
+
   d->check_clock(true);  // the first clock event precedes the first request
   d->install_port(std::move(port.value()));
   return d;
@@ -386,6 +392,39 @@ void Daemon::housekeeping() {
   if (control_ && control_->watcher_count() > 0) control_->broadcast(watch_line());
   // A capture that could not be written is retried on every append; retry also when idle.
   if (capture_ && !capture_->status().ok) (void)capture_->sync();
+  collect_background();
+}
+
+namespace {
+
+/// Logs the first failure of a stretch and the recovery, not every failure (style.md: repeated
+/// faults are logged rate-limited; on a full disk these fail at every interval).
+void report_outcome(const BackgroundWriter::Counters& c, std::uint64_t& seen_failed, bool& logged,
+                    std::string_view what, double retry_s) {
+  if (c.failed > seen_failed && !logged) {
+    logged = true;
+    spdlog::warn("{}: {} (retried every {} s; not logged again until it succeeds)", what,
+                 c.last_error, retry_s);
+  }
+  seen_failed = c.failed;
+  if (c.last_ok && logged) {
+    logged = false;
+    spdlog::info("{}: writing again ({} failures so far)", what, c.failed);
+  }
+}
+
+}  // namespace
+
+void Daemon::collect_background() {
+  const auto s = writer_->snapshot();
+  counters_.stats_writes = s.writes.done;
+  counters_.stats_write_errors = s.writes.failed;
+  counters_.capture_syncs = s.syncs.done;
+  counters_.capture_sync_errors = s.syncs.failed;
+  report_outcome(s.writes, stats_failures_seen_, stats_error_logged_, "stats.json",
+                 cfg_.daemon.stats_interval_s);
+  report_outcome(s.syncs, sync_failures_seen_, sync_error_logged_, "capture fdatasync",
+                 cfg_.daemon.fsync_interval_s);
 }
 
 nlohmann::json Daemon::stats_document() const {
@@ -401,13 +440,9 @@ nlohmann::json Daemon::stats_document() const {
 
 void Daemon::write_stats() {
   const auto j = stats_document();
-  auto w = write_file_atomic(session_.stats_path(), j.dump(2) + "\n");
-  if (!w) {
-    ++counters_.stats_write_errors;
-    spdlog::warn("stats.json: {}", w.error().message);
-  } else {
-    ++counters_.stats_writes;
-  }
+  // Written (fsync, rename, fsync of the directory) by the background writer: a slow disk
+  // must not hold up the loop. The outcome is collected in collect_background().
+  writer_->write_file(session_.stats_path(), j.dump(2) + "\n");
   std::string sigma = "n/a";
   const auto& cb = j["error_arcsec"]["cross_boresight"]["rms"];
   if (cb.is_number()) sigma = fmt::format("{:.3f}\"", cb.get<double>());
@@ -442,7 +477,9 @@ int Daemon::run() {
   };
   add(seconds_ns(cfg_.daemon.stats_interval_s), [this](std::uint64_t) { write_stats(); });
   add(seconds_ns(cfg_.daemon.fsync_interval_s), [this](std::uint64_t) {
-    if (capture_) (void)capture_->sync();
+    // fdatasync in the background writer (it can take longer than half a poll period). A capture
+    // with a backlog is retried (backlog, then sync) by housekeeping every second instead.
+    if (capture_ && capture_->status().ok) writer_->sync_file(capture_->path());
   });
   add(seconds_ns(cfg_.clock.check_interval_s), [this](std::uint64_t) {
     check_clock(false);
@@ -475,6 +512,8 @@ int Daemon::run() {
     if (!capture_->sync()) spdlog::error("capture: final sync failed");
     capture_->close();
   }
+  writer_->drain();  // the final stats.json is on disk before we exit
+  collect_background();
   spdlog::info("stopped; {} samples accepted", pipeline_->estimator().accepted());
   return exit_code_;
 }

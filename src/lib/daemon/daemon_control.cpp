@@ -95,7 +95,10 @@ nlohmann::json Daemon::status_document() const {
         {"offset_s", pps_last_ ? json(pps_last_->offset_s) : json(nullptr)},
         {"assert_utc", pps_last_ ? json(format_utc_iso(pps_last_->assert_time)) : json(nullptr)}};
   }
-  j["session"] = {{"dir", session_.path}, {"resumed", session_.resumed}};
+  j["session"] = {{"dir", session_.path},
+                  {"resumed", session_.resumed},
+                  {"stats_writes", counters_.stats_writes},
+                  {"stats_write_errors", counters_.stats_write_errors}};
   if (capture_) {
     const auto& c = capture_->status();
     j["capture"] = {{"path", capture_->path()},
@@ -105,7 +108,9 @@ nlohmann::json Daemon::status_document() const {
                     {"records", c.records},
                     {"bytes_written", c.bytes_written},
                     {"write_errors", c.write_errors},
-                    {"dropped_records", c.dropped_records}};
+                    {"dropped_records", c.dropped_records},
+                    {"syncs", counters_.capture_syncs},
+                    {"sync_errors", counters_.capture_sync_errors}};
   }
   if (control_) {
     const auto& c = control_->counters();

@@ -1,0 +1,82 @@
+// The blocking durability calls of nightskyd, off the event loop (issue 4, item 7): fdatasync of
+// the capture every daemon.fsync_interval_s and the atomic rewrite of stats.json (write, fsync,
+// rename, fsync of the directory) every daemon.stats_interval_s. On a busy or slow disk (an SD
+// card, a VM sharing its disk) each of these can block for tens to hundreds of milliseconds
+// (measured on the project VM: fsync of stats.json.tmp 104 ms, fdatasync of the capture 34 ms),
+// more than half a poll period at 10-20 Hz: done in the loop, they made poll slots be missed at
+// every fsync instant. One worker thread does them instead; the loop hands the work over and
+// reads the outcome (counters and the latest error) when it likes.
+//
+// The capture's write(2) calls stay in the loop (they only reach the page cache, and their order
+// is the file's invariant); fdatasync acts on the file, not the descriptor, so syncing another
+// descriptor of the same file makes them durable.
+//
+// The worker touches nothing of the daemon's (only paths and strings it was given) and blocks
+// every signal (the loop takes SIGTERM/SIGINT through a signalfd).
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "nightsky/daemon/io_error.hpp"
+
+namespace nightsky {
+
+class BackgroundWriter {
+ public:
+  /// Outcomes of one kind of job, cumulative.
+  struct Counters {
+    std::uint64_t done = 0;    ///< succeeded
+    std::uint64_t failed = 0;  ///< failed (last_error says why)
+    bool last_ok = true;       ///< the latest job of this kind succeeded (true before any)
+    std::string last_error;    ///< message of the latest failure, empty before any
+  };
+  struct Snapshot {
+    Counters syncs;   ///< sync_file
+    Counters writes;  ///< write_file
+  };
+
+  /// Starts the worker thread; fails only if the thread cannot be created.
+  static IoResult<std::unique_ptr<BackgroundWriter>> start();
+  /// Finishes the queued work, then joins the thread.
+  ~BackgroundWriter();
+  BackgroundWriter(const BackgroundWriter&) = delete;
+  BackgroundWriter& operator=(const BackgroundWriter&) = delete;
+
+  /// fdatasync of `path` (opened read-only for it). Merged into a queued, not yet started sync of
+  /// the same path.
+  void sync_file(std::string path);
+  /// write_file_atomic(path, content) (session.hpp). Replaces the content of a queued, not yet
+  /// started write of the same path: only the latest document matters.
+  void write_file(std::string path, std::string content);
+  /// Blocks until all work queued before the call is done.
+  void drain();
+  Snapshot snapshot() const;
+  std::size_t queued() const;  ///< jobs waiting (not counting one being done)
+
+ private:
+  struct Job {
+    enum class Kind { sync, write } kind = Kind::sync;
+    std::string path;
+    std::string content;  ///< write only
+  };
+  BackgroundWriter() = default;
+  void enqueue(Job job);
+  void run();
+
+  mutable std::mutex mu_;
+  std::condition_variable work_cv_;  ///< a job was queued, or stop_
+  std::condition_variable idle_cv_;  ///< the queue emptied and no job runs
+  std::deque<Job> queue_;
+  bool busy_ = false;  ///< a job is being done (outside the lock)
+  bool stop_ = false;
+  Snapshot counts_;
+  std::thread thread_;
+};
+
+}  // namespace nightsky

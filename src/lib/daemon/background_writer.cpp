@@ -1,0 +1,128 @@
+#include "nightsky/daemon/background_writer.hpp"
+
+#include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <system_error>
+
+#include "nightsky/daemon/errno_text.hpp"
+#include "nightsky/daemon/session.hpp"
+#include "nightsky/daemon/unique_fd.hpp"
+
+namespace nightsky {
+
+namespace {
+
+IoResult<void> sync_path(const std::string& path) {
+  UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  if (!fd) return Unexpected{last_os_error("cannot open ", path, " to sync it")};
+  if (::fdatasync(fd.get()) != 0 && errno != EINVAL && errno != EROFS) {
+    // EINVAL/EROFS: the target (a pipe, a character device) has nothing to sync, as in
+    // CaptureWriter::sync.
+    return Unexpected{last_os_error("cannot fdatasync ", path)};
+  }
+  return {};
+}
+
+}  // namespace
+
+IoResult<std::unique_ptr<BackgroundWriter>> BackgroundWriter::start() {
+  std::unique_ptr<BackgroundWriter> w(new BackgroundWriter());
+  // The thread inherits the signal mask: create it with every signal blocked, so none is ever
+  // delivered to it (SIGTERM to a thread not blocking it would kill the process by default).
+  sigset_t all, old;
+  ::sigfillset(&all);
+  if (const int e = ::pthread_sigmask(SIG_SETMASK, &all, &old); e != 0) {
+    return Unexpected{os_error(e, "pthread_sigmask")};
+  }
+  int err = 0;
+  try {
+    w->thread_ = std::thread([p = w.get()] { p->run(); });
+  } catch (const std::system_error& e) {
+    err = e.code().value();
+  }
+  ::pthread_sigmask(SIG_SETMASK, &old, nullptr);
+  if (err != 0) return Unexpected{os_error(err, "cannot start the background writer thread")};
+  return w;
+}
+
+BackgroundWriter::~BackgroundWriter() {
+  {
+    std::lock_guard lk(mu_);
+    stop_ = true;
+  }
+  work_cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void BackgroundWriter::sync_file(std::string path) {
+  enqueue(Job{Job::Kind::sync, std::move(path), {}});
+}
+
+void BackgroundWriter::write_file(std::string path, std::string content) {
+  enqueue(Job{Job::Kind::write, std::move(path), std::move(content)});
+}
+
+void BackgroundWriter::enqueue(Job job) {
+  {
+    std::lock_guard lk(mu_);
+    for (auto& q : queue_) {
+      if (q.kind == job.kind && q.path == job.path) {
+        q.content = std::move(job.content);  // merged: the queue holds one job per path and kind
+        return;
+      }
+    }
+    queue_.push_back(std::move(job));
+  }
+  work_cv_.notify_one();
+}
+
+void BackgroundWriter::drain() {
+  std::unique_lock lk(mu_);
+  idle_cv_.wait(lk, [&] { return queue_.empty() && !busy_; });
+}
+
+BackgroundWriter::Snapshot BackgroundWriter::snapshot() const {
+  std::lock_guard lk(mu_);
+  return counts_;
+}
+
+std::size_t BackgroundWriter::queued() const {
+  std::lock_guard lk(mu_);
+  return queue_.size();
+}
+
+void BackgroundWriter::run() {
+  for (;;) {
+    Job job;
+    {
+      std::unique_lock lk(mu_);
+      work_cv_.wait(lk, [&] { return stop_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // stopping, and everything queued is done
+      job = std::move(queue_.front());
+      queue_.pop_front();
+      busy_ = true;
+    }
+    const IoResult<void> r = job.kind == Job::Kind::sync ? sync_path(job.path)
+                                                         : write_file_atomic(job.path, job.content);
+    {
+      std::lock_guard lk(mu_);
+      Counters& c = job.kind == Job::Kind::sync ? counts_.syncs : counts_.writes;
+      if (r) {
+        ++c.done;
+        c.last_ok = true;
+      } else {
+        ++c.failed;
+        c.last_ok = false;
+        c.last_error = r.error().message;
+      }
+      busy_ = false;
+      if (queue_.empty()) idle_cv_.notify_all();
+    }
+  }
+}
+
+}  // namespace nightsky
