@@ -5,7 +5,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./tools/install-deps.sh
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+# Release (-O3), without -Werror: that belongs to the test build (tools/run-tests.sh), which may
+# have left it on in the same build directory.
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DNIGHTSKY_WERROR=OFF >/dev/null
 cmake --build build -j"$(nproc)"
 mkdir -p build/demo
 ./build/nightsky-sim capture -o build/demo/night.cap --duration-s 36000 --rate-hz 2 \

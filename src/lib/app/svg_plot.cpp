@@ -447,7 +447,7 @@ std::string Plot::render() const {
     s.append("<text class=\"tick\" text-anchor=\"middle\"");
     attr(s, "x", v);
     attr(s, "y", kTop + h + 15.0);
-    s.append(">" + escape(t.label) + "</text>");
+    s.append(">").append(escape(t.label)).append("</text>");
   }
   for (const Tick& t : yt) {
     if (t.label.empty()) continue;
@@ -456,13 +456,13 @@ std::string Plot::render() const {
     s.append("<text class=\"tick\" text-anchor=\"end\"");
     attr(s, "x", kLeft - 5.0);
     attr(s, "y", v + 4.0);
-    s.append(">" + escape(t.label) + "</text>");
+    s.append(">").append(escape(t.label)).append("</text>");
   }
   if (!x_.label.empty()) {
     s.append("<text class=\"axis-label\" text-anchor=\"middle\"");
     attr(s, "x", kLeft + 0.5 * w);
     attr(s, "y", height_ - 8.0);
-    s.append(">" + escape(x_.label) + "</text>");
+    s.append(">").append(escape(x_.label)).append("</text>");
   }
   if (!y_.label.empty()) {
     const double cx = 14.0, cy = kTop + 0.5 * h;
@@ -479,7 +479,7 @@ std::string Plot::render() const {
     s.append("<text class=\"title\"");
     attr(s, "x", kLeft);
     attr(s, "y", 15.0);
-    s.append(">" + escape(title_) + "</text>");
+    s.append(">").append(escape(title_)).append("</text>");
   }
 
   // Legend: the second header row, left-aligned under the title.
@@ -515,7 +515,7 @@ std::string Plot::render() const {
     s.append("<text class=\"legend\"");
     attr(s, "x", x);
     attr(s, "y", y + 4.0);
-    s.append(">" + escape(entry.label) + "</text>");
+    s.append(">").append(escape(entry.label)).append("</text>");
     x += kCharWidthPx * static_cast<double>(entry.label.size()) + 16.0;
   }
   s.append("</svg>");

@@ -21,7 +21,7 @@ std::string_view to_string(CaptureRecord::Dir d) noexcept {
 std::string CaptureError::to_string() const {
   // The one place where a capture's errno becomes text (style.md "Errors have three channels").
   std::string s = path;
-  if (line != 0) s += ":" + std::to_string(line);
+  if (line != 0) s.append(":").append(std::to_string(line));
   s += ": " + message;
   if (errno_value != 0) {
     s += ": ";

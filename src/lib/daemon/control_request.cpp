@@ -28,7 +28,7 @@ std::string_view trim(std::string_view s) {
 
 Unexpected<IoError> unknown_command(std::string_view word) {
   std::string m = "unknown command \"" + std::string(word) + "\" (known:";
-  for (const auto& [c, name] : kCommands) m += " " + std::string(name);
+  for (const auto& [c, name] : kCommands) m.append(" ").append(name);
   m += ")";
   return Unexpected{plain_error(std::move(m))};
 }

@@ -93,7 +93,7 @@ Message make_combination_request(const ProtocolConfig& cfg, std::uint8_t go_flag
   std::array<std::uint8_t, 4> sel{};
   le::store_u32(sel.data(), selection);
   m.data.push_back(go_flags);
-  m.data.insert(m.data.end(), sel.begin(), sel.begin() + kSelectionWireBytes);
+  for (std::size_t i = 0; i < kSelectionWireBytes; ++i) m.data.push_back(sel[i]);
   return m;
 }
 
