@@ -22,17 +22,6 @@ nlohmann::json comparable(nlohmann::json j) {
   return j;
 }
 
-std::string run_capture(const std::string& cmd) {
-  std::string out;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return out;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  ::pclose(p);
-  return out;
-}
-
 /// A datagram socket standing in for systemd's notify socket.
 struct NotifySocket {
   int fd = -1;

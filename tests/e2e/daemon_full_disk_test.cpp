@@ -67,17 +67,6 @@ std::uint64_t fill_until_enospc(int fd) {
   }
 }
 
-std::string run_capture(const std::string& cmd) {
-  std::string out;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return out;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  ::pclose(p);
-  return out;
-}
-
 std::uint64_t u64(const nlohmann::json& j, std::initializer_list<const char*> keys) {
   const nlohmann::json* p = &j;
   for (const char* k : keys) {

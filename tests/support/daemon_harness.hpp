@@ -24,6 +24,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "support/temp_files.hpp"
+
 namespace nightsky::test {
 
 using Clock = std::chrono::steady_clock;
@@ -42,26 +44,6 @@ inline bool wait_until(const std::function<bool()>& pred, std::chrono::milliseco
   }
   return pred();
 }
-
-inline std::string read_file(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
-/// A temporary directory removed at the end of the test.
-struct TempDir {
-  std::string path;
-  TempDir() {
-    std::string tmpl = std::filesystem::temp_directory_path().string() + "/nightskyd-e2e-XXXXXX";
-    path = ::mkdtemp(tmpl.data());
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-};
 
 /// A child process; stdout through a pipe (read_line), stderr to a file.
 class Child {

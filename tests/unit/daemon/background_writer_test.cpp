@@ -19,30 +19,16 @@
 
 #include <gtest/gtest.h>
 
+#include "support/temp_files.hpp"
+
 namespace nightsky {
 namespace {
 
+using test::read_file;
+using test::TempDir;
+
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
-
-struct TempDir {
-  std::string path;
-  TempDir() {
-    std::string tmpl = fs::temp_directory_path().string() + "/nightsky-bgw-XXXXXX";
-    path = ::mkdtemp(tmpl.data());
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 std::unique_ptr<BackgroundWriter> started() {
   auto w = BackgroundWriter::start();
@@ -72,13 +58,13 @@ bool wait_for(const std::function<bool()>& pred, std::chrono::milliseconds timeo
 }
 
 TEST(BackgroundWriter, WritesAFileAtomicallyAndCountsIt) {
-  TempDir tmp;
+  TempDir tmp("nightsky-bgw");
   auto w = started();
   ASSERT_TRUE(w);
   const std::string path = tmp.path + "/stats.json";
   w->write_file(path, "{\"a\": 1}\n");
   w->drain();
-  EXPECT_EQ(slurp(path), "{\"a\": 1}\n");
+  EXPECT_EQ(read_file(path), "{\"a\": 1}\n");
   EXPECT_FALSE(fs::exists(path + ".tmp"));
   const auto s = w->snapshot();
   EXPECT_EQ(s.writes.done, 1u);
@@ -88,7 +74,7 @@ TEST(BackgroundWriter, WritesAFileAtomicallyAndCountsIt) {
 }
 
 TEST(BackgroundWriter, SyncsAFileByPath) {
-  TempDir tmp;
+  TempDir tmp("nightsky-bgw");
   auto w = started();
   ASSERT_TRUE(w);
   const std::string path = tmp.path + "/capture";
@@ -109,7 +95,7 @@ TEST(BackgroundWriter, SyncsAFileByPath) {
 }
 
 TEST(BackgroundWriter, QueuedWritesOfOnePathAreMergedIntoTheLatest) {
-  TempDir tmp;
+  TempDir tmp("nightsky-bgw");
   Gate gate(tmp.path);
   auto w = started();
   ASSERT_TRUE(w);
@@ -125,8 +111,8 @@ TEST(BackgroundWriter, QueuedWritesOfOnePathAreMergedIntoTheLatest) {
   EXPECT_EQ(w->queued(), 3u);  // a (content "3"), b, one sync of a
   gate.open_it();
   w->drain();
-  EXPECT_EQ(slurp(a), "3");
-  EXPECT_EQ(slurp(b), "b");
+  EXPECT_EQ(read_file(a), "3");
+  EXPECT_EQ(read_file(b), "b");
   const auto s = w->snapshot();
   EXPECT_EQ(s.writes.done, 2u);
   EXPECT_EQ(s.syncs.done, 2u);  // the gate (a FIFO has nothing to sync: not an error) and a
@@ -134,7 +120,7 @@ TEST(BackgroundWriter, QueuedWritesOfOnePathAreMergedIntoTheLatest) {
 }
 
 TEST(BackgroundWriter, DrainWaitsForTheJobBeingDone) {
-  TempDir tmp;
+  TempDir tmp("nightsky-bgw");
   Gate gate(tmp.path);
   auto w = started();
   ASSERT_TRUE(w);
@@ -154,7 +140,7 @@ TEST(BackgroundWriter, DrainWaitsForTheJobBeingDone) {
 }
 
 TEST(BackgroundWriter, AFailureIsCountedAndTheNextSuccessClearsLastOk) {
-  TempDir tmp;
+  TempDir tmp("nightsky-bgw");
   auto w = started();
   ASSERT_TRUE(w);
   const std::string bad = tmp.path + "/missing/stats.json";
@@ -174,7 +160,7 @@ TEST(BackgroundWriter, AFailureIsCountedAndTheNextSuccessClearsLastOk) {
 }
 
 TEST(BackgroundWriter, TheDestructorFinishesQueuedWork) {
-  TempDir tmp;
+  TempDir tmp("nightsky-bgw");
   Gate gate(tmp.path);
   auto w = started();
   ASSERT_TRUE(w);
@@ -187,7 +173,7 @@ TEST(BackgroundWriter, TheDestructorFinishesQueuedWork) {
   });
   w.reset();  // waits for the gate, then writes last.json, then joins
   opener.join();
-  EXPECT_EQ(slurp(tmp.path + "/last.json"), "final");
+  EXPECT_EQ(read_file(tmp.path + "/last.json"), "final");
 }
 
 TEST(BackgroundWriter, TheWorkerThreadBlocksEverySignal) {
@@ -197,7 +183,7 @@ TEST(BackgroundWriter, TheWorkerThreadBlocksEverySignal) {
   for (const auto& e : fs::directory_iterator("/proc/self/task")) {
     before.insert(e.path().filename().string());
   }
-  TempDir tmp;
+  TempDir tmp("nightsky-bgw");
   auto w = started();
   ASSERT_TRUE(w);
   // Let the worker run a job first: while a new thread starts, glibc keeps every signal blocked

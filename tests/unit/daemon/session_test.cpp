@@ -15,33 +15,19 @@
 
 #include <gtest/gtest.h>
 
+#include "support/temp_files.hpp"
+
 namespace nightsky {
 namespace {
+
+using test::read_file;
+using test::TempDir;
 
 namespace fs = std::filesystem;
 
 /// 2026-12-13T12:34:56Z.
 constexpr std::int64_t kT_s = 1'797'165'296;
 constexpr UtcNs kT{kT_s * kNsPerSecond};
-
-struct TempDir {
-  std::string path;
-  TempDir() {
-    std::string tmpl = fs::temp_directory_path().string() + "/nightsky-session-XXXXXX";
-    path = ::mkdtemp(tmpl.data());
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 std::set<std::string> entries(const std::string& dir) {
   std::set<std::string> names;
@@ -58,7 +44,7 @@ TEST(SessionName, IsTheUtcStartWithoutColons) {
 }
 
 TEST(OpenSession, CreatesTheSessionDirectoryAndTheCurrentSymlink) {
-  TempDir tmp;
+  TempDir tmp("nightsky-session");
   auto s = open_session(tmp.path, false, kT);
   ASSERT_TRUE(s) << s.error().message;
   EXPECT_FALSE(s->resumed);
@@ -76,7 +62,7 @@ TEST(OpenSession, CreatesTheSessionDirectoryAndTheCurrentSymlink) {
 }
 
 TEST(OpenSession, ResumesCurrentUnlessANewSessionIsAsked) {
-  TempDir tmp;
+  TempDir tmp("nightsky-session");
   auto first = open_session(tmp.path, false, kT);
   ASSERT_TRUE(first) << first.error().message;
   const UtcNs later{kT.ns + 3600 * kNsPerSecond};
@@ -96,7 +82,7 @@ TEST(OpenSession, ResumesCurrentUnlessANewSessionIsAsked) {
 }
 
 TEST(OpenSession, ATakenNameGetsASuffix) {
-  TempDir tmp;
+  TempDir tmp("nightsky-session");
   ASSERT_TRUE(open_session(tmp.path, true, kT));
   auto second = open_session(tmp.path, true, kT);
   ASSERT_TRUE(second) << second.error().message;
@@ -112,7 +98,7 @@ TEST(OpenSession, ATakenNameGetsASuffix) {
 }
 
 TEST(OpenSession, ADanglingCurrentStartsANewSession) {
-  TempDir tmp;
+  TempDir tmp("nightsky-session");
   auto first = open_session(tmp.path, false, kT);
   ASSERT_TRUE(first);
   fs::remove_all(first->path);
@@ -124,17 +110,17 @@ TEST(OpenSession, ADanglingCurrentStartsANewSession) {
 }
 
 TEST(LockStateDir, CreatesTheDirectoryAndRecordsThePid) {
-  TempDir tmp;
+  TempDir tmp("nightsky-session");
   const std::string dir = tmp.path + "/a/b/state";
   auto lock = lock_state_dir(dir);
   ASSERT_TRUE(lock) << lock.error().message;
   EXPECT_TRUE(lock->valid());
   EXPECT_TRUE(fs::is_directory(dir));
-  EXPECT_EQ(slurp(dir + "/.lock"), std::to_string(::getpid()) + "\n");
+  EXPECT_EQ(read_file(dir + "/.lock"), std::to_string(::getpid()) + "\n");
 }
 
 TEST(LockStateDir, ASecondLockFailsWithEbusyAndNamesTheHolder) {
-  TempDir tmp;
+  TempDir tmp("nightsky-session");
   auto first = lock_state_dir(tmp.path);
   ASSERT_TRUE(first) << first.error().message;
   // flock belongs to the open file description: a second open in this process conflicts like
@@ -147,7 +133,7 @@ TEST(LockStateDir, ASecondLockFailsWithEbusyAndNamesTheHolder) {
   EXPECT_NE(msg.find("(pid " + std::to_string(::getpid()) + ")"), std::string::npos) << msg;
   EXPECT_NE(msg.find(tmp.path + "/.lock"), std::string::npos) << msg;
   // The failed attempt must not have overwritten the holder's pid.
-  EXPECT_EQ(slurp(tmp.path + "/.lock"), std::to_string(::getpid()) + "\n");
+  EXPECT_EQ(read_file(tmp.path + "/.lock"), std::to_string(::getpid()) + "\n");
   // Released, it can be taken again.
   first->reset();
   auto third = lock_state_dir(tmp.path);
@@ -155,7 +141,7 @@ TEST(LockStateDir, ASecondLockFailsWithEbusyAndNamesTheHolder) {
 }
 
 TEST(LockStateDir, AHolderWithoutPidIsStillReportedBusy) {
-  TempDir tmp;
+  TempDir tmp("nightsky-session");
   // A holder that wrote nothing into the lock file (an older or foreign locker).
   const std::string lock_path = tmp.path + "/.lock";
   const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
@@ -169,17 +155,17 @@ TEST(LockStateDir, AHolderWithoutPidIsStillReportedBusy) {
 }
 
 TEST(WriteFileAtomic, ReplacesTheContentAndLeavesNoTemporary) {
-  TempDir tmp;
+  TempDir tmp("nightsky-session");
   const std::string path = tmp.path + "/stats.json";
   ASSERT_TRUE(write_file_atomic(path, "{\"first\": 1, \"padding\": \"xxxxxxxxxxxx\"}\n"));
-  EXPECT_EQ(slurp(path), "{\"first\": 1, \"padding\": \"xxxxxxxxxxxx\"}\n");
+  EXPECT_EQ(read_file(path), "{\"first\": 1, \"padding\": \"xxxxxxxxxxxx\"}\n");
   // Keep the old file reachable: an atomic replacement is a new inode renamed over the name,
   // so the old one is untouched (a reader holding it never sees a half-written document).
   const std::string old_link = tmp.path + "/old";
   ASSERT_EQ(::link(path.c_str(), old_link.c_str()), 0);
   ASSERT_TRUE(write_file_atomic(path, "{\"second\": 2}\n"));  // shorter: no stale tail
-  EXPECT_EQ(slurp(path), "{\"second\": 2}\n");
-  EXPECT_EQ(slurp(old_link), "{\"first\": 1, \"padding\": \"xxxxxxxxxxxx\"}\n");
+  EXPECT_EQ(read_file(path), "{\"second\": 2}\n");
+  EXPECT_EQ(read_file(old_link), "{\"first\": 1, \"padding\": \"xxxxxxxxxxxx\"}\n");
   EXPECT_FALSE(fs::exists(path + ".tmp"));
   EXPECT_EQ(entries(tmp.path), (std::set<std::string>{"old", "stats.json"}));
   ASSERT_TRUE(write_file_atomic(path, ""));
@@ -188,19 +174,19 @@ TEST(WriteFileAtomic, ReplacesTheContentAndLeavesNoTemporary) {
 
 TEST(WriteFileAtomic, ALeftOverTemporaryIsOverwrittenNotAppendedTo) {
   // A crash or a full disk can leave path.tmp behind, longer than the next document.
-  TempDir tmp;
+  TempDir tmp("nightsky-session");
   const std::string path = tmp.path + "/stats.json";
   {
     std::ofstream f(path + ".tmp");
     f << std::string(10000, 'x');
   }
   ASSERT_TRUE(write_file_atomic(path, "{}\n"));
-  EXPECT_EQ(slurp(path), "{}\n");
+  EXPECT_EQ(read_file(path), "{}\n");
   EXPECT_FALSE(fs::exists(path + ".tmp"));
 }
 
 TEST(WriteFileAtomic, FailsWithTheOsErrorInAMissingDirectory) {
-  TempDir tmp;
+  TempDir tmp("nightsky-session");
   const std::string path = tmp.path + "/missing/stats.json";
   auto w = write_file_atomic(path, "x");
   ASSERT_FALSE(w);

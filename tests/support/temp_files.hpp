@@ -1,0 +1,49 @@
+// Small file helpers shared by the unit and end-to-end tests: a temporary directory removed at
+// the end of the test, a whole file as a string, a shell command's standard output.
+#pragma once
+
+#include <stdio.h>
+#include <stdlib.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace nightsky::test {
+
+/// A temporary directory (TMPDIR/<prefix>-XXXXXX) removed at the end of the test.
+struct TempDir {
+  std::string path;
+  explicit TempDir(const std::string& prefix = "nightsky-test") {
+    std::string tmpl = std::filesystem::temp_directory_path().string() + "/" + prefix + "-XXXXXX";
+    path = ::mkdtemp(tmpl.data());
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+};
+
+inline std::string read_file(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+/// The standard output of `cmd` run by the shell (empty if it cannot be started).
+inline std::string run_capture(const std::string& cmd) {
+  std::string out;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return out;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  ::pclose(p);
+  return out;
+}
+
+}  // namespace nightsky::test
