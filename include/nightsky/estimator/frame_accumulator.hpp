@@ -111,16 +111,6 @@ class FrameAccumulator {
   std::array<Vec3, 3> S1x_{};   ///< sum grad theta_k x d_i (BCH cross term)
   std::array<Candidates, kExtremes> extremes_;
   std::uint64_t reanchors_ = 0;
-  /// M A^T and -log(M A^T) of the last sample current_error() saw, so that add() of that same
-  /// sample (the gate's usual next step) does not compute them again. Valid for anchor A_ only.
-  struct AnchoredSample {
-    Mat3 M, D;
-    Vec3 d;
-    bool valid = false;
-  };
-  mutable AnchoredSample last_error_;
-  /// D = M A^T and d = -log(D), from last_error_ when it holds M.
-  void anchored_terms(const Mat3& M, Mat3& D, Vec3& d) const;
 };
 
 }  // namespace nightsky

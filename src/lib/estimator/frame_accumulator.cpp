@@ -150,7 +150,6 @@ void FrameAccumulator::add(const Mat3& M) {
 void FrameAccumulator::fold_exact_phase() {
   A_ = nearest_rotation(sum_exact_);
   anchored_ = true;
-  last_error_.valid = false;
   [[maybe_unused]] const std::uint64_t n = n_;
   n_ = 0;
   for (const Mat3& M : exact_) {
@@ -163,20 +162,9 @@ void FrameAccumulator::fold_exact_phase() {
   reanchor();
 }
 
-void FrameAccumulator::anchored_terms(const Mat3& M, Mat3& D, Vec3& d) const {
-  if (last_error_.valid && last_error_.M == M) {
-    D = last_error_.D;
-    d = last_error_.d;
-    return;
-  }
-  D = M * A_.transpose();
-  d = -so3_log(D);
-}
-
 void FrameAccumulator::add_anchored(const Mat3& M) {
-  Mat3 D;
-  Vec3 d;
-  anchored_terms(M, D, d);
+  const Mat3 D = M * A_.transpose();
+  const Vec3 d = -so3_log(D);
   Bd_ += D - Mat3::Identity();
   sd_ += d;
   Sdd_ += d * d.transpose();
@@ -244,7 +232,6 @@ void FrameAccumulator::reanchor() {
     cand.refresh_floor();
   }
   A_ = so3_exp(-c) * A_;
-  last_error_.valid = false;
   ++reanchors_;
 }
 
@@ -257,11 +244,7 @@ Mat3 FrameAccumulator::current_frame() const {
 Vec3 FrameAccumulator::current_error(const Mat3& M) const {
   assert(n_ > 0);
   if (!anchored_) return -so3_log(M * nearest_rotation(sum_exact_).transpose());
-  last_error_.M = M;
-  last_error_.D = M * A_.transpose();
-  last_error_.d = -so3_log(last_error_.D);
-  last_error_.valid = true;
-  return last_error_.d - sd_ / static_cast<double>(n_);
+  return -so3_log(M * A_.transpose()) - sd_ / static_cast<double>(n_);
 }
 
 ErrorFigures FrameAccumulator::figures() const {
