@@ -27,7 +27,6 @@ find_package(Threads REQUIRED)
 pkg_check_modules(ERFA REQUIRED IMPORTED_TARGET erfa)
 pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
-pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)
 
 # Warnings for every target of ours; no global fast-math (the error budget is in milli-arcseconds).
 add_library(nightsky_warnings INTERFACE)
@@ -40,27 +39,86 @@ if(NIGHTSKY_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# The core library: all logic lives here; programs are thin mains.
-file(GLOB_RECURSE NIGHTSKY_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/lib/*.cpp)
-add_library(nightsky_core STATIC ${NIGHTSKY_CORE_SOURCES})
-target_include_directories(nightsky_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(nightsky_core
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog
-  PRIVATE nightsky_warnings PkgConfig::ERFA PkgConfig::SERIALPORT PkgConfig::TOMLPP Threads::Threads)
-target_compile_definitions(nightsky_core PUBLIC NIGHTSKY_VERSION="${PROJECT_VERSION}")
-set_target_properties(nightsky_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
-
-function(nightsky_program name)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE nightsky_core nightsky_warnings CLI11::CLI11)
-  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The module libraries, one per layer (docs/architecture.md). Each links only the modules below
+# it, and each defines NIGHTSKY_LAYER_<MODULE> for itself and everything that links it: the
+# headers of a module check that macro (include/nightsky/<module>/layer.hpp), so an upward
+# include fails to build (tests/layering shows it).
+function(nightsky_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPENDS;PRIVATE_DEPENDS" ${ARGN})
+  add_library(nightsky_${name} STATIC ${M_SOURCES})
+  add_library(nightsky::${name} ALIAS nightsky_${name})
+  target_include_directories(nightsky_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+  string(TOUPPER ${name} upper)
+  target_compile_definitions(nightsky_${name} PUBLIC NIGHTSKY_LAYER_${upper}=1)
+  target_link_libraries(nightsky_${name} PUBLIC ${M_DEPENDS} PRIVATE nightsky_warnings ${M_PRIVATE_DEPENDS})
+  set_target_properties(nightsky_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
-foreach(prog nightsky-replay nightsky-sim nightskyd nightskyctl nightsky-report)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/src/${prog}/main.cpp)
-    nightsky_program(${prog} src/${prog}/main.cpp)
-  endif()
-endforeach()
+set(L ${PROJECT_SOURCE_DIR}/src/lib)
+nightsky_module(core
+  SOURCES ${L}/core/errno_text.cpp ${L}/core/linalg.cpp ${L}/core/rotation.cpp ${L}/core/time.cpp
+  DEPENDS Eigen3::Eigen)
+target_compile_definitions(nightsky_core PUBLIC NIGHTSKY_VERSION="${PROJECT_VERSION}")
+nightsky_module(earth
+  SOURCES ${L}/earth/aberration.cpp ${L}/earth/earth_orientation.cpp ${L}/earth/time_scales.cpp
+  DEPENDS nightsky::core PRIVATE_DEPENDS PkgConfig::ERFA)
+nightsky_module(estimator
+  SOURCES ${L}/estimator/allan.cpp ${L}/estimator/estimator.cpp
+          ${L}/estimator/frame_accumulator.cpp ${L}/estimator/observation.cpp
+          ${L}/estimator/series_stats.cpp
+  DEPENDS nightsky::earth)
+nightsky_module(protocol
+  SOURCES ${L}/protocol/combination.cpp ${L}/protocol/crc16.cpp ${L}/protocol/link_tracker.cpp
+          ${L}/protocol/nsp.cpp ${L}/protocol/slip.cpp
+  DEPENDS nightsky::core)
+nightsky_module(capture
+  SOURCES ${L}/capture/capture_event.cpp ${L}/capture/capture_reader.cpp
+          ${L}/capture/capture_record.cpp ${L}/capture/capture_writer.cpp
+  DEPENDS nightsky::core PRIVATE_DEPENDS nlohmann_json::nlohmann_json)
+nightsky_module(pipeline
+  SOURCES ${L}/pipeline/clock_rule.cpp ${L}/pipeline/pipeline.cpp ${L}/pipeline/replay.cpp
+          ${L}/pipeline/samples_csv.cpp ${L}/pipeline/stats_json.cpp
+  DEPENDS nightsky::estimator nightsky::protocol nightsky::capture nlohmann_json::nlohmann_json)
+# The daemon's own settings, header only, so that the configuration can aggregate them.
+add_library(nightsky_daemon_config INTERFACE)
+add_library(nightsky::daemon_config ALIAS nightsky_daemon_config)
+target_include_directories(nightsky_daemon_config INTERFACE ${PROJECT_SOURCE_DIR}/include)
+target_compile_definitions(nightsky_daemon_config INTERFACE NIGHTSKY_LAYER_DAEMON_CONFIG=1)
+nightsky_module(config
+  SOURCES ${L}/config/config.cpp
+  DEPENDS nightsky::pipeline nightsky::daemon_config PRIVATE_DEPENDS PkgConfig::TOMLPP)
+nightsky_module(report
+  SOURCES ${L}/report/report_data.cpp ${L}/report/report_figures.cpp ${L}/report/report_html.cpp
+          ${L}/report/svg_plot.cpp
+  DEPENDS nightsky::pipeline)
+nightsky_module(control
+  SOURCES ${L}/control/control_client.cpp ${L}/control/control_protocol.cpp
+  DEPENDS nightsky::pipeline nlohmann_json::nlohmann_json)
+nightsky_module(sim
+  SOURCES ${L}/sim/capture_generator.cpp ${L}/sim/pty_sim.cpp ${L}/sim/responder.cpp
+          ${L}/sim/sim_options.cpp ${L}/sim/sky_model.cpp
+  DEPENDS nightsky::earth nightsky::protocol nightsky::capture CLI11::CLI11
+  PRIVATE_DEPENDS nlohmann_json::nlohmann_json)
+nightsky_module(daemon
+  SOURCES ${L}/daemon/background_writer.cpp ${L}/daemon/clock_monitor.cpp
+          ${L}/daemon/clock_recorder.cpp ${L}/daemon/control_server.cpp ${L}/daemon/daemon.cpp
+          ${L}/daemon/daemon_control.cpp ${L}/daemon/event_loop.cpp ${L}/daemon/pps_monitor.cpp
+          ${L}/daemon/request_engine.cpp ${L}/daemon/sd_notify.cpp ${L}/daemon/serial_port.cpp
+          ${L}/daemon/session.cpp
+  DEPENDS nightsky::config nightsky::control nightsky::pipeline spdlog::spdlog
+  PRIVATE_DEPENDS PkgConfig::SERIALPORT Threads::Threads)
+
+# Programs: thin mains over the modules.
+function(nightsky_program name)
+  add_executable(${name} src/${name}/main.cpp)
+  target_link_libraries(${name} PRIVATE nightsky_warnings CLI11::CLI11 ${ARGN})
+  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endfunction()
+nightsky_program(nightsky-replay nightsky::config)
+nightsky_program(nightsky-sim nightsky::sim nightsky::estimator)
+nightsky_program(nightskyd nightsky::daemon)
+nightsky_program(nightskyctl nightsky::control)
+nightsky_program(nightsky-report nightsky::report nightsky::config)
 
 install(FILES config/nightsky.toml config/chrony.conf.example config/gpsd.example
               systemd/99-nightsky.rules

@@ -1,12 +1,12 @@
 # Benchmark programs: they measure speed and memory and print figures for docs/performance.md.
 # They are not tests (nothing here is run by ctest).
 add_executable(nightsky-bench bench_nightsky.cpp)
-target_link_libraries(nightsky-bench PRIVATE nightsky_core nightsky_warnings CLI11::CLI11)
+target_link_libraries(nightsky-bench PRIVATE nightsky::config nightsky::sim nightsky_warnings CLI11::CLI11)
 target_compile_definitions(nightsky-bench PRIVATE NIGHTSKY_BIN_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(nightsky-bench nightsky-replay)
 
 # nightskyd under socket load, against the pty simulator (needs nightskyd and nightsky-sim built).
 add_executable(nightsky-bench-daemon-load bench_daemon_load.cpp)
-target_link_libraries(nightsky-bench-daemon-load PRIVATE nightsky_core nightsky_warnings CLI11::CLI11 Threads::Threads)
+target_link_libraries(nightsky-bench-daemon-load PRIVATE nightsky::daemon nightsky::sim nightsky_warnings CLI11::CLI11 Threads::Threads)
 target_include_directories(nightsky-bench-daemon-load PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(nightsky-bench-daemon-load PRIVATE NIGHTSKY_BIN_DIR="${PROJECT_BINARY_DIR}")

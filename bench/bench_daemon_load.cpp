@@ -1,4 +1,4 @@
-// nightskyd under load (issue 4, item 7): N clients x M requests on the control socket plus W
+// nightskyd under load: N clients x M requests on the control socket plus W
 // watch streams while the daemon acquires from the pty simulator; or an endurance run. RSS and
 // open descriptors are sampled periodically (min/max over the run, and one line per sample in
 // endurance mode). Prints figures for docs/performance.md. Not a test.

@@ -18,8 +18,8 @@
 #include <filesystem>
 #include <vector>
 
-#include "nightsky/app/pipeline.hpp"
-#include "nightsky/app/replay.hpp"
+#include "nightsky/pipeline/pipeline.hpp"
+#include "nightsky/pipeline/replay.hpp"
 #include "nightsky/sim/capture_generator.hpp"
 
 using namespace nightsky;
@@ -150,7 +150,7 @@ int main(int argc, char** argv) {
   std::uint64_t samples = 0;
   std::vector<std::pair<UtcNs, Mat3>> attitudes;
   for (int r = 0; r < repeats; ++r) {
-    Pipeline p(Config{}, Pipeline::Source::replay);
+    Pipeline p(PipelineConfig{}, Pipeline::Source::replay);
     const double c0 = cpu_s(), w0 = wall_s();
     auto rep = replay_captures({night}, p);
     const auto stats = p.stats_json();
@@ -172,14 +172,14 @@ int main(int argc, char** argv) {
 
   // 2. Estimator update alone, on the night's attitudes.
   {
-    Pipeline p(Config{}, Pipeline::Source::replay);
+    Pipeline p(PipelineConfig{}, Pipeline::Source::replay);
     p.set_sample_hook([&](const SampleEvent& ev) {
       if (!ev.rejected) attitudes.emplace_back(ev.t, *ev.C_body_gcrs);
     });
     (void)replay_captures({night}, p);
   }
   {
-    Config cfg;
+    PipelineConfig cfg;
     Estimator est(cfg.estimator, cfg.earth);
     const double c0 = cpu_s();
     for (const auto& [t, C] : attitudes) est.add(t, C);
@@ -205,7 +205,7 @@ int main(int argc, char** argv) {
 
   // 3. Cached vs naive Earth orientation (per sample).
   {
-    Config cfg;
+    PipelineConfig cfg;
     ObservationBuilder cached(cfg.earth, cfg.estimator.aberration);
     ObservationBuilder naive(cfg.earth, cfg.estimator.aberration);
     const std::size_t n = std::min<std::size_t>(attitudes.size(), 20000);

@@ -5,10 +5,11 @@
 #include <cstdio>
 #include <iostream>
 
-#include "nightsky/app/config.hpp"
-#include "nightsky/app/pipeline.hpp"
-#include "nightsky/app/replay.hpp"
-#include "nightsky/app/samples_csv.hpp"
+#include "nightsky/config/config.hpp"
+#include "nightsky/pipeline/pipeline.hpp"
+#include "nightsky/pipeline/replay.hpp"
+#include "nightsky/pipeline/samples_csv.hpp"
+#include "nightsky/pipeline/stats_json.hpp"
 
 using namespace nightsky;
 
@@ -37,20 +38,28 @@ int main(int argc, char** argv) {
     if (!config_path.empty()) cfg = load_config_file(config_path);
     std::vector<std::string> problems;
     if (!aberration.empty()) {
-      if (auto m = parse_aberration_mode(aberration)) cfg.estimator.aberration = *m;
-      else problems.push_back("--aberration: expected annual or none, got '" + aberration + "'");
+      if (auto m = parse_aberration_mode(aberration))
+        cfg.estimator.aberration = *m;
+      else
+        problems.push_back("--aberration: expected annual or none, got '" + aberration + "'");
     }
     if (!order.empty()) {
-      if (auto o = parse_quat_order(order)) cfg.tracker.convention.order = *o;
-      else problems.push_back("--quaternion-order: expected scalar-first or scalar-last");
+      if (auto o = parse_quat_order(order))
+        cfg.tracker.convention.order = *o;
+      else
+        problems.push_back("--quaternion-order: expected scalar-first or scalar-last");
     }
     if (!direction.empty()) {
-      if (auto d = parse_quat_direction(direction)) cfg.tracker.convention.direction = *d;
-      else problems.push_back("--quaternion-direction: expected inertial-to-body or body-to-inertial");
+      if (auto d = parse_quat_direction(direction))
+        cfg.tracker.convention.direction = *d;
+      else
+        problems.push_back("--quaternion-direction: expected inertial-to-body or body-to-inertial");
     }
     if (!frame.empty()) {
-      if (auto f = parse_inertial_frame(frame)) cfg.tracker.convention.frame = *f;
-      else problems.push_back("--inertial-frame: expected gcrs or j2000");
+      if (auto f = parse_inertial_frame(frame))
+        cfg.tracker.convention.frame = *f;
+      else
+        problems.push_back("--inertial-frame: expected gcrs or j2000");
     }
     if (gate) cfg.estimator.outlier_gate_arcsec = *gate;
     if (!problems.empty()) throw ConfigError(problems);
@@ -66,8 +75,8 @@ int main(int argc, char** argv) {
     if (!tty || p.bytes_total < (20u << 20)) return;
     const double f = static_cast<double>(p.bytes_done) / static_cast<double>(p.bytes_total);
     const int w = 40, filled = static_cast<int>(f * w);
-    std::fprintf(stderr, "\r[%.*s%*s] %3.0f%%", filled, "========================================",
-                 w - filled, "", 100.0 * f);
+    std::fprintf(stderr, "\r[%.*s%*s] %3.0f%%", filled,
+                 "========================================", w - filled, "", 100.0 * f);
     if (p.bytes_done >= p.bytes_total) std::fputc('\n', stderr);
   };
   auto rep = replay_captures(captures, pipeline, progress);
@@ -75,6 +84,7 @@ int main(int argc, char** argv) {
     std::cerr << "nightsky-replay: " << rep.error().to_string() << "\n";
     return 1;
   }
+  pipeline.finish();
   for (const auto& w : rep.value().warnings) std::cerr << "nightsky-replay: warning: " << w << "\n";
   if (rep.value().skipped_records)
     std::cerr << "nightsky-replay: note: " << rep.value().skipped_records

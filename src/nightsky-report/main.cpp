@@ -1,14 +1,14 @@
-// nightsky-report CAPTURE... -o report.html: the morning report (issue 5, docs/report.md), one
+// nightsky-report CAPTURE... -o report.html: the morning report (docs/report.md), one
 // self-contained HTML page with the night's figures against the specification.
 #include <CLI/CLI.hpp>
 #include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <iostream>
 
-#include "nightsky/app/config.hpp"
-#include "nightsky/app/report.hpp"
+#include "nightsky/config/config.hpp"
+#include "nightsky/core/errno_text.hpp"
+#include "nightsky/report/report.hpp"
 
 using namespace nightsky;
 
@@ -54,13 +54,13 @@ int main(int argc, char** argv) {
     f.write(html.data(), static_cast<std::streamsize>(html.size()));
     f.close();
     if (!f) {
-      std::cerr << "nightsky-report: " << tmp << ": " << std::strerror(errno) << "\n";
+      std::cerr << "nightsky-report: " << tmp << ": " << errno_description(errno) << "\n";
       std::remove(tmp.c_str());
       return 1;
     }
   }
   if (std::rename(tmp.c_str(), out_path.c_str()) != 0) {
-    std::cerr << "nightsky-report: " << out_path << ": " << std::strerror(errno) << "\n";
+    std::cerr << "nightsky-report: " << out_path << ": " << errno_description(errno) << "\n";
     std::remove(tmp.c_str());
     return 1;
   }

@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
   auto* cap = app.add_subcommand("capture", "write a simulated night as a capture file");
   std::string out, truth;
   cap->add_option("-o,--out", out, "capture file to write")->required();
-  cap->add_option("--truth", truth, "JSON sidecar with the injected truth (default OUT.truth.json)");
+  cap->add_option("--truth", truth,
+                  "JSON sidecar with the injected truth (default OUT.truth.json)");
   cap->add_option("--duration-s", opt.gen.duration_s, "length of the night")->capture_default_str();
   cap->add_flag("!--no-split-reads", opt.gen.split_reads, "deliver each reply in one read");
   sim::add_model_options(*cap, opt);

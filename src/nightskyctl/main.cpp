@@ -1,21 +1,23 @@
-// nightskyctl: query a running nightskyd over its local control socket (issue 4 item 3).
+// nightskyctl: query a running nightskyd over its local control socket.
 //   nightskyctl [--socket PATH] stats|status|watch|mark TEXT|new-session [--json]
 #include <signal.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <csignal>
+#include <atomic>
 #include <cstdlib>
 #include <iostream>
 
-#include "nightsky/app/ctl_client.hpp"
+#include "nightsky/control/control_client.hpp"
 
 using namespace nightsky;
 
 namespace {
-volatile std::sig_atomic_t g_stop = 0;
+// Set from the signal handler: a lock-free atomic is async-signal-safe.
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
 extern "C" void on_signal(int) {
-  g_stop = 1;
+  g_stop.store(true);
 }
 }  // namespace
 
@@ -41,17 +43,17 @@ int main(int argc, char** argv) {
   auto* fresh = app.add_subcommand("new-session", "start a new session (daemon's uid or root)");
   CLI11_PARSE(app, argc, argv);
 
-  if (stats->parsed()) req.command = ctl::Command::stats;
-  if (status->parsed()) req.command = ctl::Command::status;
-  if (watch->parsed()) req.command = ctl::Command::watch;
-  if (fresh->parsed()) req.command = ctl::Command::new_session;
+  if (stats->parsed()) req.command = ControlCommand::stats;
+  if (status->parsed()) req.command = ControlCommand::status;
+  if (watch->parsed()) req.command = ControlCommand::watch;
+  if (fresh->parsed()) req.command = ControlCommand::new_session;
   if (mark->parsed()) {
-    req.command = ctl::Command::mark;
+    req.command = ControlCommand::mark;
     for (const auto& w : words) req.text += (req.text.empty() ? "" : " ") + w;
   }
   req.timeout = std::chrono::milliseconds(static_cast<long>(timeout_s * 1000.0));
 
-  const auto path = ctl::resolve_socket_path(socket, std::getenv("NIGHTSKY_SOCKET"));
+  const auto path = ctl::find_control_socket(socket, std::getenv("NIGHTSKY_SOCKET"));
   if (!path) {
     std::cerr << "nightskyctl: " << path.error() << "\n";
     return 1;

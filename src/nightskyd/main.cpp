@@ -1,4 +1,4 @@
-// nightskyd: live acquisition from the ST-16RT2 (issues 3 and 4). Flags -> config -> Daemon.
+// nightskyd: live acquisition from the ST-16RT2. Flags -> config -> Daemon.
 #include <signal.h>
 
 #include <cstdio>
@@ -9,7 +9,7 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
-#include "nightsky/app/config.hpp"
+#include "nightsky/config/config.hpp"
 #include "nightsky/daemon/daemon.hpp"
 #include "nightsky/daemon/serial_port.hpp"
 
@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
     std::cerr << "nightskyd: no device: give --device PATH (or acquisition.device)\n";
     return 2;
   }
-  opts.socket_path = nightsky::resolve_socket_path(socket, opts.config);
+  opts.socket_path = nightsky::daemon_socket_path(socket, opts.config);
   opts.new_session = new_session;
 
   ::signal(SIGPIPE, SIG_IGN);  // sockets use MSG_NOSIGNAL; this is belt and braces

@@ -1,4 +1,4 @@
-// nightskyd end to end on a full disk (issue 4, item 4): the state directory is a small tmpfs
+// nightskyd end to end on a full disk: the state directory is a small tmpfs
 // that a filler file fills up. Acquisition and the figures must go on while the capture cannot
 // be written (records wait in the writer's backlog), writing must resume once space is back, and
 // a replay of the capture must then count exactly the samples the daemon counted: no record is

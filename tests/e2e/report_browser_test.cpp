@@ -1,4 +1,4 @@
-// Tier 4: the morning report in a real browser (issue 5, item 3). The real nightsky-sim writes
+// Tier 4: the morning report in a real browser. The real nightsky-sim writes
 // two simulated captures (1 h each at 1 Hz with hardware telemetry, a 10-min gap between them,
 // so the page shows a gap and a reconnect), the real nightsky-report turns them into one page,
 // and Debian's headless Chromium renders it:
@@ -21,6 +21,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "support/temp_files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -53,18 +55,6 @@ int sh(const std::string& cmd) {
   const int st = std::system(cmd.c_str());
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "nightsky-report-e2e-XXXXXX").string();
-    path = ::mkdtemp(tmpl.data());
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
 
 struct BrowserRun {
   int status = -1;
@@ -121,13 +111,13 @@ class ReportBrowser : public ::testing::Test {
   void SetUp() override {
     if (::access(kChromium, X_OK) != 0) GTEST_SKIP() << kChromium << " is not installed";
   }
-  TempDir work_;
+  nightsky::test::TempDir work_{"nightsky-report-e2e"};
 };
 
 TEST_F(ReportBrowser, ConsoleDetectionWorksOnACanaryPage) {
   // A script error, console.error and a malformed SVG path: each must show in the log, or the
   // clean-log assertion below would prove nothing.
-  const fs::path page = work_.path / "canary.html";
+  const fs::path page = work_ / "canary.html";
   std::ofstream(page) << "<!DOCTYPE html><html><body><svg viewBox=\"0 0 9 9\">"
                          "<path d=\"M1,1Lnan,2\"/></svg><script>console.error('canary-error');"
                          "notDefinedAnywhere();</script></body></html>";
@@ -140,7 +130,7 @@ TEST_F(ReportBrowser, ConsoleDetectionWorksOnACanaryPage) {
 }
 
 TEST_F(ReportBrowser, SimulatedNightRendersCleanlyWithEveryPlot) {
-  const fs::path a = work_.path / "first.cap", b = work_.path / "second.cap";
+  const fs::path a = work_ / "first.cap", b = work_ / "second.cap";
   const std::string sim = kBin +
                           "/nightsky-sim capture --rate-hz 1 --duration-s 3600 --telemetry"
                           " --outliers 0.002 --crc 0.002 --timeouts 0.002"
@@ -154,7 +144,7 @@ TEST_F(ReportBrowser, SimulatedNightRendersCleanlyWithEveryPlot) {
   fs::create_directories(artifacts);
   const fs::path html = artifacts / "report.html", png = artifacts / "report.png";
   fs::remove(png);
-  const fs::path report_out = work_.path / "report.out";
+  const fs::path report_out = work_ / "report.out";
   ASSERT_EQ(sh("timeout 300 " + kBin + "/nightsky-report " + quote(a.string()) + " " +
                quote(b.string()) + " -o " + quote(html.string()) +
                " --title 'Simulated night (e2e)' >" + quote(report_out.string()) + " 2>&1"),
@@ -198,9 +188,9 @@ TEST_F(ReportBrowser, SimulatedNightRendersCleanlyWithEveryPlot) {
 }
 
 TEST(ReportProgram, MissingCaptureFailsWithoutWritingAPage) {
-  const TempDir work;
-  const fs::path out = work.path / "never.html";
-  EXPECT_NE(sh(kBin + "/nightsky-report " + quote((work.path / "missing.cap").string()) + " -o " +
+  const nightsky::test::TempDir work("nightsky-report-e2e");
+  const fs::path out = work / "never.html";
+  EXPECT_NE(sh(kBin + "/nightsky-report " + quote((work / "missing.cap").string()) + " -o " +
                quote(out.string()) + " >/dev/null 2>&1"),
             0);
   EXPECT_FALSE(fs::exists(out));

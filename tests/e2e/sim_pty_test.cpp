@@ -20,6 +20,7 @@
 
 #include "nightsky/protocol/link_tracker.hpp"
 #include "nightsky/protocol/nsp.hpp"
+#include "support/temp_files.hpp"
 
 extern char** environ;
 
@@ -154,16 +155,14 @@ const std::vector<std::uint8_t> kWorkedExample = {0xc0, 0x0e, 0x11, 0x92, 0x2f, 
 class SimPty : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("nightsky-sim-pty-" + std::to_string(getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    scratch_ = std::make_unique<test::TempDir>("nightsky-sim-pty");
+    dir_ = scratch_->path;
     link_ = (dir_ / "tracker").string();
     if (!fs::exists(kSim)) GTEST_SKIP() << kSim << " not built";
   }
-  void TearDown() override { fs::remove_all(dir_); }
+  void TearDown() override { scratch_.reset(); }
 
+  std::unique_ptr<test::TempDir> scratch_;
   fs::path dir_;
   std::string link_;
   nsp::ProtocolConfig cfg_;

@@ -1,4 +1,4 @@
-// systemd/nightsky@.service passes `systemd-analyze verify` (issue 4 item 6) and keeps the
+// systemd/nightsky@.service passes `systemd-analyze verify` and keeps the
 // settings the daemon depends on (notify + watchdog, adjtimex readable, tty devices allowed).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "support/temp_files.hpp"
 
 namespace {
 
@@ -114,9 +116,8 @@ TEST(SystemdUnit, SystemdAnalyzeVerifyPasses) {
   if (::access(bin.c_str(), X_OK) != 0) bin = std::string(NIGHTSKY_BIN_DIR) + "/nightsky-sim";
   ASSERT_EQ(::access(bin.c_str(), X_OK), 0) << bin;
 
-  const fs::path dir = fs::temp_directory_path() / ("nightsky-unit-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const nightsky::test::TempDir scratch("nightsky-unit");
+  const fs::path dir = scratch.path;
   std::string unit = read_file(kUnit);
   const std::string from = "/usr/local/bin/nightskyd";
   const auto at = unit.find(from);
@@ -138,7 +139,6 @@ TEST(SystemdUnit, SystemdAnalyzeVerifyPasses) {
       EXPECT_EQ(l.find("not executable"), std::string::npos) << name << ": " << l;
     }
   }
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -18,7 +18,8 @@ file(GLOB NIGHTSKY_FUZZ_LIB_SOURCES CONFIGURE_DEPENDS
 
 add_executable(fuzz_capture fuzz_capture.cpp ${NIGHTSKY_FUZZ_LIB_SOURCES})
 target_include_directories(fuzz_capture PRIVATE ${PROJECT_SOURCE_DIR}/include)
-target_compile_definitions(fuzz_capture PRIVATE NIGHTSKY_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(fuzz_capture PRIVATE NIGHTSKY_VERSION="${PROJECT_VERSION}"
+  NIGHTSKY_LAYER_CORE=1 NIGHTSKY_LAYER_PROTOCOL=1 NIGHTSKY_LAYER_CAPTURE=1)
 target_compile_options(fuzz_capture PRIVATE ${NIGHTSKY_FUZZ_FLAGS})
 target_link_options(fuzz_capture PRIVATE ${NIGHTSKY_FUZZ_FLAGS})
 target_link_libraries(fuzz_capture PRIVATE

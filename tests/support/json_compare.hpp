@@ -8,8 +8,8 @@
 
 namespace nightsky::testing {
 
-inline std::string json_diff(const nlohmann::json& a, const nlohmann::json& b, double rel_tol, double abs_tol,
-                             const std::string& path = "$") {
+inline std::string json_diff(const nlohmann::json& a, const nlohmann::json& b, double rel_tol,
+                             double abs_tol, const std::string& path = "$") {
   if (a.is_number() && b.is_number()) {
     const double x = a.get<double>(), y = b.get<double>();
     if (std::abs(x - y) <= rel_tol * std::max(std::abs(x), std::abs(y)) + abs_tol) return "";

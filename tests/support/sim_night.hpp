@@ -14,12 +14,15 @@ struct NightSample {
   Mat3 C_body_gcrs;  ///< as reported (nightsky's convention: sky config keeps the default one)
 };
 
-inline UtcNs utc(const char* iso) { return *parse_utc_iso(iso); }
+inline UtcNs utc(const char* iso) {
+  return *parse_utc_iso(iso);
+}
 
 /// `n` samples every `period_s` from `start`, reported by a SkyModel of `cfg`; every
 /// `outlier_every`-th sample (if > 0) is a misidentification (turned by 0.2-5 deg).
-inline std::vector<NightSample> simulate_night(const sim::SkyConfig& cfg, UtcNs start, std::size_t n,
-                                               double period_s, std::size_t outlier_every = 0,
+inline std::vector<NightSample> simulate_night(const sim::SkyConfig& cfg, UtcNs start,
+                                               std::size_t n, double period_s,
+                                               std::size_t outlier_every = 0,
                                                std::size_t outlier_phase = 0) {
   sim::SkyModel sky(cfg);
   std::vector<NightSample> out;

@@ -23,6 +23,9 @@ struct TempDir {
     std::error_code ec;
     std::filesystem::remove_all(path, ec);
   }
+  std::filesystem::path operator/(const std::string& name) const {
+    return std::filesystem::path(path) / name;
+  }
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;
 };

@@ -5,6 +5,8 @@
 // fuzzing) through the same code path.
 #pragma once
 
+#include "nightsky/capture/layer.hpp"
+
 #include <cstddef>
 #include <cstdint>
 #include <memory>

@@ -3,6 +3,8 @@
 // payload on one line), and room for other record types, which v1 readers skip and count.
 #pragma once
 
+#include "nightsky/capture/layer.hpp"
+
 #include <cstddef>
 #include <cstdint>
 #include <string>

@@ -6,6 +6,8 @@
 // backlog overflow loses records, and that is counted. Writing never throws.
 #pragma once
 
+#include "nightsky/capture/layer.hpp"
+
 #include <sys/types.h>
 
 #include <cstddef>
@@ -17,6 +19,7 @@
 
 #include "nightsky/capture/capture_record.hpp"
 #include "nightsky/core/result.hpp"
+#include "nightsky/core/unique_fd.hpp"
 
 namespace nightsky {
 
@@ -80,7 +83,7 @@ class CaptureWriter {
   bool flush_backlog() noexcept;
   void note_error(int err) noexcept;
 
-  int fd_ = -1;
+  UniqueFd fd_;
   std::string path_;
   CaptureWriterOptions options_;
   CaptureWriterStatus status_;

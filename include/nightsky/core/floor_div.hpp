@@ -2,6 +2,8 @@
 // instants before or after the epoch onto days and cache nodes.
 #pragma once
 
+#include "nightsky/core/layer.hpp"
+
 #include <cstdint>
 
 namespace nightsky {

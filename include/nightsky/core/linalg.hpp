@@ -4,6 +4,8 @@
 // (v_b = C_b_a * v_a), so compositions chain visibly: C_c_a = C_c_b * C_b_a (method.md section 2).
 #pragma once
 
+#include "nightsky/core/layer.hpp"
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 

@@ -2,6 +2,8 @@
 // stats-json.md `samples.rejected`. Every rejection is counted; none is silently dropped.
 #pragma once
 
+#include "nightsky/core/layer.hpp"
+
 #include <array>
 #include <cstddef>
 #include <cstdint>

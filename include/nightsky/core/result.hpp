@@ -3,6 +3,8 @@
 // Only the subset the project uses; swap for std::expected when the standard moves to C++23.
 #pragma once
 
+#include "nightsky/core/layer.hpp"
+
 #include <cassert>
 #include <type_traits>
 #include <utility>

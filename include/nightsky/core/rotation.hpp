@@ -10,6 +10,8 @@
 // (tracker_to_C_body_gcrs); everything downstream sees C_body_gcrs.
 #pragma once
 
+#include "nightsky/core/layer.hpp"
+
 #include <array>
 #include <optional>
 #include <string>
@@ -25,8 +27,8 @@ struct Quat {
   Vec4 as_vec() const { return {q0, q1, q2, q3}; }
 };
 
-Mat3 dcm_from_quat(const Quat& q);          ///< C(q); q need not be exactly unit (it is normalised).
-Quat quat_from_dcm(const Mat3& C);          ///< inverse of dcm_from_quat, q0 >= 0 (Shepperd).
+Mat3 dcm_from_quat(const Quat& q);  ///< C(q); q need not be exactly unit (it is normalised).
+Quat quat_from_dcm(const Mat3& C);  ///< inverse of dcm_from_quat, q0 >= 0 (Shepperd).
 
 /// Order of the four numbers the tracker sends.
 enum class QuatOrder { scalar_first, scalar_last };
@@ -40,9 +42,9 @@ enum class QuatDirection { inertial_to_body, body_to_inertial };
 enum class InertialFrame { gcrs, j2000 };
 
 struct TrackerConvention {
-  QuatOrder order = QuatOrder::scalar_first;             ///< S3S manual: scalar first
+  QuatOrder order = QuatOrder::scalar_first;                  ///< S3S manual: scalar first
   QuatDirection direction = QuatDirection::inertial_to_body;  ///< S3S manual: J2000 -> sensor
-  InertialFrame frame = InertialFrame::gcrs;             ///< what "inertial" means for the tracker
+  InertialFrame frame = InertialFrame::gcrs;  ///< what "inertial" means for the tracker
 };
 
 std::optional<InertialFrame> parse_inertial_frame(std::string_view s);  ///< "gcrs"|"j2000"
@@ -50,8 +52,9 @@ std::string to_string(InertialFrame f);
 /// The IAU 2006 frame bias matrix: v_j2000 = B * v_gcrs (eraBp06).
 const Mat3& frame_bias_j2000_gcrs();
 
-std::optional<QuatOrder> parse_quat_order(std::string_view s);          ///< "scalar-first"|"scalar-last"
-std::optional<QuatDirection> parse_quat_direction(std::string_view s);  ///< "inertial-to-body"|"body-to-inertial"
+std::optional<QuatOrder> parse_quat_order(std::string_view s);  ///< "scalar-first"|"scalar-last"
+std::optional<QuatDirection> parse_quat_direction(
+    std::string_view s);  ///< "inertial-to-body"|"body-to-inertial"
 std::string to_string(QuatOrder o);
 std::string to_string(QuatDirection d);
 
@@ -64,6 +67,7 @@ std::optional<Mat3> tracker_to_C_body_gcrs(const std::array<double, 4>& raw,
                                            const TrackerConvention& conv);
 
 /// The inverse, for the simulator: C_body_gcrs -> the four numbers the tracker would send.
-std::array<double, 4> C_body_gcrs_to_tracker(const Mat3& C_body_gcrs, const TrackerConvention& conv);
+std::array<double, 4> C_body_gcrs_to_tracker(const Mat3& C_body_gcrs,
+                                             const TrackerConvention& conv);
 
 }  // namespace nightsky

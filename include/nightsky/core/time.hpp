@@ -3,6 +3,8 @@
 // capture-format.md. Other time scales (TT, UT1) are derived with ERFA in earth/time_scales.hpp.
 #pragma once
 
+#include "nightsky/core/layer.hpp"
+
 #include <compare>
 #include <cstdint>
 #include <optional>

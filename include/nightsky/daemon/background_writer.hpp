@@ -1,4 +1,4 @@
-// The blocking durability calls of nightskyd, off the event loop (issue 4, item 7): fdatasync of
+// The blocking durability calls of nightskyd, off the event loop: fdatasync of
 // the capture every daemon.fsync_interval_s and the atomic rewrite of stats.json (write, fsync,
 // rename, fsync of the directory) every daemon.stats_interval_s. On a busy or slow disk (an SD
 // card, a VM sharing its disk) each of these can block for tens to hundreds of milliseconds
@@ -15,6 +15,8 @@
 // every signal (the loop takes SIGTERM/SIGINT through a signalfd).
 #pragma once
 
+#include "nightsky/daemon/layer.hpp"
+
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -23,7 +25,7 @@
 #include <string>
 #include <thread>
 
-#include "nightsky/daemon/io_error.hpp"
+#include "nightsky/core/io_error.hpp"
 
 namespace nightsky {
 

@@ -4,12 +4,14 @@
 // those, pipeline and replay keep using the latest written state, so gating agrees exactly.
 #pragma once
 
+#include "nightsky/daemon/layer.hpp"
+
 #include <chrono>
 #include <optional>
 
-#include "nightsky/app/config.hpp"
 #include "nightsky/daemon/clock_monitor.hpp"
 #include "nightsky/daemon/request_engine.hpp"
+#include "nightsky/pipeline/clock_rule.hpp"
 
 namespace nightsky {
 

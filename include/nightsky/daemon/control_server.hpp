@@ -1,4 +1,4 @@
-// The local control socket (issue 4, item 2): a Unix stream socket, newline-delimited requests
+// The local control socket: a Unix stream socket, newline-delimited requests
 // (control_request.hpp), one JSON object per reply line, each with a "class". Runs inside the
 // daemon's EventLoop; every socket is non-blocking and every buffer is bounded, so no client can
 // stall acquisition:
@@ -13,6 +13,8 @@
 // The server parses and polices; what a command does is the daemon's ControlHandler.
 #pragma once
 
+#include "nightsky/daemon/layer.hpp"
+
 #include <sys/types.h>
 
 #include <chrono>
@@ -24,11 +26,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "nightsky/app/config.hpp"
-#include "nightsky/daemon/control_request.hpp"
+#include "nightsky/control/control_protocol.hpp"
+#include "nightsky/core/io_error.hpp"
+#include "nightsky/core/unique_fd.hpp"
+#include "nightsky/daemon/daemon_config.hpp"
 #include "nightsky/daemon/event_loop.hpp"
-#include "nightsky/daemon/io_error.hpp"
-#include "nightsky/daemon/unique_fd.hpp"
 
 namespace nightsky {
 

@@ -1,4 +1,4 @@
-// nightskyd (issues 3 and 4): the single-threaded event loop that owns the serial port, the
+// nightskyd: the single-threaded event loop that owns the serial port, the
 // session (capture + stats.json), the clock and PPS monitors, the control socket and systemd
 // notifications, and wires them to the RequestEngine and the Pipeline. The only other thread is
 // the BackgroundWriter's, which does the blocking fdatasync/fsync calls (capture, stats.json) so
@@ -8,11 +8,13 @@
 // so `nightsky-replay --json DIR/current/capture` reproduces the published figures.
 //
 // Device loss (read() == 0, EIO/ENXIO/ENODEV, EPOLLHUP/EPOLLERR, a failed write, or the path
-// vanishing or pointing at another node): the port is closed, a `{"event":"link","state":
-// "closed"}` record is written and fed, and reopening is tried with back-off (1 s doubling to
+// vanishing or pointing at another node): the port is closed, a LinkEvent (closed) record is
+// written and fed, and reopening is tried with back-off (1 s doubling to
 // 30 s); the path is also checked every second, and an attempt is made at once when it
 // reappears, so acquisition resumes within about a second of the device coming back.
 #pragma once
+
+#include "nightsky/daemon/layer.hpp"
 
 #include <chrono>
 #include <cstdint>
@@ -22,32 +24,33 @@
 
 #include <nlohmann/json.hpp>
 
-#include "nightsky/app/config.hpp"
-#include "nightsky/app/pipeline.hpp"
+#include "nightsky/capture/capture_event.hpp"
 #include "nightsky/capture/capture_writer.hpp"
+#include "nightsky/config/config.hpp"
+#include "nightsky/core/io_error.hpp"
+#include "nightsky/core/unique_fd.hpp"
 #include "nightsky/daemon/background_writer.hpp"
 #include "nightsky/daemon/clock_monitor.hpp"
 #include "nightsky/daemon/clock_recorder.hpp"
 #include "nightsky/daemon/control_server.hpp"
 #include "nightsky/daemon/event_loop.hpp"
-#include "nightsky/daemon/io_error.hpp"
 #include "nightsky/daemon/pps_monitor.hpp"
 #include "nightsky/daemon/request_engine.hpp"
 #include "nightsky/daemon/serial_port.hpp"
 #include "nightsky/daemon/session.hpp"
-#include "nightsky/daemon/unique_fd.hpp"
+#include "nightsky/pipeline/pipeline.hpp"
 
 namespace nightsky {
 
 struct DaemonOptions {
   Config config;             ///< validated; acquisition.device and daemon.state_dir are used
-  std::string socket_path;   ///< resolved (see resolve_socket_path)
+  std::string socket_path;   ///< resolved (see daemon_socket_path)
   bool new_session = false;  ///< do not resume DIR/current
 };
 
 /// --socket, else daemon.socket, else $RUNTIME_DIRECTORY/nightsky.sock (first entry), else
 /// state_dir/nightsky.sock.
-std::string resolve_socket_path(const std::string& flag, const Config& cfg);
+std::string daemon_socket_path(const std::string& flag, const Config& cfg);
 
 /// Counters of the daemon itself (published in status and in stats.json's "daemon" key).
 struct DaemonCounters {
@@ -89,9 +92,8 @@ class Daemon final : public ControlHandler, private RequestPort {
 
   IoResult<void> start_session(bool new_session);
   void end_session();
-  void emit(CaptureRecord rec);  ///< append to the capture and feed the pipeline
-  void emit_event(const nlohmann::json& ev);
-  void emit_event_text(std::string text);  ///< an `ev` record's payload as written
+  void emit(CaptureRecord rec);             ///< append to the capture and feed the pipeline
+  void emit_event(const CaptureEvent& ev);  ///< an `ev` record, appended and fed
   void install_port(SerialPort port);
   void on_port_event(IoEvents ev);
   void lose_device(const std::string& why);

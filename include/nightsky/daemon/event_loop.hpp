@@ -1,4 +1,4 @@
-// The daemon's single-threaded event loop (issue 3, item 1): one epoll instance that owns
+// The daemon's single-threaded event loop: one epoll instance that owns
 // descriptor watches, timers (timerfd on CLOCK_MONOTONIC) and signals (signalfd). Everything
 // the daemon does runs in a callback from run(); nothing blocks, so a slow client or a stuck
 // device can never hold up a poll slot.
@@ -14,6 +14,8 @@
 //   * Only stop() may be called from another thread or a signal handler.
 #pragma once
 
+#include "nightsky/daemon/layer.hpp"
+
 #include <signal.h>
 #include <sys/epoll.h>
 
@@ -26,8 +28,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "nightsky/daemon/io_error.hpp"
-#include "nightsky/daemon/unique_fd.hpp"
+#include "nightsky/core/io_error.hpp"
+#include "nightsky/core/unique_fd.hpp"
 
 namespace nightsky {
 

@@ -1,17 +1,19 @@
-// PPS monitor (issue 4, item 1): how far CLOCK_REALTIME is from the GPS second at each
+// PPS monitor: how far CLOCK_REALTIME is from the GPS second at each
 // pulse-per-second edge, read through the RFC 2783 PPS API (/dev/ppsN, <sys/timepps.h> from
 // pps-tools). Optional and read-only: chrony disciplines the clock from the same pulses; this
 // only publishes what the kernel timestamped, as an independent check of the time tags.
 #pragma once
+
+#include "nightsky/daemon/layer.hpp"
 
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include "nightsky/core/io_error.hpp"
 #include "nightsky/core/time.hpp"
-#include "nightsky/daemon/io_error.hpp"
-#include "nightsky/daemon/unique_fd.hpp"
+#include "nightsky/core/unique_fd.hpp"
 
 namespace nightsky {
 

@@ -1,4 +1,4 @@
-// The acquisition logic of nightskyd (issue 3, item 2), the top layer of the serial path
+// The acquisition logic of nightskyd, the top layer of the serial path
 // (style.md): which request to send and when. No I/O and no clock of its own: the daemon passes
 // the monotonic time and a RequestPort that writes (and captures) the bytes, so the engine is
 // tested with a fake port and a fake clock.
@@ -20,6 +20,8 @@
 // its grid time.
 #pragma once
 
+#include "nightsky/daemon/layer.hpp"
+
 #include <chrono>
 #include <cstdint>
 #include <optional>
@@ -27,9 +29,9 @@
 #include <string_view>
 #include <vector>
 
-#include "nightsky/app/config.hpp"
+#include "nightsky/core/io_error.hpp"
 #include "nightsky/core/time.hpp"
-#include "nightsky/daemon/io_error.hpp"
+#include "nightsky/daemon/daemon_config.hpp"
 #include "nightsky/protocol/protocol_config.hpp"
 
 namespace nightsky {

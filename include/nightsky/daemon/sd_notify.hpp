@@ -7,11 +7,13 @@
 // that cannot be queued is reported as a failure and the caller just logs it.
 #pragma once
 
+#include "nightsky/daemon/layer.hpp"
+
 #include <chrono>
 #include <optional>
 #include <string_view>
 
-#include "nightsky/daemon/io_error.hpp"
+#include "nightsky/core/io_error.hpp"
 
 namespace nightsky::systemd {
 

@@ -1,4 +1,4 @@
-// The serial port: owns the tty descriptor of the tracker link (issue 3, item 1). Bottom layer
+// The serial port: owns the tty descriptor of the tracker link. Bottom layer
 // of the serial path (style.md): it opens, configures, reads and writes bytes; it knows nothing
 // of frames. The descriptor goes into the daemon's event loop; this class never waits on it,
 // except for the short bounded wait in write_all (see there).
@@ -7,7 +7,7 @@
 // no flow control, and the USB metadata come from one maintained implementation. Two things it
 // cannot do are done here with POSIX calls on its descriptor:
 //   * Reading. The daemon must tell a device that went away (read() == 0, EIO, ENXIO, ENODEV)
-//     from an idle line (issue 3, item 4), and libserialport cannot: sp_nonblocking_read()
+//     from an idle line, and libserialport cannot: sp_nonblocking_read()
 //     returns 0 both for EAGAIN and for read() == 0. Worse, sp_open() sets VMIN = 0, VTIME = 0,
 //     with which Linux's n_tty read() returns 0 when no byte is waiting, even on an O_NONBLOCK
 //     descriptor (n_tty_read: "if (!timeout) break;" comes before the O_NONBLOCK test), so an
@@ -25,6 +25,8 @@
 // TIOCEXCL (stops other programs' open(2) with EBUSY, except CAP_SYS_ADMIN ones).
 #pragma once
 
+#include "nightsky/daemon/layer.hpp"
+
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
@@ -34,8 +36,8 @@
 #include <string_view>
 #include <vector>
 
-#include "nightsky/daemon/io_error.hpp"
-#include "nightsky/daemon/unique_fd.hpp"
+#include "nightsky/core/io_error.hpp"
+#include "nightsky/core/unique_fd.hpp"
 
 struct sp_port;  // libserialport's handle; its header stays private to the library
 

@@ -1,15 +1,17 @@
-// nightskyd's state directory (issue 3 item 6, issue 4 item 4): one session directory per run,
+// nightskyd's state directory: one session directory per run,
 // DIR/<UTC start>/ (e.g. DIR/2026-12-13T12-34-56Z/), with DIR/current a symlink to it; inside,
 // `capture` (format v1) and `stats.json` (replaced atomically). DIR/.lock (flock) keeps a second
 // daemon off the same state directory.
 #pragma once
 
+#include "nightsky/daemon/layer.hpp"
+
 #include <string>
 #include <string_view>
 
+#include "nightsky/core/io_error.hpp"
 #include "nightsky/core/time.hpp"
-#include "nightsky/daemon/io_error.hpp"
-#include "nightsky/daemon/unique_fd.hpp"
+#include "nightsky/core/unique_fd.hpp"
 
 namespace nightsky {
 

@@ -10,13 +10,23 @@
 // interpolated linearly between hourly nodes (error < 1e-11 rad = 2 uas, tests/unit/earth).
 #pragma once
 
+#include "nightsky/earth/layer.hpp"
+
 #include <cstdint>
+#include <optional>
+#include <string>
 
 #include "nightsky/core/linalg.hpp"
 #include "nightsky/core/time.hpp"
 #include "nightsky/earth/time_scales.hpp"
 
 namespace nightsky {
+
+/// Whether the estimator removes annual aberration from the reported attitudes
+/// ([estimator.aberration]): `annual` (default), or `none` for a tracker that does it itself.
+enum class AberrationMode { annual, none };
+std::optional<AberrationMode> parse_aberration_mode(const std::string& s);
+std::string to_string(AberrationMode m);
 
 struct AberrationState {
   Vec3 v_over_c;       ///< Earth barycentric velocity / c, GCRS (BCRS axes)

@@ -7,11 +7,13 @@
 // computed exactly (eraEra00) for every sample. Polar motion W is constant over a night.
 #pragma once
 
+#include "nightsky/earth/layer.hpp"
+
 #include <cstdint>
 
-#include "nightsky/app/config.hpp"
 #include "nightsky/core/linalg.hpp"
 #include "nightsky/core/time.hpp"
+#include "nightsky/earth/earth_config.hpp"
 #include "nightsky/earth/time_scales.hpp"
 
 namespace nightsky {

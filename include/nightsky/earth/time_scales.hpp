@@ -3,6 +3,8 @@
 // DUT1 = UT1 - UTC is configuration (default 0: constant over a night, irrelevant to the result).
 #pragma once
 
+#include "nightsky/earth/layer.hpp"
+
 #include <cstdint>
 
 #include "nightsky/core/time.hpp"

@@ -1,4 +1,4 @@
-// Allan deviation of the 3-axis error series, incrementally (issue 5, item 2): tells temporal
+// Allan deviation of the 3-axis error series, incrementally: tells temporal
 // (white) noise, which averages down as tau^-1/2, apart from slow errors (thermal, aberration
 // residue, clock drift), which do not.
 //
@@ -20,6 +20,8 @@
 // interruption (reconnect, long gap) call break_continuity() so that no block or difference
 // straddles it; squared differences accumulated so far are kept.
 #pragma once
+
+#include "nightsky/estimator/layer.hpp"
 
 #include <array>
 #include <cstdint>

@@ -4,16 +4,20 @@
 // exactly.
 #pragma once
 
+#include "nightsky/estimator/layer.hpp"
+
 #include <array>
 #include <deque>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "nightsky/app/config.hpp"
 #include "nightsky/core/rejection.hpp"
 #include "nightsky/core/time.hpp"
+#include "nightsky/earth/earth_config.hpp"
 #include "nightsky/estimator/allan.hpp"
+#include "nightsky/estimator/estimator_config.hpp"
 #include "nightsky/estimator/frame_accumulator.hpp"
 #include "nightsky/estimator/observation.hpp"
 #include "nightsky/estimator/series_stats.hpp"
@@ -54,14 +58,32 @@ struct EstimatorSummary {
   AllanResult allan;  ///< Allan deviation of e per axis (empty until enough samples)
 };
 
+/// The estimator's decision about one sample with a valid attitude (method.md section 7): made
+/// once, when the sample arrives (or, during the start-up consensus, when the consensus is
+/// reached), and never revised. Everything that shows samples (CSV, report, watch) reads this.
+struct SampleDecision {
+  const Observation* obs = nullptr;  ///< the sample in Earth-fixed axes (M_i, C_body_cirs)
+  bool accepted = false;             ///< false: Rejection::outlier
+  /// The sample's error about the frame it was judged against (the frame of the samples accepted
+  /// before it; at start-up, the consensus frame), rad, body axes.
+  Vec3 error_rad = Vec3::Zero();
+};
+
 class Estimator {
  public:
+  using DecisionSink = std::function<void(const SampleDecision&)>;
+
   Estimator(const EstimatorConfig& est, const EarthConfig& earth);
 
   /// A sample with a valid, unit quaternion (already C_body_gcrs at the protocol boundary).
   void add(UtcNs t, const Mat3& C_body_gcrs_reported);
   /// A sample that produced no usable attitude (crc, timeout, nack, invalid, clock).
   void reject(Rejection r) { rejected_.add(r); }
+  /// End of the data: samples still waiting for the start-up consensus are decided now, by the
+  /// largest agreeing group (summary() does the same on a copy while data may still come).
+  void finish() { resolve_startup(true); }
+  /// Receives every decision, in the order the samples were added.
+  void set_decision_sink(DecisionSink sink) { sink_ = std::move(sink); }
 
   /// Which figures summary() computes: all of them, or all but the rolling windows (which are
   /// exact two-pass figures over up to an hour of samples: milliseconds, not microseconds).
@@ -70,16 +92,14 @@ class Estimator {
   std::uint64_t accepted() const { return acc_.count(); }
   const EstimatorConfig& config() const { return cfg_; }
 
-  /// The observation pipeline (Earth orientation + aberration), shared with tools that need the
-  /// same per-sample quantities (CSV export, report).
-  ObservationBuilder& observations() { return builder_; }
-
  private:
   void resolve_startup(bool final);
   /// id: the sample's number among valid samples (0 for samples replayed from the start-up
   /// buffer, whose RA increments are recomputed).
   void accept(const Observation& o, std::uint64_t id = 0);
-  bool gate_passes(const Mat3& M) const;
+  void decide(const Observation& o, bool accepted, const Vec3& error_rad) const {
+    if (sink_) sink_(SampleDecision{&o, accepted, error_rad});
+  }
   /// Unwrapped RA of each body axis against time, and its least-squares lines (one time axis
   /// shared by the three: each line is RunningLine's recurrence, term for term).
   struct RaTrack {
@@ -100,6 +120,7 @@ class Estimator {
   void finalize(EstimatorSummary& s, Scope scope) const;
 
   EstimatorConfig cfg_;
+  DecisionSink sink_;
   ObservationBuilder builder_;
   double gate_rad_;
   FrameAccumulator acc_;
@@ -113,7 +134,7 @@ class Estimator {
   RaTrack ra_valid_;     ///< of every valid sample: tells a wrong convention that makes outliers
   std::optional<UtcNs> check_t0_;
   std::uint64_t valid_seen_ = 0;
-  // Allan deviation (issue 5): errors about a fixed reference (the first accepted frame; a
+  // Allan deviation: errors about a fixed reference (the first accepted frame; a
   // constant offset cancels in block differences), at the nominal period: the median of the first
   // intervals. A gap longer than 5 periods breaks the series' continuity.
   void add_allan(const Observation& o);

@@ -22,6 +22,8 @@
 // tests/unit/estimator compare every figure against an independent two-pass implementation.
 #pragma once
 
+#include "nightsky/estimator/layer.hpp"
+
 #include <array>
 #include <cstdint>
 #include <functional>

@@ -5,12 +5,14 @@
 //   and C_body_cirs = C_body_gcrs * C_cirs_gcrs(t)^T for the RA/Dec checks (eq. 7-15).
 #pragma once
 
+#include "nightsky/estimator/layer.hpp"
+
 #include <array>
 
-#include "nightsky/app/config.hpp"
 #include "nightsky/core/linalg.hpp"
 #include "nightsky/core/time.hpp"
 #include "nightsky/earth/aberration.hpp"
+#include "nightsky/earth/earth_config.hpp"
 #include "nightsky/earth/earth_orientation.hpp"
 
 namespace nightsky {

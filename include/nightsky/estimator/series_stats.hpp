@@ -2,6 +2,8 @@
 // count, mean, RMS, standard deviation (N-1), 3-sigma = 3 std, max |value|. Arcseconds.
 #pragma once
 
+#include "nightsky/estimator/layer.hpp"
+
 #include <cstdint>
 #include <optional>
 

@@ -6,6 +6,8 @@
 // (core/rotation.hpp, TrackerConvention), never here.
 #pragma once
 
+#include "nightsky/protocol/layer.hpp"
+
 #include <array>
 #include <cstddef>
 #include <cstdint>

@@ -3,6 +3,8 @@
 // for ASCII "123456789". Computed over destination, source, MCF and data; sent little-endian.
 #pragma once
 
+#include "nightsky/protocol/layer.hpp"
+
 #include <cstdint>
 #include <span>
 

@@ -19,6 +19,8 @@
 // next request was sent, cannot be told from the new reply (NSP replies carry no request id).
 #pragma once
 
+#include "nightsky/protocol/layer.hpp"
+
 #include <cstdint>
 #include <functional>
 #include <optional>

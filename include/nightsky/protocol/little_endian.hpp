@@ -3,6 +3,8 @@
 // host's byte order and of alignment.
 #pragma once
 
+#include "nightsky/protocol/layer.hpp"
+
 #include <bit>
 #include <cstddef>
 #include <cstdint>

@@ -2,6 +2,8 @@
 // little-endian, carried in one SLIP frame. No length field: the frame gives the length.
 #pragma once
 
+#include "nightsky/protocol/layer.hpp"
+
 #include <cstddef>
 #include <cstdint>
 #include <span>

@@ -3,8 +3,12 @@
 // configuration can override, so that a correction against the ICD touches nothing else.
 #pragma once
 
+#include "nightsky/protocol/layer.hpp"
+
 #include <cstddef>
 #include <cstdint>
+
+#include "nightsky/core/rotation.hpp"
 
 namespace nightsky::nsp {
 
@@ -17,7 +21,7 @@ inline constexpr std::uint8_t kTfesc = 0xDD;
 // Message control field bits.
 inline constexpr std::uint8_t kMcfPoll = 0x80;  ///< P: reply wanted; in a reply, the final frame
 inline constexpr std::uint8_t kMcfB = 0x40;
-inline constexpr std::uint8_t kMcfAck = 0x20;   ///< A: in a reply, set = ACK, clear = NACK
+inline constexpr std::uint8_t kMcfAck = 0x20;  ///< A: in a reply, set = ACK, clear = NACK
 inline constexpr std::uint8_t kMcfCommandMask = 0x1F;
 
 // Command codes.
@@ -46,15 +50,15 @@ inline constexpr std::uint32_t kSelEpoch = 0x010;
 inline constexpr std::uint32_t kSelHardwareTelemetry = 0x020;
 
 // Result image offsets (operational image, little-endian).
-inline constexpr std::size_t kOffSequence = 0x00;        ///< u32
-inline constexpr std::size_t kOffReturnCode = 0x04;      ///< u32
-inline constexpr std::size_t kOffQuaternion = 0x08;      ///< 4 x f64, scalar first per S3S manual
-inline constexpr std::size_t kOffAngularVelocity = 0x28; ///< 3 x f64, rad/s, sensor frame
-inline constexpr std::size_t kOffEpoch = 0x40;           ///< f64, tracker clock seconds
+inline constexpr std::size_t kOffSequence = 0x00;         ///< u32
+inline constexpr std::size_t kOffReturnCode = 0x04;       ///< u32
+inline constexpr std::size_t kOffQuaternion = 0x08;       ///< 4 x f64, scalar first per S3S manual
+inline constexpr std::size_t kOffAngularVelocity = 0x28;  ///< 3 x f64, rad/s, sensor frame
+inline constexpr std::size_t kOffEpoch = 0x40;            ///< f64, tracker clock seconds
 inline constexpr std::size_t kOffHardwareTelemetry = 0x48;
-inline constexpr std::size_t kHwDetectorTempOff = 0x0C;  ///< i16, raw units, from telemetry start
-inline constexpr std::size_t kHwProcessorTempOff = 0x0E; ///< u16, raw units
-inline constexpr std::size_t kHwStatusOff = 0x10;        ///< u32
+inline constexpr std::size_t kHwDetectorTempOff = 0x0C;   ///< i16, raw units, from telemetry start
+inline constexpr std::size_t kHwProcessorTempOff = 0x0E;  ///< u16, raw units
+inline constexpr std::size_t kHwStatusOff = 0x10;         ///< u32
 inline constexpr std::size_t kHwTelemetryBytes = 0x14;
 
 // Return-code flags.
@@ -90,14 +94,24 @@ inline constexpr std::uint8_t kGoNoReset = 0x20;
 
 /// Link parameters that configuration may override (config key in brackets).
 struct ProtocolConfig {
-  std::uint8_t host_address = 0x11;       ///< [protocol.host_address]
-  std::uint8_t tracker_address = 0x0E;    ///< [protocol.tracker_address]
-  std::uint8_t go_flags = 0x2F;           ///< [protocol.go_flags] ON|LOAD_NAND|NOT_OFF|COMMAND|NO_RESET
-  std::uint32_t selection = 0x01F;        ///< [protocol.selection] 24-bit result selection
+  std::uint8_t host_address = 0x11;     ///< [protocol.host_address]
+  std::uint8_t tracker_address = 0x0E;  ///< [protocol.tracker_address]
+  std::uint8_t go_flags = 0x2F;     ///< [protocol.go_flags] ON|LOAD_NAND|NOT_OFF|COMMAND|NO_RESET
+  std::uint32_t selection = 0x01F;  ///< [protocol.selection] 24-bit result selection
   std::uint32_t valid_mask = kRcConsistentSolution;  ///< [protocol.valid_mask] all bits must be set
   std::uint32_t init_address = 0x00002000;  ///< [protocol.init_address] INIT application start
-  std::size_t max_data_bytes = 2048;      ///< [protocol.max_data_bytes] longer frames are errors
-  std::int64_t latency_ns = 0;            ///< [protocol.latency_ns] added to each time tag
+  std::size_t max_data_bytes = 2048;        ///< [protocol.max_data_bytes] longer frames are errors
+  std::int64_t latency_ns = 0;              ///< [protocol.latency_ns] added to each time tag
 };
 
 }  // namespace nightsky::nsp
+
+namespace nightsky {
+
+/// How to talk to the tracker and read its quaternions: [tracker.*] and [protocol.*].
+struct TrackerConfig {
+  TrackerConvention convention;  ///< [tracker.quaternion_order], [tracker.quaternion_direction]
+  nsp::ProtocolConfig protocol;  ///< [protocol.*]
+};
+
+}  // namespace nightsky

@@ -4,6 +4,8 @@
 // that live acquisition and capture replay decode identically.
 #pragma once
 
+#include "nightsky/protocol/layer.hpp"
+
 #include <cstddef>
 #include <cstdint>
 #include <span>

@@ -4,6 +4,8 @@
 // USB-serial adapter delivers them. Deterministic for a seed.
 #pragma once
 
+#include "nightsky/sim/layer.hpp"
+
 #include <cstdint>
 #include <string>
 
@@ -23,9 +25,9 @@ struct GeneratorConfig {
   UtcNs start{1797620400000000000};  ///< 2026-12-18T19:00:00Z
   double duration_s = 3600.0;
   double rate_hz = 2.0;
-  double reply_latency_s = 0.15;     ///< request -> first reply byte
-  bool split_reads = true;           ///< deliver replies in random read-sized pieces
-  bool telemetry = false;            ///< select hardware telemetry (detector temperature)
+  double reply_latency_s = 0.15;  ///< request -> first reply byte
+  bool split_reads = true;        ///< deliver replies in random read-sized pieces
+  bool telemetry = false;         ///< select hardware telemetry (detector temperature)
 };
 
 struct GeneratorResult {

@@ -1,10 +1,12 @@
-// `nightsky-sim pty`: the simulated ST-16RT2 served live on a pseudo-terminal (issue 3 item 5),
+// `nightsky-sim pty`: the simulated ST-16RT2 served live on a pseudo-terminal,
 // for the daemon's end-to-end tests and for trying nightskyd without hardware. The replies come
 // from the same TrackerResponder as the capture generator (same truth, noise and fault model);
 // the attitude is computed for CLOCK_REALTIME at the moment each request arrives. Link-level
 // faults that a capture cannot express live here, on a time line from start-up: a hang-up and a
 // return behind the same symlink, a garbage burst, a stall.
 #pragma once
+
+#include "nightsky/sim/layer.hpp"
 
 #include <CLI/CLI.hpp>
 #include <cstddef>

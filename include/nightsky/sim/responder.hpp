@@ -3,6 +3,8 @@
 // pseudo-terminal simulator, so both use the same truth, noise and fault model.
 #pragma once
 
+#include "nightsky/sim/layer.hpp"
+
 #include <cstdint>
 #include <random>
 #include <string>

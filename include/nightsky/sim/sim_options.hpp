@@ -1,6 +1,8 @@
 // Command-line options of nightsky-sim shared by its capture generator and live (pty) modes.
 #pragma once
 
+#include "nightsky/sim/layer.hpp"
+
 #include <CLI/CLI.hpp>
 #include <string>
 #include <vector>

@@ -7,9 +7,12 @@
 //     C_body_gcrs = exp(-[n x]) * C_body_itrs * C_itrs_gcrs(t) * Delta_aberration [* B^T]
 // where n is the injected body-frame error (white per axis + optional slow sinusoid), Delta is the
 // annual aberration a clock-free tracker sees (method.md section 5; optional) and B the J2000 frame
-// bias (when the convention's frame is J2000). Truth uses the full IAU 2006/2000A computation with the *true* DUT1 and polar
-// motion, which need not be what the estimator is configured with (the invariance tests).
+// bias (when the convention's frame is J2000). Truth uses the full IAU 2006/2000A computation with
+// the *true* DUT1 and polar motion, which need not be what the estimator is configured with (the
+// invariance tests).
 #pragma once
+
+#include "nightsky/sim/layer.hpp"
 
 #include <array>
 #include <cstdint>
@@ -19,25 +22,25 @@
 
 #include <nlohmann/json.hpp>
 
-#include "nightsky/app/config.hpp"
 #include "nightsky/core/linalg.hpp"
 #include "nightsky/core/rotation.hpp"
 #include "nightsky/core/time.hpp"
 #include "nightsky/earth/aberration.hpp"
+#include "nightsky/earth/earth_config.hpp"
 #include "nightsky/earth/earth_orientation.hpp"
 
 namespace nightsky::sim {
 
 struct Site {
-  double latitude_deg = 35.7;    ///< geodetic
-  double longitude_deg = 51.4;   ///< east positive
-  double height_m = 1200.0;      ///< irrelevant to the attitude; recorded in the sidecar
+  double latitude_deg = 35.7;   ///< geodetic
+  double longitude_deg = 51.4;  ///< east positive
+  double height_m = 1200.0;     ///< irrelevant to the attitude; recorded in the sidecar
 };
 
 struct Mounting {
-  double azimuth_deg = 0.0;      ///< of the boresight, from north through east
-  double elevation_deg = 90.0;   ///< 90 = zenith
-  double roll_deg = 0.0;         ///< about the boresight
+  double azimuth_deg = 0.0;     ///< of the boresight, from north through east
+  double elevation_deg = 90.0;  ///< 90 = zenith
+  double roll_deg = 0.0;        ///< about the boresight
 };
 
 struct NoiseModel {
@@ -50,12 +53,12 @@ struct SkyConfig {
   Site site;
   Mounting mounting;
   NoiseModel noise;
-  bool aberration = true;          ///< annual aberration in the observations (clock-free tracker)
-  double dut1_true_s = 0.0;        ///< true UT1 - UTC
-  double xp_true_arcsec = 0.0;     ///< true polar motion
+  bool aberration = true;       ///< annual aberration in the observations (clock-free tracker)
+  double dut1_true_s = 0.0;     ///< true UT1 - UTC
+  double xp_true_arcsec = 0.0;  ///< true polar motion
   double yp_true_arcsec = 0.0;
-  double clock_offset_s = 0.0;     ///< host time tag - true UTC (a constant offset)
-  TrackerConvention convention;    ///< how the simulated tracker sends its quaternion
+  double clock_offset_s = 0.0;   ///< host time tag - true UTC (a constant offset)
+  TrackerConvention convention;  ///< how the simulated tracker sends its quaternion
   std::uint64_t seed = 1;
 };
 
@@ -69,7 +72,8 @@ class SkyModel {
   /// The true attitude at true UTC instant t (no noise, no aberration): C_body_gcrs.
   Mat3 true_C_body_gcrs(UtcNs t_true) const;
   /// What the tracker reports for a request time-tagged t_tag by the host: C_body_gcrs with
-  /// aberration and noise (the convention, incl. J2000, is applied by reported_quaternion); draws the noise from the model's generator.
+  /// aberration and noise (the convention, incl. J2000, is applied by reported_quaternion); draws
+  /// the noise from the model's generator.
   Mat3 reported_C_body_inertial(UtcNs t_tag);
   /// The same as the tracker's four numbers (convention applied).
   std::array<double, 4> reported_quaternion(UtcNs t_tag);

@@ -1,4 +1,5 @@
 #include "nightsky/capture/capture_record.hpp"
+#include "nightsky/core/errno_text.hpp"
 
 #include <cstring>
 
@@ -25,7 +26,7 @@ std::string CaptureError::to_string() const {
   s += ": " + message;
   if (errno_value != 0) {
     s += ": ";
-    s += std::strerror(errno_value);
+    s += errno_description(errno_value);
   }
   return s;
 }

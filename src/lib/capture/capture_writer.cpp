@@ -47,32 +47,33 @@ Expected<CaptureWriter, CaptureError> CaptureWriter::open(const std::string& pat
   CaptureWriter w;
   w.path_ = path;
   w.options_ = std::move(options);
-  w.fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  if (w.fd_ < 0) return Unexpected{CaptureError{path, 0, errno, "cannot open for appending"}};
+  w.fd_.reset(::open(path.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644));
+  if (!w.fd_) return Unexpected{CaptureError{path, 0, errno, "cannot open for appending"}};
 
   struct stat st {};
-  if (::fstat(w.fd_, &st) != 0) return Unexpected{CaptureError{path, 0, errno, "cannot stat"}};
+  if (::fstat(w.fd_.get(), &st) != 0)
+    return Unexpected{CaptureError{path, 0, errno, "cannot stat"}};
   bool fresh = true;
   if (S_ISREG(st.st_mode) && st.st_size > 0) {
     constexpr std::size_t kMagicLine = kCaptureMagicV1.size() + 1;
     std::array<char, kMagicLine> head{};
-    const ssize_t n = ::pread(w.fd_, head.data(), head.size(), 0);
+    const ssize_t n = ::pread(w.fd_.get(), head.data(), head.size(), 0);
     if (n < 0) return Unexpected{CaptureError{path, 0, errno, "cannot read"}};
     const std::string_view got(head.data(), static_cast<std::size_t>(n));
     if (got.size() == kMagicLine && got.substr(0, kCaptureMagicV1.size()) == kCaptureMagicV1 &&
         got.back() == '\n') {
       fresh = false;
-      const off_t nl = find_last_newline(w.fd_, st.st_size);
+      const off_t nl = find_last_newline(w.fd_.get(), st.st_size);
       if (nl + 1 < st.st_size) {
         // A crash mid-write left a partial last line; the next record must start a new line.
-        if (nl < 0 || ::ftruncate(w.fd_, nl + 1) != 0) {
+        if (nl < 0 || ::ftruncate(w.fd_.get(), nl + 1) != 0) {
           return Unexpected{CaptureError{path, 0, errno, "cannot cut off the torn last line"}};
         }
         w.torn_bytes_removed_ = static_cast<std::size_t>(st.st_size - (nl + 1));
       }
     } else if (got.size() < kMagicLine && kCaptureMagicV1.starts_with(got)) {
       // Only a torn header: nothing was recorded, start again.
-      if (::ftruncate(w.fd_, 0) != 0) {
+      if (::ftruncate(w.fd_.get(), 0) != 0) {
         return Unexpected{CaptureError{path, 0, errno, "cannot truncate the torn header"}};
       }
       w.torn_bytes_removed_ = got.size();
@@ -106,8 +107,7 @@ CaptureWriter::CaptureWriter(CaptureWriter&& o) noexcept {
 CaptureWriter& CaptureWriter::operator=(CaptureWriter&& o) noexcept {
   if (this != &o) {
     close();
-    fd_ = o.fd_;
-    o.fd_ = -1;
+    fd_ = std::move(o.fd_);
     path_ = std::move(o.path_);
     options_ = std::move(o.options_);
     status_ = o.status_;
@@ -160,7 +160,7 @@ void CaptureWriter::append(const CaptureRecord& rec) noexcept {
     case CaptureRecord::Dir::other:
       break;
   }
-  if (fd_ < 0) return;
+  if (!fd_) return;
   try {
     std::string type = rec.type.empty() ? std::string("other") : rec.type;
     for (char& c : type) {
@@ -178,7 +178,7 @@ void CaptureWriter::append(const CaptureRecord& rec) noexcept {
 void CaptureWriter::append_bytes(std::int64_t t_ns, CaptureRecord::Dir dir,
                                  std::span<const std::uint8_t> bytes) noexcept {
   // An empty read or write carries nothing, and `<t_ns> tx ` with no hex is not a valid line.
-  if (fd_ < 0 || bytes.empty()) return;
+  if (!fd_ || bytes.empty()) return;
   try {
     format_line(t_ns, dir == CaptureRecord::Dir::tx ? "tx" : "rx", {}, bytes, true);
   } catch (const std::bad_alloc&) {
@@ -191,7 +191,7 @@ void CaptureWriter::append_bytes(std::int64_t t_ns, CaptureRecord::Dir dir,
 }
 
 void CaptureWriter::append_event(std::int64_t t_ns, std::string_view text) noexcept {
-  if (fd_ < 0) return;
+  if (!fd_) return;
   try {
     format_line(t_ns, "ev", text, {}, false);
   } catch (const std::bad_alloc&) {
@@ -205,8 +205,8 @@ void CaptureWriter::append_event(std::int64_t t_ns, std::string_view text) noexc
 std::size_t CaptureWriter::write_some(const char* p, std::size_t n) noexcept {
   std::size_t done = 0;
   while (done < n) {
-    const ssize_t w = options_.write_fn ? options_.write_fn(fd_, p + done, n - done)
-                                        : ::write(fd_, p + done, n - done);
+    const ssize_t w = options_.write_fn ? options_.write_fn(fd_.get(), p + done, n - done)
+                                        : ::write(fd_.get(), p + done, n - done);
     if (w < 0) {
       if (errno == EINTR) continue;
       break;
@@ -297,9 +297,9 @@ void CaptureWriter::submit(bool is_record) noexcept {
 }
 
 bool CaptureWriter::sync() noexcept {
-  if (fd_ < 0) return false;
+  if (!fd_) return false;
   const bool flushed = flush_backlog();
-  if (::fdatasync(fd_) != 0 && errno != EINVAL && errno != EROFS) {
+  if (::fdatasync(fd_.get()) != 0 && errno != EINVAL && errno != EROFS) {
     // EINVAL/EROFS: the target (a pipe, a character device) has nothing to sync.
     note_error(errno);
     return false;
@@ -308,7 +308,7 @@ bool CaptureWriter::sync() noexcept {
 }
 
 void CaptureWriter::close() noexcept {
-  if (fd_ < 0) return;
+  if (!fd_) return;
   sync();
   if (status_.backlog_bytes > 0) {
     const auto lines = std::count(backlog_.begin() + static_cast<std::ptrdiff_t>(backlog_off_),
@@ -319,8 +319,7 @@ void CaptureWriter::close() noexcept {
     backlog_off_ = 0;
     status_.backlog_bytes = 0;
   }
-  ::close(fd_);
-  fd_ = -1;
+  fd_.reset();
 }
 
 }  // namespace nightsky

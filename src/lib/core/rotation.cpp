@@ -56,7 +56,9 @@ std::optional<InertialFrame> parse_inertial_frame(std::string_view s) {
   return std::nullopt;
 }
 
-std::string to_string(InertialFrame f) { return f == InertialFrame::gcrs ? "gcrs" : "j2000"; }
+std::string to_string(InertialFrame f) {
+  return f == InertialFrame::gcrs ? "gcrs" : "j2000";
+}
 
 const Mat3& frame_bias_j2000_gcrs() {
   static const Mat3 B = [] {

@@ -8,9 +8,9 @@
 #include <cerrno>
 #include <system_error>
 
-#include "nightsky/daemon/errno_text.hpp"
+#include "nightsky/core/errno_text.hpp"
+#include "nightsky/core/unique_fd.hpp"
 #include "nightsky/daemon/session.hpp"
-#include "nightsky/daemon/unique_fd.hpp"
 
 namespace nightsky {
 

@@ -11,7 +11,7 @@
 #include <cstring>
 #include <exception>
 
-#include "nightsky/daemon/errno_text.hpp"
+#include "nightsky/core/errno_text.hpp"
 
 namespace nightsky {
 

@@ -12,9 +12,9 @@
 
 #include <spdlog/spdlog.h>
 
-#include "nightsky/app/replay.hpp"
-#include "nightsky/daemon/errno_text.hpp"
+#include "nightsky/core/errno_text.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
+#include "nightsky/pipeline/replay.hpp"
 
 namespace nightsky {
 
@@ -45,7 +45,7 @@ std::string node_of(const std::string& path) {
 
 }  // namespace
 
-std::string resolve_socket_path(const std::string& flag, const Config& cfg) {
+std::string daemon_socket_path(const std::string& flag, const Config& cfg) {
   if (!flag.empty()) return flag;
   if (!cfg.daemon.socket.empty()) return cfg.daemon.socket;
   if (const char* rd = std::getenv("RUNTIME_DIRECTORY"); rd != nullptr && *rd != '\0') {
@@ -138,13 +138,11 @@ IoResult<void> Daemon::start_session(bool new_session) {
   if (session_.resumed) {
     // Whatever was in flight when the previous run ended is closed before new traffic, in the
     // capture too, so replay resets the link at the same point.
-    emit_event({{"event", "link"}, {"state", "closed"}, {"reason", "resume"}});
+    emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "resume"});
   }
-  emit_event({{"event", "session"},
-              {"state", session_.resumed ? "resume" : "start"},
-              {"version", NIGHTSKY_VERSION},
-              {"device", cfg_.acquisition.device},
-              {"pid", static_cast<long long>(::getpid())}});
+  emit_event(
+      SessionEvent{session_.resumed ? SessionEvent::State::resume : SessionEvent::State::start,
+                   NIGHTSKY_VERSION, cfg_.acquisition.device, static_cast<long long>(::getpid())});
   clock_rec_.reset();
   if (loop_ && engine_timer_ == 0) {
     // Timers are created once (the first session); a new session reuses them.
@@ -157,8 +155,8 @@ IoResult<void> Daemon::start_session(bool new_session) {
 
 void Daemon::end_session() {
   if (!pipeline_) return;
-  if (port_) emit_event({{"event", "link"}, {"state", "closed"}, {"reason", "session end"}});
-  emit_event({{"event", "session"}, {"state", "end"}});
+  if (port_) emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "session end"});
+  emit_event(SessionEvent{SessionEvent::State::end, {}, {}, 0});
   write_stats();
   if (capture_) capture_->close();
   capture_.reset();
@@ -182,16 +180,12 @@ void Daemon::emit(CaptureRecord rec) {
   pipeline_->on_record(rec);
 }
 
-void Daemon::emit_event(const nlohmann::json& ev) {
-  emit_event_text(ev.dump());
-}
-
-void Daemon::emit_event_text(std::string text) {
+void Daemon::emit_event(const CaptureEvent& ev) {
   CaptureRecord r;
   r.t_ns = realtime_now().ns;
   r.dir = CaptureRecord::Dir::ev;
   r.type = "ev";
-  r.text = std::move(text);
+  r.text = format_event(ev);
   emit(std::move(r));
 }
 
@@ -233,8 +227,7 @@ void Daemon::install_port(SerialPort port) {
   }
   port_watch_ = w.value();
   backoff_ = kBackoffFirst;
-  emit_event(
-      {{"event", "link"}, {"state", "open"}, {"device", port_->path()}, {"node", port_node_}});
+  emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
   engine_.start(std::chrono::steady_clock::now());
   service_engine();
 }
@@ -274,7 +267,7 @@ void Daemon::lose_device(const std::string& why) {
   port_.reset();
   engine_.stop();
   ++counters_.device_losses;
-  emit_event({{"event", "link"}, {"state", "closed"}, {"reason", why}});
+  emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, why});
   spdlog::warn("device {} lost: {}; reopening with back-off", cfg_.acquisition.device, why);
   backoff_ = kBackoffFirst;
   node_at_last_attempt_ = node_of(cfg_.acquisition.device);
@@ -353,7 +346,7 @@ void Daemon::check_clock(bool force) {
   clock_now_ = st.value();
   if (clock_rec_.should_record(st.value(), now)) {
     ++counters_.clock_events;
-    emit_event_text(format_clock_event(st.value()));
+    emit_event(ClockEvent{st.value()});
     const bool ok = clock_ok(st.value(), cfg_.clock);
     if (ok != was_ok || force) {
       if (ok) {
@@ -505,7 +498,7 @@ int Daemon::run() {
     port_watch_ = 0;
     port_.reset();
     engine_.stop();
-    emit_event({{"event", "link"}, {"state", "closed"}, {"reason", "stop"}});
+    emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "stop"});
   }
   write_stats();
   if (capture_) {

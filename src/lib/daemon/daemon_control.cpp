@@ -1,9 +1,11 @@
-// nightskyd's answers on the control socket (issue 4, item 2): the ControlHandler of Daemon.
+// nightskyd's answers on the control socket: the ControlHandler of Daemon.
 #include <unistd.h>
 
 #include <spdlog/spdlog.h>
 
 #include "nightsky/daemon/daemon.hpp"
+
+#include "nightsky/core/units.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
 
 namespace nightsky {
@@ -25,6 +27,14 @@ nlohmann::json Daemon::watch_line() const {
       s.figures.error[2] ? nlohmann::json(s.figures.error[2]->std_arcsec) : nlohmann::json(nullptr);
   j["acquiring"] = port_.has_value();
   j["slots_missed"] = engine_.counters().slots_missed;
+  // The estimator's own decision about the latest judged sample (never a second gate).
+  if (const auto& d = pipeline_->last_decision()) {
+    j["last_sample"] = {{"t", format_utc_iso(d->t)},
+                        {"result", d->accepted ? "accepted" : "outlier"},
+                        {"error_arcsec", rad_to_arcsec(d->error_rad.norm())}};
+  } else {
+    j["last_sample"] = nullptr;
+  }
   return j;
 }
 
@@ -136,7 +146,7 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
     case ControlCommand::watch:
       return watch_line();
     case ControlCommand::mark: {
-      emit_event({{"event", "mark"}, {"text", request.text}});
+      emit_event(MarkEvent{request.text});
       spdlog::info("mark from pid {}: {}", client.peer.pid, request.text);
       return {{"class", "ok"}, {"command", "mark"}, {"text", request.text}};
     }
@@ -151,10 +161,7 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
       }
       check_clock(true);
       if (port_) {
-        emit_event({{"event", "link"},
-                    {"state", "open"},
-                    {"device", port_->path()},
-                    {"node", port_node_}});
+        emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
         engine_.start(std::chrono::steady_clock::now());
         service_engine();
       }

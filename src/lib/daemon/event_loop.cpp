@@ -10,7 +10,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "nightsky/daemon/errno_text.hpp"
+#include "nightsky/core/errno_text.hpp"
 
 namespace nightsky {
 

@@ -5,7 +5,7 @@
 
 #include <cerrno>
 
-#include "nightsky/daemon/errno_text.hpp"
+#include "nightsky/core/errno_text.hpp"
 
 namespace nightsky {
 

@@ -11,8 +11,8 @@
 #include <cstring>
 #include <string>
 
-#include "nightsky/daemon/errno_text.hpp"
-#include "nightsky/daemon/unique_fd.hpp"
+#include "nightsky/core/errno_text.hpp"
+#include "nightsky/core/unique_fd.hpp"
 
 namespace nightsky::systemd {
 

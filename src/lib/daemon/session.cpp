@@ -11,7 +11,7 @@
 #include <filesystem>
 #include <system_error>
 
-#include "nightsky/daemon/errno_text.hpp"
+#include "nightsky/core/errno_text.hpp"
 
 namespace nightsky {
 

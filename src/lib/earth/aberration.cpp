@@ -9,6 +9,16 @@
 
 namespace nightsky {
 
+std::optional<AberrationMode> parse_aberration_mode(const std::string& s) {
+  if (s == "annual") return AberrationMode::annual;
+  if (s == "none") return AberrationMode::none;
+  return std::nullopt;
+}
+
+std::string to_string(AberrationMode m) {
+  return m == AberrationMode::annual ? "annual" : "none";
+}
+
 namespace {
 constexpr std::int64_t kNodeIntervalNs = 3600 * kNsPerSecond;
 

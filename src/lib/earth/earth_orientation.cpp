@@ -81,8 +81,12 @@ Mat3 EarthOrientation::C_cirs_gcrs(UtcNs t) {
   return node_a_ + f * (node_b_ - node_a_);
 }
 
-Mat3 EarthOrientation::C_itrs_cirs(UtcNs t) const { return W_ * rot_z_passive(era_rad(t)); }
+Mat3 EarthOrientation::C_itrs_cirs(UtcNs t) const {
+  return W_ * rot_z_passive(era_rad(t));
+}
 
-Mat3 EarthOrientation::C_itrs_gcrs(UtcNs t) { return C_itrs_cirs(t) * C_cirs_gcrs(t); }
+Mat3 EarthOrientation::C_itrs_gcrs(UtcNs t) {
+  return C_itrs_cirs(t) * C_cirs_gcrs(t);
+}
 
 }  // namespace nightsky

@@ -14,7 +14,9 @@ namespace {
 constexpr std::int64_t kNsPerDay = 86400 * kNsPerSecond;
 constexpr double kJdUnixEpoch = 2440587.5;  ///< JD of 1970-01-01T00:00:00 UTC
 
-std::int64_t posix_day(UtcNs t) { return floor_div(t.ns, kNsPerDay); }
+std::int64_t posix_day(UtcNs t) {
+  return floor_div(t.ns, kNsPerDay);
+}
 }  // namespace
 
 JulianDate TimeScales::utc(UtcNs t) {

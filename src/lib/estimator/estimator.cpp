@@ -43,15 +43,14 @@ void Estimator::add(UtcNs t, const Mat3& C_body_gcrs_reported) {
     resolve_startup(false);
     return;
   }
-  if (gate_passes(o.C_body_itrs)) {
+  const Vec3 e = acc_.current_error(o.C_body_itrs);
+  const bool inlier = e.norm() <= gate_rad_;
+  if (inlier) {
     accept(o, id);
   } else {
     rejected_.add(Rejection::outlier);
   }
-}
-
-bool Estimator::gate_passes(const Mat3& M) const {
-  return acc_.current_error(M).norm() <= gate_rad_;
+  decide(o, inlier, e);
 }
 
 void Estimator::resolve_startup(bool final) {
@@ -76,8 +75,10 @@ void Estimator::resolve_startup(bool final) {
     }
     if (2 * best_count <= n && !final) {
       // No majority yet: the oldest sample cannot be judged against anything; it is an outlier
-      // (counted) and the window slides.
+      // (counted) and the window slides. Its error is reported about the largest group's seed.
       rejected_.add(Rejection::outlier);
+      decide(startup_.front(), false,
+             -so3_log(startup_.front().C_body_itrs * startup_[best].C_body_itrs.transpose()));
       startup_.erase(startup_.begin());
       continue;
     }
@@ -90,12 +91,14 @@ void Estimator::resolve_startup(bool final) {
     std::vector<Observation> buffered;
     buffered.swap(startup_);
     for (const Observation& o : buffered) {
-      const bool inlier = so3_log(o.C_body_itrs * R0.transpose()).norm() <= gate_rad_;
+      const Vec3 e = -so3_log(o.C_body_itrs * R0.transpose());
+      const bool inlier = e.norm() <= gate_rad_;
       if (inlier) {
         accept(o);
       } else {
         rejected_.add(Rejection::outlier);
       }
+      decide(o, inlier, e);
     }
     return;
   }
@@ -208,6 +211,7 @@ void Estimator::RaTrack::add(const Observation& o, UtcNs t0, std::uint64_t id,
 EstimatorSummary Estimator::summary(Scope scope) const {
   if (!startup_.empty()) {
     Estimator settled = *this;
+    settled.sink_ = nullptr;  // a what-if: its decisions are not the real ones
     settled.resolve_startup(true);
     return settled.summary(scope);
   }

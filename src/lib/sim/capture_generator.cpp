@@ -20,7 +20,9 @@ struct Emitter {
   }
 };
 
-constexpr std::int64_t ns_of(double s) { return static_cast<std::int64_t>(s * 1e9); }
+constexpr std::int64_t ns_of(double s) {
+  return static_cast<std::int64_t>(s * 1e9);
+}
 
 }  // namespace
 
@@ -42,8 +44,8 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
   if (cfg.telemetry) proto.selection |= nsp::kSelHardwareTelemetry;
   TrackerResponder tracker(cfg.sky, cfg.faults, proto);
   std::mt19937_64 rng(cfg.sky.seed * 7919 + 17);
-  std::uniform_int_distribution<std::int64_t> jitter_ns(0, 2'000'000);   // host write jitter
-  std::uniform_int_distribution<std::size_t> piece(1, 64);               // read sizes
+  std::uniform_int_distribution<std::int64_t> jitter_ns(0, 2'000'000);  // host write jitter
+  std::uniform_int_distribution<std::size_t> piece(1, 64);              // read sizes
 
   // A reply must arrive before the next request (half duplex): at high rates the latency shrinks.
   const double latency = std::min(cfg.reply_latency_s, 0.4 / cfg.rate_hz);
@@ -94,9 +96,12 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
   res.truth["duration_s"] = cfg.duration_s;
   res.truth["rate_hz"] = cfg.rate_hz;
   res.truth["injected"] = res.injected.to_json();
-  res.truth["faults"] = {{"outlier", cfg.faults.outlier}, {"invalid", cfg.faults.invalid},
-                         {"crc", cfg.faults.crc},         {"timeout", cfg.faults.timeout},
-                         {"nack", cfg.faults.nack},       {"junk", cfg.faults.junk},
+  res.truth["faults"] = {{"outlier", cfg.faults.outlier},
+                         {"invalid", cfg.faults.invalid},
+                         {"crc", cfg.faults.crc},
+                         {"timeout", cfg.faults.timeout},
+                         {"nack", cfg.faults.nack},
+                         {"junk", cfg.faults.junk},
                          {"max_chunk", cfg.faults.max_chunk}};
   return res;
 }

@@ -1,4 +1,5 @@
 #include "nightsky/sim/pty_sim.hpp"
+#include "nightsky/core/errno_text.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -22,7 +23,7 @@
 #include <random>
 #include <vector>
 
-#include "nightsky/daemon/unique_fd.hpp"
+#include "nightsky/core/unique_fd.hpp"
 #include "nightsky/protocol/nsp.hpp"
 #include "nightsky/protocol/slip.hpp"
 #include "nightsky/sim/responder.hpp"
@@ -80,10 +81,6 @@ std::string seconds_text(double s) {
   return buf;
 }
 
-std::string errno_text(int err) {
-  return std::strerror(err);
-}
-
 /// One pseudo-terminal. We keep a descriptor of the slave open ourselves: the tty then survives
 /// the host closing and reopening it (otherwise the master would see a hang-up of its own), and
 /// its termios (raw, set once here) persist for every host open.
@@ -97,35 +94,35 @@ std::optional<Pty> open_pty(std::string& err) {
   Pty p;
   p.master.reset(::posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
   if (!p.master) {
-    err = "posix_openpt: " + errno_text(errno);
+    err = "posix_openpt: " + errno_description(errno);
     return std::nullopt;
   }
   if (::grantpt(p.master.get()) != 0 || ::unlockpt(p.master.get()) != 0) {
-    err = "grantpt/unlockpt: " + errno_text(errno);
+    err = "grantpt/unlockpt: " + errno_description(errno);
     return std::nullopt;
   }
   char name[128];
   if (::ptsname_r(p.master.get(), name, sizeof name) != 0) {
-    err = "ptsname_r: " + errno_text(errno);
+    err = "ptsname_r: " + errno_description(errno);
     return std::nullopt;
   }
   p.path = name;
   p.slave.reset(::open(name, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
   if (!p.slave) {
-    err = "cannot open " + p.path + ": " + errno_text(errno);
+    err = "cannot open " + p.path + ": " + errno_description(errno);
     return std::nullopt;
   }
   // Raw 8N1 at 115200 (st16-protocol.md "Physical"): no echo, no CR/LF translation, no signals.
   termios tio{};
   if (::tcgetattr(p.slave.get(), &tio) != 0) {
-    err = "tcgetattr " + p.path + ": " + errno_text(errno);
+    err = "tcgetattr " + p.path + ": " + errno_description(errno);
     return std::nullopt;
   }
   ::cfmakeraw(&tio);
   ::cfsetispeed(&tio, B115200);
   ::cfsetospeed(&tio, B115200);
   if (::tcsetattr(p.slave.get(), TCSANOW, &tio) != 0) {
-    err = "tcsetattr " + p.path + ": " + errno_text(errno);
+    err = "tcsetattr " + p.path + ": " + errno_description(errno);
     return std::nullopt;
   }
   return p;
@@ -142,11 +139,11 @@ bool point_link(const std::string& link, const std::string& target, std::string&
   const std::string tmp = link + ".tmp." + std::to_string(::getpid());
   ::unlink(tmp.c_str());
   if (::symlink(target.c_str(), tmp.c_str()) != 0) {
-    err = "cannot create symlink " + tmp + ": " + errno_text(errno);
+    err = "cannot create symlink " + tmp + ": " + errno_description(errno);
     return false;
   }
   if (::rename(tmp.c_str(), link.c_str()) != 0) {
-    err = "cannot rename " + tmp + " to " + link + ": " + errno_text(errno);
+    err = "cannot rename " + tmp + " to " + link + ": " + errno_description(errno);
     ::unlink(tmp.c_str());
     return false;
   }
@@ -358,7 +355,7 @@ void PtySim::flush_out() {
     if (n < 0 && errno == EINTR) continue;
     if (n < 0 && errno != EAGAIN && !write_error_logged_) {
       write_error_logged_ = true;
-      log("write to the pty master failed: " + errno_text(errno));
+      log("write to the pty master failed: " + errno_description(errno));
     }
     break;  // EAGAIN: wait for POLLOUT
   }
@@ -394,7 +391,7 @@ void PtySim::read_master() {
     const ssize_t n = ::read(pty_.master.get(), buf, sizeof buf);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) return;  // EAGAIN; EIO cannot happen while we hold a slave descriptor
-    // The attitude is computed for the moment the request arrived (issue 3 item 5).
+    // The attitude is computed for the moment the request arrived.
     const std::int64_t t_real = now_ns(CLOCK_REALTIME);
     decoder_.feed(
         std::span<const std::uint8_t>(buf, static_cast<std::size_t>(n)),
@@ -421,12 +418,12 @@ int PtySim::run() {
   sigaddset(&mask, SIGTERM);
   sigaddset(&mask, SIGINT);
   if (::sigprocmask(SIG_BLOCK, &mask, nullptr) != 0) {
-    log("sigprocmask: " + errno_text(errno));
+    log("sigprocmask: " + errno_description(errno));
     return 1;
   }
   UniqueFd sigfd(::signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC));
   if (!sigfd) {
-    log("signalfd: " + errno_text(errno));
+    log("signalfd: " + errno_description(errno));
     return 1;
   }
   ::signal(SIGPIPE, SIG_IGN);
@@ -459,7 +456,7 @@ int PtySim::run() {
     const int rc = ::poll(fds, 2, poll_timeout_ms(now));
     if (rc < 0) {
       if (errno == EINTR) continue;
-      log("poll: " + errno_text(errno));
+      log("poll: " + errno_description(errno));
       break;
     }
     if (fds[0].revents & POLLIN) {

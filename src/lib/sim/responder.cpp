@@ -8,8 +8,9 @@
 namespace nightsky::sim {
 
 nlohmann::json InjectedCounts::to_json() const {
-  return {{"requests", requests}, {"good", good},       {"outlier", outlier},
-          {"invalid", invalid},   {"crc", crc},         {"timeout", timeout},
+  return {{"requests", requests}, {"good", good},
+          {"outlier", outlier},   {"invalid", invalid},
+          {"crc", crc},           {"timeout", timeout},
           {"nack", nack},         {"junk_bursts", junk_bursts}};
 }
 

@@ -6,29 +6,49 @@ namespace nightsky::sim {
 
 void add_model_options(CLI::App& app, SimOptions& o) {
   GeneratorConfig& g = o.gen;
-  app.add_option("--start", o.start_iso, "UTC start of the night (ISO 8601)")->capture_default_str();
+  app.add_option("--start", o.start_iso, "UTC start of the night (ISO 8601)")
+      ->capture_default_str();
   app.add_option("--rate-hz", g.rate_hz, "COMBINATION requests per second")->capture_default_str();
-  app.add_option("--latitude-deg", g.sky.site.latitude_deg, "site geodetic latitude")->capture_default_str();
-  app.add_option("--longitude-deg", g.sky.site.longitude_deg, "site longitude, east +")->capture_default_str();
-  app.add_option("--azimuth-deg", g.sky.mounting.azimuth_deg, "boresight azimuth")->capture_default_str();
-  app.add_option("--elevation-deg", g.sky.mounting.elevation_deg, "boresight elevation (90 = zenith)")->capture_default_str();
-  app.add_option("--roll-deg", g.sky.mounting.roll_deg, "roll about the boresight")->capture_default_str();
-  app.add_option("--noise-arcsec", o.noise, "white error 1-sigma per body axis: X Y Z")->expected(3);
-  app.add_option("--slow-arcsec", o.slow, "slow sinusoidal error amplitude per axis: X Y Z")->expected(3);
-  app.add_option("--slow-period-s", g.sky.noise.slow_period_s, "period of the slow error")->capture_default_str();
-  app.add_option("--outliers", g.faults.outlier, "probability of a misidentified solution")->capture_default_str();
-  app.add_option("--invalid", g.faults.invalid, "probability of a non-consistent solution")->capture_default_str();
-  app.add_option("--crc", g.faults.crc, "probability of a corrupted reply byte")->capture_default_str();
-  app.add_option("--timeouts", g.faults.timeout, "probability of a dropped reply")->capture_default_str();
+  app.add_option("--latitude-deg", g.sky.site.latitude_deg, "site geodetic latitude")
+      ->capture_default_str();
+  app.add_option("--longitude-deg", g.sky.site.longitude_deg, "site longitude, east +")
+      ->capture_default_str();
+  app.add_option("--azimuth-deg", g.sky.mounting.azimuth_deg, "boresight azimuth")
+      ->capture_default_str();
+  app.add_option("--elevation-deg", g.sky.mounting.elevation_deg,
+                 "boresight elevation (90 = zenith)")
+      ->capture_default_str();
+  app.add_option("--roll-deg", g.sky.mounting.roll_deg, "roll about the boresight")
+      ->capture_default_str();
+  app.add_option("--noise-arcsec", o.noise, "white error 1-sigma per body axis: X Y Z")
+      ->expected(3);
+  app.add_option("--slow-arcsec", o.slow, "slow sinusoidal error amplitude per axis: X Y Z")
+      ->expected(3);
+  app.add_option("--slow-period-s", g.sky.noise.slow_period_s, "period of the slow error")
+      ->capture_default_str();
+  app.add_option("--outliers", g.faults.outlier, "probability of a misidentified solution")
+      ->capture_default_str();
+  app.add_option("--invalid", g.faults.invalid, "probability of a non-consistent solution")
+      ->capture_default_str();
+  app.add_option("--crc", g.faults.crc, "probability of a corrupted reply byte")
+      ->capture_default_str();
+  app.add_option("--timeouts", g.faults.timeout, "probability of a dropped reply")
+      ->capture_default_str();
   app.add_option("--nacks", g.faults.nack, "probability of a NACK")->capture_default_str();
-  app.add_option("--junk", g.faults.junk, "probability of junk bytes before a reply")->capture_default_str();
-  app.add_option("--max-chunk", g.faults.max_chunk, "image bytes per reply frame (0: one frame)")->capture_default_str();
-  app.add_option("--aberration", o.aberration, "annual aberration in the observations: annual|none")->capture_default_str();
+  app.add_option("--junk", g.faults.junk, "probability of junk bytes before a reply")
+      ->capture_default_str();
+  app.add_option("--max-chunk", g.faults.max_chunk, "image bytes per reply frame (0: one frame)")
+      ->capture_default_str();
+  app.add_option("--aberration", o.aberration, "annual aberration in the observations: annual|none")
+      ->capture_default_str();
   app.add_option("--quaternion-order", o.order, "scalar-first|scalar-last")->capture_default_str();
-  app.add_option("--quaternion-direction", o.direction, "inertial-to-body|body-to-inertial")->capture_default_str();
+  app.add_option("--quaternion-direction", o.direction, "inertial-to-body|body-to-inertial")
+      ->capture_default_str();
   app.add_option("--inertial-frame", o.frame, "gcrs|j2000")->capture_default_str();
-  app.add_option("--clock-offset-s", g.sky.clock_offset_s, "constant host clock offset")->capture_default_str();
-  app.add_option("--dut1-true-s", g.sky.dut1_true_s, "true UT1-UTC of the simulated sky")->capture_default_str();
+  app.add_option("--clock-offset-s", g.sky.clock_offset_s, "constant host clock offset")
+      ->capture_default_str();
+  app.add_option("--dut1-true-s", g.sky.dut1_true_s, "true UT1-UTC of the simulated sky")
+      ->capture_default_str();
   app.add_flag("--telemetry", g.telemetry, "select hardware telemetry (detector temperature)");
   app.add_option("--seed", g.sky.seed, "random seed (runs are repeatable)")->capture_default_str();
 }
@@ -54,7 +74,8 @@ void finish_model_options(SimOptions& o) {
   const auto dir = parse_quat_direction(o.direction);
   const auto frame = parse_inertial_frame(o.frame);
   if (!ord) throw CLI::ValidationError("--quaternion-order", "scalar-first or scalar-last");
-  if (!dir) throw CLI::ValidationError("--quaternion-direction", "inertial-to-body or body-to-inertial");
+  if (!dir)
+    throw CLI::ValidationError("--quaternion-direction", "inertial-to-body or body-to-inertial");
   if (!frame) throw CLI::ValidationError("--inertial-frame", "gcrs or j2000");
   g.sky.convention = {*ord, *dir, *frame};
 }

@@ -77,49 +77,6 @@ TEST(ClockOk, SyncRequiredAndErrorBoundAreIndependentRules) {
   EXPECT_FALSE(clock_ok(s, cfg));  // NaN never passes
 }
 
-TEST(ClockEvent, FormatsOneLineAndReadsBackBitForBit) {
-  ClockState s = clock_state_from_timex(disciplined_timex(), TIME_OK);
-  s.esterror_s = 1.0 / 3.0 * 1e-6;  // needs all 17 digits
-  s.offset_s = -std::nextafter(1e-7, 1.0);
-  const std::string text = format_clock_event(s);
-  EXPECT_EQ(text.find('\n'), std::string::npos);
-  EXPECT_EQ(text.rfind("{\"event\":\"clock\",\"sync\":true,", 0), 0u) << text;
-  EXPECT_NE(text.find("\"state_name\":\"TIME_OK\""), std::string::npos);
-
-  auto back = parse_clock_event(text);
-  ASSERT_TRUE(back) << back.error().message;
-  EXPECT_EQ(*back, s);
-
-  ClockState unsync;
-  unsync.state = TIME_ERROR;
-  unsync.status_bits = STA_UNSYNC;
-  unsync.esterror_s = 16.0;
-  unsync.maxerror_s = 16.0;
-  auto back2 = parse_clock_event(format_clock_event(unsync));
-  ASSERT_TRUE(back2);
-  EXPECT_EQ(*back2, unsync);
-}
-
-TEST(ClockEvent, ParserRejectsWhatItCannotTrustAndIgnoresAdditions) {
-  EXPECT_FALSE(parse_clock_event("not json"));
-  EXPECT_FALSE(parse_clock_event("[1,2]"));
-  EXPECT_FALSE(parse_clock_event(R"({"event":"mark","text":"x"})"));
-  auto missing = parse_clock_event(R"({"event":"clock","sync":"yes","state":0})");
-  ASSERT_FALSE(missing);
-  EXPECT_EQ(missing.error().errno_value, 0);
-  EXPECT_NE(missing.error().message.find("sync"), std::string::npos);
-  EXPECT_NE(missing.error().message.find("esterror_s"), std::string::npos);
-  EXPECT_NE(missing.error().message.find("frequency_ppm"), std::string::npos);
-
-  auto extra = parse_clock_event(
-      R"({"event":"clock","sync":false,"state":5,"esterror_s":1,"maxerror_s":16,)"
-      R"("offset_s":0,"frequency_ppm":0,"status":64,"source":"chrony","tai_s":37})");
-  ASSERT_TRUE(extra) << extra.error().message;
-  EXPECT_FALSE(extra->synchronised);
-  EXPECT_EQ(extra->status_bits, 64);
-  EXPECT_DOUBLE_EQ(extra->esterror_s, 1.0);
-}
-
 TEST(FakeClockSource, ReturnsWhatTheTestSets) {
   ClockState s;
   s.synchronised = true;

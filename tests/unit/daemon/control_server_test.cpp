@@ -2,6 +2,7 @@
 // non-blocking sockets, and the event loop is pumped while a client waits for its reply, which
 // is exactly how the daemon's single thread serves them.
 #include "nightsky/daemon/control_server.hpp"
+#include "support/temp_files.hpp"
 
 #include <fcntl.h>
 #include <stdlib.h>
@@ -52,18 +53,10 @@ class RecordingHandler : public ControlHandler {
   std::size_t stats_padding = 0;
 };
 
-class TempDir {
- public:
-  TempDir() {
-    char t[] = "/tmp/nightsky-ctl-XXXXXX";
-    path_ = ::mkdtemp(t);
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
+/// A scratch directory for the sockets (test::TempDir), with `dir / "name"` paths.
+struct SocketDir : test::TempDir {
+  SocketDir() : test::TempDir("nightsky-ctl") {}
+  std::string operator/(const std::string& name) const { return path + "/" + name; }
 };
 
 UniqueFd connect_to(const std::string& path) {
@@ -154,7 +147,7 @@ class ControlServerTest : public ::testing::Test {
     return c.eof;
   }
 
-  TempDir dir;
+  SocketDir dir;
   std::unique_ptr<EventLoop> loop;
   ControlServerOptions opts;
   RecordingHandler handler;
@@ -412,7 +405,7 @@ TEST(ControlServerPolicy, PrivilegedPeerIsRootOrTheDaemonsUid) {
 TEST_F(ControlServerTest, NewSessionIsRefusedToOtherUsers) {
   if (::geteuid() != 0) GTEST_SKIP() << "needs root to connect as another uid";
   opts.socket_mode = 0666;
-  ASSERT_EQ(::chmod(dir.path().c_str(), 0755), 0);
+  ASSERT_EQ(::chmod(dir.path.c_str(), 0755), 0);
   start();
   int pipefd[2];
   ASSERT_EQ(::pipe(pipefd), 0);

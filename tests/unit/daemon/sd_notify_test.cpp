@@ -12,7 +12,8 @@
 
 #include <gtest/gtest.h>
 
-#include "nightsky/daemon/unique_fd.hpp"
+#include "nightsky/core/unique_fd.hpp"
+#include "support/temp_files.hpp"
 
 namespace nightsky {
 namespace {
@@ -54,9 +55,9 @@ class FakeSystemd {
 };
 
 std::string temp_socket_path() {
-  return (std::filesystem::temp_directory_path() /
-          ("nightsky-notify-" + std::to_string(::getpid()) + ".sock"))
-      .string();
+  static const test::TempDir dir("nightsky-notify");
+  static int n = 0;
+  return dir.path + "/notify-" + std::to_string(++n) + ".sock";
 }
 
 TEST(SdNotify, SendsReadyStatusWatchdogStoppingToAPathSocket) {

@@ -16,7 +16,8 @@
 
 #include <gtest/gtest.h>
 
-#include "nightsky/daemon/errno_text.hpp"
+#include "nightsky/core/errno_text.hpp"
+#include "support/temp_files.hpp"
 
 namespace nightsky {
 namespace {
@@ -152,9 +153,8 @@ TEST(SerialPort, SecondOpenOfTheSamePortIsBusy) {
 
 TEST(SerialPort, OpensThroughASymlinkLikeSerialById) {
   Pty pty = open_pty();
-  char dir_template[] = "/tmp/nightsky-serial-XXXXXX";
-  ASSERT_NE(::mkdtemp(dir_template), nullptr);
-  const std::string link = std::string(dir_template) + "/usb-Sinclair_ST-16RT2-if00-port0";
+  const test::TempDir dir("nightsky-serial");
+  const std::string link = dir.path + "/usb-Sinclair_ST-16RT2-if00-port0";
   ASSERT_EQ(::symlink(pty.slave.c_str(), link.c_str()), 0);
 
   auto port = SerialPort::open(link, 115200);
@@ -166,7 +166,6 @@ TEST(SerialPort, OpensThroughASymlinkLikeSerialById) {
   EXPECT_EQ(*resolved, pty.slave);
 
   port->close();
-  std::filesystem::remove_all(dir_template);
 }
 
 TEST(SerialPort, NonTtyAndBadBaudAreRejected) {

@@ -1,0 +1,43 @@
+// nightsky's configuration: one aggregate, filled from defaults, then a TOML file, then flags.
+// Every key is documented with its default in config/nightsky.toml; unknown keys are errors.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "nightsky/config/layer.hpp"
+#include "nightsky/daemon/daemon_config.hpp"
+#include "nightsky/pipeline/pipeline_config.hpp"
+
+namespace nightsky {
+
+/// The whole configuration: the pipeline's sections (the figures depend on them) and the
+/// daemon's. Every module owns the struct of its own section; this only aggregates them.
+struct Config : PipelineConfig {
+  AcquisitionConfig acquisition;
+  DaemonConfig daemon;
+};
+
+/// All problems found in a configuration, each naming its key; thrown at start-up only.
+class ConfigError : public std::runtime_error {
+ public:
+  explicit ConfigError(std::vector<std::string> problems);
+  const std::vector<std::string>& problems() const { return problems_; }
+
+ private:
+  std::vector<std::string> problems_;
+};
+
+/// Reads a TOML file over `base` (defaults). Unknown keys, wrong types and out-of-range values
+/// are all collected and thrown together as one ConfigError.
+Config load_config_file(const std::string& path, const Config& base = Config{});
+/// Same, from TOML text (`origin` names it in messages).
+Config load_config_string(const std::string& toml_text, const std::string& origin,
+                          const Config& base = Config{});
+/// Checks ranges of a fully assembled config (after flags); throws ConfigError listing all.
+void validate_config(const Config& c);
+
+}  // namespace nightsky

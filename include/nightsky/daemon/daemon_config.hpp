@@ -1,0 +1,35 @@
+// Settings of the acquisition daemon ([acquisition] and [daemon] in nightsky.toml). Header only
+// (target nightsky::daemon_config), so that the configuration loader can hold them without
+// linking the daemon.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+#ifndef NIGHTSKY_LAYER_DAEMON_CONFIG
+#error \
+    "nightsky/daemon/daemon_config.hpp is included by a target that does not link nightsky::daemon_config (an upward include; see docs/architecture.md)"
+#endif
+
+namespace nightsky {
+
+struct AcquisitionConfig {
+  std::string device;            ///< [acquisition.device] e.g. /dev/serial/by-id/...
+  int baud = 115200;             ///< [acquisition.baud]
+  double poll_interval_s = 0.5;  ///< [acquisition.poll_interval_s] COMBINATION period
+  double reply_timeout_s = 1.0;  ///< [acquisition.reply_timeout_s]
+  bool send_init = true;         ///< [acquisition.send_init] INIT at start-up
+};
+
+struct DaemonConfig {
+  std::string state_dir = "/var/lib/nightsky";  ///< [daemon.state_dir]
+  std::string socket;              ///< [daemon.socket] default $RUNTIME_DIRECTORY/nightsky.sock
+  double fsync_interval_s = 5.0;   ///< [daemon.fsync_interval_s]
+  double stats_interval_s = 10.0;  ///< [daemon.stats_interval_s] stats.json rewrite period
+  std::size_t max_clients = 32;    ///< [daemon.max_clients]
+  std::size_t max_request_bytes = 4096;      ///< [daemon.max_request_bytes]
+  std::size_t client_queue_bytes = 1 << 20;  ///< [daemon.client_queue_bytes] slow clients dropped
+  double client_idle_timeout_s = 600.0;      ///< [daemon.client_idle_timeout_s]
+};
+
+}  // namespace nightsky

@@ -1,0 +1,24 @@
+// The stats document, `nightsky-stats/1` (stats-json.md and docs/stats-json-extensions.md): the
+// same from nightsky-replay --json and from the daemon's socket, and its readable summary.
+#pragma once
+
+#include "nightsky/pipeline/layer.hpp"
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "nightsky/estimator/estimator.hpp"
+
+namespace nightsky {
+
+class Pipeline;
+
+/// Builds the stats document from the pieces (used by Pipeline::stats_json).
+nlohmann::json make_stats_json(const EstimatorSummary& s, const Pipeline& p,
+                               const std::string& source);
+
+/// Readable summary of a stats document (nightsky-replay's default output, nightskyctl stats).
+std::string format_stats_text(const nlohmann::json& stats);
+
+}  // namespace nightsky

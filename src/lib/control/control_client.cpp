@@ -1,0 +1,359 @@
+#include "nightsky/control/control_client.hpp"
+#include "nightsky/core/errno_text.hpp"
+
+#include "nightsky/pipeline/stats_json.hpp"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <glob.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <utility>
+
+namespace nightsky::ctl {
+
+namespace {
+
+bool is_socket(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 && S_ISSOCK(st.st_mode);
+}
+
+std::int64_t monotonic_ms() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000 + ts.tv_nsec / 1'000'000;
+}
+
+int remaining_ms(std::int64_t deadline_ms) {
+  return static_cast<int>(std::max<std::int64_t>(0, deadline_ms - monotonic_ms()));
+}
+
+}  // namespace
+
+Expected<std::string, std::string> find_control_socket(const std::string& explicit_path,
+                                                       const char* env_socket,
+                                                       const std::string& run_dir) {
+  if (!explicit_path.empty()) return explicit_path;
+  if (env_socket != nullptr && *env_socket != '\0') return std::string(env_socket);
+  std::vector<std::string> found;
+  glob_t g{};
+  const std::string pattern = run_dir + "/*/nightsky.sock";
+  if (::glob(pattern.c_str(), 0, nullptr, &g) == 0)
+    for (std::size_t i = 0; i < g.gl_pathc; ++i) found.emplace_back(g.gl_pathv[i]);
+  ::globfree(&g);
+  if (is_socket(run_dir + "/nightsky.sock")) found.push_back(run_dir + "/nightsky.sock");
+  if (found.size() == 1) return found.front();
+  if (found.empty())
+    return Unexpected{std::string("no nightskyd control socket found ($NIGHTSKY_SOCKET unset, "
+                                  "nothing at ") +
+                      pattern + " or " + run_dir + "/nightsky.sock); pass --socket PATH"};
+  std::string list;
+  for (const auto& f : found) list += "\n  " + f;
+  return Unexpected{"several nightskyd control sockets; pass --socket PATH to choose one:" + list};
+}
+
+Expected<UniqueFd, std::string> connect_unix(const std::string& path,
+                                             std::chrono::milliseconds timeout) {
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  if (path.empty() || path.size() >= sizeof addr.sun_path)
+    return Unexpected{"socket path \"" + path + "\" is empty or longer than " +
+                      std::to_string(sizeof addr.sun_path - 1) + " bytes"};
+  std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
+  const std::int64_t deadline = monotonic_ms() + timeout.count();
+  for (;;) {
+    UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
+    if (!fd) return Unexpected{last_os_error("socket()").message};
+    if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0) return fd;
+    const int err = errno;
+    // A Unix socket's non-blocking connect fails with EAGAIN while the listen backlog is full
+    // (a busy daemon): retry until the deadline.
+    if ((err == EAGAIN || err == EINTR) && remaining_ms(deadline) > 0) {
+      ::poll(nullptr, 0, std::min(50, remaining_ms(deadline)));
+      continue;
+    }
+    std::string hint;
+    if (err == ENOENT) hint = " (is nightskyd running? check the path or pass --socket)";
+    if (err == ECONNREFUSED)
+      hint = " (nothing is listening: a stale socket? is nightskyd running?)";
+    if (err == EACCES || err == EPERM)
+      hint = " (the socket is mode 0660: are you in the daemon's group?)";
+    if (err == EAGAIN) hint = " (the daemon did not accept within the timeout)";
+    return Unexpected{"cannot connect to " + path + ": " + errno_description(err) + hint};
+  }
+}
+
+const nlohmann::json& stats_document(const nlohmann::json& reply) {
+  const auto it = reply.find("stats");
+  if (it != reply.end() && it->is_object()) return *it;
+  return reply;
+}
+
+namespace {
+
+std::string scalar_text(const nlohmann::json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_null()) return "-";
+  if (v.is_number_float()) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.9g", v.get<double>());
+    return buf;
+  }
+  return v.dump();
+}
+
+void flatten(const nlohmann::json& v, const std::string& prefix,
+             std::vector<std::pair<std::string, std::string>>& out) {
+  if (v.is_object() && !v.empty()) {
+    for (const auto& [k, sub] : v.items()) {
+      if (prefix.empty() && (k == "class" || k == "id")) continue;
+      flatten(sub, prefix.empty() ? k : prefix + "." + k, out);
+    }
+    return;
+  }
+  if (v.is_array()) {
+    out.emplace_back(prefix, v.dump());
+    return;
+  }
+  out.emplace_back(prefix, scalar_text(v));
+}
+
+/// The object to show for a reply: {"class":"status","status":{...}} or the reply itself.
+const nlohmann::json& payload(const nlohmann::json& reply) {
+  if (reply.is_object()) {
+    const auto cls = reply.find("class");
+    if (cls != reply.end() && cls->is_string()) {
+      const auto it = reply.find(cls->get<std::string>());
+      if (it != reply.end() && it->is_object()) return *it;
+    }
+  }
+  return reply;
+}
+
+}  // namespace
+
+std::string format_status_text(const nlohmann::json& reply) {
+  std::vector<std::pair<std::string, std::string>> rows;
+  flatten(payload(reply), "", rows);
+  std::size_t width = 0;
+  for (const auto& r : rows) width = std::max(width, r.first.size());
+  std::string s;
+  for (const auto& [k, v] : rows) {
+    s += k;
+    s.append(width - k.size() + 2, ' ');
+    s += v;
+    s += '\n';
+  }
+  return s;
+}
+
+std::string format_watch_line(const nlohmann::json& reply) {
+  std::vector<std::pair<std::string, std::string>> rows;
+  flatten(payload(reply), "", rows);
+  std::string s;
+  for (const auto& [k, v] : rows) {
+    if (!s.empty()) s += ' ';
+    s += k + "=" + v;
+  }
+  return s;
+}
+
+std::optional<std::string> error_message(const nlohmann::json& reply) {
+  if (!reply.is_object() || reply.value("class", std::string()) != "error") return std::nullopt;
+  const auto it = reply.find("error");
+  if (it == reply.end()) return std::string("error reply without a message");
+  return it->is_string() ? it->get<std::string>() : it->dump();
+}
+
+namespace {
+
+/// Reads '\n'-terminated lines from a non-blocking stream descriptor.
+class LineReader {
+ public:
+  explicit LineReader(int fd) : fd_(fd) {}
+
+  enum class Status { line, eof, timeout, stopped, error };
+
+  /// Waits up to timeout_ms (-1: forever) for the next line; checks *stop every 250 ms.
+  Status next(std::string& line, int timeout_ms, const std::atomic<bool>* stop) {
+    const std::int64_t deadline = timeout_ms < 0 ? -1 : monotonic_ms() + timeout_ms;
+    for (;;) {
+      const auto nl = buf_.find('\n');
+      if (nl != std::string::npos) {
+        line = buf_.substr(0, nl);
+        buf_.erase(0, nl + 1);
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        return Status::line;
+      }
+      if (eof_) return Status::eof;
+      if (stop != nullptr && stop->load()) return Status::stopped;
+      int wait = 250;
+      if (deadline >= 0) {
+        const int left = remaining_ms(deadline);
+        if (left == 0) return Status::timeout;
+        wait = std::min(wait, left);
+      }
+      pollfd p{fd_, POLLIN, 0};
+      const int rc = ::poll(&p, 1, wait);
+      if (rc < 0 && errno != EINTR) return error(errno);
+      if (rc <= 0) continue;
+      char chunk[4096];
+      const ssize_t n = ::read(fd_, chunk, sizeof chunk);
+      if (n > 0) {
+        buf_.append(chunk, static_cast<std::size_t>(n));
+      } else if (n == 0) {
+        eof_ = true;
+        if (!buf_.empty()) {  // a last line without '\n'
+          line = std::exchange(buf_, {});
+          return Status::line;
+        }
+      } else if (errno != EAGAIN && errno != EINTR) {
+        return error(errno);
+      }
+    }
+  }
+  const std::string& error_text() const { return error_; }
+
+ private:
+  Status error(int err) {
+    error_ = errno_description(err);
+    return Status::error;
+  }
+  int fd_;
+  std::string buf_;
+  std::string error_;
+  bool eof_ = false;
+};
+
+bool write_all(int fd, const std::string& data, int timeout_ms, std::string& err) {
+  const std::int64_t deadline = monotonic_ms() + timeout_ms;
+  std::size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t n = ::send(fd, data.data() + done, data.size() - done, MSG_NOSIGNAL);
+    if (n > 0) {
+      done += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && errno != EAGAIN && errno != EINTR) {
+      err = errno_description(errno);
+      return false;
+    }
+    if (remaining_ms(deadline) == 0) {
+      err = "timed out";
+      return false;
+    }
+    pollfd p{fd, POLLOUT, 0};
+    ::poll(&p, 1, remaining_ms(deadline));
+  }
+  return true;
+}
+
+/// format_stats_text() when the document has what it reads (it indexes a const document, which
+/// must not meet a missing key); otherwise, or if it throws, the generic key/value view.
+std::string stats_text(const nlohmann::json& doc, std::ostream& err) {
+  static constexpr const char* kNeeded[] = {
+      "samples",           "link",       "corrections", "error_arcsec",
+      "axis_angle_arcsec", "earth_rate", "axes",        "windows",
+      "first_utc",         "last_utc",   "span_s"};
+  bool complete = doc.is_object();
+  for (const char* k : kNeeded) complete = complete && doc.contains(k);
+  if (complete) {
+    try {
+      return format_stats_text(doc);
+    } catch (const std::exception&) {
+      // fall through to the generic view
+    }
+  }
+  err << "nightskyctl: the stats document is not in the expected form; showing it as keys\n";
+  return format_status_text(doc);
+}
+
+}  // namespace
+
+int run_request(int fd, const CtlRequest& req, std::ostream& out, std::ostream& err, bool tty,
+                const std::atomic<bool>* stop) {
+  const int timeout_ms = static_cast<int>(req.timeout.count());
+  std::string why;
+  if (!write_all(fd, format_control_request(req) + "\n", timeout_ms, why)) {
+    err << "nightskyctl: cannot send the request: " << why << "\n";
+    return 1;
+  }
+  LineReader reader(fd);
+  const bool watch = req.command == ControlCommand::watch;
+  bool first = true;
+  bool line_open = false;  // a refreshing watch line is on screen without its newline
+  auto end_line = [&] {
+    if (line_open) out << "\n" << std::flush;
+    line_open = false;
+  };
+  for (;;) {
+    std::string line;
+    // The first reply must come within the timeout; a watch stream then runs without one.
+    const auto st = reader.next(line, watch && !first ? -1 : timeout_ms, stop);
+    if (st == LineReader::Status::stopped) {
+      end_line();
+      return 0;
+    }
+    if (st == LineReader::Status::timeout) {
+      end_line();
+      err << "nightskyctl: no reply within " << timeout_ms / 1000.0 << " s\n";
+      return 1;
+    }
+    if (st == LineReader::Status::error) {
+      end_line();
+      err << "nightskyctl: reading the reply: " << reader.error_text() << "\n";
+      return 1;
+    }
+    if (st == LineReader::Status::eof) {
+      end_line();
+      err << "nightskyctl: the daemon closed the connection" << (first ? " without replying" : "")
+          << "\n";
+      return 1;
+    }
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    first = false;
+    const auto reply = nlohmann::json::parse(line, nullptr, false);
+    if (reply.is_discarded() || !reply.is_object() || !reply.contains("class")) {
+      end_line();
+      err << "nightskyctl: not a reply (JSON object with a \"class\"): " << line.substr(0, 200)
+          << "\n";
+      return 1;
+    }
+    if (const auto msg = error_message(reply)) {
+      end_line();
+      if (req.json) out << line << "\n" << std::flush;
+      err << "nightskyctl: " << *msg << "\n";
+      return 1;
+    }
+    if (!watch) {
+      if (req.json) {
+        out << line << "\n";
+      } else if (req.command == ControlCommand::stats) {
+        out << stats_text(stats_document(reply), err);
+      } else {
+        out << format_status_text(reply);
+      }
+      out << std::flush;
+      return 0;
+    }
+    if (req.json) {
+      out << line << "\n" << std::flush;
+    } else if (tty) {
+      out << "\r\033[2K" << format_watch_line(reply) << std::flush;  // refresh in place
+      line_open = true;
+    } else {
+      out << format_watch_line(reply) << "\n" << std::flush;
+    }
+  }
+}
+
+}  // namespace nightsky::ctl

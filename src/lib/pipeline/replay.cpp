@@ -1,0 +1,48 @@
+#include "nightsky/pipeline/replay.hpp"
+
+#include <sys/stat.h>
+
+#include "nightsky/capture/capture_reader.hpp"
+
+namespace nightsky {
+
+Expected<ReplayReport, CaptureError> replay_captures(
+    const std::vector<std::string>& paths, Pipeline& pipeline,
+    const std::function<void(const ReplayProgress&)>& progress) {
+  ReplayReport rep;
+  ReplayProgress prog;
+  for (const auto& p : paths) {
+    struct stat st {};
+    if (::stat(p.c_str(), &st) == 0) prog.bytes_total += static_cast<std::uint64_t>(st.st_size);
+  }
+  CaptureRecord rec;
+  for (const auto& path : paths) {
+    auto opened = CaptureReader::open(path);
+    if (!opened) return Unexpected{opened.error()};
+    CaptureReader& reader = opened.value();
+    const std::uint64_t base = prog.bytes_done;
+    std::uint64_t n = 0;
+    for (;;) {
+      auto more = reader.next(rec);
+      if (!more) {
+        pipeline.end_stream();
+        return Unexpected{more.error()};
+      }
+      if (!more.value()) break;
+      pipeline.on_record(rec);
+      ++rep.records;
+      if (progress && (++n & 0x3FFF) == 0) {
+        prog.bytes_done = base + reader.bytes_consumed();
+        progress(prog);
+      }
+    }
+    pipeline.end_stream();
+    rep.skipped_records += reader.skipped_records();
+    if (!reader.warning().empty()) rep.warnings.push_back(reader.warning());
+    prog.bytes_done = base + reader.bytes_consumed();
+    if (progress) progress(prog);
+  }
+  return rep;
+}
+
+}  // namespace nightsky

@@ -1,0 +1,319 @@
+// nightskyctl's client library against a fake daemon on a socketpair or a temporary Unix socket:
+// the request lines, reply parsing, error replies -> exit code and message, formatting.
+#include "nightsky/control/control_client.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "nightsky/pipeline/stats_json.hpp"
+#include "support/temp_files.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace nightsky;
+using nlohmann::json;
+
+/// A fake daemon on one end of a socketpair: reads one request line, records it, then writes
+/// `replies` (each followed by '\n') and closes unless keep_open.
+class FakeDaemon {
+ public:
+  FakeDaemon(std::vector<std::string> replies, bool keep_open = false) {
+    int sv[2];
+    EXPECT_EQ(socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv), 0);
+    client_.reset(sv[0]);
+    server_ = sv[1];
+    thread_ = std::thread([this, replies = std::move(replies), keep_open] {
+      std::string line;
+      char c = 0;
+      while (read(server_, &c, 1) == 1 && c != '\n') line += c;
+      request_ = line;
+      for (const auto& r : replies) {
+        const std::string l = r + "\n";
+        if (send(server_, l.data(), l.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(l.size()))
+          break;
+      }
+      if (keep_open) {
+        while (read(server_, &c, 1) > 0) {
+        }
+      }
+      close(server_);
+    });
+  }
+  ~FakeDaemon() {
+    client_.reset();  // a keep_open server ends when the client leaves
+    if (thread_.joinable()) thread_.join();
+  }
+  int fd() const { return client_.get(); }
+  /// The request line received (valid after the client is done).
+  std::string request() {
+    client_.reset();
+    if (thread_.joinable()) thread_.join();
+    return request_;
+  }
+
+ private:
+  UniqueFd client_;
+  int server_ = -1;
+  std::thread thread_;
+  std::string request_;
+};
+
+struct Run {
+  int code = -1;
+  std::string out, err;
+};
+
+Run run(FakeDaemon& d, ctl::CtlRequest req, bool tty = false) {
+  std::ostringstream out, err;
+  Run r;
+  r.code = ctl::run_request(d.fd(), req, out, err, tty);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+ctl::CtlRequest request(ControlCommand c, std::string text = {}) {
+  ctl::CtlRequest r;
+  r.command = c;
+  r.text = std::move(text);
+  r.timeout = std::chrono::milliseconds(2000);
+  return r;
+}
+
+TEST(CtlClient, RequestLines) {
+  EXPECT_EQ(format_control_request(request(ControlCommand::stats)), "stats");
+  EXPECT_EQ(format_control_request(request(ControlCommand::status)), "status");
+  EXPECT_EQ(format_control_request(request(ControlCommand::watch)), "watch");
+  EXPECT_EQ(format_control_request(request(ControlCommand::new_session)), "new-session");
+  // mark goes as JSON, so quotes, leading blanks and newlines arrive intact on one line.
+  const std::string text = "  focus \"adjusted\"\nby hand";
+  const std::string line = format_control_request(request(ControlCommand::mark, text));
+  EXPECT_EQ(line.find('\n'), std::string::npos);
+  const auto j = json::parse(line);
+  EXPECT_EQ(j["cmd"], "mark");
+  EXPECT_EQ(j["text"], text);
+}
+
+TEST(CtlClient, StatusIsAlignedKeyValueLines) {
+  const json reply = {{"class", "status"},         {"id", 3},
+                      {"device", "/dev/ttyUSB0"},  {"link", {{"reconnects", 2}, {"bad_frames", 0}}},
+                      {"identification", nullptr}, {"uptime_s", 12.5}};
+  EXPECT_EQ(ctl::format_status_text(reply),
+            "device           /dev/ttyUSB0\n"
+            "identification   -\n"
+            "link.bad_frames  0\n"
+            "link.reconnects  2\n"
+            "uptime_s         12.5\n");
+  // The same when the daemon wraps the payload under its class name.
+  const json wrapped = {{"class", "status"},
+                        {"status", {{"device", "/dev/ttyUSB0"}, {"uptime_s", 12.5}}}};
+  EXPECT_EQ(ctl::format_status_text(wrapped), "device    /dev/ttyUSB0\nuptime_s  12.5\n");
+}
+
+TEST(CtlClient, WatchLineIsCompact) {
+  const json reply = {{"class", "watch"}, {"accepted", 120}, {"sigma", {{"x", 4.5}, {"y", 5.25}}}};
+  EXPECT_EQ(ctl::format_watch_line(reply), "accepted=120 sigma.x=4.5 sigma.y=5.25");
+}
+
+TEST(CtlClient, ErrorMessage) {
+  EXPECT_EQ(ctl::error_message(json{{"class", "error"}, {"error", "boom"}}), "boom");
+  EXPECT_FALSE(ctl::error_message(json{{"class", "status"}}));
+}
+
+TEST(CtlClient, StatusOverTheSocket) {
+  FakeDaemon d({json{{"class", "status"}, {"device", "/dev/pts/3"}, {"reconnects", 0}}.dump()});
+  const auto r = run(d, request(ControlCommand::status));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, "device      /dev/pts/3\nreconnects  0\n");
+  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(d.request(), "status");
+}
+
+TEST(CtlClient, ErrorReplyIsExitOneWithTheMessage) {
+  FakeDaemon d({R"({"class":"error","error":"new-session is allowed only to uid 107"})"});
+  const auto r = run(d, request(ControlCommand::new_session));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.out, "");
+  EXPECT_EQ(r.err, "nightskyctl: new-session is allowed only to uid 107\n");
+  EXPECT_EQ(d.request(), "new-session");
+}
+
+TEST(CtlClient, JsonPrintsTheRawReply) {
+  const std::string raw = R"({"class":"mark","ok":true})";
+  FakeDaemon d({raw});
+  auto req = request(ControlCommand::mark, "focus");
+  req.json = true;
+  const auto r = run(d, req);
+  EXPECT_EQ(r.code, 0);
+  EXPECT_EQ(r.out, raw + "\n");
+  EXPECT_EQ(json::parse(d.request())["text"], "focus");
+}
+
+TEST(CtlClient, StatsUsesTheStatsTable) {
+  std::ifstream f(std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.expected.json");
+  json doc = json::parse(f);
+  const std::string table = format_stats_text(doc);
+  json reply = doc;
+  reply["class"] = "stats";
+  FakeDaemon d1({reply.dump()});
+  const auto r1 = run(d1, request(ControlCommand::stats));
+  EXPECT_EQ(r1.code, 0) << r1.err;
+  EXPECT_EQ(r1.out, table);
+  FakeDaemon d2({json{{"class", "stats"}, {"stats", doc}}.dump()});
+  const auto r2 = run(d2, request(ControlCommand::stats));
+  EXPECT_EQ(r2.out, table);
+  // An incomplete document is shown as keys, not dereferenced blindly.
+  FakeDaemon d3({json{{"class", "stats"}, {"samples", {{"accepted", 1}}}}.dump()});
+  const auto r3 = run(d3, request(ControlCommand::stats));
+  EXPECT_EQ(r3.code, 0);
+  EXPECT_EQ(r3.out, "samples.accepted  1\n");
+  EXPECT_NE(r3.err.find("not in the expected form"), std::string::npos);
+}
+
+TEST(CtlClient, BadRepliesAndSilenceAreErrors) {
+  {
+    FakeDaemon d({"this is not json"});
+    const auto r = run(d, request(ControlCommand::status));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("not a reply"), std::string::npos);
+  }
+  {
+    FakeDaemon d({R"({"no_class":1})"});
+    EXPECT_EQ(run(d, request(ControlCommand::status)).code, 1);
+  }
+  {
+    FakeDaemon d({});  // closes without replying
+    const auto r = run(d, request(ControlCommand::status));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("closed the connection without replying"), std::string::npos);
+  }
+  {
+    FakeDaemon d({}, true);  // never answers
+    auto req = request(ControlCommand::status);
+    req.timeout = std::chrono::milliseconds(200);
+    const auto r = run(d, req);
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("no reply within 0.2 s"), std::string::npos) << r.err;
+  }
+}
+
+TEST(CtlClient, WatchPlainAndRefreshing) {
+  const std::vector<std::string> lines = {R"({"class":"watch","accepted":1})",
+                                          R"({"class":"watch","accepted":2})"};
+  {
+    FakeDaemon d(lines);
+    const auto r = run(d, request(ControlCommand::watch));
+    EXPECT_EQ(r.out, "accepted=1\naccepted=2\n");
+    EXPECT_EQ(r.code, 1) << "the daemon went away";
+    EXPECT_EQ(d.request(), "watch");
+  }
+  {
+    FakeDaemon d(lines);
+    const auto r = run(d, request(ControlCommand::watch), true);
+    EXPECT_EQ(r.out, "\r\033[2Kaccepted=1\r\033[2Kaccepted=2\n");
+  }
+  {
+    // An error in the stream ends it with exit 1.
+    FakeDaemon d({lines[0], R"({"class":"error","error":"shutting down"})"});
+    const auto r = run(d, request(ControlCommand::watch));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_EQ(r.err, "nightskyctl: shutting down\n");
+  }
+  {
+    // A stop request (Ctrl-C) ends a watch with exit 0.
+    FakeDaemon d({lines[0]}, true);
+    std::atomic<bool> stop{false};
+    std::ostringstream out, err;
+    std::thread t([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      stop.store(true);
+    });
+    EXPECT_EQ(ctl::run_request(d.fd(), request(ControlCommand::watch), out, err, false, &stop), 0);
+    t.join();
+    EXPECT_EQ(out.str(), "accepted=1\n");
+  }
+}
+
+class CtlSocketDir : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    scratch_ = std::make_unique<test::TempDir>("nightskyctl");
+    dir_ = scratch_->path;
+  }
+  void TearDown() override { scratch_.reset(); }
+  std::unique_ptr<test::TempDir> scratch_;
+  /// A listening Unix socket at `path`.
+  UniqueFd listen_at(const fs::path& path) {
+    fs::create_directories(path.parent_path());
+    UniqueFd fd(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
+    EXPECT_EQ(bind(fd.get(), reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+    EXPECT_EQ(listen(fd.get(), 4), 0);
+    return fd;
+  }
+  fs::path dir_;
+};
+
+TEST_F(CtlSocketDir, ResolvesTheSocket) {
+  const std::string run_dir = dir_.string();
+  // An explicit path and $NIGHTSKY_SOCKET win, in that order, without looking.
+  EXPECT_EQ(ctl::find_control_socket("/x.sock", "/y.sock", run_dir).value(), "/x.sock");
+  EXPECT_EQ(ctl::find_control_socket("", "/y.sock", run_dir).value(), "/y.sock");
+  // Nothing there: a clear error that says what to do.
+  auto none = ctl::find_control_socket("", "", run_dir);
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.error().find("pass --socket"), std::string::npos);
+  // Exactly one (systemd's RuntimeDirectory=nightsky/%i): found.
+  auto a = listen_at(dir_ / "ttyUSB0" / "nightsky.sock");
+  EXPECT_EQ(ctl::find_control_socket("", nullptr, run_dir).value(),
+            (dir_ / "ttyUSB0" / "nightsky.sock").string());
+  // Two: an error naming both.
+  auto b = listen_at(dir_ / "nightsky.sock");
+  auto two = ctl::find_control_socket("", nullptr, run_dir);
+  ASSERT_FALSE(two);
+  EXPECT_NE(two.error().find("ttyUSB0/nightsky.sock"), std::string::npos) << two.error();
+  EXPECT_NE(two.error().find("several"), std::string::npos);
+}
+
+TEST_F(CtlSocketDir, ConnectsAndTalksOverARealSocket) {
+  const fs::path path = dir_ / "nightsky.sock";
+  auto listener = listen_at(path);
+  std::thread server([&] {
+    UniqueFd c(accept(listener.get(), nullptr, nullptr));
+    std::string line;
+    char ch = 0;
+    while (read(c.get(), &ch, 1) == 1 && ch != '\n') line += ch;
+    const std::string reply = json{{"class", "status"}, {"request", line}}.dump() + "\n";
+    EXPECT_EQ(write(c.get(), reply.data(), reply.size()), static_cast<ssize_t>(reply.size()));
+  });
+  auto fd = ctl::connect_unix(path.string(), std::chrono::milliseconds(2000));
+  ASSERT_TRUE(fd) << fd.error();
+  std::ostringstream out, err;
+  EXPECT_EQ(ctl::run_request(fd->get(), request(ControlCommand::status), out, err, false), 0);
+  server.join();
+  EXPECT_EQ(out.str(), "request  status\n");
+}
+
+TEST_F(CtlSocketDir, ConnectErrorsSayWhatToCheck) {
+  auto missing = ctl::connect_unix((dir_ / "absent.sock").string(), std::chrono::milliseconds(100));
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().find("is nightskyd running?"), std::string::npos) << missing.error();
+  { auto stale = listen_at(dir_ / "stale.sock"); }  // closed: the file stays, nobody listens
+  auto refused = ctl::connect_unix((dir_ / "stale.sock").string(), std::chrono::milliseconds(100));
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().find("nothing is listening"), std::string::npos) << refused.error();
+}
+
+}  // namespace
