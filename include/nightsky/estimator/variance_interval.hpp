@@ -91,7 +91,11 @@ StdInterval std_interval(double std, double n_eff, double confidence = 0.95);
 /// applies to its own sum d d^T); at query time call result(I - [c x]/2, c) with c its current
 /// frame_offset(). The std's are then those of e_i = L d_i - c, i.e. about the final frame; the
 /// figures are in radians (scale std and ci95 by kArcsecPerRad; n_eff is unit-free).
+/// In its exact phase (before fold_exact_phase()) there are no d_i yet: take std_intervals() of
+/// the exact errors of the stored M_i instead; the fold replays them through add_anchored(), which
+/// feeds them here in order, so the accumulator is complete from then on.
 /// Fed errors directly (about a fixed frame), call result() with the defaults.
+/// result() is O(K) (~0.5 ms with 2048 blocks): a query, not a per-sample call.
 class StdIntervalAccumulator {
  public:
   /// K in [1024, 2048] once N >= 2048: the batch-means estimate of Var(s^2) then has a relative

@@ -47,7 +47,9 @@ TEST(MeanOfAxes, ResultIsARotationAlignedWithTheMeanBoresight) {
 
 TEST(MeanOfAxes, NoisySamplesAgreeWithThePolarFactorToAFractionOfTheNoise) {
   // 5" cross-boresight, 50" roll, 5000 samples: both frames move with the mean error at first
-  // order, so they differ by second-order terms only (~sigma_x sigma_z ~ 1e-3").
+  // order, so they differ by second-order terms only: the mean of rows of
+  // (I - [e x] + [e x]^2 / 2) R turns with the off-diagonal sample covariance of e, which for
+  // independent axes is ~ sigma_i sigma_j / sqrt(N) ~ 5 * 50 / 206265 / 70.7 = 1.7e-5".
   const Mat3 R = some_rotation(0.9);
   std::mt19937_64 rng(11);
   std::normal_distribution<double> g(0.0, 1.0);

@@ -158,8 +158,9 @@ TEST(VarianceIntervalCoverage, GaussMarkovNights) {
   EXPECT_GE(c.cross_rate(), 0.90);
   // Ignoring the correlation is wrong: its coverage collapses.
   EXPECT_LT(c.naive_rate(), 0.90);
-  // N_eff near the Gaussian value N / (1 + 2 sum rho^2) = N dt / tau * (5^2 / 26)^2-ish: ~0.5 %.
-  EXPECT_LT(c.sum_n_eff_ratio / c.intervals, 0.02);
+  // N_eff near the Gaussian value N / (1 + 2 sum rho_e(k)^2), rho_e(k) = (25/26) e^(-k dt/tau):
+  // 1 + 2 * 0.9246 / (e^(2 dt/tau) - 1) = 222, N_eff / N = 0.0045.
+  EXPECT_NEAR(c.sum_n_eff_ratio / c.intervals, 0.0045, 0.0012);
 }
 
 TEST(VarianceIntervalCoverage, HeavyTailedWhiteNightsAreNotOverConfident) {
