@@ -31,9 +31,14 @@
 // add() costs a handful of floating-point additions (O(1) amortised: a merge of all blocks
 // happens once per doubling of N).
 //
-// Precision: the second-moment sums are taken about the anchor, so d must be small compared with
-// 1 (radians) and its mean small compared with its spread times 1e6 or so, which holds for d
-// relative to the frame accumulator's anchor (|mean d| < 0.02" after re-anchoring).
+// Precision: the second-moment sums are raw (about the anchor, not the mean), so s^2 carries a
+// relative rounding error of ~1e-16 (mean / std)^2: negligible for d about the frame
+// accumulator's anchor (|mean d| < 0.02" after re-anchoring, std of arcseconds), and the
+// explicit-series form subtracts its first element for the same reason.
+//
+// The published std is the frame accumulator's; its interval is std_interval(std, n_eff) with
+// this n_eff (the std here is the same quantity from the same sums, for the tests and for the
+// windows).
 #pragma once
 
 #include <array>
