@@ -20,6 +20,8 @@
 // errors of a few arcseconds they agree to micro-arcseconds, and exactly for noise-free samples.
 #pragma once
 
+#include "nightsky/estimator/layer.hpp"
+
 #include "nightsky/core/linalg.hpp"
 
 namespace nightsky {

@@ -41,6 +41,8 @@
 // windows).
 #pragma once
 
+#include "nightsky/estimator/layer.hpp"
+
 #include <array>
 #include <cstdint>
 #include <optional>

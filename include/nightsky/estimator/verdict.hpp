@@ -17,6 +17,8 @@
 // every axis is none).
 #pragma once
 
+#include "nightsky/estimator/layer.hpp"
+
 #include <array>
 #include <cstdint>
 #include <optional>
