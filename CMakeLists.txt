@@ -86,7 +86,7 @@ add_library(nightsky::daemon_config ALIAS nightsky_daemon_config)
 target_include_directories(nightsky_daemon_config INTERFACE ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(nightsky_daemon_config INTERFACE NIGHTSKY_LAYER_DAEMON_CONFIG=1)
 nightsky_module(config
-  SOURCES ${L}/config/config.cpp
+  SOURCES ${L}/config/config.cpp ${L}/config/replay_config.cpp
   DEPENDS nightsky::pipeline nightsky::daemon_config PRIVATE_DEPENDS PkgConfig::TOMLPP)
 nightsky_module(report
   SOURCES ${L}/report/report_data.cpp ${L}/report/report_figures.cpp ${L}/report/report_html.cpp

@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "nightsky/config/config.hpp"
+#include "nightsky/config/replay_config.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
 #include "nightsky/pipeline/samples_csv.hpp"
@@ -22,7 +23,8 @@ int main(int argc, char** argv) {
   app.add_option("captures", captures, "capture files (format v1), replayed in order")
       ->required()
       ->check(CLI::ExistingFile);
-  app.add_option("--config", config_path, "TOML configuration (config/nightsky.toml)");
+  app.add_option("--config", config_path,
+                 "TOML configuration replacing the one recorded in the capture (nightsky.toml)");
   app.add_option("--aberration", aberration, "annual|none (default annual)");
   app.add_option("--quaternion-order", order, "scalar-first|scalar-last");
   app.add_option("--quaternion-direction", direction, "inertial-to-body|body-to-inertial");
@@ -33,43 +35,52 @@ int main(int argc, char** argv) {
   app.add_flag("--no-progress", no_progress, "never draw a progress bar");
   CLI11_PARSE(app, argc, argv);
 
-  Config cfg;
+  ReplayConfig rc;
   try {
-    if (!config_path.empty()) cfg = load_config_file(config_path);
+    auto recorded = find_recorded_config(captures);
+    if (!recorded) {
+      std::cerr << "nightsky-replay: " << recorded.error().to_string() << "\n";
+      return 1;
+    }
     std::vector<std::string> problems;
-    if (!aberration.empty()) {
-      if (auto m = parse_aberration_mode(aberration))
-        cfg.estimator.aberration = *m;
-      else
-        problems.push_back("--aberration: expected annual or none, got '" + aberration + "'");
-    }
-    if (!order.empty()) {
-      if (auto o = parse_quat_order(order))
-        cfg.tracker.convention.order = *o;
-      else
-        problems.push_back("--quaternion-order: expected scalar-first or scalar-last");
-    }
-    if (!direction.empty()) {
-      if (auto d = parse_quat_direction(direction))
-        cfg.tracker.convention.direction = *d;
-      else
-        problems.push_back("--quaternion-direction: expected inertial-to-body or body-to-inertial");
-    }
-    if (!frame.empty()) {
-      if (auto f = parse_inertial_frame(frame))
-        cfg.tracker.convention.frame = *f;
-      else
-        problems.push_back("--inertial-frame: expected gcrs or j2000");
-    }
-    if (gate) cfg.estimator.outlier_gate_arcsec = *gate;
-    if (!problems.empty()) throw ConfigError(problems);
-    validate_config(cfg);
+    rc = resolve_replay_config(recorded.value(), config_path, [&](Config& cfg) {
+      if (!aberration.empty()) {
+        if (auto m = parse_aberration_mode(aberration))
+          cfg.estimator.aberration = *m;
+        else
+          problems.push_back("--aberration: expected annual or none, got '" + aberration + "'");
+      }
+      if (!order.empty()) {
+        if (auto o = parse_quat_order(order))
+          cfg.tracker.convention.order = *o;
+        else
+          problems.push_back("--quaternion-order: expected scalar-first or scalar-last");
+      }
+      if (!direction.empty()) {
+        if (auto d = parse_quat_direction(direction))
+          cfg.tracker.convention.direction = *d;
+        else
+          problems.push_back(
+              "--quaternion-direction: expected inertial-to-body or body-to-inertial");
+      }
+      if (!frame.empty()) {
+        if (auto f = parse_inertial_frame(frame))
+          cfg.tracker.convention.frame = *f;
+        else
+          problems.push_back("--inertial-frame: expected gcrs or j2000");
+      }
+      if (gate) cfg.estimator.outlier_gate_arcsec = *gate;
+      if (!problems.empty()) throw ConfigError(problems);
+    });
   } catch (const ConfigError& e) {
     std::cerr << "nightsky-replay: configuration error:\n" << e.what() << "\n";
     return 2;
   }
+  const Config& cfg = rc.config;
+  for (const auto& n : rc.notes) std::cerr << "nightsky-replay: " << n << "\n";
 
   Pipeline pipeline(cfg, Pipeline::Source::replay);
+  pipeline.set_config_provenance(rc.provenance);
   const bool tty = isatty(STDERR_FILENO) && !no_progress;
   auto progress = [&](const ReplayProgress& p) {
     if (!tty || p.bytes_total < (20u << 20)) return;

@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "nightsky/config/config.hpp"
+#include "nightsky/config/replay_config.hpp"
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/report/report.hpp"
 
@@ -21,27 +22,34 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("-o,--output", out_path, "HTML file to write")->required();
-  app.add_option("--config", config_path, "TOML configuration (config/nightsky.toml)");
+  app.add_option("--config", config_path,
+                 "TOML configuration replacing the one recorded in the capture (nightsky.toml)");
   app.add_option("--aberration", aberration, "annual|none (default annual)");
   app.add_option("--title", options.title, "page title")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
-  Config cfg;
+  ReplayConfig rc;
   try {
-    if (!config_path.empty()) cfg = load_config_file(config_path);
-    if (!aberration.empty()) {
+    auto recorded = find_recorded_config(captures);
+    if (!recorded) {
+      std::cerr << "nightsky-report: " << recorded.error().to_string() << "\n";
+      return 1;
+    }
+    rc = resolve_replay_config(recorded.value(), config_path, [&](Config& cfg) {
+      if (aberration.empty()) return;
       const auto m = parse_aberration_mode(aberration);
       if (!m)
         throw ConfigError({"--aberration: expected annual or none, got '" + aberration + "'"});
       cfg.estimator.aberration = *m;
-    }
-    validate_config(cfg);
+    });
   } catch (const ConfigError& e) {
     std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
     return 2;
   }
+  for (const auto& n : rc.notes) std::cerr << "nightsky-report: " << n << "\n";
+  const Config& cfg = rc.config;
 
-  auto data = collect_report_data(captures, cfg);
+  auto data = collect_report_data(captures, cfg, rc.provenance);
   if (!data) {
     std::cerr << "nightsky-report: " << data.error() << "\n";
     return 1;

@@ -50,7 +50,10 @@ struct NotifySocket {
 TEST(DaemonAcquisition, ThirtySecondsAtTenHzWithFaultsMatchesReplay) {
   TempDir tmp;
   DaemonRig rig(tmp.path);
-  rig.write_config(0.1, 1.0, 2.0);
+  // Not the defaults for anything a figure depends on: a plain replay must still agree.
+  rig.write_config(0.1, 1.0, 2.0,
+                   "[estimator]\noutlier_gate_arcsec = 250.0\nwindows_s = [20.0, 60.0]\n"
+                   "[spec]\ncross_boresight_1sigma_arcsec = 4.5\nboresight_1sigma_arcsec = 50.0\n");
   ASSERT_TRUE(rig.start_sim({"--seed", "7", "--crc", "0.03", "--timeouts", "0.03", "--nacks",
                              "0.03", "--invalid", "0.03", "--outliers", "0.02", "--junk", "0.05",
                              "--max-chunk", "40"}));
@@ -95,13 +98,32 @@ TEST(DaemonAcquisition, ThirtySecondsAtTenHzWithFaultsMatchesReplay) {
   // test machine may still make the loop late now and then.
   EXPECT_LE(daemon["slots_missed"].get<std::uint64_t>(), polls / 20);
 
-  // Replay of the capture gives exactly the live figures.
-  const std::string replay_out = run_capture(bin("nightsky-replay") + " --json --config " +
-                                             rig.config + " " + session + "/capture 2>/dev/null");
+  // A plain replay of the capture (no --config: the configuration recorded in it) gives exactly
+  // the live figures, every one of them.
+  EXPECT_EQ(live["config"]["source"], "capture");
+  EXPECT_EQ(live["windows"].size(), 2u);
+  EXPECT_TRUE(live["windows"].contains("last_20s")) << live["windows"].dump();
+  EXPECT_EQ(live["verdict"]["spec_1sigma_arcsec"]["x"], 4.5);
+  const std::string replay_out =
+      run_capture(bin("nightsky-replay") + " --json " + session + "/capture 2>/dev/null");
   const auto replay = nlohmann::json::parse(replay_out, nullptr, false);
   ASSERT_FALSE(replay.is_discarded()) << replay_out;
   EXPECT_EQ(replay["source"], "replay");
+  EXPECT_EQ(replay["config"]["source"], "capture");
   EXPECT_EQ(nightsky::testing::json_diff(comparable(live), comparable(replay), 1e-9, 1e-9), "");
+
+  // Overriding the recording is allowed, and said: stderr and the config block name the keys.
+  const std::string overridden =
+      run_capture(bin("nightsky-replay") + " --json --outlier-gate-arcsec 300 " + session +
+                  "/capture 2>" + tmp.path + "/override.err");
+  const auto o = nlohmann::json::parse(overridden, nullptr, false);
+  ASSERT_FALSE(o.is_discarded()) << overridden;
+  EXPECT_EQ(o["config"]["source"], "flags");
+  EXPECT_EQ(o["config"]["differs_from_capture"],
+            nlohmann::json::array({"estimator.outlier_gate_arcsec"}));
+  EXPECT_NE(read_file(tmp.path + "/override.err").find("estimator.outlier_gate_arcsec"),
+            std::string::npos)
+      << read_file(tmp.path + "/override.err");
 
   // Memory: bounded (no growth beyond a few MiB over the run).
   EXPECT_GT(rss_first, 0);

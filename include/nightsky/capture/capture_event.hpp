@@ -64,12 +64,21 @@ struct MarkEvent {
   std::string text;
 };
 
+/// {"event":"config","version":...,"toml":...}: the writer's effective configuration (every key,
+/// after defaults, file and flags, as TOML) when a session starts or resumes, so that a replay
+/// months later uses what the live night used (docs/capture-format-extensions.md).
+struct ConfigEvent {
+  std::string version;  ///< nightsky version of the writer
+  std::string toml;     ///< the configuration, nightsky.toml syntax
+};
+
 /// An event of a kind this version does not know: kept (and skipped) for forward compatibility.
 struct UnknownEvent {
   std::string kind;
 };
 
-using CaptureEvent = std::variant<SessionEvent, LinkEvent, ClockEvent, MarkEvent, UnknownEvent>;
+using CaptureEvent =
+    std::variant<SessionEvent, LinkEvent, ClockEvent, MarkEvent, ConfigEvent, UnknownEvent>;
 
 /// The `ev` record's payload: one line of JSON. Numbers read back bit for bit.
 std::string format_event(const CaptureEvent& event);

@@ -37,6 +37,12 @@ Config load_config_file(const std::string& path, const Config& base = Config{});
 /// Same, from TOML text (`origin` names it in messages).
 Config load_config_string(const std::string& toml_text, const std::string& origin,
                           const Config& base = Config{});
+/// Every key, after defaults, file and flags, as TOML that load_config_string() reads back to the
+/// same configuration (the record nightskyd writes into each capture).
+std::string to_toml(const Config& c);
+/// The dotted keys whose values differ between a and b, in key order.
+std::vector<std::string> config_differences(const Config& a, const Config& b);
+
 /// Checks ranges of a fully assembled config (after flags); throws ConfigError listing all.
 void validate_config(const Config& c);
 

@@ -21,6 +21,7 @@
 #include "nightsky/estimator/frame_accumulator.hpp"
 #include "nightsky/estimator/observation.hpp"
 #include "nightsky/estimator/series_stats.hpp"
+#include "nightsky/estimator/variance_interval.hpp"
 
 namespace nightsky {
 
@@ -40,9 +41,26 @@ struct EarthRateCheck {
   std::string reason;  ///< why it failed (empty on pass)
 };
 
+/// A published std with its 95 % interval (method.md section 9): the std itself is the exact one
+/// of ErrorFigures, n_eff (effective independent samples for a variance) comes from the error
+/// series' own correlation, so the interval is right for correlated errors too.
+struct SpreadInterval {
+  double std_arcsec = 0.0;
+  double n_eff = 0.0;
+  StdInterval ci95_arcsec;
+};
+
+/// The intervals of one set of figures: per body axis and for the cross-boresight combination
+/// sqrt(std_x^2 + std_y^2). nullopt with fewer than 2 samples.
+struct FigureIntervals {
+  std::array<std::optional<SpreadInterval>, 3> axis;
+  std::optional<SpreadInterval> cross_boresight;
+};
+
 struct WindowFigures {
   double seconds = 0.0;
   ErrorFigures figures;
+  FigureIntervals intervals;
 };
 
 struct EstimatorSummary {
@@ -52,6 +70,7 @@ struct EstimatorSummary {
   std::optional<UtcNs> first_t, last_t;  ///< of accepted samples
   AberrationMode aberration = AberrationMode::annual;
   ErrorFigures figures;
+  FigureIntervals intervals;  ///< of figures.error and figures.cross_boresight
   std::array<AxisCheck, 3> axes;
   EarthRateCheck earth_rate;
   std::vector<WindowFigures> windows;
@@ -137,10 +156,15 @@ class Estimator {
   // Allan deviation: errors about a fixed reference (the first accepted frame; a
   // constant offset cancels in block differences), at the nominal period: the median of the first
   // intervals. A gap longer than 5 periods breaks the series' continuity.
-  void add_allan(const Observation& o);
+  /// d_ref: the sample's error about ref_ (-log(M ref^T)).
+  void add_allan(const Observation& o, const Vec3& d_ref);
   std::optional<AllanAccumulator> allan_;
   std::vector<double> allan_intervals_s_;
-  Mat3 allan_ref_ = Mat3::Identity();
+  /// A fixed reference frame for the series statistics that need one (Allan deviation, the std
+  /// intervals): the first accepted M. A constant offset cancels in both; the intervals take the
+  /// final frame's offset from it at query time (StdIntervalAccumulator::result).
+  Mat3 ref_ = Mat3::Identity();
+  StdIntervalAccumulator spread_;
   std::optional<UtcNs> allan_prev_t_;
   // Rolling windows: the samples of the longest window (bounded by its duration).
   double longest_window_s_ = 0.0;

@@ -95,6 +95,8 @@ class Pipeline {
   std::optional<UtcNs> last_record_t() const { return last_t_; }
   const std::optional<LastDecision>& last_decision() const { return last_decision_; }
   const PipelineConfig& config() const { return cfg_; }
+  void set_config_provenance(ConfigProvenance p) { provenance_ = std::move(p); }
+  const ConfigProvenance& config_provenance() const { return provenance_; }
 
  private:
   void on_outcome(const nsp::LinkOutcome& o);
@@ -104,6 +106,7 @@ class Pipeline {
   bool clock_ok_now() const;
 
   PipelineConfig cfg_;
+  ConfigProvenance provenance_;
   Source source_;
   Estimator estimator_;
   nsp::LinkTracker link_;

@@ -6,6 +6,9 @@
 #include "nightsky/estimator/estimator_config.hpp"
 #include "nightsky/pipeline/clock_rule.hpp"
 #include "nightsky/pipeline/layer.hpp"
+
+#include <string>
+#include <vector>
 #include "nightsky/protocol/protocol_config.hpp"
 
 namespace nightsky {
@@ -16,6 +19,15 @@ struct PipelineConfig {
   TrackerConfig tracker;
   ClockConfig clock;
   SpecConfig spec;
+};
+
+/// Where the configuration of a run came from (the stats document's "config" block):
+/// `capture` (recorded in the capture, or the live daemon's own), `file` or `flags` (a replay
+/// overriding the recording), `defaults` (no recording and no file); and the dotted keys that
+/// differ from the recorded configuration.
+struct ConfigProvenance {
+  std::string source = "defaults";
+  std::vector<std::string> differs_from_capture;
 };
 
 }  // namespace nightsky

@@ -9,10 +9,15 @@
 #include <nlohmann/json.hpp>
 
 #include "nightsky/estimator/estimator.hpp"
+#include "nightsky/estimator/verdict.hpp"
 
 namespace nightsky {
 
 class Pipeline;
+
+/// The night's verdict against [spec] (method.md section 9); when nothing can be judged, its
+/// reasons name the cause (e.g. every sample rejected because the clock is not synchronised).
+Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p);
 
 /// Builds the stats document from the pieces (used by Pipeline::stats_json).
 nlohmann::json make_stats_json(const EstimatorSummary& s, const Pipeline& p,

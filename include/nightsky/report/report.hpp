@@ -76,7 +76,8 @@ struct ReportData {
 /// Replays `captures` with `cfg` and collects the report's series. An error names the file and
 /// line (a malformed capture).
 Expected<ReportData, std::string> collect_report_data(const std::vector<std::string>& captures,
-                                                      const PipelineConfig& cfg);
+                                                      const PipelineConfig& cfg,
+                                                      const ConfigProvenance& provenance = {});
 
 struct ReportOptions {
   std::string title = "Star tracker relative accuracy: night-sky test";

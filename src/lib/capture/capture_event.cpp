@@ -118,6 +118,9 @@ struct Writer {
   std::string operator()(const MarkEvent& e) const {
     return nlohmann::json{{"event", "mark"}, {"text", e.text}}.dump();
   }
+  std::string operator()(const ConfigEvent& e) const {
+    return nlohmann::json{{"event", "config"}, {"version", e.version}, {"toml", e.toml}}.dump();
+  }
   std::string operator()(const UnknownEvent& e) const {
     return nlohmann::json{{"event", e.kind}}.dump();
   }
@@ -143,6 +146,12 @@ Expected<CaptureEvent, std::string> parse_event(std::string_view text) {
     return CaptureEvent{ClockEvent{c.value()}};
   }
   if (kind == "mark") return CaptureEvent{MarkEvent{text_of(j, "text")}};
+  if (kind == "config") {
+    const auto t = j.find("toml");
+    if (t == j.end() || !t->is_string())
+      return Unexpected{std::string("config event: missing or mistyped toml")};
+    return CaptureEvent{ConfigEvent{text_of(j, "version"), t->get<std::string>()}};
+  }
   if (kind == "link") {
     LinkEvent e;
     e.state = text_of(j, "state") == "closed" ? LinkEvent::State::closed : LinkEvent::State::open;

@@ -73,6 +73,18 @@ std::string num(double v) {
 // ---- readers: each returns an error text, or nothing when the value was stored -------------
 
 using Apply = std::function<std::optional<std::string>(const toml::node&, Config&)>;
+/// Writes the key's current value into its section's table (to_toml, config_differences).
+using Write = std::function<void(const Config&, toml::table&, const std::string&)>;
+struct Accessor {
+  Apply apply;
+  Write write;
+};
+
+/// The field of a const Config: the accessors return a mutable reference, only read here.
+template <class Field>
+decltype(auto) read(Field field, const Config& c) {
+  return field(const_cast<Config&>(c));
+}
 
 constexpr std::int64_t kMaxInt = std::numeric_limits<std::int64_t>::max();
 
@@ -84,92 +96,112 @@ std::optional<double> number_of(const toml::node& n) {
 }
 
 template <class Field>
-Apply real(Field field) {
-  return [field](const toml::node& n, Config& c) -> std::optional<std::string> {
-    const auto v = number_of(n);
-    if (!v) return "must be a number, not " + type_name(n);
-    if (!std::isfinite(*v)) return "must be a finite number";
-    field(c) = *v;
-    return std::nullopt;
-  };
+Accessor real(Field field) {
+  return {[field](const toml::node& n, Config& c) -> std::optional<std::string> {
+            const auto v = number_of(n);
+            if (!v) return "must be a number, not " + type_name(n);
+            if (!std::isfinite(*v)) return "must be a finite number";
+            field(c) = *v;
+            return std::nullopt;
+          },
+          [field](const Config& c, toml::table& t, const std::string& k) {
+            t.insert_or_assign(k, static_cast<double>(read(field, c)));
+          }};
 }
 
 // Integers are range-checked while reading, because an out-of-range value cannot even be
 // stored in the field (a host address is a byte). TOML hex (0x2F), octal and binary literals
 // are integers like any other.
 template <class T, class Field>
-Apply integer(Field field, std::int64_t lo, std::int64_t hi) {
-  return [field, lo, hi](const toml::node& n, Config& c) -> std::optional<std::string> {
-    const auto* i = n.as_integer();
-    if (i == nullptr) return "must be an integer, not " + type_name(n);
-    const std::int64_t v = i->get();
-    if (v < lo && lo == 0 && hi == kMaxInt) {
-      return "must be a non-negative integer (got " + std::to_string(v) + ")";
-    }
-    if (v < lo || v > hi) {
-      return "must be between " + std::to_string(lo) + " and " + std::to_string(hi) + " (got " +
-             std::to_string(v) + ")";
-    }
-    field(c) = static_cast<T>(v);
-    return std::nullopt;
-  };
+Accessor integer(Field field, std::int64_t lo, std::int64_t hi) {
+  return {[field, lo, hi](const toml::node& n, Config& c) -> std::optional<std::string> {
+            const auto* i = n.as_integer();
+            if (i == nullptr) return "must be an integer, not " + type_name(n);
+            const std::int64_t v = i->get();
+            if (v < lo && lo == 0 && hi == kMaxInt) {
+              return "must be a non-negative integer (got " + std::to_string(v) + ")";
+            }
+            if (v < lo || v > hi) {
+              return "must be between " + std::to_string(lo) + " and " + std::to_string(hi) +
+                     " (got " + std::to_string(v) + ")";
+            }
+            field(c) = static_cast<T>(v);
+            return std::nullopt;
+          },
+          [field](const Config& c, toml::table& t, const std::string& k) {
+            t.insert_or_assign(k, static_cast<std::int64_t>(read(field, c)));
+          }};
 }
 
 template <class Field>
-Apply boolean(Field field) {
-  return [field](const toml::node& n, Config& c) -> std::optional<std::string> {
-    const auto* b = n.as_boolean();
-    if (b == nullptr) return "must be true or false, not " + type_name(n);
-    field(c) = b->get();
-    return std::nullopt;
-  };
+Accessor boolean(Field field) {
+  return {[field](const toml::node& n, Config& c) -> std::optional<std::string> {
+            const auto* b = n.as_boolean();
+            if (b == nullptr) return "must be true or false, not " + type_name(n);
+            field(c) = b->get();
+            return std::nullopt;
+          },
+          [field](const Config& c, toml::table& t, const std::string& k) {
+            t.insert_or_assign(k, static_cast<bool>(read(field, c)));
+          }};
 }
 
 template <class Field>
-Apply text(Field field) {
-  return [field](const toml::node& n, Config& c) -> std::optional<std::string> {
-    const auto* s = n.as_string();
-    if (s == nullptr) return "must be a string, not " + type_name(n);
-    field(c) = s->get();
-    return std::nullopt;
-  };
+Accessor text(Field field) {
+  return {[field](const toml::node& n, Config& c) -> std::optional<std::string> {
+            const auto* s = n.as_string();
+            if (s == nullptr) return "must be a string, not " + type_name(n);
+            field(c) = s->get();
+            return std::nullopt;
+          },
+          [field](const Config& c, toml::table& t, const std::string& k) {
+            t.insert_or_assign(k, std::string(read(field, c)));
+          }};
 }
 
 template <class Parse, class Field>
-Apply choice(Parse parse, Field field, std::string allowed) {
-  return [parse, field, allowed](const toml::node& n, Config& c) -> std::optional<std::string> {
-    const auto* s = n.as_string();
-    if (s == nullptr) return "must be one of " + allowed + ", not " + type_name(n);
-    const auto v = parse(s->get());
-    if (!v) return "must be one of " + allowed + " (got \"" + s->get() + "\")";
-    field(c) = *v;
-    return std::nullopt;
-  };
+Accessor choice(Parse parse, Field field, std::string allowed) {
+  return {[parse, field, allowed](const toml::node& n, Config& c) -> std::optional<std::string> {
+            const auto* s = n.as_string();
+            if (s == nullptr) return "must be one of " + allowed + ", not " + type_name(n);
+            const auto v = parse(s->get());
+            if (!v) return "must be one of " + allowed + " (got \"" + s->get() + "\")";
+            field(c) = *v;
+            return std::nullopt;
+          },
+          [field](const Config& c, toml::table& t, const std::string& k) {
+            t.insert_or_assign(k, std::string(to_string(read(field, c))));
+          }};
 }
 
 template <class Field>
-Apply reals(Field field) {
-  return [field](const toml::node& n, Config& c) -> std::optional<std::string> {
-    const auto* a = n.as_array();
-    if (a == nullptr) return "must be an array of numbers, not " + type_name(n);
-    std::vector<double> out;
-    for (const toml::node& e : *a) {
-      const auto v = number_of(e);
-      if (!v)
-        return "must be an array of numbers; element " + std::to_string(out.size() + 1) + " is " +
-               type_name(e);
-      if (!std::isfinite(*v)) return "must hold finite numbers";
-      out.push_back(*v);
-    }
-    field(c) = std::move(out);
-    return std::nullopt;
-  };
+Accessor reals(Field field) {
+  return {[field](const toml::node& n, Config& c) -> std::optional<std::string> {
+            const auto* a = n.as_array();
+            if (a == nullptr) return "must be an array of numbers, not " + type_name(n);
+            std::vector<double> out;
+            for (const toml::node& e : *a) {
+              const auto v = number_of(e);
+              if (!v)
+                return "must be an array of numbers; element " + std::to_string(out.size() + 1) +
+                       " is " + type_name(e);
+              if (!std::isfinite(*v)) return "must hold finite numbers";
+              out.push_back(*v);
+            }
+            field(c) = std::move(out);
+            return std::nullopt;
+          },
+          [field](const Config& c, toml::table& t, const std::string& k) {
+            toml::array a;
+            for (double v : read(field, c)) a.push_back(v);
+            t.insert_or_assign(k, std::move(a));
+          }};
 }
 
 struct KeySpec {
   std::string_view section;
   std::string_view name;
-  Apply apply;
+  Accessor access;
 };
 
 constexpr std::int64_t kU8 = 0xFF;
@@ -474,7 +506,7 @@ Config load_config_string(const std::string& toml_text, const std::string& origi
         continue;
       }
       where[full] = node.source().begin;
-      if (auto err = spec->apply(node, c)) add(full, *err, node);
+      if (auto err = spec->access.apply(node, c)) add(full, *err, node);
     }
   }
 
@@ -505,6 +537,30 @@ void validate_config(const Config& c) {
   std::vector<Problem> problems;
   check_ranges(c, problems);
   if (!problems.empty()) throw ConfigError(format(problems, ""));
+}
+
+std::string to_toml(const Config& c) {
+  toml::table root;
+  for (const KeySpec& k : key_specs()) {
+    const std::string section(k.section);
+    if (!root.contains(section)) root.insert(section, toml::table{});
+    k.access.write(c, *root[section].as_table(), std::string(k.name));
+  }
+  std::ostringstream o;
+  o << toml::toml_formatter(root);
+  return o.str();
+}
+
+std::vector<std::string> config_differences(const Config& a, const Config& b) {
+  std::vector<std::string> out;
+  for (const KeySpec& k : key_specs()) {
+    toml::table ta, tb;
+    const std::string name(k.name);
+    k.access.write(a, ta, name);
+    k.access.write(b, tb, name);
+    if (ta != tb) out.push_back(std::string(k.section) + "." + name);
+  }
+  return out;
 }
 
 }  // namespace nightsky

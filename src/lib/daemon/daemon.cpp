@@ -114,6 +114,7 @@ IoResult<void> Daemon::start_session(bool new_session) {
   if (!s) return Unexpected{s.error()};
   session_ = s.value();
   pipeline_ = std::make_unique<Pipeline>(cfg_, Pipeline::Source::live);
+  pipeline_->set_config_provenance({"capture", {}});  // the configuration this capture records
   ++counters_.sessions;
   const std::string cap = session_.capture_path();
   std::error_code ec;
@@ -143,6 +144,8 @@ IoResult<void> Daemon::start_session(bool new_session) {
   emit_event(
       SessionEvent{session_.resumed ? SessionEvent::State::resume : SessionEvent::State::start,
                    NIGHTSKY_VERSION, cfg_.acquisition.device, static_cast<long long>(::getpid())});
+  // The effective configuration, so that a plain replay of this capture gives these figures.
+  emit_event(ConfigEvent{NIGHTSKY_VERSION, to_toml(cfg_)});
   clock_rec_.reset();
   if (loop_ && engine_timer_ == 0) {
     // Timers are created once (the first session); a new session reuses them.

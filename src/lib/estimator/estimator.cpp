@@ -127,7 +127,10 @@ void Estimator::accept(const Observation& o, std::uint64_t id) {
   }
   if (!check_t0_) check_t0_ = o.t;
   ra_accepted_.add(o, *check_t0_, id, &ra_valid_);
-  add_allan(o);
+  if (acc_.count() == 1) ref_ = o.C_body_itrs;
+  const Vec3 d_ref = -so3_log(o.C_body_itrs * ref_.transpose());
+  spread_.add(d_ref);
+  add_allan(o, d_ref);
   if (longest_window_s_ > 0.0) {
     window_.emplace_back(o.t, o.C_body_itrs);
     const auto horizon_ns = static_cast<std::int64_t>(longest_window_s_ * 1e9);
@@ -135,10 +138,9 @@ void Estimator::accept(const Observation& o, std::uint64_t id) {
   }
 }
 
-void Estimator::add_allan(const Observation& o) {
+void Estimator::add_allan(const Observation& o, const Vec3& d_ref) {
   constexpr std::size_t kIntervalsForPeriod = 16;
   if (!allan_prev_t_) {
-    allan_ref_ = o.C_body_itrs;
     allan_prev_t_ = o.t;
     return;
   }
@@ -160,7 +162,7 @@ void Estimator::add_allan(const Observation& o) {
     allan_intervals_s_.shrink_to_fit();
   }
   if (dt > 5.0 * allan_->tau0_s()) allan_->break_continuity();
-  allan_->add(-so3_log(o.C_body_itrs * allan_ref_.transpose()));
+  allan_->add(d_ref);
 }
 
 void Estimator::RaTrack::add(const Observation& o, UtcNs t0, std::uint64_t id,
@@ -208,6 +210,26 @@ void Estimator::RaTrack::add(const Observation& o, UtcNs t0, std::uint64_t id,
   }
 }
 
+namespace {
+
+/// The published std's with the n_eff of `spread` (method.md section 9).
+FigureIntervals intervals_of(const ErrorFigures& f, const StdIntervals& spread) {
+  FigureIntervals out;
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (!f.error[k] || !spread.axis[k]) continue;
+    const double sd = f.error[k]->std_arcsec, n_eff = spread.axis[k]->n_eff;
+    out.axis[k] = SpreadInterval{sd, n_eff, std_interval(sd, n_eff)};
+  }
+  if (f.error[0] && f.error[1] && spread.cross_boresight) {
+    const double sd = std::hypot(f.error[0]->std_arcsec, f.error[1]->std_arcsec);
+    const double n_eff = spread.cross_boresight->n_eff;
+    out.cross_boresight = SpreadInterval{sd, n_eff, std_interval(sd, n_eff)};
+  }
+  return out;
+}
+
+}  // namespace
+
 EstimatorSummary Estimator::summary(Scope scope) const {
   if (!startup_.empty()) {
     Estimator settled = *this;
@@ -228,6 +250,12 @@ void Estimator::finalize(EstimatorSummary& s, Scope scope) const {
   s.last_t = last_t_;
   s.aberration = cfg_.aberration;
   if (acc_.count() > 0) s.figures = acc_.figures();
+  if (acc_.count() >= 2) {
+    // Errors about the final R = exp(-[c x]) ref: e_i = L d_i - c (frame_accumulator.hpp).
+    const Vec3 c = -so3_log(s.figures.C_body_itrs_opt * ref_.transpose());
+    const Mat3 L = Mat3::Identity() - 0.5 * skew(c);
+    s.intervals = intervals_of(s.figures, spread_.result(L, c));
+  }
   // Outliers (misidentifications, up to degrees) would bias a least-squares slope, so the rates
   // come from accepted samples -- unless most samples are outliers, which is itself the sign of a
   // wrong convention: then every valid sample tells the rate.
@@ -286,12 +314,21 @@ void Estimator::finalize(EstimatorSummary& s, Scope scope) const {
         if (it->first.ns <= t_end.ns - horizon_ns) break;
       }
       const std::size_t first = window_.size() - count;
-      s.windows.push_back({w, exact_figures(count, [&](std::size_t i) -> const Mat3& {
-                             return window_[first + i].second;
-                           })});
+      WindowFigures wf{
+          w,
+          exact_figures(count,
+                        [&](std::size_t i) -> const Mat3& { return window_[first + i].second; }),
+          {}};
+      if (count >= 2) {
+        std::vector<Vec3> e(count);
+        const Mat3 RT = wf.figures.C_body_itrs_opt.transpose();
+        for (std::size_t i = 0; i < count; ++i) e[i] = -so3_log(window_[first + i].second * RT);
+        wf.intervals = intervals_of(wf.figures, std_intervals(e));
+      }
+      s.windows.push_back(std::move(wf));
     }
   } else {
-    for (double w : cfg_.windows_s) s.windows.push_back({w, ErrorFigures{}});
+    for (double w : cfg_.windows_s) s.windows.push_back({w, ErrorFigures{}, {}});
   }
 }
 

@@ -37,15 +37,49 @@ json series(const std::optional<SeriesStats>& s) {
           {"max_abs", s->max_abs_arcsec}};
 }
 
-json error_block(const ErrorFigures& f) {
+/// n_eff and std_ci95 of one std (method.md section 9), added to its block.
+void add_interval(json& block, const std::optional<SpreadInterval>& iv) {
+  if (iv) {
+    block["n_eff"] = iv->n_eff;
+    block["std_ci95"] = {iv->ci95_arcsec.lower, iv->ci95_arcsec.upper};
+  } else {
+    block["n_eff"] = nullptr;
+    block["std_ci95"] = nullptr;
+  }
+}
+
+json error_block(const ErrorFigures& f, const FigureIntervals& iv) {
   json e = {{"x", series(f.error[0])}, {"y", series(f.error[1])}, {"z", series(f.error[2])}};
+  for (std::size_t k = 0; k < 3; ++k) add_interval(e[std::string(1, "xyz"[k])], iv.axis[k]);
   if (f.cross_boresight) {
     e["cross_boresight"] = {{"rms", f.cross_boresight->rms_arcsec},
-                            {"three_sigma", f.cross_boresight->three_sigma_arcsec}};
+                            {"three_sigma", f.cross_boresight->three_sigma_arcsec},
+                            {"std", f.cross_boresight->three_sigma_arcsec / 3.0}};
   } else {
-    e["cross_boresight"] = {{"rms", nullptr}, {"three_sigma", nullptr}};
+    e["cross_boresight"] = {{"rms", nullptr}, {"three_sigma", nullptr}, {"std", nullptr}};
   }
+  add_interval(e["cross_boresight"], iv.cross_boresight);
   return e;
+}
+
+json hours(const std::optional<double>& h) {
+  return h ? json(*h) : json(nullptr);
+}
+
+json verdict_block(const Verdict& v) {
+  json j = {
+      {"confidence", v.confidence},
+      {"spec_1sigma_arcsec",
+       {{"x", v.spec_cross_boresight}, {"y", v.spec_cross_boresight}, {"z", v.spec_boresight}}}};
+  for (std::size_t k = 0; k < 3; ++k) {
+    json a = {{"result", to_string(v.axis[k].result)},
+              {"hours_to_conclusive", hours(v.axis[k].hours_to_conclusive)}};
+    if (!v.axis[k].reason.empty()) a["reason"] = v.axis[k].reason;
+    j[std::string(1, "xyz"[k])] = a;
+  }
+  j["result"] = to_string(v.result);
+  j["reasons"] = v.reasons;
+  return j;
 }
 
 std::string window_key(double seconds) {
@@ -55,6 +89,43 @@ std::string window_key(double seconds) {
 }
 
 }  // namespace
+
+Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p) {
+  const double span_h =
+      (s.first_t && s.last_t) ? seconds_between(*s.first_t, *s.last_t) / 3600.0 : 0.0;
+  std::array<AxisEvidence, 3> ev;
+  for (std::size_t k = 0; k < 3; ++k) {
+    AxisEvidence& e = ev[k];
+    e.count = s.accepted;
+    e.elapsed_hours = span_h;
+    if (s.intervals.axis[k]) {
+      e.std_dev = s.intervals.axis[k]->std_arcsec;
+      e.ci = s.intervals.axis[k]->ci95_arcsec;
+      e.n_eff = s.intervals.axis[k]->n_eff;
+    }
+  }
+  const SpecConfig& spec = p.config().spec;
+  Verdict v = judge(ev, spec.cross_boresight_1sigma_arcsec, spec.boresight_1sigma_arcsec);
+  if (s.accepted < 2) {
+    // Say what stopped the measurement, not only that there is nothing to judge.
+    const std::uint64_t clock = s.rejected[Rejection::clock];
+    const std::uint64_t total = s.rejected.total();
+    v.reasons.clear();
+    if (clock > 0 && 2 * clock >= total) {
+      v.reasons.push_back(
+          "clock: " + std::to_string(clock) +
+          " samples rejected, the system clock is not synchronised or its estimated error is above "
+          "clock.max_error_s: discipline it (docs/clock.md), or set clock.require_sync = false "
+          "for a test without GPS");
+    } else if (total == 0) {
+      v.reasons.push_back("no samples yet");
+    } else {
+      v.reasons.push_back("fewer than 2 accepted samples (" + std::to_string(total) +
+                          " rejected: see samples.rejected)");
+    }
+  }
+  return v;
+}
 
 json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::string& source) {
   json j;
@@ -79,7 +150,8 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
                       {"inertial_frame", to_string(cfg.tracker.convention.frame)},
                       {"dut1_s", cfg.earth.dut1_s},
                       {"polar_motion_arcsec", {cfg.earth.xp_arcsec, cfg.earth.yp_arcsec}}};
-  j["error_arcsec"] = error_block(s.figures);
+  j["error_arcsec"] = error_block(s.figures, s.intervals);
+  j["verdict"] = verdict_block(night_verdict(s, p));
   j["axis_angle_arcsec"] = {{"x", series(s.figures.axis_angle[0])},
                             {"y", series(s.figures.axis_angle[1])},
                             {"z", series(s.figures.axis_angle[2])}};
@@ -105,7 +177,7 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
   for (const WindowFigures& w : s.windows) {
     windows[window_key(w.seconds)] = {{"seconds", w.seconds},
                                       {"samples", w.figures.count},
-                                      {"error_arcsec", error_block(w.figures)}};
+                                      {"error_arcsec", error_block(w.figures, w.intervals)}};
   }
   j["windows"] = windows;
   j["allan_deviation_arcsec"] = {{"tau_s", s.allan.tau_s},
@@ -124,6 +196,8 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
   for (const Mark& m : p.marks())
     marks.push_back({{"utc", format_utc_iso(m.t)}, {"t_ns", m.t.ns}, {"text", m.text}});
   j["marks"] = marks;
+  j["config"] = {{"source", p.config_provenance().source},
+                 {"differs_from_capture", p.config_provenance().differs_from_capture}};
   j["tracker"] = {{"ident", p.ident()},
                   {"quaternion_order", to_string(cfg.tracker.convention.order)},
                   {"quaternion_direction", to_string(cfg.tracker.convention.direction)}};
@@ -152,21 +226,43 @@ std::string format_stats_text(const nlohmann::json& s) {
   for (const auto& [k, v] : smp["rejected"].items()) o << ' ' << k << ' ' << v.get<std::uint64_t>();
   o << "\n  link       " << s["link"]["bad_frames"].get<std::uint64_t>() << " bad frames\n";
   o << "  aberration " << s["corrections"]["aberration"].get<std::string>() << "\n\n";
-  o << "  error (arcsec)      mean       rms       std   3-sigma   max|e|\n";
+  o << "  error (arcsec)      mean       rms       std   3-sigma   max|e|   std 95 % interval"
+       "      n_eff\n";
   const auto& e = s["error_arcsec"];
   const char* label[3] = {"  x (cross-boresight)", "  y (cross-boresight)",
                           "  z (about boresight)"};
   const char* keys[3] = {"x", "y", "z"};
+  const auto ci_text = [](const nlohmann::json& a) {
+    const auto it = a.find("std_ci95");
+    if (it == a.end() || !it->is_array() || it->size() != 2) return std::string("-");
+    return "[" + fmt((*it)[0]) + ", " + fmt((*it)[1]) + "]";
+  };
   for (int k = 0; k < 3; ++k) {
     const auto& a = e[keys[k]];
-    char line[160];
-    std::snprintf(line, sizeof line, "%s %9s %9s %9s %9s %9s\n", label[k], fmt(a["mean"]).c_str(),
-                  fmt(a["rms"]).c_str(), fmt(a["std"]).c_str(), fmt(a["three_sigma"]).c_str(),
-                  fmt(a["max_abs"]).c_str());
+    char line[200];
+    std::snprintf(line, sizeof line, "%s %9s %9s %9s %9s %9s   %-20s %9s\n", label[k],
+                  fmt(a["mean"]).c_str(), fmt(a["rms"]).c_str(), fmt(a["std"]).c_str(),
+                  fmt(a["three_sigma"]).c_str(), fmt(a["max_abs"]).c_str(), ci_text(a).c_str(),
+                  fmt(a.value("n_eff", nlohmann::json()), "%.0f").c_str());
     o << line;
   }
   o << "  cross-boresight     rms " << fmt(e["cross_boresight"]["rms"]) << "   3-sigma "
     << fmt(e["cross_boresight"]["three_sigma"]) << "\n";
+  if (s.contains("verdict")) {
+    const auto& v = s["verdict"];
+    o << "  verdict (95 %)      " << v.value("result", "none");
+    for (const char* k : keys) {
+      const auto& a = v[k];
+      o << "   " << k << " " << a.value("result", "none");
+      if (a.value("result", "") == "inconclusive") {
+        const auto& h = a["hours_to_conclusive"];
+        o << (h.is_number() ? " (" + fmt(h, "%.1f") + " h more)" : std::string(" (never)"));
+      }
+    }
+    o << "   [spec " << fmt(v["spec_1sigma_arcsec"]["x"], "%g") << "\" / "
+      << fmt(v["spec_1sigma_arcsec"]["z"], "%g") << "\" 1-sigma]\n";
+    for (const auto& r : v["reasons"]) o << "  !! " << r.get<std::string>() << "\n";
+  }
   const auto& aa = s["axis_angle_arcsec"];
   o << "  paper axis angles   alpha " << fmt(aa["x"]["rms"]) << "  beta " << fmt(aa["y"]["rms"])
     << "  epsilon " << fmt(aa["z"]["rms"]) << " (rms)\n\n";

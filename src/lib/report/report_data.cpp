@@ -53,12 +53,14 @@ double median_interval_s(std::vector<std::int64_t> t_ns) {
 }  // namespace
 
 Expected<ReportData, std::string> collect_report_data(const std::vector<std::string>& captures,
-                                                      const PipelineConfig& cfg) {
+                                                      const PipelineConfig& cfg,
+                                                      const ConfigProvenance& provenance) {
   ReportData r;
   r.captures = captures;
   r.config = cfg;
 
   Pipeline pipeline(cfg, Pipeline::Source::replay);
+  pipeline.set_config_provenance(provenance);
   std::vector<ValidSample> valid;
   std::vector<std::int64_t> request_ns;
   std::vector<std::pair<std::int64_t, Rejection>> rejected;

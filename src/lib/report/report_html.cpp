@@ -7,6 +7,8 @@
 
 #include "nightsky/core/units.hpp"
 #include "nightsky/report/report.hpp"
+
+#include "nightsky/estimator/verdict.hpp"
 #include "report_figures.hpp"
 
 namespace nightsky {
@@ -126,80 +128,159 @@ std::string duration_text(double s) {
   return buf;
 }
 
-/// One axis' pass/fail against the 1-sigma specification: the measured std must not exceed it.
-struct AxisVerdict {
-  std::optional<double> std_arcsec;
-  double spec_arcsec = 0.0;
-  std::optional<bool> pass;  ///< nullopt: no figure (fewer than 2 samples)
-};
-
-std::array<AxisVerdict, 3> axis_verdicts(const ReportData& d) {
-  std::array<AxisVerdict, 3> v;
+/// The night's verdict (docs/method.md section 9) against the report's specification: each
+/// axis's std with its 95 % interval and n_eff from the stats document, judged like the stats
+/// document's own "verdict" (the same function), so that a report with another [spec] follows it.
+Verdict report_verdict(const ReportData& d) {
+  std::array<AxisEvidence, 3> ev;
+  const double span_h = num(stats(d)["span_s"]).value_or(0.0) / 3600.0;
   for (std::size_t k = 0; k < 3; ++k) {
-    v[k].spec_arcsec = k == 2 ? d.config.spec.boresight_1sigma_arcsec
-                              : d.config.spec.cross_boresight_1sigma_arcsec;
-    v[k].std_arcsec = num(stats(d)["error_arcsec"][report::kAxisNames[k]]["std"]);
-    if (v[k].std_arcsec) v[k].pass = *v[k].std_arcsec <= v[k].spec_arcsec;
+    const JsonView a = stats(d)["error_arcsec"][report::kAxisNames[k]];
+    ev[k].count = static_cast<std::uint64_t>(num(stats(d)["samples"]["accepted"]).value_or(0.0));
+    ev[k].elapsed_hours = span_h;
+    const json& ci = a["std_ci95"].json();
+    if (num(a["std"]) && num(a["n_eff"]) && ci.is_array() && ci.size() == 2) {
+      ev[k].std_dev = num(a["std"]);
+      ev[k].n_eff = *num(a["n_eff"]);
+      ev[k].ci = {ci[0].get<double>(), ci[1].get<double>()};
+    }
+  }
+  Verdict v =
+      judge(ev, d.config.spec.cross_boresight_1sigma_arcsec, d.config.spec.boresight_1sigma_arcsec);
+  // The stats document's reasons say why nothing could be judged (e.g. the clock).
+  if (v.result == VerdictResult::none) {
+    const json& r = stats(d)["verdict"]["reasons"].json();
+    if (r.is_array() && !r.empty()) {
+      v.reasons.clear();
+      for (const auto& x : r)
+        if (x.is_string()) v.reasons.push_back(x.get<std::string>());
+    }
   }
   return v;
 }
 
-void verdict_banner(std::ostringstream& o, const ReportData& d) {
-  const auto v = axis_verdicts(d);
-  const std::string check = text_or(stats(d)["earth_rate"]["check"], "insufficient");
-  std::string failed;
-  bool complete = true;
-  for (std::size_t k = 0; k < 3; ++k) {
-    if (!v[k].pass)
-      complete = false;
-    else if (!*v[k].pass)
-      failed += std::string(failed.empty() ? "" : ", ") + report::kAxisNames[k];
+std::string axes_with(const Verdict& v, VerdictResult r) {
+  std::string s;
+  for (std::size_t k = 0; k < 3; ++k)
+    if (v.axis[k].result == r) s += std::string(s.empty() ? "" : ", ") + report::kAxisNames[k];
+  return s;
+}
+
+/// What the clock did and whether its checks were on: a verdict is only as good as its time tags.
+std::string clock_text(const ReportData& d) {
+  const JsonView c = stats(d)["clock"];
+  std::string s = d.config.clock.require_sync
+                      ? "clock checks on (clock.require_sync, clock.max_error_s " +
+                            opt_sci(d.config.clock.max_error_s, "%g") + " s)"
+                      : "clock checks OFF (clock.require_sync = false; only clock.max_error_s " +
+                            opt_sci(d.config.clock.max_error_s, "%g") + " s applies)";
+  const auto events = num(c["events"]).value_or(0.0);
+  if (events <= 0.0) {
+    s += "; the capture records no clock state (time tags taken as they are)";
+  } else {
+    s += "; " + count(c["events"]) + " clock records, " + count(c["unsynchronised_events"]) +
+         " unsynchronised, worst estimated error " + opt_sci(num(c["worst_esterror_s"]), "%.3g") +
+         " s; " + count(stats(d)["samples"]["rejected"]["clock"]) + " samples rejected as clock";
   }
+  return s;
+}
+
+void verdict_banner(std::ostringstream& o, const ReportData& d) {
+  const Verdict v = report_verdict(d);
+  const std::string check = text_or(stats(d)["earth_rate"]["check"], "insufficient");
+  const std::string small = "<small>Earth-rate check: " + escape(check) +
+                            ". 95 % intervals of each std (docs/method.md section 9). " +
+                            escape(clock_text(d)) + ".</small>";
   if (check == "fail") {
     o << "<div class=\"verdict invalid\" id=\"verdict\">MEASUREMENT NOT VALID: the Earth-rate "
          "check failed<small>"
       << escape(text_or(stats(d)["earth_rate"]["reason"], ""))
       << " &mdash; check the quaternion convention, the mounting and the clock before reading "
-         "the figures.</small></div>\n";
-  } else if (!complete) {
-    o << "<div class=\"verdict invalid\" id=\"verdict\">NO VERDICT: too few accepted samples"
-         "</div>\n";
-  } else if (failed.empty()) {
-    o << "<div class=\"verdict pass\" id=\"verdict\">PASS: the 1&sigma; errors of all three axes "
-         "are within the specification<small>Earth-rate check: "
-      << escape(check) << "</small></div>\n";
-  } else {
-    o << "<div class=\"verdict fail\" id=\"verdict\">FAIL: axis " << escape(failed)
-      << " above the 1&sigma; specification<small>Earth-rate check: " << escape(check)
-      << "</small></div>\n";
+         "the figures.</small>"
+      << small << "</div>\n";
+    return;
+  }
+  switch (v.result) {
+    case VerdictResult::none: {
+      std::string why;
+      for (const auto& r : v.reasons) why += (why.empty() ? "" : "; ") + r;
+      o << "<div class=\"verdict invalid\" id=\"verdict\">NO VERDICT: "
+        << escape(why.empty() ? "too few accepted samples" : why) << small << "</div>\n";
+      break;
+    }
+    case VerdictResult::pass:
+      o << "<div class=\"verdict pass\" id=\"verdict\">PASS: the 1&sigma; errors of all three "
+           "axes are within the specification, 95 % intervals included"
+        << small << "</div>\n";
+      break;
+    case VerdictResult::fail:
+      o << "<div class=\"verdict fail\" id=\"verdict\">FAIL: axis "
+        << escape(axes_with(v, VerdictResult::fail))
+        << " above the 1&sigma; specification (the whole 95 % interval)" << small << "</div>\n";
+      break;
+    case VerdictResult::inconclusive: {
+      double hours = 0.0;
+      bool never = false;
+      for (const auto& a : v.axis) {
+        if (a.result != VerdictResult::inconclusive) continue;
+        if (a.hours_to_conclusive)
+          hours = std::max(hours, *a.hours_to_conclusive);
+        else
+          never = true;
+      }
+      o << "<div class=\"verdict invalid\" id=\"verdict\">INCONCLUSIVE: axis "
+        << escape(axes_with(v, VerdictResult::inconclusive))
+        << ": the 95 % interval contains the specification; "
+        << (never ? std::string("the std sits at the specification, more data will not decide")
+                  : "about " + fixed(hours, 1) + " h more of such data would decide")
+        << small << "</div>\n";
+      break;
+    }
   }
 }
 
 void spec_table(std::ostringstream& o, const ReportData& d) {
-  const auto v = axis_verdicts(d);
+  const Verdict v = report_verdict(d);
   const JsonView e = stats(d)["error_arcsec"];
   static constexpr std::array<const char*, 3> kLabel = {
       "X (cross-boresight)", "Y (cross-boresight)", "Z (about the boresight, roll)"};
   o << "<table id=\"table-spec\"><caption>Errors about the fixed frame against the "
        "specification (arcsec)</caption>\n<tr><th class=\"l\">axis</th><th>mean</th>"
-       "<th>1&sigma; (std)</th><th>3&sigma;</th><th>RMS</th><th>max |e|</th>"
-       "<th>spec 1&sigma;</th><th>std / spec</th><th>result</th></tr>\n";
+       "<th>1&sigma; (std)</th><th>std 95 % interval</th><th>n<sub>eff</sub></th><th>3&sigma;</th>"
+       "<th>RMS</th><th>max |e|</th><th>spec 1&sigma;</th><th>std / spec</th><th>result</th>"
+       "</tr>\n";
   for (std::size_t k = 0; k < 3; ++k) {
     const JsonView a = e[report::kAxisNames[k]];
+    const double spec = k == 2 ? v.spec_boresight : v.spec_cross_boresight;
+    const json& ci = a["std_ci95"].json();
+    const std::string interval =
+        ci.is_array() && ci.size() == 2
+            ? "[" + fixed(ci[0].get<double>(), 3) + ", " + fixed(ci[1].get<double>(), 3) + "]"
+            : std::string("n/a");
+    const auto sd = num(a["std"]);
     o << "<tr><td class=\"l\">" << kLabel[k] << "</td><td>" << opt_fixed(a["mean"], 3)
-      << "</td><td>" << opt_fixed(a["std"], 3) << "</td><td>" << opt_fixed(a["three_sigma"], 3)
-      << "</td><td>" << opt_fixed(a["rms"], 3) << "</td><td>" << opt_fixed(a["max_abs"], 3)
-      << "</td><td>" << fixed(v[k].spec_arcsec, 2) << "</td><td>"
-      << (v[k].std_arcsec ? fixed(*v[k].std_arcsec / v[k].spec_arcsec, 3) : "n/a") << "</td>";
-    if (!v[k].pass)
-      o << "<td class=\"na\">n/a</td>";
-    else if (*v[k].pass)
-      o << "<td class=\"pass\">PASS</td>";
-    else
-      o << "<td class=\"fail\">FAIL</td>";
+      << "</td><td>" << opt_fixed(a["std"], 3) << "</td><td>" << interval << "</td><td>"
+      << opt_fixed(a["n_eff"], 0) << "</td><td>" << opt_fixed(a["three_sigma"], 3) << "</td><td>"
+      << opt_fixed(a["rms"], 3) << "</td><td>" << opt_fixed(a["max_abs"], 3) << "</td><td>"
+      << fixed(spec, 2) << "</td><td>" << (sd ? fixed(*sd / spec, 3) : "n/a") << "</td>";
+    switch (v.axis[k].result) {
+      case VerdictResult::pass:
+        o << "<td class=\"pass\">PASS</td>";
+        break;
+      case VerdictResult::fail:
+        o << "<td class=\"fail\">FAIL</td>";
+        break;
+      case VerdictResult::inconclusive:
+        o << "<td class=\"na\">INCONCLUSIVE</td>";
+        break;
+      default:
+        o << "<td class=\"na\">n/a</td>";
+    }
     o << "</tr>\n";
   }
-  o << "<tr><td class=\"l\">cross-boresight combined</td><td></td><td></td><td>"
+  o << "<tr><td class=\"l\">cross-boresight combined</td><td></td><td>"
+    << opt_fixed(e["cross_boresight"]["std"], 3) << "</td><td></td><td>"
+    << opt_fixed(e["cross_boresight"]["n_eff"], 0) << "</td><td>"
     << opt_fixed(e["cross_boresight"]["three_sigma"], 3) << "</td><td>"
     << opt_fixed(e["cross_boresight"]["rms"], 3)
     << "</td><td></td><td></td><td></td><td></td></tr>\n";
@@ -298,7 +379,7 @@ void clock_table(std::ostringstream& o, const ReportData& d) {
 void earth_rate_table(std::ostringstream& o, const ReportData& d) {
   const JsonView er = stats(d)["earth_rate"];
   const std::string check = text_or(er["check"], "insufficient");
-  o << "<table id=\"table-earth-rate\"><caption>Earth-rate check (method.md section 6)"
+  o << "<table id=\"table-earth-rate\"><caption>Earth-rate check (docs/method.md section 5)"
        "</caption>\n";
   o << "<tr><td class=\"l\">measured (boresight RA slope)</td><td>"
     << opt_sci(num(er["measured_rad_s"]), "%.9e") << " rad/s</td></tr>\n";
@@ -416,7 +497,7 @@ std::string render_report_html(const ReportData& d, const ReportOptions& opt) {
          "the errors against.</p></figure>\n";
   }
   figure(o, "fig-rejections", "Rejections, gaps and reconnects", rejections_vs_time(c),
-         "Rejected samples per time bin by reason (method.md section 7; outliers: error about "
+         "Rejected samples per time bin by reason (docs/method.md section 8; outliers: error about "
          "the final frame above the gate). Shaded: gaps of more than 5 sample periods without "
          "an accepted sample; dashed orange: first sample after a link reset (device "
          "reconnected, next capture file).");

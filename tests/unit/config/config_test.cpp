@@ -24,6 +24,7 @@ void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.estimator.earth_rate_tolerance, b.estimator.earth_rate_tolerance);
   EXPECT_EQ(a.tracker.convention.order, b.tracker.convention.order);
   EXPECT_EQ(a.tracker.convention.direction, b.tracker.convention.direction);
+  EXPECT_EQ(a.tracker.convention.frame, b.tracker.convention.frame);
   EXPECT_EQ(a.tracker.protocol.host_address, b.tracker.protocol.host_address);
   EXPECT_EQ(a.tracker.protocol.tracker_address, b.tracker.protocol.tracker_address);
   EXPECT_EQ(a.tracker.protocol.go_flags, b.tracker.protocol.go_flags);
@@ -62,7 +63,8 @@ Config all_changed() {
   c.estimator.startup_samples = 9;
   c.estimator.windows_s = {60.0};
   c.estimator.earth_rate_tolerance = 0.5;
-  c.tracker.convention = {QuatOrder::scalar_last, QuatDirection::body_to_inertial};
+  c.tracker.convention = {QuatOrder::scalar_last, QuatDirection::body_to_inertial,
+                          InertialFrame::j2000};
   c.tracker.protocol.host_address = 0x21;
   c.tracker.protocol.tracker_address = 0x22;
   c.tracker.protocol.go_flags = 0x01;
@@ -358,6 +360,34 @@ TEST(Config, AberrationModeNames) {
   for (auto m : {AberrationMode::annual, AberrationMode::none}) {
     EXPECT_EQ(parse_aberration_mode(to_string(m)), m);
   }
+}
+
+// The record nightskyd writes into every capture reads back to the same configuration, every key
+// (defaults, and a configuration in which every key differs), with doubles bit for bit.
+TEST(Config, ToTomlReadsBackToTheSameConfiguration) {
+  expect_same(load_config_string(to_toml(Config{}), "defaults"), Config{});
+  const Config c = all_changed();
+  const std::string text = to_toml(c);
+  expect_same(load_config_string(text, "all-changed"), c);
+  Config odd = c;
+  odd.earth.dut1_s = 1.0 / 3.0;  // needs all 17 digits
+  odd.estimator.windows_s = {0.1, 1e-3, 86400.0};
+  odd.acquisition.device = "/dev/serial/by-id/usb-\"quoted\" name\twith tab";
+  expect_same(load_config_string(to_toml(odd), "odd"), odd);
+  EXPECT_TRUE(config_differences(load_config_string(to_toml(odd), "odd"), odd).empty());
+}
+
+TEST(Config, DifferencesNameEveryChangedKey) {
+  EXPECT_TRUE(config_differences(Config{}, Config{}).empty());
+  Config b;
+  b.estimator.outlier_gate_arcsec = 250.0;
+  b.clock.require_sync = false;
+  b.estimator.windows_s = {600.0};
+  EXPECT_EQ(config_differences(Config{}, b),
+            (std::vector<std::string>{"estimator.outlier_gate_arcsec", "estimator.windows_s",
+                                      "clock.require_sync"}));
+  // Every key of all_changed() differs from its default: one name per key.
+  EXPECT_EQ(config_differences(Config{}, all_changed()).size(), 39u);
 }
 
 }  // namespace

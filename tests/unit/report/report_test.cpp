@@ -306,6 +306,15 @@ TEST(ReportHtml, VerdictFollowsTheConfiguredSpecification) {
   EXPECT_NE(html.find("FAIL: axis z above"), std::string::npos);
   EXPECT_EQ(occurrences(html, "<td class=\"pass\">PASS</td>"), 2u);
   EXPECT_EQ(occurrences(html, "<td class=\"fail\">FAIL</td>"), 1u);
+  // At the injected noise (5"/5"/55", 1,717 samples) the intervals contain the specification:
+  // a tracker at its specification is inconclusive, never failed, and the page says how long.
+  d.config.spec = SpecConfig{};
+  html = render_report_html(d);
+  EXPECT_NE(html.find("INCONCLUSIVE: axis x, y, z"), std::string::npos);
+  EXPECT_NE(html.find(" h more of such data would decide"), std::string::npos);
+  EXPECT_EQ(occurrences(html, "<td class=\"na\">INCONCLUSIVE</td>"), 3u);
+  EXPECT_EQ(html.find("FAIL"), std::string::npos);
+  EXPECT_NE(html.find("clock checks on"), std::string::npos);
   d.stats["earth_rate"]["check"] = "fail";
   d.stats["earth_rate"]["reason"] = "boresight RA rate differs from the Earth rate";
   html = render_report_html(d);
