@@ -126,7 +126,9 @@ install(FILES config/nightsky.toml config/chrony.conf.example config/gpsd.exampl
         DESTINATION ${CMAKE_INSTALL_DATADIR}/nightsky/examples)
 install(FILES systemd/nightsky@.service DESTINATION lib/systemd/system)
 install(FILES systemd/nightsky.sysusers DESTINATION lib/sysusers.d RENAME nightsky.conf)
-install(FILES README.md docs/clock.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES README.md docs/clock.md docs/method.md docs/architecture.md docs/report.md
+              docs/stats-json-extensions.md docs/capture-format-extensions.md
+        DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 if(NIGHTSKY_BUILD_TESTS)
   enable_testing()

@@ -134,6 +134,7 @@ TEST(DaemonAcquisition, ThirtySecondsAtTenHzWithFaultsMatchesReplay) {
   EXPECT_NE(msgs.find("READY=1"), std::string::npos) << msgs;
   EXPECT_NE(msgs.find("STATUS="), std::string::npos) << msgs;
   EXPECT_NE(msgs.find("samples accepted"), std::string::npos) << msgs;
+  EXPECT_NE(msgs.find(", verdict "), std::string::npos) << msgs;
   EXPECT_NE(msgs.find("WATCHDOG=1"), std::string::npos) << msgs;
 }
 

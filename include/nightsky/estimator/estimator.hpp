@@ -71,6 +71,10 @@ struct EstimatorSummary {
   AberrationMode aberration = AberrationMode::annual;
   ErrorFigures figures;
   FigureIntervals intervals;  ///< of figures.error and figures.cross_boresight
+  /// The paper's mean-of-axes frame (eq. 23-27) and its angle from the Wahba frame
+  /// figures.C_body_itrs_opt (arcsec); nullopt with no accepted sample.
+  std::optional<Mat3> C_body_itrs_mean_of_axes;
+  std::optional<double> mean_of_axes_angle_arcsec;
   std::array<AxisCheck, 3> axes;
   EarthRateCheck earth_rate;
   std::vector<WindowFigures> windows;
@@ -165,6 +169,7 @@ class Estimator {
   /// final frame's offset from it at query time (StdIntervalAccumulator::result).
   Mat3 ref_ = Mat3::Identity();
   StdIntervalAccumulator spread_;
+  Mat3 sum_dM_ = Mat3::Zero();  ///< sum (M_i - ref_): B = sum_dM_ + n ref_, well conditioned
   std::optional<UtcNs> allan_prev_t_;
   // Rolling windows: the samples of the longest window (bounded by its duration).
   double longest_window_s_ = 0.0;

@@ -442,8 +442,9 @@ void Daemon::write_stats() {
   std::string sigma = "n/a";
   const auto& cb = j["error_arcsec"]["cross_boresight"]["rms"];
   if (cb.is_number()) sigma = fmt::format("{:.3f}\"", cb.get<double>());
-  (void)systemd::status(fmt::format("{} samples accepted, cross-boresight sigma {}, {}",
+  (void)systemd::status(fmt::format("{} samples accepted, cross-boresight sigma {}, verdict {}, {}",
                                     j["samples"]["accepted"].get<std::uint64_t>(), sigma,
+                                    j["verdict"]["result"].get<std::string>(),
                                     port_ ? "acquiring" : "device lost"));
 }
 

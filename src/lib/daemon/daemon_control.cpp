@@ -7,6 +7,7 @@
 
 #include "nightsky/core/units.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
+#include "nightsky/pipeline/stats_json.hpp"
 
 namespace nightsky {
 
@@ -25,6 +26,7 @@ nlohmann::json Daemon::watch_line() const {
                                         : nlohmann::json(nullptr);
   j["z_std_arcsec"] =
       s.figures.error[2] ? nlohmann::json(s.figures.error[2]->std_arcsec) : nlohmann::json(nullptr);
+  j["verdict"] = std::string(to_string(night_verdict(s, *pipeline_).result));
   j["acquiring"] = port_.has_value();
   j["slots_missed"] = engine_.counters().slots_missed;
   // The estimator's own decision about the latest judged sample (never a second gate).

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "nightsky/core/units.hpp"
+#include "nightsky/estimator/mean_of_axes.hpp"
 
 namespace nightsky {
 
@@ -130,6 +131,7 @@ void Estimator::accept(const Observation& o, std::uint64_t id) {
   if (acc_.count() == 1) ref_ = o.C_body_itrs;
   const Vec3 d_ref = -so3_log(o.C_body_itrs * ref_.transpose());
   spread_.add(d_ref);
+  sum_dM_ += o.C_body_itrs - ref_;
   add_allan(o, d_ref);
   if (longest_window_s_ > 0.0) {
     window_.emplace_back(o.t, o.C_body_itrs);
@@ -255,6 +257,12 @@ void Estimator::finalize(EstimatorSummary& s, Scope scope) const {
     const Vec3 c = -so3_log(s.figures.C_body_itrs_opt * ref_.transpose());
     const Mat3 L = Mat3::Identity() - 0.5 * skew(c);
     s.intervals = intervals_of(s.figures, spread_.result(L, c));
+  }
+  if (acc_.count() > 0) {
+    const Mat3 B = sum_dM_ + static_cast<double>(acc_.count()) * ref_;
+    s.C_body_itrs_mean_of_axes = mean_of_axes_frame(B);
+    s.mean_of_axes_angle_arcsec = rad_to_arcsec(
+        so3_log(*s.C_body_itrs_mean_of_axes * s.figures.C_body_itrs_opt.transpose()).norm());
   }
   // Outliers (misidentifications, up to degrees) would bias a least-squares slope, so the rates
   // come from accepted samples -- unless most samples are outliers, which is itself the sign of a

@@ -170,6 +170,9 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
   if (s.accepted >= 1) {
     const Quat q = quat_from_dcm(s.figures.C_body_itrs_opt);
     j["fixed_frame"] = {{"q_body_itrs", {q.q0, q.q1, q.q2, q.q3}}};
+    const Quat m = quat_from_dcm(*s.C_body_itrs_mean_of_axes);
+    j["fixed_frame"]["mean_of_axes"] = {{"q_body_itrs", {m.q0, m.q1, m.q2, m.q3}},
+                                        {"angle_from_wahba_arcsec", *s.mean_of_axes_angle_arcsec}};
   } else {
     j["fixed_frame"] = {{"q_body_itrs", nullptr}};
   }

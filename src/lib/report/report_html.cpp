@@ -379,7 +379,7 @@ void clock_table(std::ostringstream& o, const ReportData& d) {
 void earth_rate_table(std::ostringstream& o, const ReportData& d) {
   const JsonView er = stats(d)["earth_rate"];
   const std::string check = text_or(er["check"], "insufficient");
-  o << "<table id=\"table-earth-rate\"><caption>Earth-rate check (docs/method.md section 5)"
+  o << "<table id=\"table-earth-rate\"><caption>Earth-rate check (docs/method.md section 6)"
        "</caption>\n";
   o << "<tr><td class=\"l\">measured (boresight RA slope)</td><td>"
     << opt_sci(num(er["measured_rad_s"]), "%.9e") << " rad/s</td></tr>\n";
@@ -497,7 +497,7 @@ std::string render_report_html(const ReportData& d, const ReportOptions& opt) {
          "the errors against.</p></figure>\n";
   }
   figure(o, "fig-rejections", "Rejections, gaps and reconnects", rejections_vs_time(c),
-         "Rejected samples per time bin by reason (docs/method.md section 8; outliers: error about "
+         "Rejected samples per time bin by reason (docs/method.md section 7; outliers: error about "
          "the final frame above the gate). Shaded: gaps of more than 5 sample periods without "
          "an accepted sample; dashed orange: first sample after a link reset (device "
          "reconnected, next capture file).");

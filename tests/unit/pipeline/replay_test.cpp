@@ -9,6 +9,7 @@
 #include <map>
 #include <sstream>
 
+#include "nightsky/capture/capture_event.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
 #include "nightsky/pipeline/samples_csv.hpp"
@@ -261,6 +262,60 @@ TEST(Pipeline, HookGetsEverySampleOnceInOrderWithItsDecision) {
   EXPECT_EQ(outliers, s.rejected[Rejection::outlier]);
   EXPECT_EQ(seen.size(), s.accepted + s.rejected.total());
   ASSERT_TRUE(p.last_decision());
+}
+
+}  // namespace
+}  // namespace nightsky
+
+namespace nightsky {
+namespace {
+
+TEST(StatsDocument, IntervalsVerdictAndThePapersFrame) {
+  const json s = replay_json({kData + "/night-faults.cap"});
+  for (const char* axis : {"x", "y", "z"}) {
+    const json& a = s["error_arcsec"][axis];
+    ASSERT_TRUE(a["n_eff"].is_number()) << axis;
+    EXPECT_GT(a["n_eff"].get<double>(), 100.0);
+    EXPECT_LE(a["n_eff"].get<double>(), s["samples"]["accepted"].get<double>());
+    const double lo = a["std_ci95"][0].get<double>(), hi = a["std_ci95"][1].get<double>();
+    EXPECT_LT(lo, a["std"].get<double>());
+    EXPECT_GT(hi, a["std"].get<double>());
+    EXPECT_TRUE(s["verdict"][axis]["result"].is_string());
+  }
+  // The injected noise is the datasheet's (5/5/55"): at 1,717 samples that is inconclusive,
+  // never a failure.
+  EXPECT_EQ(s["verdict"]["result"], "inconclusive");
+  EXPECT_EQ(s["config"]["source"], "defaults");
+  const json& m = s["fixed_frame"]["mean_of_axes"];
+  ASSERT_TRUE(m["angle_from_wahba_arcsec"].is_number());
+  EXPECT_LT(m["angle_from_wahba_arcsec"].get<double>(), 0.01);
+}
+
+// Every sample rejected because the clock is not synchronised: no verdict, and the reason says
+// what to do about it.
+TEST(StatsDocument, VerdictNoneNamesTheUnsynchronisedClock) {
+  std::ifstream in(kData + "/night-faults.cap");
+  std::stringstream text;
+  std::string line;
+  bool inserted = false;
+  while (std::getline(in, line)) {
+    if (!inserted && !line.empty() && line[0] != '#') {
+      ClockState unsync;  // synchronised = false
+      text << "1 ev " << format_event(ClockEvent{unsync}) << "\n";
+      inserted = true;
+    }
+    text << line << "\n";
+  }
+  const json s = replay_json({write_temp("unsync.cap", text.str())});
+  EXPECT_EQ(s["samples"]["accepted"], 0);
+  EXPECT_GT(s["samples"]["rejected"]["clock"].get<int>(), 1000);
+  EXPECT_EQ(s["verdict"]["result"], "none");
+  ASSERT_EQ(s["verdict"]["reasons"].size(), 1u);
+  const std::string why = s["verdict"]["reasons"][0];
+  EXPECT_EQ(why.rfind("clock: ", 0), 0u) << why;
+  EXPECT_NE(why.find("not synchronised"), std::string::npos) << why;
+  EXPECT_NE(why.find("docs/clock.md"), std::string::npos) << why;
+  EXPECT_NE(why.find("clock.require_sync"), std::string::npos) << why;
 }
 
 }  // namespace
