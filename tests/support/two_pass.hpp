@@ -23,7 +23,16 @@ inline constexpr double kAs = 180.0 * 3600.0 / 3.14159265358979323846;
 
 struct RefSample {
   std::int64_t t_ns;
-  M3 C_body_gcrs;  // as reported
+  M3 C_body_gcrs;           // as reported
+  double leap_extra_s = 0;  // 1 during an inserted leap second (its POSIX tag repeats 23:59:59)
+};
+
+/// How UT1 is tied to the time tags (method.md section 2): dut1 is UT1 - UTC at the reference
+/// (first) sample, whose TAI - UTC is dat_ref; after it UT1 - TAI is held constant. dat_ref < 0:
+/// every sample's own TAI - UTC (the same thing on a night without a leap second).
+struct RefTime {
+  double dut1 = 0.0;
+  double dat_ref = -1.0;
 };
 
 struct RefStats {
@@ -44,24 +53,36 @@ inline void jd_parts(std::int64_t t_ns, double extra_s, double& d1, double& d2) 
   d2 = (static_cast<double>(t_ns - day * 86400000000000LL) * 1e-9 + extra_s) / 86400.0;
 }
 
-/// TT (t1 + t2) and UT1 (ut1a + ut1b) of a UTC time tag, leap seconds from eraDat.
-inline void ref_dates(std::int64_t t_ns, double dut1, double& t1, double& t2, double& ut1a,
-                      double& ut1b) {
+/// TAI - UTC (eraDat) of the UTC day of a POSIX time tag.
+inline double ref_dat(std::int64_t t_ns) {
   double u1, u2;
   jd_parts(t_ns, 0.0, u1, u2);
   int iy, im, id;
   double fd, dat;
   eraJd2cal(u1, u2, &iy, &im, &id, &fd);
   eraDat(iy, im, id, 0.0, &dat);
-  jd_parts(t_ns, dat + 32.184, t1, t2);
-  jd_parts(t_ns, dut1, ut1a, ut1b);
+  return dat;
+}
+
+/// TT (t1 + t2) and UT1 (ut1a + ut1b) of a UTC time tag, leap seconds from eraDat; `extra_s`
+/// is the leap second in progress (RefSample::leap_extra_s), UT1 per RefTime.
+inline void ref_dates(std::int64_t t_ns, const RefTime& time, double extra_s, double& t1,
+                      double& t2, double& ut1a, double& ut1b) {
+  const double tai_minus_tag = ref_dat(t_ns) + extra_s;
+  jd_parts(t_ns, tai_minus_tag + 32.184, t1, t2);
+  const double dat_ref = time.dat_ref < 0 ? tai_minus_tag : time.dat_ref;
+  jd_parts(t_ns, time.dut1 + (tai_minus_tag - dat_ref), ut1a, ut1b);
+}
+inline void ref_dates(std::int64_t t_ns, double dut1, double& t1, double& t2, double& ut1a,
+                      double& ut1b) {
+  ref_dates(t_ns, RefTime{dut1, -1.0}, 0.0, t1, t2, ut1a, ut1b);
 }
 
 /// M_i = C_body_gcrs(corrected) * C_itrs_gcrs^T with ERFA's one-call IAU 2006/2000A matrix.
 inline M3 ref_M(const RefSample& s, bool aberration, double dut1 = 0.0, double xp_as = 0.0,
-                double yp_as = 0.0) {
+                double yp_as = 0.0, double dat_ref = -1.0) {
   double t1, t2, ut1a, ut1b;
-  ref_dates(s.t_ns, dut1, t1, t2, ut1a, ut1b);
+  ref_dates(s.t_ns, RefTime{dut1, dat_ref}, s.leap_extra_s, t1, t2, ut1a, ut1b);
   double rc2t[3][3];
   eraC2t06a(t1, t2, ut1a, ut1b, xp_as / kAs, yp_as / kAs, rc2t);
   M3 C_itrs_gcrs;
@@ -90,9 +111,9 @@ inline M3 ref_M(const RefSample& s, bool aberration, double dut1 = 0.0, double x
 /// C_body_cirs = C_body_gcrs(corrected) * C_cirs_gcrs^T, from M = C_body_itrs and ERFA's
 /// one-call C_itrs_gcrs and C_cirs_gcrs (eraC2t06a, eraC2i06a): M * C_itrs_gcrs * C_cirs_gcrs^T.
 inline M3 ref_body_cirs(std::int64_t t_ns, const M3& M, double dut1 = 0.0, double xp_as = 0.0,
-                        double yp_as = 0.0) {
+                        double yp_as = 0.0, double dat_ref = -1.0, double leap_extra_s = 0.0) {
   double t1, t2, ut1a, ut1b;
-  ref_dates(t_ns, dut1, t1, t2, ut1a, ut1b);
+  ref_dates(t_ns, RefTime{dut1, dat_ref}, leap_extra_s, t1, t2, ut1a, ut1b);
   double rc2t[3][3], rc2i[3][3];
   eraC2t06a(t1, t2, ut1a, ut1b, xp_as / kAs, yp_as / kAs, rc2t);
   eraC2i06a(t1, t2, rc2i);

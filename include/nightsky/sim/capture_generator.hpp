@@ -26,6 +26,10 @@ struct GeneratorConfig {
   double reply_latency_s = 0.15;     ///< request -> first reply byte
   bool split_reads = true;           ///< deliver replies in random read-sized pieces
   bool telemetry = false;            ///< select hardware telemetry (detector temperature)
+  /// A long gap: no COMBINATION requests from gap_start_s (after start) for gap_s seconds
+  /// (clouds, a host stall). 0: none.
+  double gap_start_s = 0.0;
+  double gap_s = 0.0;
 };
 
 struct GeneratorResult {

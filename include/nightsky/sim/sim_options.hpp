@@ -14,6 +14,7 @@ struct SimOptions {
   std::string start_iso = "2026-12-18T19:00:00Z";
   std::vector<double> noise{5.0, 5.0, 55.0};
   std::vector<double> slow{0.0, 0.0, 0.0};
+  std::vector<double> drift{0.0, 0.0, 0.0};
   std::string aberration = "annual";
   std::string order = "scalar-first";
   std::string direction = "inertial-to-body";

@@ -5,7 +5,8 @@
 // a roll about it, so C_body_itrs is constant. At the true instant t of a solution the tracker
 // reports, in its own convention,
 //     C_body_gcrs = exp(-[n x]) * C_body_itrs * C_itrs_gcrs(t) * Delta_aberration [* B^T]
-// where n is the injected body-frame error (white per axis + optional slow sinusoid), Delta is the
+// where n is the injected body-frame error (white per axis + optional slow sinusoid + optional
+// linear mount drift), Delta is the
 // annual aberration a clock-free tracker sees (method.md section 5; optional) and B the J2000 frame
 // bias (when the convention's frame is J2000). Truth uses the full IAU 2006/2000A computation with the *true* DUT1 and polar
 // motion, which need not be what the estimator is configured with (the invariance tests).
@@ -44,6 +45,9 @@ struct NoiseModel {
   Vec3 white_arcsec{5.0, 5.0, 55.0};  ///< 1-sigma per body axis
   Vec3 slow_arcsec{0.0, 0.0, 0.0};    ///< amplitude of a slow sinusoidal error per axis
   double slow_period_s = 7200.0;
+  /// Mount drift: a constant angular rate of the body relative to ITRS, per body axis,
+  /// arcsec/hour (the error grows linearly from the first sample).
+  Vec3 drift_arcsec_per_h{0.0, 0.0, 0.0};
 };
 
 struct SkyConfig {

@@ -78,6 +78,9 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
   const auto n = static_cast<std::uint64_t>(std::floor(cfg.duration_s * cfg.rate_hz));
   const nsp::Message combination = nsp::make_combination_request(proto);
   for (std::uint64_t i = 0; i < n; ++i) {
+    const double t_rel_s = static_cast<double>(i) / cfg.rate_hz;
+    if (cfg.gap_s > 0.0 && t_rel_s >= cfg.gap_start_s && t_rel_s < cfg.gap_start_s + cfg.gap_s)
+      continue;
     const std::int64_t t_req =
         cfg.start.ns + ns_of(static_cast<double>(i) / cfg.rate_hz) + jitter_ns(rng);
     transact(t_req, combination);
@@ -93,6 +96,7 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
   res.truth["start_utc"] = format_utc_iso(cfg.start);
   res.truth["duration_s"] = cfg.duration_s;
   res.truth["rate_hz"] = cfg.rate_hz;
+  if (cfg.gap_s > 0.0) res.truth["gap"] = {{"start_s", cfg.gap_start_s}, {"duration_s", cfg.gap_s}};
   res.truth["injected"] = res.injected.to_json();
   res.truth["faults"] = {{"outlier", cfg.faults.outlier}, {"invalid", cfg.faults.invalid},
                          {"crc", cfg.faults.crc},         {"timeout", cfg.faults.timeout},

@@ -16,6 +16,9 @@ void add_model_options(CLI::App& app, SimOptions& o) {
   app.add_option("--noise-arcsec", o.noise, "white error 1-sigma per body axis: X Y Z")->expected(3);
   app.add_option("--slow-arcsec", o.slow, "slow sinusoidal error amplitude per axis: X Y Z")->expected(3);
   app.add_option("--slow-period-s", g.sky.noise.slow_period_s, "period of the slow error")->capture_default_str();
+  app.add_option("--drift-arcsec-per-h", o.drift, "mount drift rate per body axis: X Y Z")->expected(3);
+  app.add_option("--gap-start-s", g.gap_start_s, "start of a gap without samples (after --start)")->capture_default_str();
+  app.add_option("--gap-s", g.gap_s, "length of that gap (0: none)")->capture_default_str();
   app.add_option("--outliers", g.faults.outlier, "probability of a misidentified solution")->capture_default_str();
   app.add_option("--invalid", g.faults.invalid, "probability of a non-consistent solution")->capture_default_str();
   app.add_option("--crc", g.faults.crc, "probability of a corrupted reply byte")->capture_default_str();
@@ -42,6 +45,11 @@ void finish_model_options(SimOptions& o) {
     throw CLI::ValidationError("--rate-hz", "must be in (0, 50]");
   g.sky.noise.white_arcsec = Vec3(o.noise[0], o.noise[1], o.noise[2]);
   g.sky.noise.slow_arcsec = Vec3(o.slow[0], o.slow[1], o.slow[2]);
+  g.sky.noise.drift_arcsec_per_h = Vec3(o.drift[0], o.drift[1], o.drift[2]);
+  if (!(g.sky.noise.slow_period_s > 0.0))
+    throw CLI::ValidationError("--slow-period-s", "must be positive");
+  if (!(g.gap_s >= 0.0 && g.gap_start_s >= 0.0))
+    throw CLI::ValidationError("--gap-s", "the gap and its start are >= 0");
   for (double p : {g.faults.outlier, g.faults.invalid, g.faults.crc, g.faults.timeout,
                    g.faults.nack, g.faults.junk})
     if (!(p >= 0.0 && p <= 1.0)) throw CLI::ValidationError("fault", "probabilities are in [0, 1]");

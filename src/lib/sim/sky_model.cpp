@@ -63,6 +63,9 @@ Vec3 SkyModel::draw_error_rad(UtcNs t_true) {
   for (int k = 0; k < 3; ++k) {
     n[k] = cfg_.noise.white_arcsec[k] * normal_(rng_) + cfg_.noise.slow_arcsec[k] * std::sin(phase);
   }
+  // Only when configured, so that nights without a drift stay bit-identical.
+  if (cfg_.noise.drift_arcsec_per_h != Vec3::Zero())
+    n += cfg_.noise.drift_arcsec_per_h * (seconds_between(*t0_, t_true) / 3600.0);
   return n * kRadPerArcsec;
 }
 
@@ -112,6 +115,10 @@ nlohmann::json SkyModel::truth_json() const {
       {"slow_amplitude",
        {cfg_.noise.slow_arcsec.x(), cfg_.noise.slow_arcsec.y(), cfg_.noise.slow_arcsec.z()}},
       {"slow_period_s", cfg_.noise.slow_period_s}};
+  if (cfg_.noise.drift_arcsec_per_h != Vec3::Zero())
+    j["noise_arcsec"]["drift_per_h"] = {cfg_.noise.drift_arcsec_per_h.x(),
+                                        cfg_.noise.drift_arcsec_per_h.y(),
+                                        cfg_.noise.drift_arcsec_per_h.z()};
   j["aberration"] = cfg_.aberration ? "annual" : "none";
   j["inertial_frame"] = to_string(cfg_.convention.frame);
   j["dut1_true_s"] = cfg_.dut1_true_s;

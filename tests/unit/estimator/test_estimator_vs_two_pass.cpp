@@ -3,6 +3,10 @@
 // claims about what the result must not depend on.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <map>
+#include <string>
+
 #include "nightsky/core/units.hpp"
 #include "nightsky/estimator/estimator.hpp"
 #include "support/sim_night.hpp"
@@ -22,8 +26,10 @@ struct NightRun {
 };
 
 /// Runs the estimator and the two-pass reference (with its own iterative gate about its final R).
+/// dat_ref: TAI - UTC at the first sample for the reference's UT1 (method.md section 2); < 0:
+/// each sample's own (a night without a leap second).
 NightRun run_both(const std::vector<NightSample>& night, const EstimatorConfig& ecfg,
-                  const EarthConfig& earth = {}) {
+                  const EarthConfig& earth = {}, double dat_ref = -1.0) {
   Estimator est(ecfg, earth);
   for (const auto& s : night) est.add(s.t, s.C_body_gcrs);
   NightRun r;
@@ -31,8 +37,9 @@ NightRun run_both(const std::vector<NightSample>& night, const EstimatorConfig& 
   r.summary_without_windows = est.summary(Estimator::Scope::without_windows);
   std::vector<M3> all;
   for (const auto& s : night)
-    all.push_back(ref_M({s.t.ns, s.C_body_gcrs}, ecfg.aberration == AberrationMode::annual,
-                        earth.dut1_s, earth.xp_arcsec, earth.yp_arcsec));
+    all.push_back(ref_M({s.t.ns, s.C_body_gcrs, s.leap_extra_s},
+                        ecfg.aberration == AberrationMode::annual, earth.dut1_s, earth.xp_arcsec,
+                        earth.yp_arcsec, dat_ref));
   std::vector<std::size_t> kept(all.size());
   for (std::size_t i = 0; i < kept.size(); ++i) kept[i] = i;
   const auto matrices = [&](const std::vector<std::size_t>& idx) {
@@ -57,14 +64,38 @@ NightRun run_both(const std::vector<NightSample>& night, const EstimatorConfig& 
   for (std::size_t i : kept) {
     t.push_back(night[i].t.ns);
     cirs.push_back(
-        ref_body_cirs(night[i].t.ns, all[i], earth.dut1_s, earth.xp_arcsec, earth.yp_arcsec));
+        ref_body_cirs(night[i].t.ns, all[i], earth.dut1_s, earth.xp_arcsec, earth.yp_arcsec,
+                      dat_ref, night[i].leap_extra_s));
   }
   r.ref_axes = ref_axes(t, cirs);
   return r;
 }
 
+/// Worst |estimate - reference| per figure over the checks of one test, printed at its end (the
+/// agreement the method promises, method.md section 4, as measured).
+std::map<std::string, double>& worst() {
+  static std::map<std::string, double> w;
+  return w;
+}
+void note(const std::string& figure, double got, double want) {
+  double& w = worst()[figure];
+  w = std::max(w, std::abs(got - want));
+}
+void print_worst(const char* night) {
+  std::printf("[agreement] %s:", night);
+  for (const auto& [figure, dev] : worst()) std::printf(" %s=%.2e\"", figure.c_str(), dev);
+  std::printf("\n");
+  worst().clear();
+}
+
 void expect_stats(const std::optional<SeriesStats>& got, const RefStats& want, const char* what) {
   ASSERT_TRUE(got.has_value()) << what;
+  const std::string w(what);
+  note(w + ".mean", got->mean_arcsec, want.mean);
+  note(w + ".rms", got->rms_arcsec, want.rms);
+  note(w + ".std", got->std_arcsec, want.std);
+  note(w + ".3s", got->three_sigma_arcsec, want.three_sigma);
+  note(w + ".max", got->max_abs_arcsec, want.max_abs);
   EXPECT_NEAR(got->mean_arcsec, want.mean, tolerance(want.mean)) << what << " mean";
   EXPECT_NEAR(got->rms_arcsec, want.rms, tolerance(want.rms)) << what << " rms";
   EXPECT_NEAR(got->std_arcsec, want.std, tolerance(want.std)) << what << " std";
@@ -78,13 +109,16 @@ void expect_agree(const NightRun& r) {
   ASSERT_EQ(f.count, r.ref.n);
   EXPECT_EQ(r.summary.rejected[Rejection::outlier], r.ref_outliers);
   const char* names[3] = {"x", "y", "z"};
+  const char* angle_names[3] = {"alpha", "beta", "epsilon"};
   for (int k = 0; k < 3; ++k) {
     expect_stats(f.error[static_cast<std::size_t>(k)], r.ref.err[static_cast<std::size_t>(k)],
                  names[k]);
     expect_stats(f.axis_angle[static_cast<std::size_t>(k)], r.ref.ang[static_cast<std::size_t>(k)],
-                 names[k]);
+                 angle_names[k]);
   }
   ASSERT_TRUE(f.cross_boresight);
+  note("cross.rms", f.cross_boresight->rms_arcsec, r.ref.cross_rms);
+  note("cross.3s", f.cross_boresight->three_sigma_arcsec, r.ref.cross_3s);
   EXPECT_NEAR(f.cross_boresight->rms_arcsec, r.ref.cross_rms, tolerance(r.ref.cross_rms));
   EXPECT_NEAR(f.cross_boresight->three_sigma_arcsec, r.ref.cross_3s, tolerance(r.ref.cross_3s));
   EXPECT_LT(rad_to_arcsec(so3_log(f.C_body_itrs_opt * r.ref.R.transpose()).norm()), 0.001);
@@ -93,6 +127,7 @@ void expect_agree(const NightRun& r) {
     ASSERT_TRUE(axis.dec_std_arcsec && axis.ra_rate_rad_s) << names[k];
     const double dec_ref = r.ref_axes.dec_std_arcsec[k];
     EXPECT_NEAR(*axis.dec_std_arcsec, dec_ref, tolerance(dec_ref)) << names[k] << " dec std";
+    note(std::string("dec_std.") + names[k], *axis.dec_std_arcsec, dec_ref);
     const double rate_ref = r.ref_axes.ra_rate_rad_s[k];
     EXPECT_NEAR(*axis.ra_rate_rad_s, rate_ref, 1e-4 * std::abs(rate_ref)) << names[k] << " RA rate";
   }
@@ -164,4 +199,82 @@ TEST(EstimatorStartup, SurvivesAnOutlierAsTheVeryFirstSample) {
   EXPECT_EQ(r.summary.rejected[Rejection::outlier], 429u);
   expect_agree(r);
   EXPECT_NEAR(r.summary.figures.error[0]->std_arcsec, 5.0, 0.3);
+}
+
+// Nights on which the final frame moves far from where early samples first met it: a mount
+// drift, slow periodic errors (20-60" over tens of minutes to hours), a long gap, and all of
+// them together (method.md section 4: every figure about the final R, to 0.001" / 0.01 %).
+namespace {
+
+void expect_night(const char* name, const sim::SkyConfig& c, const NightPlan& plan,
+                  std::size_t outlier_every = 0) {
+  auto night = simulate_night(c, plan);
+  if (outlier_every > 0) {
+    // Misidentifications among them: the gate must reject the same ones as the reference's.
+    sim::SkyModel sky(c);
+    for (std::size_t i = outlier_every / 2; i < night.size(); i += outlier_every)
+      night[i].C_body_gcrs = *tracker_to_C_body_gcrs(sky.outlier_quaternion(night[i].t),
+                                                     c.convention);
+  }
+  const NightRun r = run_both(night, EstimatorConfig{});
+  expect_agree(r);
+  print_worst(name);
+}
+
+NightPlan plan(std::size_t n, double period_s) {
+  NightPlan p;
+  p.start = kDusk;
+  p.n = n;
+  p.period_s = period_s;
+  return p;
+}
+
+}  // namespace
+
+TEST(EstimatorVsTwoPass, MountDriftOneArcsecPerHour) {
+  sim::SkyConfig c = base_sky();
+  c.noise.drift_arcsec_per_h = Vec3(1.0, -0.7, 1.0);
+  expect_night("drift 1\"/h", c, plan(14400, 2.5));
+}
+
+TEST(EstimatorVsTwoPass, MountDriftEightArcsecPerHour) {
+  sim::SkyConfig c = base_sky();
+  c.noise.drift_arcsec_per_h = Vec3(8.0, -6.0, 8.0);
+  expect_night("drift 8\"/h", c, plan(14400, 2.5));
+  // A quieter sensor: the drift is many sigma.
+  c.noise.white_arcsec = Vec3(1.5, 1.5, 12.0);
+  c.seed = 7;
+  expect_night("drift 8\"/h, 1.5\" noise", c, plan(12000, 3.0));
+}
+
+TEST(EstimatorVsTwoPass, SlowPeriodicErrors) {
+  sim::SkyConfig c = base_sky();
+  c.noise.slow_arcsec = Vec3(60.0, -40.0, 20.0);
+  c.noise.slow_period_s = 40 * 60.0;
+  expect_night("periodic 60\" / 40 min", c, plan(12000, 2.0));
+  c.noise.slow_arcsec = Vec3(20.0, 30.0, 60.0);
+  c.noise.slow_period_s = 3 * 3600.0;
+  c.seed = 3;
+  expect_night("periodic 20-60\" / 3 h", c, plan(12000, 3.0));
+}
+
+TEST(EstimatorVsTwoPass, LongGap) {
+  sim::SkyConfig c = base_sky();
+  c.noise.drift_arcsec_per_h = Vec3(3.0, 2.0, 0.0);
+  NightPlan p = plan(16000, 2.0);
+  p.gap_start_s = 2 * 3600.0;
+  p.gap_s = 2 * 3600.0;
+  expect_night("2 h gap", c, p);
+}
+
+TEST(EstimatorVsTwoPass, DriftPeriodicGapAndOutliersTogether) {
+  sim::SkyConfig c = base_sky();
+  c.noise.drift_arcsec_per_h = Vec3(-8.0, 5.0, 4.0);
+  c.noise.slow_arcsec = Vec3(30.0, 25.0, -50.0);
+  c.noise.slow_period_s = 5400.0;
+  c.seed = 11;
+  NightPlan p = plan(15000, 2.4);
+  p.gap_start_s = 3 * 3600.0;
+  p.gap_s = 2 * 3600.0;
+  expect_night("combined", c, p, 211);
 }
