@@ -5,6 +5,8 @@
 // since the POSIX epoch, so the result does not depend on the order of queries: live == replay);
 // its error is < 0.01 mas for the default 600 s (tests/unit/earth). The Earth rotation angle is
 // computed exactly (eraEra00) for every sample. Polar motion W is constant over a night.
+// UT1 follows TimeScales' leap-second rule (DUT1 at the first sample, UT1 - TAI constant after
+// it; time_scales.hpp): every path that takes the ERA advances that state, so query in time order.
 #pragma once
 
 #include <cstdint>

@@ -3,6 +3,8 @@
 
 #include <erfa.h>
 
+#include <vector>
+
 #include "nightsky/core/units.hpp"
 #include "nightsky/earth/aberration.hpp"
 #include "nightsky/earth/earth_orientation.hpp"
@@ -21,6 +23,77 @@ TEST(TimeScales, LeapSecondsFromErfa) {
   const JulianDate u = TimeScales::utc(utc("2026-12-18T00:00:00Z"));
   EXPECT_EQ(tt.jd1, u.jd1);
   EXPECT_NEAR((tt.jd2 - u.jd2) * 86400.0, 69.184, 1e-9);
+}
+
+// method.md section 2: DUT1 is UT1 - UTC at the first sample; after it UT1 - TAI is constant, so
+// UT1 runs smoothly through the leap second inserted at the end of 2016-12-31.
+namespace {
+double seconds(const JulianDate& a, const JulianDate& b) {
+  return ((b.jd1 - a.jd1) + (b.jd2 - a.jd2)) * 86400.0;
+}
+}  // namespace
+
+TEST(TimeScales, Ut1RunsThroughAnInsertedLeapSecond) {
+  TimeScales ts(0.3);
+  const UtcNs before = utc("2016-12-31T23:59:58.500Z"), after = utc("2017-01-01T00:00:00.500Z");
+  const JulianDate u0 = ts.ut1(before);  // the first query: DUT1 holds here
+  EXPECT_EQ(ts.reference()->ns, before.ns);
+  EXPECT_NEAR(seconds(TimeScales::utc(before), u0), 0.3, 1e-6);
+  // 2 s of POSIX time, 3 s of real time (23:59:60 between): UT1 advances 3 s.
+  EXPECT_NEAR(seconds(u0, ts.ut1(after)), 3.0, 1e-6);
+  EXPECT_NEAR(seconds(TimeScales::utc(after), ts.ut1(after)), 1.3, 1e-6);  // UT1 - UTC stepped +1 s
+  // TT is TAI + 32.184 s: it advances 3 s as well.
+  EXPECT_NEAR(seconds(ts.tt(before), ts.tt(after)), 3.0, 1e-6);
+}
+
+TEST(TimeScales, RepeatedPosixSecondIsTheLeapSecondItself) {
+  // Linux reports 23:59:60 as a repeat of 23:59:59 (1483228799): the tags step back by 1 s.
+  TimeScales ts;
+  const std::int64_t s59 = 1483228799LL * kNsPerSecond;
+  const JulianDate first = ts.ut1(UtcNs{s59 + 200'000'000});
+  const JulianDate first_late = ts.ut1(UtcNs{s59 + 700'000'000});
+  const JulianDate leap = ts.ut1(UtcNs{s59 + 200'000'000});  // stepped back: 23:59:60.2
+  const JulianDate leap_late = ts.ut1(UtcNs{s59 + 900'000'000});
+  const JulianDate next_day = ts.ut1(UtcNs{s59 + 1'100'000'000});  // 2017-01-01T00:00:00.1
+  EXPECT_NEAR(seconds(first, first_late), 0.5, 1e-6);
+  EXPECT_NEAR(seconds(first, leap), 1.0, 1e-6);
+  EXPECT_NEAR(seconds(first, leap_late), 1.7, 1e-6);
+  EXPECT_NEAR(seconds(first, next_day), 1.9, 1e-6);
+}
+
+TEST(TimeScales, WithoutALeapSecondUt1IsUtcPlusDut1BitForBit) {
+  TimeScales ts(-0.25);
+  for (const char* iso : {"2026-12-18T19:00:00.123Z", "2026-12-19T04:59:59.999Z",
+                          "2026-12-18T18:00:00Z"}) {
+    const UtcNs t = utc(iso);
+    JulianDate want = TimeScales::utc(t);
+    want.jd2 += -0.25 / 86400.0;
+    const JulianDate got = ts.ut1(t);
+    EXPECT_EQ(got.jd1, want.jd1);
+    EXPECT_EQ(got.jd2, want.jd2) << iso;
+  }
+}
+
+TEST(TimeScales, ExplicitReferenceAndQueryOrder) {
+  // With the reference after the leap, DUT1 holds there and UT1 - UTC is 1 s less before it.
+  TimeScales late(0.1);
+  late.set_reference(utc("2017-01-01T03:00:00Z"));
+  const UtcNs t_before = utc("2016-12-31T22:00:00Z"), t_after = utc("2017-01-01T02:00:00Z");
+  EXPECT_NEAR(seconds(TimeScales::utc(t_before), late.ut1(t_before)), -0.9, 1e-6);
+  EXPECT_NEAR(seconds(TimeScales::utc(t_after), late.ut1(t_after)), 0.1, 1e-6);
+  // Beyond the first query, the order of queries does not matter (outside the repeated second).
+  TimeScales a, b;
+  const std::vector<const char*> times = {"2016-12-31T20:00:00Z", "2017-01-01T01:00:00Z",
+                                          "2016-12-31T23:59:59.500Z", "2017-01-01T00:00:00.250Z",
+                                          "2016-12-31T21:30:00Z"};
+  std::vector<JulianDate> in_order;
+  for (const char* iso : times) in_order.push_back(a.ut1(utc(iso)));
+  (void)b.ut1(utc(times[0]));
+  for (std::size_t i = times.size(); i-- > 1;) {
+    const JulianDate u = b.ut1(utc(times[i]));
+    EXPECT_EQ(u.jd1, in_order[i].jd1);
+    EXPECT_EQ(u.jd2, in_order[i].jd2) << times[i];
+  }
 }
 
 TEST(EarthOrientation, CachedPathWithinPointOneMasOverFourteenHours) {

@@ -278,3 +278,55 @@ TEST(EstimatorVsTwoPass, DriftPeriodicGapAndOutliersTogether) {
   p.gap_s = 2 * 3600.0;
   expect_night("combined", c, p, 211);
 }
+
+// method.md section 2: a night across the leap second inserted at the end of 2016-12-31. The sky
+// runs UT1 smoothly through 23:59:60; the tags are POSIX as Linux gives them (23:59:59 repeated).
+// Holding UT1 - UTC constant instead would put a 15" step about the pole into the errors.
+TEST(EstimatorVsTwoPass, NightAcrossAnInsertedLeapSecond) {
+  sim::SkyConfig c = base_sky();
+  c.dut1_true_s = 0.35;
+  EarthConfig earth;
+  earth.dut1_s = 0.35;  // UT1 - UTC at the first sample, as an IERS bulletin would give it
+  NightPlan leap = plan(14400, 0.5);
+  leap.start = utc("2016-12-31T23:00:00Z");
+  leap.leap_midnight = utc("2017-01-01T00:00:00Z");
+  const auto night = simulate_night(c, leap);
+  std::size_t in_leap = 0;
+  for (const auto& s : night) in_leap += s.leap_extra_s > 0.0 ? 1u : 0u;
+  EXPECT_EQ(in_leap, 2u);  // two samples tagged 1483228799.0 and .5 a second time
+  const double dat_ref = ref_dat(night.front().t.ns);
+  EXPECT_EQ(dat_ref, 36.0);
+  const NightRun r = run_both(night, EstimatorConfig{}, earth, dat_ref);
+  expect_agree(r);
+  print_worst("across 2016-12-31 23:59:60");
+
+  // The same night a year later (no leap second), same noise: the same figures.
+  NightPlan plain = plan(14400, 0.5);
+  plain.start = utc("2017-12-31T23:00:00Z");
+  const NightRun p = run_both(simulate_night(c, plain), EstimatorConfig{}, earth);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_NEAR(r.summary.figures.error[k]->std_arcsec, p.summary.figures.error[k]->std_arcsec,
+                0.001)
+        << k;
+    EXPECT_NEAR(r.summary.figures.error[k]->max_abs_arcsec,
+                p.summary.figures.error[k]->max_abs_arcsec, 0.001)
+        << k;
+    EXPECT_NEAR(r.summary.figures.axis_angle[k]->mean_arcsec,
+                p.summary.figures.axis_angle[k]->mean_arcsec, 0.001)
+        << k;
+    note("vs_no_leap.std", r.summary.figures.error[k]->std_arcsec,
+         p.summary.figures.error[k]->std_arcsec);
+  }
+  EXPECT_NEAR(r.summary.figures.cross_boresight->rms_arcsec,
+              p.summary.figures.cross_boresight->rms_arcsec, 0.001);
+  print_worst("leap night vs the night without");
+
+  // And the step the old rule (UT1 - UTC constant) would have left: the test can see it.
+  std::vector<M3> step;
+  for (const auto& s : night)
+    step.push_back(ref_M({s.t.ns, s.C_body_gcrs, s.leap_extra_s}, true, earth.dut1_s));
+  const RefResult old_rule = ref_two_pass(step);
+  EXPECT_GT(std::hypot(old_rule.err[0].std, old_rule.err[1].std) -
+                std::hypot(r.ref.err[0].std, r.ref.err[1].std),
+            1.0);
+}
