@@ -21,19 +21,22 @@
 //    expansion about an arrival-time frame survives the frame's later motion (samples cross the
 //    cone apex of |P e|). Instead every sample's error about one fixed frame G (the exact phase's
 //    R, never moved) is binned, per axis k, in the plane of (e_a, e_b), a = k+1, b = k+2:
-//      - a grid of cells of h = sigma/8 (sigma: the white part of that component, from
-//        successive differences in the exact phase) that follows the current frame; cells it
-//        leaves fold (exactly, by their moments) into coarser grids (x2 per level) centred on G,
-//        so a sample binned far from the frame of its time is still resolved to ~1/64 of its
-//        distance from G (a drift leaves its leading samples there, and the final R later);
+//      - a 64 x 64 grid of cells of h = sigma/8 (sigma: the white part of that component, from
+//        successive differences in the exact phase; +-4 sigma) that follows the current frame;
+//        cells it leaves fold (exactly, by their moments) into coarser grids (x2 per level)
+//        centred on G, so a sample binned far from the frame of its time is still resolved to
+//        ~1/32 of its distance from G (a drift leaves its leading samples there, and the final
+//        R later); 64 x 64 x 56 B = 229 KB per grid keeps the per-sample update in cache;
 //      - per cell: count, sum of the 3-D errors about G (the centroid, taken through the BCH
 //        map to the final frame) and the in-plane second moments (the scatter about it).
 //    At the end sum_i |P_k e_i| = sum over cells of n (|p| + tr(H Sigma) / 2), p the centroid's
 //    projection about the final R, H the Hessian of |.| at p, for cells at least 4 cell widths
 //    from the apex (error (h / r)^4 per sample); cells nearer are integrated numerically over
-//    their area (error ~ h (h / sigma)^2 per sample, on the ~1 % of samples there). Both are
-//    below 1e-5 relative for the mean (tests/unit/estimator: drift, slow periodic errors, gaps).
-//    Memory is fixed by the grid sizes, not by the number of samples.
+//    their area as uniform rectangles of the cell's own scatter (error ~ h (h / sigma)^2 per
+//    sample, on the ~10 % of samples there). Both stay below ~2e-5 relative for the mean
+//    (tests/unit/estimator: drift, slow periodic errors, gaps). Memory is fixed by the grid
+//    sizes (3 fine grids, and the coarse levels a night reaches, allocated on first use), not by
+//    the number of samples.
 //
 //    Max |value| (errors and axis angles) about the final R: the sample farthest from any point
 //    along a direction is a vertex of the convex hull of the samples, so per axis plane the
@@ -95,7 +98,7 @@ class FrameAccumulator {
 
  private:
   static constexpr std::size_t kDirections = 64;  ///< per axis plane, multiple of 4
-  static constexpr std::size_t kGrid = 128;       ///< cells per side, every level
+  static constexpr std::size_t kGrid = 64;        ///< cells per side, every level
   static constexpr std::size_t kLevels = 10;      ///< 0: fine, following R; 1+: x2 coarser each, on G
   static constexpr double kLevelFactor = 2.0;
 
@@ -117,7 +120,7 @@ class FrameAccumulator {
     std::array<double, kDirections> support;
     std::array<Vec3, kDirections> extreme;
     std::size_t extremes = 0;  ///< 0 until the first sample
-    double oa_in = 0.0, ob_in = 0.0, r_in2 = -1.0;  ///< a disc inside every support line
+    double oa_in = 0.0, ob_in = 0.0, r_in2 = -1.0;  ///< an ellipse inside every support line
   };
 
   void fold_exact_phase();
@@ -129,11 +132,11 @@ class FrameAccumulator {
   void bin(Plane& pl, const Vec3& dG);
   void add_coarse(Plane& pl, double pa, double pb, const Cell& c);
   void offer_extreme(Plane& pl, double pa, double pb, const Vec3& dG);
-  void refresh_inner_disc(Plane& pl, double ca, double cb);
+  void refresh_inner_ellipse(Plane& pl, double ca, double cb);
   /// Moves plane k's fine grid to centre (ca, cb), folding the cells it leaves into coarse ones.
   void recenter(Plane& pl, double ca, double cb);
-  /// sum over the samples of |P_k e| about R = exp(-[cG x]) G, rad.
-  double axis_angle_sum(const Plane& pl, std::size_t k, const Vec3& cG) const;
+  /// sum over the samples of |P_k e| about R = exp(-[cG x]) G, rad (P_k: the plane's axis).
+  double axis_angle_sum(const Plane& pl, const Vec3& cG) const;
 
   std::size_t exact_capacity_;
   double reanchor_rad_;

@@ -50,8 +50,8 @@ double TimeScales::tai_minus_utc_s(UtcNs t) const {
 double TimeScales::leap_second_in_progress(UtcNs t) const {
   const std::int64_t day_end = (posix_day(t) + 1) * kNsPerDay;
   const std::int64_t last_second = day_end - kNsPerSecond;
-  const bool inserted = cached_next_dat_s_ - cached_dat_s_ > 0.5;  // tai_minus_utc_s(t) first
-  if (!inserted || t.ns < last_second) {
+  // Called for a day that ends with an inserted leap second (after tai_minus_utc_s(t)).
+  if (t.ns < last_second) {
     repeating_ = false;
   } else if (last_ut1_ns_ >= last_second && last_ut1_ns_ < day_end) {
     if (t.ns < last_ut1_ns_) repeating_ = true;  // the tag stepped back: 23:59:60
@@ -76,7 +76,9 @@ JulianDate TimeScales::tt(UtcNs t) const {
 
 JulianDate TimeScales::ut1(UtcNs t) const {
   JulianDate d = utc(t);
-  const double tai_minus_tag = tai_minus_utc_s(t) + leap_second_in_progress(t);
+  double tai_minus_tag = tai_minus_utc_s(t);
+  // Only a day that ends with an inserted leap second needs the repeated-second watch.
+  if (cached_next_dat_s_ - cached_dat_s_ > 0.5) tai_minus_tag += leap_second_in_progress(t);
   if (!ref_) {
     ref_ = t;
     ref_tai_minus_utc_s_ = tai_minus_tag;

@@ -246,7 +246,7 @@ void FrameAccumulator::add_coarse(Plane& pl, double pa, double pb, const Cell& f
     std::int64_t ib = cell_index(pb, pl.inv_hb / f) + g / 2;
     const bool inside = ia >= 0 && ia < g && ib >= 0 && ib < g;
     if (!inside && lvl + 1 < kLevels) continue;
-    // Beyond the last level (2^9 * 64 cells = 4096 sigma from G) the edge cells take the
+    // Beyond the last level (2^9 * 32 cells = 2048 sigma from G) the edge cells take the
     // sample; their moments stay exact, only the near-field integration would be coarse.
     ia = std::clamp<std::int64_t>(ia, 0, g - 1);
     ib = std::clamp<std::int64_t>(ib, 0, g - 1);
@@ -270,12 +270,13 @@ void FrameAccumulator::offer_extreme(Plane& pl, double pa, double pb, const Vec3
       pl.extreme[j] = dG;
     }
     pl.extremes = kDirections;
-    refresh_inner_disc(pl, pa, pb);
+    refresh_inner_ellipse(pl, pa, pb);
     return;
   }
-  // Inside the disc that lies within every support line: no direction's extreme changes (the
-  // common case, two multiplications).
-  const double qa = pa - pl.oa_in, qb = pb - pl.ob_in;
+  // Inside the ellipse (semi-axes in the ratio of the cell sizes, i.e. of the two components'
+  // sigmas) that lies within every support line: no direction's extreme changes. The common
+  // case, also for a plane as elongated as (e_y, e_z) with a 10x larger roll noise.
+  const double qa = (pa - pl.oa_in) * pl.inv_ha, qb = (pb - pl.ob_in) * pl.inv_hb;
   if (qa * qa + qb * qb <= pl.r_in2) return;
   int beyond = 0;
   for (std::size_t j = 0; j < kDirections; ++j)
@@ -288,16 +289,20 @@ void FrameAccumulator::offer_extreme(Plane& pl, double pa, double pb, const Vec3
       pl.extreme[j] = dG;
     }
   }
-  refresh_inner_disc(pl, pl.oa_in, pl.ob_in);
+  refresh_inner_ellipse(pl, pl.oa_in, pl.ob_in);
 }
 
-void FrameAccumulator::refresh_inner_disc(Plane& pl, double ca, double cb) {
+void FrameAccumulator::refresh_inner_ellipse(Plane& pl, double ca, double cb) {
   static const Directions<kDirections> u;
   pl.oa_in = ca;
   pl.ob_in = cb;
+  // The ellipse ((x_a - ca) / ha)^2 + ((x_b - cb) / hb)^2 <= r^2 reaches r w_j along u_j,
+  // w_j = |(ha u_ja, hb u_jb)|: the largest r inside every support line.
   double r = 1e300;
-  for (std::size_t j = 0; j < kDirections; ++j)
-    r = std::min(r, pl.support[j] - (u.c[j] * ca + u.s[j] * cb));
+  for (std::size_t j = 0; j < kDirections; ++j) {
+    const double w = std::hypot(pl.ha * u.c[j], pl.hb * u.s[j]);
+    r = std::min(r, (pl.support[j] - (u.c[j] * ca + u.s[j] * cb)) / w);
+  }
   pl.r_in2 = r > 0.0 ? r * r : -1.0;
 }
 
@@ -342,7 +347,7 @@ void FrameAccumulator::reanchor() {
   Bd_ = Bd_ * Q + n * Qm1;
   A_ = so3_exp(-c) * A_;
   aG_ = -so3_log(A_ * G_.transpose());
-  // The fine grids and the inner discs follow the current frame (about G: aG).
+  // The fine grids and the inner ellipses follow the current frame (about G: aG).
   constexpr auto g = static_cast<std::int64_t>(kGrid);
   for (Plane& pl : planes_) {
     const double ca = aG_[static_cast<Eigen::Index>(pl.a)],
@@ -350,7 +355,7 @@ void FrameAccumulator::reanchor() {
     const std::int64_t da = cell_index(ca, pl.inv_ha) - (pl.oa + g / 2);
     const std::int64_t db = cell_index(cb, pl.inv_hb) - (pl.ob + g / 2);
     if (std::abs(da) > g / 8 || std::abs(db) > g / 8) recenter(pl, ca, cb);
-    refresh_inner_disc(pl, ca, cb);
+    refresh_inner_ellipse(pl, ca, cb);
   }
   ++reanchors_;
 }
@@ -367,8 +372,7 @@ Vec3 FrameAccumulator::current_error(const Mat3& M) const {
   return -so3_log(M * A_.transpose()) - sd_ / static_cast<double>(n_);
 }
 
-double FrameAccumulator::axis_angle_sum(const Plane& pl, std::size_t k, const Vec3& cG) const {
-  (void)k;
+double FrameAccumulator::axis_angle_sum(const Plane& pl, const Vec3& cG) const {
   // A cell's centroid m (about G) maps to the final frame by e = m - cG + m x cG / 2 (BCH, as
   // for the moments); the in-plane spread is unchanged to |cG| (< 1e-3) relative.
   const auto ia = static_cast<Eigen::Index>(pl.a), ib = static_cast<Eigen::Index>(pl.b);
@@ -433,7 +437,7 @@ ErrorFigures FrameAccumulator::figures() const {
         stats_from_sums(n_, se[ki] * kArcsecPerRad, See(ki, ki) * a2, max_e[k] * kArcsecPerRad);
     // theta_k = |P_k e| (1 + O(|e|^2)) (a rotation by |e| moves u_k by 2 asin(sin(|e|/2)
     // |P_k e|/|e|)): relative 1e-8 at 60".
-    const double s0 = axis_angle_sum(planes_[k], k, cG);
+    const double s0 = axis_angle_sum(planes_[k], cG);
     // theta_k^2 = |e|^2 - e_k^2 to O(|e|^4) (relative 1e-7 at 60").
     const double s2 = (See.trace() - See(ki, ki)) * a2;
     f.axis_angle[k] = stats_from_sums(n_, s0 * kArcsecPerRad, s2, max_angle[k] * kArcsecPerRad);
