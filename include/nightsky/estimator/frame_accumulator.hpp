@@ -21,12 +21,13 @@
 //    expansion about an arrival-time frame survives the frame's later motion (samples cross the
 //    cone apex of |P e|). Instead every sample's error about one fixed frame G (the exact phase's
 //    R, never moved) is binned, per axis k, in the plane of (e_a, e_b), a = k+1, b = k+2:
-//      - a 64 x 64 grid of cells of h = sigma/8 (sigma: the white part of that component, from
-//        successive differences in the exact phase; +-4 sigma) that follows the current frame;
+//      - a 128 x 128 grid of cells of h = sigma/8 (sigma: the white part of that component, from
+//        successive differences in the exact phase; +-8 sigma) that follows the current frame;
 //        cells it leaves fold (exactly, by their moments) into coarser grids (x2 per level)
 //        centred on G, so a sample binned far from the frame of its time is still resolved to
-//        ~1/32 of its distance from G (a drift leaves its leading samples there, and the final
-//        R later); 64 x 64 x 56 B = 229 KB per grid keeps the per-sample update in cache;
+//        ~1/64 of its distance from G (a drift leaves its leading samples there, and the final
+//        R later); 128 x 128 x 56 B = 0.9 MB per grid (a 64 x 64 grid is cheaper in cache but
+//        leaves an 8"/h drift night's 3-sigma at 94 % of the tolerance, against 10 % here);
 //      - per cell: count, sum of the 3-D errors about G (the centroid, taken through the BCH
 //        map to the final frame) and the in-plane second moments (the scatter about it).
 //    At the end sum_i |P_k e_i| = sum over cells of n (|p| + tr(H Sigma) / 2), p the centroid's
@@ -98,7 +99,7 @@ class FrameAccumulator {
 
  private:
   static constexpr std::size_t kDirections = 64;  ///< per axis plane, multiple of 4
-  static constexpr std::size_t kGrid = 64;        ///< cells per side, every level
+  static constexpr std::size_t kGrid = 128;       ///< cells per side, every level
   static constexpr std::size_t kLevels = 10;      ///< 0: fine, following R; 1+: x2 coarser each, on G
   static constexpr double kLevelFactor = 2.0;
 

@@ -246,7 +246,7 @@ void FrameAccumulator::add_coarse(Plane& pl, double pa, double pb, const Cell& f
     std::int64_t ib = cell_index(pb, pl.inv_hb / f) + g / 2;
     const bool inside = ia >= 0 && ia < g && ib >= 0 && ib < g;
     if (!inside && lvl + 1 < kLevels) continue;
-    // Beyond the last level (2^9 * 32 cells = 2048 sigma from G) the edge cells take the
+    // Beyond the last level (2^9 * 64 cells = 4096 sigma from G) the edge cells take the
     // sample; their moments stay exact, only the near-field integration would be coarse.
     ia = std::clamp<std::int64_t>(ia, 0, g - 1);
     ib = std::clamp<std::int64_t>(ib, 0, g - 1);
