@@ -27,6 +27,7 @@ find_package(Threads REQUIRED)
 pkg_check_modules(ERFA REQUIRED IMPORTED_TARGET erfa)
 pkg_check_modules(SERIALPORT REQUIRED IMPORTED_TARGET libserialport)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
 # Warnings for every target of ours; no global fast-math (the error budget is in milli-arcseconds).
 add_library(nightsky_warnings INTERFACE)
@@ -73,9 +74,10 @@ nightsky_module(protocol
           ${L}/protocol/nsp.cpp ${L}/protocol/slip.cpp
   DEPENDS nightsky::core)
 nightsky_module(capture
-  SOURCES ${L}/capture/capture_event.cpp ${L}/capture/capture_reader.cpp
-          ${L}/capture/capture_record.cpp ${L}/capture/capture_writer.cpp
-  DEPENDS nightsky::core PRIVATE_DEPENDS nlohmann_json::nlohmann_json)
+  SOURCES ${L}/capture/capture_archive.cpp ${L}/capture/capture_event.cpp
+          ${L}/capture/capture_reader.cpp ${L}/capture/capture_record.cpp
+          ${L}/capture/capture_writer.cpp
+  DEPENDS nightsky::core PRIVATE_DEPENDS nlohmann_json::nlohmann_json PkgConfig::ZSTD)
 nightsky_module(pipeline
   SOURCES ${L}/pipeline/clock_rule.cpp ${L}/pipeline/pipeline.cpp ${L}/pipeline/replay.cpp
           ${L}/pipeline/samples_csv.cpp ${L}/pipeline/stats_json.cpp

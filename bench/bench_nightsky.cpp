@@ -5,7 +5,9 @@
 //   * estimator update cost per sample (Estimator::add on prepared attitudes);
 //   * the per-sample Earth-orientation cost, cached path vs the naive full IAU 2006/2000A path;
 //   * peak resident memory of `nightsky-replay` over the 1 h and the 24 h capture (fresh
-//     processes, so nothing of this benchmark's own memory is counted).
+//     processes, so nothing of this benchmark's own memory is counted);
+//   * with --zstd: archive_capture of the 12 h night at several zstd levels (ratio, MB/s of
+//     compression and of verification) and replay of the compressed night against the plain one.
 #include <fcntl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -18,6 +20,7 @@
 #include <filesystem>
 #include <vector>
 
+#include "nightsky/capture/capture_archive.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
 #include "nightsky/sim/capture_generator.hpp"
@@ -140,6 +143,11 @@ int main(int argc, char** argv) {
   app.add_flag("--skip-memory", skip_memory, "skip the 1 h / 24 h peak-memory comparison");
   app.add_option("--replay-bin", replay_bin, "nightsky-replay used for the peak-memory runs")
       ->capture_default_str();
+  bool zstd = false;
+  std::vector<int> zstd_levels = {1, 3, 6};
+  app.add_flag("--zstd", zstd, "also measure compressed captures (archive levels, replay)");
+  app.add_option("--zstd-levels", zstd_levels, "zstd levels archived (the first 3 is replayed)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   const RssProbe rss_probe(replay_bin);  // before anything large is allocated
   std::filesystem::create_directories(dir);
@@ -228,7 +236,71 @@ int main(int argc, char** argv) {
         sink * 0.0);
   }
 
-  // 4. Peak memory, 1 h vs 24 h.
+  // 4. Compressed captures: archive levels, and replay of the compressed night.
+  if (zstd) {
+    const double mb = static_cast<double>(std::filesystem::file_size(night)) / 1e6;
+    std::string replay_zst;
+    for (const int level : zstd_levels) {
+      const std::string d = dir + "/zstd-" + std::to_string(level);
+      std::filesystem::create_directories(d);
+      const std::string cap = d + "/capture";
+      std::filesystem::remove(cap + ".zst");
+      std::filesystem::copy_file(night, cap, std::filesystem::copy_options::overwrite_existing);
+      ArchiveOptions o;
+      o.level = level;
+      double c_start = 0, c_compressed = 0, c_synced = 0, c_verified = 0;
+      o.step_hook = [&](ArchiveStep st) {
+        if (st == ArchiveStep::tmp_created) c_start = cpu_s();
+        if (st == ArchiveStep::compressed) c_compressed = cpu_s();
+        if (st == ArchiveStep::tmp_synced) c_synced = cpu_s();
+        if (st == ArchiveStep::verified) c_verified = cpu_s();
+      };
+      auto r = archive_capture(cap, o);
+      if (!r) {
+        std::fprintf(stderr, "%s\n", r.error().to_string().c_str());
+        return 1;
+      }
+      std::printf(
+          "zstd level %d: %.1f MB -> %.2f MB (ratio %.2f); compression %.3f s CPU = %.0f MB/s "
+          "(wall incl. fsync %.3f s); verification %.3f s CPU = %.0f MB/s (wall %.3f s)\n",
+          level, mb, static_cast<double>(r->compressed_bytes) / 1e6,
+          static_cast<double>(r->plain_bytes) / static_cast<double>(r->compressed_bytes),
+          c_compressed - c_start, mb / (c_compressed - c_start), r->compress_s,
+          c_verified - c_synced, mb / (c_verified - c_synced), r->verify_s);
+      if (level == 3 || replay_zst.empty()) replay_zst = r->archive_path;
+    }
+    // Plain and compressed replays interleaved, so that both see the same load.
+    double best[2] = {1e300, 1e300};
+    std::uint64_t n[2] = {0, 0};
+    for (int r = 0; r < repeats; ++r) {
+      for (int k = 0; k < 2; ++k) {
+        Pipeline p(PipelineConfig{}, Pipeline::Source::replay);
+        const double c0 = cpu_s();
+        auto rep = replay_captures({k == 0 ? night : replay_zst}, p);
+        const auto stats = p.stats_json();
+        const double c1 = cpu_s();
+        if (!rep) {
+          std::fprintf(stderr, "%s\n", rep.error().to_string().c_str());
+          return 1;
+        }
+        best[k] = std::min(best[k], c1 - c0);
+        n[k] = stats["samples"]["accepted"].get<std::uint64_t>();
+        for (const auto& [key, v] : stats["samples"]["rejected"].items())
+          n[k] += v.get<std::uint64_t>();
+      }
+    }
+    std::printf(
+        "replay, best of %d: plain %.3f s CPU (%.0f samples/s), %s %.3f s CPU (%.0f samples/s): "
+        "compressed/plain = %.2fx; same samples: %s\n",
+        repeats, best[0], static_cast<double>(n[0]) / best[0], replay_zst.c_str(), best[1],
+        static_cast<double>(n[1]) / best[1], best[1] / best[0], n[0] == n[1] ? "yes" : "NO");
+    if (!skip_memory) {
+      std::printf("peak RSS of `nightsky-replay --json`: plain %ld KiB, compressed %ld KiB\n",
+                  rss_probe.peak_rss_kib(night), rss_probe.peak_rss_kib(replay_zst));
+    }
+  }
+
+  // 5. Peak memory, 1 h vs 24 h.
   if (!skip_memory) {
     const std::string h1 = ensure_capture(dir, "night-1h-10hz.cap", 1, 10);
     const std::string h24 = ensure_capture(dir, "night-24h-10hz.cap", 24, 10);

@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev liberfa-dev libserialport-dev libspdlog-dev libfmt-dev
-  nlohmann-json3-dev libcli11-dev libtomlplusplus-dev libsystemd-dev pps-tools
+  nlohmann-json3-dev libcli11-dev libtomlplusplus-dev libzstd-dev libsystemd-dev pps-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev clang-format
   systemd chromium

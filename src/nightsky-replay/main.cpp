@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
@@ -19,9 +20,10 @@ int main(int argc, char** argv) {
   std::string config_path, aberration, order, direction, frame, csv_path;
   std::optional<double> gate;
   bool json = false, no_progress = false;
-  app.add_option("captures", captures, "capture files (format v1), replayed in order")
+  app.add_option("captures", captures,
+                 "capture files (format v1, plain or .zst; - for stdin), replayed in order")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(CLI::ExistingFile | CLI::IsMember({"-"}));  // "-": standard input
   app.add_option("--config", config_path, "TOML configuration (config/nightsky.toml)");
   app.add_option("--aberration", aberration, "annual|none (default annual)");
   app.add_option("--quaternion-order", order, "scalar-first|scalar-last");
@@ -32,6 +34,11 @@ int main(int argc, char** argv) {
   app.add_flag("--json", json, "print the stats document (nightsky-stats/1) instead of a summary");
   app.add_flag("--no-progress", no_progress, "never draw a progress bar");
   CLI11_PARSE(app, argc, argv);
+  // The samples CSV is a second pass over the captures, and a stream can be read only once.
+  if (!csv_path.empty() && std::find(captures.begin(), captures.end(), "-") != captures.end()) {
+    std::cerr << "nightsky-replay: --samples-csv reads the captures twice: not with - (stdin)\n";
+    return 2;
+  }
 
   Config cfg;
   try {

@@ -17,9 +17,10 @@ int main(int argc, char** argv) {
   std::vector<std::string> captures;
   std::string out_path, config_path, aberration;
   ReportOptions options;
-  app.add_option("captures", captures, "capture files (format v1), replayed in order")
+  app.add_option("captures", captures,
+                 "capture files (format v1, plain or .zst; - for stdin), replayed in order")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(CLI::ExistingFile | CLI::IsMember({"-"}));  // "-": standard input
   app.add_option("-o,--output", out_path, "HTML file to write")->required();
   app.add_option("--config", config_path, "TOML configuration (config/nightsky.toml)");
   app.add_option("--aberration", aberration, "annual|none (default annual)");

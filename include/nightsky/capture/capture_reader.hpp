@@ -2,7 +2,8 @@
 // (~100 MB, ~864k records, parsed well above 200 MB/s): 256 KiB read(2) calls into one buffer,
 // lines found with memchr, table-driven hex, and no allocation per record once the caller's
 // CaptureRecord has grown (its vector and strings are reused). Also reads from memory (tests,
-// fuzzing) through the same code path.
+// fuzzing) through the same code path. zstd-compressed captures (recognised by the zstd magic
+// number, whatever the name) are decompressed on the fly, a buffer at a time; `-` is stdin.
 #pragma once
 
 #include "nightsky/capture/layer.hpp"
@@ -16,6 +17,7 @@
 
 #include "nightsky/capture/capture_record.hpp"
 #include "nightsky/core/result.hpp"
+#include "nightsky/core/unique_fd.hpp"
 
 namespace nightsky {
 
@@ -30,9 +32,16 @@ struct CaptureReaderOptions {
 class CaptureReader {
  public:
   /// Opens a file and reads its header: the magic line and the comment block that follows it.
+  /// Plain or zstd-compressed (one or more frames; a truncated or corrupt stream is a fatal
+  /// error naming the compressed byte offset). path "-" reads standard input (named "<stdin>").
   static Expected<CaptureReader, CaptureError> open(const std::string& path,
                                                     const CaptureReaderOptions& options = {});
-  /// Reads a capture held in memory; data must outlive the reader. name is used in errors.
+  /// Reads a capture, plain or compressed, from a descriptor (a pipe, a socket, a file) until
+  /// end of file; name is used in errors.
+  static Expected<CaptureReader, CaptureError> from_fd(UniqueFd fd, std::string name,
+                                                       const CaptureReaderOptions& options = {});
+  /// Reads a capture held in memory, plain or compressed; data must outlive the reader. name is
+  /// used in errors.
   static Expected<CaptureReader, CaptureError> from_memory(
       std::string_view data, std::string name = "<memory>",
       const CaptureReaderOptions& options = {});
@@ -58,7 +67,10 @@ class CaptureReader {
   std::uint64_t records() const noexcept;  ///< records returned
   /// Records of unknown types (skipped; with return_other, returned as Dir::other).
   std::uint64_t skipped_records() const noexcept;
-  std::uint64_t bytes_consumed() const noexcept;  ///< bytes of input processed so far
+  /// Bytes of input processed so far: of the file as stored, so for a compressed capture the
+  /// compressed bytes the decoder has taken (progress against the file's size).
+  std::uint64_t bytes_consumed() const noexcept;
+  bool compressed() const noexcept;  ///< the input is zstd-compressed
   bool fatal() const noexcept;
   /// The last line had no newline (a crash mid-write): ignored, with warning().
   bool torn_last_line() const noexcept;

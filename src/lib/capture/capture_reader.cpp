@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <unistd.h>
+#include <zstd.h>
 
 #include <algorithm>
 #include <array>
@@ -142,6 +143,32 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
+bool is_zstd_magic(const char* p, std::size_t n) noexcept {
+  if (n < 4) return false;
+  std::uint32_t m = 0;
+  for (int k = 3; k >= 0; --k) m = (m << 8) | static_cast<unsigned char>(p[k]);  // little endian
+  return m == ZSTD_MAGICNUMBER || (m & ZSTD_MAGIC_SKIPPABLE_MASK) == ZSTD_MAGIC_SKIPPABLE_START;
+}
+
+/// The decoder of a zstd-compressed capture: compressed bytes from the descriptor (or memory) in
+/// ZSTD_DStreamInSize() chunks, text out into the reader's buffer. Memory is bounded by the
+/// frames' window (a few MiB at the levels people use; zstd refuses windows above 128 MiB).
+struct ZstdSource {
+  ZSTD_DCtx* dctx = nullptr;
+  std::vector<char> in_storage;  ///< fd mode: compressed bytes, [in.pos, in.size) not yet fed
+  ZSTD_inBuffer in{nullptr, 0, 0};
+  std::uint64_t in_base = 0;  ///< compressed offset of in.src[0]
+  bool in_eof = false;
+  std::size_t frame_hint = 0;  ///< last ZSTD_decompressStream result: 0 = between frames
+
+  ZstdSource() : dctx(ZSTD_createDCtx()) {}
+  ~ZstdSource() { ZSTD_freeDCtx(dctx); }
+  ZstdSource(const ZstdSource&) = delete;
+  ZstdSource& operator=(const ZstdSource&) = delete;
+
+  std::uint64_t consumed() const noexcept { return in_base + in.pos; }
+};
+
 }  // namespace
 
 struct CaptureReader::Impl {
@@ -151,6 +178,7 @@ struct CaptureReader::Impl {
   // Input window. File mode: storage holds [0, end) of which [begin, end) is unconsumed.
   // Memory mode: data points at the caller's bytes and eof is set from the start.
   int fd = -1;
+  std::unique_ptr<ZstdSource> zstd;  ///< set when the input is zstd-compressed
   std::vector<char> storage;
   const char* data = nullptr;
   std::size_t begin = 0;
@@ -200,6 +228,7 @@ struct CaptureReader::Impl {
       storage.resize(std::min(storage.size() * 2, options.max_line_bytes));
     }
     data = storage.data();
+    if (zstd) return refill_zstd(err);
     while (end < storage.size()) {
       const ssize_t n = ::read(fd, storage.data() + end, storage.size() - end);
       if (n < 0) {
@@ -215,6 +244,78 @@ struct CaptureReader::Impl {
     }
     return true;
   }
+
+  /// refill() for a compressed input: decompresses into [end, storage.size()).
+  bool refill_zstd(CaptureError& err) {
+    ZstdSource& z = *zstd;
+    ZSTD_outBuffer out{storage.data() + end, storage.size() - end, 0};
+    while (out.pos < out.size) {
+      if (z.in.pos == z.in.size && !z.in_eof && fd >= 0) {
+        z.in_base += z.in.size;
+        z.in.src = z.in_storage.data();
+        z.in.size = z.in.pos = 0;
+        ssize_t n;
+        do {
+          n = ::read(fd, z.in_storage.data(), z.in_storage.size());
+        } while (n < 0 && errno == EINTR);
+        if (n < 0) {
+          err = error_at(0, "read failed", errno);
+          return false;
+        }
+        if (n == 0) z.in_eof = true;
+        z.in.size = static_cast<std::size_t>(n);
+      }
+      const bool input_done = z.in.pos == z.in.size && (z.in_eof || fd < 0);
+      if (input_done && z.frame_hint == 0) {  // every frame complete and flushed
+        eof = true;
+        break;
+      }
+      const std::size_t before = out.pos;
+      const std::size_t r = ZSTD_decompressStream(z.dctx, &out, &z.in);
+      if (ZSTD_isError(r)) {
+        err = error_at(0, "corrupt zstd data at compressed byte offset " +
+                              std::to_string(z.consumed()) + " (" + ZSTD_getErrorName(r) + ")");
+        return false;
+      }
+      z.frame_hint = r;
+      if (input_done && out.pos == before && r != 0) {
+        err = error_at(0,
+                       "truncated zstd data: the input ends inside a frame at compressed byte "
+                       "offset " +
+                           std::to_string(z.consumed()) +
+                           " (a partial copy or an interrupted compression?)");
+        return false;
+      }
+    }
+    end += out.pos;
+    return true;
+  }
+
+  /// Switches to decompression if the input starts with a zstd frame (or a skippable frame):
+  /// the bytes already read are moved to the decoder's input. fd mode: storage holds the first
+  /// refill; memory mode: data is the caller's.
+  void detect_zstd(bool memory) {
+    if (!is_zstd_magic(data + begin, end - begin)) return;
+    zstd = std::make_unique<ZstdSource>();
+    // Our own archives are at most ~2 MiB windows; allow what `zstd --long` writes by default
+    // (2^27), refusing larger windows instead of allocating them.
+    (void)ZSTD_DCtx_setParameter(zstd->dctx, ZSTD_d_windowLogMax, 27);
+    if (memory) {
+      zstd->in = ZSTD_inBuffer{data, end, 0};
+      zstd->in_eof = true;
+      storage.resize(std::max<std::size_t>(options.buffer_bytes, 4096));
+    } else {
+      zstd->in_storage.assign(storage.begin(), storage.begin() + static_cast<std::ptrdiff_t>(end));
+      zstd->in_storage.resize(std::max(zstd->in_storage.size(), ZSTD_DStreamInSize()));
+      zstd->in = ZSTD_inBuffer{zstd->in_storage.data(), end, 0};
+      zstd->in_eof = eof;
+    }
+    data = storage.data();
+    begin = end = scanned = 0;
+    eof = false;
+  }
+
+  std::uint64_t input_consumed() const noexcept { return zstd ? zstd->consumed() : consumed; }
 
   /// The next line without its newline.
   Fetch fetch(std::string_view& out, CaptureError& err) {
@@ -501,19 +602,52 @@ CaptureReader::CaptureReader(CaptureReader&&) noexcept = default;
 CaptureReader& CaptureReader::operator=(CaptureReader&&) noexcept = default;
 CaptureReader::~CaptureReader() = default;
 
+namespace {
+
+/// An empty or non-capture input named like a compressed one gets a hint: the content, not the
+/// name, decides whether it is decompressed.
+CaptureError with_zstd_name_hint(CaptureError e, bool compressed) {
+  if (!compressed && e.errno_value == 0 && e.path.ends_with(".zst")) {
+    e.message += " (the name ends in .zst, but the data does not start with the zstd magic number)";
+  }
+  return e;
+}
+
+}  // namespace
+
 Expected<CaptureReader, CaptureError> CaptureReader::open(const std::string& path,
                                                           const CaptureReaderOptions& options) {
+  if (path == "-") {
+    // A duplicate, so that closing the reader leaves the process's stdin open.
+    const int fd = ::fcntl(STDIN_FILENO, F_DUPFD_CLOEXEC, 0);
+    if (fd < 0) return Unexpected{CaptureError{"<stdin>", 0, errno, "cannot use standard input"}};
+    return from_fd(UniqueFd(fd), "<stdin>", options);
+  }
+  UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  if (!fd) return Unexpected{CaptureError{path, 0, errno, "cannot open"}};
+  (void)::posix_fadvise(fd.get(), 0, 0, POSIX_FADV_SEQUENTIAL);
+  return from_fd(std::move(fd), path, options);
+}
+
+Expected<CaptureReader, CaptureError> CaptureReader::from_fd(UniqueFd fd, std::string name,
+                                                             const CaptureReaderOptions& options) {
   auto impl = std::make_unique<Impl>();
-  impl->path = path;
+  impl->path = std::move(name);
   impl->options = options;
   impl->options.buffer_bytes = std::max<std::size_t>(options.buffer_bytes, 4096);
   impl->options.max_line_bytes = std::max(options.max_line_bytes, impl->options.buffer_bytes);
-  impl->fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (impl->fd < 0) return Unexpected{CaptureError{path, 0, errno, "cannot open"}};
-  (void)::posix_fadvise(impl->fd, 0, 0, POSIX_FADV_SEQUENTIAL);
+  impl->fd = fd.release();
   impl->storage.resize(impl->options.buffer_bytes);
   impl->data = impl->storage.data();
-  if (auto h = impl->read_header(); !h) return Unexpected{h.error()};
+  // The first buffer decides between plain text and zstd (by the magic number).
+  if (CaptureError err; !impl->refill(err)) {
+    impl->fatal = true;
+    return Unexpected{err};
+  }
+  impl->detect_zstd(false);
+  if (auto h = impl->read_header(); !h) {
+    return Unexpected{with_zstd_name_hint(h.error(), impl->zstd != nullptr)};
+  }
   return CaptureReader(std::move(impl));
 }
 
@@ -525,7 +659,14 @@ Expected<CaptureReader, CaptureError> CaptureReader::from_memory(
   impl->data = data.data();
   impl->end = data.size();
   impl->eof = true;
-  if (auto h = impl->read_header(); !h) return Unexpected{h.error()};
+  impl->detect_zstd(true);
+  if (impl->zstd) {
+    impl->options.buffer_bytes = std::max<std::size_t>(options.buffer_bytes, 4096);
+    impl->options.max_line_bytes = std::max(options.max_line_bytes, impl->options.buffer_bytes);
+  }
+  if (auto h = impl->read_header(); !h) {
+    return Unexpected{with_zstd_name_hint(h.error(), impl->zstd != nullptr)};
+  }
   return CaptureReader(std::move(impl));
 }
 
@@ -554,7 +695,10 @@ std::uint64_t CaptureReader::skipped_records() const noexcept {
   return impl_->skipped;
 }
 std::uint64_t CaptureReader::bytes_consumed() const noexcept {
-  return impl_->consumed;
+  return impl_->input_consumed();
+}
+bool CaptureReader::compressed() const noexcept {
+  return impl_->zstd != nullptr;
 }
 bool CaptureReader::fatal() const noexcept {
   return impl_->fatal;
