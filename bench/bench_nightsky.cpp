@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
   bool zstd = false;
   std::vector<int> zstd_levels = {1, 3, 6};
   app.add_flag("--zstd", zstd, "also measure compressed captures (archive levels, replay)");
-  app.add_option("--zstd-levels", zstd_levels, "zstd levels archived (the first 3 is replayed)")
+  app.add_option("--zstd-levels", zstd_levels, "zstd levels archived (the first is replayed)")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   const RssProbe rss_probe(replay_bin);  // before anything large is allocated
@@ -267,7 +267,7 @@ int main(int argc, char** argv) {
           static_cast<double>(r->plain_bytes) / static_cast<double>(r->compressed_bytes),
           c_compressed - c_start, mb / (c_compressed - c_start), r->compress_s,
           c_verified - c_synced, mb / (c_verified - c_synced), r->verify_s);
-      if (level == 3 || replay_zst.empty()) replay_zst = r->archive_path;
+      if (replay_zst.empty()) replay_zst = r->archive_path;
     }
     // Plain and compressed replays interleaved, so that both see the same load.
     double best[2] = {1e300, 1e300};
