@@ -21,7 +21,8 @@ namespace nightsky {
 
 /// The first configuration recorded in `captures` (in order), or nullopt for captures written
 /// before configurations were recorded (or by another tool). A capture's records are read up to
-/// its first tx/rx record: nightskyd writes the configuration before any traffic.
+/// its first tx/rx record: nightskyd writes the configuration before any traffic. `-` (standard
+/// input, which can be read only once) is not looked into.
 Expected<std::optional<ConfigEvent>, CaptureError> find_recorded_config(
     const std::vector<std::string>& captures);
 

@@ -8,6 +8,8 @@ Expected<std::optional<ConfigEvent>, CaptureError> find_recorded_config(
     const std::vector<std::string>& captures) {
   CaptureRecord rec;
   for (const std::string& path : captures) {
+    // Standard input can be read only once: the replay itself reads it (pass --config).
+    if (path == "-") continue;
     auto opened = CaptureReader::open(path);
     if (!opened) return Unexpected{opened.error()};
     for (;;) {
