@@ -124,9 +124,10 @@ nightsky_program(nightsky-report nightsky::report nightsky::config)
 install(FILES config/nightsky.toml config/chrony.conf.example config/gpsd.example
               systemd/99-nightsky.rules
         DESTINATION ${CMAKE_INSTALL_DATADIR}/nightsky/examples)
-install(FILES systemd/nightsky@.service DESTINATION lib/systemd/system)
-install(FILES systemd/nightsky.sysusers DESTINATION lib/sysusers.d RENAME nightsky.conf)
-install(FILES README.md docs/clock.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES README.md docs/clock.md docs/exit-codes.md docs/report.md
+        DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# The man pages, the systemd unit and the configuration file, and the Debian package (cpack).
+include(cmake/packaging.cmake)
 
 if(NIGHTSKY_BUILD_TESTS)
   enable_testing()

@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package nightsky needs to build, test and run.
+# Installs every Debian 12 package nightsky needs to build, test, run and package (scdoc for the
+# man pages; dpkg-dev, whose dpkg-shlibdeps with file computes the package's Depends; groff-base
+# and man-db to check that the man pages render).
 # Idempotent: packages already present are left alone. Needs root (or sudo).
 set -euo pipefail
 
@@ -10,6 +12,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev clang-format
   systemd chromium
+  scdoc dpkg-dev file groff-base man-db
 )
 
 missing=()

@@ -2,10 +2,12 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <cstdio>
 #include <iostream>
 
 #include "nightsky/config/config.hpp"
+#include "nightsky/core/exit_codes.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
 #include "nightsky/pipeline/samples_csv.hpp"
@@ -22,7 +24,8 @@ int main(int argc, char** argv) {
   app.add_option("captures", captures, "capture files (format v1), replayed in order")
       ->required()
       ->check(CLI::ExistingFile);
-  app.add_option("--config", config_path, "TOML configuration (config/nightsky.toml)");
+  app.add_option("--config", config_path, "TOML configuration (config/nightsky.toml)")
+      ->check(CLI::ExistingFile);
   app.add_option("--aberration", aberration, "annual|none (default annual)");
   app.add_option("--quaternion-order", order, "scalar-first|scalar-last");
   app.add_option("--quaternion-direction", direction, "inertial-to-body|body-to-inertial");
@@ -31,7 +34,12 @@ int main(int argc, char** argv) {
   app.add_option("--samples-csv", csv_path, "write every sample with its errors to this CSV");
   app.add_flag("--json", json, "print the stats document (nightsky-stats/1) instead of a summary");
   app.add_flag("--no-progress", no_progress, "never draw a progress bar");
-  CLI11_PARSE(app, argc, argv);
+  add_version_flag(app, "nightsky-replay");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return nightsky::command_line_exit(app, e, "nightsky-replay");
+  }
 
   Config cfg;
   try {
@@ -66,7 +74,7 @@ int main(int argc, char** argv) {
     validate_config(cfg);
   } catch (const ConfigError& e) {
     std::cerr << "nightsky-replay: configuration error:\n" << e.what() << "\n";
-    return 2;
+    return kExitConfig;
   }
 
   Pipeline pipeline(cfg, Pipeline::Source::replay);
@@ -82,7 +90,9 @@ int main(int argc, char** argv) {
   auto rep = replay_captures(captures, pipeline, progress);
   if (!rep) {
     std::cerr << "nightsky-replay: " << rep.error().to_string() << "\n";
-    return 1;
+    // A system error reading a capture, or a malformed one (errno 0).
+    const int err = rep.error().errno_value;
+    return err == 0 ? kExitDataErr : err == ENOENT ? kExitNoInput : kExitIoErr;
   }
   pipeline.finish();
   for (const auto& w : rep.value().warnings) std::cerr << "nightsky-replay: warning: " << w << "\n";
@@ -96,7 +106,7 @@ int main(int argc, char** argv) {
     auto rows = write_samples_csv(captures, cfg, s.figures.C_body_itrs_opt, csv_path);
     if (!rows) {
       std::cerr << "nightsky-replay: " << rows.error() << "\n";
-      return 1;
+      return kExitCantCreate;
     }
   }
   if (json) {
@@ -107,6 +117,7 @@ int main(int argc, char** argv) {
   if (stats["earth_rate"]["check"] == "fail") {
     std::cerr << "nightsky-replay: EARTH-RATE CHECK FAILED: "
               << stats["earth_rate"]["reason"].get<std::string>() << "\n";
+    return kExitFailed;
   }
-  return 0;
+  return kExitOk;
 }

@@ -8,6 +8,7 @@
 
 #include "nightsky/config/config.hpp"
 #include "nightsky/core/errno_text.hpp"
+#include "nightsky/core/exit_codes.hpp"
 #include "nightsky/report/report.hpp"
 
 using namespace nightsky;
@@ -21,10 +22,16 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("-o,--output", out_path, "HTML file to write")->required();
-  app.add_option("--config", config_path, "TOML configuration (config/nightsky.toml)");
+  app.add_option("--config", config_path, "TOML configuration (config/nightsky.toml)")
+      ->check(CLI::ExistingFile);
   app.add_option("--aberration", aberration, "annual|none (default annual)");
   app.add_option("--title", options.title, "page title")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  add_version_flag(app, "nightsky-report");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return nightsky::command_line_exit(app, e, "nightsky-report");
+  }
 
   Config cfg;
   try {
@@ -38,13 +45,13 @@ int main(int argc, char** argv) {
     validate_config(cfg);
   } catch (const ConfigError& e) {
     std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
-    return 2;
+    return kExitConfig;
   }
 
   auto data = collect_report_data(captures, cfg);
   if (!data) {
     std::cerr << "nightsky-report: " << data.error() << "\n";
-    return 1;
+    return kExitDataErr;
   }
   const std::string html = render_report_html(data.value(), options);
   // Written next to the target and renamed, so that a reader never sees half a page.
@@ -56,13 +63,13 @@ int main(int argc, char** argv) {
     if (!f) {
       std::cerr << "nightsky-report: " << tmp << ": " << errno_description(errno) << "\n";
       std::remove(tmp.c_str());
-      return 1;
+      return kExitCantCreate;
     }
   }
   if (std::rename(tmp.c_str(), out_path.c_str()) != 0) {
     std::cerr << "nightsky-report: " << out_path << ": " << errno_description(errno) << "\n";
     std::remove(tmp.c_str());
-    return 1;
+    return kExitCantCreate;
   }
   std::cout << "nightsky-report: wrote " << out_path << " (" << html.size() << " bytes, "
             << data.value().t_s.size() << " samples plotted)\n";

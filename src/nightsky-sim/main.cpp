@@ -5,6 +5,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "nightsky/core/exit_codes.hpp"
 #include "nightsky/sim/capture_generator.hpp"
 #include "nightsky/sim/pty_sim.hpp"
 #include "nightsky/sim/sim_options.hpp"
@@ -29,18 +30,23 @@ int main(int argc, char** argv) {
   auto* pty = app.add_subcommand("pty", "serve the protocol live on a pseudo-terminal");
   sim::add_pty_options(*pty, pty_opt);
   sim::add_model_options(*pty, opt);
+  add_version_flag(app, "nightsky-sim");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return nightsky::command_line_exit(app, e, "nightsky-sim");
+  }
   try {
     sim::finish_model_options(opt);
   } catch (const CLI::ValidationError& e) {
     std::cerr << "nightsky-sim: " << e.what() << "\n";
-    return 2;
+    return kExitUsage;
   }
   if (cap->parsed()) {
     if (!(opt.gen.duration_s > 0.0)) {
       std::cerr << "nightsky-sim: --duration-s must be positive\n";
-      return 2;
+      return kExitUsage;
     }
     try {
       const auto res = sim::generate_capture(opt.gen, out);
@@ -49,16 +55,17 @@ int main(int argc, char** argv) {
       t << res.truth.dump(2) << "\n";
       if (!t) {
         std::cerr << "nightsky-sim: cannot write " << truth << "\n";
-        return 1;
+        return kExitCantCreate;
       }
       std::cerr << "nightsky-sim: wrote " << out << " (" << res.records << " records, "
                 << res.injected.requests << " samples) and " << truth << "\n";
     } catch (const std::exception& e) {
+      // What can fail here is writing the capture.
       std::cerr << "nightsky-sim: " << e.what() << "\n";
-      return 1;
+      return kExitCantCreate;
     }
-    return 0;
+    return kExitOk;
   }
-  if (pty->parsed()) return sim::run_pty_sim(opt, pty_opt);
-  return 2;
+  if (pty->parsed()) return sim::run_pty_sim(opt, pty_opt) == 0 ? kExitOk : kExitIoErr;
+  return kExitUsage;
 }

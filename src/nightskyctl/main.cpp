@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include "nightsky/control/control_client.hpp"
+#include "nightsky/core/exit_codes.hpp"
 
 using namespace nightsky;
 
@@ -41,7 +42,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> words;
   mark->add_option("text", words, "annotation text")->required();
   auto* fresh = app.add_subcommand("new-session", "start a new session (daemon's uid or root)");
-  CLI11_PARSE(app, argc, argv);
+  add_version_flag(app, "nightskyctl");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return nightsky::command_line_exit(app, e, "nightskyctl");
+  }
 
   if (stats->parsed()) req.command = ControlCommand::stats;
   if (status->parsed()) req.command = ControlCommand::status;
@@ -56,12 +62,14 @@ int main(int argc, char** argv) {
   const auto path = ctl::find_control_socket(socket, std::getenv("NIGHTSKY_SOCKET"));
   if (!path) {
     std::cerr << "nightskyctl: " << path.error() << "\n";
-    return 1;
+    // Several daemons run and the command line must choose one, or none runs.
+    return path.error().rfind("several", 0) == 0 ? kExitUsage : kExitNoInput;
   }
   auto fd = ctl::connect_unix(*path, req.timeout);
   if (!fd) {
     std::cerr << "nightskyctl: " << fd.error() << "\n";
-    return 1;
+    // No socket file: no daemon there. A socket nobody answers on is an I/O error.
+    return ::access(path->c_str(), F_OK) != 0 ? kExitNoInput : kExitIoErr;
   }
   // Ctrl-C ends a watch cleanly (the refreshing line gets its newline).
   struct sigaction sa {};
@@ -69,6 +77,7 @@ int main(int argc, char** argv) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-  return ctl::run_request(fd->get(), req, std::cout, std::cerr, ::isatty(STDOUT_FILENO) == 1,
-                          &g_stop);
+  const int rc =
+      ctl::run_request(fd->get(), req, std::cout, std::cerr, ::isatty(STDOUT_FILENO) == 1, &g_stop);
+  return rc == 0 ? kExitOk : kExitIoErr;
 }

@@ -1,6 +1,7 @@
 // nightskyd: live acquisition from the ST-16RT2. Flags -> config -> Daemon.
 #include <signal.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -10,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "nightsky/config/config.hpp"
+#include "nightsky/core/exit_codes.hpp"
 #include "nightsky/daemon/daemon.hpp"
 #include "nightsky/daemon/serial_port.hpp"
 
@@ -24,7 +26,12 @@ int main(int argc, char** argv) {
   app.add_flag("--new-session", new_session, "start a new session instead of resuming");
   app.add_flag("--list-ports", list, "list serial ports and exit");
   app.add_flag("-v,--verbose", verbose, "debug logging");
-  CLI11_PARSE(app, argc, argv);
+  nightsky::add_version_flag(app, "nightskyd");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return nightsky::command_line_exit(app, e, "nightskyd");
+  }
   // Logs go to stderr (the journal under systemd); stdout is for --list-ports.
   spdlog::set_default_logger(spdlog::stderr_color_mt("nightskyd"));
   spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
@@ -33,7 +40,7 @@ int main(int argc, char** argv) {
     auto ports = nightsky::list_ports();
     if (!ports) {
       std::cerr << "nightskyd: " << ports.error().message << "\n";
-      return 1;
+      return nightsky::kExitIoErr;
     }
     for (const auto& p : ports.value()) std::cout << nightsky::describe(p) << "\n";
     return 0;
@@ -48,14 +55,14 @@ int main(int argc, char** argv) {
   } catch (const nightsky::ConfigError& e) {
     std::cerr << "nightskyd: configuration errors:\n";
     for (const auto& p : e.problems()) std::cerr << "  " << p << "\n";
-    return 2;
+    return nightsky::kExitConfig;
   } catch (const std::exception& e) {
     std::cerr << "nightskyd: " << e.what() << "\n";
-    return 2;
+    return nightsky::kExitConfig;
   }
   if (opts.config.acquisition.device.empty()) {
     std::cerr << "nightskyd: no device: give --device PATH (or acquisition.device)\n";
-    return 2;
+    return nightsky::kExitUsage;
   }
   opts.socket_path = nightsky::daemon_socket_path(socket, opts.config);
   opts.new_session = new_session;
@@ -64,7 +71,10 @@ int main(int argc, char** argv) {
   auto d = nightsky::Daemon::create(std::move(opts));
   if (!d) {
     std::cerr << "nightskyd: " << d.error().message << "\n";
-    return 1;
+    // A device that is not there (yet) is a missing input; anything else failed on the way.
+    const int err = d.error().errno_value;
+    return err == ENOENT || err == ENODEV || err == ENXIO ? nightsky::kExitNoInput
+                                                          : nightsky::kExitIoErr;
   }
-  return d.value()->run();
+  return d.value()->run() == 0 ? nightsky::kExitOk : nightsky::kExitIoErr;
 }

@@ -1,5 +1,7 @@
-// systemd/nightsky@.service passes `systemd-analyze verify` and keeps the
-// settings the daemon depends on (notify + watchdog, adjtimex readable, tty devices allowed).
+// The unit generated from systemd/nightsky@.service.in for the configured prefix (build/systemd/,
+// what `cmake --install` writes) passes `systemd-analyze verify` and keeps the settings the daemon
+// depends on (notify + watchdog, adjtimex readable, tty devices allowed). package_test.cpp checks
+// the one in the Debian package.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -7,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -18,7 +21,18 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kUnit = fs::path(NIGHTSKY_SOURCE_DIR) / "systemd" / "nightsky@.service";
+const fs::path kUnit = fs::path(NIGHTSKY_BIN_DIR) / "systemd" / "nightsky@.service";
+
+/// The absolute path of the program ExecStart names, empty when the line is not as expected.
+std::string exec_start_binary(const std::vector<std::string>& settings) {
+  static const std::regex exec(
+      R"(ExecStart=(/\S+/nightskyd) --device /dev/%I --state-dir \$\{STATE_DIRECTORY\} )"
+      R"(--config /\S+/nightsky/nightsky\.toml)");
+  std::smatch m;
+  for (const auto& l : settings)
+    if (std::regex_match(l, m, exec)) return m[1];
+  return {};
+}
 
 std::string find_in_path(const std::string& name) {
   const char* path = std::getenv("PATH");
@@ -102,9 +116,11 @@ TEST(SystemdUnit, HasTheSettingsTheDaemonNeeds) {
     // PrivateDevices would hide /dev/ttyUSB*.
     EXPECT_NE(l.rfind("PrivateDevices", 0), 0U) << l;
   }
-  EXPECT_TRUE(
-      have.count("ExecStart=/usr/local/bin/nightskyd --device /dev/%I --state-dir "
-                 "${STATE_DIRECTORY} --config /etc/nightsky.toml"));
+  // Usage and configuration errors are not retried (docs/exit-codes.md).
+  EXPECT_TRUE(have.count("RestartPreventExitStatus=64 78"));
+  EXPECT_FALSE(exec_start_binary(s).empty()) << read_file(kUnit);
+  // Every placeholder of the template was replaced.
+  EXPECT_EQ(read_file(kUnit).find("@NIGHTSKY_"), std::string::npos);
 }
 
 TEST(SystemdUnit, SystemdAnalyzeVerifyPasses) {
@@ -119,10 +135,11 @@ TEST(SystemdUnit, SystemdAnalyzeVerifyPasses) {
   const nightsky::test::TempDir scratch("nightsky-unit");
   const fs::path dir = scratch.path;
   std::string unit = read_file(kUnit);
-  const std::string from = "/usr/local/bin/nightskyd";
-  const auto at = unit.find(from);
+  const std::string from = exec_start_binary(settings(unit));
+  ASSERT_FALSE(from.empty()) << unit;
+  const auto at = unit.find("ExecStart=" + from);
   ASSERT_NE(at, std::string::npos);
-  unit.replace(at, from.size(), bin);
+  unit.replace(at + std::string("ExecStart=").size(), from.size(), bin);
   {
     std::ofstream f(dir / "nightsky@.service");
     f << unit;

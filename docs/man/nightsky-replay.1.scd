@@ -1,0 +1,92 @@
+nightsky-replay(1) "nightsky" "User Commands"
+
+# NAME
+
+nightsky-replay - star-tracker relative accuracy from captured serial streams
+
+# SYNOPSIS
+
+*nightsky-replay* [_OPTIONS_] _CAPTURE_...
+
+# DESCRIPTION
+
+*nightsky-replay* feeds the records of each capture file (format v1, as *nightskyd*(8) and
+*nightsky-sim*(1) write them), in order, through the same decoder and estimator as the daemon,
+and prints the figures: the samples accepted and rejected by reason, the error statistics per
+axis in arcseconds (mean, rms, std, 3-sigma, max), the cross-boresight figures and the
+Earth-rate check. With the daemon's configuration it reproduces the live figures exactly; other
+options re-run the night with other choices.
+
+# OPTIONS
+
+*--config* _FILE_
+	TOML configuration (*nightsky.toml*(5)). Flags override it.
+
+*--aberration* _annual_|_none_
+	Annual aberration correction of the inertial frame. Default _annual_.
+
+*--quaternion-order* _scalar-first_|_scalar-last_
+	Order of the tracker's quaternion numbers. Default _scalar-first_.
+
+*--quaternion-direction* _inertial-to-body_|_body-to-inertial_
+	What the quaternion rotates. Default _inertial-to-body_.
+
+*--inertial-frame* _gcrs_|_j2000_
+	The inertial frame the quaternion refers to. Default _gcrs_.
+
+*--outlier-gate-arcsec* _A_
+	Outlier gate, arcseconds. Default 300.
+
+*--samples-csv* _FILE_
+	Also write every sample with its errors to _FILE_ (CSV).
+
+*--json*
+	Print the stats document (nightsky-stats/1) instead of the summary.
+
+*--no-progress*
+	Never draw a progress bar (one is drawn on a terminal for captures over 20 MiB).
+
+*--version*
+	Print "nightsky-replay <version>" and exit.
+
+*-h*, *--help*
+	Print the options and exit.
+
+# EXIT STATUS
+
+The same table for every nightsky program (sysexits(3)):
+
+*0*
+	The figures were printed; *--help*, *--version*.
+
+*1*
+	The measured result is a failure: the Earth-rate check failed (the figures are printed
+	too, and the reason on standard error).
+
+*64* (EX_USAGE)
+	Command line usage error: an unknown option, a missing argument, no capture.
+
+*65* (EX_DATAERR)
+	A capture is malformed (the message names the file and line).
+
+*66* (EX_NOINPUT)
+	A capture or the *--config* file does not exist.
+
+*73* (EX_CANTCREAT)
+	The *--samples-csv* file cannot be written.
+
+*74* (EX_IOERR)
+	A capture cannot be read.
+
+*78* (EX_CONFIG)
+	The configuration is invalid, from the file or from a flag that sets a configuration key
+	(*--aberration*, *--outlier-gate-arcsec*, ...).
+
+# EXAMPLES
+
+	nightsky-replay /var/lib/nightsky/ttyUSB0/current/capture
+	nightsky-replay --aberration none --json night.cap > stats.json
+
+# SEE ALSO
+
+*nightskyd*(8), *nightsky-report*(1), *nightsky-sim*(1), *nightsky.toml*(5)

@@ -1,0 +1,147 @@
+nightsky-sim(1) "nightsky" "User Commands"
+
+# NAME
+
+nightsky-sim - a simulated Sinclair ST-16RT2 star tracker
+
+# SYNOPSIS
+
+*nightsky-sim* *capture* *-o* _FILE_ [*--truth* _FILE_] [*--duration-s* _S_] [*--no-split-reads*] [_MODEL OPTIONS_]
+
+*nightsky-sim* *pty* [*--link* _PATH_] [_PTY OPTIONS_] [_MODEL OPTIONS_]
+
+# DESCRIPTION
+
+*nightsky-sim* simulates a star tracker on a fixed mount watching the turning sky, with the
+noise and link faults of the model options. *capture* writes a simulated night as a capture file
+(the format *nightskyd*(8) writes and *nightsky-replay*(1) reads) with a JSON sidecar of the
+injected truth; *pty* serves the NSP protocol live on a pseudo-terminal, for *nightskyd* to
+poll. Runs are repeatable for a given *--seed*.
+
+# COMMANDS
+
+*capture*
+	Write a simulated night as a capture file.
+
+*pty*
+	Serve the protocol live on a pseudo-terminal until *--duration-s* or SIGTERM/SIGINT.
+
+# CAPTURE OPTIONS
+
+*-o*, *--out* _FILE_
+	Capture file to write (required).
+
+*--truth* _FILE_
+	JSON sidecar with the injected truth. Default _FILE_.truth.json.
+
+*--duration-s* _S_
+	Length of the night, seconds. Default 3600.
+
+*--no-split-reads*
+	Deliver each reply in one read (by default replies arrive in pieces, as a USB adapter
+	delivers them).
+
+# PTY OPTIONS
+
+*--link* _PATH_
+	Symbolic link to the pty slave (replaced atomically, removed at exit).
+
+*--duration-s* _S_
+	Run time, seconds; 0 (the default) runs until SIGTERM or SIGINT.
+
+*--reply-delay-ms* _MS_
+	Request-to-reply delay (capped at 0.4 / *--rate-hz*).
+
+*--hangup-after* _S_
+	Close the pty after _S_ seconds (the host sees a hang-up).
+
+*--return-after* _S_
+	Open a new pty _S_ seconds after the hang-up and repoint *--link* to it (needs
+	*--hangup-after*).
+
+*--garbage-after* _S_, *--garbage-bytes* _N_
+	Send a burst of _N_ random bytes (no FEND) after _S_ seconds.
+
+*--stall-after* _S_, *--stall-s* _S_
+	Stop answering after _S_ seconds, for *--stall-s* seconds (requests are read and ignored).
+
+# MODEL OPTIONS
+
+*--start* _TIME_
+	UTC start of the night (ISO 8601). Default 2026-12-18T19:00:00Z.
+
+*--rate-hz* _HZ_
+	COMBINATION requests per second, in (0, 50]. Default 2.
+
+*--latitude-deg* _DEG_, *--longitude-deg* _DEG_
+	Site geodetic latitude and longitude (east positive). Default 35.7, 51.4.
+
+*--azimuth-deg* _DEG_, *--elevation-deg* _DEG_, *--roll-deg* _DEG_
+	Boresight azimuth, elevation (90 = zenith) and roll about the boresight. Default 0, 90, 0.
+
+*--noise-arcsec* _X_ _Y_ _Z_
+	White error, 1 sigma per body axis, arcseconds. Default 5 5 55.
+
+*--slow-arcsec* _X_ _Y_ _Z_, *--slow-period-s* _S_
+	Slow sinusoidal error amplitude per axis, and its period (default 7200 s).
+
+*--outliers*, *--invalid*, *--crc*, *--timeouts*, *--nacks*, *--junk* _P_
+	Probabilities, in [0, 1], of a misidentified solution, a non-consistent solution, a
+	corrupted reply byte, a dropped reply, a NACK, junk bytes before a reply. Default 0.
+
+*--max-chunk* _N_
+	Image bytes per reply frame (0: one frame).
+
+*--aberration* _annual_|_none_
+	Annual aberration in the observations. Default _annual_.
+
+*--quaternion-order* _scalar-first_|_scalar-last_, *--quaternion-direction* _inertial-to-body_|_body-to-inertial_, *--inertial-frame* _gcrs_|_j2000_
+	The quaternion convention the simulated tracker reports in.
+
+*--clock-offset-s* _S_
+	Constant host clock offset.
+
+*--dut1-true-s* _S_
+	True UT1-UTC of the simulated sky.
+
+*--telemetry*
+	Select hardware telemetry (detector temperature).
+
+*--seed* _N_
+	Random seed. Default 1.
+
+# OTHER OPTIONS
+
+*--version*
+	Print "nightsky-sim <version>" and exit.
+
+*-h*, *--help*
+	Print the options and exit (after a command: that command's options).
+
+# EXIT STATUS
+
+The same table for every nightsky program (sysexits(3)):
+
+*0*
+	The capture was written; *pty* stopped at *--duration-s* or by a signal; *--help*,
+	*--version*.
+
+*64* (EX_USAGE)
+	Command line usage error: an unknown option, a bad model value, no command or an unknown
+	one (the commands are listed).
+
+*73* (EX_CANTCREAT)
+	The capture or its *--truth* sidecar cannot be written.
+
+*74* (EX_IOERR)
+	The pseudo-terminal failed.
+
+# EXAMPLES
+
+	nightsky-sim capture -o night.cap --duration-s 36000 --crc 0.002
+	nightsky-sim pty --link /tmp/startracker &
+	nightskyd --device /tmp/startracker --state-dir /tmp/ns
+
+# SEE ALSO
+
+*nightsky-replay*(1), *nightskyd*(8)

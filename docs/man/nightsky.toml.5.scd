@@ -1,0 +1,178 @@
+nightsky.toml(5) "nightsky" "File Formats"
+
+# NAME
+
+nightsky.toml - configuration of the nightsky programs
+
+# SYNOPSIS
+
+_/etc/nightsky/nightsky.toml_
+
+# DESCRIPTION
+
+A TOML file read by *nightskyd*(8), *nightsky-replay*(1) and *nightsky-report*(1) with
+*--config* _FILE_. The unit *nightsky@.service* passes _/etc/nightsky/nightsky.toml_, a conffile
+of the Debian package: it lists every key set to its built-in default, so it changes nothing
+until edited. An example with the same text is in _/usr/share/nightsky/examples/nightsky.toml_.
+
+Precedence: built-in defaults < this file < command-line flags. Unknown sections or keys, wrong
+types and out-of-range values are errors, all reported at once with their key names, before
+anything starts; the program then exits 78 (EX_CONFIG). A file that does not exist gives 66
+(EX_NOINPUT).
+
+Integers may be written in decimal or as TOML hex, octal or binary literals (0x2F, 0o57,
+0b101111). A float key also accepts an integer.
+
+# [earth]
+
+*dut1_s* = 0.0
+	UT1 - UTC, seconds (IERS Bulletin A). |dut1_s| < 0.9. Relative accuracy does not depend on
+	it.
+
+*xp_arcsec* = 0.0, *yp_arcsec* = 0.0
+	Polar motion x and y, arcseconds (IERS Bulletin A). |value| <= 1.
+
+*bpn_node_interval_s* = 600.0
+	Interval between cached bias-precession-nutation matrices, seconds; interpolated between
+	nodes. > 0 and <= 86400.
+
+# [estimator]
+
+*aberration* = "annual"
+	Annual aberration correction of the inertial frame: "annual" or "none" (compare raw
+	attitudes, as in the paper).
+
+*outlier_gate_arcsec* = 300.0
+	A sample whose error relative to the fixed frame exceeds this is rejected as _outlier_. > 0.
+
+*startup_samples* = 5
+	Samples that must agree before the fixed frame is trusted at start-up. 1 to 10000.
+
+*windows_s* = [600.0, 3600.0]
+	Rolling windows, seconds: figures are also published over the last N seconds for each
+	entry. At least one; each > 0; no duplicates.
+
+*earth_rate_tolerance* = 1e-3
+	The measured rotation rate may differ from the Earth's by at most this fraction before the
+	check is reported failed. > 0 and < 1.
+
+# [tracker]
+
+*quaternion_order* = "scalar-first"
+	Order of the four quaternion numbers: "scalar-first" or "scalar-last".
+
+*quaternion_direction* = "inertial-to-body"
+	What the quaternion rotates: "inertial-to-body" or "body-to-inertial".
+
+*inertial_frame* = "gcrs"
+	The inertial frame of the quaternion: "gcrs" or "j2000" (mean J2000; the frame bias is then
+	applied exactly).
+
+# [protocol]
+
+NSP link parameters; change them only against the vendor ICD or the unit's configuration.
+
+*host_address* = 0x11
+	Host (our) address, byte.
+
+*tracker_address* = 0x0E
+	Star tracker address, byte; must differ from *host_address*.
+
+*go_flags* = 0x2F
+	GO flags sent with COMBINATION, byte: 0x01 ON | 0x02 LOAD_NAND | 0x04 NOT_OFF | 0x08
+	COMMAND | 0x20 NO_RESET.
+
+*selection* = 0x01F
+	Result selection for COMBINATION, 24 bits: 0x001 sequence | 0x002 return code | 0x004
+	quaternion | 0x008 angular velocity | 0x010 epoch | 0x020 hardware telemetry.
+
+*valid_mask* = 0x40
+	Return-code bits that must all be set for a solution to be valid, 32 bits.
+
+*init_address* = 0x00002000
+	Application start address sent with INIT, 32 bits.
+
+*max_data_bytes* = 2048
+	Longest data field accepted in a frame, bytes. 16 to 65536.
+
+*latency_ns* = 0
+	Constant added to every time tag, nanoseconds. Within +-1 s.
+
+# [acquisition]
+
+*device* = ""
+	Serial device of the tracker link (prefer _/dev/serial/by-id/..._; *nightskyd --list-ports*
+	lists them). Empty: *--device* must give it.
+
+*baud* = 115200
+	Line speed (8N1, no flow control), a standard rate from 1200 to 4000000.
+
+*poll_interval_s* = 0.5
+	COMBINATION request period, seconds. > 0.
+
+*reply_timeout_s* = 1.0
+	A request without a complete reply after this is counted as _timeout_ (or _crc_). > 0.
+
+*send_init* = true
+	Send INIT at start-up, before PING.
+
+# [daemon]
+
+*state_dir* = "/var/lib/nightsky"
+	Directory for the session directories and the _current_ link (under systemd,
+	*--state-dir* gives _/var/lib/nightsky/<instance>_).
+
+*socket* = ""
+	Control socket path. Empty: _$RUNTIME_DIRECTORY/nightsky.sock_ under systemd. At most 107
+	bytes.
+
+*fsync_interval_s* = 5.0
+	The capture is fsync'd at least this often, seconds. > 0.
+
+*stats_interval_s* = 10.0
+	_stats.json_ is rewritten (atomically) this often, seconds. > 0.
+
+*max_clients* = 32
+	Most control-socket clients at once. 1 to 1024.
+
+*max_request_bytes* = 4096
+	Longest control request line, bytes. 64 to 1048576.
+
+*client_queue_bytes* = 1048576
+	Per-client output queue, bytes; a client that lets more pile up is dropped. At least 65536.
+
+*client_idle_timeout_s* = 600.0
+	A client that sends nothing for this long is closed (watchers excepted), seconds. > 0.
+
+# [clock]
+
+*check_interval_s* = 2.0
+	The kernel clock-discipline state (adjtimex, read-only) is checked this often, seconds.
+
+*max_error_s* = 1e-3
+	Samples are rejected as _clock_ while the kernel's estimated error exceeds this, seconds.
+
+*require_sync* = true
+	Also reject samples as _clock_ while the kernel says the clock is unsynchronised.
+
+*pps_device* = ""
+	PPS device to monitor (RFC 2783), e.g. "/dev/pps0". Empty: none.
+
+# [spec]
+
+The tracker's specified relative accuracy, 1 sigma, arcseconds, for the pass/fail comparison.
+
+*cross_boresight_1sigma_arcsec* = 5.0
+	Cross-boresight (about X and Y). > 0.
+
+*boresight_1sigma_arcsec* = 55.0
+	About the boresight (+Z, roll). > 0.
+
+# EXIT STATUS
+
+The programs that read this file exit 78 (EX_CONFIG) when it is invalid and 66 (EX_NOINPUT)
+when it does not exist; see each program's page for the full table.
+
+# SEE ALSO
+
+*nightskyd*(8), *nightsky-replay*(1), *nightsky-report*(1)

@@ -1,0 +1,84 @@
+nightskyctl(1) "nightsky" "User Commands"
+
+# NAME
+
+nightskyctl - query a running nightskyd over its local control socket
+
+# SYNOPSIS
+
+*nightskyctl* [*--socket* _PATH_] [*--json*] [*--timeout-s* _S_] _COMMAND_ [_ARGS_]
+
+# DESCRIPTION
+
+*nightskyctl* asks a running *nightskyd*(8) for its current figures and state. The options may
+also follow the command.
+
+# COMMANDS
+
+*stats*
+	The stats document (nightsky-stats/1) as a table: samples accepted and rejected by reason,
+	the error statistics per axis in arcseconds, the Earth-rate check, the windows.
+
+*status*
+	Device, link, clock and session state.
+
+*watch*
+	One line per second (the latest figures and the last sample's decision) until interrupted
+	with Ctrl-C.
+
+*mark* _TEXT_...
+	Annotate the capture and the summary with _TEXT_ (e.g. "covered the baffle").
+
+*new-session*
+	Start a new session (the daemon's user or root only).
+
+# OPTIONS
+
+*--socket* _PATH_
+	Control socket. Default: _$NIGHTSKY_SOCKET_, else the one socket under _/run/nightsky/_
+	(_/run/nightsky/<instance>/nightsky.sock_); with several daemons running, choose one.
+
+*--json*
+	Print the raw JSON replies.
+
+*--timeout-s* _S_
+	Connect and reply timeout, seconds (for *watch*: the first reply only). Default 5.
+
+*--version*
+	Print "nightskyctl <version>" and exit.
+
+*-h*, *--help*
+	Print the options and commands and exit.
+
+# ENVIRONMENT
+
+*NIGHTSKY_SOCKET*
+	Control socket, when *--socket* is not given.
+
+# EXIT STATUS
+
+The same table for every nightsky program (sysexits(3)):
+
+*0*
+	The reply was printed; *watch* ended by Ctrl-C; *--help*, *--version*.
+
+*64* (EX_USAGE)
+	Command line usage error: an unknown option, no command or an unknown one (the commands are
+	listed); several control sockets and no *--socket* to choose one.
+
+*66* (EX_NOINPUT)
+	No control socket: no daemon runs there.
+
+*74* (EX_IOERR)
+	Cannot connect, send or read; no reply within the timeout; the daemon answered with an
+	error (e.g. *new-session* not allowed).
+
+# EXAMPLES
+
+	nightskyctl stats
+	nightskyctl --socket /run/nightsky/ttyUSB0/nightsky.sock watch
+	nightskyctl mark refocused
+
+# SEE ALSO
+
+*nightskyd*(8), *nightsky-replay*(1), *nightsky.toml*(5)

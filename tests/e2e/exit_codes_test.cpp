@@ -1,0 +1,211 @@
+// Every program answers --version, and exits with the one table of include/nightsky/core/
+// exit_codes.hpp (docs/exit-codes.md): 64 for a command line CLI11 rejects (not CLI11's own
+// 105/106/109), 66 for an input that does not exist, 78 for a bad configuration file, 65 for a
+// malformed capture, 73 for an output that cannot be written.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "nightsky/core/exit_codes.hpp"
+#include "support/temp_files.hpp"
+
+namespace {
+
+using nightsky::test::TempDir;
+
+const std::vector<std::string> kPrograms = {"nightskyd", "nightskyctl", "nightsky-replay",
+                                            "nightsky-report", "nightsky-sim"};
+
+std::string bin(const std::string& name) {
+  return std::string(NIGHTSKY_BIN_DIR) + "/" + name;
+}
+
+struct Result {
+  int status = -1;
+  std::string out, err;
+};
+
+/// Runs `args` (a shell command line after the program) with a clean environment for the socket.
+Result run(const std::string& program, const std::string& args) {
+  const TempDir dir("nightsky-exit");
+  const std::string err_path = dir / "stderr";
+  const std::string cmd =
+      "env -u NIGHTSKY_SOCKET " + bin(program) + " " + args + " 2>" + err_path + " </dev/null";
+  Result r;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = ::pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.err = nightsky::test::read_file(err_path);
+  return r;
+}
+
+void write(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  f << text;
+}
+
+TEST(ExitCodes, VersionPrintsTheProgramAndTheVersion) {
+  for (const auto& p : kPrograms) {
+    const Result r = run(p, "--version");
+    EXPECT_EQ(r.status, nightsky::kExitOk) << p << ": " << r.err;
+    EXPECT_EQ(r.out, p + " " + NIGHTSKY_VERSION + "\n") << p;
+  }
+}
+
+TEST(ExitCodes, HelpIsSuccess) {
+  for (const auto& p : kPrograms) {
+    const Result r = run(p, "--help");
+    EXPECT_EQ(r.status, nightsky::kExitOk) << p << ": " << r.err;
+    EXPECT_NE(r.out.find("--version"), std::string::npos) << p << ":\n" << r.out;
+  }
+}
+
+TEST(ExitCodes, UnknownOptionIsUsageWithCli11sMessage) {
+  // Otherwise valid command lines, so that CLI11 names the option (it reports a missing argument
+  // first).
+  const std::string capture = std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.cap";
+  const std::vector<std::pair<std::string, std::string>> rest = {
+      {"nightskyd", ""},
+      {"nightskyctl", "stats"},
+      {"nightsky-replay", capture},
+      {"nightsky-report", capture + " -o /dev/null"},
+      {"nightsky-sim", "capture -o /dev/null"}};
+  for (const auto& [p, args] : rest) {
+    const Result r = run(p, "--no-such-option " + args);
+    EXPECT_EQ(r.status, nightsky::kExitUsage) << p << ": " << r.err;
+    EXPECT_NE(r.err.find("--no-such-option"), std::string::npos) << p << ": " << r.err;
+    EXPECT_NE(r.err.find("--help"), std::string::npos) << p << ": " << r.err;
+  }
+}
+
+TEST(ExitCodes, MissingRequiredArgumentIsUsage) {
+  const std::string capture = std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.cap";
+  EXPECT_EQ(run("nightsky-replay", "").status, nightsky::kExitUsage);
+  EXPECT_EQ(run("nightsky-report", capture).status, nightsky::kExitUsage);  // no -o
+  EXPECT_EQ(run("nightsky-sim", "capture").status, nightsky::kExitUsage);   // no -o
+  EXPECT_EQ(run("nightskyctl", "mark").status, nightsky::kExitUsage);       // no text
+  const Result d = run("nightskyd", "");                                    // no device
+  EXPECT_EQ(d.status, nightsky::kExitUsage) << d.err;
+  EXPECT_NE(d.err.find("--device"), std::string::npos) << d.err;
+}
+
+TEST(ExitCodes, UnknownOrMissingCommandNamesTheCommands) {
+  EXPECT_NE(run("nightskyctl", "foo").err.find("unknown command 'foo'"), std::string::npos);
+  for (const char* args : {"foo", ""}) {
+    const Result r = run("nightskyctl", args);
+    EXPECT_EQ(r.status, nightsky::kExitUsage) << args << ": " << r.err;
+    for (const char* c : {"stats", "status", "watch", "mark", "new-session"})
+      EXPECT_NE(r.err.find(c), std::string::npos) << "nightskyctl " << args << ": " << r.err;
+  }
+  const Result s = run("nightsky-sim", "foo");
+  EXPECT_EQ(s.status, nightsky::kExitUsage) << s.err;
+  EXPECT_NE(s.err.find("capture"), std::string::npos) << s.err;
+  EXPECT_NE(s.err.find("pty"), std::string::npos) << s.err;
+}
+
+TEST(ExitCodes, BadCommandLineValueIsUsage) {
+  EXPECT_EQ(run("nightskyctl", "--timeout-s -1 stats").status, nightsky::kExitUsage);
+  const TempDir dir("nightsky-exit");
+  EXPECT_EQ(run("nightsky-sim", "capture -o " + (dir / "x.cap").string() + " --rate-hz 0").status,
+            nightsky::kExitUsage);
+}
+
+TEST(ExitCodes, MissingInputIs66) {
+  const TempDir dir("nightsky-exit");
+  const std::string missing = dir / "missing.cap";
+  const std::string capture = dir / "empty.cap";
+  write(capture, "");
+  const std::string out = dir / "out.html";
+  for (const auto& [p, args] : std::vector<std::pair<std::string, std::string>>{
+           {"nightsky-replay", missing},
+           {"nightsky-replay", "--config " + (dir / "missing.toml").string() + " " + capture},
+           {"nightsky-report", missing + " -o " + out},
+           {"nightsky-report",
+            "--config " + (dir / "missing.toml").string() + " " + capture + " -o " + out},
+           {"nightskyd", "--config " + (dir / "missing.toml").string() + " --device /dev/null"},
+           {"nightskyd", "--device " + (dir / "no-such-tty").string() + " --state-dir " +
+                             (dir / "state").string() + " --socket " + (dir / "s.sock").string()},
+           {"nightskyctl", "--socket " + (dir / "no.sock").string() + " stats"},
+       }) {
+    const Result r = run(p, args);
+    EXPECT_EQ(r.status, nightsky::kExitNoInput) << p << " " << args << ": " << r.err;
+    EXPECT_FALSE(r.err.empty()) << p << " " << args;
+  }
+}
+
+TEST(ExitCodes, BadConfigurationIs78) {
+  const TempDir dir("nightsky-exit");
+  const std::string capture = dir / "empty.cap";
+  write(capture, "");
+  const std::string unknown_key = dir / "unknown.toml";
+  write(unknown_key, "[estimator]\nno_such_key = 1\n");
+  const std::string out_of_range = dir / "range.toml";
+  write(out_of_range, "[estimator]\noutlier_gate_arcsec = -1.0\n");
+  const std::string not_toml = dir / "syntax.toml";
+  write(not_toml, "[estimator\n");
+  for (const auto& cfg : {unknown_key, out_of_range, not_toml}) {
+    for (const auto& [p, args] : std::vector<std::pair<std::string, std::string>>{
+             {"nightskyd",
+              "--config " + cfg + " --device /dev/null --state-dir " + (dir / "state").string()},
+             {"nightsky-replay", "--config " + cfg + " " + capture},
+             {"nightsky-report",
+              "--config " + cfg + " " + capture + " -o " + (dir / "out.html").string()},
+         }) {
+      const Result r = run(p, args);
+      EXPECT_EQ(r.status, nightsky::kExitConfig) << p << " " << args << ": " << r.err;
+      EXPECT_FALSE(r.err.empty()) << p << " " << args;
+    }
+  }
+  // A flag that sets a configuration key is checked with the file.
+  EXPECT_EQ(run("nightsky-replay", "--aberration sideways " + capture).status,
+            nightsky::kExitConfig);
+}
+
+TEST(ExitCodes, MalformedCaptureIs65) {
+  const TempDir dir("nightsky-exit");
+  const std::string bad = dir / "bad.cap";
+  write(bad, "this is not a capture\nnor is this\n");
+  const Result replay = run("nightsky-replay", bad);
+  EXPECT_EQ(replay.status, nightsky::kExitDataErr) << replay.err;
+  const Result report = run("nightsky-report", bad + " -o " + (dir / "out.html").string());
+  EXPECT_EQ(report.status, nightsky::kExitDataErr) << report.err;
+}
+
+TEST(ExitCodes, OutputThatCannotBeCreatedIs73) {
+  const TempDir dir("nightsky-exit");
+  const std::string nowhere = (dir / "no-such-dir").string();
+  const Result sim = run("nightsky-sim", "capture --duration-s 10 -o " + nowhere + "/x.cap");
+  EXPECT_EQ(sim.status, nightsky::kExitCantCreate) << sim.err;
+  const std::string capture = std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.cap";
+  const Result report = run("nightsky-report", capture + " -o " + nowhere + "/x.html");
+  EXPECT_EQ(report.status, nightsky::kExitCantCreate) << report.err;
+  const Result csv = run("nightsky-replay", "--samples-csv " + nowhere + "/x.csv " + capture);
+  EXPECT_EQ(csv.status, nightsky::kExitCantCreate) << csv.err;
+}
+
+TEST(ExitCodes, ReplayOfAGoodNightIsSuccess) {
+  const std::string capture = std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.cap";
+  const Result r = run("nightsky-replay", capture);
+  EXPECT_EQ(r.status, nightsky::kExitOk) << r.err;
+}
+
+TEST(ExitCodes, TheTableIsSysexits) {
+  // The values scripts and the unit's RestartPreventExitStatus= rely on.
+  EXPECT_EQ(nightsky::kExitUsage, 64);
+  EXPECT_EQ(nightsky::kExitDataErr, 65);
+  EXPECT_EQ(nightsky::kExitNoInput, 66);
+  EXPECT_EQ(nightsky::kExitCantCreate, 73);
+  EXPECT_EQ(nightsky::kExitIoErr, 74);
+  EXPECT_EQ(nightsky::kExitConfig, 78);
+  for (const auto& e : nightsky::kExitCodes) EXPECT_FALSE(e.meaning.empty()) << e.code;
+}
+
+}  // namespace
