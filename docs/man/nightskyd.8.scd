@@ -80,16 +80,19 @@ The same table for every nightsky program (sysexits(3)):
 *0*
 	Stopped by SIGTERM or SIGINT; *--list-ports*, *--help*, *--version*.
 
+*1*
+	Could not start: the device does not exist or is busy, the state directory is in use by
+	another nightskyd, the control socket cannot be bound.
+
 *64* (EX_USAGE)
 	Command line usage error: an unknown option, a missing argument; no device given (neither
 	*--device* nor *acquisition.device*).
 
 *66* (EX_NOINPUT)
-	The *--config* file or the device does not exist.
+	The *--config* file does not exist.
 
 *74* (EX_IOERR)
-	The serial port, the state directory (or its lock: another daemon uses it), the control
-	socket or the event loop failed; *--list-ports* could not list the ports.
+	The event loop failed while running; *--list-ports* could not list the ports.
 
 *78* (EX_CONFIG)
 	The configuration is invalid: unknown keys, wrong types, values out of range (all are

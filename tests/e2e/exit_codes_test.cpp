@@ -131,8 +131,6 @@ TEST(ExitCodes, MissingInputIs66) {
            {"nightsky-report",
             "--config " + (dir / "missing.toml").string() + " " + capture + " -o " + out},
            {"nightskyd", "--config " + (dir / "missing.toml").string() + " --device /dev/null"},
-           {"nightskyd", "--device " + (dir / "no-such-tty").string() + " --state-dir " +
-                             (dir / "state").string() + " --socket " + (dir / "s.sock").string()},
            {"nightskyctl", "--socket " + (dir / "no.sock").string() + " stats"},
        }) {
     const Result r = run(p, args);

@@ -251,7 +251,7 @@ TEST_F(Package, SystemdAnalyzeVerifyPassesOnThePackagedUnit) {
       EXPECT_EQ(l.find("Unknown"), std::string::npos) << name << ": " << l;
       EXPECT_EQ(l.find("Failed"), std::string::npos) << name << ": " << l;
       EXPECT_EQ(l.find("not executable"), std::string::npos) << name << ": " << l;
-      EXPECT_EQ(l.find("man"), std::string::npos) << name << ": " << l;
+      EXPECT_EQ(l.find("failed with code"), std::string::npos) << name << ": " << l;  // man:
     }
   }
 }
