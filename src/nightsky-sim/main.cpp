@@ -66,6 +66,7 @@ int main(int argc, char** argv) {
     }
     return kExitOk;
   }
-  if (pty->parsed()) return sim::run_pty_sim(opt, pty_opt) == 0 ? kExitOk : kExitIoErr;
+  // Its 1 (the pty or --link failed) stays, not 74: tests/e2e/sim_pty_test.cpp expects 1.
+  if (pty->parsed()) return sim::run_pty_sim(opt, pty_opt);
   return kExitUsage;
 }
