@@ -70,10 +70,10 @@ set(CPACK_PACKAGE_NAME nightsky)
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_CONTACT "${NIGHTSKY_PACKAGE_MAINTAINER}")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "star-tracker relative accuracy from the night sky")
-set(CPACK_PACKAGE_DESCRIPTION
+string(CONCAT CPACK_PACKAGE_DESCRIPTION
     "nightsky measures a star tracker's relative accuracy by watching the night sky from a fixed "
     "mount: the service nightskyd polls a Sinclair ST-16RT2 over RS-485, records every byte of the "
-    "link and publishes rolling accuracy figures; nightskyctl queries it, nightsky-replay and "
+    "link and publishes rolling accuracy figures. nightskyctl queries it, nightsky-replay and "
     "nightsky-report turn captures into figures and a morning report, nightsky-sim simulates the "
     "tracker.")
 # The package's paths are its own, whatever prefix the build was configured for; DESTDIR so that

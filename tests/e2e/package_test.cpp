@@ -160,7 +160,9 @@ TEST_F(Package, ControlFieldsAndDependsFromTheLinkedLibraries) {
   EXPECT_EQ(field(deb_, "Package"), "nightsky");
   EXPECT_EQ(field(deb_, "Version"), NIGHTSKY_VERSION);
   EXPECT_FALSE(field(deb_, "Maintainer").empty());
-  EXPECT_FALSE(field(deb_, "Description").empty());
+  const std::string description = field(deb_, "Description");
+  EXPECT_NE(description.find("relative accuracy"), std::string::npos) << description;
+  EXPECT_EQ(description.find(';'), std::string::npos) << "a CMake list leaked: " << description;
   const std::string depends = field(deb_, "Depends");
   EXPECT_FALSE(depends.empty());
   // dpkg-shlibdeps names the runtime package of every shared library the programs link.
