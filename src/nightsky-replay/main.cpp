@@ -3,11 +3,13 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <iostream>
 
 #include "nightsky/config/config.hpp"
 #include "nightsky/config/replay_config.hpp"
+#include "nightsky/core/exit_codes.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
 #include "nightsky/pipeline/samples_csv.hpp"
@@ -26,7 +28,8 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile | CLI::IsMember({"-"}));  // "-": standard input
   app.add_option("--config", config_path,
-                 "TOML configuration replacing the one recorded in the capture (nightsky.toml)");
+                 "TOML configuration replacing the one recorded in the capture (nightsky.toml)")
+      ->check(CLI::ExistingFile);
   app.add_option("--aberration", aberration, "annual|none (default annual)");
   app.add_option("--quaternion-order", order, "scalar-first|scalar-last");
   app.add_option("--quaternion-direction", direction, "inertial-to-body|body-to-inertial");
@@ -35,11 +38,16 @@ int main(int argc, char** argv) {
   app.add_option("--samples-csv", csv_path, "write every sample with its errors to this CSV");
   app.add_flag("--json", json, "print the stats document (nightsky-stats/1) instead of a summary");
   app.add_flag("--no-progress", no_progress, "never draw a progress bar");
-  CLI11_PARSE(app, argc, argv);
+  add_version_flag(app, "nightsky-replay");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return nightsky::command_line_exit(app, e, "nightsky-replay");
+  }
   // The samples CSV is a second pass over the captures, and a stream can be read only once.
   if (!csv_path.empty() && std::find(captures.begin(), captures.end(), "-") != captures.end()) {
     std::cerr << "nightsky-replay: --samples-csv reads the captures twice: not with - (stdin)\n";
-    return 2;
+    return nightsky::kExitUsage;
   }
 
   ReplayConfig rc;
@@ -47,7 +55,8 @@ int main(int argc, char** argv) {
     auto recorded = find_recorded_config(captures);
     if (!recorded) {
       std::cerr << "nightsky-replay: " << recorded.error().to_string() << "\n";
-      return 1;
+      const int err = recorded.error().errno_value;
+      return err == 0 ? kExitDataErr : err == ENOENT ? kExitNoInput : kExitIoErr;
     }
     std::vector<std::string> problems;
     rc = resolve_replay_config(recorded.value(), config_path, [&](Config& cfg) {
@@ -81,7 +90,7 @@ int main(int argc, char** argv) {
     });
   } catch (const ConfigError& e) {
     std::cerr << "nightsky-replay: configuration error:\n" << e.what() << "\n";
-    return 2;
+    return kExitConfig;
   }
   const Config& cfg = rc.config;
   for (const auto& n : rc.notes) std::cerr << "nightsky-replay: " << n << "\n";
@@ -100,7 +109,9 @@ int main(int argc, char** argv) {
   auto rep = replay_captures(captures, pipeline, progress);
   if (!rep) {
     std::cerr << "nightsky-replay: " << rep.error().to_string() << "\n";
-    return 1;
+    // A system error reading a capture, or a malformed one (errno 0).
+    const int err = rep.error().errno_value;
+    return err == 0 ? kExitDataErr : err == ENOENT ? kExitNoInput : kExitIoErr;
   }
   pipeline.finish();
   for (const auto& w : rep.value().warnings) std::cerr << "nightsky-replay: warning: " << w << "\n";
@@ -114,7 +125,7 @@ int main(int argc, char** argv) {
     auto rows = write_samples_csv(captures, cfg, s.figures.C_body_itrs_opt, csv_path);
     if (!rows) {
       std::cerr << "nightsky-replay: " << rows.error() << "\n";
-      return 1;
+      return kExitCantCreate;
     }
   }
   if (json) {
@@ -125,6 +136,7 @@ int main(int argc, char** argv) {
   if (stats["earth_rate"]["check"] == "fail") {
     std::cerr << "nightsky-replay: EARTH-RATE CHECK FAILED: "
               << stats["earth_rate"]["reason"].get<std::string>() << "\n";
+    return kExitFailed;
   }
-  return 0;
+  return kExitOk;
 }
