@@ -64,7 +64,8 @@ nightsky_module(earth
   DEPENDS nightsky::core PRIVATE_DEPENDS PkgConfig::ERFA)
 nightsky_module(estimator
   SOURCES ${L}/estimator/allan.cpp ${L}/estimator/estimator.cpp
-          ${L}/estimator/frame_accumulator.cpp ${L}/estimator/mean_of_axes.cpp
+          ${L}/estimator/error_classes.cpp ${L}/estimator/frame_accumulator.cpp
+          ${L}/estimator/mean_of_axes.cpp
           ${L}/estimator/observation.cpp ${L}/estimator/series_stats.cpp
           ${L}/estimator/variance_interval.cpp ${L}/estimator/verdict.cpp
   DEPENDS nightsky::earth)

@@ -1,0 +1,442 @@
+#include "nightsky/estimator/error_classes.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "nightsky/core/units.hpp"
+
+namespace nightsky {
+
+ErrorClassTimescales tau_scales(double boresight_dec_rad, double pixel_scale_arcsec,
+                                double fov_deg) {
+  assert(std::abs(boresight_dec_rad) < kPi / 2.0);
+  assert(pixel_scale_arcsec > 0.0 && fov_deg > 0.0);
+  const double w_rad_s = kEraRateRadPerS * std::cos(boresight_dec_rad);
+  return {arcsec_to_rad(pixel_scale_arcsec) / w_rad_s, fov_deg * kRadPerDeg / w_rad_s};
+}
+
+double boresight_dec_rad(const Mat3& C_body_itrs) {
+  return std::asin(std::clamp(C_body_itrs(2, 2), -1.0, 1.0));
+}
+
+const char* to_key(ErrorClass c) {
+  switch (c) {
+    case ErrorClass::kTemporalNoise:
+      return "temporal_noise";
+    case ErrorClass::kPixelSpatial:
+      return "pixel_spatial";
+    case ErrorClass::kFovSpatial:
+      return "fov_spatial";
+    case ErrorClass::kSlow:
+      return "slow";
+  }
+  return "?";
+}
+
+// ---------------------------------------------------------------------------------------------
+// ErrorClassAccumulator
+
+ErrorClassAccumulator::ErrorClassAccumulator(double nominal_period_s)
+    : nominal_period_s_(nominal_period_s) {
+  assert(nominal_period_s >= 0.0 && std::isfinite(nominal_period_s));
+  levels_.reserve(40);  // 2^40 samples: no reallocation in any real night
+}
+
+void ErrorClassAccumulator::learn_period(double dt_s) {
+  first_intervals_s_[first_interval_count_++] = dt_s;
+  if (first_interval_count_ < kIntervalsForPeriod) return;
+  auto mid = first_intervals_s_.begin() + kIntervalsForPeriod / 2;
+  std::nth_element(first_intervals_s_.begin(), mid, first_intervals_s_.end());
+  if (*mid > 0.0) nominal_period_s_ = *mid;
+  first_interval_count_ = 0;  // retry on the next intervals if the median was not positive
+}
+
+void ErrorClassAccumulator::add(UtcNs t, const Vec3& e_rad) {
+  assert(e_rad.allFinite());
+  if (prev_t_) {
+    const double dt_s = seconds_between(*prev_t_, t);
+    if (nominal_period_s_ == 0.0) learn_period(dt_s);
+    if (nominal_period_s_ > 0.0 && dt_s > kGapPeriods * nominal_period_s_) {
+      break_continuity();
+    } else if (dt_s > 0.0) {
+      contiguous_dt_sum_s_ += dt_s;
+      ++contiguous_dt_count_;
+    }
+  }
+  prev_t_ = t;
+  if (run_samples_ == 0) ++runs_;
+  longest_run_samples_ = std::max(longest_run_samples_, ++run_samples_);
+
+  if (n_++ == 0) anchor_ = e_rad;
+  const Vec3 d = e_rad - anchor_;
+  sum_ += d;
+  sum_sq_ += d.cwiseProduct(d);
+
+  // Haar tree: levels_[k] holds at most one complete block of 2^k samples; pairing it with the
+  // next gives one detail coefficient of level k + 1, (S_a - S_b) / sqrt(2^(k+1)), and one block
+  // of 2^(k+1). Scaling by 2^-(k+1) is exact.
+  Vec3 s = d;
+  for (std::size_t k = 0;; ++k) {
+    if (k == levels_.size()) {
+      levels_.emplace_back();
+      levels_.back().scale = std::ldexp(1.0, -static_cast<int>(k + 1));
+    }
+    Level& level = levels_[k];
+    if (!level.has_carry) {
+      level.carry = s;
+      level.has_carry = true;
+      return;
+    }
+    const Vec3 diff = level.carry - s;
+    level.energy += diff.cwiseProduct(diff) * level.scale;
+    ++level.details;
+    s += level.carry;
+    level.has_carry = false;
+  }
+}
+
+void ErrorClassAccumulator::shift(const Vec3& delta_rad) {
+  assert(delta_rad.allFinite());
+  // Stored sums are of e - anchor; a later e + delta about anchor + delta is the same d.
+  if (n_ > 0) anchor_ += delta_rad;
+}
+
+void ErrorClassAccumulator::break_continuity() {
+  // The blocks never paired stay in the total sum of squares: their energy is the residual R.
+  for (Level& level : levels_) level.has_carry = false;
+  run_samples_ = 0;
+}
+
+namespace {
+
+/// Fraction of the octave [lo, 2 lo] (periods) inside [a, b], in log(period).
+double octave_share(double lo, double a, double b) {
+  const double hi = 2.0 * lo;
+  const double from = std::max(lo, a), to = std::min(hi, b);
+  if (!(to > from)) return 0.0;
+  return std::log2(to / from);
+}
+
+std::string seconds_text(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f", s);
+  return buf;
+}
+
+}  // namespace
+
+std::optional<ErrorClassesResult> ErrorClassAccumulator::result(
+    const ErrorClassTimescales& tau) const {
+  if (n_ < 3) return std::nullopt;
+  const double dt_s = contiguous_dt_count_ > 0
+                          ? contiguous_dt_sum_s_ / static_cast<double>(contiguous_dt_count_)
+                          : nominal_period_s_;
+  if (!(dt_s > 0.0)) return std::nullopt;
+
+  ErrorClassesResult r;
+  r.tau = tau;
+  r.sample_interval_s = dt_s;
+  r.longest_run_s = static_cast<double>(longest_run_samples_) * dt_s;
+  r.count = n_;
+  r.runs = runs_;
+
+  // Class ranges in period (file comment), and whether the longest run holds them.
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const std::array<double, kErrorClassCount + 1> bound = {0.0, tau.tau_px_s / 4.0,
+                                                          10.0 * tau.tau_px_s, tau.tau_fov_s, kInf};
+  const std::array<double, kErrorClassCount> needs_s = {0.0, 10.0 * tau.tau_px_s, tau.tau_fov_s,
+                                                        2.0 * tau.tau_fov_s};
+  const std::array<const char*, kErrorClassCount> needs_what = {"", "10 tau_px", "tau_fov",
+                                                                "2 tau_fov"};
+  std::array<bool, kErrorClassCount> resolved{};
+  const bool has_details = !levels_.empty() && levels_[0].details > 0;
+  resolved[0] = has_details;
+  if (!has_details) r.null_reason[0] = "temporal_noise needs at least 2 consecutive samples";
+  for (std::size_t c = 1; c < kErrorClassCount; ++c) {
+    resolved[c] = resolved[c - 1] && r.longest_run_s >= needs_s[c];
+    if (!resolved[c])
+      r.null_reason[c] = std::string(to_key(static_cast<ErrorClass>(c))) + " needs at least " +
+                         seconds_text(needs_s[c]) + " s of contiguous samples (" + needs_what[c] +
+                         "); the longest run is " + seconds_text(r.longest_run_s) + " s";
+  }
+
+  const double n = static_cast<double>(n_);
+  for (int a = 0; a < 3; ++a) {
+    const double total_ss = std::max(0.0, sum_sq_[a] - sum_[a] * sum_[a] / n);
+    const double white_var =
+        has_details ? levels_[0].energy[a] / static_cast<double>(levels_[0].details) : 0.0;
+    std::array<double, kErrorClassCount> energy{};
+    double unresolved = 0.0;
+    const auto assign = [&](std::size_t c, double e) {
+      (resolved[c] ? energy[c] : unresolved) += e;
+    };
+    double detail_ss = 0.0, detail_dims = 0.0;
+    for (std::size_t k = 0; k < levels_.size(); ++k) {
+      const Level& level = levels_[k];
+      if (level.details == 0) continue;
+      const double e = level.energy[a];
+      const double dims = static_cast<double>(level.details);
+      detail_ss += e;
+      detail_dims += dims;
+      const double white = std::min(e, dims * white_var);
+      assign(0, white);
+      const double rest = e - white;
+      if (rest <= 0.0) continue;
+      const double lo_s = std::ldexp(dt_s, static_cast<int>(k + 1));  // level k + 1's octave
+      for (std::size_t c = 0; c < kErrorClassCount; ++c)
+        assign(c, rest * octave_share(lo_s, bound[c], bound[c + 1]));
+    }
+    // R: between the blocks never paired and between runs; slower than every complete level.
+    const double residual = std::max(0.0, total_ss - detail_ss);
+    const double residual_dims = std::max(0.0, n - 1.0 - detail_dims);
+    const double residual_white = std::min(residual, residual_dims * white_var);
+    assign(0, residual_white);
+    assign(3, residual - residual_white);
+
+    AxisErrorClasses& out = r.axis[static_cast<std::size_t>(a)];
+    const double dof = n - 1.0;
+    out.total_std_rad = std::sqrt(total_ss / dof);
+    double sum_var = unresolved / dof;
+    for (std::size_t c = 0; c < kErrorClassCount; ++c) {
+      if (resolved[c]) out.std_rad[c] = std::sqrt(energy[c] / dof);
+      sum_var += energy[c] / dof;
+    }
+    out.unresolved_std_rad = std::sqrt(unresolved / dof);
+    const double total_var = total_ss / dof;
+    out.additivity = total_var > 0.0 ? sum_var / total_var : 1.0;
+  }
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------------
+// ThermalSlope
+
+ThermalSlope::ThermalSlope(std::size_t max_blocks) : max_blocks_(max_blocks) {
+  assert(max_blocks >= 8 && max_blocks % 2 == 0);
+  blocks_.reserve(max_blocks);
+}
+
+void ThermalSlope::add(const Vec3& e_rad, double temperature_degC) {
+  assert(e_rad.allFinite() && std::isfinite(temperature_degC));
+  if (!anchored_) {
+    // About the first sample: the raw second moments then stay well conditioned.
+    t0_ = temperature_degC;
+    e0_ = e_rad;
+    anchored_ = true;
+  }
+  const double dt = temperature_degC - t0_;
+  ++cur_.n;
+  cur_.t += dt;
+  cur_.tt += dt * dt;
+  for (std::size_t a = 0; a < 3; ++a) {
+    const double de = e_rad[static_cast<Eigen::Index>(a)] - e0_[static_cast<Eigen::Index>(a)];
+    cur_.e[a] += de;
+    cur_.te[a] += dt * de;
+    cur_.ee[a] += de * de;
+  }
+  ++n_;
+  if (cur_.n == block_length_) push_block();
+}
+
+void ThermalSlope::push_block() {
+  blocks_.push_back(cur_);
+  cur_ = Block{};
+  if (blocks_.size() < max_blocks_) return;
+  for (std::size_t i = 0; i < max_blocks_ / 2; ++i) {
+    Block m = blocks_[2 * i];
+    const Block& b = blocks_[2 * i + 1];
+    m.n += b.n;
+    m.t += b.t;
+    m.tt += b.tt;
+    for (std::size_t a = 0; a < 3; ++a) {
+      m.e[a] += b.e[a];
+      m.te[a] += b.te[a];
+      m.ee[a] += b.ee[a];
+    }
+    blocks_[i] = m;
+  }
+  blocks_.resize(max_blocks_ / 2);
+  block_length_ *= 2;
+}
+
+std::optional<ThermalSlopeResult> ThermalSlope::result(double confidence) const {
+  if (n_ < 4) return std::nullopt;
+  std::vector<Block> all = blocks_;
+  if (cur_.n > 0) all.push_back(cur_);
+  Block s;
+  for (const Block& b : all) {
+    s.n += b.n;
+    s.t += b.t;
+    s.tt += b.tt;
+    for (std::size_t a = 0; a < 3; ++a) {
+      s.e[a] += b.e[a];
+      s.te[a] += b.te[a];
+      s.ee[a] += b.ee[a];
+    }
+  }
+  const double n = static_cast<double>(s.n);
+  const double tm = s.t / n;
+  const double stt = s.tt - n * tm * tm;
+  if (!(stt > 1e-12 * n)) return std::nullopt;  // constant temperature: no slope
+
+  ThermalSlopeResult r;
+  r.count = s.n;
+  r.temperature_std_degC = std::sqrt(stt / (n - 1.0));
+  const std::size_t k_blocks = all.size();
+  std::vector<double> z(k_blocks);
+  for (std::size_t a = 0; a < 3; ++a) {
+    const double em = s.e[a] / n;
+    const double ste = s.te[a] - n * tm * em;
+    const double see = s.ee[a] - n * em * em;
+    const double b = ste / stt;
+    const double resid_var = std::max(0.0, see - b * ste) / (n - 2.0);
+    const double var_iid = resid_var / stt;
+    // z_j = sum_blk (T - Tm)(e - em) - b sum_blk (T - Tm)^2; sum_j z_j = 0 (normal equation).
+    for (std::size_t j = 0; j < k_blocks; ++j) {
+      const Block& blk = all[j];
+      const double nj = static_cast<double>(blk.n);
+      const double cross = blk.te[a] - tm * blk.e[a] - em * blk.t + nj * tm * em;
+      const double sq = blk.tt - 2.0 * tm * blk.t + nj * tm * tm;
+      z[j] = cross - b * sq;
+    }
+    // Sum over lags by Geyer's initial positive sequence (Statist. Sci. 7 (1992) 473, sec. 3.3):
+    // pairs c_2m + c_2m+1 are positive for any reversible correlation, so the sum runs until
+    // the first non-positive pair. A fixed noise threshold (variance_interval.hpp's rule) cuts
+    // the tail of a slowly decaying correlation and under-covers by a few percent here, where
+    // the block length is not much longer than the residual's correlation time.
+    const auto lag_sum = [&](std::size_t lag) {
+      double ck = 0.0;
+      for (std::size_t j = 0; j + lag < k_blocks; ++j) ck += z[j] * z[j + lag];
+      return ck;
+    };
+    const double c0 = lag_sum(0);
+    double g = -c0;
+    for (std::size_t lag = 0; lag + 1 < k_blocks / 2; lag += 2) {
+      const double pair = (lag == 0 ? c0 : lag_sum(lag)) + lag_sum(lag + 1);
+      if (pair <= 0.0) break;
+      g += 2.0 * pair;
+    }
+    g = std::max(g, c0);
+    const double var_b = g / (stt * stt);
+    double n_eff = n;
+    if (var_b > 0.0 && var_iid > 0.0) n_eff = std::clamp(n * var_iid / var_b, 3.0, n);
+    ThermalSlopeAxis& out = r.axis[a];
+    out.slope_rad_per_degC = b;
+    out.n_eff = n_eff;
+    out.standard_error_rad_per_degC = std::sqrt(var_iid * n / n_eff);
+    const double t = student_t_quantile(0.5 * (1.0 + confidence), n_eff - 2.0);
+    out.ci95_rad_per_degC = {b - t * out.standard_error_rad_per_degC,
+                             b + t * out.standard_error_rad_per_degC};
+  }
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Student t
+
+namespace {
+
+/// Continued fraction of the regularized incomplete beta function (modified Lentz; Press et
+/// al., Numerical Recipes, 3rd ed., section 6.4), valid for x < (a + 1) / (a + b + 2).
+double beta_continued_fraction(double a, double b, double x) {
+  constexpr double kTiny = 1e-300, kEps = 1e-15;
+  double c = 1.0, d = 1.0 - (a + b) * x / (a + 1.0);
+  if (std::abs(d) < kTiny) d = kTiny;
+  d = 1.0 / d;
+  double h = d;
+  for (int m = 1; m <= 10000; ++m) {
+    const double dm = static_cast<double>(m);
+    double aa = dm * (b - dm) * x / ((a + 2.0 * dm - 1.0) * (a + 2.0 * dm));
+    d = 1.0 + aa * d;
+    if (std::abs(d) < kTiny) d = kTiny;
+    c = 1.0 + aa / c;
+    if (std::abs(c) < kTiny) c = kTiny;
+    d = 1.0 / d;
+    h *= d * c;
+    aa = -(a + dm) * (a + b + dm) * x / ((a + 2.0 * dm) * (a + 2.0 * dm + 1.0));
+    d = 1.0 + aa * d;
+    if (std::abs(d) < kTiny) d = kTiny;
+    c = 1.0 + aa / c;
+    if (std::abs(c) < kTiny) c = kTiny;
+    d = 1.0 / d;
+    const double del = d * c;
+    h *= del;
+    if (std::abs(del - 1.0) < kEps) break;
+  }
+  return h;
+}
+
+double regularized_beta(double a, double b, double x) {
+  if (x <= 0.0) return 0.0;
+  if (x >= 1.0) return 1.0;
+  const double front = std::exp(std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) +
+                                a * std::log(x) + b * std::log1p(-x));
+  if (x < (a + 1.0) / (a + b + 2.0)) return front * beta_continued_fraction(a, b, x) / a;
+  return 1.0 - front * beta_continued_fraction(b, a, 1.0 - x) / b;
+}
+
+/// P(T <= t), t >= 0.
+double student_t_cdf_upper_half(double t, double dof) {
+  return 1.0 - 0.5 * regularized_beta(0.5 * dof, 0.5, dof / (dof + t * t));
+}
+
+/// Inverse of the standard normal CDF (Acklam's rational approximation, ~1e-9, refined by one
+/// Halley step on erfc).
+double normal_quantile(double p) {
+  static constexpr double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,
+                                 -2.759285104469687e+02, 1.383577518672690e+02,
+                                 -3.066479806614716e+01, 2.506628277459239e+00};
+  static constexpr double b[] = {-5.447609879822406e+01, 1.615858368580409e+02,
+                                 -1.556989798598866e+02, 6.680131188771972e+01,
+                                 -1.328068155288572e+01};
+  static constexpr double c[] = {-7.784894002430293e-03, -3.223964580411365e-01,
+                                 -2.400758277161838e+00, -2.549732539343734e+00,
+                                 4.374664141464968e+00,  2.938163982698783e+00};
+  static constexpr double d[] = {7.784695709041462e-03, 3.224671290700398e-01,
+                                 2.445134137142996e+00, 3.754408661907416e+00};
+  double x;
+  if (p < 0.02425) {
+    const double q = std::sqrt(-2.0 * std::log(p));
+    x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0);
+  } else if (p > 1.0 - 0.02425) {
+    const double q = std::sqrt(-2.0 * std::log1p(-p));
+    x = -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0);
+  } else {
+    const double q = p - 0.5, r = q * q;
+    x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
+        (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0);
+  }
+  const double e = 0.5 * std::erfc(-x / std::sqrt(2.0)) - p;
+  const double u = e * std::sqrt(2.0 * kPi) * std::exp(0.5 * x * x);
+  return x - u / (1.0 + 0.5 * x * u);
+}
+
+}  // namespace
+
+double student_t_quantile(double p, double dof) {
+  assert(p > 0.0 && p < 1.0 && dof > 0.0);
+  if (p < 0.5) return -student_t_quantile(1.0 - p, dof);
+  if (p == 0.5) return 0.0;
+  if (dof > 1e4) {
+    // Cornish-Fisher expansion in 1/dof (Abramowitz & Stegun 26.7.5): error O(dof^-4).
+    const double z = normal_quantile(p), z2 = z * z;
+    const double g1 = (z2 + 1.0) * z / 4.0;
+    const double g2 = ((5.0 * z2 + 16.0) * z2 + 3.0) * z / 96.0;
+    const double g3 = (((3.0 * z2 + 19.0) * z2 + 17.0) * z2 - 15.0) * z / 384.0;
+    return z + g1 / dof + g2 / (dof * dof) + g3 / (dof * dof * dof);
+  }
+  double lo = 0.0, hi = 2.0;
+  while (student_t_cdf_upper_half(hi, dof) < p && hi < 1e12) hi *= 2.0;
+  for (int i = 0; i < 200 && hi - lo > 1e-12 * hi; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (student_t_cdf_upper_half(mid, dof) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace nightsky
