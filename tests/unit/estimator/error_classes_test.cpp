@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -296,14 +297,14 @@ double temperature_degC(double t_s, double noise) {
 
 }  // namespace
 
-TEST(ErrorClassesThermal, RecoversTheSlopeWithItsInterval) {
-  // x, y: 0.5 "/deg C; z: 5 "/deg C (the boresight's error scale is 10 times the others', as for
-  // every class above). Residuals: white 3/3/30 " plus a FOV-band periodic error of 2/2/20 "
-  // (correlated over ~25 min).
-  const Vec3 slope_arcsec(0.5, 0.5, 5.0);
-  const Vec3 white(3.0, 3.0, 30.0), fov(2.0, 2.0, 20.0);
-  const double fov_period_s = night_tau().tau_fov_s / 3.0;
-  std::mt19937_64 rng(11);
+namespace {
+
+/// A 6 h night at 4 Hz: e = slope T_true + white + a periodic error of the given rms and period
+/// (phase per axis), fed with T_true + 0.05 deg C of reading noise.
+std::optional<ThermalSlopeResult> thermal_night(const Vec3& slope_arcsec, const Vec3& white,
+                                                const Vec3& periodic_rms, double period_s,
+                                                std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, 1.0);
   ThermalSlope slope;
   const auto n = static_cast<std::size_t>(kNightS / kPeriodS);
@@ -313,10 +314,21 @@ TEST(ErrorClassesThermal, RecoversTheSlopeWithItsInterval) {
     Vec3 e;
     for (int a = 0; a < 3; ++a)
       e[a] = slope_arcsec[a] * temp_true + white[a] * g(rng) +
-             fov[a] * std::sqrt(2.0) * std::sin(2.0 * kPi * t_s / fov_period_s + a);
+             periodic_rms[a] * std::sqrt(2.0) * std::sin(2.0 * kPi * t_s / period_s + a);
     slope.add(arcsec_to_rad(1.0) * (e + Vec3(10.0, 20.0, 30.0)), temp_true + 0.05 * g(rng));
   }
-  const auto r = slope.result();
+  return slope.result();
+}
+
+}  // namespace
+
+TEST(ErrorClassesThermal, RecoversTheSlopeWithItsInterval) {
+  // x, y: 0.5 "/deg C; z: 5 "/deg C (the boresight's error scale is 10 times the others', as for
+  // every class above; at 0.5 "/deg C, 30 " of white noise alone gives z a 6 % standard error).
+  // Residuals: white 3/3/30 " and a pixel-band periodic error of 2/2/20 " (3 tau_px).
+  const Vec3 slope_arcsec(0.5, 0.5, 5.0);
+  const auto r = thermal_night(slope_arcsec, Vec3(3.0, 3.0, 30.0), Vec3(2.0, 2.0, 20.0),
+                               3.0 * night_tau().tau_px_s, 11);
   ASSERT_TRUE(r.has_value());
   EXPECT_GT(r->temperature_std_degC, 2.0);
   for (std::size_t a = 0; a < 3; ++a) {
@@ -330,7 +342,28 @@ TEST(ErrorClassesThermal, RecoversTheSlopeWithItsInterval) {
     EXPECT_NEAR(b / truth, 1.0, 0.10);
     EXPECT_LE(lo, truth);
     EXPECT_GE(hi, truth);
-    EXPECT_LT(ax.n_eff, 0.5 * static_cast<double>(n));  // the correlated residual counted
+  }
+}
+
+TEST(ErrorClassesThermal, FovBandResidualWidensTheInterval) {
+  // A FOV-band error (2/2/20 ", tau_fov / 3) changes on the temperature's own time scale: it
+  // projects onto T by chance (~0.05 "/deg C, 1 sigma, over phases) and the interval must say
+  // so: N_eff far below N, the truth inside, the slope within 25 % (~2.5 sigma).
+  const Vec3 slope_arcsec(0.5, 0.5, 5.0);
+  const auto r = thermal_night(slope_arcsec, Vec3(3.0, 3.0, 30.0), Vec3(2.0, 2.0, 20.0),
+                               night_tau().tau_fov_s / 3.0, 11);
+  ASSERT_TRUE(r.has_value());
+  const auto n = static_cast<double>(r->count);
+  for (std::size_t a = 0; a < 3; ++a) {
+    const ThermalSlopeAxis& ax = r->axis[a];
+    const double truth = slope_arcsec[static_cast<Eigen::Index>(a)];
+    std::printf("axis %zu FOV-band residual: slope %.4f \"/C [%.4f, %.4f] n_eff %.0f\n", a,
+                rad_to_arcsec(ax.slope_rad_per_degC), rad_to_arcsec(ax.ci95_rad_per_degC[0]),
+                rad_to_arcsec(ax.ci95_rad_per_degC[1]), ax.n_eff);
+    EXPECT_NEAR(rad_to_arcsec(ax.slope_rad_per_degC) / truth, 1.0, 0.25);
+    EXPECT_LE(rad_to_arcsec(ax.ci95_rad_per_degC[0]), truth);
+    EXPECT_GE(rad_to_arcsec(ax.ci95_rad_per_degC[1]), truth);
+    EXPECT_LT(ax.n_eff, 0.01 * n);  // the correlated residual counted
   }
 }
 
