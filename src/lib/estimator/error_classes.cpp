@@ -314,12 +314,18 @@ std::optional<ThermalSlopeResult> ThermalSlope::result(double confidence) const 
     };
     const double c0 = lag_sum(0);
     double g = -c0;
+    std::size_t lags = 0;  // lags summed beyond 0
     for (std::size_t lag = 0; lag + 1 < k_blocks / 2; lag += 2) {
       const double pair = (lag == 0 ? c0 : lag_sum(lag)) + lag_sum(lag + 1);
       if (pair <= 0.0) break;
       g += 2.0 * pair;
+      lags = lag + 1;
     }
     g = std::max(g, c0);
+    // The estimate of Var(b) is itself uncertain: a sum over L lags of K block products has
+    // ~K / (2 L + 1) degrees of freedom (the lag window's, Priestley, Spectral Analysis and Time
+    // Series, 1981, sec. 6.2.3), fewer than N_eff - 2 when the residual is correlated.
+    const double var_dof = static_cast<double>(k_blocks) / (2.0 * static_cast<double>(lags) + 1.0);
     const double var_b = g / (stt * stt);
     double n_eff = n;
     if (var_b > 0.0 && var_iid > 0.0) n_eff = std::clamp(n * var_iid / var_b, 3.0, n);
@@ -327,7 +333,8 @@ std::optional<ThermalSlopeResult> ThermalSlope::result(double confidence) const 
     out.slope_rad_per_degC = b;
     out.n_eff = n_eff;
     out.standard_error_rad_per_degC = std::sqrt(var_iid * n / n_eff);
-    const double t = student_t_quantile(0.5 * (1.0 + confidence), n_eff - 2.0);
+    const double dof = n_eff < n ? std::max(1.0, std::min(n_eff - 2.0, var_dof)) : n - 2.0;
+    const double t = student_t_quantile(0.5 * (1.0 + confidence), dof);
     out.ci95_rad_per_degC = {b - t * out.standard_error_rad_per_degC,
                              b + t * out.standard_error_rad_per_degC};
   }
