@@ -189,7 +189,7 @@ class ErrorClassAccumulator {
 /// The thermo-elastic slope of one axis, method.md section 10.
 struct ThermalSlopeAxis {
   double slope_rad_per_degC = 0.0;
-  std::array<double, 2> ci95_rad_per_degC{};  ///< Student t, N_eff - 2 degrees of freedom
+  std::array<double, 2> ci95_rad_per_degC{};  ///< Student t (see ThermalSlope)
   double standard_error_rad_per_degC = 0.0;   ///< with correlated residuals (batch means)
   double n_eff = 0.0;                         ///< 3 <= n_eff <= N
 };
@@ -209,10 +209,13 @@ struct ThermalSlopeResult {
 /// does for a variance: blocks keep the sums n, T, T^2, e, T e (about the first sample), which
 /// give each block's z_j = sum_blk (T - Tbar)(e - ebar - b (T - Tbar)) at query time;
 /// Var(b) = (sum_j z_j^2 + 2 sum_k sum_j z_j z_(j+k)) / S_TT^2, the lags summed by Geyer's
-/// initial positive sequence (until a pair of consecutive lags sums to <= 0). N_eff = N Var_iid(b)
-/// / Var(b), clamped to [3, N], and the interval is b +- t_(0.975, N_eff - 2) SE with SE = SE_iid
-/// sqrt(N / N_eff). At most max_blocks blocks (pairs merge when full): memory flat, add() O(1)
-/// amortised.
+/// initial positive sequence (until a pair of consecutive lags sums to <= 0).
+/// N_eff = N Var_iid(b) / Var(b), clamped to [3, N]; the interval is b +- t_(0.975, nu) SE with
+/// SE = SE_iid sqrt(N / N_eff) and nu = min(N_eff - 2, K / (2 L + 1)) (L lags summed: the
+/// variance estimate's own degrees of freedom), nu = N - 2 when nothing is correlated. On AR(1)
+/// residuals with a correlation time of about two block lengths it covers ~93 % (the lag sum's
+/// tail is still cut short). At most max_blocks blocks (pairs merge when full): memory flat,
+/// add() O(1) amortised.
 ///
 /// Caveat: a mount drift linear in time and a monotone temperature are collinear; the slope
 /// then holds drift per degree as well. It is the thermo-elastic coefficient only when the
