@@ -53,8 +53,8 @@
 //    variances differ by O(|c|) relative (L = I - [c x]/2 rotates the error by |c|/2 rad,
 //    ~1e-4 for c of tens of arcseconds), far below the figures' noise.
 //
-// Cost: add() is O(1) amortised (two levels on average, no allocation after the first
-// 2^levels samples), memory O(log N): one carry and energies per level.
+// Cost: add() is O(1) amortised (two levels on average; 40 levels reserved, so no allocation),
+// memory O(log N): one carry and energies per level.
 #pragma once
 
 #include "nightsky/estimator/layer.hpp"
@@ -70,12 +70,14 @@
 
 namespace nightsky {
 
-// ST-16RT2 defaults (tracker.fov_deg, tracker.pixel_scale_arcsec). The public Sinclair
-// Interplanetary / Rocket Lab ST-16RT2 datasheet gives a 15 x 21 deg field of view; the pixel
-// scale is not on it. Assumption: a 2592 x 1944 pixel (5 Mpixel) detector across that field,
-// so 15 deg / 1944 px = 27.8 "/px on the short side (21 deg / 2592 px = 29.2 "/px on the long
-// one; ~28 "/px either way). Check both against the unit's ICD and set the configuration if
-// they differ: the class boundaries scale with them.
+// ST-16RT2 defaults (tracker.fov_deg, tracker.pixel_scale_arcsec). method.md section 10 takes
+// 15 deg across the short side and ~28 "/px; the full field is quoted as 15 x 21 deg for the
+// Sinclair Interplanetary / Rocket Lab ST-16 family, which could not be checked against the
+// ST-16RT2 datasheet here, and the pixel scale is not a datasheet figure. Assumption: a
+// 2592 x 1944 pixel (5 Mpixel) detector across that field, so 15 deg / 1944 px = 27.8 "/px on
+// the short side (21 deg / 2592 px = 29.2 "/px on the long one; ~28 "/px either way). Check
+// both against the unit's ICD and set the configuration if they differ: the class boundaries
+// scale with them.
 inline constexpr double kSt16rt2FovShortSideDeg = 15.0;
 inline constexpr double kSt16rt2FovLongSideDeg = 21.0;
 inline constexpr double kSt16rt2DetectorShortSidePx = 1944.0;  ///< assumed, see above
