@@ -17,6 +17,7 @@
 #include "nightsky/core/time.hpp"
 #include "nightsky/earth/earth_config.hpp"
 #include "nightsky/estimator/allan.hpp"
+#include "nightsky/estimator/error_classes.hpp"
 #include "nightsky/estimator/estimator_config.hpp"
 #include "nightsky/estimator/frame_accumulator.hpp"
 #include "nightsky/estimator/observation.hpp"
@@ -75,6 +76,10 @@ struct EstimatorSummary {
   /// figures.C_body_itrs_opt (arcsec); nullopt with no accepted sample.
   std::optional<Mat3> C_body_itrs_mean_of_axes;
   std::optional<double> mean_of_axes_angle_arcsec;
+  /// The error budget by time scale (docs/method.md section 10) and the thermal slope (when the
+  /// samples carried detector temperatures); nullopt before 3 accepted samples.
+  std::optional<ErrorClassesResult> error_classes;
+  std::optional<ThermalSlopeResult> thermal;
   std::array<AxisCheck, 3> axes;
   EarthRateCheck earth_rate;
   std::vector<WindowFigures> windows;
@@ -98,8 +103,10 @@ class Estimator {
 
   Estimator(const EstimatorConfig& est, const EarthConfig& earth);
 
-  /// A sample with a valid, unit quaternion (already C_body_gcrs at the protocol boundary).
-  void add(UtcNs t, const Mat3& C_body_gcrs_reported);
+  /// A sample with a valid, unit quaternion (already C_body_gcrs at the protocol boundary), and
+  /// the detector temperature it was taken at, when the tracker reported one.
+  void add(UtcNs t, const Mat3& C_body_gcrs_reported,
+           std::optional<double> detector_temp_degC = std::nullopt);
   /// A sample that produced no usable attitude (crc, timeout, nack, invalid, clock).
   void reject(Rejection r) { rejected_.add(r); }
   /// End of the data: samples still waiting for the start-up consensus are decided now, by the
@@ -120,6 +127,9 @@ class Estimator {
   /// id: the sample's number among valid samples (0 for samples replayed from the start-up
   /// buffer, whose RA increments are recomputed).
   void accept(const Observation& o, std::uint64_t id = 0);
+  /// Temperatures of the samples waiting for the start-up consensus (same order as startup_).
+  std::vector<std::optional<double>> startup_temp_;
+  std::optional<double> temp_now_;  ///< the temperature of the sample being accepted
   void decide(const Observation& o, bool accepted, const Vec3& error_rad) const {
     if (sink_) sink_(SampleDecision{&o, accepted, error_rad});
   }
@@ -169,7 +179,9 @@ class Estimator {
   /// final frame's offset from it at query time (StdIntervalAccumulator::result).
   Mat3 ref_ = Mat3::Identity();
   StdIntervalAccumulator spread_;
-  Mat3 sum_dM_ = Mat3::Zero();  ///< sum (M_i - ref_): B = sum_dM_ + n ref_, well conditioned
+  Mat3 sum_dM_ = Mat3::Zero();
+  ErrorClassAccumulator classes_;
+  ThermalSlope thermal_;  ///< sum (M_i - ref_): B = sum_dM_ + n ref_, well conditioned
   std::optional<UtcNs> allan_prev_t_;
   // Rolling windows: the samples of the longest window (bounded by its duration).
   double longest_window_s_ = 0.0;

@@ -92,6 +92,12 @@ inline constexpr std::uint8_t kGoCommand = 0x08;
 inline constexpr std::uint8_t kGoTest = 0x10;
 inline constexpr std::uint8_t kGoNoReset = 0x20;
 
+/// Unit of the hardware telemetry's detector temperature (+0x0C, signed 16 bit): 0.1 deg C per
+/// count. The public material names no unit ("raw units", the protocol notes); 0.1 deg C is the
+/// assumption nightsky makes (its simulator writes it, the report and the thermal slope read
+/// it). Correct it here against the vendor ICD: nothing else holds the number.
+inline constexpr double kDetectorTempDegCPerCount = 0.1;
+
 /// Link parameters that configuration may override (config key in brackets).
 struct ProtocolConfig {
   std::uint8_t host_address = 0x11;     ///< [protocol.host_address]

@@ -233,6 +233,9 @@ const std::vector<KeySpec>& key_specs() {
       {"estimator", "earth_rate_tolerance",
        real([](Config& c) -> double& { return c.estimator.earth_rate_tolerance; })},
 
+      {"tracker", "pixel_scale_arcsec",
+       real([](Config& c) -> double& { return c.estimator.pixel_scale_arcsec; })},
+      {"tracker", "fov_deg", real([](Config& c) -> double& { return c.estimator.fov_deg; })},
       {"tracker", "quaternion_order",
        choice([](const std::string& s) { return parse_quat_order(s); },
               [](Config& c) -> QuatOrder& { return c.tracker.convention.order; },
@@ -377,6 +380,13 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
         "must be > 0 and < 1 (relative; got " + num(c.estimator.earth_rate_tolerance) + ")");
   }
 
+  if (!(c.estimator.pixel_scale_arcsec > 0.0 && c.estimator.pixel_scale_arcsec <= 3600.0)) {
+    bad("tracker.pixel_scale_arcsec",
+        "must be > 0 and <= 3600 arcsec (got " + num(c.estimator.pixel_scale_arcsec) + ")");
+  }
+  if (!(c.estimator.fov_deg > 0.0 && c.estimator.fov_deg <= 90.0)) {
+    bad("tracker.fov_deg", "must be > 0 and <= 90 deg (got " + num(c.estimator.fov_deg) + ")");
+  }
   if (c.tracker.protocol.host_address == c.tracker.protocol.tracker_address) {
     bad("protocol.host_address", "must differ from protocol.tracker_address (both " +
                                      std::to_string(c.tracker.protocol.host_address) + ")");

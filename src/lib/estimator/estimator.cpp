@@ -32,7 +32,8 @@ Estimator::Estimator(const EstimatorConfig& est, const EarthConfig& earth)
   for (double w : cfg_.windows_s) longest_window_s_ = std::max(longest_window_s_, w);
 }
 
-void Estimator::add(UtcNs t, const Mat3& C_body_gcrs_reported) {
+void Estimator::add(UtcNs t, const Mat3& C_body_gcrs_reported,
+                    std::optional<double> detector_temp_degC) {
   const Observation o = builder_.build(t, C_body_gcrs_reported);
   // RA lines over every sample with a valid quaternion too: a wrong convention makes most
   // samples outliers, and the check must still see it.
@@ -41,12 +42,14 @@ void Estimator::add(UtcNs t, const Mat3& C_body_gcrs_reported) {
   ra_valid_.add(o, *check_t0_, id);
   if (acc_.count() == 0) {
     startup_.push_back(o);
+    startup_temp_.push_back(detector_temp_degC);
     resolve_startup(false);
     return;
   }
   const Vec3 e = acc_.current_error(o.C_body_itrs);
   const bool inlier = e.norm() <= gate_rad_;
   if (inlier) {
+    temp_now_ = detector_temp_degC;
     accept(o, id);
   } else {
     rejected_.add(Rejection::outlier);
@@ -81,6 +84,7 @@ void Estimator::resolve_startup(bool final) {
       decide(startup_.front(), false,
              -so3_log(startup_.front().C_body_itrs * startup_[best].C_body_itrs.transpose()));
       startup_.erase(startup_.begin());
+      startup_temp_.erase(startup_temp_.begin());
       continue;
     }
     Mat3 sum = Mat3::Zero();
@@ -91,7 +95,11 @@ void Estimator::resolve_startup(bool final) {
     const Mat3 R0 = nearest_rotation(sum);
     std::vector<Observation> buffered;
     buffered.swap(startup_);
-    for (const Observation& o : buffered) {
+    std::vector<std::optional<double>> temps;
+    temps.swap(startup_temp_);
+    for (std::size_t i = 0; i < buffered.size(); ++i) {
+      const Observation& o = buffered[i];
+      temp_now_ = temps[i];
       const Vec3 e = -so3_log(o.C_body_itrs * R0.transpose());
       const bool inlier = e.norm() <= gate_rad_;
       if (inlier) {
@@ -132,6 +140,8 @@ void Estimator::accept(const Observation& o, std::uint64_t id) {
   const Vec3 d_ref = -so3_log(o.C_body_itrs * ref_.transpose());
   spread_.add(d_ref);
   sum_dM_ += o.C_body_itrs - ref_;
+  classes_.add(o.t, d_ref);
+  if (temp_now_) thermal_.add(d_ref, *temp_now_);
   add_allan(o, d_ref);
   if (longest_window_s_ > 0.0) {
     window_.emplace_back(o.t, o.C_body_itrs);
@@ -257,6 +267,11 @@ void Estimator::finalize(EstimatorSummary& s, Scope scope) const {
     const Vec3 c = -so3_log(s.figures.C_body_itrs_opt * ref_.transpose());
     const Mat3 L = Mat3::Identity() - 0.5 * skew(c);
     s.intervals = intervals_of(s.figures, spread_.result(L, c));
+  }
+  if (acc_.count() >= 3) {
+    s.error_classes = classes_.result(tau_scales(boresight_dec_rad(s.figures.C_body_itrs_opt),
+                                                 cfg_.pixel_scale_arcsec, cfg_.fov_deg));
+    s.thermal = thermal_.result();
   }
   if (acc_.count() > 0) {
     const Mat3 B = sum_dM_ + static_cast<double>(acc_.count()) * ref_;

@@ -128,8 +128,11 @@ void Pipeline::on_outcome(const nsp::LinkOutcome& o) {
   } else {
     const UtcNs t = ev.t;
     const Mat3 C = *ev.C_body_gcrs;
+    std::optional<double> temp_degC;
+    if (ev.solution && ev.solution->hw)
+      temp_degC = ev.solution->hw->detector_temp_raw * nsp::kDetectorTempDegCPerCount;
     emit(std::move(ev), true);  // held before add(): the decision may come from inside it
-    estimator_.add(t, C);
+    estimator_.add(t, C, temp_degC);
   }
 }
 

@@ -62,6 +62,42 @@ json error_block(const ErrorFigures& f, const FigureIntervals& iv) {
   return e;
 }
 
+/// The error budget by time scale (docs/method.md section 10): standard deviations, arcsec.
+json classes_block(const EstimatorSummary& s) {
+  if (!s.error_classes) return nullptr;
+  const ErrorClassesResult& r = *s.error_classes;
+  json j = {{"tau_px_s", r.tau.tau_px_s},
+            {"tau_fov_s", r.tau.tau_fov_s},
+            {"bias", "not observable in a relative test: it is part of the fixed frame"}};
+  for (std::size_t k = 0; k < 3; ++k) {
+    json a;
+    for (std::size_t c = 0; c < kErrorClassCount; ++c) {
+      const auto& v = r.axis[k].std_rad[c];
+      a[to_key(static_cast<ErrorClass>(c))] = v ? json(rad_to_arcsec(*v)) : json(nullptr);
+    }
+    a["total"] = rad_to_arcsec(r.axis[k].total_std_rad);
+    a["unresolved"] = rad_to_arcsec(r.axis[k].unresolved_std_rad);
+    j[std::string(1, "xyz"[k])] = a;
+  }
+  json reasons = json::object();
+  for (std::size_t c = 0; c < kErrorClassCount; ++c)
+    if (!r.null_reason[c].empty()) reasons[to_key(static_cast<ErrorClass>(c))] = r.null_reason[c];
+  j["reasons"] = reasons;
+  if (s.thermal) {
+    json t = {{"samples", s.thermal->count},
+              {"temperature_std_degC", s.thermal->temperature_std_degC}};
+    for (std::size_t k = 0; k < 3; ++k) {
+      const ThermalSlopeAxis& a = s.thermal->axis[k];
+      t[std::string(1, "xyz"[k])] = {
+          {"slope_arcsec_per_degC", rad_to_arcsec(a.slope_rad_per_degC)},
+          {"ci95", {rad_to_arcsec(a.ci95_rad_per_degC[0]), rad_to_arcsec(a.ci95_rad_per_degC[1])}},
+          {"n_eff", a.n_eff}};
+    }
+    j["thermal"] = t;
+  }
+  return j;
+}
+
 json hours(const std::optional<double>& h) {
   return h ? json(*h) : json(nullptr);
 }
@@ -152,6 +188,7 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
                       {"polar_motion_arcsec", {cfg.earth.xp_arcsec, cfg.earth.yp_arcsec}}};
   j["error_arcsec"] = error_block(s.figures, s.intervals);
   j["verdict"] = verdict_block(night_verdict(s, p));
+  j["error_classes_arcsec"] = classes_block(s);
   j["axis_angle_arcsec"] = {{"x", series(s.figures.axis_angle[0])},
                             {"y", series(s.figures.axis_angle[1])},
                             {"z", series(s.figures.axis_angle[2])}};
@@ -265,6 +302,32 @@ std::string format_stats_text(const nlohmann::json& s) {
     o << "   [spec " << fmt(v["spec_1sigma_arcsec"]["x"], "%g") << "\" / "
       << fmt(v["spec_1sigma_arcsec"]["z"], "%g") << "\" 1-sigma]\n";
     for (const auto& r : v["reasons"]) o << "  !! " << r.get<std::string>() << "\n";
+  }
+  if (s.contains("error_classes_arcsec") && s["error_classes_arcsec"].is_object()) {
+    const auto& c = s["error_classes_arcsec"];
+    o << "  error classes (arcsec, std)  temporal     pixel       fov      slow     total"
+         "   [tau_px "
+      << fmt(c["tau_px_s"], "%.2f") << " s, tau_fov " << fmt(c["tau_fov_s"], "%.0f") << " s]\n";
+    for (const char* k : keys) {
+      const auto& a = c[k];
+      char line[200];
+      std::snprintf(line, sizeof line, "    %s %24s %9s %9s %9s %9s\n", k,
+                    fmt(a["temporal_noise"]).c_str(), fmt(a["pixel_spatial"]).c_str(),
+                    fmt(a["fov_spatial"]).c_str(), fmt(a["slow"]).c_str(),
+                    fmt(a["total"]).c_str());
+      o << line;
+    }
+    for (const auto& [cls, why] : c["reasons"].items())
+      o << "    (" << cls << ": " << why.get<std::string>() << ")\n";
+    if (c.contains("thermal")) {
+      o << "  thermal slope (arcsec/degC)";
+      for (const char* k : keys) {
+        const auto& t = c["thermal"][k];
+        o << "   " << k << " " << fmt(t["slope_arcsec_per_degC"]) << " [" << fmt(t["ci95"][0])
+          << ", " << fmt(t["ci95"][1]) << "]";
+      }
+      o << "\n";
+    }
   }
   const auto& aa = s["axis_angle_arcsec"];
   o << "  paper axis angles   alpha " << fmt(aa["x"]["rms"]) << "  beta " << fmt(aa["y"]["rms"])

@@ -96,7 +96,8 @@ Expected<ReportData, std::string> collect_report_data(const std::vector<std::str
     s.ra_z_rad = ra_z(axis_ra_dec(o.C_body_cirs, 2).ra_rad);
     s.temp_c = std::numeric_limits<float>::quiet_NaN();
     if (ev.solution && ev.solution->hw)
-      s.temp_c = static_cast<float>(ev.solution->hw->detector_temp_raw) * 0.1f;  // 0.1 degC
+      s.temp_c =
+          static_cast<float>(ev.solution->hw->detector_temp_raw * nsp::kDetectorTempDegCPerCount);
     valid.push_back(s);
   });
   auto replayed = replay_captures(captures, pipeline);

@@ -22,6 +22,8 @@ void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.estimator.startup_samples, b.estimator.startup_samples);
   EXPECT_EQ(a.estimator.windows_s, b.estimator.windows_s);
   EXPECT_EQ(a.estimator.earth_rate_tolerance, b.estimator.earth_rate_tolerance);
+  EXPECT_EQ(a.estimator.pixel_scale_arcsec, b.estimator.pixel_scale_arcsec);
+  EXPECT_EQ(a.estimator.fov_deg, b.estimator.fov_deg);
   EXPECT_EQ(a.tracker.convention.order, b.tracker.convention.order);
   EXPECT_EQ(a.tracker.convention.direction, b.tracker.convention.direction);
   EXPECT_EQ(a.tracker.convention.frame, b.tracker.convention.frame);
@@ -63,6 +65,8 @@ Config all_changed() {
   c.estimator.startup_samples = 9;
   c.estimator.windows_s = {60.0};
   c.estimator.earth_rate_tolerance = 0.5;
+  c.estimator.pixel_scale_arcsec = 20.0;
+  c.estimator.fov_deg = 10.0;
   c.tracker.convention = {QuatOrder::scalar_last, QuatDirection::body_to_inertial,
                           InertialFrame::j2000};
   c.tracker.protocol.host_address = 0x21;
@@ -387,7 +391,7 @@ TEST(Config, DifferencesNameEveryChangedKey) {
             (std::vector<std::string>{"estimator.outlier_gate_arcsec", "estimator.windows_s",
                                       "clock.require_sync"}));
   // Every key of all_changed() differs from its default: one name per key.
-  EXPECT_EQ(config_differences(Config{}, all_changed()).size(), 39u);
+  EXPECT_EQ(config_differences(Config{}, all_changed()).size(), 41u);
 }
 
 }  // namespace
