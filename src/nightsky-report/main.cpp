@@ -38,13 +38,11 @@ int main(int argc, char** argv) {
 
   ReplayConfig rc;
   try {
-    auto recorded = find_recorded_config(captures);
-    if (!recorded) {
-      std::cerr << "nightsky-report: " << recorded.error().to_string() << "\n";
-      const int err = recorded.error().errno_value;
-      return err == 0 ? kExitDataErr : err == ENOENT ? kExitNoInput : kExitIoErr;
-    }
-    rc = resolve_replay_config(recorded.value(), config_path, [&](Config& cfg) {
+    // A capture that cannot be read is reported by the replay itself (after the configuration,
+    // so that a bad configuration is named first).
+    const auto found = find_recorded_config(captures);
+    const std::optional<ConfigEvent> recorded = found ? found.value() : std::nullopt;
+    rc = resolve_replay_config(recorded, config_path, [&](Config& cfg) {
       if (aberration.empty()) return;
       const auto m = parse_aberration_mode(aberration);
       if (!m)

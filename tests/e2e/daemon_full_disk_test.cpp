@@ -233,8 +233,9 @@ TEST(DaemonFullDisk, AcquisitionGoesOnAndNoRecordIsLostAcrossAFullDisk) {
   const auto accepted = u64(live, {"samples", "accepted"});
   EXPECT_GE(accepted, last_accepted);
   EXPECT_EQ(accepted + rejected_total(live), u64(live, {"daemon", "polls_sent"}));
-  const std::string out = run_capture(bin("nightsky-replay") + " --json --config " + rig.config +
-                                      " " + capture + " 2>/dev/null");
+  // A plain replay: the capture records the configuration the daemon ran under.
+  const std::string out =
+      run_capture(bin("nightsky-replay") + " --json " + capture + " 2>/dev/null");
   const auto replay = nlohmann::json::parse(out, nullptr, false);
   ASSERT_FALSE(replay.is_discarded()) << out;
   EXPECT_EQ(u64(replay, {"samples", "accepted"}), accepted);

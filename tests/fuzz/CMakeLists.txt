@@ -23,7 +23,8 @@ target_compile_definitions(fuzz_capture PRIVATE NIGHTSKY_VERSION="${PROJECT_VERS
 target_compile_options(fuzz_capture PRIVATE ${NIGHTSKY_FUZZ_FLAGS})
 target_link_options(fuzz_capture PRIVATE ${NIGHTSKY_FUZZ_FLAGS})
 target_link_libraries(fuzz_capture PRIVATE
-  nightsky_warnings Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::ERFA)
+  nightsky_warnings Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog PkgConfig::ERFA
+  PkgConfig::ZSTD)
 
 # The bounded run the test suite makes (tools/run-tests.sh): 60 s from the seed corpus, copied to a
 # scratch directory so that new inputs never land in the source tree.

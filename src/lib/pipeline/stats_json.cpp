@@ -313,8 +313,7 @@ std::string format_stats_text(const nlohmann::json& s) {
       char line[200];
       std::snprintf(line, sizeof line, "    %s %24s %9s %9s %9s %9s\n", k,
                     fmt(a["temporal_noise"]).c_str(), fmt(a["pixel_spatial"]).c_str(),
-                    fmt(a["fov_spatial"]).c_str(), fmt(a["slow"]).c_str(),
-                    fmt(a["total"]).c_str());
+                    fmt(a["fov_spatial"]).c_str(), fmt(a["slow"]).c_str(), fmt(a["total"]).c_str());
       o << line;
     }
     for (const auto& [cls, why] : c["reasons"].items())
