@@ -276,15 +276,16 @@ bool PtySim::open_new_pty() {
 
 void PtySim::hang_up() {
   const std::string old = pty_.path;
+  // A USB adapter that goes away takes its /dev node and udev symlinks with it; removing the
+  // link also keeps a host from opening whatever pty later reuses the old number. The link goes
+  // first: a host that sees the hang-up must find it gone already.
+  remove_link_if_ours(pty_opt_.link, linked_path_);
+  linked_path_.clear();
   pty_ = Pty{};  // closing the master (and our slave) hangs up every open slave descriptor
   pending_.clear();
   out_.clear();
   out_pos_ = 0;
   decoder_.reset();
-  // A USB adapter that goes away takes its /dev node and udev symlinks with it; removing the
-  // link also keeps a host from opening whatever pty later reuses the old number.
-  remove_link_if_ours(pty_opt_.link, linked_path_);
-  linked_path_.clear();
   previous_path_ = old;
   log("hang-up: closed " + old +
       (return_.armed ? "; back in " + seconds_text(*pty_opt_.return_after_s)
