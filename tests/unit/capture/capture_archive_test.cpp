@@ -32,13 +32,6 @@ using nlohmann::json;
 const std::string kData = NIGHTSKY_TEST_DATA_DIR;
 const std::string kNight = kData + "/night-faults.cap";
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
 json replay_json(const std::vector<std::string>& paths) {
   Pipeline p(PipelineConfig{}, Pipeline::Source::replay);
   auto r = replay_captures(paths, p);
@@ -72,9 +65,9 @@ TEST_F(CaptureArchive, RoundTripReplaysLikeThePlainCapture) {
   EXPECT_FALSE(fs::exists(tmp()));
   EXPECT_TRUE(verify_archive(zst(), kNight));
   EXPECT_EQ(replay_json({zst()}), want);
-  EXPECT_EQ(nightsky::testing::json_diff(replay_json({zst()}),
-                                         json::parse(slurp(kData + "/night-faults.expected.json")),
-                                         1e-9, 1e-9),
+  EXPECT_EQ(nightsky::testing::json_diff(
+                replay_json({zst()}),
+                json::parse(test::read_file(kData + "/night-faults.expected.json")), 1e-9, 1e-9),
             "");
   // Again: nothing to do.
   auto again = archive_capture(plain_);
@@ -103,7 +96,7 @@ TEST_F(CaptureArchive, MissingCaptureIsAnErrorNamingIt) {
 
 TEST_F(CaptureArchive, VerifyFindsADifference) {
   ASSERT_TRUE(archive_capture(plain_));
-  std::string other = slurp(kNight);
+  std::string other = test::read_file(kNight);
   other[other.size() / 2] ^= 1;
   const std::string p = dir_.path + "/other";
   { std::ofstream(p, std::ios::binary) << other; }
@@ -113,9 +106,9 @@ TEST_F(CaptureArchive, VerifyFindsADifference) {
       v.error().message.find("differs from " + p + " at byte " + std::to_string(other.size() / 2)),
       std::string::npos)
       << v.error().to_string();
-  { std::ofstream(p, std::ios::binary) << slurp(kNight) << "1 tx c0c0\n"; }
+  { std::ofstream(p, std::ios::binary) << test::read_file(kNight) << "1 tx c0c0\n"; }
   EXPECT_FALSE(verify_archive(zst(), p));
-  { std::ofstream(p, std::ios::binary) << slurp(kNight).substr(0, 1000); }
+  { std::ofstream(p, std::ios::binary) << test::read_file(kNight).substr(0, 1000); }
   EXPECT_FALSE(verify_archive(zst(), p));
 }
 
@@ -126,7 +119,7 @@ void expect_valid_state_and_recovery(const std::string& plain, const std::string
   const bool has_zst = fs::exists(plain + ".zst");
   ASSERT_TRUE(has_plain || has_zst) << what;
   if (has_plain) {
-    EXPECT_EQ(slurp(plain), slurp(kNight)) << what;
+    EXPECT_EQ(test::read_file(plain), test::read_file(kNight)) << what;
   }
   if (has_zst) {
     auto v = verify_archive(plain + ".zst", kNight);
@@ -196,7 +189,7 @@ TEST_F(CaptureArchive, DiskFullWhileCompressingKeepsTheCapture) {
   EXPECT_NE(msg.find(plain_ + ": cannot write " + tmp()), std::string::npos) << msg;
   EXPECT_NE(msg.find("the capture is kept"), std::string::npos) << msg;
   EXPECT_NE(msg.find("No space left on device"), std::string::npos) << msg;
-  EXPECT_EQ(slurp(plain_), slurp(kNight));
+  EXPECT_EQ(test::read_file(plain_), test::read_file(kNight));
   EXPECT_EQ(fs::last_write_time(plain_), before);
   EXPECT_FALSE(fs::exists(tmp()));
   EXPECT_FALSE(fs::exists(zst()));
@@ -211,7 +204,7 @@ TEST_F(CaptureArchive, CaptureChangingMeanwhileFailsAndKeepsIt) {
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().to_string().find("the capture is kept"), std::string::npos)
       << r.error().to_string();
-  EXPECT_EQ(slurp(plain_), slurp(kNight) + "1 tx c0c0\n");
+  EXPECT_EQ(test::read_file(plain_), test::read_file(kNight) + "1 tx c0c0\n");
   EXPECT_FALSE(fs::exists(tmp()));
   EXPECT_FALSE(fs::exists(zst()));
 }
@@ -256,7 +249,7 @@ TEST_F(CaptureArchive, RealFullDiskKeepsTheCapture) {
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().errno_value, ENOSPC) << r.error().to_string();
   EXPECT_NE(r.error().to_string().find(plain), std::string::npos);
-  EXPECT_EQ(slurp(plain), slurp(kNight));
+  EXPECT_EQ(test::read_file(plain), test::read_file(kNight));
   EXPECT_FALSE(fs::exists(plain + ".zst.tmp"));
   EXPECT_FALSE(fs::exists(plain + ".zst"));
   // Room again (the filler gone): the same call succeeds.

@@ -30,13 +30,6 @@ using nlohmann::json;
 const std::string kData = NIGHTSKY_TEST_DATA_DIR;
 const std::string kNight = kData + "/night-faults.cap";
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-
 void spit(const std::string& path, const std::string& bytes) {
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
   f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
@@ -117,7 +110,7 @@ class CaptureZstd : public ::testing::Test {
     auto r = archive_capture((dir_ / "capture").string());
     ASSERT_TRUE(r) << r.error().to_string();
     zst_ = r->archive_path;
-    bytes_ = slurp(zst_);
+    bytes_ = test::read_file(zst_);
     ASSERT_GT(bytes_.size(), 1000u);
   }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
@@ -169,7 +162,7 @@ TEST_F(CaptureZstd, ProgressCountsCompressedBytes) {
 
 TEST_F(CaptureZstd, SeveralFramesAreOneCapture) {
   // What `cat a.zst b.zst` or a multi-threaded compressor gives: the text split mid-line.
-  const std::string text = slurp(kNight);
+  const std::string text = test::read_file(kNight);
   const std::size_t cut = text.size() / 3 + 7;
   spit(path("frames.zst"), zstd_compress(std::string_view(text).substr(0, cut), 1) +
                                zstd_compress(std::string_view(text).substr(cut), 19));
@@ -251,7 +244,7 @@ TEST_F(CaptureZstd, EmptyAndGarbageInputGiveClearErrors) {
 
 TEST_F(CaptureZstd, ReadsAPipe) {
   for (const bool compressed : {true, false}) {
-    const std::string data = compressed ? bytes_ : slurp(kNight);
+    const std::string data = compressed ? bytes_ : test::read_file(kNight);
     int fds[2];
     ASSERT_EQ(::pipe(fds), 0);
     std::thread writer([&, w = fds[1]] {
