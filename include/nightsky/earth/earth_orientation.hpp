@@ -4,7 +4,11 @@
 // path interpolates it linearly between nodes on a fixed grid (multiples of bpn_node_interval_s
 // since the POSIX epoch, so the result does not depend on the order of queries: live == replay);
 // its error is < 0.01 mas for the default 600 s (tests/unit/earth). The Earth rotation angle is
-// computed exactly (eraEra00) for every sample. Polar motion W is constant over a night.
+// exact for every sample: eraEra00 at a reference UT1 (a fixed grid: every 0.01 day of UT1),
+// advanced from it at the ERA's defining rate, ERA being by definition linear in UT1 (IAU 2000
+// resolution B1.8; IERS Conventions 2010 eq. 5.15, the formula of eraEra00): the two agree to the
+// rounding of eraEra00 itself (< 1e-13 rad, tests/unit/earth), without its two fmod calls per
+// sample. Polar motion W is constant over a night.
 // UT1 follows TimeScales' leap-second rule (DUT1 at the first sample, UT1 - TAI constant after
 // it; time_scales.hpp): every path that takes the ERA advances that state, so query in time order.
 #pragma once
@@ -24,8 +28,15 @@ class EarthOrientation {
  public:
   explicit EarthOrientation(const EarthConfig& cfg = {});
 
-  /// Earth rotation angle, rad, exact (eraEra00 on UT1).
+  /// Earth rotation angle, rad, in [0, 2 pi): eraEra00 at the UT1 grid point (multiples of
+  /// kEraReferenceSpanDays in the day) before t, advanced linearly (exact: ERA is linear in UT1).
   double era_rad(UtcNs t) const;
+  /// eraEra00 itself, every call (the reference the tests compare era_rad() with).
+  double era_rad_erfa(UtcNs t) const;
+
+  /// The grid of era_rad()'s eraEra00 references, UT1 days: 0.01 d = 864 s, so the increment
+  /// (< 0.063 rad) adds no rounding beyond eraEra00's own.
+  static constexpr double kEraReferenceSpanDays = 0.01;
 
   /// Full computation, every term, every call (the "naive path"): eraC2i06a + eraEra00 + W.
   Mat3 C_cirs_gcrs_full(UtcNs t) const;
@@ -50,6 +61,11 @@ class EarthOrientation {
   std::int64_t node_k_ = INT64_MIN;  ///< cached nodes k and k+1
   Mat3 node_a_, node_b_;
   std::uint64_t node_evaluations_ = 0;
+  // era_rad()'s reference: the UT1 date (jd1 + jd2) of the last eraEra00 call and its result.
+  mutable double era_ref_jd1_ = 0.0;
+  mutable double era_ref_k_ = 0.0;  ///< the reference's cell: jd2_ref = k * kEraReferenceSpanDays
+  mutable double era_ref_jd2_ = 0.0;
+  mutable double era_ref_rad_ = -1.0;  ///< < 0: no reference yet
 };
 
 }  // namespace nightsky

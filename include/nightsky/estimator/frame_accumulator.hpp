@@ -157,6 +157,15 @@ class FrameAccumulator {
   Vec3 aG_ = Vec3::Zero();
   std::array<Plane, 3> planes_;
   std::uint64_t reanchors_ = 0;
+  // current_error() of the sample about to be added computes D = M A^T and its log, which
+  // add_anchored() needs too: kept for one sample (the same values, so the same bits), valid
+  // while A_ is unchanged.
+  struct Memo {
+    bool valid = false;
+    Mat3 M, D;
+    Vec3 d;
+  };
+  mutable Memo memo_;
 };
 
 }  // namespace nightsky

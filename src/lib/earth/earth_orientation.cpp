@@ -3,8 +3,10 @@
 #include "nightsky/core/floor_div.hpp"
 
 #include <erfa.h>
+#include <erfam.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "nightsky/core/units.hpp"
 
@@ -33,6 +35,27 @@ EarthOrientation::EarthOrientation(const EarthConfig& cfg)
 }
 
 double EarthOrientation::era_rad(UtcNs t) const {
+  const JulianDate u = ts_.ut1(t);
+  // The reference is on a fixed grid of the UT1 day (jd2 = k * span), so the result does not
+  // depend on the order or the set of queries (live == replay). Within a cell jd2 - jd2_ref is
+  // exact (Sterbenz: jd2_ref <= jd2 < 2 jd2_ref, or jd2_ref = 0), and so is, to < 1e-17 rad,
+  // the increment.
+  const double k = std::floor(u.jd2 / kEraReferenceSpanDays);
+  if (era_ref_rad_ < 0.0 || u.jd1 != era_ref_jd1_ || k != era_ref_k_) {
+    era_ref_jd1_ = u.jd1;
+    era_ref_k_ = k;
+    era_ref_jd2_ = k * kEraReferenceSpanDays;
+    era_ref_rad_ = eraEra00(u.jd1, era_ref_jd2_);
+  }
+  // dERA/dUT1 = 2 pi * 1.00273781191135448 per day (eraEra00: 2 pi (f + 0.7790572732640 +
+  // 0.00273781191135448 Tu), f the fractional part of the date).
+  constexpr double kEraRadPerDay = 2.0 * std::numbers::pi * 1.00273781191135448;
+  double era = era_ref_rad_ + kEraRadPerDay * (u.jd2 - era_ref_jd2_);
+  if (era >= ERFA_D2PI) era -= ERFA_D2PI;
+  return era;
+}
+
+double EarthOrientation::era_rad_erfa(UtcNs t) const {
   const JulianDate u = ts_.ut1(t);
   return eraEra00(u.jd1, u.jd2);
 }

@@ -153,6 +153,7 @@ void FrameAccumulator::add(const Mat3& M) {
 
 void FrameAccumulator::fold_exact_phase() {
   A_ = nearest_rotation(sum_exact_);
+  memo_.valid = false;
   G_ = A_;
   aG_.setZero();
   anchored_ = true;
@@ -200,8 +201,10 @@ void FrameAccumulator::fold_exact_phase() {
 }
 
 void FrameAccumulator::add_anchored(const Mat3& M) {
-  const Mat3 D = M * A_.transpose();
-  const Vec3 d = -so3_log(D);
+  const bool memo = memo_.valid && memo_.M == M;
+  memo_.valid = false;
+  const Mat3 D = memo ? memo_.D : Mat3(M * A_.transpose());
+  const Vec3 d = memo ? memo_.d : Vec3(-so3_log(D));
   Bd_ += D - Mat3::Identity();
   sd_ += d;
   Sdd_ += d * d.transpose();
@@ -345,6 +348,7 @@ void FrameAccumulator::reanchor() {
   sd_ = L * sd_ - n * c;
   Bd_ = Bd_ * Q + n * Qm1;
   A_ = so3_exp(-c) * A_;
+  memo_.valid = false;
   aG_ = -so3_log(A_ * G_.transpose());
   // The fine grids and the inner ellipses follow the current frame (about G: aG).
   constexpr auto g = static_cast<std::int64_t>(kGrid);
@@ -368,7 +372,11 @@ Mat3 FrameAccumulator::current_frame() const {
 Vec3 FrameAccumulator::current_error(const Mat3& M) const {
   assert(n_ > 0);
   if (!anchored_) return -so3_log(M * nearest_rotation(sum_exact_).transpose());
-  return -so3_log(M * A_.transpose()) - sd_ / static_cast<double>(n_);
+  memo_.M = M;
+  memo_.D = M * A_.transpose();
+  memo_.d = -so3_log(memo_.D);
+  memo_.valid = true;
+  return memo_.d - sd_ / static_cast<double>(n_);
 }
 
 double FrameAccumulator::axis_angle_sum(const Plane& pl, const Vec3& cG) const {

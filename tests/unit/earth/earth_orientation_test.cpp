@@ -3,6 +3,9 @@
 
 #include <erfa.h>
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "nightsky/core/units.hpp"
@@ -132,9 +135,37 @@ TEST(EarthOrientation, EraIsExactPerSampleAndAdvancesAtTheEraRate) {
   EarthOrientation eo;
   const UtcNs t = utc("2026-12-18T19:00:00Z");
   const JulianDate u = eo.time_scales().ut1(t);
-  EXPECT_DOUBLE_EQ(eo.era_rad(t), eraEra00(u.jd1, u.jd2));
+  EXPECT_NEAR(eo.era_rad(t), eraEra00(u.jd1, u.jd2), 1e-13);
   const double d = eo.era_rad(UtcNs{t.ns + kNsPerSecond}) - eo.era_rad(t);
   EXPECT_NEAR(d, kEraRateRadPerS, 1e-13);  // ERA itself is exact to ~3e-14 rad
+}
+
+TEST(EarthOrientation, EraFromItsGridReferenceEqualsEraEra00OverANightAndNotOnQueryOrder) {
+  // A night across 0h UTC with a negative DUT1 (UT1 dates just below a day boundary), sampled at
+  // 7.3 s: every value agrees with eraEra00 to its own rounding, stays in [0, 2 pi), and a fresh
+  // instance asked once gives the same bits as the one that saw the whole night.
+  EarthConfig cfg;
+  cfg.dut1_s = -0.4;
+  EarthOrientation night(cfg), reference(cfg);
+  const UtcNs t0 = utc("2026-12-18T17:00:00Z");
+  double worst_rad = 0.0;
+  std::size_t n = 0;
+  for (std::int64_t ms = 0; ms <= 14 * 3600 * 1000; ms += 7300, ++n) {
+    const UtcNs t{t0.ns + ms * 1'000'000};
+    const double era = night.era_rad(t);
+    ASSERT_GE(era, 0.0);
+    ASSERT_LT(era, 2.0 * std::numbers::pi);
+    double diff = era - reference.era_rad_erfa(t);
+    if (diff > std::numbers::pi) diff -= 2.0 * std::numbers::pi;
+    if (diff < -std::numbers::pi) diff += 2.0 * std::numbers::pi;
+    worst_rad = std::max(worst_rad, std::abs(diff));
+    if (n % 997 == 0) {
+      EarthOrientation fresh(cfg);
+      ASSERT_EQ(fresh.era_rad(t), era) << "at " << ms << " ms";
+    }
+  }
+  EXPECT_GT(n, 6000U);
+  EXPECT_LT(worst_rad, 1e-13);
 }
 
 TEST(Aberration, InterpolatedStateMatchesFull) {
