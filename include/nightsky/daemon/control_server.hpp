@@ -2,14 +2,19 @@
 // (control_request.hpp), one JSON object per reply line, each with a "class". Runs inside the
 // daemon's EventLoop; every socket is non-blocking and every buffer is bounded, so no client can
 // stall acquisition:
-//   * at most max_clients connections; one more gets an error line and is closed;
+//   * at most max_clients connections, the last of them kept for the daemon's uid and root
+//     (admit_client), so that other users' idle connections cannot lock the owner out; one more
+//     gets an error line and is closed;
 //   * a request longer than max_request_bytes gets an error line and the connection is closed;
 //   * replies and watch lines queue per client up to client_queue_bytes; a client that lets its
-//     queue grow past that (a watcher that stopped reading) is dropped;
+//     queue grow past that (a watcher that stopped reading) is dropped, and so is one whose
+//     queued output has not moved for idle_timeout (a silent watcher, or a client that stopped
+//     reading its replies); a single reply longer than the queue is replaced by an error reply
+//     (the client stays);
 //   * while a client's earlier replies are still queued, its further requests are not read (it is
 //     throttled by its own socket, not by the server's memory);
 //   * a client that sends nothing for idle_timeout is closed, except watchers, which by design
-//     only listen.
+//     only listen (as long as they read).
 // The server parses and polices; what a command does is the daemon's ControlHandler.
 #pragma once
 
@@ -45,6 +50,12 @@ struct PeerCredentials {
 /// True for root and for the daemon's own uid: who may run privileged commands (new-session).
 bool is_privileged_peer(const PeerCredentials& peer, std::uint32_t daemon_uid);
 
+/// Whether a new connection from `peer` is accepted while `connected` clients are: anyone below
+/// max_clients - 1, only an is_privileged_peer() for the last slot (with max_clients 1 the one
+/// slot is the owner's), nobody beyond.
+bool admit_client(std::size_t connected, std::size_t max_clients, const PeerCredentials& peer,
+                  std::uint32_t daemon_uid);
+
 struct ControlClientInfo {
   std::uint64_t id = 0;  ///< unique per connection for the server's lifetime
   PeerCredentials peer;
@@ -78,11 +89,14 @@ ControlServerOptions control_server_options(const DaemonConfig& d, std::string p
 /// Health of the socket, by reason (style.md: "health is data").
 struct ControlServerCounters {
   std::uint64_t accepted = 0;
-  std::uint64_t rejected_too_many = 0;  ///< over max_clients
+  std::uint64_t rejected_too_many = 0;  ///< over max_clients, or the reserved slot (below)
+  std::uint64_t rejected_reserved = 0;  ///< of those: a non-owner refused the owner's last slot
   std::uint64_t requests = 0;           ///< lines answered (including error replies)
   std::uint64_t error_replies = 0;
   std::uint64_t dropped_oversize = 0;  ///< request over max_request_bytes
   std::uint64_t dropped_slow = 0;      ///< output queue over client_queue_bytes
+  std::uint64_t dropped_stalled = 0;   ///< queued output that did not move for idle_timeout
+  std::uint64_t oversize_replies = 0;  ///< replies over client_queue_bytes, sent as an error
   std::uint64_t closed_idle = 0;
   std::uint64_t accept_errors = 0;  ///< e.g. EMFILE; accepting pauses briefly
 };

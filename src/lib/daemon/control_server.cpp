@@ -62,6 +62,7 @@ struct ControlServer::Client {
   bool doomed = false;   ///< close at the next reap()
   bool service_scheduled = false;
   Clock::time_point last_input = Clock::now();
+  Clock::time_point last_output = Clock::now();  ///< output queued on empty, or bytes sent
 
   std::size_t pending() const { return out.size() - sent; }
   bool has_line() const { return in.find('\n') != std::string::npos; }
@@ -69,6 +70,13 @@ struct ControlServer::Client {
 
 bool is_privileged_peer(const PeerCredentials& peer, std::uint32_t daemon_uid) {
   return peer.uid == 0 || peer.uid == daemon_uid;
+}
+
+bool admit_client(std::size_t connected, std::size_t max_clients, const PeerCredentials& peer,
+                  std::uint32_t daemon_uid) {
+  if (connected >= max_clients) return false;
+  if (connected + 1 < max_clients) return true;
+  return is_privileged_peer(peer, daemon_uid);
 }
 
 ControlServerOptions control_server_options(const DaemonConfig& d, std::string path) {
@@ -214,10 +222,26 @@ void ControlServer::on_listen_ready() {
       return;
     }
     UniqueFd cfd(fd);
-    if (clients_.size() >= opts_.max_clients) {
+    PeerCredentials peer;
+    ucred cred{};
+    socklen_t len = sizeof cred;
+    if (::getsockopt(cfd.get(), SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0) {
+      peer =
+          PeerCredentials{static_cast<std::int32_t>(cred.pid), static_cast<std::uint32_t>(cred.uid),
+                          static_cast<std::uint32_t>(cred.gid)};
+    } else {
+      // Unknown credentials must not pass as root (uid 0): use "nobody".
+      peer = PeerCredentials{0, 65534, 65534};
+    }
+    if (!admit_client(clients_.size(), opts_.max_clients, peer, daemon_uid_)) {
       ++counters_.rejected_too_many;
+      const bool reserved = clients_.size() < opts_.max_clients;
+      if (reserved) ++counters_.rejected_reserved;
       const std::string line = to_line(control_error(
-          "too many clients (at most " + std::to_string(opts_.max_clients) + "); try again later"));
+          "too many clients (at most " + std::to_string(opts_.max_clients) +
+          (reserved ? ", the last one kept for uid " + std::to_string(daemon_uid_) + " and root"
+                    : std::string{}) +
+          "); try again later"));
       // Best effort: a fresh socket's buffer takes one short line. Closing right after is safe
       // on a Unix socket: the line is already in the peer's receive queue.
       [[maybe_unused]] const ssize_t n =
@@ -226,16 +250,7 @@ void ControlServer::on_listen_ready() {
     }
     auto c = std::make_unique<Client>();
     c->info.id = next_client_id_++;
-    ucred cred{};
-    socklen_t len = sizeof cred;
-    if (::getsockopt(cfd.get(), SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0) {
-      c->info.peer =
-          PeerCredentials{static_cast<std::int32_t>(cred.pid), static_cast<std::uint32_t>(cred.uid),
-                          static_cast<std::uint32_t>(cred.gid)};
-    } else {
-      // Unknown credentials must not pass as root (uid 0): use "nobody".
-      c->info.peer = PeerCredentials{0, 65534, 65534};
-    }
+    c->info.peer = peer;
     const std::uint64_t id = c->info.id;
     auto w = loop_.watch(cfd.get(), Interest::read,
                          [this, id](IoEvents ev) { on_client_event(id, ev); });
@@ -350,8 +365,19 @@ void ControlServer::answer(Client& c, std::string_view raw) {
     if (req->command == ControlCommand::watch && reply["class"] != "error") c.watching = true;
   }
   if (req && req->id) reply["id"] = *req->id;
+  std::string text = to_line(reply);
+  if (text.size() > opts_.client_queue_bytes) {
+    // It could never be queued: say so instead of dropping the client for it.
+    ++counters_.oversize_replies;
+    nlohmann::json err = control_error(
+        "the reply (" + std::to_string(text.size()) + " bytes) is longer than the client queue (" +
+        std::to_string(opts_.client_queue_bytes) + " bytes, daemon.client_queue_bytes)");
+    if (req && req->id) err["id"] = *req->id;
+    reply = std::move(err);
+    text = to_line(reply);
+  }
   if (reply["class"] == "error") ++counters_.error_replies;
-  queue_json(c, reply);
+  queue_text(c, text);
 }
 
 void ControlServer::queue_text(Client& c, std::string_view text) {
@@ -361,7 +387,8 @@ void ControlServer::queue_text(Client& c, std::string_view text) {
     doom(c);
     return;
   }
-  if (c.sent > 0 && c.sent >= c.out.size() / 2) {  // reclaim the written front now and then
+  if (c.pending() == 0) c.last_output = Clock::now();  // the stall clock starts now
+  if (c.sent > 0 && c.sent >= c.out.size() / 2) {      // reclaim the written front now and then
     c.out.erase(0, c.sent);
     c.sent = 0;
   }
@@ -384,6 +411,7 @@ void ControlServer::flush(Client& c) {
         ::send(c.fd.get(), c.out.data() + c.sent, c.pending(), MSG_NOSIGNAL | MSG_DONTWAIT);
     if (n > 0) {
       c.sent += static_cast<std::size_t>(n);
+      c.last_output = Clock::now();
     } else if (n < 0 && errno == EINTR) {
       continue;
     } else if (n < 0 && is_would_block(errno)) {
@@ -467,7 +495,15 @@ void ControlServer::sweep_idle() {
   const auto now = Clock::now();
   ++dispatch_depth_;
   for (auto& [id, c] : clients_) {
-    if (c->watching || c->doomed || c->closing) continue;
+    if (c->doomed) continue;
+    if (c->pending() > 0 && now - c->last_output >= opts_.idle_timeout) {
+      // Its output has not moved for the idle timeout: a watcher that never reads (exempt from
+      // the input rule below), or a client that stopped reading its replies.
+      ++counters_.dropped_stalled;
+      doom(*c);
+      continue;
+    }
+    if (c->watching || c->closing) continue;
     if (now - c->last_input < opts_.idle_timeout) continue;
     ++counters_.closed_idle;
     close_with_error(

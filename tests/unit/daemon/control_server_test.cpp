@@ -504,6 +504,163 @@ TEST_F(ControlServerTest, APathThatIsNotASocketIsNeverReplaced) {
   EXPECT_EQ(content, "precious");
 }
 
+TEST(ControlServerPolicy, TheLastSlotIsKeptForTheOwnerAndRoot) {
+  constexpr std::uint32_t kDaemonUid = 1000;
+  const PeerCredentials other{1, 1001, 1001}, owner{2, 1000, 1000}, root{3, 0, 0};
+  // 32 slots: others take 31 of them, the 32nd is the owner's or root's.
+  for (std::size_t n = 0; n < 31; ++n) EXPECT_TRUE(admit_client(n, 32, other, kDaemonUid)) << n;
+  EXPECT_FALSE(admit_client(31, 32, other, kDaemonUid));
+  EXPECT_TRUE(admit_client(31, 32, owner, kDaemonUid));
+  EXPECT_TRUE(admit_client(31, 32, root, kDaemonUid));
+  for (const auto& p : {other, owner, root}) EXPECT_FALSE(admit_client(32, 32, p, kDaemonUid));
+  // One slot: it is the owner's.
+  EXPECT_FALSE(admit_client(0, 1, other, kDaemonUid));
+  EXPECT_TRUE(admit_client(0, 1, owner, kDaemonUid));
+  EXPECT_FALSE(admit_client(1, 1, owner, kDaemonUid));
+}
+
+// Other users' connections fill every slot they may have; the owner still gets in. For real: a
+// child that has dropped root to uid 65534 holds its connections open. Needs root to set up.
+TEST_F(ControlServerTest, OtherUsersCannotTakeTheOwnersLastSlot) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to connect as another uid";
+  opts.socket_mode = 0666;
+  opts.max_clients = 3;
+  ASSERT_EQ(::chmod(dir.path.c_str(), 0755), 0);
+  start();
+  int report[2], hold[2];
+  ASSERT_EQ(::pipe(report), 0);
+  ASSERT_EQ(::pipe(hold), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::close(report[0]);
+    ::close(hold[1]);
+    if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(2);
+    std::vector<UniqueFd> fds;
+    for (int i = 0; i < 3; ++i) {
+      UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM, 0));
+      sockaddr_un addr{};
+      addr.sun_family = AF_UNIX;
+      std::strncpy(addr.sun_path, opts.path.c_str(), sizeof addr.sun_path - 1);
+      if (::connect(fd.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) ::_exit(3);
+      fds.push_back(std::move(fd));
+    }
+    // The third is refused: its error line, then EOF.
+    std::string got;
+    char buf[4096];
+    for (;;) {
+      const ssize_t n = ::read(fds[2].get(), buf, sizeof buf);
+      if (n <= 0) break;
+      got.append(buf, static_cast<std::size_t>(n));
+    }
+    [[maybe_unused]] ssize_t w = ::write(report[1], got.data(), got.size());
+    ::close(report[1]);
+    char c = 0;
+    [[maybe_unused]] ssize_t r = ::read(hold[0], &c, 1);  // keep the two others open until told
+    ::_exit(0);
+  }
+  ::close(report[1]);
+  ::close(hold[0]);
+  ::fcntl(report[0], F_SETFL, O_NONBLOCK);
+  std::string got;
+  const auto end = std::chrono::steady_clock::now() + 5s;
+  bool eof = false;
+  while (!eof && std::chrono::steady_clock::now() < end) {
+    ASSERT_TRUE(loop->run_once(5ms));
+    char buf[4096];
+    const ssize_t n = ::read(report[0], buf, sizeof buf);
+    if (n > 0) got.append(buf, static_cast<std::size_t>(n));
+    if (n == 0) eof = true;
+  }
+  ::close(report[0]);
+  ASSERT_TRUE(eof) << "the child did not report";
+  const auto nl = got.find('\n');
+  ASSERT_NE(nl, std::string::npos) << got;
+  const Json refused = Json::parse(got.substr(0, nl));
+  EXPECT_EQ(refused["class"], "error");
+  EXPECT_NE(refused["error"].get<std::string>().find("the last one kept for uid 0 and root"),
+            std::string::npos)
+      << refused.dump();
+  EXPECT_EQ(server->client_count(), 2u);
+  EXPECT_EQ(server->counters().rejected_reserved, 1u);
+
+  // The owner (this process, root) takes the last slot and is served.
+  Client owner = connect();
+  send(owner, "status\n");
+  auto ok = reply(owner);
+  ASSERT_TRUE(ok);
+  EXPECT_EQ((*ok)["class"], "status");
+  EXPECT_EQ(server->client_count(), 3u);
+  // Now every slot is taken, the owner's second connection too is refused.
+  Client more = connect();
+  auto r = reply(more);
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["class"], "error");
+  EXPECT_EQ(server->counters().rejected_too_many, 2u);
+  EXPECT_EQ(server->counters().rejected_reserved, 1u);
+
+  ::close(hold[1]);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+}
+
+TEST_F(ControlServerTest, AReplyLongerThanTheQueueIsAnErrorReplyAndTheClientStays) {
+  opts.client_queue_bytes = 64 * 1024;
+  start();
+  Client c = connect();
+  handler.stats_padding = 100 * 1024;
+  send(c, "{\"cmd\":\"stats\",\"id\":7}\n");
+  auto r = reply(c);
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["class"], "error");
+  EXPECT_EQ((*r)["id"], 7);
+  const std::string e = (*r)["error"].get<std::string>();
+  EXPECT_NE(e.find("longer than the client queue (65536 bytes"), std::string::npos) << e;
+  EXPECT_EQ(server->counters().oversize_replies, 1u);
+  EXPECT_EQ(server->counters().dropped_slow, 0u);
+  // Still connected, and a reply that fits goes through.
+  handler.stats_padding = 1000;
+  send(c, "stats\n");
+  auto ok = reply(c);
+  ASSERT_TRUE(ok);
+  EXPECT_EQ((*ok)["class"], "stats");
+  EXPECT_EQ((*ok)["pad"].get<std::string>().size(), 1000u);
+  EXPECT_EQ(server->client_count(), 1u);
+}
+
+// A watcher that never reads is exempt from the idle rule (it only listens), but once its queued
+// output has not moved for the idle timeout it is dropped and counted, long before the queue
+// limit would catch it; a watcher that reads stays.
+TEST_F(ControlServerTest, ASilentWatcherWhoseOutputStallsIsDropped) {
+  opts.idle_timeout = 300ms;
+  start();
+  Client deaf = connect();
+  Client reader = connect();
+  send(deaf, "watch\n");
+  send(reader, "watch\n");
+  ASSERT_TRUE(reply(reader));
+  pump(20ms);
+  ASSERT_EQ(server->watcher_count(), 2u);
+  // Fill the deaf one's socket buffer, so that its output stops moving.
+  const Json line{{"class", "watch"}, {"pad", std::string(4000, 'w')}};
+  const auto end = std::chrono::steady_clock::now() + 10s;
+  while (server->counters().dropped_stalled == 0 && std::chrono::steady_clock::now() < end) {
+    server->broadcast(line);  // at most 400 kB/s: the stall rule, not the 1 MiB queue, acts
+    pump(10ms);
+    drain(reader);
+    reader.buffer.clear();
+  }
+  EXPECT_EQ(server->counters().dropped_stalled, 1u);
+  EXPECT_EQ(server->counters().dropped_slow, 0u);  // the 1 MiB queue was never reached
+  EXPECT_EQ(server->watcher_count(), 1u);
+  EXPECT_TRUE(closed_by_server(deaf));
+  server->broadcast(line);
+  auto still = reply(reader);
+  ASSERT_TRUE(still);
+  EXPECT_EQ((*still)["class"], "watch");
+}
+
 TEST(ControlServerOptions, FromDaemonConfig) {
   DaemonConfig d;
   d.max_clients = 7;
