@@ -108,7 +108,8 @@ nightsky_module(daemon
           ${L}/daemon/clock_recorder.cpp ${L}/daemon/control_server.cpp ${L}/daemon/daemon.cpp
           ${L}/daemon/daemon_control.cpp ${L}/daemon/event_loop.cpp ${L}/daemon/pps_monitor.cpp
           ${L}/daemon/request_engine.cpp ${L}/daemon/sd_notify.cpp ${L}/daemon/serial_port.cpp
-          ${L}/daemon/session.cpp
+          ${L}/daemon/session.cpp ${L}/daemon/startup.cpp ${L}/daemon/journal_log.cpp
+          ${L}/daemon/operator_warnings.cpp
   DEPENDS nightsky::config nightsky::control nightsky::pipeline spdlog::spdlog
   PRIVATE_DEPENDS PkgConfig::SERIALPORT Threads::Threads)
 

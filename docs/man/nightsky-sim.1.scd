@@ -126,16 +126,16 @@ The same table for every nightsky program (sysexits(3)):
 	The capture was written; *pty* stopped at *--duration-s* or by a signal; *--help*,
 	*--version*.
 
-*1*
-	*pty*: the pseudo-terminal or its *--link* failed (e.g. _PATH_ exists and is not a
-	symbolic link).
-
 *64* (EX_USAGE)
 	Command line usage error: an unknown option, a bad model value, no command or an unknown
 	one (the commands are listed).
 
 *73* (EX_CANTCREAT)
-	The capture or its *--truth* sidecar cannot be written.
+	The capture or its *--truth* sidecar cannot be written; *pty*: the *--link* cannot be
+	created (e.g. _PATH_ exists and is not a symbolic link).
+
+*74* (EX_IOERR)
+	*pty*: the pseudo-terminal cannot be opened.
 
 # EXAMPLES
 

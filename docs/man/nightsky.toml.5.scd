@@ -116,6 +116,12 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 *send_init* = true
 	Send INIT at start-up, before PING.
 
+*silence_warning_s* = 10.0
+	Seconds without a valid reply from the tracker (a decoded reply frame: solution, NACK or
+	PING answer) while the port is open before *nightskyd* logs one warning; when the tracker
+	answers again it logs one line with the silent duration. The status reply shows the
+	silence (_acquisition.tracker_silent_s_). > 0.
+
 # [daemon]
 
 *state_dir* = "/var/lib/nightsky"
@@ -133,7 +139,8 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 	_stats.json_ is rewritten (atomically) this often, seconds. > 0.
 
 *max_clients* = 32
-	Most control-socket clients at once. 1 to 1024.
+	Most control-socket clients at once. 1 to 1024. The last slot is kept for the daemon's uid
+	and root, so other users' connections cannot lock the owner out.
 
 *max_request_bytes* = 4096
 	Longest control request line, bytes. 64 to 1048576.
@@ -142,7 +149,9 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 	Per-client output queue, bytes; a client that lets more pile up is dropped. At least 65536.
 
 *client_idle_timeout_s* = 600.0
-	A client that sends nothing for this long is closed (watchers excepted), seconds. > 0.
+	A client that sends nothing for this long is closed (watchers excepted), seconds; so is any
+	client, watchers included, whose queued output has not moved for this long (it stopped
+	reading). > 0.
 
 # [clock]
 

@@ -33,8 +33,30 @@ It runs as the system user _nightsky_, keeps its state in _/var/lib/nightsky/<in
 (the latest session: _/var/lib/nightsky/<instance>/current/_), its socket in
 _/run/nightsky/<instance>/nightsky.sock_, and reads _/etc/nightsky/nightsky.toml_.
 
-Logs go to standard error (the journal under systemd). The daemon reports READY to systemd once
-the port is open and the socket bound, and pets the watchdog from its main loop.
+Logs go to standard error. When that is the journal (*$JOURNAL_STREAM* names standard error's
+device and inode, as systemd sets it; *systemd.exec*(5)), each line starts with its sd-daemon
+priority (_<3>_ error, _<4>_ warning, _<6>_ info, _<7>_ debug) and carries no timestamp of its
+own (the journal adds one), so that *journalctl -p warning -u nightsky@ttyUSB0* finds the
+warnings. Otherwise lines are "[date time] [nightskyd] [level] message". The daemon reports
+READY to systemd once the port is open and the socket bound, and pets the watchdog from its main
+loop.
+
+Before it creates or resumes a session, the daemon checks everything that can fail at start-up:
+the socket path (at most 107 bytes), that the device exists, the state directory (created if
+missing; it must be a writable directory), the control socket (bound; refused when another
+process listens on it), the state-directory lock, and the device opened. A failed start leaves
+the state directory as it was (no session created, nothing appended to a capture, _current_
+not repointed); the one exception is a device that exists but cannot be opened (busy, not a
+tty), found after the lock, when the lock file _.lock_ holds the failed daemon's pid.
+
+Warnings for the person on watch: the tracker giving no valid reply for
+*acquisition.silence_warning_s* (10 s by default) while the port is open is warned about once,
+and its return logged with the silent duration (status: _acquisition.tracker_silent_s_); a
+clock that fails the clock rule is warned about at start, at each change and again every
+10 minutes while it lasts, naming _docs/clock.md_ and *clock.require_sync*. At a stop with the
+disk full, the capture records that could not be written are counted in the log
+("capture: N records (M bytes) not written: ...") and in the final _stats.json_
+(_daemon.capture_dropped_records_).
 
 # OPTIONS
 
@@ -73,6 +95,13 @@ the port is open and the socket bound, and pets the watchdog from its main loop.
 *SIGTERM*, *SIGINT*
 	Stop: the capture is synced, _stats.json_ written a last time, and the daemon exits 0.
 
+*SIGHUP*
+	Logged ("SIGHUP from pid N: the night goes on", with the session, the samples accepted
+	and the device state), and _stats.json_ is rewritten at once; acquisition goes on in the
+	same session. The configuration is *not* reloaded: restart the daemon to apply a changed
+	one. (A closed terminal or ssh session sends SIGHUP to what it started; it must not end
+	the night.) The status reply counts them (_signals.hangups_).
+
 # EXIT STATUS
 
 The same table for every nightsky program (sysexits(3)):
@@ -80,23 +109,29 @@ The same table for every nightsky program (sysexits(3)):
 *0*
 	Stopped by SIGTERM or SIGINT; *--list-ports*, *--help*, *--version*.
 
-*1*
-	Could not start: the device does not exist or is busy, the state directory is in use by
-	another nightskyd, the control socket cannot be bound.
-
 *64* (EX_USAGE)
 	Command line usage error: an unknown option, a missing argument; no device given (neither
 	*--device* nor *acquisition.device*).
 
+*65* (EX_DATAERR)
+	The session to resume has a capture that cannot be replayed (start with *--new-session*).
+
 *66* (EX_NOINPUT)
-	The *--config* file does not exist.
+	The *--config* file does not exist; the device does not exist.
+
+*73* (EX_CANTCREAT)
+	The state directory cannot be created, is not a directory or is not writable; the session
+	directory or its capture cannot be created.
 
 *74* (EX_IOERR)
-	The event loop failed while running; *--list-ports* could not list the ports.
+	The device exists but cannot be opened (busy, permission, not a tty); the state directory
+	is in use by another nightskyd; the control socket cannot be bound (another process
+	listens on it); the event loop failed while running; *--list-ports* could not list the
+	ports.
 
 *78* (EX_CONFIG)
 	The configuration is invalid: unknown keys, wrong types, values out of range (all are
-	listed).
+	listed); the control socket path is longer than 107 bytes.
 
 *nightsky@.service* restarts the daemon on failure except after 64 and 78
 (_RestartPreventExitStatus=64 78_), which need someone to edit the unit or the configuration.

@@ -5,13 +5,13 @@
 #include <iostream>
 #include <string>
 
-#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
 #include "nightsky/config/config.hpp"
 #include "nightsky/core/exit_codes.hpp"
 #include "nightsky/daemon/daemon.hpp"
+#include "nightsky/daemon/journal_log.hpp"
 #include "nightsky/daemon/serial_port.hpp"
 
 int main(int argc, char** argv) {
@@ -31,9 +31,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return nightsky::command_line_exit(app, e, "nightskyd");
   }
-  // Logs go to stderr (the journal under systemd); stdout is for --list-ports.
-  spdlog::set_default_logger(spdlog::stderr_color_mt("nightskyd"));
-  spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
+  // Logs go to stderr, with "<N>" priorities and no timestamp when that is the journal
+  // (journal_log.hpp); stdout is for --list-ports.
+  nightsky::setup_daemon_logging("nightskyd", verbose ? spdlog::level::debug : spdlog::level::info);
 
   if (list) {
     auto ports = nightsky::list_ports();
@@ -69,9 +69,8 @@ int main(int argc, char** argv) {
   ::signal(SIGPIPE, SIG_IGN);  // sockets use MSG_NOSIGNAL; this is belt and braces
   auto d = nightsky::Daemon::create(std::move(opts));
   if (!d) {
-    std::cerr << "nightskyd: " << d.error().message << "\n";
-    // Still 1, not 66 (device missing) / 74: tests/e2e/daemon_faults_test.cpp expects 1 here.
-    return nightsky::kExitFailed;
+    spdlog::error("cannot start: {}", d.error().message);
+    return d.error().code;
   }
   return d.value()->run() == 0 ? nightsky::kExitOk : nightsky::kExitIoErr;
 }

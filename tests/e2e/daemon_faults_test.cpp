@@ -2,6 +2,7 @@
 // daemon, start-up errors, control-socket requests.
 #include <gtest/gtest.h>
 
+#include "nightsky/core/exit_codes.hpp"
 #include "support/daemon_harness.hpp"
 
 namespace nightsky::test {
@@ -99,7 +100,7 @@ TEST(DaemonFaults, SecondDaemonStartupErrorsAndSocketRequests) {
     ASSERT_TRUE(other.start({bin("nightskyd"), "--device", rig.link, "--state-dir", rig.state,
                              "--config", rig.config, "--socket", tmp.path + "/other.sock"},
                             tmp.path + "/other.log"));
-    EXPECT_EQ(other.wait_exit(10s), 1);
+    EXPECT_EQ(other.wait_exit(10s), kExitIoErr);
     EXPECT_NE(read_file(tmp.path + "/other.log").find("in use by another nightskyd"),
               std::string::npos)
         << read_file(tmp.path + "/other.log");
@@ -110,7 +111,7 @@ TEST(DaemonFaults, SecondDaemonStartupErrorsAndSocketRequests) {
         other.start({bin("nightskyd"), "--device", rig.link, "--state-dir", tmp.path + "/state2",
                      "--config", rig.config, "--socket", tmp.path + "/other2.sock"},
                     tmp.path + "/other2.log"));
-    EXPECT_EQ(other.wait_exit(10s), 1);
+    EXPECT_EQ(other.wait_exit(10s), kExitIoErr);
     const std::string log = read_file(tmp.path + "/other2.log");
     EXPECT_TRUE(log.find("busy") != std::string::npos || log.find("in use") != std::string::npos)
         << log;
@@ -120,7 +121,7 @@ TEST(DaemonFaults, SecondDaemonStartupErrorsAndSocketRequests) {
     ASSERT_TRUE(other.start({bin("nightskyd"), "--device", tmp.path + "/nope", "--state-dir",
                              tmp.path + "/state3", "--socket", tmp.path + "/other3.sock"},
                             tmp.path + "/other3.log"));
-    EXPECT_EQ(other.wait_exit(10s), 1);
+    EXPECT_EQ(other.wait_exit(10s), kExitNoInput);
     EXPECT_NE(read_file(tmp.path + "/other3.log").find(tmp.path + "/nope"), std::string::npos);
   }
 

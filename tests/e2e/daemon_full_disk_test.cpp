@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <regex>
 #include <vector>
 
 #include "support/daemon_harness.hpp"
@@ -241,6 +242,65 @@ TEST(DaemonFullDisk, AcquisitionGoesOnAndNoRecordIsLostAcrossAFullDisk) {
   EXPECT_EQ(u64(replay, {"samples", "accepted"}), accepted);
   EXPECT_EQ(rejected_total(replay), rejected_total(live));
   EXPECT_EQ(nightsky::testing::json_diff(comparable(live), comparable(replay), 1e-9, 1e-9), "");
+}
+
+}  // namespace
+}  // namespace nightsky::test
+
+namespace nightsky::test {
+namespace {
+
+// SIGTERM while the disk is still full: the backlog cannot be written, and the stop says how
+// much of the capture is lost (records and bytes) instead of only "final sync failed".
+TEST(DaemonFullDisk, StopWhileTheDiskIsFullCountsTheRecordsNotWritten) {
+  TempDir tmp;
+  TmpfsMount mnt(tmp.path + "/state", "8m");
+  if (!mnt.mounted()) {
+    if (mnt.error() == EPERM) {
+      GTEST_SKIP() << "mounting a tmpfs needs root (CAP_SYS_ADMIN): mount(2) failed with EPERM";
+    }
+    FAIL() << "mount tmpfs: " << std::strerror(mnt.error());
+  }
+  DaemonRig rig(tmp.path);
+  rig.write_config(0.1, 1.0, 1.0);
+  ASSERT_TRUE(rig.start_sim({"--seed", "14"}));
+  ASSERT_TRUE(rig.start_daemon()) << rig.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 10; }, 10s)) << rig.daemon_log();
+  const std::string filler = rig.state + "/filler";
+  const int ffd = ::open(filler.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  ASSERT_GE(ffd, 0) << std::strerror(errno);
+  fill_until_enospc(ffd);
+  // Records wait in the backlog: at least 20 of them (2 s of polling) before the stop.
+  std::uint64_t records_at_full = 0;
+  nlohmann::json st;
+  ASSERT_TRUE(wait_until(
+      [&] {
+        fill_until_enospc(ffd);
+        auto s = rig.request("status");
+        if (!s) return false;
+        st = *s;
+        if (st["capture"]["ok"].get<bool>()) return false;
+        if (records_at_full == 0) records_at_full = u64(st, {"capture", "records"});
+        return u64(st, {"capture", "records"}) >= records_at_full + 20;
+      },
+      20s))
+      << st.dump() << "\n"
+      << rig.daemon_log();
+  const auto backlog = u64(st, {"capture", "backlog_bytes"});
+  EXPECT_GT(backlog, 0u);
+  fill_until_enospc(ffd);
+  rig.daemon.signal(SIGTERM);
+  EXPECT_EQ(rig.daemon.wait_exit(10s), 0) << rig.daemon_log();
+  ::close(ffd);
+  const std::string log = rig.daemon_log();
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(
+      log, m, std::regex(R"(capture: (\d+) records \((\d+) bytes\) not written: .*\(ENOSPC\))")))
+      << log;
+  const auto lost_records = std::stoull(m[1].str());
+  const auto lost_bytes = std::stoull(m[2].str());
+  EXPECT_GE(lost_records, 20u) << log;
+  EXPECT_GE(lost_bytes, backlog) << log;  // the backlog seen before the stop, and the stop's own
 }
 
 }  // namespace

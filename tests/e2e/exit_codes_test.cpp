@@ -189,6 +189,37 @@ TEST(ExitCodes, OutputThatCannotBeCreatedIs73) {
   EXPECT_EQ(csv.status, nightsky::kExitCantCreate) << csv.err;
 }
 
+TEST(ExitCodes, DaemonStartupFailuresUseTheTable) {
+  const TempDir dir("nightsky-exit");
+  const std::string state = (dir / "state").string();
+  const Result missing =
+      run("nightskyd", "--device " + (dir / "no-tty").string() + " --state-dir " + state);
+  EXPECT_EQ(missing.status, nightsky::kExitNoInput) << missing.err;
+  std::string sock = dir.path + "/";
+  sock += std::string(108 - sock.size(), 's');
+  const Result long_socket =
+      run("nightskyd", "--device /dev/null --state-dir " + state + " --socket " + sock);
+  EXPECT_EQ(long_socket.status, nightsky::kExitConfig) << long_socket.err;
+  const std::string file = (dir / "a-file").string();
+  write(file, "x");
+  const Result not_dir = run("nightskyd", "--device /dev/null --state-dir " + file);
+  EXPECT_EQ(not_dir.status, nightsky::kExitCantCreate) << not_dir.err;
+  // /dev/null exists but is no serial port (ENOTTY): an I/O error on the device.
+  const Result not_tty = run("nightskyd", "--device /dev/null --state-dir " + state);
+  EXPECT_EQ(not_tty.status, nightsky::kExitIoErr) << not_tty.err;
+  for (const Result* r : {&missing, &long_socket, &not_dir, &not_tty})
+    EXPECT_NE(r->err.find("cannot start: "), std::string::npos) << r->err;
+}
+
+TEST(ExitCodes, SimPtyLinkThatCannotBeCreatedIs73) {
+  const TempDir dir("nightsky-exit");
+  const std::string file = (dir / "tty").string();
+  write(file, "precious");
+  const Result r = run("nightsky-sim", "pty --link " + file + " --duration-s 5");
+  EXPECT_EQ(r.status, nightsky::kExitCantCreate) << r.err;
+  EXPECT_NE(r.err.find("not a symlink"), std::string::npos) << r.err;
+}
+
 TEST(ExitCodes, ReplayOfAGoodNightIsSuccess) {
   const std::string capture = std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.cap";
   const Result r = run("nightsky-replay", capture);

@@ -324,7 +324,7 @@ TEST_F(SimPty, RefusesToReplaceANonLink) {
   EXPECT_FALSE(sim.line(3000)) << "no path is announced without its link";
   for (int i = 0; i < 40 && fs::is_regular_file(link_); ++i) usleep(50'000);
   EXPECT_TRUE(fs::is_regular_file(link_)) << "a regular file is never replaced";
-  EXPECT_EQ(sim.stop(), 1);
+  EXPECT_EQ(sim.stop(), 73);  // EX_CANTCREAT: the --link cannot be created
 }
 
 }  // namespace

@@ -34,10 +34,12 @@
 #include "nightsky/daemon/clock_recorder.hpp"
 #include "nightsky/daemon/control_server.hpp"
 #include "nightsky/daemon/event_loop.hpp"
+#include "nightsky/daemon/operator_warnings.hpp"
 #include "nightsky/daemon/pps_monitor.hpp"
 #include "nightsky/daemon/request_engine.hpp"
 #include "nightsky/daemon/serial_port.hpp"
 #include "nightsky/daemon/session.hpp"
+#include "nightsky/daemon/startup.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 
 namespace nightsky {
@@ -64,20 +66,24 @@ struct DaemonCounters {
   std::uint64_t clock_events = 0;  ///< clock ev records written
   std::uint64_t clock_read_errors = 0;
   std::uint64_t sessions = 0;  ///< sessions opened by this process
+  std::uint64_t hangups = 0;   ///< SIGHUPs received (logged; the night goes on)
 };
 
 class Daemon final : public ControlHandler, private RequestPort {
  public:
-  /// Start-up: locks the state directory, opens the port, opens or resumes the session (replays
-  /// its capture), binds the control socket. Any failure is a clear message; nothing is left
-  /// running.
-  static IoResult<std::unique_ptr<Daemon>> create(DaemonOptions opts);
+  /// Start-up, in an order that leaves the state directory as it was when any step fails
+  /// (startup.hpp): the socket path, the state directory (created if missing), the control
+  /// socket bound, the state directory locked, the port opened; only then the session opened or
+  /// resumed (its capture replayed). Any failure is a clear message with its exit status
+  /// (docs/exit-codes.md); nothing is left running.
+  static Expected<std::unique_ptr<Daemon>, StartupError> create(DaemonOptions opts);
   ~Daemon() override;
   Daemon(const Daemon&) = delete;
   Daemon& operator=(const Daemon&) = delete;
 
   /// Runs until SIGTERM/SIGINT; then writes the final records, stats.json and syncs. 0 on a
-  /// clean stop.
+  /// clean stop. SIGHUP is logged with a status line and stats.json is rewritten at once; the
+  /// night goes on (the configuration is not reloaded).
   int run();
 
   // ControlHandler
@@ -90,7 +96,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   IoResult<UtcNs> send_request(std::span<const std::uint8_t> wire) override;
   bool reply_pending() const override;
 
-  IoResult<void> start_session(bool new_session);
+  Expected<void, StartupError> start_session(bool new_session);
   void end_session();
   void emit(CaptureRecord rec);             ///< append to the capture and feed the pipeline
   void emit_event(const CaptureEvent& ev);  ///< an `ev` record, appended and fed
@@ -102,12 +108,19 @@ class Daemon final : public ControlHandler, private RequestPort {
   void service_engine();
   void rearm_engine_timer();
   void check_clock(bool force);
+  void log_clock_state(const ClockState& st, bool force);  ///< operator_warnings.hpp's schedule
+  void check_silence();                                    ///< the tracker's silence, logged
+  void on_hangup(const SignalEvent& s);
+  void log_capture_loss();  ///< at stop: records the capture could not take, counted
   void check_pps();
   void housekeeping();        ///< once a second: device path, watch lines
   void write_stats();         ///< queued to the background writer
   void collect_background();  ///< the background writer's outcomes: counters, logs
   void watchdog_tick();
   nlohmann::json stats_document() const;
+  /// stats_document(), built again only when a record was emitted since the last build: any
+  /// number of `stats` requests in one poll period cost one build (docs/performance.md).
+  const nlohmann::json& cached_stats_document();
   nlohmann::json status_document() const;
   nlohmann::json watch_line() const;
 
@@ -144,6 +157,11 @@ class Daemon final : public ControlHandler, private RequestPort {
   bool clock_error_logged_ = false;
   std::uint64_t watchdog_progress_mark_ = 0;
   DaemonCounters counters_;
+  SilenceMonitor silence_;
+  ClockWarningSchedule clock_warning_;
+  std::uint64_t records_emitted_ = 0;  ///< emit() calls: the stats document's version
+  std::optional<std::uint64_t> stats_cache_version_;
+  nlohmann::json stats_cache_;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   int exit_code_ = 0;
 };

@@ -19,6 +19,9 @@ struct AcquisitionConfig {
   double poll_interval_s = 0.5;  ///< [acquisition.poll_interval_s] COMBINATION period
   double reply_timeout_s = 1.0;  ///< [acquisition.reply_timeout_s]
   bool send_init = true;         ///< [acquisition.send_init] INIT at start-up
+  /// [acquisition.silence_warning_s] no valid reply for this long: one warning (and a line on
+  /// recovery); well above the reply timeout, so that a single lost reply says nothing.
+  double silence_warning_s = 10.0;
 };
 
 struct DaemonConfig {

@@ -286,6 +286,8 @@ const std::vector<KeySpec>& key_specs() {
        real([](Config& c) -> double& { return c.acquisition.reply_timeout_s; })},
       {"acquisition", "send_init",
        boolean([](Config& c) -> bool& { return c.acquisition.send_init; })},
+      {"acquisition", "silence_warning_s",
+       real([](Config& c) -> double& { return c.acquisition.silence_warning_s; })},
 
       {"daemon", "state_dir", text([](Config& c) -> std::string& { return c.daemon.state_dir; })},
       {"daemon", "socket", text([](Config& c) -> std::string& { return c.daemon.socket; })},
@@ -412,6 +414,7 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
   }
   positive("acquisition.poll_interval_s", c.acquisition.poll_interval_s);
   positive("acquisition.reply_timeout_s", c.acquisition.reply_timeout_s);
+  positive("acquisition.silence_warning_s", c.acquisition.silence_warning_s);
 
   if (c.daemon.state_dir.empty()) bad("daemon.state_dir", "must not be empty");
   if (c.daemon.socket.size() > kMaxSocketPath) {

@@ -60,33 +60,64 @@ Daemon::Daemon(DaemonOptions opts)
     : opts_(std::move(opts)),
       cfg_(opts_.config),
       engine_(cfg_.acquisition, cfg_.tracker.protocol),
-      clock_rec_(cfg_.clock) {}
+      clock_rec_(cfg_.clock),
+      silence_(seconds_ns(cfg_.acquisition.silence_warning_s)) {}
 
 Daemon::~Daemon() {
   control_.reset();  // unwatches before the loop goes
   if (port_ && port_watch_ != 0 && loop_) loop_->unwatch(port_watch_);
 }
 
-IoResult<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions opts) {
+Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opts) {
+  const auto fail = [](ExitCode code, std::string message) {
+    return Unexpected{StartupError{code, std::move(message)}};
+  };
+  // First what touches nothing; the session last, so that a failed start (a second daemon on the
+  // socket, a device that is not there) has neither created a session nor appended to one.
+  if (auto problem = socket_path_problem(opts.socket_path)) return fail(kExitConfig, *problem);
   std::unique_ptr<Daemon> d(new Daemon(std::move(opts)));
   const Config& cfg = d->cfg_;
   auto loop = EventLoop::create();
-  if (!loop) return Unexpected{loop.error()};
+  if (!loop) return fail(kExitIoErr, loop.error().message);
   d->loop_ = std::move(loop.value());
 
+  // A device path that names nothing is found before anything is created. (Opening it, which
+  // also locks it, waits until the state directory is ours.)
+  if (auto node = resolve_device_path(cfg.acquisition.device); !node) {
+    const IoError e = serial_open_error(node.error().errno_value, cfg.acquisition.device, {});
+    return fail(device_open_exit(e.errno_value), e.message);
+  }
+
+  // The socket is bound before the state directory is locked: a daemon refused here (another
+  // one listens) has not even rewritten the lock file, and its socket goes again with `d`. The
+  // loop does not run before run(), so a client that connects meanwhile waits in the backlog.
+  // The state directory is created first only when the socket lives in it.
+  namespace fs = std::filesystem;
+  const bool socket_in_state_dir =
+      fs::path(d->opts_.socket_path).parent_path().lexically_normal() ==
+      fs::path(cfg.daemon.state_dir).lexically_normal();
+  if (socket_in_state_dir) {
+    if (auto s = prepare_state_dir(cfg.daemon.state_dir); !s) return Unexpected{s.error()};
+  }
+  auto server =
+      ControlServer::start(*d->loop_, control_server_options(cfg.daemon, d->opts_.socket_path), *d);
+  if (!server) return fail(kExitIoErr, server.error().message);
+  d->control_ = std::move(server.value());
+  if (!socket_in_state_dir) {
+    if (auto s = prepare_state_dir(cfg.daemon.state_dir); !s) return Unexpected{s.error()};
+  }
+
   auto lock = lock_state_dir(cfg.daemon.state_dir);
-  if (!lock) return Unexpected{lock.error()};
+  if (!lock) {
+    return fail(lock.error().errno_value == EBUSY ? kExitIoErr : kExitCantCreate,
+                lock.error().message);
+  }
   d->state_lock_ = std::move(lock.value());
 
   auto port = SerialPort::open(cfg.acquisition.device, cfg.acquisition.baud);
-  if (!port) return Unexpected{port.error()};
+  if (!port) return fail(device_open_exit(port.error().errno_value), port.error().message);
 
   if (auto s = d->start_session(d->opts_.new_session); !s) return Unexpected{s.error()};
-
-  auto server =
-      ControlServer::start(*d->loop_, control_server_options(cfg.daemon, d->opts_.socket_path), *d);
-  if (!server) return Unexpected{server.error()};
-  d->control_ = std::move(server.value());
 
   if (!cfg.clock.pps_device.empty()) {
     auto pps = KernelPpsSource::open(cfg.clock.pps_device);
@@ -101,7 +132,7 @@ IoResult<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions opts) {
   // After the control socket is bound (that changes the process umask for a moment, which is
   // only safe while no other thread creates files).
   auto writer = BackgroundWriter::start();
-  if (!writer) return Unexpected{writer.error()};
+  if (!writer) return fail(kExitIoErr, writer.error().message);
   d->writer_ = std::move(writer.value());
 
   d->check_clock(true);  // the first clock event precedes the first request
@@ -109,9 +140,9 @@ IoResult<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions opts) {
   return d;
 }
 
-IoResult<void> Daemon::start_session(bool new_session) {
+Expected<void, StartupError> Daemon::start_session(bool new_session) {
   auto s = open_session(cfg_.daemon.state_dir, new_session, realtime_now());
-  if (!s) return Unexpected{s.error()};
+  if (!s) return Unexpected{StartupError{kExitCantCreate, s.error().message}};
   session_ = s.value();
   pipeline_ = std::make_unique<Pipeline>(cfg_, Pipeline::Source::live);
   pipeline_->set_config_provenance({"capture", {}});  // the configuration this capture records
@@ -121,8 +152,9 @@ IoResult<void> Daemon::start_session(bool new_session) {
   if (session_.resumed && std::filesystem::exists(cap, ec)) {
     auto rep = replay_captures({cap}, *pipeline_);
     if (!rep) {
-      return Unexpected{plain_error("cannot resume session " + session_.path + ": " +
-                                    rep.error().to_string() + " (start with --new-session)")};
+      return Unexpected{StartupError{kExitDataErr, "cannot resume session " + session_.path + ": " +
+                                                       rep.error().to_string() +
+                                                       " (start with --new-session)"}};
     }
     for (const auto& w : rep.value().warnings) spdlog::warn("resume: {}", w);
     spdlog::info("resumed session {} ({} records, {} samples accepted)", session_.path,
@@ -134,7 +166,10 @@ IoResult<void> Daemon::start_session(bool new_session) {
                           {"baud", std::to_string(cfg_.acquisition.baud)},
                           {"writer", std::string("nightskyd ") + NIGHTSKY_VERSION}};
   auto w = CaptureWriter::open(cap, meta);
-  if (!w) return Unexpected{plain_error("cannot open capture: " + w.error().to_string())};
+  if (!w) {
+    return Unexpected{
+        StartupError{kExitCantCreate, "cannot open capture: " + w.error().to_string()}};
+  }
   capture_.emplace(std::move(w.value()));
   if (session_.resumed) {
     // Whatever was in flight when the previous run ended is closed before new traffic, in the
@@ -150,7 +185,7 @@ IoResult<void> Daemon::start_session(bool new_session) {
   if (loop_ && engine_timer_ == 0) {
     // Timers are created once (the first session); a new session reuses them.
     auto t = loop_->add_timer(1h, 1h, [this](std::uint64_t) { service_engine(); });
-    if (!t) return Unexpected{t.error()};
+    if (!t) return Unexpected{StartupError{kExitIoErr, t.error().message}};
     engine_timer_ = t.value();
   }
   return {};
@@ -167,6 +202,7 @@ void Daemon::end_session() {
 
 void Daemon::emit(CaptureRecord rec) {
   if (!capture_) return;  // only after a failed new-session, while stopping
+  ++records_emitted_;
   capture_->append(rec);
   const auto& st = capture_->status();
   if (!st.ok && !disk_error_logged_) {
@@ -231,6 +267,7 @@ void Daemon::install_port(SerialPort port) {
   port_watch_ = w.value();
   backoff_ = kBackoffFirst;
   emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
+  silence_.start(pipeline_->link().replies, std::chrono::steady_clock::now());
   engine_.start(std::chrono::steady_clock::now());
   service_engine();
 }
@@ -269,6 +306,7 @@ void Daemon::lose_device(const std::string& why) {
   port_watch_ = 0;
   port_.reset();
   engine_.stop();
+  silence_.stop();
   ++counters_.device_losses;
   emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, why});
   spdlog::warn("device {} lost: {}; reopening with back-off", cfg_.acquisition.device, why);
@@ -317,6 +355,7 @@ void Daemon::service_engine() {
     ident_logged_ = pipeline_->ident();
     spdlog::info("tracker identification: {}", ident_logged_);
   }
+  check_silence();
   rearm_engine_timer();
 }
 
@@ -345,22 +384,80 @@ void Daemon::check_clock(bool force) {
   clock_error_logged_ = false;
   const auto now = std::chrono::steady_clock::now();
   if (force) clock_rec_.reset();
-  const bool was_ok = clock_now_ ? clock_ok(*clock_now_, cfg_.clock) : true;
   clock_now_ = st.value();
   if (clock_rec_.should_record(st.value(), now)) {
     ++counters_.clock_events;
     emit_event(ClockEvent{st.value()});
-    const bool ok = clock_ok(st.value(), cfg_.clock);
-    if (ok != was_ok || force) {
-      if (ok) {
-        spdlog::info("clock: synchronised={} esterror={} s: samples accepted",
-                     st.value().synchronised, st.value().esterror_s);
-      } else {
-        spdlog::warn("clock: synchronised={} esterror={} s: samples are rejected (clock)",
-                     st.value().synchronised, st.value().esterror_s);
-      }
+  }
+  log_clock_state(st.value(), force);
+}
+
+void Daemon::log_clock_state(const ClockState& st, bool force) {
+  // Where to look and what to change, in every warning: the log may be all a person reads.
+  static constexpr std::string_view kWhatToDo =
+      "discipline the clock with chrony + gpsd + PPS (docs/clock.md), or relax the rule "
+      "(clock.require_sync, clock.max_error_s)";
+  const auto now = std::chrono::steady_clock::now();
+  switch (clock_warning_.update(clock_ok(st, cfg_.clock), now, force)) {
+    case ClockWarningSchedule::Say::nothing:
+      return;
+    case ClockWarningSchedule::Say::ok:
+      spdlog::info("clock: synchronised={} esterror={} s: samples accepted", st.synchronised,
+                   st.esterror_s);
+      return;
+    case ClockWarningSchedule::Say::warn:
+      spdlog::warn("clock: synchronised={} esterror={} s: samples are rejected (clock); {}",
+                   st.synchronised, st.esterror_s, kWhatToDo);
+      return;
+    case ClockWarningSchedule::Say::warn_again: {
+      const auto failing = clock_warning_.failing_for(now).value_or(std::chrono::nanoseconds{0});
+      spdlog::warn(
+          "clock: still failing the rule after {:.0f} min (synchronised={} esterror={} s): "
+          "samples are rejected (clock); {}",
+          std::chrono::duration<double>(failing).count() / 60.0, st.synchronised, st.esterror_s,
+          kWhatToDo);
+      return;
     }
   }
+}
+
+void Daemon::check_silence() {
+  const auto ev = silence_.update(pipeline_->link().replies, std::chrono::steady_clock::now());
+  if (!ev) return;
+  const double silent_s = std::chrono::duration<double>(ev->silent_for).count();
+  if (ev->kind == SilenceMonitor::Event::Kind::silent) {
+    spdlog::warn(
+        "tracker silent: no valid reply for {:.1f} s (acquisition.silence_warning_s = {}); "
+        "polling goes on ({} timeouts so far)",
+        silent_s, cfg_.acquisition.silence_warning_s, pipeline_->link().timeouts);
+  } else {
+    spdlog::info("tracker answering again after {:.1f} s of silence", silent_s);
+  }
+}
+
+void Daemon::on_hangup(const SignalEvent& s) {
+  ++counters_.hangups;
+  // A closed terminal or ssh session sends SIGHUP to what it started: that must not end the
+  // night. Nothing is reloaded; the status goes to the log and stats.json is rewritten now.
+  spdlog::info(
+      "SIGHUP from pid {}: the night goes on (session {}, {} samples accepted, device {}); "
+      "the configuration is not reloaded (restart nightskyd to apply a changed one)",
+      s.sender_pid, session_.path, pipeline_->estimator().accepted(),
+      port_ ? "open" : "lost, reopening");
+  write_stats();
+}
+
+void Daemon::log_capture_loss() {
+  if (!capture_) return;
+  const auto& c = capture_->status();
+  if (c.dropped_records == 0) return;
+  spdlog::error(
+      "capture: {} records ({} bytes) not written: {} (the figures published include them; a "
+      "replay of {} will not)",
+      c.dropped_records, c.dropped_bytes,
+      c.last_errno != 0 ? errno_description(c.last_errno) + " (" + errno_name(c.last_errno) + ")"
+                        : std::string("backlog full"),
+      capture_->path());
 }
 
 void Daemon::check_pps() {
@@ -385,6 +482,7 @@ void Daemon::housekeeping() {
     // The device came back (or the path names a new node): try now, not after the back-off.
     try_reopen();
   }
+  if (port_) check_silence();
   if (control_ && control_->watcher_count() > 0) control_->broadcast(watch_line());
   // A capture that could not be written is retried on every append; retry also when idle.
   if (capture_ && !capture_->status().ok) (void)capture_->sync();
@@ -430,12 +528,24 @@ nlohmann::json Daemon::stats_document() const {
                  {"device_losses", counters_.device_losses},
                  {"polls_sent", e.polls_sent},
                  {"slots_missed", e.slots_missed},
-                 {"session", session_.path}};
+                 {"session", session_.path},
+                 {"capture_dropped_records", capture_ ? capture_->status().dropped_records : 0}};
   return j;
 }
 
+const nlohmann::json& Daemon::cached_stats_document() {
+  const auto& e = engine_.counters();
+  // Counters that move without a record (slots missed) are part of the version too.
+  const std::uint64_t version = records_emitted_ + e.slots_missed + counters_.reconnects;
+  if (stats_cache_version_ != version) {
+    stats_cache_ = stats_document();
+    stats_cache_version_ = version;
+  }
+  return stats_cache_;
+}
+
 void Daemon::write_stats() {
-  const auto j = stats_document();
+  const auto& j = cached_stats_document();
   // Written (fsync, rename, fsync of the directory) by the background writer: a slow disk
   // must not hold up the loop. The outcome is collected in collect_background().
   writer_->write_file(session_.stats_path(), j.dump(2) + "\n");
@@ -460,7 +570,11 @@ void Daemon::watchdog_tick() {
 }
 
 int Daemon::run() {
-  auto sig = loop_->watch_signals({SIGTERM, SIGINT}, [this](const SignalEvent& s) {
+  auto sig = loop_->watch_signals({SIGTERM, SIGINT, SIGHUP}, [this](const SignalEvent& s) {
+    if (s.signo == SIGHUP) {
+      on_hangup(s);
+      return;
+    }
     spdlog::info("signal {} from pid {}: stopping", s.signo, s.sender_pid);
     loop_->stop();
   });
@@ -504,11 +618,13 @@ int Daemon::run() {
     engine_.stop();
     emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "stop"});
   }
-  write_stats();
   if (capture_) {
     if (!capture_->sync()) spdlog::error("capture: final sync failed");
-    capture_->close();
+    capture_->close();  // counts what is still in the backlog as dropped
+    log_capture_loss();
+    stats_cache_version_.reset();  // the final document carries the count
   }
+  write_stats();
   writer_->drain();  // the final stats.json is on disk before we exit
   collect_background();
   spdlog::info("stopped; {} samples accepted", pipeline_->estimator().accepted());

@@ -81,6 +81,17 @@ nlohmann::json Daemon::status_document() const {
        engine_.last_reply_latency()
            ? json(std::chrono::duration<double>(*engine_.last_reply_latency()).count())
            : json(nullptr)}};
+  {
+    // Seconds since the last valid reply while the port is open (null while it is closed);
+    // tracker_silent: that passed acquisition.silence_warning_s and was warned about.
+    const auto silent = silence_.silent_for(std::chrono::steady_clock::now());
+    j["acquisition"]["tracker_silent_s"] =
+        silent ? json(std::chrono::duration<double>(*silent).count()) : json(nullptr);
+    j["acquisition"]["tracker_silent"] = silence_.warned();
+    j["acquisition"]["silence_warnings"] = silence_.warnings();
+    j["acquisition"]["silence_warning_s"] = cfg_.acquisition.silence_warning_s;
+  }
+  j["signals"] = {{"hangups", counters_.hangups}};
   // Not summary(): that computes every figure and window; status must stay cheap under load.
   j["samples"] = {{"accepted", pipeline_->estimator().accepted()}};
   if (clock_now_) {
@@ -131,7 +142,11 @@ nlohmann::json Daemon::status_document() const {
                    {"watchers", control_->watcher_count()},
                    {"requests", c.requests},
                    {"error_replies", c.error_replies},
-                   {"dropped_slow", c.dropped_slow}};
+                   {"dropped_slow", c.dropped_slow},
+                   {"dropped_stalled", c.dropped_stalled},
+                   {"rejected_too_many", c.rejected_too_many},
+                   {"rejected_reserved", c.rejected_reserved},
+                   {"oversize_replies", c.oversize_replies}};
   }
   return j;
 }
@@ -139,7 +154,7 @@ nlohmann::json Daemon::status_document() const {
 nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClientInfo& client) {
   switch (request.command) {
     case ControlCommand::stats: {
-      auto j = stats_document();
+      auto j = cached_stats_document();
       j["class"] = "stats";
       return j;
     }

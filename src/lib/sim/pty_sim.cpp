@@ -23,6 +23,7 @@
 #include <random>
 #include <vector>
 
+#include "nightsky/core/exit_codes.hpp"
 #include "nightsky/core/unique_fd.hpp"
 #include "nightsky/protocol/nsp.hpp"
 #include "nightsky/protocol/slip.hpp"
@@ -198,7 +199,8 @@ class PtySim {
     std::fprintf(stderr, "nightsky-sim: [%8.3f s] %s\n", t, what.c_str());
   }
 
-  bool open_new_pty();
+  /// 0, or the exit status of the failure: 74 for the pseudo-terminal, 73 for the --link.
+  int open_new_pty();
   void hang_up();
   void fire_events(std::int64_t now);
   void read_master();
@@ -242,7 +244,7 @@ class PtySim {
   bool write_error_logged_ = false;
 };
 
-bool PtySim::open_new_pty() {
+int PtySim::open_new_pty() {
   std::string err;
   // The device comes back as a new pty: a host that holds the old path must not mistake the
   // new one for the old (the kernel may hand out a freed pty number again at once).
@@ -256,7 +258,7 @@ bool PtySim::open_new_pty() {
   }
   if (!p) {
     log("cannot open a pseudo-terminal: " + err);
-    return false;
+    return kExitIoErr;
   }
   pty_ = std::move(*p);
   ++ptys_;
@@ -265,13 +267,13 @@ bool PtySim::open_new_pty() {
   if (!pty_opt_.link.empty()) {
     if (!point_link(pty_opt_.link, pty_.path, err)) {
       log(err);
-      return false;
+      return kExitCantCreate;
     }
     linked_path_ = pty_.path;
   }
   std::cout << pty_.path << std::endl;  // the first (and each new) line is the slave path
   log("serving on " + pty_.path + (pty_opt_.link.empty() ? "" : " (link " + pty_opt_.link + ")"));
-  return true;
+  return 0;
 }
 
 void PtySim::hang_up() {
@@ -299,7 +301,7 @@ void PtySim::fire_events(std::int64_t now) {
   }
   if (return_.due(now)) {
     return_.armed = false;
-    if (open_new_pty()) log("return: device is back on " + pty_.path);
+    if (open_new_pty() == 0) log("return: device is back on " + pty_.path);
   }
   if (garbage_.due(now)) {
     garbage_.armed = false;
@@ -420,17 +422,17 @@ int PtySim::run() {
   sigaddset(&mask, SIGINT);
   if (::sigprocmask(SIG_BLOCK, &mask, nullptr) != 0) {
     log("sigprocmask: " + errno_description(errno));
-    return 1;
+    return kExitIoErr;
   }
   UniqueFd sigfd(::signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC));
   if (!sigfd) {
     log("signalfd: " + errno_description(errno));
-    return 1;
+    return kExitIoErr;
   }
   ::signal(SIGPIPE, SIG_IGN);
 
   start_ns_ = now_ns(CLOCK_MONOTONIC);
-  if (!open_new_pty()) return 1;
+  if (const int failed = open_new_pty(); failed != 0) return failed;
   if (pty_opt_.hangup_after_s) {
     hangup_.arm(start_ns_ + ns_of(*pty_opt_.hangup_after_s));
     if (pty_opt_.return_after_s) return_.arm(hangup_.at_ns + ns_of(*pty_opt_.return_after_s));

@@ -1,0 +1,64 @@
+#include "nightsky/daemon/startup.hpp"
+
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <filesystem>
+#include <system_error>
+
+#include "nightsky/core/errno_text.hpp"
+
+namespace nightsky {
+
+std::size_t max_socket_path_bytes() {
+  return sizeof(sockaddr_un::sun_path) - 1;
+}
+
+std::optional<std::string> socket_path_problem(const std::string& path) {
+  if (path.empty()) return std::string("the control socket path is empty");
+  if (path.size() > max_socket_path_bytes()) {
+    return "control socket path " + path + " is " + std::to_string(path.size()) +
+           " bytes long; a Unix socket path holds at most " +
+           std::to_string(max_socket_path_bytes()) + " (give a shorter --socket or daemon.socket)";
+  }
+  return std::nullopt;
+}
+
+ExitCode device_open_exit(int errno_value) {
+  switch (errno_value) {
+    case ENOENT:
+    case ENOTDIR:
+    case ENXIO:
+    case ENODEV:
+      return kExitNoInput;
+    default:
+      return kExitIoErr;
+  }
+}
+
+Expected<void, StartupError> prepare_state_dir(const std::string& state_dir) {
+  struct stat st {};
+  if (::stat(state_dir.c_str(), &st) == 0) {
+    if (!S_ISDIR(st.st_mode)) {
+      return Unexpected{
+          StartupError{kExitCantCreate, "state directory " + state_dir + " is not a directory"}};
+    }
+  } else {
+    std::error_code ec;
+    std::filesystem::create_directories(state_dir, ec);
+    if (ec) {
+      return Unexpected{
+          StartupError{kExitCantCreate,
+                       os_error(ec.value(), "cannot create state directory " + state_dir).message}};
+    }
+  }
+  if (::access(state_dir.c_str(), W_OK | X_OK) != 0) {
+    return Unexpected{StartupError{
+        kExitCantCreate, last_os_error("state directory is not writable: ", state_dir).message}};
+  }
+  return {};
+}
+
+}  // namespace nightsky
