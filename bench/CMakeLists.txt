@@ -10,3 +10,7 @@ add_executable(nightsky-bench-daemon-load bench_daemon_load.cpp)
 target_link_libraries(nightsky-bench-daemon-load PRIVATE nightsky::daemon nightsky::sim nightsky_warnings CLI11::CLI11 Threads::Threads)
 target_include_directories(nightsky-bench-daemon-load PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(nightsky-bench-daemon-load PRIVATE NIGHTSKY_BIN_DIR="${PROJECT_BINARY_DIR}")
+
+# The stats document's cost on the event loop, on a long night with marks.
+add_executable(nightsky-bench-stats bench_stats_document.cpp)
+target_link_libraries(nightsky-bench-stats PRIVATE nightsky::pipeline nightsky_warnings CLI11::CLI11)
