@@ -85,6 +85,49 @@ poll. Runs are repeatable for a given *--seed*.
 *--slow-arcsec* _X_ _Y_ _Z_, *--slow-period-s* _S_
 	Slow sinusoidal error amplitude per axis, and its period (default 7200 s).
 
+*--drift-arcsec-per-h* _X_ _Y_ _Z_
+	Mount drift: the body turns at a constant rate relative to the ground, per body axis,
+	arcseconds per hour. Default 0 0 0.
+
+The error classes of docs/method.md section 10 can each be injected. On a fixed mount the stars
+cross one pixel in tau_px = pixel scale / (7.2921e-5 rad/s x cos Dec) and the field in
+tau_fov = field / (7.2921e-5 rad/s x cos Dec) (Dec: the boresight's declination; for the ST-16RT2's
+27.8"/pixel and 15 degrees at Dec 38.7 degrees, 2.43 s and 4620 s). Choose the periods inside the
+bands: the pixel band is tau_px / 4 to 10 tau_px, the FOV band 10 tau_px to tau_fov. The sidecar
+records the sample std of each injected component (_injected_std_arcsec_), the truth the classes
+recover.
+
+*--pixel-arcsec* _X_ _Y_ _Z_, *--pixel-period-s* _S_
+	Pixel (high-frequency) spatial error: a sinusoid of this amplitude (peak, arcseconds) per
+	axis and period (default 7 s). Default amplitude 0 0 0.
+
+*--fov-arcsec* _X_ _Y_ _Z_, *--fov-period-s* _S_
+	FOV (low-frequency) spatial error: a sinusoid of this amplitude per axis and period
+	(default 1500 s). Default amplitude 0 0 0.
+
+*--thermal-arcsec-per-degC* _X_ _Y_ _Z_
+	Thermo-elastic error: this many arcseconds per degree Celsius of detector temperature
+	change since the first sample, per axis. Implies *--telemetry*, so that the capture holds
+	the temperature it follows. Default 0 0 0.
+
+*--temp-profile* _cooling_|_sine_|_ramp_
+	The detector temperature over the night, reported in the hardware telemetry (signed 16 bit,
+	0.1 degrees Celsius per count). _cooling_ (default): from *--temp-start-degC* (default 12)
+	toward *--temp-end-degC* (default 2) with the time constant *--temp-time-constant-s*
+	(default 10800). _sine_: *--temp-start-degC* plus *--temp-amplitude-degC* times the sine of
+	the time over *--temp-period-s* (default 7200). _ramp_: *--temp-start-degC* plus
+	*--temp-rate-degC-per-h* per hour.
+
+*--gap-start-s* _S_, *--gap-s* _S_
+	No requests for *--gap-s* seconds from *--gap-start-s* seconds after *--start* (clouds, a
+	host stall). Default 0: no gap.
+
+*--leap-midnight* _TIME_
+	Capture mode: the 0h UTC that follows an inserted leap second inside the night (for
+	example 2017-01-01T00:00:00Z; it must be one in ERFA's table, else exit 64). Requests are
+	made at true instants; the tag of one made during 23:59:60 repeats 23:59:59, as Linux's
+	clock does, and every later tag is 1 s behind the true elapsed time.
+
 *--outliers*, *--invalid*, *--crc*, *--timeouts*, *--nacks*, *--junk* _P_
 	Probabilities, in [0, 1], of a misidentified solution, a non-consistent solution, a
 	corrupted reply byte, a dropped reply, a NACK, junk bytes before a reply. Default 0.

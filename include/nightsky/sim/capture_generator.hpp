@@ -7,6 +7,7 @@
 #include "nightsky/sim/layer.hpp"
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -32,6 +33,11 @@ struct GeneratorConfig {
   /// (clouds, a host stall). 0: none.
   double gap_start_s = 0.0;
   double gap_s = 0.0;
+  /// The POSIX instant of the 0h UTC that follows an inserted leap second inside the night (e.g.
+  /// 2017-01-01T00:00:00Z), if any: requests are made at true instants, and the host's tag of one
+  /// made during 23:59:60 repeats 23:59:59 (Linux's CLOCK_REALTIME); every later tag is 1 s behind
+  /// the true elapsed time (as tests/support/sim_night.hpp's NightPlan).
+  std::optional<UtcNs> leap_midnight;
 };
 
 struct GeneratorResult {

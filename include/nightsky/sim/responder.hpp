@@ -52,8 +52,10 @@ class TrackerResponder {
 
   const InjectedCounts& counts() const { return counts_; }
   SkyModel& sky() { return sky_; }
-  /// Detector temperature model (raw units, 0.1 degC): cools through the night.
-  std::int16_t detector_temp_raw(UtcNs t) const;
+  /// The detector temperature at request time t in telemetry counts
+  /// (nsp::kDetectorTempDegCPerCount): the sky model's TemperatureProfile (by default it cools
+  /// from 12 toward 2 deg C with a 3 h time constant).
+  std::int16_t detector_temp_raw(UtcNs t);
 
  private:
   Reply combination(UtcNs t, std::uint32_t selection);

@@ -17,6 +17,11 @@ struct SimOptions {
   std::vector<double> noise{5.0, 5.0, 55.0};
   std::vector<double> slow{0.0, 0.0, 0.0};
   std::vector<double> drift{0.0, 0.0, 0.0};
+  std::vector<double> pixel{0.0, 0.0, 0.0};
+  std::vector<double> fov{0.0, 0.0, 0.0};
+  std::vector<double> thermal{0.0, 0.0, 0.0};
+  std::string temp_profile = "cooling";
+  std::string leap_midnight_iso;  ///< empty: the night spans no inserted leap second
   std::string aberration = "annual";
   std::string order = "scalar-first";
   std::string direction = "inertial-to-body";

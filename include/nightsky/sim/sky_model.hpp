@@ -6,7 +6,8 @@
 // reports, in its own convention,
 //     C_body_gcrs = exp(-[n x]) * C_body_itrs * C_itrs_gcrs(t) * Delta_aberration [* B^T]
 // where n is the injected body-frame error (white per axis + optional slow sinusoid + optional
-// linear mount drift), Delta is the
+// linear mount drift + optional pixel-band and FOV-band periodic errors + a thermo-elastic error
+// proportional to the detector temperature; method.md section 10), Delta is the
 // annual aberration a clock-free tracker sees (method.md section 5; optional) and B the J2000 frame
 // bias (when the convention's frame is J2000). Truth uses the full IAU 2006/2000A computation with
 // the *true* DUT1 and polar motion, which need not be what the estimator is configured with (the
@@ -51,12 +52,58 @@ struct NoiseModel {
   /// Mount drift: a constant angular rate of the body relative to ITRS, per body axis,
   /// arcsec/hour (the error grows linearly from the first sample).
   Vec3 drift_arcsec_per_h{0.0, 0.0, 0.0};
+  /// Pixel (high-frequency) spatial error: a sinusoid per axis whose period is a star's
+  /// crossing of a few pixels (method.md section 10: between tau_px / 4 and 10 tau_px; tau_px is
+  /// ~2.4 s for 27.8 "/px at Dec 38 deg). Amplitude (peak) per axis; 0: none.
+  Vec3 pixel_arcsec{0.0, 0.0, 0.0};
+  double pixel_period_s = 7.0;
+  /// FOV (low-frequency) spatial error: a sinusoid per axis with a period between 10 tau_px and
+  /// tau_fov (~77 min for 15 deg at Dec 38 deg). Amplitude (peak) per axis; 0: none.
+  Vec3 fov_arcsec{0.0, 0.0, 0.0};
+  double fov_period_s = 1500.0;
+  /// Thermo-elastic error: thermal * (T - T0) per axis, T the detector temperature
+  /// (TemperatureProfile), T0 its value at the first sample, arcsec per deg C; 0: none.
+  Vec3 thermal_arcsec_per_degC{0.0, 0.0, 0.0};
+};
+
+/// The detector temperature over a night, deg C, against the time since the first sample. The
+/// simulated tracker reports it in its hardware telemetry (0.1 deg C per count,
+/// nsp::kDetectorTempDegCPerCount) and the thermo-elastic error follows it.
+struct TemperatureProfile {
+  enum class Kind : std::uint8_t {
+    cooling,  ///< start + (end - start)(1 - exp(-t / time_constant)): a night's cooling
+    sine,     ///< start + amplitude sin(2 pi t / period): a thermal control cycle
+    ramp,     ///< start + rate t
+  };
+  Kind kind = Kind::cooling;
+  double start_degC = 12.0;  ///< at the first sample (dusk)
+  double end_degC = 2.0;     ///< cooling: the asymptote
+  double time_constant_s = 3.0 * 3600.0;
+  double amplitude_degC = 0.0;   ///< sine
+  double period_s = 7200.0;      ///< sine
+  double rate_degC_per_h = 0.0;  ///< ramp
+
+  double at(double t_s) const;
+};
+
+std::optional<TemperatureProfile::Kind> parse_temperature_kind(const std::string& s);
+const char* to_string(TemperatureProfile::Kind k);
+
+/// What was injected, per class of method.md section 10, over the samples drawn so far: the
+/// sample std of each component (arcsec, per body axis), the truth the error classes recover.
+struct InjectedClassStats {
+  std::uint64_t count = 0;
+  /// temporal (white), pixel, fov, slow (slow sinusoid + drift + thermal), total; and thermal
+  /// alone.
+  std::array<Vec3, 6> std_arcsec{};
+  nlohmann::json to_json() const;
 };
 
 struct SkyConfig {
   Site site;
   Mounting mounting;
   NoiseModel noise;
+  TemperatureProfile temperature;
   bool aberration = true;       ///< annual aberration in the observations (clock-free tracker)
   double dut1_true_s = 0.0;     ///< true UT1 - UTC
   double xp_true_arcsec = 0.0;  ///< true polar motion
@@ -84,6 +131,12 @@ class SkyModel {
   /// An outlier (star misidentification): the reported attitude turned by 0.2 to 5 degrees.
   std::array<double, 4> outlier_quaternion(UtcNs t_tag);
 
+  /// The detector temperature at the request tagged t_tag, deg C (TemperatureProfile, time from
+  /// the first sample). The first call, here or through the attitude, fixes that origin.
+  double detector_temp_degC(UtcNs t_tag);
+  /// The sample std of each injected component so far (the classes' truth).
+  InjectedClassStats injected_class_stats() const;
+
   /// Body-frame angular velocity a fixed sensor sees: the Earth's rotation vector, rad/s.
   std::array<double, 3> angular_velocity_body() const;
 
@@ -95,6 +148,16 @@ class SkyModel {
 
  private:
   Vec3 draw_error_rad(UtcNs t_true);
+  UtcNs true_time(UtcNs t_tag) const;
+  double elapsed_s(UtcNs t_true);
+  /// Running sums of each component (about its first value): the sample std's, O(1) per sample.
+  struct ComponentSums {
+    Vec3 first = Vec3::Zero(), sum = Vec3::Zero(), sum_sq = Vec3::Zero();
+    void add(const Vec3& v, bool first_sample);
+    Vec3 std_dev(std::uint64_t n) const;
+  };
+  std::array<ComponentSums, 6> parts_;
+  std::uint64_t parts_n_ = 0;
 
   SkyConfig cfg_;
   Mat3 C_body_itrs_;

@@ -83,8 +83,9 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
     const double t_rel_s = static_cast<double>(i) / cfg.rate_hz;
     if (cfg.gap_s > 0.0 && t_rel_s >= cfg.gap_start_s && t_rel_s < cfg.gap_start_s + cfg.gap_s)
       continue;
-    const std::int64_t t_req =
+    std::int64_t t_req =
         cfg.start.ns + ns_of(static_cast<double>(i) / cfg.rate_hz) + jitter_ns(rng);
+    if (cfg.leap_midnight && t_req >= cfg.leap_midnight->ns) t_req -= kNsPerSecond;
     transact(t_req, combination);
   }
   writer.close();
@@ -98,6 +99,7 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
   res.truth["start_utc"] = format_utc_iso(cfg.start);
   res.truth["duration_s"] = cfg.duration_s;
   res.truth["rate_hz"] = cfg.rate_hz;
+  if (cfg.leap_midnight) res.truth["leap_midnight_utc"] = format_utc_iso(*cfg.leap_midnight);
   if (cfg.gap_s > 0.0) res.truth["gap"] = {{"start_s", cfg.gap_start_s}, {"duration_s", cfg.gap_s}};
   res.truth["injected"] = res.injected.to_json();
   res.truth["faults"] = {{"outlier", cfg.faults.outlier},

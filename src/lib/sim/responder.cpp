@@ -1,5 +1,6 @@
 #include "nightsky/sim/responder.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "nightsky/protocol/combination.hpp"
@@ -22,10 +23,11 @@ TrackerResponder::TrackerResponder(const SkyConfig& sky, const FaultModel& fault
       ident_(std::move(ident)),
       rng_(sky.seed ^ 0x9E3779B97F4A7C15ULL) {}
 
-std::int16_t TrackerResponder::detector_temp_raw(UtcNs t) const {
-  const double hours = t0_ ? seconds_between(*t0_, t) / 3600.0 : 0.0;
-  // 12 degC at dusk, cooling exponentially toward 2 degC; 0.1 degC units.
-  return static_cast<std::int16_t>(std::lround(10.0 * (2.0 + 10.0 * std::exp(-hours / 3.0))));
+std::int16_t TrackerResponder::detector_temp_raw(UtcNs t) {
+  // The telemetry's unit (protocol_config.hpp); the simulated detector follows the sky model's
+  // temperature profile, which also drives the thermo-elastic error.
+  const double counts = sky_.detector_temp_degC(t) * (1.0 / nsp::kDetectorTempDegCPerCount);
+  return static_cast<std::int16_t>(std::clamp(std::lround(counts), -32768L, 32767L));
 }
 
 Reply TrackerResponder::respond(UtcNs t, const nsp::Message& request) {

@@ -1,8 +1,18 @@
 #include "nightsky/sim/sim_options.hpp"
 
 #include "nightsky/core/rotation.hpp"
+#include "nightsky/earth/time_scales.hpp"
 
 namespace nightsky::sim {
+
+namespace {
+bool inserted_leap_second_before(UtcNs midnight) {
+  const TimeScales before, after;
+  return after.tai_minus_utc_s(midnight) -
+             before.tai_minus_utc_s(UtcNs{midnight.ns - 3600 * kNsPerSecond}) >
+         0.5;
+}
+}  // namespace
 
 void add_model_options(CLI::App& app, SimOptions& o) {
   GeneratorConfig& g = o.gen;
@@ -28,6 +38,39 @@ void add_model_options(CLI::App& app, SimOptions& o) {
       ->capture_default_str();
   app.add_option("--drift-arcsec-per-h", o.drift, "mount drift rate per body axis: X Y Z")
       ->expected(3);
+  NoiseModel& m = g.sky.noise;
+  app.add_option("--pixel-arcsec", o.pixel,
+                 "pixel-band periodic error amplitude per axis: X Y Z (docs/method.md section 10)")
+      ->expected(3);
+  app.add_option("--pixel-period-s", m.pixel_period_s,
+                 "its period (between tau_px / 4 and 10 tau_px)")
+      ->capture_default_str();
+  app.add_option("--fov-arcsec", o.fov, "FOV-band periodic error amplitude per axis: X Y Z")
+      ->expected(3);
+  app.add_option("--fov-period-s", m.fov_period_s, "its period (between 10 tau_px and tau_fov)")
+      ->capture_default_str();
+  app.add_option("--thermal-arcsec-per-degC", o.thermal,
+                 "thermo-elastic error per deg C of detector temperature per axis: X Y Z "
+                 "(implies --telemetry)")
+      ->expected(3);
+  TemperatureProfile& tp = g.sky.temperature;
+  app.add_option("--temp-profile", o.temp_profile,
+                 "detector temperature over the night: cooling|sine|ramp")
+      ->capture_default_str();
+  app.add_option("--temp-start-degC", tp.start_degC, "detector temperature at the first sample")
+      ->capture_default_str();
+  app.add_option("--temp-end-degC", tp.end_degC, "cooling: the temperature it cools toward")
+      ->capture_default_str();
+  app.add_option("--temp-time-constant-s", tp.time_constant_s, "cooling: its time constant")
+      ->capture_default_str();
+  app.add_option("--temp-amplitude-degC", tp.amplitude_degC, "sine: the amplitude")
+      ->capture_default_str();
+  app.add_option("--temp-period-s", tp.period_s, "sine: the period")->capture_default_str();
+  app.add_option("--temp-rate-degC-per-h", tp.rate_degC_per_h, "ramp: the rate")
+      ->capture_default_str();
+  app.add_option("--leap-midnight", o.leap_midnight_iso,
+                 "0h UTC after an inserted leap second inside the night (e.g. "
+                 "2017-01-01T00:00:00Z): the host's tags repeat 23:59:59 as Linux's do");
   app.add_option("--gap-start-s", g.gap_start_s, "start of a gap without samples (after --start)")
       ->capture_default_str();
   app.add_option("--gap-s", g.gap_s, "length of that gap (0: none)")->capture_default_str();
@@ -68,6 +111,32 @@ void finish_model_options(SimOptions& o) {
   g.sky.noise.white_arcsec = Vec3(o.noise[0], o.noise[1], o.noise[2]);
   g.sky.noise.slow_arcsec = Vec3(o.slow[0], o.slow[1], o.slow[2]);
   g.sky.noise.drift_arcsec_per_h = Vec3(o.drift[0], o.drift[1], o.drift[2]);
+  g.sky.noise.pixel_arcsec = Vec3(o.pixel[0], o.pixel[1], o.pixel[2]);
+  g.sky.noise.fov_arcsec = Vec3(o.fov[0], o.fov[1], o.fov[2]);
+  g.sky.noise.thermal_arcsec_per_degC = Vec3(o.thermal[0], o.thermal[1], o.thermal[2]);
+  if (!(g.sky.noise.pixel_period_s > 0.0))
+    throw CLI::ValidationError("--pixel-period-s", "must be positive");
+  if (!(g.sky.noise.fov_period_s > 0.0))
+    throw CLI::ValidationError("--fov-period-s", "must be positive");
+  // The thermo-elastic error is only observable with the temperature it follows.
+  if (g.sky.noise.thermal_arcsec_per_degC != Vec3::Zero()) g.telemetry = true;
+  const auto kind = parse_temperature_kind(o.temp_profile);
+  if (!kind) throw CLI::ValidationError("--temp-profile", "cooling, sine or ramp");
+  g.sky.temperature.kind = *kind;
+  if (!(g.sky.temperature.time_constant_s > 0.0))
+    throw CLI::ValidationError("--temp-time-constant-s", "must be positive");
+  if (!(g.sky.temperature.period_s > 0.0))
+    throw CLI::ValidationError("--temp-period-s", "must be positive");
+  if (!o.leap_midnight_iso.empty()) {
+    const auto midnight = parse_utc_iso(o.leap_midnight_iso);
+    if (!midnight || midnight->ns % (86400 * kNsPerSecond) != 0)
+      throw CLI::ValidationError("--leap-midnight",
+                                 "not a 0h UTC instant (ISO 8601): " + o.leap_midnight_iso);
+    if (!inserted_leap_second_before(*midnight))
+      throw CLI::ValidationError("--leap-midnight", "no leap second was inserted before " +
+                                                        o.leap_midnight_iso + " (ERFA's table)");
+    g.leap_midnight = *midnight;
+  }
   if (!(g.sky.noise.slow_period_s > 0.0))
     throw CLI::ValidationError("--slow-period-s", "must be positive");
   if (!(g.gap_s >= 0.0 && g.gap_start_s >= 0.0))

@@ -56,21 +56,124 @@ Mat3 SkyModel::true_C_body_gcrs(UtcNs t_true) const {
   return C_body_itrs_ * earth_.C_itrs_gcrs_full(t_true);
 }
 
-Vec3 SkyModel::draw_error_rad(UtcNs t_true) {
-  if (!t0_) t0_ = t_true;
-  Vec3 n;
-  const double phase = 2.0 * kPi * seconds_between(*t0_, t_true) / cfg_.noise.slow_period_s;
-  for (int k = 0; k < 3; ++k) {
-    n[k] = cfg_.noise.white_arcsec[k] * normal_(rng_) + cfg_.noise.slow_arcsec[k] * std::sin(phase);
+double TemperatureProfile::at(double t_s) const {
+  switch (kind) {
+    case Kind::cooling:
+      // In hours, as the simulator always computed it (its telemetry stays bit-identical).
+      return end_degC +
+             (start_degC - end_degC) * std::exp(-(t_s / 3600.0) / (time_constant_s / 3600.0));
+    case Kind::sine:
+      return start_degC + amplitude_degC * std::sin(2.0 * kPi * t_s / period_s);
+    case Kind::ramp:
+      return start_degC + rate_degC_per_h * t_s / 3600.0;
   }
-  // Only when configured, so that nights without a drift stay bit-identical.
-  if (cfg_.noise.drift_arcsec_per_h != Vec3::Zero())
-    n += cfg_.noise.drift_arcsec_per_h * (seconds_between(*t0_, t_true) / 3600.0);
+  return start_degC;
+}
+
+std::optional<TemperatureProfile::Kind> parse_temperature_kind(const std::string& s) {
+  if (s == "cooling") return TemperatureProfile::Kind::cooling;
+  if (s == "sine") return TemperatureProfile::Kind::sine;
+  if (s == "ramp") return TemperatureProfile::Kind::ramp;
+  return std::nullopt;
+}
+
+const char* to_string(TemperatureProfile::Kind k) {
+  switch (k) {
+    case TemperatureProfile::Kind::cooling:
+      return "cooling";
+    case TemperatureProfile::Kind::sine:
+      return "sine";
+    case TemperatureProfile::Kind::ramp:
+      return "ramp";
+  }
+  return "?";
+}
+
+void SkyModel::ComponentSums::add(const Vec3& v, bool first_sample) {
+  if (first_sample) first = v;
+  const Vec3 d = v - first;
+  sum += d;
+  sum_sq += d.cwiseProduct(d);
+}
+
+Vec3 SkyModel::ComponentSums::std_dev(std::uint64_t n) const {
+  if (n < 2) return Vec3::Zero();
+  const double dn = static_cast<double>(n);
+  return ((sum_sq - sum.cwiseProduct(sum) / dn) / (dn - 1.0)).cwiseMax(0.0).cwiseSqrt();
+}
+
+UtcNs SkyModel::true_time(UtcNs t_tag) const {
+  return UtcNs{t_tag.ns - static_cast<std::int64_t>(std::llround(cfg_.clock_offset_s * 1e9))};
+}
+
+double SkyModel::elapsed_s(UtcNs t_true) {
+  if (!t0_) t0_ = t_true;
+  return seconds_between(*t0_, t_true);
+}
+
+double SkyModel::detector_temp_degC(UtcNs t_tag) {
+  return cfg_.temperature.at(elapsed_s(true_time(t_tag)));
+}
+
+Vec3 SkyModel::draw_error_rad(UtcNs t_true) {
+  const double t_s = elapsed_s(t_true);
+  const NoiseModel& m = cfg_.noise;
+  Vec3 white, slow;
+  const double phase = 2.0 * kPi * t_s / m.slow_period_s;
+  for (int k = 0; k < 3; ++k) {
+    white[k] = m.white_arcsec[k] * normal_(rng_);
+    slow[k] = m.slow_arcsec[k] * std::sin(phase);
+  }
+  Vec3 n = white + slow;
+  // Each further term only when configured, so that nights without it stay bit-identical.
+  if (m.drift_arcsec_per_h != Vec3::Zero()) {
+    const Vec3 drift = m.drift_arcsec_per_h * (t_s / 3600.0);
+    n += drift;
+    slow += drift;
+  }
+  Vec3 pixel = Vec3::Zero(), fov = Vec3::Zero(), thermal = Vec3::Zero();
+  if (m.pixel_arcsec != Vec3::Zero()) {
+    pixel = m.pixel_arcsec * std::sin(2.0 * kPi * t_s / m.pixel_period_s);
+    n += pixel;
+  }
+  if (m.fov_arcsec != Vec3::Zero()) {
+    fov = m.fov_arcsec * std::sin(2.0 * kPi * t_s / m.fov_period_s);
+    n += fov;
+  }
+  if (m.thermal_arcsec_per_degC != Vec3::Zero()) {
+    thermal = m.thermal_arcsec_per_degC * (cfg_.temperature.at(t_s) - cfg_.temperature.at(0.0));
+    n += thermal;
+    slow += thermal;
+  }
+  const bool first = parts_n_ == 0;
+  parts_[0].add(white, first);
+  parts_[1].add(pixel, first);
+  parts_[2].add(fov, first);
+  parts_[3].add(slow, first);
+  parts_[4].add(n, first);
+  parts_[5].add(thermal, first);
+  ++parts_n_;
   return n * kRadPerArcsec;
 }
 
+InjectedClassStats SkyModel::injected_class_stats() const {
+  InjectedClassStats s;
+  s.count = parts_n_;
+  for (std::size_t c = 0; c < parts_.size(); ++c) s.std_arcsec[c] = parts_[c].std_dev(parts_n_);
+  return s;
+}
+
+nlohmann::json InjectedClassStats::to_json() const {
+  static constexpr const char* kKeys[] = {"temporal_noise", "pixel_spatial", "fov_spatial",
+                                          "slow",           "total",         "thermal"};
+  nlohmann::json j = {{"samples", count}};
+  for (std::size_t c = 0; c < std_arcsec.size(); ++c)
+    j[kKeys[c]] = {std_arcsec[c].x(), std_arcsec[c].y(), std_arcsec[c].z()};
+  return j;
+}
+
 Mat3 SkyModel::reported_C_body_inertial(UtcNs t_tag) {
-  const UtcNs t_true{t_tag.ns - static_cast<std::int64_t>(std::llround(cfg_.clock_offset_s * 1e9))};
+  const UtcNs t_true = true_time(t_tag);
   // The tracker's error is part of its attitude relative to the apparent sky; it then reports
   // that attitude against catalogue places, i.e. with the aberration of where it (noisily)
   // points. (Evaluating the aberration at the noise-free boresight instead differs by
@@ -119,6 +222,35 @@ nlohmann::json SkyModel::truth_json() const {
     j["noise_arcsec"]["drift_per_h"] = {cfg_.noise.drift_arcsec_per_h.x(),
                                         cfg_.noise.drift_arcsec_per_h.y(),
                                         cfg_.noise.drift_arcsec_per_h.z()};
+  const NoiseModel& m = cfg_.noise;
+  if (m.pixel_arcsec != Vec3::Zero())
+    j["noise_arcsec"]["pixel"] = {
+        {"amplitude", {m.pixel_arcsec.x(), m.pixel_arcsec.y(), m.pixel_arcsec.z()}},
+        {"period_s", m.pixel_period_s}};
+  if (m.fov_arcsec != Vec3::Zero())
+    j["noise_arcsec"]["fov"] = {
+        {"amplitude", {m.fov_arcsec.x(), m.fov_arcsec.y(), m.fov_arcsec.z()}},
+        {"period_s", m.fov_period_s}};
+  if (m.thermal_arcsec_per_degC != Vec3::Zero())
+    j["noise_arcsec"]["thermal_per_degC"] = {m.thermal_arcsec_per_degC.x(),
+                                             m.thermal_arcsec_per_degC.y(),
+                                             m.thermal_arcsec_per_degC.z()};
+  const TemperatureProfile& tp = cfg_.temperature;
+  j["detector_temperature"] = {{"profile", to_string(tp.kind)}, {"start_degC", tp.start_degC}};
+  switch (tp.kind) {
+    case TemperatureProfile::Kind::cooling:
+      j["detector_temperature"]["end_degC"] = tp.end_degC;
+      j["detector_temperature"]["time_constant_s"] = tp.time_constant_s;
+      break;
+    case TemperatureProfile::Kind::sine:
+      j["detector_temperature"]["amplitude_degC"] = tp.amplitude_degC;
+      j["detector_temperature"]["period_s"] = tp.period_s;
+      break;
+    case TemperatureProfile::Kind::ramp:
+      j["detector_temperature"]["rate_degC_per_h"] = tp.rate_degC_per_h;
+      break;
+  }
+  if (parts_n_ > 0) j["injected_std_arcsec"] = injected_class_stats().to_json();
   j["aberration"] = cfg_.aberration ? "annual" : "none";
   j["inertial_frame"] = to_string(cfg_.convention.frame);
   j["dut1_true_s"] = cfg_.dut1_true_s;
