@@ -62,6 +62,10 @@ struct WindowFigures {
   double seconds = 0.0;
   ErrorFigures figures;
   FigureIntervals intervals;
+  /// The window's error budget by time scale (method.md section 10), about the window's own
+  /// frame; the classes the window is too short to hold are null with their reasons. nullopt
+  /// with fewer than 3 samples.
+  std::optional<ErrorClassesResult> error_classes;
 };
 
 struct EstimatorSummary {

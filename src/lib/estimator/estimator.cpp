@@ -341,17 +341,26 @@ void Estimator::finalize(EstimatorSummary& s, Scope scope) const {
           w,
           exact_figures(count,
                         [&](std::size_t i) -> const Mat3& { return window_[first + i].second; }),
-          {}};
+          {},
+          std::nullopt};
       if (count >= 2) {
         std::vector<Vec3> e(count);
         const Mat3 RT = wf.figures.C_body_itrs_opt.transpose();
         for (std::size_t i = 0; i < count; ++i) e[i] = -so3_log(window_[first + i].second * RT);
         wf.intervals = intervals_of(wf.figures, std_intervals(e));
+        if (count >= 3) {
+          // At the night's nominal period, so that a window's gaps are told as the night's are.
+          ErrorClassAccumulator classes(classes_.nominal_period_s());
+          for (std::size_t i = 0; i < count; ++i) classes.add(window_[first + i].first, e[i]);
+          wf.error_classes =
+              classes.result(tau_scales(boresight_dec_rad(wf.figures.C_body_itrs_opt),
+                                        cfg_.pixel_scale_arcsec, cfg_.fov_deg));
+        }
       }
       s.windows.push_back(std::move(wf));
     }
   } else {
-    for (double w : cfg_.windows_s) s.windows.push_back({w, ErrorFigures{}, {}});
+    for (double w : cfg_.windows_s) s.windows.push_back({w, ErrorFigures{}, {}, std::nullopt});
   }
 }
 

@@ -63,9 +63,7 @@ json error_block(const ErrorFigures& f, const FigureIntervals& iv) {
 }
 
 /// The error budget by time scale (docs/method.md section 10): standard deviations, arcsec.
-json classes_block(const EstimatorSummary& s) {
-  if (!s.error_classes) return nullptr;
-  const ErrorClassesResult& r = *s.error_classes;
+json classes_json(const ErrorClassesResult& r) {
   json j = {{"tau_px_s", r.tau.tau_px_s},
             {"tau_fov_s", r.tau.tau_fov_s},
             {"bias", "not observable in a relative test: it is part of the fixed frame"}};
@@ -83,6 +81,12 @@ json classes_block(const EstimatorSummary& s) {
   for (std::size_t c = 0; c < kErrorClassCount; ++c)
     if (!r.null_reason[c].empty()) reasons[to_key(static_cast<ErrorClass>(c))] = r.null_reason[c];
   j["reasons"] = reasons;
+  return j;
+}
+
+json classes_block(const EstimatorSummary& s) {
+  if (!s.error_classes) return nullptr;
+  json j = classes_json(*s.error_classes);
   if (s.thermal) {
     json t = {{"samples", s.thermal->count},
               {"temperature_std_degC", s.thermal->temperature_std_degC}};
@@ -218,6 +222,11 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
     windows[window_key(w.seconds)] = {{"seconds", w.seconds},
                                       {"samples", w.figures.count},
                                       {"error_arcsec", error_block(w.figures, w.intervals)}};
+    // The night's thermal slope is not repeated per window (a window's temperature range is
+    // too small for it).
+    json& wj = windows[window_key(w.seconds)];
+    wj["error_classes_arcsec"] = w.error_classes ? classes_json(*w.error_classes) : json(nullptr);
+    if (!w.error_classes) wj["error_classes_reason"] = "fewer than 3 samples in the window";
   }
   j["windows"] = windows;
   j["allan_deviation_arcsec"] = {{"tau_s", s.allan.tau_s},
