@@ -92,7 +92,7 @@ nightsky_module(config
   SOURCES ${L}/config/config.cpp ${L}/config/replay_config.cpp
   DEPENDS nightsky::pipeline nightsky::daemon_config PRIVATE_DEPENDS PkgConfig::TOMLPP)
 nightsky_module(report
-  SOURCES ${L}/report/report_data.cpp ${L}/report/report_figures.cpp ${L}/report/report_html.cpp
+  SOURCES ${L}/report/report_classes.cpp ${L}/report/report_data.cpp ${L}/report/report_figures.cpp ${L}/report/report_html.cpp
           ${L}/report/svg_plot.cpp
   DEPENDS nightsky::pipeline)
 nightsky_module(control

@@ -1,5 +1,7 @@
 #include "report_figures.hpp"
 
+#include "report_classes.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -391,8 +393,12 @@ std::string allan_deviation(const FigureContext& c) {
     for (double v : ref[k])
       if (v > 0.0) yr = svg::merge(yr, {v, v});
   }
-  p.set_x({log_range({tau0, tau1}, 1.4), svg::Scale::log10, "averaging time \u03c4 (s)", {}});
+  p.set_x({log_range(with_class_bounds({tau0, tau1}, c.data), 1.4),
+           svg::Scale::log10,
+           "averaging time \u03c4 (s)",
+           {}});
   p.set_y({log_range(yr, 1.4), svg::Scale::log10, "Allan deviation (arcsec)", {}});
+  mark_class_bounds(p, c.data);
   const std::vector<double> ref_tau = {tau0, tau1};
   for (int k = 0; k < 3; ++k) {
     const auto ks = static_cast<std::size_t>(k);
@@ -430,7 +436,8 @@ std::string error_vs_temperature(const FigureContext& c, int axis) {
   p.set_x({xr, svg::Scale::linear, "detector temperature (\u00b0C)", svg::linear_ticks(xr, 5)});
   p.set_y({yr, svg::Scale::linear, "error (arcsec)", {}});
   p.set_legend({{axis_class("mk", axis), "samples", svg::LegendEntry::Kind::marker},
-                {"fit", "bin mean", svg::LegendEntry::Kind::line}});
+                {"fit", "bin mean", svg::LegendEntry::Kind::line},
+                {"thermal-fit", "slope", svg::LegendEntry::Kind::dashed}});
   // Decimated scatter: one mark per occupied 2 x 2 px cell, so every sample's place is shown at
   // a size bounded by the plot's area, not by N.
   constexpr int kCellPx = 2;
@@ -467,6 +474,7 @@ std::string error_vs_temperature(const FigureContext& c, int axis) {
     by.push_back(bsum[bs] / bn[bs]);
   }
   p.polyline(bx, by, "fit");
+  draw_thermal_fit(p, d, axis, fit, xr);
   if (fit.n == 0) p.message("no temperature telemetry");
   return p.render();
 }

@@ -9,6 +9,7 @@
 #include "nightsky/report/report.hpp"
 
 #include "nightsky/estimator/verdict.hpp"
+#include "report_classes.hpp"
 #include "report_figures.hpp"
 
 namespace nightsky {
@@ -80,6 +81,13 @@ svg.plot .spec-z{stroke:#065f46}
 svg.plot .gap{fill:#cfd4da;stroke:none}
 svg.plot .reconnect{fill:none;stroke:#b45309;stroke-width:1.4;stroke-dasharray:4 3}
 svg.plot .mark{fill:none;stroke:#6d28d9;stroke-width:1.2;stroke-dasharray:2 3}
+svg.plot .class-bound{fill:none;stroke:#0f766e;stroke-width:1.2;stroke-dasharray:3 3}
+svg.plot .thermal-fit{fill:none;stroke:#b91c1c;stroke-width:1.4;stroke-dasharray:6 3}
+.stack{display:flex;width:160px;height:12px;background:#eef0f2}
+.stack span{display:block;height:12px}
+.swatch{display:inline-block;width:10px;height:10px;margin-right:4px}
+.cls-0{background:#0072b2}.cls-1{background:#e69f00}.cls-2{background:#009e73}
+.cls-3{background:#cc79a7}
 svg.plot .r-crc{fill:#e69f00}
 svg.plot .r-timeout{fill:#56b4e9}
 svg.plot .r-nack{fill:#f0e442}
@@ -448,7 +456,8 @@ std::string render_report_html(const ReportData& d, const ReportOptions& opt) {
   run_table(o, d);
   earth_rate_table(o, d);
   marks_table(o, d);
-  o << "</div></div>\n</section>\n";
+  o << "</div></div>\n<div class=\"tables\"><div>\n"
+    << report::error_classes_table(d) << "</div></div>\n</section>\n";
 
   figure(o, "fig-error", "Error per axis against time",
          error_vs_time(c, 0) + error_vs_time(c, 1) + error_vs_time(c, 2),
@@ -482,14 +491,17 @@ std::string render_report_html(const ReportData& d, const ReportOptions& opt) {
          "2<sup>k</sup>&tau;<sub>0</sub> (levels with at least 3 differences; samples taken "
          "as evenly spaced, broken at gaps). White (temporal) noise follows the dashed "
          "&tau;<sup>&minus;1/2</sup> lines; a flattening or rise at long &tau; is a slow error "
-         "(thermal, residual aberration, clock) that averaging does not remove.");
+         "(thermal, residual aberration, clock) that averaging does not remove. Green dashed: "
+         "&tau;<sub>px</sub> (a star crosses one pixel) and &tau;<sub>fov</sub> (it crosses the "
+         "field): the time scales that split the error budget into classes (docs/report.md).");
   if (d.has_telemetry) {
     figure(o, "fig-temperature", "Error against detector temperature",
            "<div class=\"row\">" + error_vs_temperature(c, 0) + error_vs_temperature(c, 1) +
                error_vs_temperature(c, 2) + "</div>" + temperature_vs_time(c),
            "Error against the detector temperature of the hardware telemetry: one mark per "
            "occupied 2&times;2 px cell (decimated), black: mean per temperature bin, title: "
-           "least-squares slope. A slope is a thermal error of the sensor.");
+           "least-squares slope. Red dashed: the published thermal slope (the error budget's "
+           "table gives it with its 95 % interval). A slope is a thermal error of the sensor.");
   } else {
     o << "<figure id=\"fig-temperature\"><h2>Error against detector temperature</h2>\n"
          "<p class=\"note\" id=\"note-temperature\">This capture has no hardware telemetry "

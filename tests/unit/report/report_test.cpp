@@ -339,3 +339,85 @@ TEST(ReportHtml, TitleIsEscaped) {
   EXPECT_NE(html.find("night &lt;b&gt;&amp;&lt;/b&gt; &quot;test&quot;"), std::string::npos);
   EXPECT_EQ(html.find("<b>&</b>"), std::string::npos);
 }
+
+namespace {
+std::string fixed_text(double v, int decimals) {
+  return svg::fixed(v, decimals);
+}
+/// The markup of the element with this id, up to its row / svg end.
+std::string element(const std::string& html, const std::string& id, const std::string& end) {
+  const std::size_t at = html.find("id=\"" + id + "\"");
+  if (at == std::string::npos) return {};
+  return html.substr(at, html.find(end, at) - at);
+}
+}  // namespace
+
+TEST(ReportHtml, ErrorClassesTableAllanBoundariesAndThermalSlope) {
+  const ReportData& d = faults_night();
+  const std::string html = render_report_html(d);
+  const nlohmann::json& c = d.stats["error_classes_arcsec"];
+  ASSERT_TRUE(c.is_object());
+  EXPECT_EQ(occurrences(html, "id=\"table-error-classes\""), 1u);
+  // The table: each class's std as published, and the stacked bar's variance shares.
+  for (const char* axis : {"x", "y", "z"}) {
+    const std::string row = element(html, std::string("classes-") + axis, "</tr>");
+    ASSERT_FALSE(row.empty()) << axis;
+    const nlohmann::json& a = c[axis];
+    const double total = a["total"].get<double>();
+    EXPECT_NE(row.find("<td>" + fixed_text(total, 3) + "</td>"), std::string::npos) << row;
+    for (const char* cls : {"temporal_noise", "pixel_spatial", "fov_spatial", "slow"}) {
+      if (a[cls].is_null()) {
+        EXPECT_NE(row.find("<td>n/a</td>"), std::string::npos) << cls;
+        continue;
+      }
+      const double v = a[cls].get<double>();
+      EXPECT_NE(row.find("<td>" + fixed_text(v, 3) + "</td>"), std::string::npos) << cls << row;
+      EXPECT_NE(row.find("width:" + fixed_text(100.0 * v * v / (total * total), 1) + "%"),
+                std::string::npos)
+          << cls << row;
+    }
+  }
+  // The capture is 15 min long: FOV and slow are null, the table says why.
+  EXPECT_NE(html.find("fov_spatial not published: fov_spatial needs at least"), std::string::npos);
+  // The thermal slope, with its interval, per axis (the capture has temperatures).
+  for (const char* axis : {"x", "y", "z"}) {
+    const std::string row = element(html, std::string("thermal-") + axis, "</tr>");
+    const nlohmann::json& t = c["thermal"][axis];
+    EXPECT_NE(row.find(fixed_text(t["slope_arcsec_per_degC"].get<double>(), 4) + " [" +
+                       fixed_text(t["ci95"][0].get<double>(), 4) + ", " +
+                       fixed_text(t["ci95"][1].get<double>(), 4) + "]"),
+              std::string::npos)
+        << row;
+  }
+  // The Allan plot marks tau_px and tau_fov with their values.
+  const std::string allan = element(html, "plot-allan", "</svg>");
+  EXPECT_EQ(occurrences(allan, "class=\"class-bound\""), 2u);
+  EXPECT_NE(allan.find("\u03c4px " + fixed_text(c["tau_px_s"].get<double>(), 2) + " s"),
+            std::string::npos);
+  EXPECT_NE(allan.find("\u03c4fov " + fixed_text(c["tau_fov_s"].get<double>(), 0) + " s"),
+            std::string::npos);
+  // Each error-vs-temperature plot draws the published slope as a line (and its legend entry).
+  for (const char* axis : {"x", "y", "z"})
+    EXPECT_EQ(occurrences(element(html, std::string("plot-temp-") + axis, "</svg>"),
+                          "class=\"thermal-fit\""),
+              2u)
+        << axis;
+}
+
+TEST(ReportHtml, WithoutTemperaturesTheClassesTableSaysSo) {
+  ReportData d = synthetic_night(5000, 1.0, false);
+  d.stats["error_classes_arcsec"] = nlohmann::json::parse(
+      R"({"tau_px_s": 2.27, "tau_fov_s": 4421.0, "reasons": {},
+          "x": {"temporal_noise": 3.0, "pixel_spatial": 2.0, "fov_spatial": 2.0, "slow": 1.0,
+                "total": 4.690416, "unresolved": 0.0},
+          "y": {"temporal_noise": 3.0, "pixel_spatial": 2.0, "fov_spatial": 2.0, "slow": 1.0,
+                "total": 4.690416, "unresolved": 0.0},
+          "z": {"temporal_noise": 30.0, "pixel_spatial": 20.0, "fov_spatial": 20.0, "slow": 10.0,
+                "total": 46.90416, "unresolved": 0.0}})");
+  const std::string html = render_report_html(d);
+  EXPECT_NE(html.find("id=\"thermal-none\""), std::string::npos);
+  EXPECT_EQ(html.find("thermal-fit\" d="), std::string::npos);
+  // 3^2 / 4.690416^2 = 40.9 % of the variance is temporal noise.
+  EXPECT_NE(element(html, "classes-x", "</tr>").find("width:40.9%"), std::string::npos);
+  EXPECT_NE(element(html, "plot-allan", "</svg>").find("\u03c4fov 4421 s"), std::string::npos);
+}
