@@ -16,6 +16,9 @@ struct NightSample {
   /// TAI - (t + eraDat(day of t)), s: 1 for a sample taken during an inserted leap second,
   /// whose POSIX tag repeats the day's last second (Linux), else 0. The truth the test knows.
   double leap_extra_s = 0.0;
+  /// The detector temperature the tracker reported with it (sky config's TemperatureProfile),
+  /// deg C: the temperature the thermo-elastic error (noise.thermal_arcsec_per_degC) follows.
+  double detector_temp_degC = 0.0;
 };
 
 inline UtcNs utc(const char* iso) {
@@ -40,7 +43,9 @@ inline std::vector<NightSample> simulate_night(const sim::SkyConfig& cfg, UtcNs 
   return out;
 }
 
-/// A night with the options simulate_night has not: a long gap and an inserted leap second.
+/// A night with the options simulate_night has not: a long gap and an inserted leap second. The
+/// error classes (pixel, FOV, drift, thermal with its temperature profile) come from cfg.noise
+/// and cfg.temperature, as in nightsky-sim.
 struct NightPlan {
   UtcNs start;
   std::size_t n = 0;  ///< request slots (those inside the gap are skipped)
@@ -71,7 +76,8 @@ inline std::vector<NightSample> simulate_night(const sim::SkyConfig& cfg, const 
       t = UtcNs{u - kSecond};
       if (u < plan.leap_midnight->ns + kSecond) extra = 1.0;
     }
-    out.push_back({t, *tracker_to_C_body_gcrs(sky.reported_quaternion(t), cfg.convention), extra});
+    const Mat3 C = *tracker_to_C_body_gcrs(sky.reported_quaternion(t), cfg.convention);
+    out.push_back({t, C, extra, sky.detector_temp_degC(t)});
   }
   return out;
 }

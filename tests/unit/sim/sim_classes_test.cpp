@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/core/units.hpp"
+#include "nightsky/estimator/estimator.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
 #include "nightsky/protocol/protocol_config.hpp"
@@ -169,4 +171,29 @@ TEST(SimClasses, LeapMidnightRepeatsTheLastSecondsTags) {
   EXPECT_EQ(s["samples"]["accepted"], 2400);
   for (const char* axis : {"x", "y", "z"})
     EXPECT_NEAR(s["error_arcsec"][axis]["std"].get<double>(), 1.0, 0.05) << axis;
+}
+
+TEST(SimClasses, NightPlanCarriesTheTemperatureTheEstimatorFits) {
+  // 2 h at 1 Hz, white 1", 0.5 "/deg C against a +-5 deg C cycle of 40 min: the estimator's
+  // thermal slope from the NightPlan's temperatures.
+  sim::SkyConfig c;
+  c.noise.white_arcsec = Vec3(1.0, 1.0, 1.0);
+  c.noise.thermal_arcsec_per_degC = Vec3(0.5, 0.5, 0.5);
+  c.temperature.kind = sim::TemperatureProfile::Kind::sine;
+  c.temperature.amplitude_degC = 5.0;
+  c.temperature.period_s = 2400.0;
+  nightsky::testing::NightPlan plan;
+  plan.start = utc("2026-12-18T19:00:00Z");
+  plan.n = 7200;
+  plan.period_s = 1.0;
+  const auto night = nightsky::testing::simulate_night(c, plan);
+  Estimator est(EstimatorConfig{}, EarthConfig{});
+  for (const auto& s : night) est.add(s.t, s.C_body_gcrs, s.detector_temp_degC);
+  const EstimatorSummary sum = est.summary(Estimator::Scope::without_windows);
+  ASSERT_TRUE(sum.thermal);
+  for (std::size_t a = 0; a < 3; ++a) {
+    const double b = sum.thermal->axis[a].slope_rad_per_degC * kArcsecPerRad;
+    std::printf("NightPlan thermal slope axis %zu: %.4f \"/degC (injected 0.5)\n", a, b);
+    EXPECT_NEAR(b, 0.5, 0.02);
+  }
 }
