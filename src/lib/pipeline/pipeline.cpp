@@ -1,5 +1,6 @@
 #include "nightsky/pipeline/pipeline.hpp"
 
+#include "nightsky/pipeline/sample_screen.hpp"
 #include "nightsky/pipeline/stats_json.hpp"
 
 #include <cmath>
@@ -113,14 +114,7 @@ void Pipeline::on_outcome(const nsp::LinkOutcome& o) {
     ev.rejected = o.reason;
   } else {
     ev.solution = o.solution;
-    const std::uint32_t mask = cfg_.tracker.protocol.valid_mask;
-    const auto C = tracker_to_C_body_gcrs(o.solution.q_raw, cfg_.tracker.convention);
-    if (C) ev.C_body_gcrs = *C;
-    if ((o.solution.return_code & mask) != mask || !C) {
-      ev.rejected = Rejection::invalid;
-    } else if (!pending_clock_ok_) {
-      ev.rejected = Rejection::clock;
-    }
+    ev.rejected = screen_solution(o.solution, cfg_.tracker, pending_clock_ok_, ev.C_body_gcrs);
   }
   if (ev.rejected) {
     estimator_.reject(*ev.rejected);
