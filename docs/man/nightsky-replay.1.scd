@@ -17,6 +17,10 @@ axis in arcseconds (mean, rms, std, 3-sigma, max), the cross-boresight figures a
 Earth-rate check. With the daemon's configuration it reproduces the live figures exactly; other
 options re-run the night with other choices.
 
+A _CAPTURE_ is a file (plain or zstd-compressed), _-_ for standard input, or a session directory
+of *nightskyd*(8): its _capture_, else its _capture.zst_ (after a crash during archiving both may
+be there; the night is read once).
+
 # OPTIONS
 
 *--config* _FILE_

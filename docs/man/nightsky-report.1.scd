@@ -15,6 +15,9 @@ report: one self-contained HTML page (inline SVG and CSS, no scripts, no externa
 with the night's figures against the specification and the plots they are read by. The page is
 written next to _FILE_ and renamed, so a reader never sees half of it.
 
+A _CAPTURE_ is a file (plain or zstd-compressed), _-_ for standard input, or a session directory
+of *nightskyd*(8) (its _capture_, else its _capture.zst_; read once).
+
 # OPTIONS
 
 *-o*, *--output* _FILE_

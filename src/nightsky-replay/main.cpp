@@ -24,9 +24,11 @@ int main(int argc, char** argv) {
   std::optional<double> gate;
   bool json = false, no_progress = false;
   app.add_option("captures", captures,
-                 "capture files (format v1, plain or .zst; - for stdin), replayed in order")
+                 "capture files (format v1, plain or .zst; - for stdin) or session directories, "
+                 "replayed in order")
       ->required()
-      ->check(CLI::ExistingFile | CLI::IsMember({"-"}));  // "-": standard input
+      // "-": standard input; a directory: its session capture (capture, else capture.zst)
+      ->check(CLI::ExistingPath | CLI::IsMember({"-"}));
   app.add_option("--config", config_path,
                  "TOML configuration replacing the one recorded in the capture (nightsky.toml)")
       ->check(CLI::ExistingFile);

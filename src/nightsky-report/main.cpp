@@ -20,9 +20,11 @@ int main(int argc, char** argv) {
   std::string out_path, config_path, aberration;
   ReportOptions options;
   app.add_option("captures", captures,
-                 "capture files (format v1, plain or .zst; - for stdin), replayed in order")
+                 "capture files (format v1, plain or .zst; - for stdin) or session directories, "
+                 "replayed in order")
       ->required()
-      ->check(CLI::ExistingFile | CLI::IsMember({"-"}));  // "-": standard input
+      // "-": standard input; a directory: its session capture (capture, else capture.zst)
+      ->check(CLI::ExistingPath | CLI::IsMember({"-"}));
   app.add_option("-o,--output", out_path, "HTML file to write")->required();
   app.add_option("--config", config_path,
                  "TOML configuration replacing the one recorded in the capture (nightsky.toml)")

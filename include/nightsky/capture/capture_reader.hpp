@@ -33,7 +33,9 @@ class CaptureReader {
  public:
   /// Opens a file and reads its header: the magic line and the comment block that follows it.
   /// Plain or zstd-compressed (one or more frames; a truncated or corrupt stream is a fatal
-  /// error naming the compressed byte offset). path "-" reads standard input (named "<stdin>").
+  /// error naming the compressed byte offset). path "-" reads standard input (named "<stdin>");
+  /// a session directory reads its one capture file (session_capture.hpp: `capture`, else
+  /// `capture.zst`, never both).
   static Expected<CaptureReader, CaptureError> open(const std::string& path,
                                                     const CaptureReaderOptions& options = {});
   /// Reads a capture, plain or compressed, from a descriptor (a pipe, a socket, a file) until

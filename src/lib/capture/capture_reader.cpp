@@ -1,4 +1,5 @@
 #include "nightsky/capture/capture_reader.hpp"
+#include "nightsky/capture/session_capture.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -623,10 +624,13 @@ Expected<CaptureReader, CaptureError> CaptureReader::open(const std::string& pat
     if (fd < 0) return Unexpected{CaptureError{"<stdin>", 0, errno, "cannot use standard input"}};
     return from_fd(UniqueFd(fd), "<stdin>", options);
   }
-  UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
-  if (!fd) return Unexpected{CaptureError{path, 0, errno, "cannot open"}};
+  // A session directory stands for its one capture file (session_capture.hpp).
+  auto file = resolve_capture_path(path);
+  if (!file) return Unexpected{file.error()};
+  UniqueFd fd(::open(file->c_str(), O_RDONLY | O_CLOEXEC));
+  if (!fd) return Unexpected{CaptureError{*file, 0, errno, "cannot open"}};
   (void)::posix_fadvise(fd.get(), 0, 0, POSIX_FADV_SEQUENTIAL);
-  return from_fd(std::move(fd), path, options);
+  return from_fd(std::move(fd), *file, options);
 }
 
 Expected<CaptureReader, CaptureError> CaptureReader::from_fd(UniqueFd fd, std::string name,

@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 
 #include "nightsky/capture/capture_reader.hpp"
+#include "nightsky/capture/session_capture.hpp"
 
 namespace nightsky {
 
@@ -13,7 +14,9 @@ Expected<ReplayReport, CaptureError> replay_captures(
   ReplayProgress prog;
   for (const auto& p : paths) {
     struct stat st {};
-    if (::stat(p.c_str(), &st) == 0) prog.bytes_total += static_cast<std::uint64_t>(st.st_size);
+    const auto file = resolve_capture_path(p);  // a session directory: its capture file
+    if (file && ::stat(file->c_str(), &st) == 0)
+      prog.bytes_total += static_cast<std::uint64_t>(st.st_size);
   }
   CaptureRecord rec;
   for (const auto& path : paths) {
