@@ -77,11 +77,11 @@ nightsky_module(protocol
 nightsky_module(capture
   SOURCES ${L}/capture/capture_archive.cpp ${L}/capture/capture_event.cpp
           ${L}/capture/capture_reader.cpp ${L}/capture/capture_record.cpp
-          ${L}/capture/capture_writer.cpp
+          ${L}/capture/capture_writer.cpp ${L}/capture/session_capture.cpp
   DEPENDS nightsky::core PRIVATE_DEPENDS nlohmann_json::nlohmann_json PkgConfig::ZSTD)
 nightsky_module(pipeline
   SOURCES ${L}/pipeline/clock_rule.cpp ${L}/pipeline/pipeline.cpp ${L}/pipeline/replay.cpp
-          ${L}/pipeline/samples_csv.cpp ${L}/pipeline/stats_json.cpp
+          ${L}/pipeline/sample_screen.cpp ${L}/pipeline/samples_csv.cpp ${L}/pipeline/stats_json.cpp
   DEPENDS nightsky::estimator nightsky::protocol nightsky::capture nlohmann_json::nlohmann_json)
 # The daemon's own settings, header only, so that the configuration can aggregate them.
 add_library(nightsky_daemon_config INTERFACE)
@@ -97,6 +97,7 @@ nightsky_module(report
   DEPENDS nightsky::pipeline)
 nightsky_module(control
   SOURCES ${L}/control/control_client.cpp ${L}/control/control_protocol.cpp
+          ${L}/control/sessions_text.cpp
   DEPENDS nightsky::pipeline nlohmann_json::nlohmann_json)
 nightsky_module(sim
   SOURCES ${L}/sim/capture_generator.cpp ${L}/sim/pty_sim.cpp ${L}/sim/responder.cpp
@@ -106,9 +107,10 @@ nightsky_module(sim
 nightsky_module(daemon
   SOURCES ${L}/daemon/background_writer.cpp ${L}/daemon/clock_monitor.cpp
           ${L}/daemon/clock_recorder.cpp ${L}/daemon/control_server.cpp ${L}/daemon/daemon.cpp
-          ${L}/daemon/daemon_control.cpp ${L}/daemon/event_loop.cpp ${L}/daemon/pps_monitor.cpp
+          ${L}/daemon/daemon_control.cpp ${L}/daemon/event_loop.cpp ${L}/daemon/night_boundary.cpp
+          ${L}/daemon/night_splitter.cpp ${L}/daemon/pps_monitor.cpp
           ${L}/daemon/request_engine.cpp ${L}/daemon/sd_notify.cpp ${L}/daemon/serial_port.cpp
-          ${L}/daemon/session.cpp
+          ${L}/daemon/session.cpp ${L}/daemon/session_archiver.cpp ${L}/daemon/session_catalog.cpp
   DEPENDS nightsky::config nightsky::control nightsky::pipeline spdlog::spdlog
   PRIVATE_DEPENDS PkgConfig::SERIALPORT Threads::Threads)
 

@@ -144,6 +144,17 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 *client_idle_timeout_s* = 600.0
 	A client that sends nothing for this long is closed (watchers excepted), seconds. > 0.
 
+# [session]
+
+*new_night_after_gap_s* = 10800.0
+	A sample that passes every check before the estimator (a complete reply, a valid solution,
+	the clock rule; the outlier gate is not asked) at least this long after the previous such
+	sample closes the session and starts a new one: a new night, with that sample as its first.
+	_current_ moves to it, *nightskyctl stats* answers for it, and the finished session's
+	capture is compressed to _capture.zst_ in the background. Seconds, >= 0; 0 = never (one
+	session for as long as the daemon runs). Default 3 h: longer than the clouds a night is kept
+	through, shorter than a day (the tracker has no valid solution in daylight).
+
 # [clock]
 
 *check_interval_s* = 2.0

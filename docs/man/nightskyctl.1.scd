@@ -30,7 +30,16 @@ also follow the command.
 	Annotate the capture and the summary with _TEXT_ (e.g. "covered the baffle").
 
 *new-session*
-	Start a new session (the daemon's user or root only).
+	Start a new session (the daemon's user or root only). The previous one is archived.
+
+*sessions*
+	The nights (session directories under the daemon's state directory), oldest first: "\*" for
+	the current one, id (the UTC start), first and last sample (UTC), span in hours, samples
+	accepted and rejected, verdict, and the capture file (_capture_, or _capture.zst_ once
+	archived) with its size. Taken from each session's _stats.json_ (the current one: live), so
+	it is cheap; a session without a readable one shows "-" and says why. With *--json*:
+	{"class":"sessions","sessions":[{"id","current","first_utc","last_utc","span_s","accepted",
+	"rejected","verdict","capture","capture_bytes","archived"},...]}.
 
 # OPTIONS
 
@@ -78,6 +87,7 @@ The same table for every nightsky program (sysexits(3)):
 	nightskyctl stats
 	nightskyctl --socket /run/nightsky/ttyUSB0/nightsky.sock watch
 	nightskyctl mark refocused
+	nightskyctl sessions
 
 # SEE ALSO
 

@@ -24,6 +24,20 @@ Each run is a session: a directory _STATE_DIR_/<UTC start>/ holding _capture_ an
 with _STATE_DIR_/current a symbolic link to the latest one. A restarted daemon resumes the
 session _current_ names (replaying its capture) unless *--new-session* is given.
 
+Left for weeks, the daemon keeps one session per night by itself: when a usable sample comes
+after *session.new_night_after_gap_s* (default 3 h) without one, the session is closed (its final
+_stats.json_ written) and a new one started, whose first sample is that one; the log says
+"new night: session ...". *nightskyctl sessions* lists the nights.
+
+A finished session (closed at a new night or by *new-session*, or found at start-up not yet
+archived) is compressed in a background thread at the lowest CPU and I/O priority: _capture_
+becomes _capture.zst_ (zstd), written as _capture.zst.tmp_, fsynced, read back and compared with
+_capture_, renamed, and only then _capture_ removed; the log gives the sizes, ratio and time. A
+crash at any moment leaves _capture_, or a complete verified _capture.zst_, or both (read once:
+*nightsky-replay* and *nightsky-report* given the session directory read _capture_ if present,
+else _capture.zst_); the next start finishes the job. A full disk leaves _capture_ untouched.
+The current session is never archived, and an archived session is never resumed.
+
 Under systemd, the template unit *nightsky@.service* runs one daemon per device; the instance is
 the device's name under _/dev_:
 
@@ -110,7 +124,12 @@ _/var/lib/nightsky/<instance>/current/capture_
 	The current session's capture: every byte of the link, replayable by *nightsky-replay*(1).
 
 _/var/lib/nightsky/<instance>/current/stats.json_
-	The figures, rewritten atomically every *daemon.stats_interval_s*.
+	The figures, rewritten atomically every *daemon.stats_interval_s*, and once more when the
+	session closes.
+
+_/var/lib/nightsky/<instance>/<UTC start>/capture.zst_
+	A finished session's capture, compressed and verified (read by *nightsky-replay*(1) and
+	*nightsky-report*(1) like the plain file, or through the session directory).
 
 _/run/nightsky/<instance>/nightsky.sock_
 	The control socket (mode 0660, group _nightsky_).

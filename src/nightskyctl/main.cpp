@@ -1,5 +1,5 @@
 // nightskyctl: query a running nightskyd over its local control socket.
-//   nightskyctl [--socket PATH] stats|status|watch|mark TEXT|new-session [--json]
+//   nightskyctl [--socket PATH] stats|status|watch|sessions|mark TEXT|new-session [--json]
 #include <signal.h>
 #include <unistd.h>
 
@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> words;
   mark->add_option("text", words, "annotation text")->required();
   auto* fresh = app.add_subcommand("new-session", "start a new session (daemon's uid or root)");
+  auto* nights = app.add_subcommand("sessions", "the nights under the state directory");
   add_version_flag(app, "nightskyctl");
   try {
     app.parse(argc, argv);
@@ -53,6 +54,7 @@ int main(int argc, char** argv) {
   if (status->parsed()) req.command = ControlCommand::status;
   if (watch->parsed()) req.command = ControlCommand::watch;
   if (fresh->parsed()) req.command = ControlCommand::new_session;
+  if (nights->parsed()) req.command = ControlCommand::sessions;
   if (mark->parsed()) {
     req.command = ControlCommand::mark;
     for (const auto& w : words) req.text += (req.text.empty() ? "" : " ") + w;

@@ -2,7 +2,7 @@
 // nightskyctl (the client) share; no I/O here.
 //
 // A line is either a bare word with an optional argument,
-//     stats | status | watch | new-session | mark <text>
+//     stats | status | watch | sessions | new-session | mark <text>
 // or a JSON object,
 //     {"cmd":"mark","text":"focus adjusted"}   {"cmd":"stats","id":7}
 // where an optional "id" (any JSON scalar) is echoed in the reply so a client can match replies
@@ -22,9 +22,9 @@
 
 namespace nightsky {
 
-enum class ControlCommand { stats, status, watch, mark, new_session };
+enum class ControlCommand { stats, status, watch, mark, new_session, sessions };
 
-/// "stats", "status", "watch", "mark", "new-session".
+/// "stats", "status", "watch", "mark", "new-session", "sessions".
 std::string_view to_string(ControlCommand c);
 std::optional<ControlCommand> parse_control_command(std::string_view word);
 

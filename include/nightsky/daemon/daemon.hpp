@@ -21,6 +21,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -34,10 +36,12 @@
 #include "nightsky/daemon/clock_recorder.hpp"
 #include "nightsky/daemon/control_server.hpp"
 #include "nightsky/daemon/event_loop.hpp"
+#include "nightsky/daemon/night_boundary.hpp"
 #include "nightsky/daemon/pps_monitor.hpp"
 #include "nightsky/daemon/request_engine.hpp"
 #include "nightsky/daemon/serial_port.hpp"
 #include "nightsky/daemon/session.hpp"
+#include "nightsky/daemon/session_archiver.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 
 namespace nightsky {
@@ -63,7 +67,10 @@ struct DaemonCounters {
   std::uint64_t capture_sync_errors = 0;
   std::uint64_t clock_events = 0;  ///< clock ev records written
   std::uint64_t clock_read_errors = 0;
-  std::uint64_t sessions = 0;  ///< sessions opened by this process
+  std::uint64_t sessions = 0;       ///< sessions opened by this process
+  std::uint64_t new_nights = 0;     ///< sessions started by the night boundary
+  std::uint64_t archives_done = 0;  ///< finished sessions' captures archived
+  std::uint64_t archive_failures = 0;
 };
 
 class Daemon final : public ControlHandler, private RequestPort {
@@ -92,7 +99,18 @@ class Daemon final : public ControlHandler, private RequestPort {
 
   IoResult<void> start_session(bool new_session);
   void end_session();
-  void emit(CaptureRecord rec);             ///< append to the capture and feed the pipeline
+  /// Through the night boundary (night_boundary.hpp), then write_record.
+  void emit(CaptureRecord rec);
+  void write_record(CaptureRecord rec);  ///< append to the capture and feed the pipeline
+  void flush_held();                     ///< the night boundary's held records, to this session
+  /// The night boundary's cut: the session closes, the next opens (its start events, the clock
+  /// state in force, the link), and its capture receives the records that started it.
+  void begin_new_night(double gap_s);
+  /// A closed session's capture, to archive once the background writer has nothing queued.
+  void queue_archive(const std::string& session_dir);
+  void archive_finished_sessions();  ///< start-up: every finished, not yet archived session
+  void collect_archives();           ///< once a second: hand over queued ones, log outcomes
+  nlohmann::json sessions_document() const;
   void emit_event(const CaptureEvent& ev);  ///< an `ev` record, appended and fed
   void install_port(SerialPort port);
   void on_port_event(IoEvents ev);
@@ -144,6 +162,11 @@ class Daemon final : public ControlHandler, private RequestPort {
   bool clock_error_logged_ = false;
   std::uint64_t watchdog_progress_mark_ = 0;
   DaemonCounters counters_;
+  NightBoundary night_;
+  bool splitting_ = false;  ///< begin_new_night's own records bypass the night boundary
+  std::unique_ptr<SessionArchiver> archiver_;
+  /// Captures waiting for the writer to be idle (at most kArchiveWait), with their queue time.
+  std::vector<std::pair<std::string, std::chrono::steady_clock::time_point>> archive_backlog_;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   int exit_code_ = 0;
 };

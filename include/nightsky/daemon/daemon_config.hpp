@@ -32,4 +32,12 @@ struct DaemonConfig {
   double client_idle_timeout_s = 600.0;      ///< [daemon.client_idle_timeout_s]
 };
 
+/// When nightskyd closes a session and starts the next one by itself ([session]).
+struct SessionConfig {
+  /// [session.new_night_after_gap_s] A sample that reaches the estimator at least this long after
+  /// the previous one starts a new session (a new night); 0 = never. 3 h: longer than any cloud
+  /// a night is kept through, shorter than the shortest day between two nights.
+  double new_night_after_gap_s = 10800.0;
+};
+
 }  // namespace nightsky

@@ -305,6 +305,9 @@ const std::vector<KeySpec>& key_specs() {
       {"daemon", "client_idle_timeout_s",
        real([](Config& c) -> double& { return c.daemon.client_idle_timeout_s; })},
 
+      {"session", "new_night_after_gap_s",
+       real([](Config& c) -> double& { return c.session.new_night_after_gap_s; })},
+
       {"clock", "check_interval_s",
        real([](Config& c) -> double& { return c.clock.check_interval_s; })},
       {"clock", "max_error_s", real([](Config& c) -> double& { return c.clock.max_error_s; })},
@@ -435,6 +438,10 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
                                          ")");
   }
   positive("daemon.client_idle_timeout_s", c.daemon.client_idle_timeout_s);
+  if (!(c.session.new_night_after_gap_s >= 0.0 && c.session.new_night_after_gap_s <= 1e9)) {
+    bad("session.new_night_after_gap_s", "must be >= 0 s (0: never) and at most 1e9 (got " +
+                                             num(c.session.new_night_after_gap_s) + ")");
+  }
 
   positive("clock.check_interval_s", c.clock.check_interval_s);
   positive("clock.max_error_s", c.clock.max_error_s);

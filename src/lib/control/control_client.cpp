@@ -1,4 +1,5 @@
 #include "nightsky/control/control_client.hpp"
+#include "nightsky/control/sessions_text.hpp"
 #include "nightsky/core/errno_text.hpp"
 
 #include "nightsky/pipeline/stats_json.hpp"
@@ -339,6 +340,8 @@ int run_request(int fd, const CtlRequest& req, std::ostream& out, std::ostream& 
         out << line << "\n";
       } else if (req.command == ControlCommand::stats) {
         out << stats_text(stats_document(reply), err);
+      } else if (req.command == ControlCommand::sessions) {
+        out << format_sessions_text(reply);
       } else {
         out << format_status_text(reply);
       }

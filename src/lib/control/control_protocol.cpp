@@ -9,12 +9,13 @@ namespace nightsky {
 
 namespace {
 
-constexpr std::array<std::pair<ControlCommand, std::string_view>, 5> kCommands = {{
+constexpr std::array<std::pair<ControlCommand, std::string_view>, 6> kCommands = {{
     {ControlCommand::stats, "stats"},
     {ControlCommand::status, "status"},
     {ControlCommand::watch, "watch"},
     {ControlCommand::mark, "mark"},
     {ControlCommand::new_session, "new-session"},
+    {ControlCommand::sessions, "sessions"},
 }};
 
 constexpr std::string_view kBlanks = " \t\r\n";

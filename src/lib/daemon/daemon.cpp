@@ -14,6 +14,7 @@
 
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
+#include "nightsky/daemon/session_catalog.hpp"
 #include "nightsky/pipeline/replay.hpp"
 
 namespace nightsky {
@@ -60,7 +61,8 @@ Daemon::Daemon(DaemonOptions opts)
     : opts_(std::move(opts)),
       cfg_(opts_.config),
       engine_(cfg_.acquisition, cfg_.tracker.protocol),
-      clock_rec_(cfg_.clock) {}
+      clock_rec_(cfg_.clock),
+      night_(cfg_, cfg_.session) {}
 
 Daemon::~Daemon() {
   control_.reset();  // unwatches before the loop goes
@@ -103,6 +105,10 @@ IoResult<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions opts) {
   auto writer = BackgroundWriter::start();
   if (!writer) return Unexpected{writer.error()};
   d->writer_ = std::move(writer.value());
+  auto archiver = SessionArchiver::start();
+  if (!archiver) return Unexpected{archiver.error()};
+  d->archiver_ = std::move(archiver.value());
+  d->archive_finished_sessions();
 
   d->check_clock(true);  // the first clock event precedes the first request
   d->install_port(std::move(port.value()));
@@ -112,12 +118,20 @@ IoResult<std::unique_ptr<Daemon>> Daemon::create(DaemonOptions opts) {
 IoResult<void> Daemon::start_session(bool new_session) {
   auto s = open_session(cfg_.daemon.state_dir, new_session, realtime_now());
   if (!s) return Unexpected{s.error()};
+  std::error_code ec;
+  if (s.value().resumed && !std::filesystem::exists(s.value().capture_path(), ec) &&
+      std::filesystem::exists(s.value().capture_path() + ".zst", ec)) {
+    // An archived session is finished: it is never appended to (a plain capture beside its
+    // archive would be a second, different night in one directory).
+    spdlog::info("session {} is archived (capture.zst): starting a new one", s.value().path);
+    s = open_session(cfg_.daemon.state_dir, true, realtime_now());
+    if (!s) return Unexpected{s.error()};
+  }
   session_ = s.value();
   pipeline_ = std::make_unique<Pipeline>(cfg_, Pipeline::Source::live);
   pipeline_->set_config_provenance({"capture", {}});  // the configuration this capture records
   ++counters_.sessions;
   const std::string cap = session_.capture_path();
-  std::error_code ec;
   if (session_.resumed && std::filesystem::exists(cap, ec)) {
     auto rep = replay_captures({cap}, *pipeline_);
     if (!rep) {
@@ -127,8 +141,12 @@ IoResult<void> Daemon::start_session(bool new_session) {
     for (const auto& w : rep.value().warnings) spdlog::warn("resume: {}", w);
     spdlog::info("resumed session {} ({} records, {} samples accepted)", session_.path,
                  rep.value().records, pipeline_->estimator().accepted());
+    // The gap to a new night runs from the resumed night's last accepted sample.
+    night_.reset(pipeline_->summary(Estimator::Scope::without_windows).last_t);
   } else {
     spdlog::info("new session {}", session_.path);
+    // (A new night begun by the boundary keeps the sample that began it.)
+    if (!splitting_) night_.reset(std::nullopt);
   }
   CaptureMetadata meta = {{"device", cfg_.acquisition.device},
                           {"baud", std::to_string(cfg_.acquisition.baud)},
@@ -158,8 +176,12 @@ IoResult<void> Daemon::start_session(bool new_session) {
 
 void Daemon::end_session() {
   if (!pipeline_) return;
+  if (!splitting_) flush_held();
   if (port_) emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "session end"});
   emit_event(SessionEvent{SessionEvent::State::end, {}, {}, 0});
+  // The night is over: samples still awaiting the start-up consensus are decided, as a replay of
+  // this capture decides them at its end, so the final stats.json is what the capture replays to.
+  pipeline_->finish();
   write_stats();
   if (capture_) capture_->close();
   capture_.reset();
@@ -167,6 +189,103 @@ void Daemon::end_session() {
 
 void Daemon::emit(CaptureRecord rec) {
   if (!capture_) return;  // only after a failed new-session, while stopping
+  if (splitting_) {
+    write_record(std::move(rec));
+    return;
+  }
+  auto out = night_.feed(std::move(rec));
+  if (out.new_night) begin_new_night(out.gap_s);
+  for (auto& r : out.records) write_record(std::move(r));
+}
+
+void Daemon::flush_held() {
+  for (auto& r : night_.release()) write_record(std::move(r));
+}
+
+void Daemon::begin_new_night(double gap_s) {
+  const std::string old = session_.path;
+  // The clock state in force when the held request was sent (the one its sample was screened
+  // by), so that the new capture gates it as it was gated live.
+  const std::optional<ClockState> clock_state =
+      clock_rec_.last_written() ? clock_rec_.last_written() : clock_now_;
+  splitting_ = true;
+  end_session();
+  if (auto s = start_session(true); !s) {
+    splitting_ = false;
+    spdlog::error("new night: cannot start a new session: {}; stopping", s.error().message);
+    exit_code_ = 1;
+    loop_->stop();
+    return;
+  }
+  if (clock_state) emit_event(ClockEvent{*clock_state});
+  if (port_) emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
+  splitting_ = false;
+  ++counters_.new_nights;
+  spdlog::info("new night: session {} (a sample after {:.0f} s without one; previous {})",
+               session_.path, gap_s, old);
+  queue_archive(old);
+}
+
+void Daemon::queue_archive(const std::string& session_dir) {
+  archive_backlog_.emplace_back(session_dir + "/capture", std::chrono::steady_clock::now());
+}
+
+void Daemon::archive_finished_sessions() {
+  for (const auto& s : sessions_to_archive(scan_sessions(cfg_.daemon.state_dir))) {
+    // Never the session being recorded.
+    if (s.id == std::filesystem::path(session_.path).filename().string()) continue;
+    spdlog::info("session {} is finished and not archived: archiving its capture", s.path);
+    queue_archive(s.path);
+  }
+  for (const auto& s : scan_sessions(cfg_.daemon.state_dir)) {
+    if (s.has_partial_tmp && !s.has_capture && !s.current) {
+      // Left by an archive interrupted after its rename: archive_capture only removes it when it
+      // runs again, and with no plain capture it will not.
+      std::error_code ec;
+      std::filesystem::remove(s.path + "/capture.zst.tmp", ec);
+    }
+  }
+}
+
+void Daemon::collect_archives() {
+  // A sync of a capture queued before its session closed should not meet the file gone (it
+  // would only log a failed fdatasync): wait for the writer to be idle, but not for ever.
+  const auto now = std::chrono::steady_clock::now();
+  const bool idle = writer_->queued() == 0;
+  for (auto it = archive_backlog_.begin(); it != archive_backlog_.end();) {
+    if (idle || now - it->second >= 5s) {
+      archiver_->enqueue(std::move(it->first));
+      it = archive_backlog_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  for (auto& o : archiver_->done()) {
+    if (!o.result) {
+      ++counters_.archive_failures;
+      spdlog::warn("archive of {} failed: {} (the capture is kept; tried again at the next start)",
+                   o.capture, o.result.error().to_string());
+      continue;
+    }
+    ++counters_.archives_done;
+    const auto& r = o.result.value();
+    if (r.already_archived) {
+      spdlog::info("archived {}: already done ({} bytes)", r.archive_path, r.compressed_bytes);
+      continue;
+    }
+    const double ratio = r.compressed_bytes > 0 ? static_cast<double>(r.plain_bytes) /
+                                                      static_cast<double>(r.compressed_bytes)
+                                                : 0.0;
+    spdlog::info(
+        "archived {}: {} -> {} bytes (ratio {:.2f}) in {:.2f} s (compress {:.2f} s, verify {:.2f} "
+        "s)",
+        r.archive_path, r.plain_bytes, r.compressed_bytes, ratio, o.wall_s, r.compress_s,
+        r.verify_s);
+  }
+}
+
+void Daemon::write_record(CaptureRecord rec) {
+  if (!capture_) return;
   capture_->append(rec);
   const auto& st = capture_->status();
   if (!st.ok && !disk_error_logged_) {
@@ -213,7 +332,8 @@ IoResult<UtcNs> Daemon::send_request(std::span<const std::uint8_t> wire) {
 }
 
 bool Daemon::reply_pending() const {
-  return pipeline_->request_pending();
+  // Held records (night_boundary.hpp) are not in the pipeline yet; the boundary saw them all.
+  return night_.request_pending();
 }
 
 void Daemon::install_port(SerialPort port) {
@@ -389,6 +509,7 @@ void Daemon::housekeeping() {
   // A capture that could not be written is retried on every append; retry also when idle.
   if (capture_ && !capture_->status().ok) (void)capture_->sync();
   collect_background();
+  collect_archives();
 }
 
 namespace {
@@ -504,6 +625,7 @@ int Daemon::run() {
     engine_.stop();
     emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "stop"});
   }
+  flush_held();
   write_stats();
   if (capture_) {
     if (!capture_->sync()) spdlog::error("capture: final sync failed");

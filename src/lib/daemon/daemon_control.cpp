@@ -7,6 +7,7 @@
 
 #include "nightsky/core/units.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
+#include "nightsky/daemon/session_catalog.hpp"
 #include "nightsky/pipeline/stats_json.hpp"
 
 namespace nightsky {
@@ -38,6 +39,12 @@ nlohmann::json Daemon::watch_line() const {
     j["last_sample"] = nullptr;
   }
   return j;
+}
+
+nlohmann::json Daemon::sessions_document() const {
+  return {{"class", "sessions"},
+          {"sessions",
+           nightsky::sessions_document(scan_sessions(cfg_.daemon.state_dir), stats_document())}};
 }
 
 nlohmann::json Daemon::status_document() const {
@@ -110,7 +117,11 @@ nlohmann::json Daemon::status_document() const {
   j["session"] = {{"dir", session_.path},
                   {"resumed", session_.resumed},
                   {"stats_writes", counters_.stats_writes},
-                  {"stats_write_errors", counters_.stats_write_errors}};
+                  {"stats_write_errors", counters_.stats_write_errors},
+                  {"new_nights", counters_.new_nights},
+                  {"archives_done", counters_.archives_done},
+                  {"archive_failures", counters_.archive_failures},
+                  {"archives_pending", archive_backlog_.size() + archiver_->pending()}};
   if (capture_) {
     const auto& c = capture_->status();
     j["capture"] = {{"path", capture_->path()},
@@ -145,6 +156,8 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
     }
     case ControlCommand::status:
       return status_document();
+    case ControlCommand::sessions:
+      return sessions_document();
     case ControlCommand::watch:
       return watch_line();
     case ControlCommand::mark: {
@@ -170,6 +183,7 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
       write_stats();
       spdlog::info("new session {} (requested by pid {}, uid {}); previous {}", session_.path,
                    client.peer.pid, client.peer.uid, old);
+      queue_archive(old);
       return {{"class", "ok"},
               {"command", "new-session"},
               {"session", session_.path},

@@ -48,6 +48,7 @@ void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.daemon.max_request_bytes, b.daemon.max_request_bytes);
   EXPECT_EQ(a.daemon.client_queue_bytes, b.daemon.client_queue_bytes);
   EXPECT_EQ(a.daemon.client_idle_timeout_s, b.daemon.client_idle_timeout_s);
+  EXPECT_EQ(a.session.new_night_after_gap_s, b.session.new_night_after_gap_s);
   EXPECT_EQ(a.clock.check_interval_s, b.clock.check_interval_s);
   EXPECT_EQ(a.clock.max_error_s, b.clock.max_error_s);
   EXPECT_EQ(a.clock.require_sync, b.clock.require_sync);
@@ -86,6 +87,7 @@ Config all_changed() {
   c.daemon.max_request_bytes = 512;
   c.daemon.client_queue_bytes = 100000;
   c.daemon.client_idle_timeout_s = 5.0;
+  c.session.new_night_after_gap_s = 0.0;
   c.clock = {1.0, 0.5, false, "/dev/pps1"};
   c.spec = {1.0, 2.0};
   return c;
@@ -269,6 +271,8 @@ fsync_interval_s = 0
 max_request_bytes = 10
 client_queue_bytes = 4096
 client_idle_timeout_s = -1
+[session]
+new_night_after_gap_s = -1
 [clock]
 check_interval_s = 0
 max_error_s = 0
@@ -280,15 +284,15 @@ boresight_1sigma_arcsec = -55
         "estimator.outlier_gate_arcsec", "estimator.earth_rate_tolerance", "acquisition.baud",
         "acquisition.poll_interval_s", "acquisition.reply_timeout_s", "daemon.state_dir",
         "daemon.fsync_interval_s", "daemon.max_request_bytes", "daemon.client_queue_bytes",
-        "daemon.client_idle_timeout_s", "clock.check_interval_s", "clock.max_error_s",
-        "spec.boresight_1sigma_arcsec"}) {
+        "daemon.client_idle_timeout_s", "session.new_night_after_gap_s", "clock.check_interval_s",
+        "clock.max_error_s", "spec.boresight_1sigma_arcsec"}) {
     EXPECT_TRUE(any_contains(p, std::string(key) + ":")) << key;
   }
   EXPECT_TRUE(any_contains(p, "estimator.windows_s", "element 2 must be > 0"));
   EXPECT_TRUE(any_contains(p, "estimator.windows_s", "listed twice"));
   EXPECT_TRUE(any_contains(p, "earth.dut1_s", "|dut1| < 0.9"));
   EXPECT_TRUE(any_contains(p, "acquisition.baud", "standard rate"));
-  EXPECT_EQ(p.size(), 18u);
+  EXPECT_EQ(p.size(), 19u);
 }
 
 TEST(Config, AllProblemsAtOnceOnePerLineWithPositions) {
@@ -391,7 +395,7 @@ TEST(Config, DifferencesNameEveryChangedKey) {
             (std::vector<std::string>{"estimator.outlier_gate_arcsec", "estimator.windows_s",
                                       "clock.require_sync"}));
   // Every key of all_changed() differs from its default: one name per key.
-  EXPECT_EQ(config_differences(Config{}, all_changed()).size(), 41u);
+  EXPECT_EQ(config_differences(Config{}, all_changed()).size(), 42u);
 }
 
 }  // namespace

@@ -9,7 +9,8 @@ TEST(ControlRequest, BareWords) {
   for (auto [text, cmd] :
        {std::pair{"stats", ControlCommand::stats}, std::pair{"status", ControlCommand::status},
         std::pair{"watch", ControlCommand::watch},
-        std::pair{"new-session", ControlCommand::new_session}}) {
+        std::pair{"new-session", ControlCommand::new_session},
+        std::pair{"sessions", ControlCommand::sessions}}) {
     auto r = parse_control_request(text);
     ASSERT_TRUE(r) << text << ": " << r.error().message;
     EXPECT_EQ(r->command, cmd);
