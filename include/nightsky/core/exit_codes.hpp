@@ -52,15 +52,16 @@ void add_version_flag(App& app, std::string_view program) {
 /// The exit status for a command line CLI11 rejected, after printing CLI11's message
 /// (`app.exit`). CLI11 reports --help and --version as errors of status 0, and its usage errors
 /// with statuses of its own (105, 106, 109, ...); here every usage error is 64, except an input
-/// file named on the command line that does not exist (the CLI::ExistingFile check), which is
+/// file named on the command line that does not exist (CLI::ExistingFile, ExistingPath), which is
 /// 66 like a file that disappears later. A program with subcommands names them when none (or an
 /// unknown word) was given, because CLI11's own message does not.
 template <class App, class Error>
 int command_line_exit(App& app, const Error& e, std::string_view program) {
   if (app.exit(e) == 0) return kExitOk;
   const std::string_view what = e.what();
-  // The texts of CLI11's ExistingFile validator.
+  // The texts of CLI11's ExistingFile and ExistingPath validators.
   if (what.find("File does not exist: ") != std::string_view::npos ||
+      what.find("Path does not exist: ") != std::string_view::npos ||
       what.find("File is actually a directory: ") != std::string_view::npos)
     return kExitNoInput;
   if (app.get_subcommands().empty()) {
