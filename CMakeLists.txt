@@ -80,7 +80,8 @@ nightsky_module(capture
           ${L}/capture/capture_writer.cpp
   DEPENDS nightsky::core PRIVATE_DEPENDS nlohmann_json::nlohmann_json PkgConfig::ZSTD)
 nightsky_module(pipeline
-  SOURCES ${L}/pipeline/clock_rule.cpp ${L}/pipeline/pipeline.cpp ${L}/pipeline/replay.cpp
+  SOURCES ${L}/pipeline/clock_rule.cpp ${L}/pipeline/mark_log.cpp
+          ${L}/pipeline/pipeline.cpp ${L}/pipeline/replay.cpp
           ${L}/pipeline/samples_csv.cpp ${L}/pipeline/stats_json.cpp
   DEPENDS nightsky::estimator nightsky::protocol nightsky::capture nlohmann_json::nlohmann_json)
 # The daemon's own settings, header only, so that the configuration can aggregate them.
@@ -93,6 +94,7 @@ nightsky_module(config
   DEPENDS nightsky::pipeline nightsky::daemon_config PRIVATE_DEPENDS PkgConfig::TOMLPP)
 nightsky_module(report
   SOURCES ${L}/report/report_data.cpp ${L}/report/report_figures.cpp ${L}/report/report_html.cpp
+          ${L}/report/mark_clusters.cpp
           ${L}/report/svg_plot.cpp
   DEPENDS nightsky::pipeline)
 nightsky_module(control

@@ -18,6 +18,7 @@
 #include "nightsky/capture/capture_event.hpp"
 #include "nightsky/capture/capture_record.hpp"
 #include "nightsky/estimator/estimator.hpp"
+#include "nightsky/pipeline/mark_log.hpp"
 #include "nightsky/pipeline/pipeline_config.hpp"
 #include "nightsky/protocol/link_tracker.hpp"
 
@@ -42,11 +43,6 @@ struct LastDecision {
   UtcNs t;
   bool accepted = false;
   Vec3 error_rad = Vec3::Zero();
-};
-
-struct Mark {
-  UtcNs t;
-  std::string text;
 };
 
 /// Counters of the clock-discipline events seen in the capture.
@@ -88,7 +84,9 @@ class Pipeline {
   bool request_pending() const { return link_.request_pending(); }
   const std::string& ident() const { return ident_; }
   const ClockSummary& clock() const { return clock_; }
-  const std::vector<Mark>& marks() const { return marks_; }
+  /// The newest kMaxMarks marks, oldest first.
+  const std::deque<Mark>& marks() const { return marks_.kept(); }
+  const MarkLog& mark_log() const { return marks_; }
   std::uint64_t link_resets() const { return link_resets_; }
   std::uint64_t records() const { return records_; }
   std::uint64_t bad_events() const { return bad_events_; }
@@ -122,7 +120,7 @@ class Pipeline {
   std::string ident_;
   ClockSummary clock_;
   bool pending_clock_ok_ = true;  ///< clock verdict at the tx of the pending request
-  std::vector<Mark> marks_;
+  MarkLog marks_;
   std::uint64_t link_resets_ = 0;
   std::uint64_t records_ = 0;
   std::uint64_t bad_events_ = 0;

@@ -7,6 +7,7 @@
 
 #include "nightsky/core/units.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
+#include "nightsky/pipeline/mark_log.hpp"
 #include "nightsky/pipeline/stats_json.hpp"
 
 namespace nightsky {
@@ -148,9 +149,16 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
     case ControlCommand::watch:
       return watch_line();
     case ControlCommand::mark: {
-      emit_event(MarkEvent{request.text});
-      spdlog::info("mark from pid {}: {}", client.peer.pid, request.text);
-      return {{"class", "ok"}, {"command", "mark"}, {"text", request.text}};
+      // Bounded before it reaches the capture: what is kept is what a replay will read.
+      bool cut = false;
+      const std::string text = bounded_mark_text(request.text, &cut);
+      emit_event(MarkEvent{text});
+      spdlog::info("mark from pid {}: {}", client.peer.pid, text);
+      return {{"class", "ok"},
+              {"command", "mark"},
+              {"text", text},
+              {"truncated", cut},
+              {"marks_total", pipeline_->mark_log().total()}};
     }
     case ControlCommand::new_session: {
       const std::string old = session_.path;

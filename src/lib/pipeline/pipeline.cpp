@@ -66,7 +66,7 @@ void Pipeline::on_event(UtcNs t, const std::string& text) {
     clock_.worst_esterror_s = std::max(clock_.worst_esterror_s, c->clock.esterror_s);
     if (!c->clock.synchronised) ++clock_.unsynchronised_events;
   } else if (auto* m = std::get_if<MarkEvent>(&parsed.value())) {
-    marks_.push_back({t, std::move(m->text)});
+    marks_.add(t, m->text);
   } else if (const auto* l = std::get_if<LinkEvent>(&parsed.value())) {
     // The daemon closed the port (device lost, stop): the same reset happens in replay.
     if (l->state == LinkEvent::State::closed) end_stream();

@@ -236,6 +236,13 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
   for (const Mark& m : p.marks())
     marks.push_back({{"utc", format_utc_iso(m.t)}, {"t_ns", m.t.ns}, {"text", m.text}});
   j["marks"] = marks;
+  const MarkLog& ml = p.mark_log();
+  j["marks_total"] = ml.total();
+  j["marks_dropped"] = ml.dropped();
+  j["marks_dropped_utc"] =
+      ml.dropped_first()
+          ? json::array({format_utc_iso(*ml.dropped_first()), format_utc_iso(*ml.dropped_last())})
+          : json(nullptr);
   j["config"] = {{"source", p.config_provenance().source},
                  {"differs_from_capture", p.config_provenance().differs_from_capture}};
   j["tracker"] = {{"ident", p.ident()},
@@ -251,6 +258,35 @@ std::string fmt(const nlohmann::json& v, const char* f = "%.3f") {
   char buf[64];
   std::snprintf(buf, sizeof buf, f, v.get<double>());
   return buf;
+}
+
+/// "marks  N (M older not kept)" and the last few with their times.
+void format_marks_text(const nlohmann::json& s, std::ostringstream& o) {
+  const auto it = s.find("marks");
+  if (it == s.end() || !it->is_array()) return;
+  const auto& marks = *it;
+  const auto count = [&](const char* key, std::uint64_t fallback) {
+    const auto k = s.find(key);
+    return k != s.end() && k->is_number_unsigned() ? k->get<std::uint64_t>() : fallback;
+  };
+  const std::uint64_t total = count("marks_total", marks.size());
+  const std::uint64_t dropped = count("marks_dropped", 0);
+  if (total == 0) return;
+  o << "  marks      " << total;
+  if (dropped > 0) o << " (" << dropped << " oldest not kept)";
+  if (marks.empty()) {
+    o << "\n";
+    return;
+  }
+  constexpr std::size_t kShown = 5;
+  const std::size_t first = marks.size() > kShown ? marks.size() - kShown : 0;
+  o << (first > 0 ? "; the last " + std::to_string(kShown) + ":" : ":") << "\n";
+  for (std::size_t i = first; i < marks.size(); ++i) {
+    const auto& m = marks[i];
+    o << "    " << (m.contains("utc") && m["utc"].is_string() ? m["utc"].get<std::string>() : "-")
+      << "  " << (m.contains("text") && m["text"].is_string() ? m["text"].get<std::string>() : "")
+      << "\n";
+  }
 }
 
 }  // namespace
@@ -339,6 +375,7 @@ std::string format_stats_text(const nlohmann::json& s) {
   o << "  dec std (arcsec)    x " << fmt(s["axes"]["x"]["dec_std_arcsec"]) << "  y "
     << fmt(s["axes"]["y"]["dec_std_arcsec"]) << "  z " << fmt(s["axes"]["z"]["dec_std_arcsec"])
     << "\n";
+  format_marks_text(s, o);
   if (s.contains("windows")) {
     for (const auto& [name, w] : s["windows"].items()) {
       o << "  " << name << " (" << w["samples"].get<std::uint64_t>() << " samples): x std "
