@@ -17,17 +17,26 @@ also follow the command.
 
 *stats*
 	The stats document (nightsky-stats/1) as a table: samples accepted and rejected by reason,
-	the error statistics per axis in arcseconds, the Earth-rate check, the windows.
+	the error statistics per axis in arcseconds, the Earth-rate check, the marks (their total
+	and the last five with their times), the windows.
 
 *status*
-	Device, link, clock and session state.
+	A short summary (at most 20 lines), like *chronyc tracking*: the daemon, the device and
+	its link, how long ago the last reply came, the clock's state and estimated error, the
+	session (its id, directory and start) and capture, the samples accepted and rejected by
+	reason, the standard deviation per axis with its 95 % interval, the verdict, the marks and
+	the socket's clients. It asks for *status* and *stats* on one connection. With *--json*:
+	the full status document, nothing else.
 
 *watch*
 	One line per second (the latest figures and the last sample's decision) until interrupted
 	with Ctrl-C.
 
 *mark* _TEXT_...
-	Annotate the capture and the summary with _TEXT_ (e.g. "covered the baffle").
+	Annotate the capture and the summary with _TEXT_ (e.g. "covered the baffle"). The daemon
+	keeps the text to 200 bytes (invalid UTF-8 as U+FFFD, control characters as spaces) and
+	the newest 1000 marks; older ones are counted (*marks_total*, *marks_dropped* in the stats
+	document).
 
 *new-session*
 	Start a new session (the daemon's user or root only).
@@ -75,6 +84,7 @@ The same table for every nightsky program (sysexits(3)):
 
 # EXAMPLES
 
+	nightskyctl status
 	nightskyctl stats
 	nightskyctl --socket /run/nightsky/ttyUSB0/nightsky.sock watch
 	nightskyctl mark refocused

@@ -36,7 +36,8 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   auto* stats = app.add_subcommand("stats", "the stats document as a table");
-  auto* status = app.add_subcommand("status", "device, link, clock and session state");
+  auto* status = app.add_subcommand(
+      "status", "a short summary: device, link, clock, session, samples, figures (--json: all)");
   auto* watch = app.add_subcommand("watch", "one line per second until interrupted");
   auto* mark = app.add_subcommand("mark", "annotate the capture and the summary");
   std::vector<std::string> words;

@@ -46,6 +46,11 @@ Expected<UniqueFd, std::string> connect_unix(const std::string& path,
 const nlohmann::json& stats_document(const nlohmann::json& reply);
 /// Aligned "key  value" lines; nested objects flattened as dotted keys; "class" and "id" left out.
 std::string format_status_text(const nlohmann::json& reply);
+/// `nightskyctl status` for a person: at most 20 "Label : value" lines like `chronyc tracking`
+/// (device and link, last reply age, clock, session, capture, samples and rejections, the
+/// per-axis std with its 95 % interval, the verdict, marks). `stats` (the stats document, or
+/// null) supplies the samples and the figures; without it those lines are left out.
+std::string format_status_summary(const nlohmann::json& status, const nlohmann::json& stats);
 /// One compact line ("key=value ..." of the flattened reply, no "class"/"id", no newline).
 std::string format_watch_line(const nlohmann::json& reply);
 /// The message of an error reply, nullopt for any other class.

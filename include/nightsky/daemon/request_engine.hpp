@@ -83,6 +83,8 @@ class RequestEngine {
   const RequestEngineCounters& counters() const { return counters_; }
   /// Time from the write of the latest answered request to service() seeing its reply.
   std::optional<std::chrono::nanoseconds> last_reply_latency() const { return last_latency_; }
+  /// When service() last saw a reply (nullopt: none yet).
+  std::optional<MonoTime> last_reply_at() const { return last_reply_at_; }
   /// The last send failure (for the daemon: a device that went away must be reopened).
   const std::optional<IoError>& last_send_error() const { return last_error_; }
 
@@ -101,6 +103,7 @@ class RequestEngine {
   MonoTime next_slot_{};
   RequestEngineCounters counters_;
   std::optional<std::chrono::nanoseconds> last_latency_;
+  std::optional<MonoTime> last_reply_at_;
   std::optional<IoError> last_error_;
 };
 

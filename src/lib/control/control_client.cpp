@@ -14,8 +14,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <utility>
 
 namespace nightsky::ctl {
@@ -156,6 +158,202 @@ std::string format_status_text(const nlohmann::json& reply) {
   return s;
 }
 
+namespace {
+
+/// j[k0][k1]... or null when any step is missing (a const document must not meet a missing key).
+const nlohmann::json& at(const nlohmann::json& j, std::initializer_list<const char*> path) {
+  static const nlohmann::json null_json;
+  const nlohmann::json* v = &j;
+  for (const char* k : path) {
+    if (!v->is_object()) return null_json;
+    const auto it = v->find(k);
+    if (it == v->end()) return null_json;
+    v = &*it;
+  }
+  return *v;
+}
+
+std::string str(const nlohmann::json& v, const std::string& fallback = "-") {
+  if (v.is_string() && !v.get<std::string>().empty()) return v.get<std::string>();
+  return fallback;
+}
+
+std::uint64_t u64(const nlohmann::json& v) {
+  return v.is_number_unsigned() || v.is_number_integer() ? v.get<std::uint64_t>() : 0;
+}
+
+std::string number(const nlohmann::json& v, const char* f) {
+  if (!v.is_number()) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v.get<double>());
+  return buf;
+}
+
+/// "0.4 s", "3 min 12 s", "2 h 05 min".
+std::string duration_text(double s) {
+  char buf[64];
+  if (s < 60.0) {
+    std::snprintf(buf, sizeof buf, "%.1f s", s);
+  } else if (s < 3600.0) {
+    std::snprintf(buf, sizeof buf, "%d min %02d s", static_cast<int>(s / 60.0),
+                  static_cast<int>(std::fmod(s, 60.0)));
+  } else {
+    std::snprintf(buf, sizeof buf, "%d h %02d min", static_cast<int>(s / 3600.0),
+                  static_cast<int>(std::fmod(s, 3600.0) / 60.0));
+  }
+  return buf;
+}
+
+/// The session's start from its directory name (DIR/2026-12-13T12-34-56Z[-N]), ISO 8601.
+std::string session_start(const std::string& id) {
+  // YYYY-MM-DDTHH-MM-SSZ: positions 13 and 16 hold '-' for ':'.
+  if (id.size() < 20 || id[10] != 'T' || id[13] != '-' || id[16] != '-' || id[19] != 'Z') return {};
+  std::string t = id.substr(0, 20);
+  t[13] = ':';
+  t[16] = ':';
+  return t;
+}
+
+void row(std::string& s, const char* label, const std::string& value) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%-15s: ", label);
+  s += buf;
+  s += value;
+  s += '\n';
+}
+
+}  // namespace
+
+std::string format_status_summary(const nlohmann::json& status_reply,
+                                  const nlohmann::json& stats_reply) {
+  const nlohmann::json& st = payload(status_reply);
+  const nlohmann::json& stats = stats_reply.is_object() ? stats_document(stats_reply) : stats_reply;
+  std::string s;
+
+  row(s, "Daemon",
+      "nightskyd " + str(at(st, {"version"})) + ", pid " + std::to_string(u64(at(st, {"pid"}))) +
+          ", up " +
+          (at(st, {"uptime_s"}).is_number() ? duration_text(at(st, {"uptime_s"}).get<double>())
+                                            : std::string("-")));
+
+  const auto& dev = at(st, {"device"});
+  std::string device = str(at(dev, {"path"}));
+  if (at(dev, {"open"}) == true) {
+    const std::string node = str(at(dev, {"node"}), "");
+    if (!node.empty() && node != device) device += " -> " + node;
+    device += ", open";
+    const std::string ident = str(at(dev, {"identification"}), "");
+    if (!ident.empty()) device += ", \"" + ident + "\"";
+  } else {
+    device += ", NOT OPEN (" + std::to_string(u64(at(dev, {"open_failures"}))) + " open failures)";
+  }
+  device += ", " + std::to_string(u64(at(dev, {"reconnects"}))) + " reconnects";
+  row(s, "Device", device);
+
+  const auto& link = at(st, {"link"});
+  row(s, "Link",
+      std::to_string(u64(at(link, {"requests"}))) + " requests, " +
+          std::to_string(u64(at(link, {"replies"}))) + " replies, " +
+          std::to_string(u64(at(link, {"timeouts"}))) + " timeouts, " +
+          std::to_string(u64(at(link, {"crc_errors"}))) + " CRC errors, " +
+          std::to_string(u64(at(link, {"bad_frames"}))) + " bad frames");
+
+  const auto& acq = at(st, {"acquisition"});
+  std::string last = "none yet";
+  if (at(acq, {"last_reply_age_s"}).is_number())
+    last = duration_text(at(acq, {"last_reply_age_s"}).get<double>()) + " ago";
+  row(s, "Last reply",
+      last + " (" + str(at(acq, {"phase"})) + ", every " +
+          number(at(acq, {"poll_interval_s"}), "%g") + " s, " +
+          std::to_string(u64(at(acq, {"slots_missed"}))) + " slots missed)");
+
+  const auto& clk = at(st, {"clock"});
+  std::string clock;
+  if (at(clk, {"synchronised"}).is_boolean()) {
+    clock = at(clk, {"synchronised"}) == true ? "synchronised" : "NOT synchronised";
+    clock += " (" + str(at(clk, {"state"})) + "), estimated error " +
+             number(at(clk, {"esterror_s"}), "%.3g") + " s, max " +
+             number(at(clk, {"maxerror_s"}), "%.3g") + " s";
+    if (at(clk, {"ok"}) == false) clock += ": samples rejected (clock)";
+  } else {
+    clock = "state unknown (" + std::to_string(u64(at(clk, {"read_errors"}))) + " read errors)";
+  }
+  row(s, "Clock", clock);
+
+  const std::string dir = str(at(st, {"session", "dir"}), "");
+  const std::string id = dir.empty() ? "-" : dir.substr(dir.find_last_of('/') + 1);
+  std::string session = id;
+  if (const std::string t = session_start(id); !t.empty()) session += ", started " + t;
+  if (at(st, {"session", "resumed"}) == true) session += ", resumed";
+  row(s, "Session", session);
+  row(s, "Directory", dir.empty() ? "-" : dir);
+  const auto& cap = at(st, {"capture"});
+  if (cap.is_object()) {
+    std::string c = std::to_string(u64(at(cap, {"records"}))) + " records, ";
+    c += at(cap, {"ok"}) == false ? "WRITE FAILING" : "ok";
+    c += ", backlog " + std::to_string(u64(at(cap, {"backlog_bytes"}))) + " B";
+    if (u64(at(cap, {"dropped_records"})) > 0)
+      c += ", " + std::to_string(u64(at(cap, {"dropped_records"}))) + " records dropped";
+    row(s, "Capture", c);
+  }
+
+  if (stats.is_object()) {
+    const auto& smp = at(stats, {"samples"});
+    std::string samples = std::to_string(u64(at(smp, {"accepted"}))) + " accepted";
+    std::string reasons;
+    const auto& rej = at(smp, {"rejected"});
+    if (rej.is_object()) {
+      for (const auto& [k, v] : rej.items())
+        if (u64(v) > 0) reasons += (reasons.empty() ? "" : ", ") + std::to_string(u64(v)) + " " + k;
+    }
+    samples += reasons.empty() ? ", none rejected" : "; rejected: " + reasons;
+    row(s, "Samples", samples);
+    const char* axes[3] = {"x", "y", "z"};
+    const char* labels[3] = {"Error x (std)", "Error y (std)", "Error z (std)"};
+    for (int k = 0; k < 3; ++k) {
+      const auto& a = at(stats, {"error_arcsec", axes[k]});
+      std::string v = number(at(a, {"std"}), "%.3f") + "\"";
+      const auto& ci = at(a, {"std_ci95"});
+      if (ci.is_array() && ci.size() == 2)
+        v += "  95 % [" + number(ci[0], "%.3f") + ", " + number(ci[1], "%.3f") + "]";
+      if (at(a, {"std"}).is_null()) v = "-";
+      row(s, labels[k], v);
+    }
+    const auto& verdict = at(stats, {"verdict"});
+    std::string vt = str(at(verdict, {"result"}));
+    if (verdict.is_object()) {
+      vt += " (";
+      for (int k = 0; k < 3; ++k)
+        vt += std::string(k ? ", " : "") + axes[k] + " " + str(at(verdict, {axes[k], "result"}));
+      vt += ")";
+      const auto& reasons_v = at(verdict, {"reasons"});
+      if (reasons_v.is_array() && !reasons_v.empty() && reasons_v[0].is_string()) {
+        std::string r = reasons_v[0].get<std::string>();
+        if (r.size() > 60) r = r.substr(0, 57) + "...";
+        vt += ": " + r;
+      }
+    }
+    row(s, "Verdict", vt);
+    if (at(stats, {"marks"}).is_array()) {
+      const auto& marks = at(stats, {"marks"});
+      std::string m = std::to_string(
+          at(stats, {"marks_total"}).is_number() ? u64(at(stats, {"marks_total"})) : marks.size());
+      if (!marks.empty()) {
+        const auto& lm = marks.back();
+        m += ", last " + str(at(lm, {"utc"})) + " \"" + str(at(lm, {"text"}), "") + "\"";
+      }
+      row(s, "Marks", m);
+    }
+  }
+  const auto& sock = at(st, {"socket"});
+  if (sock.is_object())
+    row(s, "Socket",
+        std::to_string(u64(at(sock, {"clients"}))) + " clients, " +
+            std::to_string(u64(at(sock, {"watchers"}))) + " watchers, " +
+            std::to_string(u64(at(sock, {"requests"}))) + " requests");
+  return s;
+}
+
 std::string format_watch_line(const nlohmann::json& reply) {
   std::vector<std::pair<std::string, std::string>> rows;
   flatten(payload(reply), "", rows);
@@ -283,7 +481,21 @@ int run_request(int fd, const CtlRequest& req, std::ostream& out, std::ostream& 
                 const std::atomic<bool>* stop) {
   const int timeout_ms = static_cast<int>(req.timeout.count());
   std::string why;
-  if (!write_all(fd, format_control_request(req) + "\n", timeout_ms, why)) {
+  // The person's status summary also shows the samples and figures: the stats document, asked
+  // for on the same connection (the status document stays cheap for the daemon to build).
+  const bool summary = req.command == ControlCommand::status && !req.json;
+  std::string lines = format_control_request(req) + "\n";
+  if (summary) {
+    CtlRequest stats_req = req;
+    stats_req.command = ControlCommand::stats;
+    lines += format_control_request(stats_req) + "\n";
+  }
+  std::optional<nlohmann::json> status_reply;  // summary: the first of its two replies
+  // summary: a reply that did not come shows the status without the figures, and fails.
+  const auto status_only = [&] {
+    if (status_reply) out << format_status_summary(*status_reply, nullptr) << std::flush;
+  };
+  if (!write_all(fd, lines, timeout_ms, why)) {
     err << "nightskyctl: cannot send the request: " << why << "\n";
     return 1;
   }
@@ -305,16 +517,19 @@ int run_request(int fd, const CtlRequest& req, std::ostream& out, std::ostream& 
     }
     if (st == LineReader::Status::timeout) {
       end_line();
+      status_only();
       err << "nightskyctl: no reply within " << timeout_ms / 1000.0 << " s\n";
       return 1;
     }
     if (st == LineReader::Status::error) {
       end_line();
+      status_only();
       err << "nightskyctl: reading the reply: " << reader.error_text() << "\n";
       return 1;
     }
     if (st == LineReader::Status::eof) {
       end_line();
+      status_only();
       err << "nightskyctl: the daemon closed the connection" << (first ? " without replying" : "")
           << "\n";
       return 1;
@@ -330,9 +545,18 @@ int run_request(int fd, const CtlRequest& req, std::ostream& out, std::ostream& 
     }
     if (const auto msg = error_message(reply)) {
       end_line();
+      status_only();
       if (req.json) out << line << "\n" << std::flush;
       err << "nightskyctl: " << *msg << "\n";
       return 1;
+    }
+    if (summary) {
+      if (!status_reply) {
+        status_reply = reply;
+        continue;
+      }
+      out << format_status_summary(*status_reply, reply) << std::flush;
+      return 0;
     }
     if (!watch) {
       if (req.json) {

@@ -81,7 +81,12 @@ nlohmann::json Daemon::status_document() const {
       {"last_reply_latency_s",
        engine_.last_reply_latency()
            ? json(std::chrono::duration<double>(*engine_.last_reply_latency()).count())
-           : json(nullptr)}};
+           : json(nullptr)},
+      {"last_reply_age_s", engine_.last_reply_at() ? json(std::chrono::duration<double>(
+                                                              std::chrono::steady_clock::now() -
+                                                              *engine_.last_reply_at())
+                                                              .count())
+                                                   : json(nullptr)}};
   // Not summary(): that computes every figure and window; status must stay cheap under load.
   j["samples"] = {{"accepted", pipeline_->estimator().accepted()}};
   if (clock_now_) {

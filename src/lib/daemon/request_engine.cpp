@@ -70,6 +70,7 @@ void RequestEngine::service(MonoTime now, RequestPort& port) {
       in_flight_ = false;
       ++counters_.replies;
       last_latency_ = now - sent_at_;
+      last_reply_at_ = now;
     } else if (now - sent_at_ >= timeout_) {
       // Stop waiting; the tracker counts the timeout when the next request is written.
       in_flight_ = false;

@@ -130,13 +130,128 @@ TEST(CtlClient, ErrorMessage) {
   EXPECT_FALSE(ctl::error_message(json{{"class", "status"}}));
 }
 
-TEST(CtlClient, StatusOverTheSocket) {
-  FakeDaemon d({json{{"class", "status"}, {"device", "/dev/pts/3"}, {"reconnects", 0}}.dump()});
+/// A status document as nightskyd sends it (daemon_control.cpp), acquiring, clock unsynchronised.
+json status_reply() {
+  return json::parse(R"({"class":"status","version":"0.9.0","pid":4242,"uptime_s":3725.0,
+    "device":{"path":"/dev/ttyUSB0","open":true,"node":"/dev/ttyUSB0","description":"FTDI",
+              "identification":"ST-16RT2 fw 3.1","reconnects":1,"losses":1,"open_failures":0},
+    "link":{"requests":3600,"replies":3590,"bad_frames":3,"crc_errors":2,"frames_ok":3590,
+            "bytes_rx":1,"bytes_tx":1,"solutions":3580,"nacks":0,"timeouts":10,
+            "crc_rejections":2},
+    "acquisition":{"phase":"polling","poll_interval_s":1.0,"polls_sent":3598,"slots_missed":0,
+                   "requests_sent":3600,"timeouts_waited":10,"send_errors":0,
+                   "last_reply_latency_s":0.031,"last_reply_age_s":0.4},
+    "samples":{"accepted":3500},
+    "clock":{"synchronised":false,"ok":false,"state":"unsynchronised","esterror_s":16.0,
+             "maxerror_s":16.0,"offset_s":0.0,"frequency_ppm":0.0,"events_written":2,
+             "read_errors":0},
+    "pps":null,
+    "session":{"dir":"/var/lib/nightsky/default/2026-12-13T12-34-56Z","resumed":true,
+               "stats_writes":10,"stats_write_errors":0},
+    "capture":{"path":"/x/capture","ok":true,"backlog_bytes":0,"last_errno":0,"records":7300,
+               "bytes_written":1,"write_errors":0,"dropped_records":0,"syncs":5,
+               "sync_errors":0},
+    "socket":{"path":"/run/nightsky/default/nightsky.sock","clients":1,"watchers":0,
+              "requests":12,"error_replies":0,"dropped_slow":0}})");
+}
+
+json committed_stats() {
+  std::ifstream f(std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.expected.json");
+  json doc = json::parse(f);
+  doc["marks"] =
+      json::array({{{"utc", "2026-12-13T13:00:00.000000000Z"}, {"t_ns", 1}, {"text", "dew"}}});
+  doc["marks_total"] = 1203;
+  return doc;
+}
+
+std::vector<std::string> lines_of(const std::string& s) {
+  std::vector<std::string> out;
+  std::istringstream in(s);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+TEST(CtlClient, StatusSummaryIsShortAndSaysWhatMatters) {
+  const json stats = committed_stats();
+  const std::string text = ctl::format_status_summary(status_reply(), stats);
+  const auto lines = lines_of(text);
+  EXPECT_LE(lines.size(), 20u) << text;
+  EXPECT_GE(lines.size(), 14u) << text;
+  for (const auto& l : lines) EXPECT_LE(l.size(), 120u) << l;
+  const auto has = [&](const std::string& want) { return text.find(want) != std::string::npos; };
+  EXPECT_TRUE(has("Daemon         : nightskyd 0.9.0, pid 4242, up 1 h 02 min\n")) << text;
+  EXPECT_TRUE(has("Device         : /dev/ttyUSB0, open, \"ST-16RT2 fw 3.1\", 1 reconnects\n"))
+      << text;
+  EXPECT_TRUE(has("Last reply     : 0.4 s ago (polling, every 1 s, 0 slots missed)\n")) << text;
+  EXPECT_TRUE(
+      has("Clock          : NOT synchronised (unsynchronised), estimated error 16 s, max 16 s: "
+          "samples rejected (clock)\n"))
+      << text;
+  EXPECT_TRUE(has("Session        : 2026-12-13T12-34-56Z, started 2026-12-13T12:34:56Z, resumed\n"))
+      << text;
+  EXPECT_TRUE(has("Directory      : /var/lib/nightsky/default/2026-12-13T12-34-56Z\n")) << text;
+  // Samples and rejections by reason, the figures with their intervals: from the stats document.
+  const auto& smp = stats["samples"];
+  std::string samples =
+      "Samples        : " + std::to_string(smp["accepted"].get<int>()) + " accepted; rejected: ";
+  EXPECT_TRUE(has(samples)) << text;
+  EXPECT_TRUE(has(std::to_string(smp["rejected"]["crc"].get<int>()) + " crc")) << text;
+  EXPECT_TRUE(has(std::to_string(smp["rejected"]["outlier"].get<int>()) + " outlier")) << text;
+  EXPECT_FALSE(has(" 0 clock")) << text;  // reasons with no rejection are left out
+  const auto& ex = stats["error_arcsec"]["x"];
+  char want[160];
+  std::snprintf(want, sizeof want, "Error x (std)  : %.3f\"  95 %% [%.3f, %.3f]\n",
+                ex["std"].get<double>(), ex["std_ci95"][0].get<double>(),
+                ex["std_ci95"][1].get<double>());
+  EXPECT_TRUE(has(want)) << text;
+  EXPECT_TRUE(has("Verdict        : " + stats["verdict"]["result"].get<std::string>() + " (x " +
+                  stats["verdict"]["x"]["result"].get<std::string>()))
+      << text;
+  EXPECT_TRUE(has("Marks          : 1203, last 2026-12-13T13:00:00.000000000Z \"dew\"\n")) << text;
+  EXPECT_TRUE(has("Socket         : 1 clients, 0 watchers, 12 requests\n")) << text;
+}
+
+TEST(CtlClient, StatusSummaryOfALostDeviceWithoutStats) {
+  json st = status_reply();
+  st["device"]["open"] = false;
+  st["device"]["open_failures"] = 7;
+  st["acquisition"]["last_reply_age_s"] = nullptr;
+  st["clock"] = {{"ok", nullptr}, {"read_errors", 3}};
+  const std::string text = ctl::format_status_summary(st, nullptr);
+  EXPECT_NE(text.find("Device         : /dev/ttyUSB0, NOT OPEN (7 open failures)"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("Last reply     : none yet"), std::string::npos) << text;
+  EXPECT_NE(text.find("Clock          : state unknown (3 read errors)"), std::string::npos) << text;
+  EXPECT_EQ(text.find("Samples"), std::string::npos) << text;
+  // A document missing everything still formats (no missing key dereferenced).
+  EXPECT_NE(ctl::format_status_summary(json{{"class", "status"}}, json::object()).find("Daemon"),
+            std::string::npos);
+}
+
+TEST(CtlClient, StatusOverTheSocketAsksForStatusAndStats) {
+  json stats = committed_stats();
+  stats["class"] = "stats";
+  FakeDaemon d({status_reply().dump(), stats.dump()});
   const auto r = run(d, request(ControlCommand::status));
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(r.out, "device      /dev/pts/3\nreconnects  0\n");
+  EXPECT_EQ(r.out, ctl::format_status_summary(status_reply(), stats));
   EXPECT_EQ(r.err, "");
-  EXPECT_EQ(d.request(), "status");
+  EXPECT_EQ(d.request(), "status");  // the fake reads one line; "stats" follows it
+  // --json: the full status document, unchanged, and nothing else asked for.
+  FakeDaemon dj({status_reply().dump()});
+  auto req = request(ControlCommand::status);
+  req.json = true;
+  const auto rj = run(dj, req);
+  EXPECT_EQ(rj.code, 0) << rj.err;
+  EXPECT_EQ(json::parse(rj.out), status_reply());
+  // The stats reply missing: the status part is shown, and the failure said.
+  FakeDaemon d2({status_reply().dump()});
+  const auto r2 = run(d2, request(ControlCommand::status));
+  EXPECT_EQ(r2.code, 1);
+  EXPECT_NE(r2.out.find("Directory      : /var/lib"), std::string::npos) << r2.out;
+  // (the fake closes with "stats" unread: a reset or an end of stream, both said)
+  EXPECT_NE(r2.err.find("nightskyctl: "), std::string::npos) << r2.err;
 }
 
 TEST(CtlClient, ErrorReplyIsExitOneWithTheMessage) {
@@ -193,7 +308,7 @@ TEST(CtlClient, BadRepliesAndSilenceAreErrors) {
   }
   {
     FakeDaemon d({});  // closes without replying
-    const auto r = run(d, request(ControlCommand::status));
+    const auto r = run(d, request(ControlCommand::stats));
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("closed the connection without replying"), std::string::npos);
   }
@@ -301,9 +416,11 @@ TEST_F(CtlSocketDir, ConnectsAndTalksOverARealSocket) {
   auto fd = ctl::connect_unix(path.string(), std::chrono::milliseconds(2000));
   ASSERT_TRUE(fd) << fd.error();
   std::ostringstream out, err;
-  EXPECT_EQ(ctl::run_request(fd->get(), request(ControlCommand::status), out, err, false), 0);
+  auto req = request(ControlCommand::status);
+  req.json = true;
+  EXPECT_EQ(ctl::run_request(fd->get(), req, out, err, false), 0);
   server.join();
-  EXPECT_EQ(out.str(), "request  status\n");
+  EXPECT_EQ(json::parse(out.str())["request"], "status");
 }
 
 TEST_F(CtlSocketDir, ConnectErrorsSayWhatToCheck) {
