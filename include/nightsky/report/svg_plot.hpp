@@ -105,8 +105,8 @@ class Plot {
   void hband(double y0, double y1, std::string_view cls);  ///< full-width band between y0, y1
   void vband(double x0, double x1, std::string_view cls);  ///< full-height band between x0, x1
   void hline(double y, std::string_view cls);
-  /// A full-height line; label (if any) written at its top.
-  void vline(double x, std::string_view cls, std::string_view label = {});
+  /// A full-height line; label (if any) written at its top, on text row label_row (0: first).
+  void vline(double x, std::string_view cls, std::string_view label = {}, int label_row = 0);
   /// Joins the points; a non-finite x or y breaks the line.
   void polyline(std::span<const double> x, std::span<const double> y, std::string_view cls);
   /// Each segment as one closed shape (its max edge forward, min edge back).

@@ -1,5 +1,7 @@
 #include "report_figures.hpp"
 
+#include "mark_clusters.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -56,13 +58,19 @@ void draw_gaps(svg::Plot& p, const FigureContext& c) {
   for (const ReportGap& g : c.data.gaps) p.vband(c.to_hours(g.begin_s), c.to_hours(g.end_s), "gap");
 }
 
+/// Operator marks: close ones as one labelled line, labels on rows so they do not overlap.
+void draw_marks(svg::Plot& p, const FigureContext& c) {
+  std::vector<double> hours;
+  hours.reserve(c.data.marks.size());
+  for (const ReportMark& m : c.data.marks) hours.push_back(c.to_hours(m.t_s));
+  for (const MarkCluster& m : cluster_marks(c.data.marks, hours, c.hours_range, p.data_width_px()))
+    p.vline(m.x_h, "mark", m.label, m.row);
+}
+
 /// Reconnects and operator marks, on top of the data.
 void draw_events(svg::Plot& p, const FigureContext& c) {
   for (double t : c.data.reconnect_t_s) p.vline(c.to_hours(t), "reconnect");
-  for (const ReportMark& m : c.data.marks) {
-    std::string label = m.text.size() > 28 ? m.text.substr(0, 27) + "\u2026" : m.text;
-    p.vline(c.to_hours(m.t_s), "mark", label);
-  }
+  draw_marks(p, c);
 }
 
 std::vector<svg::LegendEntry> with_events(std::vector<svg::LegendEntry> e, const FigureContext& c) {

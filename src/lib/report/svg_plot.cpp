@@ -269,7 +269,7 @@ void Plot::hline(double y, std::string_view cls) {
   body_.append("\"/>");
 }
 
-void Plot::vline(double x, std::string_view cls, std::string_view label) {
+void Plot::vline(double x, std::string_view cls, std::string_view label, int label_row) {
   const double v = px(x);
   if (!std::isfinite(v)) return;
   open_path(body_, cls);
@@ -280,7 +280,7 @@ void Plot::vline(double x, std::string_view cls, std::string_view label) {
   if (!label.empty()) {
     body_.append("<text class=\"vlabel\"");
     attr(body_, "x", v + 3.0);
-    attr(body_, "y", kTop + 11.0);
+    attr(body_, "y", kTop + 11.0 + 12.0 * label_row);
     body_.push_back('>');
     body_.append(escape(label));
     body_.append("</text>");

@@ -339,3 +339,33 @@ TEST(ReportHtml, TitleIsEscaped) {
   EXPECT_NE(html.find("night &lt;b&gt;&amp;&lt;/b&gt; &quot;test&quot;"), std::string::npos);
   EXPECT_EQ(html.find("<b>&</b>"), std::string::npos);
 }
+
+TEST(ReportHtml, MarksCloseTogetherShareOneLabelledLine) {
+  ReportData d = synthetic_night(5000, 1.0, false);
+  // Three marks 3 ms apart, one 60 s later (~10 px on the 1.4 h axis: a line of its own, its
+  // label on the next row), one far away.
+  d.marks = {{1000.000, "m-one"},
+             {1000.003, "m-two"},
+             {1000.006, "m-three"},
+             {1060.0, "dew heater on"},
+             {4000.0, "far mark"}};
+  const std::string html = render_report_html(d);
+  const std::size_t plots = occurrences(html, ">far mark</text>");
+  EXPECT_GE(plots, 6u);  // errors and declinations at least
+  EXPECT_EQ(occurrences(html, ">3 marks</text>"), plots);
+  EXPECT_EQ(occurrences(html, ">dew heater on</text>"), plots);
+  for (const char* hidden : {">m-one</text>", ">m-two</text>", ">m-three</text>"})
+    EXPECT_EQ(html.find(hidden), std::string::npos) << hidden;
+  // One line per cluster: 3 lines in each plot, not 5 (and the legend's swatch).
+  EXPECT_EQ(occurrences(html, "class=\"mark\""), (3u + 1u) * plots);
+  // The label next to the cluster's goes on the second row (12 px lower), the far one on the
+  // first.
+  const auto label_y = [&](const std::string& label) {
+    const std::size_t end = html.find(">" + label + "</text>");
+    const std::size_t y = html.rfind(" y=\"", end);
+    return html.substr(y + 4, html.find('"', y + 4) - (y + 4));
+  };
+  EXPECT_EQ(label_y("3 marks"), "55.0");
+  EXPECT_EQ(label_y("dew heater on"), "67.0");
+  EXPECT_EQ(label_y("far mark"), "55.0");
+}
