@@ -118,7 +118,7 @@ TEST(DaemonFullDisk, AcquisitionGoesOnAndNoRecordIsLostAcrossAFullDisk) {
   rig.write_config(0.1, 1.0, 1.0);
   ASSERT_TRUE(rig.start_sim({"--seed", "13"}));
   ASSERT_TRUE(rig.start_daemon()) << rig.daemon_log();
-  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 20; }, 10s)) << rig.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 20; }, 120s)) << rig.daemon_log();
   const std::string capture = rig.state + "/current/capture";
   ASSERT_GT(file_size(capture), 0u);
 
@@ -140,20 +140,21 @@ TEST(DaemonFullDisk, AcquisitionGoesOnAndNoRecordIsLostAcrossAFullDisk) {
         st = *s;
         return !st["capture"]["ok"].get<bool>() && u64(st, {"capture", "backlog_bytes"}) > 0;
       },
-      10s))
+      120s))
       << st.dump() << "\n"
       << rig.daemon_log();
   EXPECT_EQ(st["capture"]["last_errno"].get<int>(), ENOSPC);
   EXPECT_GT(u64(st, {"capture", "write_errors"}), 0u);
 
-  // Several seconds of full disk: samples keep being accepted and published on the socket.
+  // While the disk stays full, samples keep being accepted and published on the socket: 30 of
+  // them (3 s at 10 Hz on an idle machine; the bound only ends a stalled daemon's test).
   auto stats_before = rig.request("stats");
   ASSERT_TRUE(stats_before);
   const auto accepted_full_start = u64(*stats_before, {"samples", "accepted"});
   const auto size_full_start = file_size(capture);
-  const auto full_until = Clock::now() + 5s;
+  const auto give_up = Clock::now() + 120s;
   std::uint64_t last_accepted = accepted_full_start;
-  while (Clock::now() < full_until) {
+  while (last_accepted < accepted_full_start + 30 && Clock::now() < give_up) {
     fill_until_enospc(ffd);
     std::this_thread::sleep_for(250ms);
     ASSERT_TRUE(rig.daemon.running()) << rig.daemon_log();
@@ -166,7 +167,6 @@ TEST(DaemonFullDisk, AcquisitionGoesOnAndNoRecordIsLostAcrossAFullDisk) {
   fill_until_enospc(ffd);
   auto st_full = rig.request("status");
   ASSERT_TRUE(st_full);
-  // 5 s at 10 Hz; generous for a loaded machine, but it must not stall.
   EXPECT_GE(last_accepted, accepted_full_start + 30) << rig.daemon_log();
   EXPECT_FALSE((*st_full)["capture"]["ok"].get<bool>());
   const auto backlog_full = u64(*st_full, {"capture", "backlog_bytes"});
@@ -193,26 +193,27 @@ TEST(DaemonFullDisk, AcquisitionGoesOnAndNoRecordIsLostAcrossAFullDisk) {
         st = *s;
         return st["capture"]["ok"].get<bool>() && u64(st, {"capture", "backlog_bytes"}) == 0;
       },
-      5s))
+      120s))
       << st.dump() << "\n"
       << rig.daemon_log();
   EXPECT_EQ(u64(st, {"capture", "dropped_records"}), 0u);
   EXPECT_GE(file_size(capture), size_full_end + backlog_full);
   const auto size_resumed = file_size(capture);
   const auto accepted_resumed = rig.accepted();
-  ASSERT_TRUE(wait_until([&] { return rig.accepted() >= accepted_resumed + 10; }, 5s));
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() >= accepted_resumed + 10; }, 120s));
   EXPECT_GT(file_size(capture), size_resumed);  // new records go straight to the file again
   EXPECT_TRUE(wait_until(
       [&] {
         return rig.daemon_log().find("writing again (dropped 0 records)") != std::string::npos;
       },
-      3s))
+      120s))
       << rig.daemon_log();
 
   // stats.json (rewritten every second here) failed all through the full period: logged once
   // per failing stretch, not at every interval (style.md: repeated faults are rate-limited).
   ASSERT_TRUE(wait_until(
-      [&] { return rig.daemon_log().find("stats.json: writing again") != std::string::npos; }, 3s))
+      [&] { return rig.daemon_log().find("stats.json: writing again") != std::string::npos; },
+      120s))
       << rig.daemon_log();
   {
     const std::string log = rig.daemon_log();
@@ -224,7 +225,7 @@ TEST(DaemonFullDisk, AcquisitionGoesOnAndNoRecordIsLostAcrossAFullDisk) {
   }
 
   rig.daemon.signal(SIGTERM);
-  ASSERT_EQ(rig.daemon.wait_exit(10s), 0) << rig.daemon_log();
+  ASSERT_EQ(rig.daemon.wait_exit(60s), 0) << rig.daemon_log();
 
   // The daemon's final figures against a replay of its capture.
   const auto live =

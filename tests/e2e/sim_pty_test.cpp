@@ -46,12 +46,17 @@ UtcNs utc_now() {
 /// A running nightsky-sim with its stdout on a pipe; SIGTERM and reaped on destruction.
 class SimProcess {
  public:
-  explicit SimProcess(std::vector<std::string> args) {
+  /// stderr_path: where the simulator's log goes (empty: inherited).
+  explicit SimProcess(std::vector<std::string> args, std::string stderr_path = {})
+      : stderr_path_(std::move(stderr_path)) {
     int p[2];
     if (pipe2(p, O_CLOEXEC) != 0) return;
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_adddup2(&fa, p[1], STDOUT_FILENO);
+    if (!stderr_path_.empty())
+      posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, stderr_path_.c_str(),
+                                       O_WRONLY | O_CREAT | O_APPEND, 0644);
     args.insert(args.begin(), kSim);
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
@@ -92,6 +97,16 @@ class SimProcess {
     }
   }
 
+  /// Waits (at most timeout_ms, a failure bound) until the simulator's log holds `text`.
+  bool log_has(const std::string& text, int timeout_ms) const {
+    const std::int64_t deadline = mono_ms() + timeout_ms;
+    while (test::read_file(stderr_path_).find(text) == std::string::npos) {
+      if (mono_ms() >= deadline) return false;
+      usleep(20'000);
+    }
+    return true;
+  }
+
   /// SIGTERM, then the exit status (-1 when it had to be killed).
   int stop() {
     if (pid_ <= 0) return status_;
@@ -116,6 +131,7 @@ class SimProcess {
   int out_ = -1;
   int status_ = -1;
   std::string buf_;
+  std::string stderr_path_;
 };
 
 /// The host's side of the port: raw termios, like libserialport sets it up.
@@ -177,7 +193,7 @@ TEST_F(SimPty, AnswersTheWorkedExampleAndPing) {
 
   SimProcess sim({"pty", "--link", link_, "--duration-s", "30", "--seed", "7"});
   ASSERT_TRUE(sim.started());
-  const auto path = sim.line(5000);
+  const auto path = sim.line(60'000);
   ASSERT_TRUE(path) << "no pty path on stdout";
   EXPECT_EQ(path->rfind("/dev/pts/", 0), 0U) << *path;
   EXPECT_EQ(fs::read_symlink(link_).string(), *path);
@@ -185,7 +201,7 @@ TEST_F(SimPty, AnswersTheWorkedExampleAndPing) {
   const int fd = open_raw(link_);
   ASSERT_GE(fd, 0);
   for (int i = 0; i < 3; ++i) {
-    const auto out = exchange(fd, link_tracker_, outcomes_, kWorkedExample, 2000);
+    const auto out = exchange(fd, link_tracker_, outcomes_, kWorkedExample, 30'000);
     ASSERT_EQ(out.size(), 1U) << "request " << i;
     ASSERT_EQ(out[0].kind, nsp::LinkOutcome::Kind::solution);
     const auto& q = out[0].solution.q_raw;
@@ -197,7 +213,7 @@ TEST_F(SimPty, AnswersTheWorkedExampleAndPing) {
     EXPECT_NEAR(std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]), 7.29e-5, 1e-6);
   }
   const auto ping = exchange(fd, link_tracker_, outcomes_,
-                             nsp::encode_message(nsp::make_ping_request(cfg_)), 2000);
+                             nsp::encode_message(nsp::make_ping_request(cfg_)), 30'000);
   ASSERT_EQ(ping.size(), 1U);
   EXPECT_EQ(ping[0].kind, nsp::LinkOutcome::Kind::ping_reply);
   EXPECT_EQ(ping[0].ident, "ST-16RT2 nightsky-sim 1.0");
@@ -216,12 +232,12 @@ TEST_F(SimPty, SameSeedSameAttitudeSequence) {
   std::array<std::vector<double>, 2> first;
   for (int run = 0; run < 2; ++run) {
     SimProcess sim({"pty", "--duration-s", "30", "--seed", "11", "--nacks", "0.5"});
-    const auto path = sim.line(5000);
+    const auto path = sim.line(60'000);
     ASSERT_TRUE(path);
     const int fd = open_raw(*path);
     ASSERT_GE(fd, 0);
     for (int i = 0; i < 8; ++i) {
-      const auto out = exchange(fd, link_tracker_, outcomes_, kWorkedExample, 2000);
+      const auto out = exchange(fd, link_tracker_, outcomes_, kWorkedExample, 30'000);
       ASSERT_EQ(out.size(), 1U);
       first[static_cast<std::size_t>(run)].push_back(
           out[0].kind == nsp::LinkOutcome::Kind::solution ? 1.0 : 0.0);
@@ -234,19 +250,19 @@ TEST_F(SimPty, SameSeedSameAttitudeSequence) {
 
 TEST_F(SimPty, HangUpAndReturnBehindTheLink) {
   SimProcess sim(
-      {"pty", "--link", link_, "--hangup-after", "1", "--return-after", "1", "--duration-s", "30"});
-  const auto first = sim.line(5000);
+      {"pty", "--link", link_, "--hangup-after", "4", "--return-after", "1", "--duration-s", "60"});
+  const auto first = sim.line(60'000);
   ASSERT_TRUE(first);
   const int fd = open_raw(link_);
   ASSERT_GE(fd, 0);
   ASSERT_EQ(exchange(fd, link_tracker_, outcomes_,
-                     nsp::encode_message(nsp::make_ping_request(cfg_)), 2000)
+                     nsp::encode_message(nsp::make_ping_request(cfg_)), 30'000)
                 .size(),
             1U);
 
   // The hang-up: POLLHUP, then read() gives 0 or EIO (what nightskyd must detect itself).
   pollfd pf{fd, POLLIN, 0};
-  ASSERT_EQ(poll(&pf, 1, 3000), 1);
+  ASSERT_EQ(poll(&pf, 1, 60'000), 1);
   EXPECT_NE(pf.revents & POLLHUP, 0);
   std::uint8_t b[16];
   const ssize_t n = read(fd, b, sizeof b);
@@ -255,14 +271,14 @@ TEST_F(SimPty, HangUpAndReturnBehindTheLink) {
   EXPECT_FALSE(fs::exists(fs::symlink_status(link_))) << "the link goes with the device";
 
   // The return: a new pty under a new path, the same link.
-  const auto second = sim.line(4000);
+  const auto second = sim.line(60'000);
   ASSERT_TRUE(second);
   EXPECT_NE(*second, *first);
   EXPECT_EQ(fs::read_symlink(link_).string(), *second);
   link_tracker_.finish();
   const int fd2 = open_raw(link_);
   ASSERT_GE(fd2, 0);
-  const auto out = exchange(fd2, link_tracker_, outcomes_, kWorkedExample, 2000);
+  const auto out = exchange(fd2, link_tracker_, outcomes_, kWorkedExample, 30'000);
   ASSERT_EQ(out.size(), 1U);
   EXPECT_EQ(out[0].kind, nsp::LinkOutcome::Kind::solution);
   close(fd2);
@@ -272,12 +288,12 @@ TEST_F(SimPty, GarbageBurstHasNoFrameDelimiter) {
   constexpr std::size_t kBytes = 200'000;
   SimProcess sim({"pty", "--garbage-after", "0.2", "--garbage-bytes", std::to_string(kBytes),
                   "--duration-s", "30"});
-  const auto path = sim.line(5000);
+  const auto path = sim.line(60'000);
   ASSERT_TRUE(path);
   const int fd = open_raw(*path);
   ASSERT_GE(fd, 0);
   std::size_t got = 0, fends = 0;
-  const std::int64_t deadline = mono_ms() + 10'000;
+  const std::int64_t deadline = mono_ms() + 120'000;  // a failure bound
   while (got < kBytes && mono_ms() < deadline) {
     pollfd pf{fd, POLLIN, 0};
     if (poll(&pf, 1, 100) <= 0) continue;
@@ -292,23 +308,27 @@ TEST_F(SimPty, GarbageBurstHasNoFrameDelimiter) {
   EXPECT_EQ(fends, 0U);
   // The link still works after the burst.
   const auto out = exchange(fd, link_tracker_, outcomes_,
-                            nsp::encode_message(nsp::make_ping_request(cfg_)), 2000);
+                            nsp::encode_message(nsp::make_ping_request(cfg_)), 30'000);
   ASSERT_EQ(out.size(), 1U);
   EXPECT_EQ(out[0].kind, nsp::LinkOutcome::Kind::ping_reply);
   close(fd);
 }
 
 TEST_F(SimPty, StallIgnoresRequestsForItsLength) {
-  SimProcess sim({"pty", "--stall-after", "0", "--stall-s", "1.5", "--duration-s", "30"});
-  const auto path = sim.line(5000);
+  const std::string log = (dir_ / "sim.log").string();
+  // The stall begins and ends by the simulator's log, not by the test's clock: the ping goes
+  // out once the stall has begun, and is counted as ignored when it ends.
+  SimProcess sim({"pty", "--stall-after", "0.2", "--stall-s", "4", "--duration-s", "60"}, log);
+  const auto path = sim.line(60'000);
   ASSERT_TRUE(path);
   const int fd = open_raw(*path);
   ASSERT_GE(fd, 0);
-  const std::int64_t t0 = mono_ms();
+  ASSERT_TRUE(sim.log_has("stall: not answering", 60'000)) << test::read_file(log);
   const auto ping = nsp::encode_message(nsp::make_ping_request(cfg_));
-  EXPECT_TRUE(exchange(fd, link_tracker_, outcomes_, ping, 500).empty()) << "answered in a stall";
-  while (mono_ms() - t0 < 1700) usleep(50'000);
-  const auto out = exchange(fd, link_tracker_, outcomes_, ping, 2000);
+  EXPECT_TRUE(exchange(fd, link_tracker_, outcomes_, ping, 300).empty()) << "answered in a stall";
+  ASSERT_TRUE(sim.log_has("stall over: answering again (1 requests ignored)", 60'000))
+      << test::read_file(log);
+  const auto out = exchange(fd, link_tracker_, outcomes_, ping, 60'000);
   ASSERT_EQ(out.size(), 1U);
   EXPECT_EQ(out[0].kind, nsp::LinkOutcome::Kind::ping_reply);
   close(fd);

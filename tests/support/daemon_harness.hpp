@@ -35,7 +35,8 @@ inline std::string bin(const std::string& name) {
   return std::string(NIGHTSKY_BIN_DIR) + "/" + name;
 }
 
-/// Polls `pred` every 20 ms until it holds or `timeout` passes.
+/// Polls `pred` every 20 ms until it holds or `timeout` passes. The timeout is a failure bound
+/// (generous: the suite runs on busy machines), never the condition a test measures.
 inline bool wait_until(const std::function<bool()>& pred, std::chrono::milliseconds timeout) {
   const auto end = Clock::now() + timeout;
   while (Clock::now() < end) {
@@ -144,7 +145,7 @@ class Child {
 /// One request on the control socket; the first reply line parsed, or nullopt.
 inline std::optional<nlohmann::json> control_request(const std::string& socket_path,
                                                      const std::string& line,
-                                                     std::chrono::milliseconds timeout = 3000ms) {
+                                                     std::chrono::milliseconds timeout = 30s) {
   const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (fd < 0) return std::nullopt;
   sockaddr_un addr{};
@@ -229,7 +230,7 @@ struct DaemonRig {
     std::vector<std::string> argv = {bin("nightsky-sim"), "pty", "--link", link};
     argv.insert(argv.end(), args.begin(), args.end());
     if (!sim.start(argv, dir + "/sim.log")) return false;
-    return sim.read_line(10s).has_value();
+    return sim.read_line(120s).has_value();
   }
 
   bool start_daemon(const std::vector<std::string>& extra = {},
@@ -238,7 +239,7 @@ struct DaemonRig {
                                      "--config",       config,     "--socket", socket};
     argv.insert(argv.end(), extra.begin(), extra.end());
     if (!daemon.start(argv, dir + "/daemon.log", env)) return false;
-    return wait_until([&] { return control_request(socket, "status", 500ms).has_value(); }, 10s);
+    return wait_until([&] { return control_request(socket, "status", 5s).has_value(); }, 120s);
   }
 
   std::optional<nlohmann::json> request(const std::string& line) {
