@@ -8,6 +8,7 @@
 #include "nightsky/core/units.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
 #include "nightsky/daemon/session_catalog.hpp"
+#include "nightsky/pipeline/mark_log.hpp"
 #include "nightsky/pipeline/stats_json.hpp"
 
 namespace nightsky {
@@ -87,7 +88,12 @@ nlohmann::json Daemon::status_document() const {
       {"last_reply_latency_s",
        engine_.last_reply_latency()
            ? json(std::chrono::duration<double>(*engine_.last_reply_latency()).count())
-           : json(nullptr)}};
+           : json(nullptr)},
+      {"last_reply_age_s", engine_.last_reply_at() ? json(std::chrono::duration<double>(
+                                                              std::chrono::steady_clock::now() -
+                                                              *engine_.last_reply_at())
+                                                              .count())
+                                                   : json(nullptr)}};
   {
     // Seconds since the last valid reply while the port is open (null while it is closed);
     // tracker_silent: that passed acquisition.silence_warning_s and was warned about.
@@ -176,9 +182,16 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
     case ControlCommand::watch:
       return watch_line();
     case ControlCommand::mark: {
-      emit_event(MarkEvent{request.text});
-      spdlog::info("mark from pid {}: {}", client.peer.pid, request.text);
-      return {{"class", "ok"}, {"command", "mark"}, {"text", request.text}};
+      // Bounded before it reaches the capture: what is kept is what a replay will read.
+      bool cut = false;
+      const std::string text = bounded_mark_text(request.text, &cut);
+      emit_event(MarkEvent{text});
+      spdlog::info("mark from pid {}: {}", client.peer.pid, text);
+      return {{"class", "ok"},
+              {"command", "mark"},
+              {"text", text},
+              {"truncated", cut},
+              {"marks_total", pipeline_->mark_log().total()}};
     }
     case ControlCommand::new_session: {
       const std::string old = session_.path;
