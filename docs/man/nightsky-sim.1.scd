@@ -6,7 +6,7 @@ nightsky-sim - a simulated Sinclair ST-16RT2 star tracker
 
 # SYNOPSIS
 
-*nightsky-sim* *capture* *-o* _FILE_ [*--truth* _FILE_] [*--duration-s* _S_] [*--no-split-reads*] [_MODEL OPTIONS_]
+*nightsky-sim* *capture* *-o* _FILE_ [*--truth* _FILE_] [*--duration-s* _S_] [*--no-split-reads*] [*--session-id* _ID_] [_MODEL OPTIONS_]
 
 *nightsky-sim* *pty* [*--link* _PATH_] [_PTY OPTIONS_] [_MODEL OPTIONS_]
 
@@ -40,6 +40,11 @@ poll. Runs are repeatable for a given *--seed*.
 *--no-split-reads*
 	Deliver each reply in one read (by default replies arrive in pieces, as a USB adapter
 	delivers them).
+
+*--session-id* _ID_
+	Open the capture with a session event carrying this id, as nightskyd writes it. Captures
+	with the same id are one night of a campaign (*nightsky-replay --campaign*): a night split
+	over several files.
 
 # PTY OPTIONS
 

@@ -24,6 +24,9 @@ int main(int argc, char** argv) {
                   "JSON sidecar with the injected truth (default OUT.truth.json)");
   cap->add_option("--duration-s", opt.gen.duration_s, "length of the night")->capture_default_str();
   cap->add_flag("!--no-split-reads", opt.gen.split_reads, "deliver each reply in one read");
+  cap->add_option("--session-id", opt.gen.session_id,
+                  "open the capture with a session event of this id (captures with one id are "
+                  "one night of a campaign)");
   sim::add_model_options(*cap, opt);
 
   sim::PtyOptions pty_opt;

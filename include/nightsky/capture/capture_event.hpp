@@ -42,6 +42,9 @@ struct SessionEvent {
   std::string version;  ///< nightsky version of the writer (start, resume)
   std::string device;   ///< acquisition.device (start, resume)
   long long pid = 0;    ///< the daemon's pid (start, resume; 0: not written)
+  /// The session's id, its directory name (e.g. "2026-12-13T12-34-56Z"); empty: not written.
+  /// Captures with the same id are one night (a campaign groups them).
+  std::string id;
 };
 
 /// {"event":"link","state":"open"|"closed",...}: the serial port was opened or closed. A close

@@ -32,6 +32,9 @@ struct GeneratorConfig {
   /// (clouds, a host stall). 0: none.
   double gap_start_s = 0.0;
   double gap_s = 0.0;
+  /// Non-empty: a session event with this id opens the capture (as nightskyd writes it), so
+  /// that several captures can be one session (a night split over files, for campaign tests).
+  std::string session_id;
 };
 
 struct GeneratorResult {

@@ -102,6 +102,7 @@ struct Writer {
       j["device"] = e.device;
       j["pid"] = e.pid;
     }
+    if (!e.id.empty()) j["id"] = e.id;
     return j.dump();
   }
   std::string operator()(const LinkEvent& e) const {
@@ -170,6 +171,7 @@ Expected<CaptureEvent, std::string> parse_event(std::string_view text) {
     e.device = text_of(j, "device");
     if (const auto p = j.find("pid"); p != j.end() && p->is_number_integer())
       e.pid = p->get<long long>();
+    e.id = text_of(j, "id");
     return CaptureEvent{e};
   }
   return CaptureEvent{UnknownEvent{kind}};

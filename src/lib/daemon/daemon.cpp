@@ -143,7 +143,8 @@ IoResult<void> Daemon::start_session(bool new_session) {
   }
   emit_event(
       SessionEvent{session_.resumed ? SessionEvent::State::resume : SessionEvent::State::start,
-                   NIGHTSKY_VERSION, cfg_.acquisition.device, static_cast<long long>(::getpid())});
+                   NIGHTSKY_VERSION, cfg_.acquisition.device, static_cast<long long>(::getpid()),
+                   std::filesystem::path(session_.path).filename().string()});
   // The effective configuration, so that a plain replay of this capture gives these figures.
   emit_event(ConfigEvent{NIGHTSKY_VERSION, to_toml(cfg_)});
   clock_rec_.reset();
@@ -159,7 +160,11 @@ IoResult<void> Daemon::start_session(bool new_session) {
 void Daemon::end_session() {
   if (!pipeline_) return;
   if (port_) emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "session end"});
-  emit_event(SessionEvent{SessionEvent::State::end, {}, {}, 0});
+  emit_event(SessionEvent{SessionEvent::State::end,
+                          {},
+                          {},
+                          0,
+                          std::filesystem::path(session_.path).filename().string()});
   write_stats();
   if (capture_) capture_->close();
   capture_.reset();

@@ -5,6 +5,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "nightsky/capture/capture_event.hpp"
 #include "nightsky/protocol/nsp.hpp"
 
 namespace nightsky::sim {
@@ -74,6 +75,13 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
   };
 
   std::int64_t t = cfg.start.ns - ns_of(1.0);
+  if (!cfg.session_id.empty()) {
+    SessionEvent session;
+    session.version = NIGHTSKY_VERSION;
+    session.device = "nightsky-sim";
+    session.id = cfg.session_id;
+    writer.append_event(t - ns_of(0.1), format_event(session));
+  }
   transact(t, nsp::make_init_request(proto));
   transact(t + ns_of(0.3), nsp::make_ping_request(proto));
 

@@ -72,10 +72,13 @@ TEST(CaptureEvent, WritesTheTextsEarlierCapturesHold) {
             R"({"event":"link","reason":"stop","state":"closed"})");
   EXPECT_EQ(format_event(LinkEvent{LinkEvent::State::open, "/dev/ttyUSB0", "/dev/ttyUSB0", {}}),
             R"({"device":"/dev/ttyUSB0","event":"link","node":"/dev/ttyUSB0","state":"open"})");
-  EXPECT_EQ(format_event(SessionEvent{SessionEvent::State::start, "0.1.0", "/dev/x", 42}),
+  EXPECT_EQ(format_event(SessionEvent{SessionEvent::State::start, "0.1.0", "/dev/x", 42, {}}),
             R"({"device":"/dev/x","event":"session","pid":42,"state":"start","version":"0.1.0"})");
-  EXPECT_EQ(format_event(SessionEvent{SessionEvent::State::end, {}, {}, 0}),
+  EXPECT_EQ(format_event(SessionEvent{SessionEvent::State::end, {}, {}, 0, {}}),
             R"({"event":"session","state":"end"})");
+  // The session's id is written when known (every state).
+  EXPECT_EQ(format_event(SessionEvent{SessionEvent::State::end, {}, {}, 0, "2026-12-18T19-00-00Z"}),
+            R"({"event":"session","id":"2026-12-18T19-00-00Z","state":"end"})");
   EXPECT_EQ(format_event(MarkEvent{"focus \"adjusted\""}),
             R"({"event":"mark","text":"focus \"adjusted\""})");
 }
@@ -89,11 +92,12 @@ TEST(CaptureEvent, EveryKindReadsBack) {
   EXPECT_EQ(closed.state, LinkEvent::State::closed);
   EXPECT_EQ(closed.reason, "lost");
   const SessionEvent resume =
-      round_trip(SessionEvent{SessionEvent::State::resume, "9.9", "/dev/c", 7});
+      round_trip(SessionEvent{SessionEvent::State::resume, "9.9", "/dev/c", 7, "night-1"});
   EXPECT_EQ(resume.state, SessionEvent::State::resume);
   EXPECT_EQ(resume.version, "9.9");
   EXPECT_EQ(resume.pid, 7);
-  EXPECT_EQ(round_trip(SessionEvent{SessionEvent::State::end, {}, {}, 0}).state,
+  EXPECT_EQ(resume.id, "night-1");
+  EXPECT_EQ(round_trip(SessionEvent{SessionEvent::State::end, {}, {}, 0, {}}).state,
             SessionEvent::State::end);
   EXPECT_EQ(round_trip(MarkEvent{"line one\ttab"}).text, "line one\ttab");
 }
