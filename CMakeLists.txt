@@ -91,9 +91,14 @@ target_compile_definitions(nightsky_daemon_config INTERFACE NIGHTSKY_LAYER_DAEMO
 nightsky_module(config
   SOURCES ${L}/config/config.cpp ${L}/config/replay_config.cpp
   DEPENDS nightsky::pipeline nightsky::daemon_config PRIVATE_DEPENDS PkgConfig::TOMLPP)
+# Campaigns: several nights grouped by session and replayed in parallel (docs/campaign-json.md).
+nightsky_module(campaign
+  SOURCES ${L}/campaign/campaign_inputs.cpp ${L}/campaign/campaign_json.cpp
+          ${L}/campaign/campaign_replay.cpp
+  DEPENDS nightsky::config nlohmann_json::nlohmann_json PRIVATE_DEPENDS Threads::Threads)
 nightsky_module(report
   SOURCES ${L}/report/report_data.cpp ${L}/report/report_figures.cpp ${L}/report/report_html.cpp
-          ${L}/report/svg_plot.cpp
+          ${L}/report/svg_plot.cpp ${L}/report/campaign_html.cpp
   DEPENDS nightsky::pipeline)
 nightsky_module(control
   SOURCES ${L}/control/control_client.cpp ${L}/control/control_protocol.cpp
@@ -118,11 +123,11 @@ function(nightsky_program name)
   target_link_libraries(${name} PRIVATE nightsky_warnings CLI11::CLI11 ${ARGN})
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
-nightsky_program(nightsky-replay nightsky::config)
+nightsky_program(nightsky-replay nightsky::campaign)
 nightsky_program(nightsky-sim nightsky::sim nightsky::estimator)
 nightsky_program(nightskyd nightsky::daemon)
 nightsky_program(nightskyctl nightsky::control)
-nightsky_program(nightsky-report nightsky::report nightsky::config)
+nightsky_program(nightsky-report nightsky::report nightsky::campaign)
 
 install(FILES config/nightsky.toml config/chrony.conf.example config/gpsd.example
               systemd/99-nightsky.rules

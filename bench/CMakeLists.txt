@@ -10,3 +10,7 @@ add_executable(nightsky-bench-daemon-load bench_daemon_load.cpp)
 target_link_libraries(nightsky-bench-daemon-load PRIVATE nightsky::daemon nightsky::sim nightsky_warnings CLI11::CLI11 Threads::Threads)
 target_include_directories(nightsky-bench-daemon-load PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(nightsky-bench-daemon-load PRIVATE NIGHTSKY_BIN_DIR="${PROJECT_BINARY_DIR}")
+
+# A campaign of 8 compressed 12 h nights on every core (replay_campaign).
+add_executable(nightsky-bench-campaign bench_campaign.cpp)
+target_link_libraries(nightsky-bench-campaign PRIVATE nightsky::campaign nightsky::sim nightsky_warnings CLI11::CLI11)

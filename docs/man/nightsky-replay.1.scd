@@ -8,6 +8,8 @@ nightsky-replay - star-tracker relative accuracy from captured serial streams
 
 *nightsky-replay* [_OPTIONS_] _CAPTURE_...
 
+*nightsky-replay* *--campaign* [*--json*] [*--jobs* _N_] [_OPTIONS_] _CAPTURE_|_SESSION_DIR_...
+
 # DESCRIPTION
 
 *nightsky-replay* feeds the records of each capture file (format v1, as *nightskyd*(8) and
@@ -16,6 +18,16 @@ and prints the figures: the samples accepted and rejected by reason, the error s
 axis in arcseconds (mean, rms, std, 3-sigma, max), the cross-boresight figures and the
 Earth-rate check. With the daemon's configuration it reproduces the live figures exactly; other
 options re-run the night with other choices.
+
+With *--campaign* the inputs are the nights of a campaign: capture files (plain or _.zst_),
+session directories (_<state>/<session-id>/_ with _capture_ or _capture.zst_) or state
+directories (every session directory in them; the _current_ link is not followed). Captures
+whose session events carry the same id are one night (a night split over files), replayed in
+time order; different sessions are different nights. The nights are replayed in parallel, one
+per worker thread, each with the configuration recorded in its own capture (or *--config* and
+the flags, for every night), and each night's figures are those of a replay of that night alone.
+Without *--json* a line per night and the campaign summary are printed; with *--json* the
+document nightsky-campaign/1 (docs/campaign-json.md).
 
 # OPTIONS
 
@@ -42,6 +54,13 @@ options re-run the night with other choices.
 
 *--json*
 	Print the stats document (nightsky-stats/1) instead of the summary.
+
+*--campaign*
+	Replay the inputs as the nights of a campaign (see DESCRIPTION and CAMPAIGN EXIT STATUS).
+	Not with *-* or *--samples-csv*.
+
+*--jobs* _N_
+	With *--campaign*: the number of worker threads. Default: one per core.
 
 *--no-progress*
 	Never draw a progress bar (one is drawn on a terminal for captures over 20 MiB).
@@ -82,10 +101,22 @@ The same table for every nightsky program (sysexits(3)):
 	The configuration is invalid, from the file or from a flag that sets a configuration key
 	(*--aberration*, *--outlier-gate-arcsec*, ...).
 
+# CAMPAIGN EXIT STATUS
+
+With *--campaign* every night that can be analysed is printed, and the status says whether some
+could not: *65* when a night's capture is malformed, truncated or corrupt (or its recorded
+configuration cannot be read), else *66* when a night's input does not exist (a missing file, a
+session directory without *capture* or *capture.zst*), else *74* when one cannot be read, else
+*1* when a night's Earth-rate check failed, else *0*. Each failed night is listed with its
+reason (the reader's message, naming the file and the line or compressed byte offset), in the
+output and on standard error. *64* and *78* keep their meaning (a bad command line, a bad
+*--config* or flag: no night is replayed).
+
 # EXAMPLES
 
 	nightsky-replay /var/lib/nightsky/ttyUSB0/current/capture
 	nightsky-replay --aberration none --json night.cap > stats.json
+	nightsky-replay --campaign --json /var/lib/nightsky/ttyUSB0 > campaign.json
 
 # SEE ALSO
 

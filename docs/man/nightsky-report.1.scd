@@ -8,12 +8,21 @@ nightsky-report - the night's relative-accuracy figures as one HTML page
 
 *nightsky-report* [_OPTIONS_] *-o* _FILE_ _CAPTURE_...
 
+*nightsky-report* *--campaign* [*--jobs* _N_] [_OPTIONS_] *-o* _FILE_ _CAPTURE_|_SESSION_DIR_...
+
 # DESCRIPTION
 
 *nightsky-report* replays the captures (as *nightsky-replay*(1) does) and writes the morning
 report: one self-contained HTML page (inline SVG and CSS, no scripts, no external resources)
 with the night's figures against the specification and the plots they are read by. The page is
 written next to _FILE_ and renamed, so a reader never sees half of it.
+
+With *--campaign* the inputs are the nights of a campaign, grouped and replayed as
+*nightsky-replay --campaign* does (see *nightsky-replay*(1)), and the page covers them all: a
+table with a row per night (date, span, samples accepted and rejected, each axis's std with its
+95 % interval, the verdict, the detector temperature range), the trend of the per-night std,
+the fixed frame's drift between consecutive nights, and a section per night with its headline
+figures or the reason it could not be analysed (docs/report.md).
 
 # OPTIONS
 
@@ -29,6 +38,12 @@ written next to _FILE_ and renamed, so a reader never sees half of it.
 
 *--title* _TEXT_
 	Page title.
+
+*--campaign*
+	One page over the nights of a campaign (see DESCRIPTION). Not with *-*.
+
+*--jobs* _N_
+	With *--campaign*: the number of worker threads. Default: one per core.
 
 *--version*
 	Print "nightsky-report <version>" and exit.
@@ -58,9 +73,21 @@ The same table for every nightsky program (sysexits(3)):
 *78* (EX_CONFIG)
 	The configuration is invalid (the file, or *--aberration*).
 
+# CAMPAIGN EXIT STATUS
+
+With *--campaign* the page is written with every night that can be analysed, and the status
+says whether some could not: *65* when a night's capture is malformed, truncated or corrupt (or its recorded
+configuration cannot be read), else *66* when a night's input does not exist (a missing file, a
+session directory without *capture* or *capture.zst*), else *74* when one cannot be read, else
+*1* when a night's Earth-rate check failed, else *0*. Each failed night is listed with its
+reason (the reader's message, naming the file and the line or compressed byte offset), on
+the page and on standard error. *64* and *78* keep their meaning (a bad command line, a bad
+*--config* or flag: no night is replayed).
+
 # EXAMPLES
 
 	nightsky-report /var/lib/nightsky/ttyUSB0/current/capture -o night.html
+	nightsky-report --campaign /var/lib/nightsky/ttyUSB0 -o campaign.html
 
 # SEE ALSO
 

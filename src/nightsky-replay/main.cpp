@@ -7,6 +7,9 @@
 #include <cstdio>
 #include <iostream>
 
+#include "nightsky/campaign/campaign_inputs.hpp"
+#include "nightsky/campaign/campaign_json.hpp"
+#include "nightsky/campaign/campaign_replay.hpp"
 #include "nightsky/config/config.hpp"
 #include "nightsky/config/replay_config.hpp"
 #include "nightsky/core/exit_codes.hpp"
@@ -22,11 +25,16 @@ int main(int argc, char** argv) {
   std::vector<std::string> captures;
   std::string config_path, aberration, order, direction, frame, csv_path;
   std::optional<double> gate;
-  bool json = false, no_progress = false;
-  app.add_option("captures", captures,
-                 "capture files (format v1, plain or .zst; - for stdin), replayed in order")
-      ->required()
-      ->check(CLI::ExistingFile | CLI::IsMember({"-"}));  // "-": standard input
+  bool json = false, no_progress = false, campaign = false;
+  unsigned jobs = 0;
+  // A campaign lists a missing night with its reason instead of refusing the command line.
+  const bool campaign_args = std::any_of(
+      argv + 1, argv + argc, [](const char* a) { return std::string_view(a) == "--campaign"; });
+  auto* inputs = app.add_option("captures", captures,
+                                "capture files (format v1, plain or .zst; - for stdin), replayed "
+                                "in order; with --campaign also session directories")
+                     ->required();
+  if (!campaign_args) inputs->check(CLI::ExistingFile | CLI::IsMember({"-"}));  // "-": stdin
   app.add_option("--config", config_path,
                  "TOML configuration replacing the one recorded in the capture (nightsky.toml)")
       ->check(CLI::ExistingFile);
@@ -38,6 +46,10 @@ int main(int argc, char** argv) {
   app.add_option("--samples-csv", csv_path, "write every sample with its errors to this CSV");
   app.add_flag("--json", json, "print the stats document (nightsky-stats/1) instead of a summary");
   app.add_flag("--no-progress", no_progress, "never draw a progress bar");
+  app.add_flag("--campaign", campaign,
+               "the inputs are the nights of a campaign: group them by session, replay them in "
+               "parallel, print the campaign (nightsky-campaign/1 with --json)");
+  app.add_option("--jobs", jobs, "campaign: worker threads (default: every core)");
   add_version_flag(app, "nightsky-replay");
   try {
     app.parse(argc, argv);
@@ -50,42 +62,69 @@ int main(int argc, char** argv) {
     return nightsky::kExitUsage;
   }
 
+  // No state shared between calls: a campaign applies the flags in several threads at once.
+  const auto apply_flags = [&](Config& cfg) {
+    std::vector<std::string> problems;
+    if (!aberration.empty()) {
+      if (auto m = parse_aberration_mode(aberration))
+        cfg.estimator.aberration = *m;
+      else
+        problems.push_back("--aberration: expected annual or none, got '" + aberration + "'");
+    }
+    if (!order.empty()) {
+      if (auto o = parse_quat_order(order))
+        cfg.tracker.convention.order = *o;
+      else
+        problems.push_back("--quaternion-order: expected scalar-first or scalar-last");
+    }
+    if (!direction.empty()) {
+      if (auto d = parse_quat_direction(direction))
+        cfg.tracker.convention.direction = *d;
+      else
+        problems.push_back("--quaternion-direction: expected inertial-to-body or body-to-inertial");
+    }
+    if (!frame.empty()) {
+      if (auto f = parse_inertial_frame(frame))
+        cfg.tracker.convention.frame = *f;
+      else
+        problems.push_back("--inertial-frame: expected gcrs or j2000");
+    }
+    if (gate) cfg.estimator.outlier_gate_arcsec = *gate;
+    if (!problems.empty()) throw ConfigError(problems);
+  };
+  if (campaign) {
+    if (!csv_path.empty() || std::find(captures.begin(), captures.end(), "-") != captures.end()) {
+      std::cerr << "nightsky-replay: --campaign reads files and session directories (not - or "
+                   "--samples-csv)\n";
+      return kExitUsage;
+    }
+    try {
+      // --config and the flags are the same for every night: checked once, before any night.
+      (void)resolve_replay_config(std::nullopt, config_path, apply_flags);
+    } catch (const ConfigError& e) {
+      std::cerr << "nightsky-replay: configuration error:\n" << e.what() << "\n";
+      return kExitConfig;
+    }
+    CampaignOptions co{config_path, apply_flags, jobs};
+    const auto nights = replay_campaign(group_campaign_inputs(captures), co);
+    const auto doc = make_campaign_json(nights);
+    for (const auto& n : nights)
+      if (!n.ok)
+        std::cerr << "nightsky-replay: night " << n.input.session << ": " << n.error << "\n";
+    if (json)
+      std::cout << doc.dump(2) << "\n";
+    else
+      std::cout << format_campaign_text(doc);
+    return campaign_exit_status(nights);
+  }
+
   ReplayConfig rc;
   try {
     // A capture that cannot be read is reported by the replay itself (after the configuration,
     // so that a bad configuration is named first).
     const auto found = find_recorded_config(captures);
     const std::optional<ConfigEvent> recorded = found ? found.value() : std::nullopt;
-    std::vector<std::string> problems;
-    rc = resolve_replay_config(recorded, config_path, [&](Config& cfg) {
-      if (!aberration.empty()) {
-        if (auto m = parse_aberration_mode(aberration))
-          cfg.estimator.aberration = *m;
-        else
-          problems.push_back("--aberration: expected annual or none, got '" + aberration + "'");
-      }
-      if (!order.empty()) {
-        if (auto o = parse_quat_order(order))
-          cfg.tracker.convention.order = *o;
-        else
-          problems.push_back("--quaternion-order: expected scalar-first or scalar-last");
-      }
-      if (!direction.empty()) {
-        if (auto d = parse_quat_direction(direction))
-          cfg.tracker.convention.direction = *d;
-        else
-          problems.push_back(
-              "--quaternion-direction: expected inertial-to-body or body-to-inertial");
-      }
-      if (!frame.empty()) {
-        if (auto f = parse_inertial_frame(frame))
-          cfg.tracker.convention.frame = *f;
-        else
-          problems.push_back("--inertial-frame: expected gcrs or j2000");
-      }
-      if (gate) cfg.estimator.outlier_gate_arcsec = *gate;
-      if (!problems.empty()) throw ConfigError(problems);
-    });
+    rc = resolve_replay_config(recorded, config_path, apply_flags);
   } catch (const ConfigError& e) {
     std::cerr << "nightsky-replay: configuration error:\n" << e.what() << "\n";
     return kExitConfig;

@@ -1,68 +1,28 @@
 // nightsky-report CAPTURE... -o report.html: the morning report (docs/report.md), one
 // self-contained HTML page with the night's figures against the specification.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 
+#include "nightsky/campaign/campaign_inputs.hpp"
+#include "nightsky/campaign/campaign_json.hpp"
+#include "nightsky/campaign/campaign_replay.hpp"
 #include "nightsky/config/config.hpp"
 #include "nightsky/config/replay_config.hpp"
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/exit_codes.hpp"
+#include "nightsky/report/campaign_html.hpp"
 #include "nightsky/report/report.hpp"
 
 using namespace nightsky;
 
-int main(int argc, char** argv) {
-  CLI::App app{"nightsky-report: the night's relative-accuracy figures as one HTML page"};
-  std::vector<std::string> captures;
-  std::string out_path, config_path, aberration;
-  ReportOptions options;
-  app.add_option("captures", captures,
-                 "capture files (format v1, plain or .zst; - for stdin), replayed in order")
-      ->required()
-      ->check(CLI::ExistingFile | CLI::IsMember({"-"}));  // "-": standard input
-  app.add_option("-o,--output", out_path, "HTML file to write")->required();
-  app.add_option("--config", config_path,
-                 "TOML configuration replacing the one recorded in the capture (nightsky.toml)")
-      ->check(CLI::ExistingFile);
-  app.add_option("--aberration", aberration, "annual|none (default annual)");
-  app.add_option("--title", options.title, "page title")->capture_default_str();
-  add_version_flag(app, "nightsky-report");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return nightsky::command_line_exit(app, e, "nightsky-report");
-  }
+namespace {
 
-  ReplayConfig rc;
-  try {
-    // A capture that cannot be read is reported by the replay itself (after the configuration,
-    // so that a bad configuration is named first).
-    const auto found = find_recorded_config(captures);
-    const std::optional<ConfigEvent> recorded = found ? found.value() : std::nullopt;
-    rc = resolve_replay_config(recorded, config_path, [&](Config& cfg) {
-      if (aberration.empty()) return;
-      const auto m = parse_aberration_mode(aberration);
-      if (!m)
-        throw ConfigError({"--aberration: expected annual or none, got '" + aberration + "'"});
-      cfg.estimator.aberration = *m;
-    });
-  } catch (const ConfigError& e) {
-    std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
-    return kExitConfig;
-  }
-  for (const auto& n : rc.notes) std::cerr << "nightsky-report: " << n << "\n";
-  const Config& cfg = rc.config;
-
-  auto data = collect_report_data(captures, cfg, rc.provenance);
-  if (!data) {
-    std::cerr << "nightsky-report: " << data.error() << "\n";
-    return kExitDataErr;
-  }
-  const std::string html = render_report_html(data.value(), options);
-  // Written next to the target and renamed, so that a reader never sees half a page.
+/// Written next to the target and renamed, so that a reader never sees half a page.
+int write_page(const std::string& out_path, const std::string& html) {
   const std::string tmp = out_path + ".tmp";
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
@@ -79,6 +39,95 @@ int main(int argc, char** argv) {
     std::remove(tmp.c_str());
     return kExitCantCreate;
   }
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"nightsky-report: the night's relative-accuracy figures as one HTML page"};
+  std::vector<std::string> captures;
+  std::string out_path, config_path, aberration;
+  ReportOptions options;
+  bool campaign = false;
+  unsigned jobs = 0;
+  // A campaign lists a missing night with its reason instead of refusing the command line.
+  const bool campaign_args = std::any_of(
+      argv + 1, argv + argc, [](const char* a) { return std::string_view(a) == "--campaign"; });
+  auto* inputs = app.add_option("captures", captures,
+                                "capture files (format v1, plain or .zst; - for stdin), replayed "
+                                "in order; with --campaign also session directories")
+                     ->required();
+  if (!campaign_args) inputs->check(CLI::ExistingFile | CLI::IsMember({"-"}));  // "-": stdin
+  app.add_flag("--campaign", campaign,
+               "one page over the nights of a campaign (captures and session directories, "
+               "grouped by session)");
+  app.add_option("--jobs", jobs, "campaign: worker threads (default: every core)");
+  app.add_option("-o,--output", out_path, "HTML file to write")->required();
+  app.add_option("--config", config_path,
+                 "TOML configuration replacing the one recorded in the capture (nightsky.toml)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--aberration", aberration, "annual|none (default annual)");
+  app.add_option("--title", options.title, "page title")->capture_default_str();
+  add_version_flag(app, "nightsky-report");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return nightsky::command_line_exit(app, e, "nightsky-report");
+  }
+
+  const auto apply_flags = [&](Config& cfg) {
+    if (aberration.empty()) return;
+    const auto m = parse_aberration_mode(aberration);
+    if (!m) throw ConfigError({"--aberration: expected annual or none, got '" + aberration + "'"});
+    cfg.estimator.aberration = *m;
+  };
+  if (campaign) {
+    if (std::find(captures.begin(), captures.end(), "-") != captures.end()) {
+      std::cerr << "nightsky-report: --campaign reads files and session directories, not -\n";
+      return kExitUsage;
+    }
+    try {
+      (void)resolve_replay_config(std::nullopt, config_path, apply_flags);
+    } catch (const ConfigError& e) {
+      std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
+      return kExitConfig;
+    }
+    const auto nights =
+        replay_campaign(group_campaign_inputs(captures), {config_path, apply_flags, jobs});
+    for (const auto& n : nights)
+      if (!n.ok)
+        std::cerr << "nightsky-report: night " << n.input.session << ": " << n.error << "\n";
+    CampaignPageOptions page;
+    if (app.count("--title")) page.title = options.title;
+    const std::string html = render_campaign_html(make_campaign_json(nights), page);
+    if (const int rc = write_page(out_path, html); rc != kExitOk) return rc;
+    std::cout << "nightsky-report: wrote " << out_path << " (" << html.size() << " bytes, "
+              << nights.size() << " nights)\n";
+    return campaign_exit_status(nights);
+  }
+
+  ReplayConfig rc;
+  try {
+    // A capture that cannot be read is reported by the replay itself (after the configuration,
+    // so that a bad configuration is named first).
+    const auto found = find_recorded_config(captures);
+    const std::optional<ConfigEvent> recorded = found ? found.value() : std::nullopt;
+    rc = resolve_replay_config(recorded, config_path, apply_flags);
+  } catch (const ConfigError& e) {
+    std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
+    return kExitConfig;
+  }
+  for (const auto& n : rc.notes) std::cerr << "nightsky-report: " << n << "\n";
+  const Config& cfg = rc.config;
+
+  auto data = collect_report_data(captures, cfg, rc.provenance);
+  if (!data) {
+    std::cerr << "nightsky-report: " << data.error() << "\n";
+    return kExitDataErr;
+  }
+  const std::string html = render_report_html(data.value(), options);
+  if (const int rc_write = write_page(out_path, html); rc_write != kExitOk) return rc_write;
   std::cout << "nightsky-report: wrote " << out_path << " (" << html.size() << " bytes, "
             << data.value().t_s.size() << " samples plotted)\n";
   return 0;

@@ -9,6 +9,7 @@
 #include "nightsky/report/report.hpp"
 
 #include "nightsky/estimator/verdict.hpp"
+#include "report_css.hpp"
 #include "report_figures.hpp"
 
 namespace nightsky {
@@ -87,6 +88,14 @@ svg.plot .r-invalid{fill:#cc79a7}
 svg.plot .r-outlier{fill:#d55e00}
 svg.plot .r-clock{fill:#6b7280}
 )css";
+
+}  // namespace
+
+std::string_view report_page_css() {
+  return kCss;
+}
+
+namespace {
 
 JsonView stats(const ReportData& d) {
   return JsonView(d.stats);

@@ -1,0 +1,12 @@
+// The report's style sheet, shared by the night's page (report_html.cpp) and the campaign page
+// (campaign_html.cpp), so that both read alike.
+#pragma once
+
+#include <string_view>
+
+namespace nightsky {
+
+/// The inline CSS of the report pages (no external resources).
+std::string_view report_page_css();
+
+}  // namespace nightsky
