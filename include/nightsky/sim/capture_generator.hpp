@@ -38,6 +38,9 @@ struct GeneratorConfig {
   /// made during 23:59:60 repeats 23:59:59 (Linux's CLOCK_REALTIME); every later tag is 1 s behind
   /// the true elapsed time (as tests/support/sim_night.hpp's NightPlan).
   std::optional<UtcNs> leap_midnight;
+  /// Non-empty: a session event with this id opens the capture (as nightskyd writes it), so
+  /// that several captures can be one session (a night split over files, for campaign tests).
+  std::string session_id;
 };
 
 struct GeneratorResult {

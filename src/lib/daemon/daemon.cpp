@@ -196,7 +196,8 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
   }
   emit_event(
       SessionEvent{session_.resumed ? SessionEvent::State::resume : SessionEvent::State::start,
-                   NIGHTSKY_VERSION, cfg_.acquisition.device, static_cast<long long>(::getpid())});
+                   NIGHTSKY_VERSION, cfg_.acquisition.device, static_cast<long long>(::getpid()),
+                   std::filesystem::path(session_.path).filename().string()});
   // The effective configuration, so that a plain replay of this capture gives these figures.
   emit_event(ConfigEvent{NIGHTSKY_VERSION, to_toml(cfg_)});
   clock_rec_.reset();
@@ -213,7 +214,11 @@ void Daemon::end_session() {
   if (!pipeline_) return;
   if (!splitting_) flush_held();
   if (port_) emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "session end"});
-  emit_event(SessionEvent{SessionEvent::State::end, {}, {}, 0});
+  emit_event(SessionEvent{SessionEvent::State::end,
+                          {},
+                          {},
+                          0,
+                          std::filesystem::path(session_.path).filename().string()});
   // The night is over: samples still awaiting the start-up consensus are decided, as a replay of
   // this capture decides them at its end, so the final stats.json is what the capture replays to.
   pipeline_->finish();
