@@ -38,7 +38,11 @@ options re-run the night with other choices.
 	Outlier gate, arcseconds. Default 300.
 
 *--samples-csv* _FILE_
-	Also write every sample with its errors to _FILE_ (CSV).
+	Also write every sample with its errors to _FILE_ (CSV). The file is written beside its
+	target and renamed over it (a failure leaves the previous one as it was); a symbolic link
+	is followed to its target, which is replaced; a FIFO, socket, device or directory is
+	refused (exit 73) before the replay. _-_ writes the CSV to standard output, and the summary
+	(or *--json* document) then goes to standard error.
 
 *--json*
 	Print the stats document (nightsky-stats/1) instead of the summary.
@@ -73,7 +77,7 @@ The same table for every nightsky program (sysexits(3)):
 	A capture or the *--config* file does not exist.
 
 *73* (EX_CANTCREAT)
-	The *--samples-csv* file cannot be written.
+	The *--samples-csv* file cannot be written, or names a FIFO, socket, device or directory.
 
 *74* (EX_IOERR)
 	A capture cannot be read.

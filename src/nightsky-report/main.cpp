@@ -1,15 +1,12 @@
 // nightsky-report CAPTURE... -o report.html: the morning report (docs/report.md), one
 // self-contained HTML page with the night's figures against the specification.
 #include <CLI/CLI.hpp>
-#include <cerrno>
-#include <cstdio>
-#include <fstream>
 #include <iostream>
 
 #include "nightsky/config/config.hpp"
 #include "nightsky/config/replay_config.hpp"
-#include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/exit_codes.hpp"
+#include "nightsky/core/safe_output.hpp"
 #include "nightsky/report/report.hpp"
 
 using namespace nightsky;
@@ -23,7 +20,9 @@ int main(int argc, char** argv) {
                  "capture files (format v1, plain or .zst; - for stdin), replayed in order")
       ->required()
       ->check(CLI::ExistingFile | CLI::IsMember({"-"}));  // "-": standard input
-  app.add_option("-o,--output", out_path, "HTML file to write")->required();
+  app.add_option("-o,--output", out_path,
+                 "HTML file to write (replaced atomically; - for standard output)")
+      ->required();
   app.add_option("--config", config_path,
                  "TOML configuration replacing the one recorded in the capture (nightsky.toml)")
       ->check(CLI::ExistingFile);
@@ -55,6 +54,11 @@ int main(int argc, char** argv) {
   }
   for (const auto& n : rc.notes) std::cerr << "nightsky-report: " << n << "\n";
   const Config& cfg = rc.config;
+  // Before the replay (minutes for a long night): a FIFO, device or directory is refused now.
+  if (auto t = resolve_output(out_path); !t) {
+    std::cerr << "nightsky-report: " << t.error().message << "\n";
+    return kExitCantCreate;
+  }
 
   auto data = collect_report_data(captures, cfg, rc.provenance);
   if (!data) {
@@ -62,24 +66,15 @@ int main(int argc, char** argv) {
     return kExitDataErr;
   }
   const std::string html = render_report_html(data.value(), options);
-  // Written next to the target and renamed, so that a reader never sees half a page.
-  const std::string tmp = out_path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f.write(html.data(), static_cast<std::streamsize>(html.size()));
-    f.close();
-    if (!f) {
-      std::cerr << "nightsky-report: " << tmp << ": " << errno_description(errno) << "\n";
-      std::remove(tmp.c_str());
-      return kExitCantCreate;
-    }
-  }
-  if (std::rename(tmp.c_str(), out_path.c_str()) != 0) {
-    std::cerr << "nightsky-report: " << out_path << ": " << errno_description(errno) << "\n";
-    std::remove(tmp.c_str());
+  // Written next to the target and renamed, so that a reader never sees half a page
+  // (core/safe_output.hpp: symlinks followed, only regular files replaced).
+  if (auto w = write_output(out_path, html); !w) {
+    std::cerr << "nightsky-report: " << w.error().message << "\n";
     return kExitCantCreate;
   }
-  std::cout << "nightsky-report: wrote " << out_path << " (" << html.size() << " bytes, "
-            << data.value().t_s.size() << " samples plotted)\n";
+  // With -o -, standard output carries the page: the note goes to standard error.
+  std::ostream& note = out_path == "-" ? std::cerr : std::cout;
+  note << "nightsky-report: wrote " << (out_path == "-" ? "standard output" : out_path) << " ("
+       << html.size() << " bytes, " << data.value().t_s.size() << " samples plotted)\n";
   return 0;
 }

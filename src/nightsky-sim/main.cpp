@@ -2,10 +2,11 @@
 // as a capture with a JSON sidecar of the injected truth; `nightsky-sim pty` serves the protocol
 // live on a pseudo-terminal.
 #include <CLI/CLI.hpp>
-#include <fstream>
 #include <iostream>
 
 #include "nightsky/core/exit_codes.hpp"
+#include "nightsky/core/json_text.hpp"
+#include "nightsky/core/safe_output.hpp"
 #include "nightsky/sim/capture_generator.hpp"
 #include "nightsky/sim/pty_sim.hpp"
 #include "nightsky/sim/sim_options.hpp"
@@ -19,9 +20,9 @@ int main(int argc, char** argv) {
 
   auto* cap = app.add_subcommand("capture", "write a simulated night as a capture file");
   std::string out, truth;
-  cap->add_option("-o,--out", out, "capture file to write")->required();
+  cap->add_option("-o,--out", out, "capture file to write (- for standard output)")->required();
   cap->add_option("--truth", truth,
-                  "JSON sidecar with the injected truth (default OUT.truth.json)");
+                  "JSON sidecar with the injected truth (default OUT.truth.json; none with -o -)");
   cap->add_option("--duration-s", opt.gen.duration_s, "length of the night")->capture_default_str();
   cap->add_flag("!--no-split-reads", opt.gen.split_reads, "deliver each reply in one read");
   sim::add_model_options(*cap, opt);
@@ -48,17 +49,30 @@ int main(int argc, char** argv) {
       std::cerr << "nightsky-sim: --duration-s must be positive\n";
       return kExitUsage;
     }
-    try {
-      const auto res = sim::generate_capture(opt.gen, out);
-      if (truth.empty()) truth = out + ".truth.json";
-      std::ofstream t(truth);
-      t << res.truth.dump(2) << "\n";
-      if (!t) {
-        std::cerr << "nightsky-sim: cannot write " << truth << "\n";
+    if (truth.empty() && out != "-") truth = out + ".truth.json";
+    if (out == "-" && truth == "-") {
+      std::cerr << "nightsky-sim: -o - and --truth - would both write to standard output\n";
+      return kExitUsage;
+    }
+    // Both outputs are checked before the night is simulated (core/safe_output.hpp).
+    for (const std::string& path : {out, truth}) {
+      if (path.empty()) continue;
+      if (auto t = resolve_output(path); !t) {
+        std::cerr << "nightsky-sim: " << t.error().message << "\n";
         return kExitCantCreate;
       }
-      std::cerr << "nightsky-sim: wrote " << out << " (" << res.records << " records, "
-                << res.injected.requests << " samples) and " << truth << "\n";
+    }
+    try {
+      const auto res = sim::generate_capture(opt.gen, out);
+      if (!truth.empty()) {
+        if (auto w = write_output(truth, json_text(res.truth, 2) + "\n"); !w) {
+          std::cerr << "nightsky-sim: " << w.error().message << "\n";
+          return kExitCantCreate;
+        }
+      }
+      std::cerr << "nightsky-sim: wrote " << (out == "-" ? "standard output" : out) << " ("
+                << res.records << " records, " << res.injected.requests << " samples)"
+                << (truth.empty() ? std::string() : " and " + truth) << "\n";
     } catch (const std::exception& e) {
       // What can fail here is writing the capture.
       std::cerr << "nightsky-sim: " << e.what() << "\n";

@@ -18,7 +18,9 @@ namespace nightsky {
 /// counts equal the stats document's), q0..q3 (C_body_gcrs, nightsky's scalar-first convention,
 /// as reported), e_x/e_y/e_z arcsec about R (the final frame), RA/Dec (deg, CIRS) of the body x,
 /// y, z axes, then judged_e_x/y/z arcsec: the error about the frame the sample was judged against
-/// on arrival (what the outlier gate saw). Returns the number of rows written.
+/// on arrival (what the outlier gate saw). Returns the number of rows written. `out_path` follows
+/// the rule of core/safe_output.hpp ("-": standard output; a FIFO, device or directory is
+/// refused; a file is replaced atomically, so a failure leaves the previous one intact).
 Expected<std::uint64_t, std::string> write_samples_csv(const std::vector<std::string>& captures,
                                                        const PipelineConfig& cfg,
                                                        const Mat3& C_body_itrs_opt,

@@ -28,6 +28,8 @@ struct GeneratorConfig {
   double reply_latency_s = 0.15;  ///< request -> first reply byte
   bool split_reads = true;        ///< deliver replies in random read-sized pieces
   bool telemetry = false;         ///< select hardware telemetry (detector temperature)
+  /// The PING reply's identification, as bytes (not necessarily UTF-8: a tracker may send any).
+  std::string ident = "ST-16RT2 nightsky-sim 1.0";
   /// A long gap: no COMBINATION requests from gap_start_s (after start) for gap_s seconds
   /// (clouds, a host stall). 0: none.
   double gap_start_s = 0.0;
@@ -40,8 +42,9 @@ struct GeneratorResult {
   nlohmann::json truth;  ///< the sidecar: truth, configuration and injected counts
 };
 
-/// Writes the capture to `path` (replacing it) and returns the truth; throws std::runtime_error
-/// when the file cannot be written.
+/// Writes the capture to `path` and returns the truth; throws std::runtime_error when the file
+/// cannot be written. `path` follows core/safe_output.hpp: "-" is standard output, a symlink is
+/// followed, a FIFO, device or directory is refused, a file is replaced atomically.
 GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& path);
 
 }  // namespace nightsky::sim

@@ -1,11 +1,14 @@
 #include "nightsky/pipeline/samples_csv.hpp"
 
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <memory>
 
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/rotation.hpp"
+#include "nightsky/core/safe_output.hpp"
 #include "nightsky/core/units.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
@@ -15,7 +18,11 @@ namespace nightsky {
 Expected<std::uint64_t, std::string> write_samples_csv(const std::vector<std::string>& captures,
                                                        const PipelineConfig& cfg, const Mat3& R,
                                                        const std::string& out_path) {
-  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(out_path.c_str(), "w"), &std::fclose);
+  // A temporary file renamed over the target at the end (core/safe_output.hpp): a failed or
+  // interrupted export leaves the previous CSV as it was.
+  auto out = AtomicOutput::open(out_path);
+  if (!out) return Unexpected{out.error().message};
+  std::unique_ptr<FILE, int (*)(FILE*)> f(::fdopen(::dup(out->fd()), "w"), &std::fclose);
   if (!f) return Unexpected{last_os_error("cannot write ", out_path).message};
   std::fprintf(f.get(),
                "t_ns,utc,status,q0,q1,q2,q3,e_x_arcsec,e_y_arcsec,e_z_arcsec,ra_x_deg,dec_x_deg,"
@@ -50,8 +57,9 @@ Expected<std::uint64_t, std::string> write_samples_csv(const std::vector<std::st
   auto r = replay_captures(captures, pass);
   if (!r) return Unexpected{r.error().to_string()};
   pass.finish();
-  if (std::fflush(f.get()) != 0)
+  if (std::fclose(f.release()) != 0)
     return Unexpected{last_os_error("cannot write ", out_path).message};
+  if (auto c = out->commit(); !c) return Unexpected{c.error().message};
   return rows;
 }
 

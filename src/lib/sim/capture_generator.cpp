@@ -5,6 +5,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "nightsky/core/safe_output.hpp"
 #include "nightsky/protocol/nsp.hpp"
 
 namespace nightsky::sim {
@@ -27,7 +28,12 @@ constexpr std::int64_t ns_of(double s) {
 }  // namespace
 
 GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& path) {
-  std::remove(path.c_str());
+  // Into a temporary file renamed over `path` at the end (core/safe_output.hpp): a FIFO or a
+  // device is refused before anything is written, and a failure leaves the old file as it was.
+  auto out = AtomicOutput::open(path);
+  if (!out) throw std::runtime_error(out.error().message);
+  const std::string write_path =
+      out->target().to_stdout ? "/proc/self/fd/" + std::to_string(out->fd()) : out->temp_path();
   char rate[32];
   std::snprintf(rate, sizeof rate, "%g", cfg.rate_hz);
   const CaptureMetadata meta = {{"device", "nightsky-sim"},
@@ -35,14 +41,14 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
                                 {"generator", "nightsky-sim capture generator"},
                                 {"rate_hz", rate},
                                 {"seed", std::to_string(cfg.sky.seed)}};
-  auto opened = CaptureWriter::open(path, meta);
+  auto opened = CaptureWriter::open(write_path, meta);
   if (!opened) throw std::runtime_error(opened.error().to_string());
   CaptureWriter& writer = opened.value();
-  Emitter out{writer};
+  Emitter emit{writer};
 
   nsp::ProtocolConfig proto = cfg.protocol;
   if (cfg.telemetry) proto.selection |= nsp::kSelHardwareTelemetry;
-  TrackerResponder tracker(cfg.sky, cfg.faults, proto);
+  TrackerResponder tracker(cfg.sky, cfg.faults, proto, cfg.ident);
   std::mt19937_64 rng(cfg.sky.seed * 7919 + 17);
   std::uniform_int_distribution<std::int64_t> jitter_ns(0, 2'000'000);  // host write jitter
   std::uniform_int_distribution<std::size_t> piece(1, 64);              // read sizes
@@ -52,21 +58,21 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
   // A reply trickles in at 115200 baud (~87 us per byte); reads return what has arrived.
   auto deliver = [&](std::int64_t t_first, const std::vector<std::uint8_t>& wire) {
     if (!cfg.split_reads) {
-      out.bytes(t_first + ns_of(8.7e-5 * static_cast<double>(wire.size())), CaptureRecord::Dir::rx,
-                wire);
+      emit.bytes(t_first + ns_of(8.7e-5 * static_cast<double>(wire.size())), CaptureRecord::Dir::rx,
+                 wire);
       return;
     }
     std::size_t pos = 0;
     while (pos < wire.size()) {
       const std::size_t n = std::min(piece(rng), wire.size() - pos);
       pos += n;
-      out.bytes(t_first + ns_of(8.7e-5 * static_cast<double>(pos)), CaptureRecord::Dir::rx,
-                std::vector<std::uint8_t>(wire.begin() + static_cast<std::ptrdiff_t>(pos - n),
-                                          wire.begin() + static_cast<std::ptrdiff_t>(pos)));
+      emit.bytes(t_first + ns_of(8.7e-5 * static_cast<double>(pos)), CaptureRecord::Dir::rx,
+                 std::vector<std::uint8_t>(wire.begin() + static_cast<std::ptrdiff_t>(pos - n),
+                                           wire.begin() + static_cast<std::ptrdiff_t>(pos)));
     }
   };
   auto transact = [&](std::int64_t t_ns, const nsp::Message& req) {
-    out.bytes(t_ns, CaptureRecord::Dir::tx, nsp::encode_message(req));
+    emit.bytes(t_ns, CaptureRecord::Dir::tx, nsp::encode_message(req));
     const Reply reply = tracker.respond(UtcNs{t_ns}, req);
     std::vector<std::uint8_t> wire = reply.junk;
     for (const auto& f : reply.frames) wire.insert(wire.end(), f.begin(), f.end());
@@ -90,9 +96,13 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
   writer.close();
   if (writer.status().last_errno != 0 && writer.status().backlog_bytes > 0)
     throw std::runtime_error("could not write " + path);
+  if (writer.status().dropped_records > 0)
+    throw std::runtime_error("could not write " + path + ": " +
+                             std::to_string(writer.status().dropped_records) + " records lost");
+  if (auto c = out->commit(); !c) throw std::runtime_error(c.error().message);
 
   GeneratorResult res;
-  res.records = out.records;
+  res.records = emit.records;
   res.injected = tracker.counts();
   res.truth = tracker.sky().truth_json();
   res.truth["start_utc"] = format_utc_iso(cfg.start);
