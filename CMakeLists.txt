@@ -57,7 +57,8 @@ endfunction()
 
 set(L ${PROJECT_SOURCE_DIR}/src/lib)
 nightsky_module(core
-  SOURCES ${L}/core/errno_text.cpp ${L}/core/linalg.cpp ${L}/core/rotation.cpp ${L}/core/time.cpp
+  SOURCES ${L}/core/errno_text.cpp ${L}/core/linalg.cpp ${L}/core/rotation.cpp
+          ${L}/core/safe_output.cpp ${L}/core/time.cpp ${L}/core/utf8.cpp
   DEPENDS Eigen3::Eigen)
 target_compile_definitions(nightsky_core PUBLIC NIGHTSKY_VERSION="${PROJECT_VERSION}")
 nightsky_module(earth
@@ -81,7 +82,8 @@ nightsky_module(capture
   DEPENDS nightsky::core PRIVATE_DEPENDS nlohmann_json::nlohmann_json PkgConfig::ZSTD)
 nightsky_module(pipeline
   SOURCES ${L}/pipeline/clock_rule.cpp ${L}/pipeline/pipeline.cpp ${L}/pipeline/replay.cpp
-          ${L}/pipeline/samples_csv.cpp ${L}/pipeline/stats_json.cpp
+          ${L}/pipeline/prometheus_text.cpp ${L}/pipeline/samples_csv.cpp
+          ${L}/pipeline/stats_json.cpp
   DEPENDS nightsky::estimator nightsky::protocol nightsky::capture nlohmann_json::nlohmann_json)
 # The daemon's own settings, header only, so that the configuration can aggregate them.
 add_library(nightsky_daemon_config INTERFACE)
@@ -129,6 +131,7 @@ install(FILES config/nightsky.toml config/chrony.conf.example config/gpsd.exampl
         DESTINATION ${CMAKE_INSTALL_DATADIR}/nightsky/examples)
 install(FILES README.md docs/clock.md docs/method.md docs/architecture.md docs/report.md
               docs/stats-json-extensions.md docs/capture-format-extensions.md docs/exit-codes.md
+              docs/monitoring.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
 # The man pages, the systemd unit and the configuration file, and the Debian package (cpack).
 include(cmake/packaging.cmake)

@@ -29,10 +29,13 @@ poll. Runs are repeatable for a given *--seed*.
 # CAPTURE OPTIONS
 
 *-o*, *--out* _FILE_
-	Capture file to write (required).
+	Capture file to write (required), beside its target and renamed over it. A symbolic link is
+	followed; a FIFO, socket, device or directory is refused (exit 73) before the night is
+	simulated. _-_ writes the capture to standard output (for *nightsky-replay -*).
 
 *--truth* _FILE_
-	JSON sidecar with the injected truth. Default _FILE_.truth.json.
+	JSON sidecar with the injected truth, written by the same rule. Default _FILE_.truth.json;
+	with *-o -*, none unless given.
 
 *--duration-s* _S_
 	Length of the night, seconds. Default 3600.
@@ -107,6 +110,11 @@ poll. Runs are repeatable for a given *--seed*.
 *--telemetry*
 	Select hardware telemetry (detector temperature).
 
+*--ident* _TEXT_
+	The identification string of the PING reply, sent as the bytes given (not necessarily
+	UTF-8, to test what a tracker may send: *--ident* $'ST-16RT2 \\xff\\xfe' in bash).
+	Default "ST-16RT2 nightsky-sim 1.0".
+
 *--seed* _N_
 	Random seed. Default 1.
 
@@ -135,7 +143,8 @@ The same table for every nightsky program (sysexits(3)):
 	one (the commands are listed).
 
 *73* (EX_CANTCREAT)
-	The capture or its *--truth* sidecar cannot be written.
+	The capture or its *--truth* sidecar cannot be written, or names a FIFO, socket, device or
+	directory.
 
 # EXAMPLES
 

@@ -10,6 +10,8 @@
 #include "nightsky/config/config.hpp"
 #include "nightsky/config/replay_config.hpp"
 #include "nightsky/core/exit_codes.hpp"
+#include "nightsky/core/json_text.hpp"
+#include "nightsky/core/safe_output.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
 #include "nightsky/pipeline/samples_csv.hpp"
@@ -35,7 +37,9 @@ int main(int argc, char** argv) {
   app.add_option("--quaternion-direction", direction, "inertial-to-body|body-to-inertial");
   app.add_option("--inertial-frame", frame, "gcrs|j2000");
   app.add_option("--outlier-gate-arcsec", gate, "outlier gate (default 300)");
-  app.add_option("--samples-csv", csv_path, "write every sample with its errors to this CSV");
+  app.add_option("--samples-csv", csv_path,
+                 "write every sample with its errors to this CSV (- for standard output: the "
+                 "summary then goes to standard error)");
   app.add_flag("--json", json, "print the stats document (nightsky-stats/1) instead of a summary");
   app.add_flag("--no-progress", no_progress, "never draw a progress bar");
   add_version_flag(app, "nightsky-replay");
@@ -92,6 +96,13 @@ int main(int argc, char** argv) {
   }
   const Config& cfg = rc.config;
   for (const auto& n : rc.notes) std::cerr << "nightsky-replay: " << n << "\n";
+  // Before the replay: a FIFO, device or directory is refused now, not after a night's replay.
+  if (!csv_path.empty()) {
+    if (auto t = resolve_output(csv_path); !t) {
+      std::cerr << "nightsky-replay: --samples-csv: " << t.error().message << "\n";
+      return kExitCantCreate;
+    }
+  }
 
   Pipeline pipeline(cfg, Pipeline::Source::replay);
   pipeline.set_config_provenance(rc.provenance);
@@ -122,14 +133,16 @@ int main(int argc, char** argv) {
     const EstimatorSummary s = pipeline.summary();
     auto rows = write_samples_csv(captures, cfg, s.figures.C_body_itrs_opt, csv_path);
     if (!rows) {
-      std::cerr << "nightsky-replay: " << rows.error() << "\n";
+      std::cerr << "nightsky-replay: --samples-csv: " << rows.error() << "\n";
       return kExitCantCreate;
     }
   }
+  // Standard output carries the CSV with --samples-csv -: the summary goes to standard error.
+  std::ostream& summary = csv_path == "-" ? std::cerr : std::cout;
   if (json) {
-    std::cout << stats.dump(2) << "\n";
+    summary << json_text(stats, 2) << "\n";
   } else {
-    std::cout << format_stats_text(stats);
+    summary << format_stats_text(stats);
   }
   if (stats["earth_rate"]["check"] == "fail") {
     std::cerr << "nightsky-replay: EARTH-RATE CHECK FAILED: "

@@ -4,6 +4,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "nightsky/core/json_text.hpp"
+#include "nightsky/core/utf8.hpp"
+
 namespace nightsky {
 
 std::string_view clock_state_name(int state) {
@@ -56,7 +59,7 @@ std::string format_clock(const ClockState& s) {
   j["frequency_ppm"] = s.frequency_ppm;
   j["status"] = s.status_bits;
   // dump() writes the shortest decimal that reads back to the same double.
-  return j.dump();
+  return json_text(j);
 }
 
 Expected<ClockState, std::string> parse_clock(const nlohmann::json& j) {
@@ -102,7 +105,7 @@ struct Writer {
       j["device"] = e.device;
       j["pid"] = e.pid;
     }
-    return j.dump();
+    return json_text(j);
   }
   std::string operator()(const LinkEvent& e) const {
     nlohmann::json j = {{"event", "link"}, {"state", to_string(e.state)}};
@@ -112,17 +115,17 @@ struct Writer {
     } else {
       j["reason"] = e.reason;
     }
-    return j.dump();
+    return json_text(j);
   }
   std::string operator()(const ClockEvent& e) const { return format_clock(e.clock); }
   std::string operator()(const MarkEvent& e) const {
-    return nlohmann::json{{"event", "mark"}, {"text", e.text}}.dump();
+    return json_text(nlohmann::json{{"event", "mark"}, {"text", e.text}});
   }
   std::string operator()(const ConfigEvent& e) const {
-    return nlohmann::json{{"event", "config"}, {"version", e.version}, {"toml", e.toml}}.dump();
+    return json_text(nlohmann::json{{"event", "config"}, {"version", e.version}, {"toml", e.toml}});
   }
   std::string operator()(const UnknownEvent& e) const {
-    return nlohmann::json{{"event", e.kind}}.dump();
+    return json_text(nlohmann::json{{"event", e.kind}});
   }
 };
 
@@ -133,6 +136,13 @@ std::string format_event(const CaptureEvent& event) {
 }
 
 Expected<CaptureEvent, std::string> parse_event(std::string_view text) {
+  // A capture edited by hand or written by another tool may hold bytes that are not UTF-8; the
+  // event still counts (its strings carry U+FFFD), rather than being dropped as malformed JSON.
+  std::string repaired;
+  if (!is_valid_utf8(text)) {
+    repaired = sanitize_utf8(text);
+    text = repaired;
+  }
   const auto j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded() || !j.is_object())
     return Unexpected{std::string("event: not a JSON object")};

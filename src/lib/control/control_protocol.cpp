@@ -4,6 +4,8 @@
 #include <utility>
 
 #include "nightsky/core/errno_text.hpp"
+#include "nightsky/core/json_text.hpp"
+#include "nightsky/core/utf8.hpp"
 
 namespace nightsky {
 
@@ -101,6 +103,14 @@ std::optional<ControlCommand> parse_control_command(std::string_view word) {
 }
 
 IoResult<ControlRequest> parse_control_request(std::string_view line) {
+  // A client's bytes (a mark typed in a Latin-1 terminal) become text here, before anything
+  // echoes or stores them: ill-formed UTF-8 is replaced by U+FFFD (core/utf8.hpp), so a JSON
+  // request with such bytes in a string parses too.
+  std::string repaired;
+  if (!is_valid_utf8(line)) {
+    repaired = sanitize_utf8(line);
+    line = repaired;
+  }
   const std::string_view s = trim(line);
   if (s.empty()) return Unexpected{plain_error("empty request")};
   if (s.front() == '{' || s.front() == '[') return parse_json(s);
@@ -115,7 +125,7 @@ IoResult<ControlRequest> parse_control_request(std::string_view line) {
 
 std::string format_control_request(const ControlRequest& r) {
   if (r.command == ControlCommand::mark)
-    return nlohmann::json{{"cmd", "mark"}, {"text", r.text}}.dump();
+    return json_text(nlohmann::json{{"cmd", "mark"}, {"text", sanitize_utf8(r.text)}});
   return std::string(to_string(r.command));
 }
 

@@ -6,6 +6,7 @@
 
 #include "nightsky/core/rotation.hpp"
 #include "nightsky/core/units.hpp"
+#include "nightsky/core/utf8.hpp"
 
 namespace nightsky {
 
@@ -66,7 +67,7 @@ void Pipeline::on_event(UtcNs t, const std::string& text) {
     clock_.worst_esterror_s = std::max(clock_.worst_esterror_s, c->clock.esterror_s);
     if (!c->clock.synchronised) ++clock_.unsynchronised_events;
   } else if (auto* m = std::get_if<MarkEvent>(&parsed.value())) {
-    marks_.push_back({t, std::move(m->text)});
+    marks_.push_back({t, sanitize_utf8(m->text)});
   } else if (const auto* l = std::get_if<LinkEvent>(&parsed.value())) {
     // The daemon closed the port (device lost, stop): the same reset happens in replay.
     if (l->state == LinkEvent::State::closed) end_stream();
@@ -103,7 +104,9 @@ void Pipeline::on_decision(const SampleDecision& d) {
 void Pipeline::on_outcome(const nsp::LinkOutcome& o) {
   using Kind = nsp::LinkOutcome::Kind;
   if (o.kind == Kind::ping_reply) {
-    ident_ = o.ident;
+    // The tracker's bytes as they came (any bytes: a flipped bit, another firmware); the stats
+    // document and status carry text, so ill-formed UTF-8 becomes U+FFFD here, at the boundary.
+    ident_ = sanitize_utf8(o.ident);
     return;
   }
   if (o.kind == Kind::init_reply) return;

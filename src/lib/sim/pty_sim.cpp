@@ -23,6 +23,7 @@
 #include <random>
 #include <vector>
 
+#include "nightsky/core/json_text.hpp"
 #include "nightsky/core/unique_fd.hpp"
 #include "nightsky/protocol/nsp.hpp"
 #include "nightsky/protocol/slip.hpp"
@@ -177,7 +178,7 @@ class PtySim {
       : opt_(opt),
         pty_opt_(pty),
         proto_(make_protocol(opt)),
-        responder_(opt.gen.sky, opt.gen.faults, proto_),
+        responder_(opt.gen.sky, opt.gen.faults, proto_, opt.gen.ident),
         decoder_(nsp::max_message_bytes(proto_.max_data_bytes)),
         garbage_rng_(opt.gen.sky.seed * 6364136223846793005ULL + 1442695040888963407ULL) {
     const double cap_ms = 400.0 / opt.gen.rate_hz;  // a reply well inside the request period
@@ -478,7 +479,7 @@ int PtySim::run() {
   summary["dropped_backlog"] = dropped_backlog_;
   summary["garbage_bytes_queued"] = garbage_sent_;
   summary["ptys"] = ptys_;
-  log("stopping (" + stop_reason + "): " + summary.dump());
+  log("stopping (" + stop_reason + "): " + json_text(summary));
   return 0;
 }
 

@@ -55,6 +55,10 @@ void add_model_options(CLI::App& app, SimOptions& o) {
   app.add_option("--dut1-true-s", g.sky.dut1_true_s, "true UT1-UTC of the simulated sky")
       ->capture_default_str();
   app.add_flag("--telemetry", g.telemetry, "select hardware telemetry (detector temperature)");
+  app.add_option("--ident", g.ident,
+                 "the PING reply's identification string, sent as the bytes given (any bytes: "
+                 "not necessarily UTF-8)")
+      ->capture_default_str();
   app.add_option("--seed", g.sky.seed, "random seed (runs are repeatable)")->capture_default_str();
 }
 

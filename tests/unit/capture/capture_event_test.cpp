@@ -114,5 +114,21 @@ TEST(CaptureEvent, KeepsKindsItDoesNotKnowAndDefaultsMissingKeys) {
   EXPECT_EQ(std::get<LinkEvent>(l.value()).state, LinkEvent::State::open);
 }
 
+TEST(CaptureEvent, TextThatIsNotUtf8IsWrittenAndReadAsReplacementCharacters) {
+  const std::string R = "\xEF\xBF\xBD";
+  // Written: a mark or a device path with bytes that are not UTF-8 never makes the dump throw.
+  const std::string text = format_event(CaptureEvent{MarkEvent{"caf\xE9"}});
+  EXPECT_EQ(text, "{\"event\":\"mark\",\"text\":\"caf" + R + "\"}");
+  LinkEvent l;
+  l.device = "/dev/tty\xFF";
+  EXPECT_NE(format_event(CaptureEvent{l}).find("/dev/tty" + R), std::string::npos);
+  // Read: an event line holding such bytes (another tool, a hand edit) still counts.
+  auto back = parse_event("{\"event\":\"mark\",\"text\":\"\xE9t\xE9\"}");
+  ASSERT_TRUE(back);
+  const auto* m = std::get_if<MarkEvent>(&back.value());
+  ASSERT_NE(m, nullptr);
+  EXPECT_EQ(m->text, R + "t" + R);
+}
+
 }  // namespace
 }  // namespace nightsky

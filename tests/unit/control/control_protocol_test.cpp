@@ -67,7 +67,35 @@ TEST(ControlRequest, ErrorsSayWhatIsWrong) {
   expect_error(R"({"cmd":"mark"})", "mark needs a text");
   expect_error(R"({"cmd":"stats","txt":"x"})", "unknown key \"txt\"");
   expect_error(R"({"cmd":"stats","id":{"a":1}})", "\"id\"");
-  expect_error("{\"cmd\":\"mark\",\"text\":\"\xff\xfe\"}", "malformed JSON");  // invalid UTF-8
+}
+
+TEST(ControlRequest, BytesThatAreNotUtf8BecomeReplacementCharacters) {
+  // A Latin-1 terminal's "café" and "été", in both syntaxes: stored and echoed as U+FFFD (a
+  // JSON request with raw bytes in a string used to be refused as malformed).
+  const std::string R = "\xEF\xBF\xBD";
+  auto bare = parse_control_request("mark caf\xE9 au lait");
+  ASSERT_TRUE(bare) << bare.error().message;
+  EXPECT_EQ(bare->command, ControlCommand::mark);
+  EXPECT_EQ(bare->text, "caf" + R + " au lait");
+  auto in_json = parse_control_request("{\"cmd\":\"mark\",\"text\":\"\xE9t\xE9\",\"id\":4}");
+  ASSERT_TRUE(in_json) << in_json.error().message;
+  EXPECT_EQ(in_json->text, R + "t" + R);
+  EXPECT_EQ(in_json->id, nlohmann::json(4));
+  // An unknown word is echoed in the error: as text too.
+  auto unknown = parse_control_request("st\xFFts");
+  ASSERT_FALSE(unknown);
+  EXPECT_NE(unknown.error().message.find("\"st" + R + "ts\""), std::string::npos)
+      << unknown.error().message;
+  EXPECT_NO_THROW((void)control_error(unknown.error().message).dump());
+  // What the client sends for such a text is valid JSON that reads back to the sanitised text.
+  ControlRequest r;
+  r.command = ControlCommand::mark;
+  r.text = "na\xEFve";
+  const std::string line = format_control_request(r);
+  EXPECT_FALSE(nlohmann::json::parse(line, nullptr, false).is_discarded()) << line;
+  auto back = parse_control_request(line);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->text, "na" + R + "ve");
 }
 
 TEST(ControlRequest, ErrorReplyShape) {
