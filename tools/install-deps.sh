@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package nightsky needs to build, test, run and package (scdoc for the
 # man pages; dpkg-dev, whose dpkg-shlibdeps with file computes the package's Depends; groff-base
-# and man-db to check that the man pages render).
+# and man-db to check that the man pages render; python3-prometheus-client, whose exposition-format
+# parser reads the daemon's Prometheus textfile in tests/e2e/prometheus_export_test.cpp).
 # Idempotent: packages already present are left alone. Needs root (or sudo).
 set -euo pipefail
 
@@ -13,6 +14,7 @@ PACKAGES=(
   clang libclang-rt-14-dev clang-format
   systemd chromium
   scdoc dpkg-dev file groff-base man-db
+  python3-prometheus-client
 )
 
 missing=()

@@ -158,6 +158,19 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 *pps_device* = ""
 	PPS device to monitor (RFC 2783), e.g. "/dev/pps0". Empty: none.
 
+# [export]
+
+Figures for other tools (_docs/monitoring.md_).
+
+*prometheus_textfile* = ""
+	A Prometheus textfile for node-exporter's textfile collector
+	(*--collector.textfile.directory*): *nightskyd* rewrites it every *stats_interval_s*
+	(a temporary file in the same directory, renamed over it; mode 0644) with
+	*nightsky_samples_total*, *nightsky_error_std_arcsec*, *nightsky_verdict*,
+	*nightsky_clock_synchronised*, *nightsky_device_connected* and
+	*nightsky_last_sample_age_seconds*. The path must end in _.prom_. A symlink is followed; a
+	FIFO, device or directory is refused at start-up (exit 73). Empty: off.
+
 # [spec]
 
 The tracker's specified relative accuracy, 1 sigma, arcseconds, for the pass/fail comparison.

@@ -91,6 +91,10 @@ The same table for every nightsky program (sysexits(3)):
 *66* (EX_NOINPUT)
 	The *--config* file does not exist.
 
+*73* (EX_CANTCREAT)
+	*export.prometheus_textfile* names a FIFO, socket, device or directory, or a missing or
+	read-only directory: refused at start-up, before any session is made.
+
 *74* (EX_IOERR)
 	The event loop failed while running; *--list-ports* could not list the ports.
 
@@ -114,6 +118,10 @@ _/var/lib/nightsky/<instance>/current/stats.json_
 
 _/run/nightsky/<instance>/nightsky.sock_
 	The control socket (mode 0660, group _nightsky_).
+
+The file of *export.prometheus_textfile* (*nightsky.toml*(5))
+	A Prometheus textfile for node-exporter, rewritten atomically (mode 0644) with _stats.json_;
+	see _monitoring.md_ in the documentation.
 
 _/usr/lib/systemd/system/nightsky@.service_, _/usr/lib/sysusers.d/nightsky.conf_
 	The unit and its system user.

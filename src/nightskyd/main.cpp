@@ -11,6 +11,7 @@
 
 #include "nightsky/config/config.hpp"
 #include "nightsky/core/exit_codes.hpp"
+#include "nightsky/core/safe_output.hpp"
 #include "nightsky/daemon/daemon.hpp"
 #include "nightsky/daemon/serial_port.hpp"
 
@@ -62,6 +63,14 @@ int main(int argc, char** argv) {
   if (opts.config.acquisition.device.empty()) {
     std::cerr << "nightskyd: no device: give --device PATH (or acquisition.device)\n";
     return nightsky::kExitUsage;
+  }
+  // Checked before any session is made: the textfile is outside the state directory, so it
+  // follows the safe-output rule (a FIFO, device or directory is refused; docs/monitoring.md).
+  if (const std::string& prom = opts.config.exports.prometheus_textfile; !prom.empty()) {
+    if (auto t = nightsky::resolve_output(prom); !t) {
+      std::cerr << "nightskyd: export.prometheus_textfile: " << t.error().message << "\n";
+      return nightsky::kExitCantCreate;
+    }
   }
   opts.socket_path = nightsky::daemon_socket_path(socket, opts.config);
   opts.new_session = new_session;

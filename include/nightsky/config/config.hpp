@@ -19,6 +19,7 @@ namespace nightsky {
 struct Config : PipelineConfig {
   AcquisitionConfig acquisition;
   DaemonConfig daemon;
+  ExportConfig exports;  ///< [export]
 };
 
 /// All problems found in a configuration, each naming its key; thrown at start-up only.

@@ -39,8 +39,9 @@ class BackgroundWriter {
     std::string last_error;    ///< message of the latest failure, empty before any
   };
   struct Snapshot {
-    Counters syncs;   ///< sync_file
-    Counters writes;  ///< write_file
+    Counters syncs;    ///< sync_file
+    Counters writes;   ///< write_file
+    Counters outputs;  ///< write_output_file
   };
 
   /// Starts the worker thread; fails only if the thread cannot be created.
@@ -56,6 +57,9 @@ class BackgroundWriter {
   /// write_file_atomic(path, content) (session.hpp). Replaces the content of a queued, not yet
   /// started write of the same path: only the latest document matters.
   void write_file(std::string path, std::string content);
+  /// write_output(path, content) (core/safe_output.hpp: a file outside the state directory, e.g.
+  /// the Prometheus textfile) with permission bits `mode`. Merged like write_file.
+  void write_output_file(std::string path, std::string content, unsigned mode);
   /// Blocks until all work queued before the call is done.
   void drain();
   Snapshot snapshot() const;
@@ -63,9 +67,10 @@ class BackgroundWriter {
 
  private:
   struct Job {
-    enum class Kind { sync, write } kind = Kind::sync;
+    enum class Kind { sync, write, output } kind = Kind::sync;
     std::string path;
-    std::string content;  ///< write only
+    std::string content;  ///< write and output only
+    unsigned mode = 0;    ///< output only
   };
   BackgroundWriter() = default;
   void enqueue(Job job);

@@ -141,6 +141,8 @@ class Daemon final : public ControlHandler, private RequestPort {
   bool stats_error_logged_ = false;  ///< a failed stats.json write was logged, no success since
   bool sync_error_logged_ = false;   ///< the same for the capture's periodic fdatasync
   std::uint64_t stats_failures_seen_ = 0, sync_failures_seen_ = 0;
+  bool export_error_logged_ = false;  ///< the same for [export] prometheus_textfile
+  std::uint64_t export_failures_seen_ = 0;
   bool clock_error_logged_ = false;
   std::uint64_t watchdog_progress_mark_ = 0;
   DaemonCounters counters_;

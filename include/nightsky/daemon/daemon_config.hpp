@@ -32,4 +32,11 @@ struct DaemonConfig {
   double client_idle_timeout_s = 600.0;      ///< [daemon.client_idle_timeout_s]
 };
 
+/// [export]: figures for other tools (docs/monitoring.md).
+struct ExportConfig {
+  /// [export.prometheus_textfile] node-exporter textfile rewritten at every stats interval
+  /// (atomically, mode 0644); empty: off.
+  std::string prometheus_textfile;
+};
+
 }  // namespace nightsky

@@ -311,6 +311,9 @@ const std::vector<KeySpec>& key_specs() {
       {"clock", "require_sync", boolean([](Config& c) -> bool& { return c.clock.require_sync; })},
       {"clock", "pps_device", text([](Config& c) -> std::string& { return c.clock.pps_device; })},
 
+      {"export", "prometheus_textfile",
+       text([](Config& c) -> std::string& { return c.exports.prometheus_textfile; })},
+
       {"spec", "cross_boresight_1sigma_arcsec",
        real([](Config& c) -> double& { return c.spec.cross_boresight_1sigma_arcsec; })},
       {"spec", "boresight_1sigma_arcsec",
@@ -435,6 +438,14 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
                                          ")");
   }
   positive("daemon.client_idle_timeout_s", c.daemon.client_idle_timeout_s);
+
+  if (const std::string& p = c.exports.prometheus_textfile;
+      !p.empty() && (p.size() <= 5 || p.compare(p.size() - 5, 5, ".prom") != 0)) {
+    bad("export.prometheus_textfile",
+        "must name a file ending in .prom (node-exporter's textfile collector reads only *.prom; "
+        "got '" +
+            p + "')");
+  }
 
   positive("clock.check_interval_s", c.clock.check_interval_s);
   positive("clock.max_error_s", c.clock.max_error_s);

@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "nightsky/core/errno_text.hpp"
+#include "nightsky/core/safe_output.hpp"
 #include "nightsky/core/unique_fd.hpp"
 #include "nightsky/daemon/session.hpp"
 
@@ -66,6 +67,10 @@ void BackgroundWriter::write_file(std::string path, std::string content) {
   enqueue(Job{Job::Kind::write, std::move(path), std::move(content)});
 }
 
+void BackgroundWriter::write_output_file(std::string path, std::string content, unsigned mode) {
+  enqueue(Job{Job::Kind::output, std::move(path), std::move(content), mode});
+}
+
 void BackgroundWriter::enqueue(Job job) {
   {
     std::lock_guard lk(mu_);
@@ -106,11 +111,23 @@ void BackgroundWriter::run() {
       queue_.pop_front();
       busy_ = true;
     }
-    const IoResult<void> r = job.kind == Job::Kind::sync ? sync_path(job.path)
-                                                         : write_file_atomic(job.path, job.content);
+    IoResult<void> r;
+    switch (job.kind) {
+      case Job::Kind::sync:
+        r = sync_path(job.path);
+        break;
+      case Job::Kind::write:
+        r = write_file_atomic(job.path, job.content);
+        break;
+      case Job::Kind::output:
+        r = write_output(job.path, job.content, OutputOptions{job.mode});
+        break;
+    }
     {
       std::lock_guard lk(mu_);
-      Counters& c = job.kind == Job::Kind::sync ? counts_.syncs : counts_.writes;
+      Counters& c = job.kind == Job::Kind::sync    ? counts_.syncs
+                    : job.kind == Job::Kind::write ? counts_.writes
+                                                   : counts_.outputs;
       if (r) {
         ++c.done;
         c.last_ok = true;

@@ -13,7 +13,9 @@
 #include <spdlog/spdlog.h>
 
 #include "nightsky/core/errno_text.hpp"
+#include "nightsky/core/json_text.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
+#include "nightsky/pipeline/prometheus_text.hpp"
 #include "nightsky/pipeline/replay.hpp"
 
 namespace nightsky {
@@ -421,6 +423,8 @@ void Daemon::collect_background() {
                  cfg_.daemon.stats_interval_s);
   report_outcome(s.syncs, sync_failures_seen_, sync_error_logged_, "capture fdatasync",
                  cfg_.daemon.fsync_interval_s);
+  report_outcome(s.outputs, export_failures_seen_, export_error_logged_,
+                 "export.prometheus_textfile", cfg_.daemon.stats_interval_s);
 }
 
 nlohmann::json Daemon::stats_document() const {
@@ -431,6 +435,7 @@ nlohmann::json Daemon::stats_document() const {
                  {"polls_sent", e.polls_sent},
                  {"slots_missed", e.slots_missed},
                  {"session", session_.path}};
+  j["daemon"]["device_open"] = port_.has_value();
   return j;
 }
 
@@ -438,7 +443,14 @@ void Daemon::write_stats() {
   const auto j = stats_document();
   // Written (fsync, rename, fsync of the directory) by the background writer: a slow disk
   // must not hold up the loop. The outcome is collected in collect_background().
-  writer_->write_file(session_.stats_path(), j.dump(2) + "\n");
+  writer_->write_file(session_.stats_path(), json_text(j, 2) + "\n");
+  // The Prometheus textfile from the same document (docs/monitoring.md); outside the state
+  // directory, so by the safe-output rule. 0644: node-exporter runs as another user, and the
+  // unit's UMask=0027 would hide the file from it.
+  if (!cfg_.exports.prometheus_textfile.empty()) {
+    writer_->write_output_file(cfg_.exports.prometheus_textfile,
+                               format_prometheus_textfile(j, realtime_now()), 0644);
+  }
   std::string sigma = "n/a";
   const auto& cb = j["error_arcsec"]["cross_boresight"]["rms"];
   if (cb.is_number()) sigma = fmt::format("{:.3f}\"", cb.get<double>());

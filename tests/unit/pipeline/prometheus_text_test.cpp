@@ -1,0 +1,125 @@
+// Tier 2: the Prometheus textfile (pipeline/prometheus_text.hpp) of a stats document: every
+// family with HELP and TYPE, the values of the document, nulls left out, label values escaped.
+// tests/e2e/prometheus_export_test.cpp reads the daemon's file with a real exposition-format
+// parser.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "nightsky/pipeline/prometheus_text.hpp"
+
+using namespace nightsky;
+using json = nlohmann::json;
+
+namespace {
+
+json document() {
+  json rejected = {{"crc", 3},     {"timeout", 2}, {"nack", 0},
+                   {"invalid", 1}, {"outlier", 4}, {"clock", 0}};
+  auto axis = [](json std_arcsec) { return json{{"mean", 0.0}, {"std", std_arcsec}}; };
+  return {
+      {"schema", "nightsky-stats/1"},
+      {"samples", {{"accepted", 7100}, {"rejected", rejected}}},
+      {"last_utc", "2026-12-18T20:00:00.250Z"},
+      {"error_arcsec", {{"x", axis(4.987)}, {"y", axis(5.009)}, {"z", axis(55.086)}}},
+      {"windows",
+       {{"last_600s",
+         {{"seconds", 600.0},
+          {"error_arcsec", {{"x", axis(4.5)}, {"y", axis(nullptr)}, {"z", axis(50.25)}}}}}}},
+      {"verdict",
+       {{"x", {{"result", "pass"}}},
+        {"y", {{"result", "inconclusive"}}},
+        {"z", {{"result", "fail"}}},
+        {"result", "fail"}}},
+      {"clock", {{"synchronised", true}}},
+      {"daemon", {{"device_open", false}}},
+      {"tracker", {{"ident", "ST-16RT2 \"a\\b\"\nv2"}}},
+  };
+}
+
+const UtcNs kNow{1797624010250000000};  // 2026-12-18T20:00:10.250Z: 10 s after last_utc
+
+bool has_line(const std::string& text, const std::string& line) {
+  return text.find("\n" + line + "\n") != std::string::npos || text.rfind(line + "\n", 0) == 0;
+}
+
+}  // namespace
+
+TEST(PrometheusText, EveryFamilyHasHelpAndTypeThenItsSamples) {
+  const std::string t = format_prometheus_textfile(document(), kNow);
+  const char* families[][2] = {{"nightsky_samples_total", "counter"},
+                               {"nightsky_error_std_arcsec", "gauge"},
+                               {"nightsky_verdict", "gauge"},
+                               {"nightsky_clock_synchronised", "gauge"},
+                               {"nightsky_device_connected", "gauge"},
+                               {"nightsky_last_sample_age_seconds", "gauge"},
+                               {"nightsky_last_sample_timestamp_seconds", "gauge"},
+                               {"nightsky_tracker_info", "gauge"}};
+  for (const auto& [name, type] : families) {
+    const std::string help = std::string("# HELP ") + name + " ";
+    const auto h = t.find(help);
+    ASSERT_NE(h, std::string::npos) << name << "\n" << t;
+    const auto type_at = t.find('\n', h) + 1;
+    EXPECT_EQ(t.substr(type_at, t.find('\n', type_at) - type_at),
+              std::string("# TYPE ") + name + " " + type);
+  }
+  EXPECT_EQ(t.back(), '\n');
+}
+
+TEST(PrometheusText, SamplesCountersByResult) {
+  const std::string t = format_prometheus_textfile(document(), kNow);
+  EXPECT_TRUE(has_line(t, "nightsky_samples_total{result=\"accepted\"} 7100")) << t;
+  EXPECT_TRUE(has_line(t, "nightsky_samples_total{result=\"crc\"} 3"));
+  EXPECT_TRUE(has_line(t, "nightsky_samples_total{result=\"outlier\"} 4"));
+  EXPECT_TRUE(has_line(t, "nightsky_samples_total{result=\"clock\"} 0"));
+}
+
+TEST(PrometheusText, ErrorStdPerAxisAndWindowWithNullsLeftOut) {
+  const std::string t = format_prometheus_textfile(document(), kNow);
+  EXPECT_TRUE(has_line(t, "nightsky_error_std_arcsec{axis=\"x\",window=\"night\"} 4.987")) << t;
+  EXPECT_TRUE(has_line(t, "nightsky_error_std_arcsec{axis=\"z\",window=\"night\"} 55.086"));
+  EXPECT_TRUE(has_line(t, "nightsky_error_std_arcsec{axis=\"x\",window=\"last_600s\"} 4.5"));
+  EXPECT_TRUE(has_line(t, "nightsky_error_std_arcsec{axis=\"z\",window=\"last_600s\"} 50.25"));
+  EXPECT_EQ(t.find("axis=\"y\",window=\"last_600s\""), std::string::npos);
+}
+
+TEST(PrometheusText, VerdictEncoding) {
+  const std::string t = format_prometheus_textfile(document(), kNow);
+  EXPECT_TRUE(has_line(t, "nightsky_verdict{axis=\"x\"} 1")) << t;
+  EXPECT_TRUE(has_line(t, "nightsky_verdict{axis=\"y\"} 0"));
+  EXPECT_TRUE(has_line(t, "nightsky_verdict{axis=\"z\"} -1"));
+  EXPECT_EQ(prometheus_verdict_value("none"), std::nullopt);
+}
+
+TEST(PrometheusText, ClockDeviceAndLastSampleAge) {
+  const std::string t = format_prometheus_textfile(document(), kNow);
+  EXPECT_TRUE(has_line(t, "nightsky_clock_synchronised 1")) << t;
+  EXPECT_TRUE(has_line(t, "nightsky_device_connected 0"));
+  EXPECT_TRUE(has_line(t, "nightsky_last_sample_age_seconds 10"));
+  EXPECT_TRUE(has_line(t, "nightsky_last_sample_timestamp_seconds 1797624000.25"));
+}
+
+TEST(PrometheusText, LabelValuesAreEscaped) {
+  const std::string t = format_prometheus_textfile(document(), kNow);
+  EXPECT_TRUE(has_line(t, R"(nightsky_tracker_info{ident="ST-16RT2 \"a\\b\"\nv2"} 1)")) << t;
+}
+
+TEST(PrometheusText, BeforeAnySampleOnlyWhatIsKnown) {
+  // A fresh daemon: no verdict values, no statistics, clock state not known yet.
+  json d = document();
+  d["last_utc"] = nullptr;
+  for (const char* a : {"x", "y", "z"}) {
+    d["error_arcsec"][a]["std"] = nullptr;
+    d["verdict"][a]["result"] = "none";
+  }
+  d["windows"] = json::object();
+  d["clock"]["synchronised"] = nullptr;
+  const std::string t = format_prometheus_textfile(d, kNow);
+  EXPECT_TRUE(has_line(t, "nightsky_samples_total{result=\"accepted\"} 7100"));
+  for (const char* absent : {"nightsky_error_std_arcsec", "nightsky_verdict",
+                             "nightsky_clock_synchronised", "nightsky_last_sample_age_seconds"})
+    EXPECT_EQ(t.find(absent), std::string::npos) << absent << "\n" << t;
+  EXPECT_TRUE(has_line(t, "nightsky_device_connected 0"));
+}
