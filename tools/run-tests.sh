@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds, and passes every test: the formatting check, the normal build
 # (warnings as errors), the sanitizer build (ASan + UBSan: every unit, component, replay and
-# end-to-end test again), and the libFuzzer target for a bounded time (clang).
+# end-to-end test again), and the libFuzzer targets for a bounded time each (clang).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./tools/install-deps.sh
@@ -27,9 +27,9 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:ha
   ctest --test-dir build-asan --output-on-failure -j"$JOBS"
 
 if [[ -f tests/fuzz/CMakeLists.txt ]]; then
-  echo "== fuzzing the capture parser and decoder (bounded)"
+  echo "== fuzzing the capture parser, the stats document, the control parser, the config (bounded)"
   cmake -S . -B build-fuzz -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
     -DNIGHTSKY_FUZZ=ON -DNIGHTSKY_BUILD_TESTS=OFF -DNIGHTSKY_BUILD_BENCHMARKS=OFF >/dev/null
-  cmake --build build-fuzz -j"$JOBS" --target fuzz_capture
+  cmake --build build-fuzz -j"$JOBS" --target fuzz_capture fuzz_stats fuzz_control fuzz_config
   ctest --test-dir build-fuzz --output-on-failure
 fi

@@ -52,10 +52,14 @@ IoResult<ControlRequest> parse_json(std::string_view line) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(line);
-  } catch (const nlohmann::json::parse_error& e) {
-    // nlohmann reports syntax errors only as exceptions with a useful text; turned into a
-    // value right here, as every bad request line is an expected failure.
-    return Unexpected{plain_error(std::string("malformed JSON request: ") + e.what())};
+  } catch (const nlohmann::json::exception& e) {
+    // nlohmann reports syntax errors (parse_error) and numbers too large for a double
+    // (out_of_range.406, {"cmd":7e777}) only as exceptions; turned into a value right here, as
+    // every bad request line is an expected failure. The text quotes the bytes read up to the
+    // error, which can end inside a multi-byte character: made text again. Both found by
+    // tests/fuzz/fuzz_control.cpp.
+    return Unexpected{
+        plain_error(sanitize_utf8(std::string("malformed JSON request: ") + e.what()))};
   }
   if (!j.is_object())
     return Unexpected{plain_error("a JSON request must be an object with \"cmd\"")};

@@ -98,6 +98,23 @@ TEST(ControlRequest, BytesThatAreNotUtf8BecomeReplacementCharacters) {
   EXPECT_EQ(back->text, "na" + R + "ve");
 }
 
+TEST(ControlRequest, MalformedJsonErrorIsTextEvenWhenItQuotesHalfACharacter) {
+  // Found by fuzz_control: nlohmann's parse error quotes the bytes read so far, which can stop
+  // inside the 3-byte U+FFFD that replaced an invalid byte; the message must still dump.
+  auto r = parse_control_request("{\x9b\x9e\x8d\xd4\",\"idxt\":\"L\"}");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("malformed JSON"), std::string::npos) << r.error().message;
+  EXPECT_NO_THROW((void)control_error(r.error().message).dump());
+}
+
+TEST(ControlRequest, NumberTooLargeIsMalformedJsonNotAnException) {
+  // Found by fuzz_control: nlohmann throws out_of_range.406 (not parse_error) for it.
+  auto r = parse_control_request(R"({"cmd":77777e77777777})");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("malformed JSON request"), std::string::npos)
+      << r.error().message;
+}
+
 TEST(ControlRequest, ErrorReplyShape) {
   const auto e = control_error("nope");
   EXPECT_EQ(e.dump(), R"({"class":"error","error":"nope"})");
