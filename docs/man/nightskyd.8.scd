@@ -137,6 +137,10 @@ The same table for every nightsky program (sysexits(3)):
 	The state directory cannot be created, is not a directory or is not writable; the session
 	directory or its capture cannot be created.
 
+*73* (EX_CANTCREAT)
+	*export.prometheus_textfile* names a FIFO, socket, device or directory, or a missing or
+	read-only directory: refused at start-up, before any session is made.
+
 *74* (EX_IOERR)
 	The device exists but cannot be opened (busy, permission, not a tty); the state directory
 	is in use by another nightskyd; the control socket cannot be bound (another process
@@ -168,6 +172,10 @@ _/var/lib/nightsky/<instance>/<UTC start>/capture.zst_
 
 _/run/nightsky/<instance>/nightsky.sock_
 	The control socket (mode 0660, group _nightsky_).
+
+The file of *export.prometheus_textfile* (*nightsky.toml*(5))
+	A Prometheus textfile for node-exporter, rewritten atomically (mode 0644) with _stats.json_;
+	see _monitoring.md_ in the documentation.
 
 _/usr/lib/systemd/system/nightsky@.service_, _/usr/lib/sysusers.d/nightsky.conf_
 	The unit and its system user.

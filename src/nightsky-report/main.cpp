@@ -2,9 +2,6 @@
 // self-contained HTML page with the night's figures against the specification.
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <cerrno>
-#include <cstdio>
-#include <fstream>
 #include <iostream>
 
 #include "nightsky/campaign/campaign_inputs.hpp"
@@ -12,34 +9,32 @@
 #include "nightsky/campaign/campaign_replay.hpp"
 #include "nightsky/config/config.hpp"
 #include "nightsky/config/replay_config.hpp"
-#include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/exit_codes.hpp"
 #include "nightsky/report/campaign_html.hpp"
+#include "nightsky/core/safe_output.hpp"
 #include "nightsky/report/report.hpp"
 
 using namespace nightsky;
 
 namespace {
 
-/// Written next to the target and renamed, so that a reader never sees half a page.
+/// Written next to the target and renamed, so that a reader never sees half a page
+/// (core/safe_output.hpp: symlinks followed, only regular files replaced; - is standard output).
 int write_page(const std::string& out_path, const std::string& html) {
-  const std::string tmp = out_path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    f.write(html.data(), static_cast<std::streamsize>(html.size()));
-    f.close();
-    if (!f) {
-      std::cerr << "nightsky-report: " << tmp << ": " << errno_description(errno) << "\n";
-      std::remove(tmp.c_str());
-      return kExitCantCreate;
-    }
-  }
-  if (std::rename(tmp.c_str(), out_path.c_str()) != 0) {
-    std::cerr << "nightsky-report: " << out_path << ": " << errno_description(errno) << "\n";
-    std::remove(tmp.c_str());
+  if (auto w = write_output(out_path, html); !w) {
+    std::cerr << "nightsky-report: " << w.error().message << "\n";
     return kExitCantCreate;
   }
   return kExitOk;
+}
+
+/// With -o -, standard output carries the page: notes go to standard error.
+std::ostream& note_stream(const std::string& out_path) {
+  return out_path == "-" ? std::cerr : std::cout;
+}
+
+const char* output_name(const std::string& out_path) {
+  return out_path == "-" ? "standard output" : out_path.c_str();
 }
 
 }  // namespace
@@ -64,7 +59,9 @@ int main(int argc, char** argv) {
                "one page over the nights of a campaign (captures and session directories, "
                "grouped by session)");
   app.add_option("--jobs", jobs, "campaign: worker threads (default: every core)");
-  app.add_option("-o,--output", out_path, "HTML file to write")->required();
+  app.add_option("-o,--output", out_path,
+                 "HTML file to write (replaced atomically; - for standard output)")
+      ->required();
   app.add_option("--config", config_path,
                  "TOML configuration replacing the one recorded in the capture (nightsky.toml)")
       ->check(CLI::ExistingFile);
@@ -75,6 +72,11 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return nightsky::command_line_exit(app, e, "nightsky-report");
+  }
+  // Before any replay (minutes for a long night): a FIFO, device or directory is refused now.
+  if (auto t = resolve_output(out_path); !t) {
+    std::cerr << "nightsky-report: " << t.error().message << "\n";
+    return kExitCantCreate;
   }
 
   const auto apply_flags = [&](Config& cfg) {
@@ -103,8 +105,8 @@ int main(int argc, char** argv) {
     if (app.count("--title")) page.title = options.title;
     const std::string html = render_campaign_html(make_campaign_json(nights), page);
     if (const int rc = write_page(out_path, html); rc != kExitOk) return rc;
-    std::cout << "nightsky-report: wrote " << out_path << " (" << html.size() << " bytes, "
-              << nights.size() << " nights)\n";
+    note_stream(out_path) << "nightsky-report: wrote " << output_name(out_path) << " ("
+                          << html.size() << " bytes, " << nights.size() << " nights)\n";
     return campaign_exit_status(nights);
   }
 
@@ -129,7 +131,8 @@ int main(int argc, char** argv) {
   }
   const std::string html = render_report_html(data.value(), options);
   if (const int rc_write = write_page(out_path, html); rc_write != kExitOk) return rc_write;
-  std::cout << "nightsky-report: wrote " << out_path << " (" << html.size() << " bytes, "
-            << data.value().t_s.size() << " samples plotted)\n";
+  note_stream(out_path) << "nightsky-report: wrote " << output_name(out_path) << " ("
+                        << html.size() << " bytes, " << data.value().t_s.size()
+                        << " samples plotted)\n";
   return 0;
 }

@@ -20,6 +20,7 @@ struct Config : PipelineConfig {
   AcquisitionConfig acquisition;
   DaemonConfig daemon;
   SessionConfig session;
+  ExportConfig exports;  ///< [export]
 };
 
 /// All problems found in a configuration, each naming its key; thrown at start-up only.

@@ -43,4 +43,11 @@ struct SessionConfig {
   double new_night_after_gap_s = 10800.0;
 };
 
+/// [export]: figures for other tools (docs/monitoring.md).
+struct ExportConfig {
+  /// [export.prometheus_textfile] node-exporter textfile rewritten at every stats interval
+  /// (atomically, mode 0644); empty: off.
+  std::string prometheus_textfile;
+};
+
 }  // namespace nightsky

@@ -4,6 +4,8 @@
 #include <utility>
 
 #include "nightsky/core/errno_text.hpp"
+#include "nightsky/core/json_text.hpp"
+#include "nightsky/core/utf8.hpp"
 
 namespace nightsky {
 
@@ -51,10 +53,14 @@ IoResult<ControlRequest> parse_json(std::string_view line) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(line);
-  } catch (const nlohmann::json::parse_error& e) {
-    // nlohmann reports syntax errors only as exceptions with a useful text; turned into a
-    // value right here, as every bad request line is an expected failure.
-    return Unexpected{plain_error(std::string("malformed JSON request: ") + e.what())};
+  } catch (const nlohmann::json::exception& e) {
+    // nlohmann reports syntax errors (parse_error) and numbers too large for a double
+    // (out_of_range.406, {"cmd":7e777}) only as exceptions; turned into a value right here, as
+    // every bad request line is an expected failure. The text quotes the bytes read up to the
+    // error, which can end inside a multi-byte character: made text again. Both found by
+    // tests/fuzz/fuzz_control.cpp.
+    return Unexpected{
+        plain_error(sanitize_utf8(std::string("malformed JSON request: ") + e.what()))};
   }
   if (!j.is_object())
     return Unexpected{plain_error("a JSON request must be an object with \"cmd\"")};
@@ -102,6 +108,14 @@ std::optional<ControlCommand> parse_control_command(std::string_view word) {
 }
 
 IoResult<ControlRequest> parse_control_request(std::string_view line) {
+  // A client's bytes (a mark typed in a Latin-1 terminal) become text here, before anything
+  // echoes or stores them: ill-formed UTF-8 is replaced by U+FFFD (core/utf8.hpp), so a JSON
+  // request with such bytes in a string parses too.
+  std::string repaired;
+  if (!is_valid_utf8(line)) {
+    repaired = sanitize_utf8(line);
+    line = repaired;
+  }
   const std::string_view s = trim(line);
   if (s.empty()) return Unexpected{plain_error("empty request")};
   if (s.front() == '{' || s.front() == '[') return parse_json(s);
@@ -116,7 +130,7 @@ IoResult<ControlRequest> parse_control_request(std::string_view line) {
 
 std::string format_control_request(const ControlRequest& r) {
   if (r.command == ControlCommand::mark)
-    return nlohmann::json{{"cmd", "mark"}, {"text", r.text}}.dump();
+    return json_text(nlohmann::json{{"cmd", "mark"}, {"text", sanitize_utf8(r.text)}});
   return std::string(to_string(r.command));
 }
 

@@ -7,6 +7,7 @@
 
 #include "nightsky/core/rotation.hpp"
 #include "nightsky/core/units.hpp"
+#include "nightsky/core/utf8.hpp"
 
 namespace nightsky {
 
@@ -104,7 +105,9 @@ void Pipeline::on_decision(const SampleDecision& d) {
 void Pipeline::on_outcome(const nsp::LinkOutcome& o) {
   using Kind = nsp::LinkOutcome::Kind;
   if (o.kind == Kind::ping_reply) {
-    ident_ = o.ident;
+    // The tracker's bytes as they came (any bytes: a flipped bit, another firmware); the stats
+    // document and status carry text, so ill-formed UTF-8 becomes U+FFFD here, at the boundary.
+    ident_ = sanitize_utf8(o.ident);
     return;
   }
   if (o.kind == Kind::init_reply) return;
