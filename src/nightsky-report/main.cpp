@@ -10,8 +10,8 @@
 #include "nightsky/config/config.hpp"
 #include "nightsky/config/replay_config.hpp"
 #include "nightsky/core/exit_codes.hpp"
-#include "nightsky/report/campaign_html.hpp"
 #include "nightsky/core/safe_output.hpp"
+#include "nightsky/report/campaign_html.hpp"
 #include "nightsky/report/report.hpp"
 
 using namespace nightsky;
@@ -131,8 +131,7 @@ int main(int argc, char** argv) {
   }
   const std::string html = render_report_html(data.value(), options);
   if (const int rc_write = write_page(out_path, html); rc_write != kExitOk) return rc_write;
-  note_stream(out_path) << "nightsky-report: wrote " << output_name(out_path) << " ("
-                        << html.size() << " bytes, " << data.value().t_s.size()
-                        << " samples plotted)\n";
+  note_stream(out_path) << "nightsky-report: wrote " << output_name(out_path) << " (" << html.size()
+                        << " bytes, " << data.value().t_s.size() << " samples plotted)\n";
   return 0;
 }

@@ -81,6 +81,10 @@ struct StdIntervals {
 /// a up to ~1e3; beyond, the prefactor x^a e^-x / Gamma(a) carries ~a * 1e-16 of cancellation.
 double regularized_gamma_p(double a, double x);
 
+/// Inverse of the standard normal CDF, 0 < p < 1 (Acklam's rational approximation, ~1e-9,
+/// refined by one Halley step on erfc: full double precision).
+double normal_quantile(double p);
+
 /// p-quantile of the chi-square distribution with dof > 0 degrees of freedom (non-integer
 /// allowed), 0 < p < 1: x with P(dof / 2, x / 2) = p. Wilson-Hilferty start, then safeguarded
 /// Newton iteration on P; relative accuracy ~1e-12.

@@ -420,6 +420,7 @@ TEST(ReportHtml, WithoutTemperaturesTheClassesTableSaysSo) {
   // 3^2 / 4.690416^2 = 40.9 % of the variance is temporal noise.
   EXPECT_NE(element(html, "classes-x", "</tr>").find("width:40.9%"), std::string::npos);
   EXPECT_NE(element(html, "plot-allan", "</svg>").find("\u03c4fov 4421 s"), std::string::npos);
+}
 
 TEST(ReportHtml, MarksCloseTogetherShareOneLabelledLine) {
   ReportData d = synthetic_night(5000, 1.0, false);
