@@ -121,6 +121,7 @@ nightsky_module(daemon
           ${L}/daemon/request_engine.cpp ${L}/daemon/sd_notify.cpp ${L}/daemon/serial_port.cpp
           ${L}/daemon/session.cpp ${L}/daemon/session_archiver.cpp ${L}/daemon/session_catalog.cpp
           ${L}/daemon/startup.cpp ${L}/daemon/journal_log.cpp ${L}/daemon/operator_warnings.cpp
+          ${L}/daemon/worker_thread.cpp
   DEPENDS nightsky::config nightsky::control nightsky::pipeline spdlog::spdlog
   PRIVATE_DEPENDS PkgConfig::SERIALPORT Threads::Threads)
 

@@ -20,25 +20,11 @@ namespace {
 namespace fs = std::filesystem;
 using nightsky::test::TempDir;
 
-struct Result {
-  int status = -1;
-  std::string out, err;
-};
+using Result = nightsky::test::CommandResult;
 
 Result run(const TempDir& dir, const std::string& program, const std::string& args) {
-  const std::string err_path = dir / "stderr";
-  const std::string cmd =
-      std::string(NIGHTSKY_BIN_DIR) + "/" + program + " " + args + " 2>" + err_path + " </dev/null";
-  Result r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = ::pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.err = nightsky::test::read_file(err_path);
-  return r;
+  return nightsky::test::run_command(std::string(NIGHTSKY_BIN_DIR) + "/" + program + " " + args,
+                                     dir / "stderr");
 }
 
 void sim(const TempDir& dir, const std::string& out, const std::string& args) {

@@ -24,27 +24,13 @@ std::string bin(const std::string& name) {
   return std::string(NIGHTSKY_BIN_DIR) + "/" + name;
 }
 
-struct Result {
-  int status = -1;
-  std::string out, err;
-};
+using Result = nightsky::test::CommandResult;
 
 /// Runs `args` (a shell command line after the program) with a clean environment for the socket.
 Result run(const std::string& program, const std::string& args) {
   const TempDir dir("nightsky-exit");
-  const std::string err_path = dir / "stderr";
-  const std::string cmd =
-      "env -u NIGHTSKY_SOCKET " + bin(program) + " " + args + " 2>" + err_path + " </dev/null";
-  Result r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = ::pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.err = nightsky::test::read_file(err_path);
-  return r;
+  return nightsky::test::run_command("env -u NIGHTSKY_SOCKET " + bin(program) + " " + args,
+                                     dir / "stderr");
 }
 
 void write(const std::string& path, const std::string& text) {

@@ -1,9 +1,10 @@
 // Small file helpers shared by the unit and end-to-end tests: a temporary directory removed at
-// the end of the test, a whole file as a string, a shell command's standard output.
+// the end of the test, a whole file as a string, a shell command's exit status and output.
 #pragma once
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <sys/wait.h>
 
 #include <filesystem>
 #include <fstream>
@@ -35,6 +36,26 @@ inline std::string read_file(const std::string& path) {
   std::stringstream ss;
   ss << f.rdbuf();
   return ss.str();
+}
+
+/// What a shell command left: its exit status (-1 if it did not exit), stdout and stderr.
+struct CommandResult {
+  int status = -1;
+  std::string out, err;
+};
+
+/// Runs `cmd` by the shell with stdin from /dev/null and stderr kept in `err_path`.
+inline CommandResult run_command(const std::string& cmd, const std::string& err_path) {
+  CommandResult r;
+  FILE* p = ::popen((cmd + " 2>" + err_path + " </dev/null").c_str(), "r");
+  if (p == nullptr) return r;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = ::pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.err = read_file(err_path);
+  return r;
 }
 
 /// The standard output of `cmd` run by the shell (empty if it cannot be started).

@@ -12,6 +12,7 @@
 #include "nightsky/core/safe_output.hpp"
 #include "nightsky/core/unique_fd.hpp"
 #include "nightsky/daemon/session.hpp"
+#include "nightsky/daemon/worker_thread.hpp"
 
 namespace nightsky {
 
@@ -32,21 +33,9 @@ IoResult<void> sync_path(const std::string& path) {
 
 IoResult<std::unique_ptr<BackgroundWriter>> BackgroundWriter::start() {
   std::unique_ptr<BackgroundWriter> w(new BackgroundWriter());
-  // The thread inherits the signal mask: create it with every signal blocked, so none is ever
-  // delivered to it (SIGTERM to a thread not blocking it would kill the process by default).
-  sigset_t all, old;
-  ::sigfillset(&all);
-  if (const int e = ::pthread_sigmask(SIG_SETMASK, &all, &old); e != 0) {
-    return Unexpected{os_error(e, "pthread_sigmask")};
-  }
-  int err = 0;
-  try {
-    w->thread_ = std::thread([p = w.get()] { p->run(); });
-  } catch (const std::system_error& e) {
-    err = e.code().value();
-  }
-  ::pthread_sigmask(SIG_SETMASK, &old, nullptr);
-  if (err != 0) return Unexpected{os_error(err, "cannot start the background writer thread")};
+  auto thread = start_worker_thread([p = w.get()] { p->run(); }, "the background writer thread");
+  if (!thread) return Unexpected{thread.error()};
+  w->thread_ = std::move(thread.value());
   return w;
 }
 

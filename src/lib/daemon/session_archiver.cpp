@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "nightsky/core/errno_text.hpp"
+#include "nightsky/daemon/worker_thread.hpp"
 
 namespace nightsky {
 
@@ -39,19 +40,9 @@ void lower_this_thread() {
 
 IoResult<std::unique_ptr<SessionArchiver>> SessionArchiver::start(ArchiveOptions options) {
   std::unique_ptr<SessionArchiver> a(new SessionArchiver(std::move(options)));
-  sigset_t all, old;
-  ::sigfillset(&all);
-  if (const int e = ::pthread_sigmask(SIG_SETMASK, &all, &old); e != 0) {
-    return Unexpected{os_error(e, "pthread_sigmask")};
-  }
-  int err = 0;
-  try {
-    a->thread_ = std::thread([p = a.get()] { p->run(); });
-  } catch (const std::system_error& e) {
-    err = e.code().value();
-  }
-  ::pthread_sigmask(SIG_SETMASK, &old, nullptr);
-  if (err != 0) return Unexpected{os_error(err, "cannot start the archiver thread")};
+  auto thread = start_worker_thread([p = a.get()] { p->run(); }, "the archiver thread");
+  if (!thread) return Unexpected{thread.error()};
+  a->thread_ = std::move(thread.value());
   return a;
 }
 
