@@ -134,7 +134,10 @@ TEST(DaemonAcquisition, ThreeHundredPollsAtTenHzWithFaultsMatchReplay) {
 
   // Memory: bounded (no growth beyond a few MiB over the run).
   EXPECT_GT(rss_first, 0);
-  EXPECT_LT(rss_max - rss_first, 8 * 1024) << "VmRSS grew from " << rss_first << " to " << rss_max;
+  if (kRssIsMeaningful) {
+    EXPECT_LT(rss_max - rss_first, 8 * 1024)
+        << "VmRSS grew from " << rss_first << " to " << rss_max;
+  }
 
   // systemd notifications.
   const std::string msgs = notify.drain();

@@ -83,7 +83,9 @@ TEST(DaemonMarks, TwentyThousandMarksKeepTheStatsReplyBoundedAlsoAfterResume) {
   EXPECT_LT(bytes, 400u * 1024u) << bytes;
   EXPECT_GT(rss_2k, 0);
   // Marks kept are bounded, so 18,000 more do not grow the daemon (40,000 once took 43 MiB).
-  EXPECT_LT(rss_20k - rss_2k, 4 * 1024) << "VmRSS " << rss_2k << " -> " << rss_20k << " KiB";
+  if (kRssIsMeaningful) {
+    EXPECT_LT(rss_20k - rss_2k, 4 * 1024) << "VmRSS " << rss_2k << " -> " << rss_20k << " KiB";
+  }
   const auto st = rig.request("status");
   ASSERT_TRUE(st);
   EXPECT_EQ((*st)["socket"]["dropped_slow"], 0);

@@ -26,6 +26,15 @@
 
 #include "support/temp_files.hpp"
 
+// In the sanitizer build the daemon under test is the ASan one: its allocator keeps freed
+// memory in quarantine (256 MB by default), so its RSS says nothing about growth. The memory
+// bounds are asserted by the normal build's run of the same tests.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kRssIsMeaningful = false;
+#else
+inline constexpr bool kRssIsMeaningful = true;
+#endif
+
 namespace nightsky::test {
 
 using Clock = std::chrono::steady_clock;
