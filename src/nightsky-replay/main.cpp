@@ -10,6 +10,7 @@
 #include "nightsky/campaign/campaign_inputs.hpp"
 #include "nightsky/campaign/campaign_json.hpp"
 #include "nightsky/campaign/campaign_replay.hpp"
+#include "nightsky/campaign/capture_inputs_option.hpp"
 #include "nightsky/config/config.hpp"
 #include "nightsky/config/replay_config.hpp"
 #include "nightsky/core/exit_codes.hpp"
@@ -29,15 +30,7 @@ int main(int argc, char** argv) {
   std::optional<double> gate;
   bool json = false, no_progress = false, campaign = false;
   unsigned jobs = 0;
-  // A campaign lists a missing night with its reason instead of refusing the command line.
-  const bool campaign_args = std::any_of(
-      argv + 1, argv + argc, [](const char* a) { return std::string_view(a) == "--campaign"; });
-  auto* inputs = app.add_option("captures", captures,
-                                "capture files (format v1, plain or .zst; - for stdin) or "
-                                "session directories, replayed in order")
-                     ->required();
-  // "-": standard input; a directory: its session capture (capture, else capture.zst)
-  if (!campaign_args) inputs->check(CLI::ExistingPath | CLI::IsMember({"-"}));
+  add_capture_inputs(app, captures, argc, argv);
   app.add_option("--config", config_path,
                  "TOML configuration replacing the one recorded in the capture (nightsky.toml)")
       ->check(CLI::ExistingFile);

@@ -23,29 +23,6 @@ std::string cell(double v, int decimals) {
   return std::isfinite(v) ? svg::fixed(v, decimals) : std::string("n/a");
 }
 
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char ch : s) {
-    switch (ch) {
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '&':
-        out += "&amp;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += ch;
-    }
-  }
-  return out;
-}
-
 }  // namespace
 
 ClassBounds class_bounds(const ReportData& d) {
@@ -123,8 +100,8 @@ std::string error_classes_table(const ReportData& d) {
   if (reasons.json().is_object())
     for (const auto& [key, why] : reasons.json().items())
       if (why.is_string())
-        o << "<tr><td class=\"l\" colspan=\"7\">" << html_escape(key)
-          << " not published: " << html_escape(why.get<std::string>()) << "</td></tr>\n";
+        o << "<tr><td class=\"l\" colspan=\"7\">" << svg::escape(key)
+          << " not published: " << svg::escape(why.get<std::string>()) << "</td></tr>\n";
   o << "<tr><td class=\"l\" colspan=\"7\">bias: not observable in a relative test (it is part "
        "of the fixed frame)</td></tr>\n";
   const JsonView t = c["thermal"];
