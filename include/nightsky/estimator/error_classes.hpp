@@ -241,6 +241,18 @@ class ThermalSlope {
     std::uint64_t n = 0;
     double t = 0.0, tt = 0.0;
     std::array<double, 3> e{}, te{}, ee{};
+    /// The sums of both blocks' samples.
+    Block& operator+=(const Block& b) {
+      n += b.n;
+      t += b.t;
+      tt += b.tt;
+      for (std::size_t a = 0; a < 3; ++a) {
+        e[a] += b.e[a];
+        te[a] += b.te[a];
+        ee[a] += b.ee[a];
+      }
+      return *this;
+    }
   };
   void push_block();
 

@@ -248,15 +248,7 @@ void ThermalSlope::push_block() {
   if (blocks_.size() < max_blocks_) return;
   for (std::size_t i = 0; i < max_blocks_ / 2; ++i) {
     Block m = blocks_[2 * i];
-    const Block& b = blocks_[2 * i + 1];
-    m.n += b.n;
-    m.t += b.t;
-    m.tt += b.tt;
-    for (std::size_t a = 0; a < 3; ++a) {
-      m.e[a] += b.e[a];
-      m.te[a] += b.te[a];
-      m.ee[a] += b.ee[a];
-    }
+    m += blocks_[2 * i + 1];
     blocks_[i] = m;
   }
   blocks_.resize(max_blocks_ / 2);
@@ -268,16 +260,7 @@ std::optional<ThermalSlopeResult> ThermalSlope::result(double confidence) const 
   std::vector<Block> all = blocks_;
   if (cur_.n > 0) all.push_back(cur_);
   Block s;
-  for (const Block& b : all) {
-    s.n += b.n;
-    s.t += b.t;
-    s.tt += b.tt;
-    for (std::size_t a = 0; a < 3; ++a) {
-      s.e[a] += b.e[a];
-      s.te[a] += b.te[a];
-      s.ee[a] += b.ee[a];
-    }
-  }
+  for (const Block& b : all) s += b;
   const double n = static_cast<double>(s.n);
   const double tm = s.t / n;
   const double stt = s.tt - n * tm * tm;
