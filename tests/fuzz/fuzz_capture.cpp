@@ -15,17 +15,15 @@
 #include "nightsky/capture/capture_writer.hpp"
 #include "nightsky/protocol/link_tracker.hpp"
 
+#define NIGHTSKY_FUZZ_TARGET "fuzz_capture"
+#include "fuzz_check.hpp"
+
 namespace {
 
 using nightsky::CaptureReader;
 using nightsky::CaptureRecord;
 
-void check(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "fuzz_capture: invariant broken: %s\n", what);
-    __builtin_trap();
-  }
-}
+using nightsky::fuzz::check;
 
 /// What a reader produced: records, then the line of each error, in order.
 struct Trace {

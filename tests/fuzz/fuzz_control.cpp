@@ -12,16 +12,10 @@
 
 #include "nightsky/control/control_protocol.hpp"
 
-namespace {
+#define NIGHTSKY_FUZZ_TARGET "fuzz_control"
+#include "fuzz_check.hpp"
 
-void check(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "fuzz_control: invariant broken: %s\n", what);
-    __builtin_trap();
-  }
-}
-
-}  // namespace
+using nightsky::fuzz::check;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace nightsky;

@@ -19,16 +19,14 @@
 #include "nightsky/pipeline/stats_json.hpp"
 #include "nightsky/protocol/nsp.hpp"
 
+#define NIGHTSKY_FUZZ_TARGET "fuzz_stats"
+#include "fuzz_check.hpp"
+
 namespace {
 
 using namespace nightsky;
 
-void check(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "fuzz_stats: invariant broken: %s\n", what);
-    __builtin_trap();
-  }
-}
+using nightsky::fuzz::check;
 
 const PipelineConfig& config() {
   static const PipelineConfig c = [] {
