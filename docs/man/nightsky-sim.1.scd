@@ -63,15 +63,33 @@ poll. Runs are repeatable for a given *--seed*.
 *--hangup-after* _S_
 	Close the pty after _S_ seconds (the host sees a hang-up).
 
+*--hangup-after-requests* _N_
+	Answer _N_ requests, then close the pty when the next request arrives (it is not
+	answered). Every reply before the hang-up has been sent, and a host that reads each reply
+	before its next request has read them all: the hang-up is placed by the host's traffic, not
+	by the clock. The log says "hang-up: closed PATH after N answered requests". Not with
+	*--hangup-after*.
+
 *--return-after* _S_
 	Open a new pty _S_ seconds after the hang-up and repoint *--link* to it (needs
-	*--hangup-after*).
+	*--hangup-after* or *--hangup-after-requests*).
+
+*--return-on-usr1*
+	After the hang-up, stay away until the simulator receives SIGUSR1, then open a new pty,
+	repoint *--link* to it and print its path (a test can look at the missing link first).
+	Not with *--return-after*. Without either, the device does not come back.
+
+The link is removed before the pty is closed, so a host that sees the hang-up finds the link
+already gone; a new pty never reuses the hung-up one's path.
 
 *--garbage-after* _S_, *--garbage-bytes* _N_
 	Send a burst of _N_ random bytes (no FEND) after _S_ seconds.
 
-*--stall-after* _S_, *--stall-s* _S_
-	Stop answering after _S_ seconds, for *--stall-s* seconds (requests are read and ignored).
+*--stall-after* _S_ | *--stall-after-requests* _N_, *--stall-s* _S_ | *--stall-requests* _M_
+	Stop answering (requests are read and ignored) after _S_ seconds, or once _N_ requests
+	have been answered (_N_ = 0: from the start); for *--stall-s* seconds, or until _M_
+	requests have been ignored. A stall needs one start and one length; the log says
+	"stall: not answering ..." and "stall over: answering again (K requests ignored)".
 
 # MODEL OPTIONS
 

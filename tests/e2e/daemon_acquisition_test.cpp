@@ -5,7 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <sstream>
+#include <vector>
 
 #include "support/daemon_harness.hpp"
 #include "support/json_compare.hpp"
@@ -46,6 +50,28 @@ struct NotifySocket {
     return all;
   }
 };
+
+/// Every tx record of a capture (time tag, hex), and the time of its last record of any kind.
+struct CaptureRequests {
+  std::vector<std::pair<std::int64_t, std::string>> tx;
+  std::int64_t last_ns = 0;
+};
+
+CaptureRequests capture_requests(const std::string& path) {
+  CaptureRequests out;
+  std::istringstream in(read_file(path));
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    const auto sp1 = line.find(' ');
+    const auto sp2 = line.find(' ', sp1 + 1);
+    if (sp1 == std::string::npos || sp2 == std::string::npos) continue;
+    const std::int64_t t = std::stoll(line.substr(0, sp1));
+    out.last_ns = std::max(out.last_ns, t);
+    if (line.compare(sp1 + 1, sp2 - sp1 - 1, "tx") == 0)
+      out.tx.emplace_back(t, line.substr(sp2 + 1));
+  }
+  return out;
+}
 
 TEST(DaemonAcquisition, ThreeHundredPollsAtTenHzWithFaultsMatchReplay) {
   TempDir tmp;
@@ -101,9 +127,51 @@ TEST(DaemonAcquisition, ThreeHundredPollsAtTenHzWithFaultsMatchReplay) {
   }
   EXPECT_EQ(rej["clock"].get<std::uint64_t>(), 0u);
   EXPECT_GT(live["link"]["bad_frames"].get<std::uint64_t>(), 0u);  // junk bursts
-  // A timed-out slot (reply_timeout 0.09 s < period) does not miss the next slot; a loaded
-  // test machine may still make the loop late now and then.
-  EXPECT_LE(daemon["slots_missed"].get<std::uint64_t>(), polls / 20);
+
+  // The poll grid, whatever the machine's load (how many slots a busy machine makes the loop
+  // miss is for bench/, not asserted here): every slot from the first poll to the stop was
+  // either served (a COMBINATION in the capture) or counted missed, none both, none lost.
+  const auto cap = capture_requests(session + "/capture");
+  ASSERT_FALSE(cap.tx.empty());
+  EXPECT_EQ(cap.tx.size(), live["link"]["requests"].get<std::size_t>());
+  const std::string poll_hex = cap.tx.back().second;  // the last request is a poll
+  std::vector<std::int64_t> poll_t;
+  for (const auto& [t, hex] : cap.tx)
+    if (hex == poll_hex) poll_t.push_back(t);
+  EXPECT_EQ(poll_t.size(), polls);
+  EXPECT_LE(cap.tx.size() - poll_t.size(), 2u);  // INIT/PING, once (no reconnect)
+  const auto missed = daemon["slots_missed"].get<std::uint64_t>();
+  constexpr double kPeriodNs = 0.1e9;
+  // Each poll is within half a period of its slot (request_engine.hpp), so the slot of the last
+  // one is its distance from the first, rounded (+-1 for the time tags' own jitter).
+  const auto slots_to_last_poll =
+      std::llround(static_cast<double>(poll_t.back() - poll_t.front()) / kPeriodNs) + 1;
+  const auto slots_to_stop =
+      static_cast<long long>(static_cast<double>(cap.last_ns - poll_t.front()) / kPeriodNs) + 1;
+  const auto accounted = static_cast<long long>(polls + missed);
+  EXPECT_GE(accounted, slots_to_last_poll - 1) << polls << " polls, " << missed << " missed";
+  EXPECT_LE(accounted, slots_to_stop + 1) << polls << " polls, " << missed << " missed";
+  // Between two polls k slots apart, k - 1 were missed: the capture's gaps count at most the
+  // daemon's missed slots (those after the last poll, up to the stop, are only the daemon's).
+  long long gap_missed = 0;
+  for (std::size_t i = 1; i < poll_t.size(); ++i) {
+    const auto k = std::llround(static_cast<double>(poll_t[i] - poll_t[i - 1]) / kPeriodNs);
+    EXPECT_GE(k, 1) << "two polls in one slot at " << poll_t[i];
+    gap_missed += std::max(0LL, k - 1);
+  }
+  EXPECT_LE(gap_missed, static_cast<long long>(missed) + 1);
+  // At the status taken while running: every request written was counted by both the engine
+  // and the link, and every poll closed once (a solution, a NACK, a timeout or a CRC
+  // rejection), but for the one that may be in flight.
+  const auto& sl = (*status)["link"];
+  const auto& sa = (*status)["acquisition"];
+  EXPECT_EQ(sa["requests_sent"].get<std::uint64_t>(), sl["requests"].get<std::uint64_t>());
+  const auto polls_then = sa["polls_sent"].get<std::uint64_t>();
+  const auto closed = sl["solutions"].get<std::uint64_t>() + sl["nacks"].get<std::uint64_t>() +
+                      sl["timeouts"].get<std::uint64_t>() +
+                      sl["crc_rejections"].get<std::uint64_t>();
+  EXPECT_LE(closed, polls_then);
+  EXPECT_GE(closed + 1, polls_then);
 
   // A plain replay of the capture (no --config: the configuration recorded in it) gives exactly
   // the live figures, every one of them.

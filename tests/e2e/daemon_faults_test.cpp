@@ -12,7 +12,9 @@ TEST(DaemonFaults, HangupIsSurvivedAndAcquisitionResumes) {
   TempDir tmp;
   DaemonRig rig(tmp.path);
   rig.write_config(0.1);
-  ASSERT_TRUE(rig.start_sim({"--seed", "3", "--hangup-after", "4", "--return-after", "3"}));
+  // The hang-up meets the daemon's 41st request, however long the daemon took to start.
+  ASSERT_TRUE(
+      rig.start_sim({"--seed", "3", "--hangup-after-requests", "40", "--return-after", "3"}));
   ASSERT_TRUE(rig.start_daemon());
   // Events, not time windows: the bounds below only end a test that has already failed (how
   // fast the daemon reconnects is for a benchmark, not for a test on a busy machine).

@@ -30,9 +30,11 @@ TEST(DaemonNights, AGapStartsANewNightAndTheFinishedOneIsArchived) {
   TempDir tmp;
   DaemonRig rig(tmp.path);
   rig.write_config(0.1, 1.0, 1.0, "[session]\nnew_night_after_gap_s = 2.0\n");
-  ASSERT_TRUE(rig.start_sim({"--seed", "11", "--stall-after", "8", "--stall-s", "4"}));
+  // The stall begins after 60 answered requests (the first night has its samples by then,
+  // however busy the machine); 4 s without replies are a gap of at least 4 s in UTC.
+  ASSERT_TRUE(rig.start_sim({"--seed", "11", "--stall-after-requests", "60", "--stall-s", "4"}));
   ASSERT_TRUE(rig.start_daemon());
-  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 10; }, 10s)) << rig.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 10; }, 60s)) << rig.daemon_log();
   const std::string first = current_target(rig.state);
   ASSERT_FALSE(first.empty());
 
@@ -40,7 +42,7 @@ TEST(DaemonNights, AGapStartsANewNightAndTheFinishedOneIsArchived) {
   ASSERT_TRUE(
       wait_until([&] { return rig.daemon_log().find("new night:") != std::string::npos; }, 60s))
       << rig.daemon_log();
-  ASSERT_TRUE(wait_until([&] { return current_target(rig.state) != first; }, 10s));
+  ASSERT_TRUE(wait_until([&] { return current_target(rig.state) != first; }, 60s));
   const std::string second = current_target(rig.state);
   ASSERT_FALSE(second.empty());
   EXPECT_NE(rig.daemon_log().find(second), std::string::npos);
@@ -50,7 +52,7 @@ TEST(DaemonNights, AGapStartsANewNightAndTheFinishedOneIsArchived) {
       [&] { return fs::exists(first + "/capture.zst") && !fs::exists(first + "/capture"); }, 60s))
       << rig.daemon_log();
   ASSERT_TRUE(wait_until(
-      [&] { return rig.daemon_log().find("archived " + first) != std::string::npos; }, 10s))
+      [&] { return rig.daemon_log().find("archived " + first) != std::string::npos; }, 60s))
       << rig.daemon_log();
   EXPECT_FALSE(fs::exists(first + "/capture.zst.tmp"));
   EXPECT_NE(rig.daemon_log().find("ratio"), std::string::npos);
@@ -72,7 +74,7 @@ TEST(DaemonNights, AGapStartsANewNightAndTheFinishedOneIsArchived) {
   }
 
   // stats answers for the second night: its own samples, all after the first night's last.
-  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 5; }, 10s)) << rig.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 5; }, 60s)) << rig.daemon_log();
   const auto stats = rig.request("stats");
   ASSERT_TRUE(stats);
   EXPECT_EQ((*stats)["daemon"]["session"], second);

@@ -1,6 +1,7 @@
 // Tier 4: the real `nightsky-sim pty` over a pseudo-terminal, driven the way nightskyd drives a
 // tracker (raw termios, SLIP/NSP through the library's LinkTracker), including the hang-up and
-// return behind the same symlink, the garbage burst, the stall and a clean SIGTERM.
+// return behind the same symlink, the garbage burst, the stall and a clean SIGTERM. Faults are
+// placed by the test's requests and signals, never by a clock the test races.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <poll.h>
@@ -107,12 +108,30 @@ class SimProcess {
     return true;
   }
 
-  /// SIGTERM, then the exit status (-1 when it had to be killed).
+  void signal(int sig) const {
+    if (pid_ > 0) kill(pid_, sig);
+  }
+
+  /// Waits (at most timeout_ms, a failure bound) for the simulator to exit by itself; its exit
+  /// status, or -2 when it is still running.
+  int wait_exit(int timeout_ms) {
+    if (pid_ <= 0) return status_;
+    const std::int64_t deadline = mono_ms() + timeout_ms;
+    int st = 0;
+    while (waitpid(pid_, &st, WNOHANG) != pid_) {
+      if (mono_ms() >= deadline) return -2;
+      usleep(20'000);
+    }
+    pid_ = -1;
+    return status_ = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  }
+
+  /// SIGTERM, then the exit status (-1 when it had to be killed: not gone within 60 s).
   int stop() {
     if (pid_ <= 0) return status_;
     kill(pid_, SIGTERM);
     int st = 0;
-    for (int i = 0; i < 100; ++i) {
+    for (int i = 0; i < 1200; ++i) {
       if (waitpid(pid_, &st, WNOHANG) == pid_) {
         pid_ = -1;
         status_ = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
@@ -191,7 +210,7 @@ TEST_F(SimPty, AnswersTheWorkedExampleAndPing) {
   // The library's request encoder gives exactly the worked example's bytes.
   ASSERT_EQ(nsp::encode_message(nsp::make_combination_request(cfg_, 0x2F, 0x1F)), kWorkedExample);
 
-  SimProcess sim({"pty", "--link", link_, "--duration-s", "30", "--seed", "7"});
+  SimProcess sim({"pty", "--link", link_, "--seed", "7"});
   ASSERT_TRUE(sim.started());
   const auto path = sim.line(60'000);
   ASSERT_TRUE(path) << "no pty path on stdout";
@@ -231,7 +250,7 @@ TEST_F(SimPty, SameSeedSameAttitudeSequence) {
   // deviations (the attitude itself moves with the request time).
   std::array<std::vector<double>, 2> first;
   for (int run = 0; run < 2; ++run) {
-    SimProcess sim({"pty", "--duration-s", "30", "--seed", "11", "--nacks", "0.5"});
+    SimProcess sim({"pty", "--seed", "11", "--nacks", "0.5"});
     const auto path = sim.line(60'000);
     ASSERT_TRUE(path);
     const int fd = open_raw(*path);
@@ -249,18 +268,20 @@ TEST_F(SimPty, SameSeedSameAttitudeSequence) {
 }
 
 TEST_F(SimPty, HangUpAndReturnBehindTheLink) {
-  SimProcess sim(
-      {"pty", "--link", link_, "--hangup-after", "4", "--return-after", "1", "--duration-s", "60"});
+  const std::string log = (dir_ / "sim.log").string();
+  // Placed by events, not by the clock: the hang-up meets the second request, and the device
+  // stays away until the test has looked and sends SIGUSR1.
+  SimProcess sim({"pty", "--link", link_, "--hangup-after-requests", "1", "--return-on-usr1"}, log);
   const auto first = sim.line(60'000);
   ASSERT_TRUE(first);
   const int fd = open_raw(link_);
   ASSERT_GE(fd, 0);
-  ASSERT_EQ(exchange(fd, link_tracker_, outcomes_,
-                     nsp::encode_message(nsp::make_ping_request(cfg_)), 30'000)
-                .size(),
-            1U);
+  const auto ping = nsp::encode_message(nsp::make_ping_request(cfg_));
+  ASSERT_EQ(exchange(fd, link_tracker_, outcomes_, ping, 30'000).size(), 1U);
 
-  // The hang-up: POLLHUP, then read() gives 0 or EIO (what nightskyd must detect itself).
+  // The second request is met with the hang-up: POLLHUP, then read() gives 0 or EIO (what
+  // nightskyd must detect itself). Nothing of it was answered.
+  ASSERT_EQ(write(fd, ping.data(), ping.size()), static_cast<ssize_t>(ping.size()));
   pollfd pf{fd, POLLIN, 0};
   ASSERT_EQ(poll(&pf, 1, 60'000), 1);
   EXPECT_NE(pf.revents & POLLHUP, 0);
@@ -268,9 +289,17 @@ TEST_F(SimPty, HangUpAndReturnBehindTheLink) {
   const ssize_t n = read(fd, b, sizeof b);
   EXPECT_TRUE(n == 0 || (n < 0 && errno == EIO)) << n << " " << errno;
   close(fd);
+  // The link went before the pty closed, so it is gone for whoever sees the hang-up.
   EXPECT_FALSE(fs::exists(fs::symlink_status(link_))) << "the link goes with the device";
+  ASSERT_TRUE(sim.log_has("hang-up: closed " + *first +
+                              " after 1 answered requests; back at "
+                              "SIGUSR1",
+                          60'000))
+      << test::read_file(log);
+  EXPECT_FALSE(fs::exists(fs::symlink_status(link_))) << "back before SIGUSR1";
 
   // The return: a new pty under a new path, the same link.
+  sim.signal(SIGUSR1);
   const auto second = sim.line(60'000);
   ASSERT_TRUE(second);
   EXPECT_NE(*second, *first);
@@ -282,12 +311,17 @@ TEST_F(SimPty, HangUpAndReturnBehindTheLink) {
   ASSERT_EQ(out.size(), 1U);
   EXPECT_EQ(out[0].kind, nsp::LinkOutcome::Kind::solution);
   close(fd2);
+  EXPECT_EQ(sim.stop(), 0);
+  EXPECT_NE(test::read_file(log).find("\"frames_received\":3"), std::string::npos)
+      << test::read_file(log);
+  EXPECT_NE(test::read_file(log).find("\"answered\":2"), std::string::npos) << test::read_file(log);
 }
 
 TEST_F(SimPty, GarbageBurstHasNoFrameDelimiter) {
   constexpr std::size_t kBytes = 200'000;
-  SimProcess sim({"pty", "--garbage-after", "0.2", "--garbage-bytes", std::to_string(kBytes),
-                  "--duration-s", "30"});
+  // The burst may start before the test opens the slave: the simulator holds the slave open,
+  // so the bytes wait in the pty (and its own queue) for the reader.
+  SimProcess sim({"pty", "--garbage-after", "0.2", "--garbage-bytes", std::to_string(kBytes)});
   const auto path = sim.line(60'000);
   ASSERT_TRUE(path);
   const int fd = open_raw(*path);
@@ -316,15 +350,18 @@ TEST_F(SimPty, GarbageBurstHasNoFrameDelimiter) {
 
 TEST_F(SimPty, StallIgnoresRequestsForItsLength) {
   const std::string log = (dir_ / "sim.log").string();
-  // The stall begins and ends by the simulator's log, not by the test's clock: the ping goes
-  // out once the stall has begun, and is counted as ignored when it ends.
-  SimProcess sim({"pty", "--stall-after", "0.2", "--stall-s", "4", "--duration-s", "60"}, log);
+  // The stall begins once one request was answered and ends when one more was ignored: counted
+  // in requests, so the test's pace does not matter.
+  SimProcess sim({"pty", "--stall-after-requests", "1", "--stall-requests", "1"}, log);
   const auto path = sim.line(60'000);
   ASSERT_TRUE(path);
   const int fd = open_raw(*path);
   ASSERT_GE(fd, 0);
-  ASSERT_TRUE(sim.log_has("stall: not answering", 60'000)) << test::read_file(log);
   const auto ping = nsp::encode_message(nsp::make_ping_request(cfg_));
+  ASSERT_EQ(exchange(fd, link_tracker_, outcomes_, ping, 60'000).size(), 1U);
+  ASSERT_TRUE(sim.log_has("stall: not answering the next 1 requests", 60'000))
+      << test::read_file(log);
+  // (No reply within 300 ms: a slow machine only makes a wrong reply later, never this fail.)
   EXPECT_TRUE(exchange(fd, link_tracker_, outcomes_, ping, 300).empty()) << "answered in a stall";
   ASSERT_TRUE(sim.log_has("stall over: answering again (1 requests ignored)", 60'000))
       << test::read_file(log);
@@ -332,6 +369,24 @@ TEST_F(SimPty, StallIgnoresRequestsForItsLength) {
   ASSERT_EQ(out.size(), 1U);
   EXPECT_EQ(out[0].kind, nsp::LinkOutcome::Kind::ping_reply);
   close(fd);
+  EXPECT_EQ(sim.stop(), 0);
+  EXPECT_NE(test::read_file(log).find("\"ignored_in_stall\":1"), std::string::npos)
+      << test::read_file(log);
+}
+
+TEST_F(SimPty, StallOptionsNeedAStartAndALength) {
+  // A length without a start (or the reverse) is a usage error, not a stall that never comes.
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"pty", "--stall-requests", "3"},
+        std::vector<std::string>{"pty", "--stall-after-requests", "3"},
+        std::vector<std::string>{"pty", "--stall-after", "1", "--stall-after-requests", "3",
+                                 "--stall-s", "1"},
+        std::vector<std::string>{"pty", "--return-on-usr1"},
+        std::vector<std::string>{"pty", "--hangup-after", "1", "--hangup-after-requests", "1"}}) {
+    SimProcess sim(args, (dir_ / "usage.log").string());
+    EXPECT_FALSE(sim.line(60'000)) << "a pty was served for " << args[1];
+    EXPECT_EQ(sim.wait_exit(60'000), 64) << args[1];
+  }
 }
 
 TEST_F(SimPty, RefusesToReplaceANonLink) {
@@ -340,11 +395,11 @@ TEST_F(SimPty, RefusesToReplaceANonLink) {
     ASSERT_NE(f, nullptr);
     std::fclose(f);
   }
-  SimProcess sim({"pty", "--link", link_, "--duration-s", "5"});
-  EXPECT_FALSE(sim.line(3000)) << "no path is announced without its link";
-  for (int i = 0; i < 40 && fs::is_regular_file(link_); ++i) usleep(50'000);
+  SimProcess sim({"pty", "--link", link_});
+  // line() ends at the end of the simulator's stdout, i.e. when it exits.
+  EXPECT_FALSE(sim.line(60'000)) << "no path is announced without its link";
+  EXPECT_EQ(sim.wait_exit(60'000), 73);  // EX_CANTCREAT: the --link cannot be created
   EXPECT_TRUE(fs::is_regular_file(link_)) << "a regular file is never replaced";
-  EXPECT_EQ(sim.stop(), 73);  // EX_CANTCREAT: the --link cannot be created
 }
 
 }  // namespace

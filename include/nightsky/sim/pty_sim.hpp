@@ -2,8 +2,8 @@
 // for the daemon's end-to-end tests and for trying nightskyd without hardware. The replies come
 // from the same TrackerResponder as the capture generator (same truth, noise and fault model);
 // the attitude is computed for CLOCK_REALTIME at the moment each request arrives. Link-level
-// faults that a capture cannot express live here, on a time line from start-up: a hang-up and a
-// return behind the same symlink, a garbage burst, a stall.
+// faults that a capture cannot express live here, on a time line from start-up or counted in
+// requests: a hang-up and a return behind the same symlink, a garbage burst, a stall.
 #pragma once
 
 #include "nightsky/sim/layer.hpp"
@@ -17,20 +17,31 @@
 
 namespace nightsky::sim {
 
+// The hang-up and the stall can also be placed by the host's requests instead of the clock
+// (--hangup-after-requests, --stall-after-requests, --stall-requests) and the return by a signal
+// (--return-on-usr1): a test then waits on events only, however busy the machine is.
 struct PtyOptions {
-  std::string link;                       ///< symlink to the slave, repointed after a return
-  double duration_s = 0.0;                ///< run time; 0 = until SIGTERM/SIGINT
-  double reply_delay_ms = 30.0;           ///< request -> reply (capped below half the period)
-  std::optional<double> hangup_after_s;   ///< close the master this long after start
+  std::string link;                      ///< symlink to the slave, repointed after a return
+  double duration_s = 0.0;               ///< run time; 0 = until SIGTERM/SIGINT
+  double reply_delay_ms = 30.0;          ///< request -> reply (capped below half the period)
+  std::optional<double> hangup_after_s;  ///< close the master this long after start
+  /// Answer this many requests; the next one is met with the hang-up (so every reply before it
+  /// has been sent, and read by a host that waits for its replies).
+  std::optional<std::size_t> hangup_after_requests;
   std::optional<double> return_after_s;   ///< a new pty this long after the hang-up
+  bool return_on_usr1 = false;            ///< a new pty when SIGUSR1 arrives after the hang-up
   std::optional<double> garbage_after_s;  ///< start of the garbage burst
   std::size_t garbage_bytes = 0;          ///< burst length (random bytes, never FEND)
   std::optional<double> stall_after_s;    ///< start of the stall (requests read, not answered)
-  double stall_s = 0.0;                   ///< stall length
+  std::optional<std::size_t> stall_after_requests;  ///< or: once this many were answered
+  std::optional<double> stall_s;                    ///< stall length
+  std::optional<std::size_t> stall_requests;        ///< or: the stall ends after ignoring this many
 };
 
-/// Adds --link, --duration-s, --reply-delay-ms, --hangup-after, --return-after, --garbage-after,
-/// --garbage-bytes, --stall-after, --stall-s to `app`.
+/// Adds --link, --duration-s, --reply-delay-ms, --hangup-after, --hangup-after-requests,
+/// --return-after, --return-on-usr1, --garbage-after, --garbage-bytes, --stall-after,
+/// --stall-after-requests, --stall-s, --stall-requests to `app`. Combinations that make no sense
+/// (a stall length without a start, a return without a hang-up) are usage errors at parse time.
 void add_pty_options(CLI::App& app, PtyOptions& o);
 
 /// Runs the simulator until the duration ends or SIGTERM/SIGINT arrives. Makes --link, then prints

@@ -45,10 +45,17 @@ void add_pty_options(CLI::App& app, PtyOptions& o) {
   auto* hang = app.add_option("--hangup-after", o.hangup_after_s,
                               "close the pty after S seconds (the host sees a hang-up)")
                    ->check(CLI::NonNegativeNumber);
-  app.add_option("--return-after", o.return_after_s,
-                 "open a new pty S seconds after the hang-up and repoint --link to it")
-      ->check(CLI::NonNegativeNumber)
-      ->needs(hang);
+  auto* hang_n = app.add_option("--hangup-after-requests", o.hangup_after_requests,
+                                "answer N requests, then close the pty when the next one arrives")
+                     ->check(CLI::NonNegativeNumber);
+  hang->excludes(hang_n);
+  auto* ret = app.add_option("--return-after", o.return_after_s,
+                             "open a new pty S seconds after the hang-up and repoint --link to it")
+                  ->check(CLI::NonNegativeNumber);
+  auto* usr1 = app.add_flag("--return-on-usr1", o.return_on_usr1,
+                            "stay away after the hang-up until SIGUSR1, then open a new pty and "
+                            "repoint --link to it");
+  ret->excludes(usr1);
   auto* gat = app.add_option("--garbage-after", o.garbage_after_s,
                              "send a burst of random bytes (no FEND) after S seconds")
                   ->check(CLI::NonNegativeNumber);
@@ -59,10 +66,29 @@ void add_pty_options(CLI::App& app, PtyOptions& o) {
   auto* sat = app.add_option("--stall-after", o.stall_after_s,
                              "stop answering after S seconds (requests are read and ignored)")
                   ->check(CLI::NonNegativeNumber);
+  auto* sat_n = app.add_option("--stall-after-requests", o.stall_after_requests,
+                               "stop answering once N requests were answered")
+                    ->check(CLI::NonNegativeNumber);
+  sat->excludes(sat_n);
   auto* slen =
       app.add_option("--stall-s", o.stall_s, "length of the stall")->check(CLI::PositiveNumber);
-  sat->needs(slen);
-  slen->needs(sat);
+  auto* slen_n = app.add_option("--stall-requests", o.stall_requests,
+                                "end the stall after ignoring N requests")
+                     ->check(CLI::PositiveNumber);
+  slen->excludes(slen_n);
+  app.callback([&o] {
+    if ((o.return_after_s || o.return_on_usr1) && !o.hangup_after_s && !o.hangup_after_requests) {
+      throw CLI::ValidationError("--return-after/--return-on-usr1",
+                                 "needs --hangup-after or --hangup-after-requests");
+    }
+    const bool start = o.stall_after_s || o.stall_after_requests;
+    const bool length = o.stall_s || o.stall_requests;
+    if (start != length) {
+      throw CLI::ValidationError("a stall",
+                                 "needs a start (--stall-after or --stall-after-requests) "
+                                 "and a length (--stall-s or --stall-requests)");
+    }
+  });
 }
 
 namespace {
@@ -203,6 +229,8 @@ class PtySim {
   /// 0, or the exit status of the failure: 74 for the pseudo-terminal, 73 for the --link.
   int open_new_pty();
   void hang_up();
+  void begin_stall(std::int64_t now);
+  void end_stall();
   void fire_events(std::int64_t now);
   void read_master();
   void handle_frame(std::span<const std::uint8_t> frame, std::int64_t t_real_ns);
@@ -238,10 +266,14 @@ class PtySim {
 
   TimedEvent hangup_, return_, garbage_, stall_begin_, stall_end_, end_;
   bool stalled_ = false;
+  bool stall_begun_ = false;
+  bool hangup_due_ = false;     ///< --hangup-after-requests: at the next turn of the loop
+  bool hangup_done_ = false;    ///< the request-counted hang-up happened (it happens once)
+  bool awaiting_usr1_ = false;  ///< hung up, back at SIGUSR1
   std::size_t garbage_left_ = 0;
 
-  std::uint64_t requests_ = 0, stalled_requests_ = 0, parse_errors_ = 0, dropped_backlog_ = 0,
-                garbage_sent_ = 0, ptys_ = 0;
+  std::uint64_t requests_ = 0, answered_ = 0, stalled_requests_ = 0, parse_errors_ = 0,
+                dropped_backlog_ = 0, garbage_sent_ = 0, ptys_ = 0;
   bool write_error_logged_ = false;
 };
 
@@ -290,14 +322,39 @@ void PtySim::hang_up() {
   out_pos_ = 0;
   decoder_.reset();
   previous_path_ = old;
-  log("hang-up: closed " + old +
-      (return_.armed ? "; back in " + seconds_text(*pty_opt_.return_after_s)
-                     : "; not coming back"));
+  std::string back = "; not coming back";
+  if (pty_opt_.return_after_s) {
+    return_.arm(now_ns(CLOCK_MONOTONIC) + ns_of(*pty_opt_.return_after_s));
+    back = "; back in " + seconds_text(*pty_opt_.return_after_s);
+  } else if (pty_opt_.return_on_usr1) {
+    awaiting_usr1_ = true;
+    back = "; back at SIGUSR1";
+  }
+  log("hang-up: closed " + old + " after " + std::to_string(answered_) + " answered requests" +
+      back);
+}
+
+void PtySim::begin_stall(std::int64_t now) {
+  stalled_ = true;
+  stall_begun_ = true;
+  if (pty_opt_.stall_s) {
+    stall_end_.arm(now + ns_of(*pty_opt_.stall_s));
+    log("stall: not answering for " + seconds_text(*pty_opt_.stall_s));
+  } else {
+    log("stall: not answering the next " + std::to_string(*pty_opt_.stall_requests) + " requests");
+  }
+}
+
+void PtySim::end_stall() {
+  stall_end_.armed = false;
+  stalled_ = false;
+  log("stall over: answering again (" + std::to_string(stalled_requests_) + " requests ignored)");
 }
 
 void PtySim::fire_events(std::int64_t now) {
-  if (hangup_.due(now)) {
+  if (hangup_.due(now) || hangup_due_) {
     hangup_.armed = false;
+    hangup_due_ = false;
     hang_up();
   }
   if (return_.due(now)) {
@@ -311,14 +368,9 @@ void PtySim::fire_events(std::int64_t now) {
   }
   if (stall_begin_.due(now)) {
     stall_begin_.armed = false;
-    stalled_ = true;
-    log("stall: not answering for " + seconds_text(pty_opt_.stall_s));
+    begin_stall(now);
   }
-  if (stall_end_.due(now)) {
-    stall_end_.armed = false;
-    stalled_ = false;
-    log("stall over: answering again (" + std::to_string(stalled_requests_) + " requests ignored)");
-  }
+  if (stall_end_.due(now)) end_stall();
   // Due replies go out in arrival order.
   while (!pending_.empty() && pending_.front().due_ns <= now) {
     queue_out(pending_.front().bytes);
@@ -378,15 +430,27 @@ void PtySim::handle_frame(std::span<const std::uint8_t> frame, std::int64_t t_re
     if (parse_errors_++ == 0) log("unparseable request frame (further ones counted only)");
     return;
   }
+  if (hangup_due_) return;  // the rest of this read goes with the hang-up
   ++requests_;
+  if (pty_opt_.hangup_after_requests && !hangup_done_ &&
+      answered_ >= *pty_opt_.hangup_after_requests) {
+    // Not from inside the decoder's callback: the loop's next turn hangs up.
+    hangup_done_ = true;
+    hangup_due_ = true;
+    return;
+  }
   if (stalled_) {
     ++stalled_requests_;
+    if (pty_opt_.stall_requests && stalled_requests_ >= *pty_opt_.stall_requests) end_stall();
     return;
   }
   const Reply r = responder_.respond(UtcNs{t_real_ns}, msg.value());
   PendingReply p{now_ns(CLOCK_MONOTONIC) + reply_delay_ns_, r.junk};
   for (const auto& f : r.frames) p.bytes.insert(p.bytes.end(), f.begin(), f.end());
   if (!p.bytes.empty()) pending_.push_back(std::move(p));
+  ++answered_;
+  if (pty_opt_.stall_after_requests && !stall_begun_ && answered_ >= *pty_opt_.stall_after_requests)
+    begin_stall(now_ns(CLOCK_MONOTONIC));
 }
 
 void PtySim::read_master() {
@@ -394,7 +458,7 @@ void PtySim::read_master() {
   while (pty_.master) {
     const ssize_t n = ::read(pty_.master.get(), buf, sizeof buf);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return;  // EAGAIN; EIO cannot happen while we hold a slave descriptor
+    if (n <= 0 || hangup_due_) return;  // EAGAIN (no EIO while we hold a slave descriptor)
     // The attitude is computed for the moment the request arrived.
     const std::int64_t t_real = now_ns(CLOCK_REALTIME);
     decoder_.feed(
@@ -410,6 +474,7 @@ int PtySim::poll_timeout_ms(std::int64_t now) const {
     if (e->armed) next = std::min(next, e->at_ns);
   if (!pending_.empty()) next = std::min(next, pending_.front().due_ns);
   if (garbage_left_ > 0 && backlog() < kGarbageLowWater) next = now;
+  if (hangup_due_) next = now;
   if (next == std::numeric_limits<std::int64_t>::max()) return -1;
   if (next <= now) return 0;
   return static_cast<int>(std::min<std::int64_t>((next - now + 999'999) / 1'000'000, 60'000));
@@ -421,6 +486,7 @@ int PtySim::run() {
   sigemptyset(&mask);
   sigaddset(&mask, SIGTERM);
   sigaddset(&mask, SIGINT);
+  sigaddset(&mask, SIGUSR1);
   if (::sigprocmask(SIG_BLOCK, &mask, nullptr) != 0) {
     log("sigprocmask: " + errno_description(errno));
     return kExitIoErr;
@@ -434,15 +500,10 @@ int PtySim::run() {
 
   start_ns_ = now_ns(CLOCK_MONOTONIC);
   if (const int failed = open_new_pty(); failed != 0) return failed;
-  if (pty_opt_.hangup_after_s) {
-    hangup_.arm(start_ns_ + ns_of(*pty_opt_.hangup_after_s));
-    if (pty_opt_.return_after_s) return_.arm(hangup_.at_ns + ns_of(*pty_opt_.return_after_s));
-  }
+  if (pty_opt_.hangup_after_s) hangup_.arm(start_ns_ + ns_of(*pty_opt_.hangup_after_s));
   if (pty_opt_.garbage_after_s) garbage_.arm(start_ns_ + ns_of(*pty_opt_.garbage_after_s));
-  if (pty_opt_.stall_after_s) {
-    stall_begin_.arm(start_ns_ + ns_of(*pty_opt_.stall_after_s));
-    stall_end_.arm(stall_begin_.at_ns + ns_of(pty_opt_.stall_s));
-  }
+  if (pty_opt_.stall_after_s) stall_begin_.arm(start_ns_ + ns_of(*pty_opt_.stall_after_s));
+  if (pty_opt_.stall_after_requests && *pty_opt_.stall_after_requests == 0) begin_stall(start_ns_);
   if (pty_opt_.duration_s > 0.0) end_.arm(start_ns_ + ns_of(pty_opt_.duration_s));
 
   std::string stop_reason = "duration over";
@@ -466,6 +527,15 @@ int PtySim::run() {
     if (fds[0].revents & POLLIN) {
       signalfd_siginfo si{};
       if (::read(sigfd.get(), &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
+        if (si.ssi_signo == SIGUSR1) {
+          if (!awaiting_usr1_) {
+            log("SIGUSR1 ignored: not hung up, or not waiting for it");
+          } else {
+            awaiting_usr1_ = false;
+            if (open_new_pty() == 0) log("return: device is back on " + pty_.path + " (SIGUSR1)");
+          }
+          continue;
+        }
         stop_reason = si.ssi_signo == SIGINT ? "SIGINT" : "SIGTERM";
         break;
       }
@@ -476,6 +546,7 @@ int PtySim::run() {
   remove_link_if_ours(pty_opt_.link, linked_path_);
   nlohmann::json summary = responder_.counts().to_json();
   summary["frames_received"] = requests_;
+  summary["answered"] = answered_;
   summary["ignored_in_stall"] = stalled_requests_;
   summary["unparseable_frames"] = parse_errors_;
   summary["dropped_backlog"] = dropped_backlog_;
