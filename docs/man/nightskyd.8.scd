@@ -55,13 +55,16 @@ warnings. Otherwise lines are "[date time] [nightskyd] [level] message". The dae
 READY to systemd once the port is open and the socket bound, and pets the watchdog from its main
 loop.
 
-Before it creates or resumes a session, the daemon checks everything that can fail at start-up:
-the socket path (at most 107 bytes), that the device exists, the state directory (created if
-missing; it must be a writable directory), the control socket (bound; refused when another
-process listens on it), the state-directory lock, and the device opened. A failed start leaves
-the state directory as it was (no session created, nothing appended to a capture, _current_
-not repointed); the one exception is a device that exists but cannot be opened (busy, not a
-tty), found after the lock, when the lock file _.lock_ holds the failed daemon's pid.
+Before it creates or resumes a session, the daemon checks everything that can fail at start-up,
+in this order: the socket path (at most 107 bytes); that no other nightskyd holds the state
+directory (asked without creating or writing anything); the device, opened and locked as the
+serial port it keeps (missing: 66; a regular file, a directory or another node that is not a
+tty, busy, permission denied: 74; the message names the device); the state directory (created
+if missing; it must be a writable directory); the control socket (bound; refused when another
+process listens on it); and the state-directory lock. A failed start leaves the state directory
+as it was: none is created when it did not exist, and an existing one keeps every byte (no
+session created, nothing appended to a capture, _current_ not repointed, _.lock_ not
+rewritten).
 
 Warnings for the person on watch: the tracker giving no valid reply for
 *acquisition.silence_warning_s* (10 s by default) while the port is open is warned about once,
@@ -142,7 +145,8 @@ The same table for every nightsky program (sysexits(3)):
 	read-only directory: refused at start-up, before any session is made.
 
 *74* (EX_IOERR)
-	The device exists but cannot be opened (busy, permission, not a tty); the state directory
+	The device exists but cannot be opened as a serial port (busy, permission, not a tty: a
+	regular file or a directory given as *--device*); the state directory
 	is in use by another nightskyd; the control socket cannot be bound (another process
 	listens on it); the event loop failed while running; *--list-ports* could not list the
 	ports.

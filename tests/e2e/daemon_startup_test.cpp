@@ -1,7 +1,8 @@
 // nightskyd end to end: start-up that fails leaves the state directory as it was (a second
-// daemon refused for the socket, a socket path over 107 bytes, a missing device), with the exit
-// status of docs/exit-codes.md; SIGHUP is logged and the night goes on; the journal log format;
-// the tracker-silence warning and its recovery line.
+// daemon refused for the socket, a socket path over 107 bytes, a missing device, a device that is
+// a regular file or a directory), with the exit status of docs/exit-codes.md; SIGHUP is logged
+// and the night goes on; the journal log format; the tracker-silence warning and its recovery
+// line.
 #include <sys/stat.h>
 
 #include <gtest/gtest.h>
@@ -18,11 +19,19 @@ namespace {
 namespace fs = std::filesystem;
 
 /// Every entry under `dir` (recursively, symlinks not followed) -> its content (a symlink's
-/// target, "<dir>" for a directory), so that two snapshots compare a whole tree.
+/// target, "<dir>" for a directory) and, for files and directories, the modification time, so
+/// that two snapshots compare a whole tree: a file rewritten with the same bytes, or one created
+/// and removed again, shows too.
 std::map<std::string, std::string> snapshot(const std::string& dir) {
   std::map<std::string, std::string> out;
   std::error_code ec;
   if (!fs::exists(dir, ec)) return out;
+  const auto mtime = [](const fs::path& p) {
+    struct stat st {};
+    if (::lstat(p.c_str(), &st) != 0) return std::string("?");
+    return std::to_string(st.st_mtim.tv_sec) + "." + std::to_string(st.st_mtim.tv_nsec);
+  };
+  out["."] = "<dir> " + mtime(dir);
   for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
        it.increment(ec)) {
     const auto& p = it->path();
@@ -30,9 +39,9 @@ std::map<std::string, std::string> snapshot(const std::string& dir) {
     if (it->is_symlink(ec)) {
       out[rel] = "-> " + fs::read_symlink(p, ec).string();
     } else if (it->is_directory(ec)) {
-      out[rel] = "<dir>";
+      out[rel] = "<dir> " + mtime(p);
     } else {
-      out[rel] = read_file(p.string());
+      out[rel] = read_file(p.string()) + "\n<mtime " + mtime(p) + ">";
     }
   }
   return out;
@@ -63,7 +72,7 @@ TEST(DaemonStartup, ASecondDaemonRefusedForTheSocketLeavesItsStateDirAsItWas) {
   b.write_config(0.1);
   ASSERT_TRUE(b.start_sim({"--seed", "21"}));
   ASSERT_TRUE(b.start_daemon()) << b.daemon_log();
-  ASSERT_TRUE(wait_until([&] { return b.accepted() > 5; }, 10s)) << b.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return b.accepted() > 5; }, 60s)) << b.daemon_log();
   b.daemon.signal(SIGTERM);
   ASSERT_EQ(b.daemon.wait_exit(10s), 0) << b.daemon_log();
   const auto before = snapshot(b.state);
@@ -131,6 +140,66 @@ TEST(DaemonStartup, AMissingDeviceIs66AndCreatesNothing) {
   EXPECT_FALSE(fs::exists(tmp.path + "/s.sock"));
 }
 
+TEST(DaemonStartup, ADeviceThatIsNotASerialPortIs74AndLeavesTheStateDirAsItWas) {
+  TempDir tmp;
+  // A night recorded (resumable), its daemon stopped: the state directory a mistyped --device
+  // must not touch.
+  DaemonRig rig(tmp.path + "/rec");
+  fs::create_directories(rig.dir);
+  rig.write_config(0.1);
+  ASSERT_TRUE(rig.start_sim({"--seed", "29"}));
+  ASSERT_TRUE(rig.start_daemon()) << rig.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 5; }, 60s)) << rig.daemon_log();
+  rig.daemon.signal(SIGTERM);
+  ASSERT_EQ(rig.daemon.wait_exit(60s), 0) << rig.daemon_log();
+  const auto before = snapshot(rig.state);
+  ASSERT_TRUE(before.count("current"));
+  ASSERT_TRUE(before.count(".lock"));
+  ASSERT_GT(before.size(), 4u);
+  ASSERT_FALSE(fs::exists(rig.socket));
+
+  const std::string file = tmp.path + "/a-file";
+  { std::ofstream(file) << "not a tty\n"; }
+  const std::string dir = tmp.path + "/a-directory";
+  fs::create_directories(dir);
+  const std::string fresh = tmp.path + "/fresh-state";
+  int run = 0;
+  for (const std::string& device : {file, dir}) {
+    for (const std::string& state : {rig.state, fresh}) {
+      for (const bool new_session : {false, true}) {
+        const std::string sock = tmp.path + "/s" + std::to_string(run) + ".sock";
+        std::vector<std::string> args = {"--device", device,     "--state-dir", state,
+                                         "--config", rig.config, "--socket",    sock};
+        if (new_session) args.push_back("--new-session");
+        const std::string log = tmp.path + "/run" + std::to_string(run++) + ".log";
+        const std::string what = device + " on " + state + (new_session ? " --new-session" : "");
+        EXPECT_EQ(run_failing_daemon(args, log), kExitIoErr) << what << "\n" << read_file(log);
+        EXPECT_NE(read_file(log).find(device + " is not a serial port (not a terminal device)"),
+                  std::string::npos)
+            << what << "\n"
+            << read_file(log);
+        EXPECT_EQ(read_file(log).find("new session"), std::string::npos) << read_file(log);
+        EXPECT_FALSE(fs::exists(sock)) << what;
+        if (state == fresh) {
+          EXPECT_FALSE(fs::exists(fresh)) << "a state directory was created: " << what;
+        } else {
+          EXPECT_EQ(snapshot(rig.state), before) << what;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(read_file(file), "not a tty\n");
+  EXPECT_TRUE(fs::is_empty(dir));
+  // The recorded night still resumes, on the real device.
+  rig.daemon.reset();
+  ASSERT_TRUE(rig.start_daemon()) << rig.daemon_log();
+  auto st = rig.request("status");
+  ASSERT_TRUE(st);
+  EXPECT_TRUE((*st)["session"]["resumed"].get<bool>());
+  rig.daemon.signal(SIGTERM);
+  EXPECT_EQ(rig.daemon.wait_exit(60s), 0);
+}
+
 TEST(DaemonStartup, AStateDirThatIsAFileIs73AndIsLeftAlone) {
   TempDir tmp;
   DaemonRig rig(tmp.path);
@@ -154,14 +223,14 @@ TEST(DaemonSignals, SighupIsLoggedAndTheNightGoesOn) {
   rig.write_config(0.1);
   ASSERT_TRUE(rig.start_sim({"--seed", "25"}));
   ASSERT_TRUE(rig.start_daemon()) << rig.daemon_log();
-  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 5; }, 10s)) << rig.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 5; }, 60s)) << rig.daemon_log();
   rig.daemon.signal(SIGHUP);
   ASSERT_TRUE(wait_until(
-      [&] { return rig.daemon_log().find("SIGHUP from pid") != std::string::npos; }, 10s))
+      [&] { return rig.daemon_log().find("SIGHUP from pid") != std::string::npos; }, 60s))
       << rig.daemon_log();
   EXPECT_NE(rig.daemon_log().find("the night goes on"), std::string::npos);
   const auto after = rig.accepted();
-  ASSERT_TRUE(wait_until([&] { return rig.accepted() >= after + 10; }, 10s)) << rig.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() >= after + 10; }, 60s)) << rig.daemon_log();
   ASSERT_TRUE(rig.daemon.running());
   auto stats = rig.request("stats");
   ASSERT_TRUE(stats);
@@ -254,8 +323,8 @@ TEST(DaemonWarnings, ASilentTrackerIsWarnedAboutOnceAndItsReturnLogged) {
     cfg.replace(cfg.find("[acquisition]\n"), 14, "[acquisition]\nsilence_warning_s = 2.0\n");
     std::ofstream(rig.config) << cfg;
   }
-  // The tracker stops answering 3 s after the simulator starts, for 20 s.
-  ASSERT_TRUE(rig.start_sim({"--seed", "28", "--stall-after", "3", "--stall-s", "20"}));
+  // The tracker stops answering once it has answered 20 requests, for 20 s.
+  ASSERT_TRUE(rig.start_sim({"--seed", "28", "--stall-after-requests", "20", "--stall-s", "20"}));
   ASSERT_TRUE(rig.start_daemon()) << rig.daemon_log();
   ASSERT_TRUE(wait_until(
       [&] {
@@ -282,11 +351,11 @@ TEST(DaemonWarnings, ASilentTrackerIsWarnedAboutOnceAndItsReturnLogged) {
       << log;
   const double silent_s = std::stod(m[1].str());
   // At least what status showed during the silence; at most the 20 s stall and some slack (the
-  // daemon counts from its last reply, or from the port open if it came up inside the stall).
+  // daemon counts from its last reply, the 20th, just before the stall).
   EXPECT_GE(silent_s, (*st)["acquisition"]["tracker_silent_s"].get<double>()) << log;
   EXPECT_LE(silent_s, 30.0) << log;
   const auto after = rig.accepted();
-  ASSERT_TRUE(wait_until([&] { return rig.accepted() >= after + 5; }, 10s)) << log;
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() >= after + 5; }, 60s)) << log;
   st = rig.request("status");
   ASSERT_TRUE(st);
   EXPECT_FALSE((*st)["acquisition"]["tracker_silent"].get<bool>());

@@ -6,6 +6,7 @@
 
 #include "nightsky/daemon/layer.hpp"
 
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -19,6 +20,11 @@ namespace nightsky {
 /// state_dir/.lock. A held lock fails with EBUSY and a message naming the holder's pid
 /// (written into the lock file) when known.
 IoResult<UniqueFd> lock_state_dir(const std::string& state_dir);
+
+/// The error lock_state_dir would give because another nightskyd holds the lock, found without
+/// creating or writing anything (start-up asks before it opens the port); nullopt otherwise
+/// (no lock file, not held, or another failure that lock_state_dir reports itself).
+std::optional<IoError> state_dir_in_use(const std::string& state_dir);
 
 struct SessionDir {
   std::string path;      ///< the session directory

@@ -1,7 +1,8 @@
 // What nightskyd checks before it creates or resumes a session, and the exit status of each
 // failure (docs/exit-codes.md). A failed start must leave the state directory as it was: the
-// checks that need nothing of the state directory (socket path, device) come first, the control
-// socket is bound before the session is opened, and only then is a session created or resumed.
+// checks that need nothing of the state directory (socket path, the device opened) come first,
+// the control socket is bound before the session is opened, and only then is a session created
+// or resumed.
 #pragma once
 
 #include "nightsky/daemon/layer.hpp"

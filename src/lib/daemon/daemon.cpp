@@ -85,12 +85,13 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
   if (!loop) return fail(kExitIoErr, loop.error().message);
   d->loop_ = std::move(loop.value());
 
-  // A device path that names nothing is found before anything is created. (Opening it, which
-  // also locks it, waits until the state directory is ours.)
-  if (auto node = resolve_device_path(cfg.acquisition.device); !node) {
-    const IoError e = serial_open_error(node.error().errno_value, cfg.acquisition.device, {});
-    return fail(device_open_exit(e.errno_value), e.message);
-  }
+  // The port is opened (and locked) before anything is created: a device that is missing, not a
+  // serial port, busy or refusing fails here, with the state directory untouched. A state
+  // directory held by another nightskyd is asked first (read-only), so that a second daemon on
+  // the same device and state directory is told the state directory, not the port, is in use.
+  if (auto busy = state_dir_in_use(cfg.daemon.state_dir)) return fail(kExitIoErr, busy->message);
+  auto port = SerialPort::open(cfg.acquisition.device, cfg.acquisition.baud);
+  if (!port) return fail(device_open_exit(port.error().errno_value), port.error().message);
 
   // The socket is bound before the state directory is locked: a daemon refused here (another
   // one listens) has not even rewritten the lock file, and its socket goes again with `d`. The
@@ -117,9 +118,6 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
                 lock.error().message);
   }
   d->state_lock_ = std::move(lock.value());
-
-  auto port = SerialPort::open(cfg.acquisition.device, cfg.acquisition.baud);
-  if (!port) return fail(device_open_exit(port.error().errno_value), port.error().message);
 
   if (auto s = d->start_session(d->opts_.new_session); !s) return Unexpected{s.error()};
 

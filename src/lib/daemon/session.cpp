@@ -40,6 +40,34 @@ IoResult<void> fsync_dir(const std::string& dir) {
 
 }  // namespace
 
+namespace {
+
+/// The pid a lock holder wrote into `fd` (the lock file), or empty.
+std::string lock_holder(int fd) {
+  char buf[32] = {};
+  const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+  std::string holder = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string{};
+  while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+  return holder;
+}
+
+IoError in_use_error(const std::string& state_dir, const std::string& holder) {
+  return IoError{EBUSY, "state directory " + state_dir + " is in use by another nightskyd" +
+                            (holder.empty() ? std::string{} : " (pid " + holder + ")") + " (lock " +
+                            state_dir + "/.lock)"};
+}
+
+}  // namespace
+
+std::optional<IoError> state_dir_in_use(const std::string& state_dir) {
+  // Read-only and a shared lock, at once released: the lock file is neither created nor written.
+  UniqueFd fd(::open((state_dir + "/.lock").c_str(), O_RDONLY | O_CLOEXEC));
+  if (!fd) return std::nullopt;
+  if (::flock(fd.get(), LOCK_SH | LOCK_NB) == 0) return std::nullopt;
+  if (errno != EWOULDBLOCK) return std::nullopt;  // lock_state_dir reports it
+  return in_use_error(state_dir, lock_holder(fd.get()));
+}
+
 IoResult<UniqueFd> lock_state_dir(const std::string& state_dir) {
   std::error_code ec;
   fs::create_directories(state_dir, ec);
@@ -54,16 +82,7 @@ IoResult<UniqueFd> lock_state_dir(const std::string& state_dir) {
   if (!fd) return Unexpected{last_os_error("cannot open lock file ", lock_path)};
   if (::flock(fd.get(), LOCK_EX | LOCK_NB) != 0) {
     const int err = errno;
-    char buf[32] = {};
-    const ssize_t n = ::pread(fd.get(), buf, sizeof buf - 1, 0);
-    std::string holder = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string{};
-    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
-    if (err == EWOULDBLOCK) {
-      return Unexpected{
-          IoError{EBUSY, "state directory " + state_dir + " is in use by another nightskyd" +
-                             (holder.empty() ? std::string{} : " (pid " + holder + ")") +
-                             " (lock " + lock_path + ")"}};
-    }
+    if (err == EWOULDBLOCK) return Unexpected{in_use_error(state_dir, lock_holder(fd.get()))};
     return Unexpected{os_error(err, "cannot lock " + lock_path)};
   }
   if (::ftruncate(fd.get(), 0) == 0) {
