@@ -22,7 +22,9 @@ also follow the command.
 
 *status*
 	A short summary (at most 20 lines), like *chronyc tracking*: the daemon, the device and
-	its link, how long ago the last reply came, the clock's state and estimated error, the
+	its link, how long ago the last reply came, whether the tracker is silent (no valid reply
+	for *acquisition.silence_warning_s*: for how long and since when, else how many silences
+	this run had), the clock's state and estimated error, the
 	session (its id, directory and start) and capture, the samples accepted and rejected by
 	reason, the standard deviation per axis with its 95 % interval, the verdict, the marks and
 	the socket's clients. It asks for *status* and *stats* on one connection. With *--json*:

@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
       if (!n.ok)
         std::cerr << "nightsky-replay: night " << n.input.session << ": " << n.error << "\n";
     if (json)
-      std::cout << doc.dump(2) << "\n";
+      std::cout << json_text(doc, 2) << "\n";
     else
       std::cout << format_campaign_text(doc);
     return campaign_exit_status(nights);

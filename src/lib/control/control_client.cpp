@@ -1,6 +1,8 @@
 #include "nightsky/control/control_client.hpp"
 #include "nightsky/control/sessions_text.hpp"
 #include "nightsky/core/errno_text.hpp"
+#include "nightsky/core/json_text.hpp"
+#include "nightsky/core/utf8.hpp"
 
 #include "nightsky/pipeline/stats_json.hpp"
 
@@ -18,6 +20,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <initializer_list>
 #include <utility>
 
@@ -103,15 +106,19 @@ const nlohmann::json& stats_document(const nlohmann::json& reply) {
 
 namespace {
 
+// Every text this file prints goes through sanitize_utf8() or json_text(): a document may hold
+// bytes that are not UTF-8 (a reply from something that is not nightskyd, a document built in
+// this process), and a dump() of them would throw type_error.316 (json_text.hpp).
+
 std::string scalar_text(const nlohmann::json& v) {
-  if (v.is_string()) return v.get<std::string>();
+  if (v.is_string()) return sanitize_utf8(v.get_ref<const std::string&>());
   if (v.is_null()) return "-";
   if (v.is_number_float()) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.9g", v.get<double>());
     return buf;
   }
-  return v.dump();
+  return json_text(v);
 }
 
 void flatten(const nlohmann::json& v, const std::string& prefix,
@@ -124,7 +131,7 @@ void flatten(const nlohmann::json& v, const std::string& prefix,
     return;
   }
   if (v.is_array()) {
-    out.emplace_back(prefix, v.dump());
+    out.emplace_back(prefix, json_text(v));
     return;
   }
   out.emplace_back(prefix, scalar_text(v));
@@ -156,7 +163,7 @@ std::string format_status_text(const nlohmann::json& reply) {
     s += v;
     s += '\n';
   }
-  return s;
+  return sanitize_utf8(s);  // the keys too
 }
 
 namespace {
@@ -175,8 +182,16 @@ const nlohmann::json& at(const nlohmann::json& j, std::initializer_list<const ch
 }
 
 std::string str(const nlohmann::json& v, const std::string& fallback = "-") {
-  if (v.is_string() && !v.get<std::string>().empty()) return v.get<std::string>();
+  if (v.is_string() && !v.get<std::string>().empty()) return sanitize_utf8(v.get<std::string>());
   return fallback;
+}
+
+/// The first `max_bytes` of UTF-8 text `s`, not cutting a character in two.
+std::string utf8_prefix(const std::string& s, std::size_t max_bytes) {
+  if (s.size() <= max_bytes) return s;
+  std::size_t cut = max_bytes;
+  while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;
+  return s.substr(0, cut);
 }
 
 std::uint64_t u64(const nlohmann::json& v) {
@@ -223,6 +238,33 @@ void row(std::string& s, const char* label, const std::string& value) {
   s += '\n';
 }
 
+/// The tracker-silence line (operator_warnings.hpp), when the status carries it: silent now
+/// (for how long, since when by this host's clock), else how many silences were warned about.
+std::optional<std::string> silence_text(const nlohmann::json& acq) {
+  const auto& silent = at(acq, {"tracker_silent"});
+  if (!silent.is_boolean()) return std::nullopt;  // a daemon without the warning
+  const std::uint64_t warnings = u64(at(acq, {"silence_warnings"}));
+  const std::string threshold = number(at(acq, {"silence_warning_s"}), "%g") + " s";
+  const std::string count = std::to_string(warnings) + (warnings == 1 ? " silence" : " silences");
+  if (silent != true) {
+    return warnings == 0 ? "answering (no silence over " + threshold + ")"
+                         : "answering; " + count + " over " + threshold + " this run";
+  }
+  std::string t = "SILENT";
+  const auto& for_s = at(acq, {"tracker_silent_s"});
+  if (for_s.is_number()) {
+    t += " for " + duration_text(for_s.get<double>());
+    timespec now{};
+    ::clock_gettime(CLOCK_REALTIME, &now);
+    const auto since = static_cast<std::time_t>(now.tv_sec - std::llround(for_s.get<double>()));
+    std::tm tm{};
+    char buf[32];
+    if (::gmtime_r(&since, &tm) != nullptr && std::strftime(buf, sizeof buf, "%H:%M:%SZ", &tm) > 0)
+      t += std::string(", since ") + buf;
+  }
+  return t + " (no valid reply; warned after " + threshold + "; " + count + " this run)";
+}
+
 }  // namespace
 
 std::string format_status_summary(const nlohmann::json& status_reply,
@@ -267,6 +309,7 @@ std::string format_status_summary(const nlohmann::json& status_reply,
       last + " (" + str(at(acq, {"phase"})) + ", every " +
           number(at(acq, {"poll_interval_s"}), "%g") + " s, " +
           std::to_string(u64(at(acq, {"slots_missed"}))) + " slots missed)");
+  if (const auto silence = silence_text(acq)) row(s, "Tracker", *silence);
 
   const auto& clk = at(st, {"clock"});
   std::string clock;
@@ -330,7 +373,7 @@ std::string format_status_summary(const nlohmann::json& status_reply,
       const auto& reasons_v = at(verdict, {"reasons"});
       if (reasons_v.is_array() && !reasons_v.empty() && reasons_v[0].is_string()) {
         std::string r = reasons_v[0].get<std::string>();
-        if (r.size() > 60) r = r.substr(0, 57) + "...";
+        if (r.size() > 60) r = utf8_prefix(r, 57) + "...";
         vt += ": " + r;
       }
     }
@@ -352,7 +395,7 @@ std::string format_status_summary(const nlohmann::json& status_reply,
         std::to_string(u64(at(sock, {"clients"}))) + " clients, " +
             std::to_string(u64(at(sock, {"watchers"}))) + " watchers, " +
             std::to_string(u64(at(sock, {"requests"}))) + " requests");
-  return s;
+  return sanitize_utf8(s);
 }
 
 std::string format_watch_line(const nlohmann::json& reply) {
@@ -363,14 +406,14 @@ std::string format_watch_line(const nlohmann::json& reply) {
     if (!s.empty()) s += ' ';
     s += k + "=" + v;
   }
-  return s;
+  return sanitize_utf8(s);
 }
 
 std::optional<std::string> error_message(const nlohmann::json& reply) {
   if (!reply.is_object() || reply.value("class", std::string()) != "error") return std::nullopt;
   const auto it = reply.find("error");
   if (it == reply.end()) return std::string("error reply without a message");
-  return it->is_string() ? it->get<std::string>() : it->dump();
+  return it->is_string() ? sanitize_utf8(it->get<std::string>()) : json_text(*it);
 }
 
 namespace {
@@ -467,7 +510,7 @@ std::string stats_text(const nlohmann::json& doc, std::ostream& err) {
   for (const char* k : kNeeded) complete = complete && doc.contains(k);
   if (complete) {
     try {
-      return format_stats_text(doc);
+      return sanitize_utf8(format_stats_text(doc));
     } catch (const std::exception&) {
       // fall through to the generic view
     }
@@ -540,8 +583,9 @@ int run_request(int fd, const CtlRequest& req, std::ostream& out, std::ostream& 
     const auto reply = nlohmann::json::parse(line, nullptr, false);
     if (reply.is_discarded() || !reply.is_object() || !reply.contains("class")) {
       end_line();
-      err << "nightskyctl: not a reply (JSON object with a \"class\"): " << line.substr(0, 200)
-          << "\n";
+      // (Such a line may be anything, bytes that are not UTF-8 included.)
+      err << "nightskyctl: not a reply (JSON object with a \"class\"): "
+          << sanitize_utf8(utf8_prefix(line, 200)) << "\n";
       return 1;
     }
     if (const auto msg = error_message(reply)) {

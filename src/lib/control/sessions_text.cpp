@@ -1,4 +1,6 @@
 #include "nightsky/control/sessions_text.hpp"
+#include "nightsky/core/json_text.hpp"
+#include "nightsky/core/utf8.hpp"
 
 #include <algorithm>
 #include <array>
@@ -13,7 +15,7 @@ std::string field(const nlohmann::json& row, const char* key) {
   const auto it = row.find(key);
   if (it == row.end() || it->is_null()) return "-";
   if (it->is_string()) return it->get<std::string>();
-  return it->dump();
+  return json_text(*it);
 }
 
 std::string hours(const nlohmann::json& row) {
@@ -65,7 +67,7 @@ std::string format_sessions_text(const nlohmann::json& reply) {
     s += line + "\n";
   }
   if (rows.size() == 1) s += "(no sessions)\n";
-  return s;
+  return sanitize_utf8(s);  // ids, paths and errors are bytes from the daemon's disk
 }
 
 }  // namespace nightsky::ctl

@@ -7,13 +7,17 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "nightsky/control/sessions_text.hpp"
+#include "nightsky/core/utf8.hpp"
 #include "nightsky/pipeline/stats_json.hpp"
 #include "support/temp_files.hpp"
 
@@ -227,6 +231,112 @@ TEST(CtlClient, StatusSummaryOfALostDeviceWithoutStats) {
   // A document missing everything still formats (no missing key dereferenced).
   EXPECT_NE(ctl::format_status_summary(json{{"class", "status"}}, json::object()).find("Daemon"),
             std::string::npos);
+}
+
+TEST(CtlClient, StatusSummaryShowsTheTrackerSilence) {
+  const json stats = committed_stats();
+  json st = status_reply();
+  // A daemon without the silence keys: no line for it.
+  EXPECT_EQ(ctl::format_status_summary(st, stats).find("Tracker"), std::string::npos);
+
+  st["acquisition"]["silence_warning_s"] = 10.0;
+  st["acquisition"]["tracker_silent"] = false;
+  st["acquisition"]["tracker_silent_s"] = 0.4;
+  st["acquisition"]["silence_warnings"] = 0;
+  std::string text = ctl::format_status_summary(st, stats);
+  EXPECT_NE(text.find("Tracker        : answering (no silence over 10 s)\n"), std::string::npos)
+      << text;
+  st["acquisition"]["silence_warnings"] = 2;
+  text = ctl::format_status_summary(st, stats);
+  EXPECT_NE(text.find("Tracker        : answering; 2 silences over 10 s this run\n"),
+            std::string::npos)
+      << text;
+
+  // Silent now: for how long, since when (by this host's clock), the threshold, the count.
+  st["acquisition"]["tracker_silent"] = true;
+  st["acquisition"]["tracker_silent_s"] = 45.2;
+  st["acquisition"]["silence_warnings"] = 3;
+  text = ctl::format_status_summary(st, stats);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(
+      text, m,
+      std::regex("Tracker        : SILENT for 45\\.2 s, since (\\d\\d):(\\d\\d):(\\d\\d)Z \\(no "
+                 "valid reply; warned after 10 s; 3 silences this run\\)\n")))
+      << text;
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  const int now_s = tm.tm_hour * 3600 + tm.tm_min * 60 + tm.tm_sec;
+  const int since_s = std::stoi(m[1]) * 3600 + std::stoi(m[2]) * 60 + std::stoi(m[3]);
+  const int ago_s = ((now_s - since_s) % 86400 + 86400) % 86400;
+  EXPECT_GE(ago_s, 44) << text;
+  EXPECT_LE(ago_s, 47) << text;
+  const auto lines = lines_of(text);
+  EXPECT_LE(lines.size(), 20u) << text;
+  for (const auto& l : lines) EXPECT_LE(l.size(), 120u) << l;
+  // The row sits with the acquisition, after "Last reply".
+  EXPECT_LT(text.find("Last reply"), text.find("Tracker")) << text;
+}
+
+TEST(CtlClient, BytesThatAreNotUtf8ArePrintedAsValidUtf8) {
+  const std::string bad = "ST-16RT2 \xff\xfe";
+  const std::string replaced = "ST-16RT2 \xEF\xBF\xBD\xEF\xBF\xBD";
+  json st = status_reply();
+  st["device"]["identification"] = bad;
+  st["device"]["node"] = "/dev/tty\xc3";  // a character cut short
+  st["extra"] = json::array({bad, 1});    // an array is dumped
+  st["\xfe key"] = 1;                     // a key
+
+  const std::string flat = ctl::format_status_text(st);
+  EXPECT_TRUE(is_valid_utf8(flat)) << flat;
+  const auto line_of = [&](const std::string& key) {
+    for (const auto& l : lines_of(flat))
+      if (l.rfind(key + " ", 0) == 0) return l.substr(l.find_first_not_of(' ', key.size()));
+    return std::string("(no line)");
+  };
+  EXPECT_EQ(line_of("device.identification"), replaced) << flat;
+  EXPECT_EQ(line_of("device.node"), "/dev/tty\xEF\xBF\xBD") << flat;
+  EXPECT_EQ(line_of("extra"), "[\"" + replaced + "\",1]") << flat;
+  EXPECT_NE(flat.find("\xEF\xBF\xBD key"), std::string::npos) << flat;
+
+  const std::string watch = ctl::format_watch_line(st);
+  EXPECT_TRUE(is_valid_utf8(watch)) << watch;
+  EXPECT_NE(watch.find("device.identification=" + replaced), std::string::npos) << watch;
+
+  json stats = committed_stats();
+  stats["marks"][0]["text"] = "d\xe9w";  // Latin-1
+  // A long reason whose 57-byte cut falls inside a two-byte character.
+  stats["verdict"]["reasons"] = json::array({std::string(56, 'a') + "\xc3\xa9\xc3\xa9 and more"});
+  const std::string summary = ctl::format_status_summary(st, stats);
+  EXPECT_TRUE(is_valid_utf8(summary)) << summary;
+  EXPECT_NE(summary.find(", open, \"" + replaced + "\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"d\xEF\xBF\xBDw\"\n"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("): " + std::string(56, 'a') + "...\n"), std::string::npos) << summary;
+
+  const auto msg = ctl::error_message(json{{"class", "error"}, {"error", bad}});
+  ASSERT_TRUE(msg);
+  EXPECT_EQ(*msg, replaced);
+  const auto msg2 = ctl::error_message(json{{"class", "error"}, {"error", json::array({bad})}});
+  ASSERT_TRUE(msg2);
+  EXPECT_EQ(*msg2, "[\"" + replaced + "\"]");
+
+  const std::string sessions =
+      ctl::format_sessions_text(json{{"class", "sessions"},
+                                     {"sessions", json::array({{{"id", "2026-12-13T12-34-56Z"},
+                                                                {"current", true},
+                                                                {"verdict", json::array({bad})},
+                                                                {"capture", bad}}})}});
+  EXPECT_TRUE(is_valid_utf8(sessions)) << sessions;
+  EXPECT_NE(sessions.find(replaced), std::string::npos) << sessions;
+
+  // Over the socket: a line of such bytes is no reply, and is quoted as valid UTF-8.
+  FakeDaemon d({"{\"class\":\"status\",\"status\":{\"x\":\"\xff\xfe\"}}"});
+  const auto r = run(d, request(ControlCommand::status));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(is_valid_utf8(r.err)) << r.err;
+  EXPECT_TRUE(is_valid_utf8(r.out)) << r.out;
+  EXPECT_NE(r.err.find("not a reply"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("\"x\":\"\xEF\xBF\xBD\xEF\xBF\xBD\""), std::string::npos) << r.err;
 }
 
 TEST(CtlClient, StatusOverTheSocketAsksForStatusAndStats) {
