@@ -56,15 +56,15 @@ READY to systemd once the port is open and the socket bound, and pets the watchd
 loop.
 
 Before it creates or resumes a session, the daemon checks everything that can fail at start-up,
-in this order: the socket path (at most 107 bytes); that no other nightskyd holds the state
-directory (asked without creating or writing anything); the device, opened and locked as the
-serial port it keeps (missing: 66; a regular file, a directory or another node that is not a
-tty, busy, permission denied: 74; the message names the device); the state directory (created
-if missing; it must be a writable directory); the control socket (bound; refused when another
-process listens on it); and the state-directory lock. A failed start leaves the state directory
-as it was: none is created when it did not exist, and an existing one keeps every byte (no
-session created, nothing appended to a capture, _current_ not repointed, _.lock_ not
-rewritten).
+in this order: the socket path (at most 107 bytes); that the state directory, if it exists, is a
+writable directory and no other nightskyd holds it (asked without creating or writing anything);
+the device, opened and locked as the serial port it keeps (missing: 66; a regular file, a
+directory or another node that is not a tty, busy, permission denied: 74; the message names the
+device); the state directory (created if missing; it must be a writable directory); the control
+socket (bound; refused when another process listens on it); and the state-directory lock. A
+failed start leaves the state directory as it was: none is created when it did not exist, and an
+existing one keeps every byte (no session created, nothing appended to a capture, _current_ not
+repointed, _.lock_ not rewritten).
 
 Warnings for the person on watch: the tracker giving no valid reply for
 *acquisition.silence_warning_s* (10 s by default) while the port is open is warned about once,

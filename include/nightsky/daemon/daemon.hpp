@@ -79,10 +79,10 @@ struct DaemonCounters {
 class Daemon final : public ControlHandler, private RequestPort {
  public:
   /// Start-up, in an order that leaves the state directory as it was when any step fails
-  /// (startup.hpp): the socket path, the state directory not held by another nightskyd (asked
-  /// read-only), the port opened, the state directory (created if missing), the control socket
-  /// bound, the state directory locked; only then the session opened or resumed (its capture
-  /// replayed). Any failure is a clear message with its exit status
+  /// (startup.hpp): the socket path, the state directory (if it exists) a writable directory
+  /// not held by another nightskyd (asked read-only), the port opened, the state directory (created
+  /// if missing), the control socket bound, the state directory locked; only then the session
+  /// opened or resumed (its capture replayed). Any failure is a clear message with its exit status
   /// (docs/exit-codes.md); nothing is left running.
   static Expected<std::unique_ptr<Daemon>, StartupError> create(DaemonOptions opts);
   ~Daemon() override;

@@ -33,6 +33,10 @@ std::optional<std::string> socket_path_problem(const std::string& path);
 /// ENOTDIR, ENXIO/ENODEV: no such device behind the node), 74 otherwise (busy, permission, I/O).
 ExitCode device_open_exit(int errno_value);
 
+/// The state directory, if it exists, is a directory this process can write (73 otherwise).
+/// Pure: a missing one is fine here (prepare_state_dir creates it).
+Expected<void, StartupError> check_state_dir(const std::string& state_dir);
+
 /// The state directory, checked without changing it when it exists: it must be a directory
 /// that this process can write. A missing one is created (with its parents). 73 on failure.
 Expected<void, StartupError> prepare_state_dir(const std::string& state_dir);

@@ -86,9 +86,11 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
   d->loop_ = std::move(loop.value());
 
   // The port is opened (and locked) before anything is created: a device that is missing, not a
-  // serial port, busy or refusing fails here, with the state directory untouched. A state
-  // directory held by another nightskyd is asked first (read-only), so that a second daemon on
-  // the same device and state directory is told the state directory, not the port, is in use.
+  // serial port, busy or refusing fails here, with the state directory untouched. What can be
+  // seen of the state directory without changing it is asked first: that it is a writable
+  // directory if it exists, and not held by another nightskyd (so that a second daemon on the
+  // same device and state directory is told the state directory, not the port, is in use).
+  if (auto c = check_state_dir(cfg.daemon.state_dir); !c) return Unexpected{c.error()};
   if (auto busy = state_dir_in_use(cfg.daemon.state_dir)) return fail(kExitIoErr, busy->message);
   auto port = SerialPort::open(cfg.acquisition.device, cfg.acquisition.baud);
   if (!port) return fail(device_open_exit(port.error().errno_value), port.error().message);

@@ -38,13 +38,24 @@ ExitCode device_open_exit(int errno_value) {
   }
 }
 
+Expected<void, StartupError> check_state_dir(const std::string& state_dir) {
+  struct stat st {};
+  if (::stat(state_dir.c_str(), &st) != 0) return {};  // created later
+  if (!S_ISDIR(st.st_mode)) {
+    return Unexpected{
+        StartupError{kExitCantCreate, "state directory " + state_dir + " is not a directory"}};
+  }
+  if (::access(state_dir.c_str(), W_OK | X_OK) != 0) {
+    return Unexpected{StartupError{
+        kExitCantCreate, last_os_error("state directory is not writable: ", state_dir).message}};
+  }
+  return {};
+}
+
 Expected<void, StartupError> prepare_state_dir(const std::string& state_dir) {
   struct stat st {};
   if (::stat(state_dir.c_str(), &st) == 0) {
-    if (!S_ISDIR(st.st_mode)) {
-      return Unexpected{
-          StartupError{kExitCantCreate, "state directory " + state_dir + " is not a directory"}};
-    }
+    if (auto c = check_state_dir(state_dir); !c) return c;
   } else {
     std::error_code ec;
     std::filesystem::create_directories(state_dir, ec);

@@ -1,6 +1,7 @@
 // nightskyd's start-up checks (startup.hpp): the socket path limit, the exit status of a device
 // that cannot be opened, the state directory checked without being changed.
 #include "nightsky/daemon/startup.hpp"
+#include "nightsky/daemon/session.hpp"
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -77,6 +78,48 @@ TEST(StartupChecks, AnUnwritableStateDirIs73) {
   EXPECT_EQ(r.error().code, kExitCantCreate);
   EXPECT_NE(r.error().message.find("not writable"), std::string::npos) << r.error().message;
   ::chmod(dir.c_str(), 0700);
+}
+
+TEST(StartupChecks, CheckStateDirChangesNothing) {
+  test::TempDir tmp;
+  const std::string missing = tmp.path + "/missing";
+  EXPECT_TRUE(check_state_dir(missing));  // created later, by prepare_state_dir
+  EXPECT_FALSE(fs::exists(missing));
+  EXPECT_TRUE(check_state_dir(tmp.path));
+  const std::string file = tmp.path + "/file";
+  { std::ofstream(file) << "mine"; }
+  const auto r = check_state_dir(file);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, kExitCantCreate);
+  EXPECT_NE(r.error().message.find(file + " is not a directory"), std::string::npos);
+  EXPECT_EQ(test::read_file(file), "mine");
+}
+
+TEST(StartupChecks, AStateDirInUseIsSeenWithoutTouchingItsLock) {
+  test::TempDir tmp;
+  EXPECT_FALSE(state_dir_in_use(tmp.path));  // no lock file
+  EXPECT_FALSE(fs::exists(tmp.path + "/.lock")) << "the probe created the lock file";
+  {
+    auto held = lock_state_dir(tmp.path);  // another open file description: flock conflicts
+    ASSERT_TRUE(held) << held.error().message;
+    struct stat before {};
+    ASSERT_EQ(::stat((tmp.path + "/.lock").c_str(), &before), 0);
+    const std::string content = test::read_file(tmp.path + "/.lock");
+    const auto busy = state_dir_in_use(tmp.path);
+    ASSERT_TRUE(busy);
+    EXPECT_EQ(busy->errno_value, EBUSY);
+    EXPECT_EQ(busy->message, "state directory " + tmp.path +
+                                 " is in use by another nightskyd (pid " +
+                                 std::to_string(::getpid()) + ") (lock " + tmp.path + "/.lock)");
+    struct stat after {};
+    ASSERT_EQ(::stat((tmp.path + "/.lock").c_str(), &after), 0);
+    EXPECT_EQ(test::read_file(tmp.path + "/.lock"), content);
+    EXPECT_EQ(after.st_mtim.tv_sec, before.st_mtim.tv_sec);
+    EXPECT_EQ(after.st_mtim.tv_nsec, before.st_mtim.tv_nsec);
+    // The probe's shared lock is gone at once: the holder's lock is still the only one.
+    EXPECT_TRUE(state_dir_in_use(tmp.path));
+  }
+  EXPECT_FALSE(state_dir_in_use(tmp.path));  // released with the holder's descriptor
 }
 
 }  // namespace
