@@ -94,7 +94,9 @@ already gone; a new pty never reuses the hung-up one's path.
 # MODEL OPTIONS
 
 *--start* _TIME_
-	UTC start of the night (ISO 8601). Default 2026-12-18T19:00:00Z.
+	UTC start of the night (ISO 8601). Default 2026-12-18T19:00:00Z. Capture mode only, like
+	*--gap-start-s*, *--gap-s* and *--leap-midnight*: a live *pty* night is timed by the host's
+	clock, and *pty* refuses them (exit 64).
 
 *--rate-hz* _HZ_
 	COMBINATION requests per second, in (0, 50]. Default 2.

@@ -83,7 +83,18 @@ int main(int argc, char** argv) {
     }
     return kExitOk;
   }
-  // Its 1 (the pty or --link failed) stays, not 74: tests/e2e/sim_pty_test.cpp expects 1.
-  if (pty->parsed()) return sim::run_pty_sim(opt, pty_opt);
+  if (pty->parsed()) {
+    // The capture generator's time line: a live night's time tags are the host's clock, so these
+    // would be silently ignored.
+    for (const char* name : {"--start", "--leap-midnight", "--gap-start-s", "--gap-s"}) {
+      if (pty->count(name) > 0) {
+        std::cerr << "nightsky-sim pty: " << name
+                  << " is an option of `nightsky-sim capture` (a live night is timed by the "
+                     "host's clock)\n";
+        return kExitUsage;
+      }
+    }
+    return sim::run_pty_sim(opt, pty_opt);
+  }
   return kExitUsage;
 }

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -204,6 +205,20 @@ TEST(ExitCodes, SimPtyLinkThatCannotBeCreatedIs73) {
   const Result r = run("nightsky-sim", "pty --link " + file + " --duration-s 5");
   EXPECT_EQ(r.status, nightsky::kExitCantCreate) << r.err;
   EXPECT_NE(r.err.find("not a symlink"), std::string::npos) << r.err;
+}
+
+TEST(ExitCodes, SimPtyRefusesTheCaptureTimeLineOptions) {
+  // A live night is timed by the host's clock: these would be ignored, so they are usage errors.
+  const TempDir dir("nightsky-exit");
+  const std::string link = (dir / "tty").string();
+  for (const std::string opt : {"--leap-midnight 2017-01-01T00:00:00Z",
+                                "--start 2026-12-18T19:00:00Z", "--gap-s 60", "--gap-start-s 10"}) {
+    const Result r = run("nightsky-sim", "pty --link " + link + " " + opt);
+    EXPECT_EQ(r.status, nightsky::kExitUsage) << opt << ": " << r.err;
+    EXPECT_NE(r.err.find(opt.substr(0, opt.find(' '))), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("nightsky-sim capture"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(std::filesystem::symlink_status(link))) << opt;
+  }
 }
 
 TEST(ExitCodes, ReplayOfAGoodNightIsSuccess) {

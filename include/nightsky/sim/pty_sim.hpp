@@ -46,8 +46,8 @@ void add_pty_options(CLI::App& app, PtyOptions& o);
 
 /// Runs the simulator until the duration ends or SIGTERM/SIGINT arrives. Makes --link, then prints
 /// each slave path as a line on stdout (the first line at start-up, one more per return), logs
-/// fault events to stderr. Returns the process exit code (0 on a clean stop, 1 when the pty or the
-/// link cannot be made).
+/// fault events to stderr. Returns the process exit code (0 on a clean stop, 74 when the pty
+/// cannot be made, 73 when the link cannot; docs/exit-codes.md).
 int run_pty_sim(const SimOptions& opt, const PtyOptions& pty);
 
 }  // namespace nightsky::sim
