@@ -62,7 +62,8 @@ nightsky_module(core
   DEPENDS Eigen3::Eigen)
 target_compile_definitions(nightsky_core PUBLIC NIGHTSKY_VERSION="${PROJECT_VERSION}")
 nightsky_module(earth
-  SOURCES ${L}/earth/aberration.cpp ${L}/earth/earth_orientation.cpp ${L}/earth/time_scales.cpp
+  SOURCES ${L}/earth/aberration.cpp ${L}/earth/earth_orientation.cpp ${L}/earth/sun_position.cpp
+          ${L}/earth/time_scales.cpp
   DEPENDS nightsky::core PRIVATE_DEPENDS PkgConfig::ERFA)
 nightsky_module(estimator
   SOURCES ${L}/estimator/allan.cpp ${L}/estimator/estimator.cpp
@@ -116,7 +117,8 @@ nightsky_module(sim
 nightsky_module(daemon
   SOURCES ${L}/daemon/background_writer.cpp ${L}/daemon/clock_monitor.cpp
           ${L}/daemon/clock_recorder.cpp ${L}/daemon/control_server.cpp ${L}/daemon/daemon.cpp
-          ${L}/daemon/daemon_control.cpp ${L}/daemon/event_loop.cpp ${L}/daemon/night_boundary.cpp
+          ${L}/daemon/daemon_control.cpp ${L}/daemon/dusk_crossings.cpp ${L}/daemon/event_loop.cpp
+          ${L}/daemon/night_boundary.cpp
           ${L}/daemon/night_splitter.cpp ${L}/daemon/pps_monitor.cpp
           ${L}/daemon/request_engine.cpp ${L}/daemon/sd_notify.cpp ${L}/daemon/serial_port.cpp
           ${L}/daemon/session.cpp ${L}/daemon/session_archiver.cpp ${L}/daemon/session_catalog.cpp

@@ -17,3 +17,6 @@ target_link_libraries(nightsky-bench-stats PRIVATE nightsky::pipeline nightsky_w
 # A campaign of 8 compressed 12 h nights on every core (replay_campaign).
 add_executable(nightsky-bench-campaign bench_campaign.cpp)
 target_link_libraries(nightsky-bench-campaign PRIVATE nightsky::campaign nightsky::sim nightsky_warnings CLI11::CLI11)
+# The dusk rule's cost per sample in nightskyd (NightSplitter, the Sun on its 60 s grid).
+add_executable(nightsky-bench-dusk bench_dusk.cpp)
+target_link_libraries(nightsky-bench-dusk PRIVATE nightsky::daemon nightsky_warnings CLI11::CLI11)

@@ -164,6 +164,29 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 	session for as long as the daemon runs). Default 3 h: longer than the clouds a night is kept
 	through, shorter than a day (the tracker has no valid solution in daylight).
 
+*new_night_at_sun_altitude_deg* (unset: off)
+	For a site where the tracker keeps solving at dawn, so that the day is no gap: the first
+	such sample after the Sun set through this altitude (a descending crossing, i.e. dusk)
+	since the previous such sample also starts a new session. A night then runs from one dusk to
+	the next; either rule starts a new night, and a dusk inside a gap starts one night, not two.
+	Degrees, the Sun's geometric altitude (no refraction: sunset is about -0.8), between -18 and
+	+5: e.g. -6 (civil dusk), -12 (nautical), -18 (astronomical). Needs *site.latitude_deg* and
+	*site.longitude_deg*. Where the Sun does not get that low (high latitudes in summer), only
+	the gap rule splits. The Sun's altitude comes from ERFA (eraEpv00, the Earth's orientation
+	of *[earth]*) on a 60 s grid, to better than 0.003 deg; the crossing time to better than 0.2 s
+	(_docs/method.md_, "Nights").
+
+# [site]
+
+Where the tracker stands. Read only for *session.new_night_at_sun_altitude_deg*: no figure
+depends on the site. Neither key has a default.
+
+*latitude_deg*
+	Geodetic (WGS84) latitude, degrees, north positive, -90 to 90.
+
+*longitude_deg*
+	Longitude, degrees, east positive, -180 to 360.
+
 # [clock]
 
 *check_interval_s* = 2.0

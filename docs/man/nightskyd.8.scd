@@ -27,7 +27,9 @@ session _current_ names (replaying its capture) unless *--new-session* is given.
 Left for weeks, the daemon keeps one session per night by itself: when a usable sample comes
 after *session.new_night_after_gap_s* (default 3 h) without one, the session is closed (its final
 _stats.json_ written) and a new one started, whose first sample is that one; the log says
-"new night: session ...". *nightskyctl sessions* lists the nights.
+"new night: session ...". With *session.new_night_at_sun_altitude_deg* and the *[site]*, the
+first usable sample after the Sun set through that altitude starts a new night too (for a tracker
+that keeps solving at dawn). *nightskyctl sessions* lists the nights.
 
 A finished session (closed at a new night or by *new-session*, or found at start-up not yet
 archived) is compressed in a background thread at the lowest CPU and I/O priority: _capture_

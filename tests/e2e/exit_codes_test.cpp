@@ -135,7 +135,9 @@ TEST(ExitCodes, BadConfigurationIs78) {
   write(out_of_range, "[estimator]\noutlier_gate_arcsec = -1.0\n");
   const std::string not_toml = dir / "syntax.toml";
   write(not_toml, "[estimator\n");
-  for (const auto& cfg : {unknown_key, out_of_range, not_toml}) {
+  const std::string dusk_without_site = dir / "dusk.toml";
+  write(dusk_without_site, "[session]\nnew_night_at_sun_altitude_deg = -6\n");
+  for (const auto& cfg : {unknown_key, out_of_range, not_toml, dusk_without_site}) {
     for (const auto& [p, args] : std::vector<std::pair<std::string, std::string>>{
              {"nightskyd",
               "--config " + cfg + " --device /dev/null --state-dir " + (dir / "state").string()},
@@ -146,6 +148,9 @@ TEST(ExitCodes, BadConfigurationIs78) {
       const Result r = run(p, args);
       EXPECT_EQ(r.status, nightsky::kExitConfig) << p << " " << args << ": " << r.err;
       EXPECT_FALSE(r.err.empty()) << p << " " << args;
+      if (cfg == dusk_without_site) {
+        EXPECT_NE(r.err.find("site.latitude_deg"), std::string::npos) << p << ": " << r.err;
+      }
     }
   }
   // A flag that sets a configuration key is checked with the file.

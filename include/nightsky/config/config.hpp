@@ -10,6 +10,7 @@
 
 #include "nightsky/config/layer.hpp"
 #include "nightsky/daemon/daemon_config.hpp"
+#include "nightsky/earth/site_config.hpp"
 #include "nightsky/pipeline/pipeline_config.hpp"
 
 namespace nightsky {
@@ -20,6 +21,7 @@ struct Config : PipelineConfig {
   AcquisitionConfig acquisition;
   DaemonConfig daemon;
   SessionConfig session;
+  SiteConfig site;
   ExportConfig exports;  ///< [export]
 };
 

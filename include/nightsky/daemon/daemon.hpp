@@ -111,7 +111,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   void flush_held();                     ///< the night boundary's held records, to this session
   /// The night boundary's cut: the session closes, the next opens (its start events, the clock
   /// state in force, the link), and its capture receives the records that started it.
-  void begin_new_night(double gap_s);
+  void begin_new_night(double gap_s, std::optional<UtcNs> dusk);
   /// A closed session's capture, to archive once the background writer has nothing queued.
   void queue_archive(const std::string& session_dir);
   void archive_finished_sessions();  ///< start-up: every finished, not yet archived session

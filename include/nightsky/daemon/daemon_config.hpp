@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 
 #ifndef NIGHTSKY_LAYER_DAEMON_CONFIG
@@ -41,6 +42,11 @@ struct SessionConfig {
   /// the previous one starts a new session (a new night); 0 = never. 3 h: longer than any cloud
   /// a night is kept through, shorter than the shortest day between two nights.
   double new_night_after_gap_s = 10800.0;
+  /// [session.new_night_at_sun_altitude_deg] The first sample after the Sun set through this
+  /// altitude (deg, geometric, no refraction; at [site]) since the previous sample starts a new
+  /// session; unset = off. Either rule starts a new night. For a site where the tracker keeps
+  /// solving at dawn, so that the day is no gap (docs/method.md, "Nights").
+  std::optional<double> new_night_at_sun_altitude_deg;
 };
 
 /// [export]: figures for other tools (docs/monitoring.md).

@@ -22,6 +22,7 @@
 #include "nightsky/capture/capture_record.hpp"
 #include "nightsky/daemon/daemon_config.hpp"
 #include "nightsky/daemon/night_splitter.hpp"
+#include "nightsky/earth/site_config.hpp"
 #include "nightsky/pipeline/pipeline_config.hpp"
 #include "nightsky/pipeline/sample_screen.hpp"
 
@@ -29,13 +30,17 @@ namespace nightsky {
 
 class NightBoundary {
  public:
-  NightBoundary(const PipelineConfig& pipeline, const SessionConfig& session);
+  NightBoundary(const PipelineConfig& pipeline, const SessionConfig& session,
+                const SiteConfig& site = {});
 
   struct Release {
     /// The records are the first of a new night: close the session, open the next, then write
     /// them there. `gap_s`: from the previous night's last usable sample.
     bool new_night = false;
     double gap_s = 0.0;
+    /// When the Sun set through [session] new_night_at_sun_altitude_deg between the two (the
+    /// dusk rule; nullopt: the gap rule alone, or the dusk rule off).
+    std::optional<UtcNs> dusk;
     std::vector<CaptureRecord> records;  ///< to write now, in order (empty: held)
   };
 

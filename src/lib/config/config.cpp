@@ -174,6 +174,21 @@ Accessor choice(Parse parse, Field field, std::string allowed) {
           }};
 }
 
+// An optional number: absent from the file = unset, and then absent from to_toml too.
+template <class Field>
+Accessor optional_real(Field field) {
+  return {[field](const toml::node& n, Config& c) -> std::optional<std::string> {
+            const auto v = number_of(n);
+            if (!v) return "must be a number, not " + type_name(n);
+            if (!std::isfinite(*v)) return "must be a finite number";
+            field(c) = *v;
+            return std::nullopt;
+          },
+          [field](const Config& c, toml::table& t, const std::string& k) {
+            if (const std::optional<double>& v = read(field, c)) t.insert_or_assign(k, *v);
+          }};
+}
+
 template <class Field>
 Accessor reals(Field field) {
   return {[field](const toml::node& n, Config& c) -> std::optional<std::string> {
@@ -309,6 +324,15 @@ const std::vector<KeySpec>& key_specs() {
 
       {"session", "new_night_after_gap_s",
        real([](Config& c) -> double& { return c.session.new_night_after_gap_s; })},
+      {"session", "new_night_at_sun_altitude_deg",
+       optional_real([](Config& c) -> std::optional<double>& {
+         return c.session.new_night_at_sun_altitude_deg;
+       })},
+
+      {"site", "latitude_deg",
+       optional_real([](Config& c) -> std::optional<double>& { return c.site.latitude_deg; })},
+      {"site", "longitude_deg",
+       optional_real([](Config& c) -> std::optional<double>& { return c.site.longitude_deg; })},
 
       {"clock", "check_interval_s",
        real([](Config& c) -> double& { return c.clock.check_interval_s; })},
@@ -447,6 +471,31 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
   if (!(c.session.new_night_after_gap_s >= 0.0 && c.session.new_night_after_gap_s <= 1e9)) {
     bad("session.new_night_after_gap_s", "must be >= 0 s (0: never) and at most 1e9 (got " +
                                              num(c.session.new_night_after_gap_s) + ")");
+  }
+
+  // Dusk: from sunset (0 deg) to the end of astronomical twilight (-18 deg); +5 deg allows a new
+  // night before sunset. Beyond those the Sun is high in the sky or, at -18, the sky is dark.
+  if (const auto& h = c.session.new_night_at_sun_altitude_deg; h) {
+    if (!(*h >= -18.0 && *h <= 5.0)) {
+      bad("session.new_night_at_sun_altitude_deg",
+          "must be between -18 and +5 deg (the Sun's altitude at dusk; got " + num(*h) + ")");
+    }
+    if (!c.site.latitude_deg) {
+      bad("site.latitude_deg",
+          "must be set when session.new_night_at_sun_altitude_deg is (the site's geodetic "
+          "latitude, deg, north +)");
+    }
+    if (!c.site.longitude_deg) {
+      bad("site.longitude_deg",
+          "must be set when session.new_night_at_sun_altitude_deg is (the site's longitude, deg, "
+          "east +)");
+    }
+  }
+  if (const auto& v = c.site.latitude_deg; v && !(*v >= -90.0 && *v <= 90.0)) {
+    bad("site.latitude_deg", "must be between -90 and 90 deg (got " + num(*v) + ")");
+  }
+  if (const auto& v = c.site.longitude_deg; v && !(*v >= -180.0 && *v <= 360.0)) {
+    bad("site.longitude_deg", "must be between -180 and 360 deg, east + (got " + num(*v) + ")");
   }
 
   if (const std::string& p = c.exports.prometheus_textfile;

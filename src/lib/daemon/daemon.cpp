@@ -65,7 +65,7 @@ Daemon::Daemon(DaemonOptions opts)
       engine_(cfg_.acquisition, cfg_.tracker.protocol),
       clock_rec_(cfg_.clock),
       silence_(seconds_ns(cfg_.acquisition.silence_warning_s)),
-      night_(cfg_, cfg_.session) {}
+      night_(cfg_, cfg_.session, cfg_.site) {}
 
 Daemon::~Daemon() {
   control_.reset();  // unwatches before the loop goes
@@ -236,7 +236,7 @@ void Daemon::emit(CaptureRecord rec) {
     return;
   }
   auto out = night_.feed(std::move(rec));
-  if (out.new_night) begin_new_night(out.gap_s);
+  if (out.new_night) begin_new_night(out.gap_s, out.dusk);
   for (auto& r : out.records) write_record(std::move(r));
 }
 
@@ -244,7 +244,7 @@ void Daemon::flush_held() {
   for (auto& r : night_.release()) write_record(std::move(r));
 }
 
-void Daemon::begin_new_night(double gap_s) {
+void Daemon::begin_new_night(double gap_s, std::optional<UtcNs> dusk) {
   const std::string old = session_.path;
   // The clock state in force when the held request was sent (the one its sample was screened
   // by), so that the new capture gates it as it was gated live.
@@ -263,8 +263,16 @@ void Daemon::begin_new_night(double gap_s) {
   if (port_) emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
   splitting_ = false;
   ++counters_.new_nights;
-  spdlog::info("new night: session {} (a sample after {:.0f} s without one; previous {})",
-               session_.path, gap_s, old);
+  if (dusk) {
+    spdlog::info(
+        "new night: session {} (the Sun set through {} deg at {}, {:.0f} s after the previous "
+        "sample; previous {})",
+        session_.path, *cfg_.session.new_night_at_sun_altitude_deg, format_utc_iso(*dusk), gap_s,
+        old);
+  } else {
+    spdlog::info("new night: session {} (a sample after {:.0f} s without one; previous {})",
+                 session_.path, gap_s, old);
+  }
   queue_archive(old);
 }
 

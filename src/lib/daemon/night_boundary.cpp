@@ -4,8 +4,11 @@
 
 namespace nightsky {
 
-NightBoundary::NightBoundary(const PipelineConfig& pipeline, const SessionConfig& session)
-    : screen_(pipeline), splitter_(session), latency_ns_(pipeline.tracker.protocol.latency_ns) {}
+NightBoundary::NightBoundary(const PipelineConfig& pipeline, const SessionConfig& session,
+                             const SiteConfig& site)
+    : screen_(pipeline),
+      splitter_(session, site, pipeline.earth),
+      latency_ns_(pipeline.tracker.protocol.latency_ns) {}
 
 void NightBoundary::note_usable() {
   for (const auto& c : screen_.closed()) {
@@ -31,6 +34,7 @@ NightBoundary::Release NightBoundary::feed(CaptureRecord rec) {
         if (c.usable && splitter_.starts_new_night(c.t)) {
           out.new_night = true;
           out.gap_s = seconds_between(*splitter_.last(), c.t);
+          out.dusk = splitter_.dusk_before(c.t);
           splitter_.reset();
           break;
         }

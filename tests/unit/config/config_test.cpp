@@ -49,6 +49,9 @@ void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.daemon.client_queue_bytes, b.daemon.client_queue_bytes);
   EXPECT_EQ(a.daemon.client_idle_timeout_s, b.daemon.client_idle_timeout_s);
   EXPECT_EQ(a.session.new_night_after_gap_s, b.session.new_night_after_gap_s);
+  EXPECT_EQ(a.session.new_night_at_sun_altitude_deg, b.session.new_night_at_sun_altitude_deg);
+  EXPECT_EQ(a.site.latitude_deg, b.site.latitude_deg);
+  EXPECT_EQ(a.site.longitude_deg, b.site.longitude_deg);
   EXPECT_EQ(a.clock.check_interval_s, b.clock.check_interval_s);
   EXPECT_EQ(a.clock.max_error_s, b.clock.max_error_s);
   EXPECT_EQ(a.clock.require_sync, b.clock.require_sync);
@@ -57,7 +60,8 @@ void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.spec.boresight_1sigma_arcsec, b.spec.boresight_1sigma_arcsec);
 }
 
-// A valid configuration in which every field differs from its default.
+// A valid configuration in which every field with a default differs from it (the optional keys,
+// unset by default and so absent from the example file, are tested on their own below).
 Config all_changed() {
   Config c;
   c.earth = {0.1, 0.2, 0.3, 300.0};
@@ -394,8 +398,60 @@ TEST(Config, DifferencesNameEveryChangedKey) {
   EXPECT_EQ(config_differences(Config{}, b),
             (std::vector<std::string>{"estimator.outlier_gate_arcsec", "estimator.windows_s",
                                       "clock.require_sync"}));
-  // Every key of all_changed() differs from its default: one name per key.
+  // Every key of all_changed() differs from its default: one name per key with a default.
   EXPECT_EQ(config_differences(Config{}, all_changed()).size(), 42u);
+}
+
+TEST(Config, TheDuskRuleIsOffByDefaultAndNeedsTheSite) {
+  EXPECT_FALSE(Config{}.session.new_night_at_sun_altitude_deg);
+  EXPECT_FALSE(Config{}.site.latitude_deg);
+  EXPECT_FALSE(Config{}.site.longitude_deg);
+  const Config c = load_config_string(
+      "[session]\nnew_night_at_sun_altitude_deg = -6\n[site]\nlatitude_deg = 35.7\n"
+      "longitude_deg = 51.4\n",
+      "dusk.toml");
+  ASSERT_TRUE(c.session.new_night_at_sun_altitude_deg);
+  EXPECT_EQ(*c.session.new_night_at_sun_altitude_deg, -6.0);
+  EXPECT_EQ(c.site.latitude_deg, 35.7);
+  EXPECT_EQ(c.site.longitude_deg, 51.4);
+  // Recorded and read back (a capture's config event), and absent stays absent.
+  expect_same(load_config_string(to_toml(c), "rec"), c);
+  EXPECT_EQ(to_toml(Config{}).find("new_night_at_sun_altitude_deg"), std::string::npos);
+  EXPECT_EQ(to_toml(Config{}).find("latitude_deg"), std::string::npos);
+  EXPECT_EQ(config_differences(Config{}, c),
+            (std::vector<std::string>{"session.new_night_at_sun_altitude_deg", "site.latitude_deg",
+                                      "site.longitude_deg"}));
+  // The site alone is fine (nothing reads it).
+  EXPECT_NO_THROW(load_config_string("[site]\nlatitude_deg = -33.9\nlongitude_deg = 151.2\n", "s"));
+
+  // Errors name the key.
+  auto p = problems_of("[session]\nnew_night_at_sun_altitude_deg = -6\n");
+  EXPECT_TRUE(any_contains(p, "site.latitude_deg", "must be set when"));
+  EXPECT_TRUE(any_contains(p, "site.longitude_deg", "must be set when"));
+  p = problems_of(
+      "[session]\nnew_night_at_sun_altitude_deg = -19\n[site]\nlatitude_deg = 0\nlongitude_deg = "
+      "0\n");
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_TRUE(any_contains(
+      p, "test.toml:2:", "session.new_night_at_sun_altitude_deg: must be between -18 and +5 deg"))
+      << p[0];
+  EXPECT_TRUE(any_contains(p, "got -19"));
+  EXPECT_EQ(problems_of("[session]\nnew_night_at_sun_altitude_deg = 5.5\n[site]\nlatitude_deg = "
+                        "0\nlongitude_deg = 0\n")
+                .size(),
+            1u);
+  p = problems_of("[site]\nlatitude_deg = 91\nlongitude_deg = -181\n");
+  EXPECT_TRUE(any_contains(p, "site.latitude_deg", "between -90 and 90"));
+  EXPECT_TRUE(any_contains(p, "site.longitude_deg", "between -180 and 360"));
+  p = problems_of("[session]\nnew_night_at_sun_altitude_deg = \"dusk\"\n");
+  EXPECT_TRUE(any_contains(p, "session.new_night_at_sun_altitude_deg", "must be a number"));
+  // The ends of the range are allowed.
+  for (const char* h : {"-18", "5", "0"}) {
+    EXPECT_NO_THROW(load_config_string(std::string("[session]\nnew_night_at_sun_altitude_deg = ") +
+                                           h + "\n[site]\nlatitude_deg = 0\nlongitude_deg = 0\n",
+                                       "ends"))
+        << h;
+  }
 }
 
 }  // namespace
