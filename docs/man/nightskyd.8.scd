@@ -29,7 +29,8 @@ after *session.new_night_after_gap_s* (default 3 h) without one, the session is 
 _stats.json_ written) and a new one started, whose first sample is that one; the log says
 "new night: session ...". With *session.new_night_at_sun_altitude_deg* and the *[site]*, the
 first usable sample after the Sun set through that altitude starts a new night too (for a tracker
-that keeps solving at dawn). *nightskyctl sessions* lists the nights.
+that keeps solving at dawn). The new session's capture begins with a PING, so that it holds the
+tracker's identification. *nightskyctl sessions* lists the nights.
 
 A finished session (closed at a new night or by *new-session*, or found at start-up not yet
 archived) is compressed in a background thread at the lowest CPU and I/O priority: _capture_

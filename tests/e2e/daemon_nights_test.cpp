@@ -1,7 +1,8 @@
 // nightskyd over weeks: a gap without usable samples longer than [session]
 // new_night_after_gap_s (here 2 s: the simulator stops answering for 4 s) closes the night and
 // starts the next by itself; the finished night is archived to capture.zst in the background and
-// replays to its final stats.json; `nightskyctl sessions` lists both nights.
+// replays to its final stats.json; `nightskyctl sessions` lists both nights; the new night's
+// capture holds its own PING reply, so it replays with the tracker's identification.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -122,8 +123,24 @@ TEST(DaemonNights, AGapStartsANewNightAndTheFinishedOneIsArchived) {
       run_capture(bin("nightskyctl") + " --socket " + rig.socket + " sessions --json"));
   EXPECT_EQ(json_text["sessions"].size(), 2u);
 
+  // The new night names the tracker: the daemon asked again (a PING in the new capture).
+  ASSERT_TRUE(final_stats["tracker"]["ident"].is_string());
+  EXPECT_FALSE(final_stats["tracker"]["ident"].get<std::string>().empty());
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const auto s = rig.request("stats");
+        return s && (*s)["tracker"]["ident"] == final_stats["tracker"]["ident"];
+      },
+      30s))
+      << rig.daemon_log();
+
   rig.daemon.signal(SIGTERM);
   EXPECT_EQ(rig.daemon.wait_exit(20s), 0);
+  // Replayed alone, the second night's capture names the tracker too.
+  const nlohmann::json second_replayed =
+      parse_or_null(run_capture(bin("nightsky-replay") + " --json " + second + " 2>/dev/null"));
+  ASSERT_TRUE(second_replayed.is_object());
+  EXPECT_EQ(second_replayed["tracker"]["ident"], final_stats["tracker"]["ident"]);
 }
 
 TEST(DaemonNights, AtStartUpFinishedSessionsAreArchivedAndTheCurrentOneIsNot) {

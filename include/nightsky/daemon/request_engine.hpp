@@ -71,6 +71,12 @@ class RequestEngine {
   void start(MonoTime now);
   /// The port was closed: nothing is sent until start().
   void stop();
+  /// Asks the tracker for its identification again: while polling, the next poll slot sends a
+  /// PING instead of a COMBINATION, and polling resumes on a new grid once it is answered or
+  /// given up (as after start()). nightskyd does this when it begins a new session, so that the
+  /// new capture holds the PING reply and replays with the tracker's identification. Before
+  /// polling (INIT or PING still to come) nothing changes: a PING is on its way anyway.
+  void identify();
 
   /// Does whatever is due at `now` (notices a completed reply or a timeout, sends the next
   /// request). Call after every rx record and when next_wakeup() is reached.

@@ -262,6 +262,8 @@ void Daemon::begin_new_night(double gap_s, std::optional<UtcNs> dusk) {
   if (clock_state) emit_event(ClockEvent{*clock_state});
   if (port_) emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
   splitting_ = false;
+  // The new capture holds its own PING reply: its stats and its replay name the tracker.
+  engine_.identify();
   ++counters_.new_nights;
   if (dusk) {
     spdlog::info(

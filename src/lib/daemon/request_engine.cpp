@@ -48,6 +48,13 @@ void RequestEngine::stop() {
   in_flight_ = false;
 }
 
+void RequestEngine::identify() {
+  if (phase_ != Phase::polling) return;
+  // An already pending start of the grid (a PING in flight) needs nothing more.
+  if (grid_pending_) return;
+  phase_ = Phase::ping;  // sent at next_slot_, the slot it replaces
+}
+
 void RequestEngine::send(MonoTime now, RequestPort& port, std::span<const std::uint8_t> wire,
                          bool poll) {
   auto r = port.send_request(wire);

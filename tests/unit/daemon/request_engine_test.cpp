@@ -107,6 +107,37 @@ TEST_F(RequestEngineTest, StartsWithInitThenPingThenPollsOnTheGrid) {
   EXPECT_EQ(*e.last_reply_latency(), 100ms);
 }
 
+TEST_F(RequestEngineTest, IdentifySendsAPingInTheNextSlotThenPollsOnANewGrid) {
+  RequestEngine e(acq, port.cfg);
+  start_up(e);
+  advance(100ms);
+  port.rx(solution_reply());
+  e.service(now, port);
+  e.identify();
+  ASSERT_TRUE(e.next_wakeup());
+  EXPECT_EQ(*e.next_wakeup() - now, 400ms);  // the next slot, as for a poll
+  advance(399ms);
+  e.service(now, port);
+  EXPECT_EQ(port.sent.size(), 3u);  // nothing before the slot
+  advance(1ms);
+  e.service(now, port);
+  ASSERT_EQ(port.sent.size(), 4u);
+  EXPECT_EQ(port.last_command(), nsp::kCmdPing);  // instead of the COMBINATION of that slot
+  advance(30ms);
+  port.rx(nsp::make_ping_reply(port.cfg, "ST-16RT2 test"));
+  e.service(now, port);
+  ASSERT_EQ(port.sent.size(), 5u);  // the grid starts again at the PING's reply
+  EXPECT_EQ(port.last_command(), nsp::kCmdCombination);
+  EXPECT_EQ(port.count(nsp::LinkOutcome::Kind::ping_reply), 2u);
+  EXPECT_EQ(e.counters().polls_sent, 2u);
+  EXPECT_EQ(e.counters().slots_missed, 0u);
+  // Before polling (after a reconnect the PING comes anyway) it changes nothing.
+  RequestEngine f(acq, port.cfg);
+  f.start(now);
+  f.identify();
+  EXPECT_EQ(f.phase(), RequestEngine::Phase::init);
+}
+
 TEST_F(RequestEngineTest, WithoutInitStartsWithPing) {
   acq.send_init = false;
   RequestEngine e(acq, port.cfg);
