@@ -235,6 +235,11 @@ class ThermalSlope {
   std::optional<ThermalSlopeResult> result(double confidence = 0.95) const;
 
   std::uint64_t count() const { return n_; }
+  /// The lowest and highest temperature added, deg C; nullopt before the first.
+  std::optional<std::array<double, 2>> temperature_range_degC() const {
+    if (n_ == 0) return std::nullopt;
+    return std::array<double, 2>{t_min_degC_, t_max_degC_};
+  }
 
  private:
   struct Block {
@@ -264,6 +269,8 @@ class ThermalSlope {
   Vec3 e0_ = Vec3::Zero();
   std::vector<Block> blocks_;
   Block cur_;
+  double t_min_degC_ = 0.0;  ///< valid when n_ > 0
+  double t_max_degC_ = 0.0;
 };
 
 /// p-quantile of Student's t distribution with dof > 0 degrees of freedom (non-integer

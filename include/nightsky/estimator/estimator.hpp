@@ -124,6 +124,11 @@ class Estimator {
   enum class Scope : std::uint8_t { all, without_windows };
   EstimatorSummary summary(Scope scope = Scope::all) const;
   std::uint64_t accepted() const { return acc_.count(); }
+  /// The detector temperature's range over the accepted samples that carried one, deg C (min,
+  /// max); nullopt: none did.
+  std::optional<std::array<double, 2>> temperature_range_degC() const {
+    return thermal_.temperature_range_degC();
+  }
   const EstimatorConfig& config() const { return cfg_; }
 
  private:

@@ -11,7 +11,6 @@
 #include "nightsky/core/exit_codes.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
-#include "nightsky/protocol/protocol_config.hpp"
 
 namespace nightsky {
 
@@ -50,14 +49,9 @@ CampaignNight replay_night(const CampaignNightInput& in, const CampaignOptions& 
 
   Pipeline pipeline(rc.config, Pipeline::Source::replay);
   pipeline.set_config_provenance(rc.provenance);
-  double t_min = INFINITY, t_max = -INFINITY;
-  pipeline.set_sample_hook([&](const SampleEvent& ev) {
-    if (ev.rejected || !ev.solution || !ev.solution->hw) return;
-    const double t_c =
-        static_cast<double>(ev.solution->hw->detector_temp_raw) * nsp::kDetectorTempDegCPerCount;
-    t_min = std::min(t_min, t_c);
-    t_max = std::max(t_max, t_c);
-  });
+  // No sample hook: the temperature range comes from the estimator's thermal accumulator, which
+  // sees the same samples (accepted, with telemetry); a hook cost 3 % of the replay
+  // (docs/performance.md).
   auto rep = replay_captures(in.captures, pipeline);
   if (!rep) {
     night.error = rep.error().to_string();
@@ -70,7 +64,7 @@ CampaignNight replay_night(const CampaignNightInput& in, const CampaignOptions& 
     night.warnings.push_back(std::to_string(rep.value().skipped_records) +
                              " records of unknown type skipped");
   night.stats = pipeline.stats_json();
-  if (t_min <= t_max) night.temperature_degC = std::array<double, 2>{t_min, t_max};
+  night.temperature_degC = pipeline.estimator().temperature_range_degC();
   night.ok = true;
   return night;
 }

@@ -227,7 +227,10 @@ void ThermalSlope::add(const Vec3& e_rad, double temperature_degC) {
     t0_ = temperature_degC;
     e0_ = e_rad;
     anchored_ = true;
+    t_min_degC_ = t_max_degC_ = temperature_degC;
   }
+  t_min_degC_ = std::min(t_min_degC_, temperature_degC);
+  t_max_degC_ = std::max(t_max_degC_, temperature_degC);
   const double dt = temperature_degC - t0_;
   ++cur_.n;
   cur_.t += dt;

@@ -3,6 +3,9 @@
 // frame's drift between nights equal to the mount rotation injected between the sim runs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <filesystem>
 
 #include "nightsky/campaign/campaign_inputs.hpp"
@@ -16,6 +19,7 @@
 #include "nightsky/core/units.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
+#include "nightsky/protocol/protocol_config.hpp"
 #include "nightsky/report/campaign_html.hpp"
 #include "nightsky/report/svg_plot.hpp"
 #include "nightsky/sim/capture_generator.hpp"
@@ -52,6 +56,25 @@ nlohmann::json single_replay(const std::vector<std::string>& captures) {
   EXPECT_TRUE(replay_captures(captures, p));
   p.finish();
   return p.stats_json();
+}
+
+/// The detector temperature's range over the accepted samples, as the samples' decisions show
+/// it (a sample hook): what the campaign's per-night range must equal.
+std::array<double, 2> hook_temperature_range(const std::vector<std::string>& captures) {
+  const ReplayConfig rc = resolve_replay_config(find_recorded_config(captures).value(), "");
+  Pipeline p(rc.config, Pipeline::Source::replay);
+  std::array<double, 2> r{INFINITY, -INFINITY};
+  std::size_t n = 0;
+  p.set_sample_hook([&](const SampleEvent& ev) {
+    if (ev.rejected || !ev.solution || !ev.solution->hw) return;
+    const double t = ev.solution->hw->detector_temp_raw * nsp::kDetectorTempDegCPerCount;
+    r = {std::min(r[0], t), std::max(r[1], t)};
+    ++n;
+  });
+  EXPECT_TRUE(replay_captures(captures, p));
+  p.finish();
+  EXPECT_GT(n, 1000u);
+  return r;
 }
 
 double angle_arcsec(const nlohmann::json& qa, const nlohmann::json& qb) {
@@ -148,7 +171,10 @@ TEST(CampaignReplay, FiguresEqualOneNightReplaysAndTheCorruptNightHasItsReason) 
   // Two 900 s files at 2 Hz, a few CRC rejections.
   EXPECT_GT(nights[0].stats["samples"]["accepted"].get<int>(), 3400);
   ASSERT_TRUE(nights[0].temperature_degC);
-  EXPECT_LE((*nights[0].temperature_degC)[0], (*nights[0].temperature_degC)[1]);
+  EXPECT_LT((*nights[0].temperature_degC)[0], (*nights[0].temperature_degC)[1]);
+  const auto want = hook_temperature_range({cp.a1, cp.a2});
+  EXPECT_EQ((*nights[0].temperature_degC)[0], want[0]);
+  EXPECT_EQ((*nights[0].temperature_degC)[1], want[1]);
 
   EXPECT_FALSE(nights[2].ok);
   EXPECT_EQ(nights[2].exit_code, kExitDataErr);
