@@ -122,6 +122,7 @@ nightsky_module(daemon
           ${L}/daemon/session.cpp ${L}/daemon/session_archiver.cpp ${L}/daemon/session_catalog.cpp
           ${L}/daemon/startup.cpp ${L}/daemon/journal_log.cpp ${L}/daemon/operator_warnings.cpp
           ${L}/daemon/worker_thread.cpp
+          ${L}/daemon/stats_builder.cpp
   DEPENDS nightsky::config nightsky::control nightsky::pipeline spdlog::spdlog
   PRIVATE_DEPENDS PkgConfig::SERIALPORT Threads::Threads)
 

@@ -18,6 +18,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include "nightsky/capture/capture_reader.hpp"
+#include "nightsky/daemon/session.hpp"
+#include "nightsky/sim/capture_generator.hpp"
 #include "support/daemon_harness.hpp"
 
 using namespace nightsky::test;
@@ -131,6 +134,19 @@ int main(int argc, char** argv) {
                  "estimator.windows_s for the daemon (default: its own, 600 and 3600 s); the "
                  "longest window's samples are kept in memory, ~80 bytes each, so RSS grows "
                  "until it is full");
+  double resume_hours = 0.0;
+  app.add_option("--resume-hours", resume_hours,
+                 "start the daemon on a resumed night: a simulated capture of this many hours at "
+                 "--rate-hz, ending now, written as the state directory's current session (so "
+                 "the estimator holds a long night, its windows full)");
+  std::string resume_cache;
+  app.add_option("--resume-cache", resume_cache,
+                 "keep the generated night in this directory and reuse it in later runs (it then "
+                 "ends as many minutes before now as it is old; printed)");
+  double ramp_s = 0.0;
+  app.add_option("--ramp-s", ramp_s,
+                 "clients: wait this long after the daemon is up before they start (the "
+                 "resumed night's first minutes)");
   std::string save_capture;
   app.add_option("--save-capture", save_capture,
                  "copy the daemon's capture here at the end (to look into timeouts, missed slots)");
@@ -150,11 +166,69 @@ int main(int argc, char** argv) {
     estimator += "]\n";
   }
   rig.write_config(1.0 / rate_hz, 5.0, 10.0, estimator);
+  std::uint64_t resumed_samples = 0;
+  if (resume_hours > 0) {
+    // As nightskyd leaves a session: DIR/<name>/capture, DIR/current -> <name>.
+    const auto now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                         std::chrono::system_clock::now().time_since_epoch())
+                         .count();
+    nightsky::sim::GeneratorConfig g;
+    g.duration_s = resume_hours * 3600.0;
+    g.rate_hz = rate_hz;
+    g.start = nightsky::UtcNs{now - static_cast<std::int64_t>(g.duration_s * 1e9)};
+    g.faults.outlier = 0.001;
+    g.faults.crc = 0.001;
+    g.faults.timeout = 0.001;
+    g.faults.junk = 0.005;
+    g.sky.seed = 99;
+    std::string cached;
+    if (!resume_cache.empty()) {
+      char key[64];
+      std::snprintf(key, sizeof key, "/resume-%gh-%ghz.cap", resume_hours, rate_hz);
+      cached = resume_cache + key;
+    }
+    std::error_code ec;
+    if (cached.empty() || !std::filesystem::exists(cached, ec)) {
+      const auto t_gen = Clock::now();
+      const std::string out = cached.empty() ? rig.state + "/night.cap" : cached;
+      std::filesystem::create_directories(std::filesystem::path(out).parent_path());
+      nightsky::sim::generate_capture(g, out);
+      std::printf("generated the night in %.1f s\n",
+                  std::chrono::duration<double>(Clock::now() - t_gen).count());
+      if (cached.empty()) cached = out;
+    }
+    // Its first record's time names the session, as nightskyd names one.
+    nightsky::CaptureRecord first;
+    auto reader = nightsky::CaptureReader::open(cached);
+    if (!reader || !reader.value().next(first)) {
+      std::cerr << "cannot read " << cached << "\n";
+      return 1;
+    }
+    const std::string name = nightsky::session_name(nightsky::UtcNs{first.t_ns});
+    std::filesystem::create_directories(rig.state + "/" + name);
+    std::filesystem::copy_file(cached, rig.state + "/" + name + "/capture");
+    std::filesystem::create_directory_symlink(name, rig.state + "/current");
+    if (cached == rig.state + "/night.cap") std::filesystem::remove(cached);
+    // Every COMBINATION request of the resumed night is one outcome in the final stats.json.
+    resumed_samples = static_cast<std::uint64_t>(resume_hours * 3600.0 * rate_hz + 0.5);
+    const double end_age_min = static_cast<double>(now - first.t_ns) / 6e10 - resume_hours * 60.0;
+    std::printf("resumed night: %.1f h at %.1f Hz (%llu polls), ending %.1f min before now\n",
+                resume_hours, rate_hz, static_cast<unsigned long long>(resumed_samples),
+                end_age_min);
+  }
+  const auto t_start = Clock::now();
   if (!rig.start_sim({"--seed", "1"}) || !rig.start_daemon()) {
     std::cerr << "cannot start simulator/daemon\n" << rig.daemon_log();
     return 1;
   }
-  wait_until([&] { return rig.accepted() > 5; }, 10s);
+  const std::uint64_t resumed = rig.accepted();
+  wait_until([&] { return rig.accepted() > resumed + 5; }, 10s);
+  if (resume_hours > 0) {
+    std::printf("daemon up with %llu samples accepted after %.1f s (start-up, resume replay)\n",
+                static_cast<unsigned long long>(resumed),
+                std::chrono::duration<double>(Clock::now() - t_start).count());
+  }
+  if (ramp_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(ramp_s));
   const pid_t pid = rig.daemon.pid();
   auto request_json = [&](const char* what) {
     return rig.request(what).value_or(nlohmann::json::object());
@@ -327,7 +401,7 @@ int main(int argc, char** argv) {
       nlohmann::json::parse(read_file(rig.state + "/current/stats.json"), nullptr, false);
   if (!fin.is_discarded()) {
     const auto all_polls = get(fin, "daemon", "polls_sent");
-    const auto all_out = outcomes(fin);
+    const auto all_out = outcomes(fin) - resumed_samples;
     std::printf(
         "whole run (final stats.json): polls %llu, accepted + rejected %llu, samples lost "
         "%lld, slots_missed %llu\n",

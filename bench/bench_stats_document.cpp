@@ -63,6 +63,23 @@ int main(int argc, char** argv) {
         format_event(MarkEvent{"mark " + std::to_string(i) + " " + std::string(mark_chars, 'm')});
     p.on_record(r);
   }
+  // Where the build's time goes: the estimator's summary without the rolling windows (the
+  // night's accumulators), the windows (exact two-pass figures over the samples they hold), and
+  // the document made from the summary; and what a copy of the estimator would cost.
+  std::vector<double> global_ms, all_ms, copy_ms;
+  for (int r = 0; r < repeats; ++r) {
+    const double c0 = cpu_s();
+    const auto g = p.summary(Estimator::Scope::without_windows);
+    const double c1 = cpu_s();
+    const auto a = p.summary(Estimator::Scope::all);
+    const double c2 = cpu_s();
+    const Estimator copy = p.estimator();
+    const double c3 = cpu_s();
+    global_ms.push_back(1e3 * (c1 - c0));
+    all_ms.push_back(1e3 * (c2 - c1));
+    copy_ms.push_back(1e3 * (c3 - c2));
+    if (g.accepted != a.accepted || copy.accepted() != a.accepted) return 1;
+  }
   std::vector<double> build_ms, dump_ms;
   std::size_t bytes = 0, marks_in_doc = 0;
   for (int r = 0; r < repeats; ++r) {
@@ -83,5 +100,12 @@ int main(int argc, char** argv) {
       "stats document: %zu bytes, %zu marks in it; build (stats_json) median %.2f ms, max %.2f "
       "ms; serialise (dump) median %.2f ms, max %.2f ms; CPU time, %d repeats\n",
       bytes, marks_in_doc, med(build_ms), build_ms.back(), med(dump_ms), dump_ms.back(), repeats);
+  std::sort(global_ms.begin(), global_ms.end());
+  std::sort(all_ms.begin(), all_ms.end());
+  std::sort(copy_ms.begin(), copy_ms.end());
+  std::printf(
+      "estimator summary median: without windows %.2f ms, with windows %.2f ms (windows %.2f ms); "
+      "a copy of the estimator %.2f ms (max %.2f)\n",
+      med(global_ms), med(all_ms), med(all_ms) - med(global_ms), med(copy_ms), copy_ms.back());
   return 0;
 }

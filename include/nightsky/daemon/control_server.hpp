@@ -24,7 +24,9 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -61,6 +63,31 @@ struct ControlClientInfo {
   PeerCredentials peer;
 };
 
+class ControlServer;
+
+/// The reply to one request, given later (ControlHandler::defer): a reply that is computed off
+/// the loop's thread (the stats document) is sent when it is ready. Call one of the two, once, in
+/// the loop's thread; after the client has gone (or the server), it does nothing. A copy does
+/// not make a second reply: the first call counts.
+class DeferredReply {
+ public:
+  /// As ControlHandler::handle's reply (the request's "id" is added here).
+  void send(nlohmann::json reply) const;
+  /// A reply already serialised: one compact JSON object with a non-error "class", without the
+  /// request's "id" and without the newline (so one serialisation can answer many clients).
+  /// Only for a request without an id (`has_id()`); with one, send() it.
+  void send_line(std::shared_ptr<const std::string> line) const;
+  bool has_id() const { return id_.has_value(); }
+
+ private:
+  friend class ControlServer;
+  ControlServer* server_ = nullptr;
+  std::weak_ptr<bool> life_;
+  std::uint64_t client_ = 0;
+  std::optional<nlohmann::json> id_;
+  std::shared_ptr<bool> done_ = std::make_shared<bool>(false);
+};
+
 /// What the daemon does with each request. Called in the loop's thread; must not block.
 class ControlHandler {
  public:
@@ -69,6 +96,14 @@ class ControlHandler {
   /// refusal). For `watch`, a non-error reply also subscribes the client to broadcast().
   /// An exception or a reply without "class" becomes an error reply; it never reaches the loop.
   virtual nlohmann::json handle(const ControlRequest& request, const ControlClientInfo& client) = 0;
+  /// Asked first (not for `watch`): true takes the request to be answered later through `later`
+  /// (then handle() is not called). Until that reply, the client's further requests wait, so its
+  /// replies stay in request order; other clients are served meanwhile. An exception counts as
+  /// false.
+  virtual bool defer(const ControlRequest& /*request*/, const ControlClientInfo& /*client*/,
+                     const DeferredReply& /*later*/) {
+    return false;
+  }
 };
 
 struct ControlServerOptions {
@@ -97,6 +132,7 @@ struct ControlServerCounters {
   std::uint64_t dropped_slow = 0;      ///< output queue over client_queue_bytes
   std::uint64_t dropped_stalled = 0;   ///< queued output that did not move for idle_timeout
   std::uint64_t oversize_replies = 0;  ///< replies over client_queue_bytes, sent as an error
+  std::uint64_t deferred = 0;          ///< requests answered later (ControlHandler::defer)
   std::uint64_t closed_idle = 0;
   std::uint64_t accept_errors = 0;  ///< e.g. EMFILE; accepting pauses briefly
 };
@@ -123,6 +159,7 @@ class ControlServer {
 
  private:
   struct Client;
+  friend class DeferredReply;
   ControlServer(EventLoop& loop, ControlServerOptions opts, ControlHandler& handler);
 
   IoResult<void> bind_and_listen();
@@ -132,6 +169,11 @@ class ControlServer {
   void service(Client& c);  ///< reads, answers, writes as far as flow control allows
   void read_from(Client& c);
   void answer(Client& c, std::string_view line);
+  /// The reply's id, size check and error count, then queued (answer and the deferred replies).
+  void finish_reply(Client& c, const std::optional<nlohmann::json>& id, nlohmann::json reply);
+  void finish_line(Client& c, const std::string& line);
+  /// A deferred reply arrived: queued, and the client's next requests are served.
+  void deferred_done(std::uint64_t client, const std::function<void(Client&)>& queue);
   void queue_text(Client& c, std::string_view text);
   void queue_json(Client& c, const nlohmann::json& j);
   void close_with_error(Client& c, std::string_view message);

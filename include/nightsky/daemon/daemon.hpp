@@ -44,6 +44,7 @@
 #include "nightsky/daemon/session.hpp"
 #include "nightsky/daemon/session_archiver.hpp"
 #include "nightsky/daemon/startup.hpp"
+#include "nightsky/daemon/stats_builder.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 
 namespace nightsky {
@@ -95,6 +96,9 @@ class Daemon final : public ControlHandler, private RequestPort {
 
   // ControlHandler
   nlohmann::json handle(const ControlRequest& request, const ControlClientInfo& client) override;
+  /// `stats` and `sessions`: answered when the stats document is built (stats_builder.hpp).
+  bool defer(const ControlRequest& request, const ControlClientInfo& client,
+             const DeferredReply& later) override;
 
  private:
   explicit Daemon(DaemonOptions opts);
@@ -116,7 +120,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   void queue_archive(const std::string& session_dir);
   void archive_finished_sessions();  ///< start-up: every finished, not yet archived session
   void collect_archives();           ///< once a second: hand over queued ones, log outcomes
-  nlohmann::json sessions_document() const;
+  nlohmann::json sessions_document(const nlohmann::json& stats) const;
   void emit_event(const CaptureEvent& ev);  ///< an `ev` record, appended and fed
   void install_port(SerialPort port);
   void on_port_event(IoEvents ev);
@@ -131,14 +135,20 @@ class Daemon final : public ControlHandler, private RequestPort {
   void on_hangup(const SignalEvent& s);
   void log_capture_loss();  ///< at stop: records the capture could not take, counted
   void check_pps();
-  void housekeeping();        ///< once a second: device path, watch lines
-  void write_stats();         ///< queued to the background writer
+  void housekeeping();  ///< once a second: device path, watch lines
+  void write_stats();   ///< built off the loop, then queued to the background writer
+  void write_stats_document(const std::string& path, const StatsDocument& doc);
   void collect_background();  ///< the background writer's outcomes: counters, logs
   void watchdog_tick();
+  DaemonStatsFacts stats_facts() const;
+  /// The stats document of now, built in the loop (the reference the worker's equals).
   nlohmann::json stats_document() const;
-  /// stats_document(), built again only when a record was emitted since the last build: any
-  /// number of `stats` requests in one poll period cost one build (docs/performance.md).
-  const nlohmann::json& cached_stats_document();
+  /// The stats document of now, built off the loop by stats_builder_; `done` runs in the loop
+  /// when it is ready, after every earlier request's (at once when nothing changed since the
+  /// last one). file_text: with its stats.json text.
+  void request_stats_document(bool file_text, StatsBuilder::Done done);
+  /// Starts stats_builder_ (once) and watches its descriptor.
+  Expected<void, StartupError> start_stats_builder();
   nlohmann::json status_document() const;
   nlohmann::json watch_line() const;
 
@@ -179,9 +189,12 @@ class Daemon final : public ControlHandler, private RequestPort {
   DaemonCounters counters_;
   SilenceMonitor silence_;
   ClockWarningSchedule clock_warning_;
-  std::uint64_t records_emitted_ = 0;  ///< emit() calls: the stats document's version
-  std::optional<std::uint64_t> stats_cache_version_;
-  nlohmann::json stats_cache_;
+  std::unique_ptr<StatsBuilder> stats_builder_;  ///< the stats document, off the loop
+  WatchId stats_watch_ = 0;
+  /// The last document collected, and the state it is of (StatsBuilder::generation, facts).
+  std::shared_ptr<const StatsDocument> stats_last_;
+  std::uint64_t stats_last_generation_ = 0;
+  DaemonStatsFacts stats_last_facts_;
   NightBoundary night_;
   bool splitting_ = false;  ///< begin_new_night's own records bypass the night boundary
   std::unique_ptr<SessionArchiver> archiver_;

@@ -40,6 +40,12 @@ std::string to_line(const nlohmann::json& j) {
   return s;
 }
 
+nlohmann::json oversize_error(std::size_t bytes, std::size_t queue_bytes) {
+  return control_error("the reply (" + std::to_string(bytes) +
+                       " bytes) is longer than the client queue (" + std::to_string(queue_bytes) +
+                       " bytes, daemon.client_queue_bytes)");
+}
+
 bool has_class(const nlohmann::json& j) {
   if (!j.is_object()) return false;
   const auto it = j.find("class");
@@ -61,6 +67,7 @@ struct ControlServer::Client {
   bool closing = false;  ///< answer nothing more; close once `out` is written
   bool doomed = false;   ///< close at the next reap()
   bool service_scheduled = false;
+  bool awaiting = false;  ///< a deferred reply is due: answer nothing more until it comes
   Clock::time_point last_input = Clock::now();
   Clock::time_point last_output = Clock::now();  ///< output queued on empty, or bytes sent
 
@@ -285,7 +292,7 @@ void ControlServer::on_client_event(std::uint64_t id, IoEvents ev) {
 void ControlServer::read_from(Client& c) {
   // Read only when everything asked so far has been answered and handed to the kernel: a
   // client that does not read its replies stops being read, so `in` stays one chunk at most.
-  if (c.doomed || c.eof || c.closing || c.pending() > 0 || c.has_line()) return;
+  if (c.doomed || c.eof || c.closing || c.awaiting || c.pending() > 0 || c.has_line()) return;
   char buf[kReadChunk];
   const ssize_t n = ::read(c.fd.get(), buf, sizeof buf);
   if (n > 0) {
@@ -307,7 +314,7 @@ void ControlServer::service(Client& c) {
       flush(c);
       if (c.doomed || c.pending() > 0) break;  // throttled until writable
     }
-    if (c.closing) break;
+    if (c.closing || c.awaiting) break;
     const auto nl = c.in.find('\n');
     if (nl == std::string::npos) break;
     if (answered == kMaxLinesPerTurn) {
@@ -333,7 +340,7 @@ void ControlServer::service(Client& c) {
     flush(c);
     if (c.doomed) return;
   }
-  if (c.pending() == 0 && (c.closing || (c.eof && !c.has_line()))) {
+  if (c.pending() == 0 && !c.awaiting && (c.closing || (c.eof && !c.has_line()))) {
     doom(c);  // said all there is to say
     return;
   }
@@ -355,6 +362,25 @@ void ControlServer::answer(Client& c, std::string_view raw) {
                           std::to_string(daemon_uid_) + " (the daemon's) or root; you are uid " +
                           std::to_string(c.info.peer.uid));
   } else {
+    if (req->command != ControlCommand::watch) {
+      DeferredReply later;
+      later.server_ = this;
+      later.life_ = life_;
+      later.client_ = c.info.id;
+      later.id_ = req->id;
+      bool deferred = false;
+      c.awaiting = true;  // a reply sent from inside defer() finds the client waiting for it
+      try {
+        deferred = handler_.defer(*req, c.info, later);
+      } catch (const std::exception&) {
+        deferred = false;
+      }
+      if (deferred) {
+        ++counters_.deferred;
+        return;
+      }
+      c.awaiting = false;
+    }
     try {
       reply = handler_.handle(*req, c.info);
     } catch (const std::exception& e) {
@@ -364,20 +390,70 @@ void ControlServer::answer(Client& c, std::string_view raw) {
     if (!has_class(reply)) reply = control_error("internal error: reply without a \"class\"");
     if (req->command == ControlCommand::watch && reply["class"] != "error") c.watching = true;
   }
-  if (req && req->id) reply["id"] = *req->id;
+  finish_reply(c, req ? req->id : std::nullopt, std::move(reply));
+}
+
+void ControlServer::finish_reply(Client& c, const std::optional<nlohmann::json>& id,
+                                 nlohmann::json reply) {
+  if (id) reply["id"] = *id;
   std::string text = to_line(reply);
   if (text.size() > opts_.client_queue_bytes) {
     // It could never be queued: say so instead of dropping the client for it.
     ++counters_.oversize_replies;
-    nlohmann::json err = control_error(
-        "the reply (" + std::to_string(text.size()) + " bytes) is longer than the client queue (" +
-        std::to_string(opts_.client_queue_bytes) + " bytes, daemon.client_queue_bytes)");
-    if (req && req->id) err["id"] = *req->id;
+    nlohmann::json err = oversize_error(text.size(), opts_.client_queue_bytes);
+    if (id) err["id"] = *id;
     reply = std::move(err);
     text = to_line(reply);
   }
   if (reply["class"] == "error") ++counters_.error_replies;
   queue_text(c, text);
+}
+
+void ControlServer::finish_line(Client& c, const std::string& line) {
+  std::string text = line + '\n';
+  if (text.size() > opts_.client_queue_bytes) {
+    ++counters_.oversize_replies;
+    ++counters_.error_replies;
+    text = to_line(oversize_error(text.size(), opts_.client_queue_bytes));
+  }
+  queue_text(c, text);
+}
+
+void ControlServer::deferred_done(std::uint64_t client, const std::function<void(Client&)>& queue) {
+  const auto it = clients_.find(client);
+  if (it == clients_.end()) return;
+  Client& c = *it->second;
+  ++dispatch_depth_;
+  if (!c.doomed && c.awaiting) {
+    c.awaiting = false;
+    queue(c);
+    if (dispatch_depth_ == 1) {
+      service(c);  // the reply goes out, and the requests that waited for it are answered
+    } else {
+      schedule_service(c);  // sent from inside defer(): served after the current request
+    }
+  }
+  --dispatch_depth_;
+  reap();
+}
+
+void DeferredReply::send(nlohmann::json reply) const {
+  if (*done_ || life_.expired()) return;
+  *done_ = true;
+  if (!has_class(reply)) reply = control_error("internal error: reply without a \"class\"");
+  server_->deferred_done(
+      client_, [&](ControlServer::Client& c) { server_->finish_reply(c, id_, std::move(reply)); });
+}
+
+void DeferredReply::send_line(std::shared_ptr<const std::string> line) const {
+  if (*done_ || life_.expired()) return;
+  if (id_ || !line) {  // a contract violation: answer anyway, through the JSON path
+    send(line ? nlohmann::json::parse(*line, nullptr, false) : nlohmann::json());
+    return;
+  }
+  *done_ = true;
+  server_->deferred_done(client_,
+                         [&](ControlServer::Client& c) { server_->finish_line(c, *line); });
 }
 
 void ControlServer::queue_text(Client& c, std::string_view text) {
@@ -439,7 +515,7 @@ void ControlServer::push(Client& c) {
 }
 
 void ControlServer::update_interest(Client& c) {
-  const bool want_read = !c.eof && !c.closing && c.pending() == 0 && !c.has_line();
+  const bool want_read = !c.eof && !c.closing && !c.awaiting && c.pending() == 0 && !c.has_line();
   const bool want_write = c.pending() > 0;
   const Interest want = want_read && want_write ? Interest::read_write
                         : want_read             ? Interest::read
@@ -503,7 +579,7 @@ void ControlServer::sweep_idle() {
       doom(*c);
       continue;
     }
-    if (c->watching || c->closing) continue;
+    if (c->watching || c->closing || c->awaiting) continue;
     if (now - c->last_input < opts_.idle_timeout) continue;
     ++counters_.closed_idle;
     close_with_error(

@@ -68,7 +68,9 @@ Daemon::Daemon(DaemonOptions opts)
       night_(cfg_, cfg_.session) {}
 
 Daemon::~Daemon() {
-  control_.reset();  // unwatches before the loop goes
+  if (stats_watch_ != 0 && loop_) loop_->unwatch(stats_watch_);
+  stats_builder_.reset();  // before what its pending requests would answer
+  control_.reset();        // unwatches before the loop goes
   if (port_ && port_watch_ != 0 && loop_) loop_->unwatch(port_watch_);
 }
 
@@ -161,8 +163,12 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
     if (!s) return Unexpected{StartupError{kExitCantCreate, s.error().message}};
   }
   session_ = s.value();
+  if (auto b = start_stats_builder(); !b) return b;
   pipeline_ = std::make_unique<Pipeline>(cfg_, Pipeline::Source::live);
   pipeline_->set_config_provenance({"capture", {}});  // the configuration this capture records
+  // The stats builder's replica of pipeline_ (stats_builder.hpp): fed the same records.
+  auto replica = std::make_unique<Pipeline>(cfg_, Pipeline::Source::live);
+  replica->set_config_provenance({"capture", {}});
   ++counters_.sessions;
   const std::string cap = session_.capture_path();
   if (session_.resumed && std::filesystem::exists(cap, ec)) {
@@ -171,6 +177,12 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
       return Unexpected{StartupError{kExitDataErr, "cannot resume session " + session_.path + ": " +
                                                        rep.error().to_string() +
                                                        " (start with --new-session)"}};
+    }
+    // The same file again for the replica, before anything is appended to it (a second read
+    // at start-up, ~1 s for 12 h at 20 Hz, instead of a copy of the estimator).
+    if (auto again = replay_captures({cap}, *replica); !again) {
+      return Unexpected{StartupError{kExitDataErr, "cannot resume session " + session_.path + ": " +
+                                                       again.error().to_string()}};
     }
     for (const auto& w : rep.value().warnings) spdlog::warn("resume: {}", w);
     spdlog::info("resumed session {} ({} records, {} samples accepted)", session_.path,
@@ -182,6 +194,7 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
     // (A new night begun by the boundary keeps the sample that began it.)
     if (!splitting_) night_.reset(std::nullopt);
   }
+  stats_builder_->reset(std::move(replica));
   CaptureMetadata meta = {{"device", cfg_.acquisition.device},
                           {"baud", std::to_string(cfg_.acquisition.baud)},
                           {"writer", std::string("nightskyd ") + NIGHTSKY_VERSION}};
@@ -224,6 +237,7 @@ void Daemon::end_session() {
   // The night is over: samples still awaiting the start-up consensus are decided, as a replay of
   // this capture decides them at its end, so the final stats.json is what the capture replays to.
   pipeline_->finish();
+  stats_builder_->finish();
   write_stats();
   if (capture_) capture_->close();
   capture_.reset();
@@ -328,7 +342,6 @@ void Daemon::collect_archives() {
 
 void Daemon::write_record(CaptureRecord rec) {
   if (!capture_) return;
-  ++records_emitted_;
   capture_->append(rec);
   const auto& st = capture_->status();
   if (!st.ok && !disk_error_logged_) {
@@ -343,6 +356,7 @@ void Daemon::write_record(CaptureRecord rec) {
                  st.dropped_records);
   }
   pipeline_->on_record(rec);
+  stats_builder_->feed(std::move(rec));
 }
 
 void Daemon::emit_event(const CaptureEvent& ev) {
@@ -651,35 +665,70 @@ void Daemon::collect_background() {
                  "export.prometheus_textfile", cfg_.daemon.stats_interval_s);
 }
 
-nlohmann::json Daemon::stats_document() const {
-  auto j = pipeline_->stats_json();
+DaemonStatsFacts Daemon::stats_facts() const {
   const auto& e = engine_.counters();
-  j["daemon"] = {{"reconnects", counters_.reconnects},
-                 {"device_losses", counters_.device_losses},
-                 {"polls_sent", e.polls_sent},
-                 {"slots_missed", e.slots_missed},
-                 {"session", session_.path},
-                 {"capture_dropped_records", capture_ ? capture_->status().dropped_records : 0}};
-  j["daemon"]["device_open"] = port_.has_value();
-  return j;
+  DaemonStatsFacts f;
+  f.reconnects = counters_.reconnects;
+  f.device_losses = counters_.device_losses;
+  f.polls_sent = e.polls_sent;
+  f.slots_missed = e.slots_missed;
+  f.session = session_.path;
+  f.capture_dropped_records = capture_ ? capture_->status().dropped_records : 0;
+  f.device_open = port_.has_value();
+  return f;
 }
 
-const nlohmann::json& Daemon::cached_stats_document() {
-  const auto& e = engine_.counters();
-  // Counters that move without a record (slots missed) are part of the version too.
-  const std::uint64_t version = records_emitted_ + e.slots_missed + counters_.reconnects;
-  if (stats_cache_version_ != version) {
-    stats_cache_ = stats_document();
-    stats_cache_version_ = version;
+nlohmann::json Daemon::stats_document() const {
+  return daemon_stats_document(*pipeline_, stats_facts());
+}
+
+Expected<void, StartupError> Daemon::start_stats_builder() {
+  if (stats_builder_) return {};
+  auto b = StatsBuilder::start();
+  if (!b) return Unexpected{StartupError{kExitIoErr, b.error().message}};
+  stats_builder_ = std::move(b.value());
+  auto w = loop_->watch(stats_builder_->notify_fd(), Interest::read,
+                        [this](IoEvents) { stats_builder_->collect(); });
+  if (!w) return Unexpected{StartupError{kExitIoErr, w.error().message}};
+  stats_watch_ = w.value();
+  return {};
+}
+
+void Daemon::request_stats_document(bool file_text, StatsBuilder::Done done) {
+  const std::uint64_t generation = stats_builder_->generation();
+  DaemonStatsFacts facts = stats_facts();
+  // Nothing changed since the last document and nothing is being built: answer with it now.
+  if (stats_last_ && stats_builder_->outstanding() == 0 && stats_last_generation_ == generation &&
+      stats_last_facts_ == facts && (!file_text || !stats_last_->file_text.empty())) {
+    done(stats_last_);
+    return;
   }
-  return stats_cache_;
+  stats_builder_->request(facts, file_text,
+                          [this, generation, facts, done = std::move(done)](
+                              const std::shared_ptr<const StatsDocument>& doc) {
+                            if (doc) {
+                              stats_last_ = doc;
+                              stats_last_generation_ = generation;
+                              stats_last_facts_ = facts;
+                            }
+                            done(doc);
+                          });
 }
 
 void Daemon::write_stats() {
-  const auto& j = cached_stats_document();
+  // Built off the loop, then written where it was asked for (the session of now, not the one
+  // open when the document is ready).
+  request_stats_document(
+      true, [this, path = session_.stats_path()](const std::shared_ptr<const StatsDocument>& doc) {
+        if (doc) write_stats_document(path, *doc);
+      });
+}
+
+void Daemon::write_stats_document(const std::string& path, const StatsDocument& doc) {
+  const auto& j = doc.json;
   // Written (fsync, rename, fsync of the directory) by the background writer: a slow disk
   // must not hold up the loop. The outcome is collected in collect_background().
-  writer_->write_file(session_.stats_path(), json_text(j, 2) + "\n");
+  writer_->write_file(path, doc.file_text);
   // The Prometheus textfile from the same document (docs/monitoring.md); outside the state
   // directory, so by the safe-output rule. 0644: node-exporter runs as another user, and the
   // unit's UMask=0027 would hide the file from it.
@@ -759,12 +808,13 @@ int Daemon::run() {
   flush_held();
   if (capture_) {
     if (!capture_->sync()) spdlog::error("capture: final sync failed");
-    capture_->close();  // counts what is still in the backlog as dropped
-    log_capture_loss();
-    stats_cache_version_.reset();  // the final document carries the count
+    capture_->close();   // counts what is still in the backlog as dropped
+    log_capture_loss();  // the final document carries the count (DaemonStatsFacts)
   }
   write_stats();
-  writer_->drain();  // the final stats.json is on disk before we exit
+  stats_builder_->drain();    // the final document, and the `stats` replies still due
+  stats_builder_->collect();  // (their clients get them, as far as their sockets take them)
+  writer_->drain();           // the final stats.json is on disk before we exit
   collect_background();
   spdlog::info("stopped; {} samples accepted", pipeline_->estimator().accepted());
   return exit_code_;

@@ -42,10 +42,9 @@ nlohmann::json Daemon::watch_line() const {
   return j;
 }
 
-nlohmann::json Daemon::sessions_document() const {
+nlohmann::json Daemon::sessions_document(const nlohmann::json& stats) const {
   return {{"class", "sessions"},
-          {"sessions",
-           nightsky::sessions_document(scan_sessions(cfg_.daemon.state_dir), stats_document())}};
+          {"sessions", nightsky::sessions_document(scan_sessions(cfg_.daemon.state_dir), stats)}};
 }
 
 nlohmann::json Daemon::status_document() const {
@@ -168,17 +167,46 @@ nlohmann::json Daemon::status_document() const {
   return j;
 }
 
+bool Daemon::defer(const ControlRequest& request, const ControlClientInfo& /*client*/,
+                   const DeferredReply& later) {
+  // The stats document is built off the loop (stats_builder.hpp): these replies are sent when
+  // it is ready; the control server keeps each client's replies in order meanwhile.
+  switch (request.command) {
+    case ControlCommand::stats:
+      request_stats_document(false, [later](const std::shared_ptr<const StatsDocument>& doc) {
+        if (!doc) {
+          later.send(control_error("no stats document (no session)"));
+        } else if (later.has_id()) {
+          auto j = doc->json;
+          j["class"] = "stats";
+          later.send(std::move(j));
+        } else {
+          later.send_line(doc->stats_line);  // serialised once, on the builder's thread
+        }
+      });
+      return true;
+    case ControlCommand::sessions:
+      request_stats_document(false, [this, later](const std::shared_ptr<const StatsDocument>& doc) {
+        later.send(doc ? sessions_document(doc->json)
+                       : control_error("no stats document (no session)"));
+      });
+      return true;
+    default:
+      return false;
+  }
+}
+
 nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClientInfo& client) {
   switch (request.command) {
-    case ControlCommand::stats: {
-      auto j = cached_stats_document();
+    case ControlCommand::stats: {  // (answered by defer(); this is the synchronous build)
+      auto j = stats_document();
       j["class"] = "stats";
       return j;
     }
     case ControlCommand::status:
       return status_document();
     case ControlCommand::sessions:
-      return sessions_document();
+      return sessions_document(stats_document());
     case ControlCommand::watch:
       return watch_line();
     case ControlCommand::mark: {

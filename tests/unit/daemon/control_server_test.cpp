@@ -46,6 +46,15 @@ class RecordingHandler : public ControlHandler {
     if (r.command == ControlCommand::stats) j["pad"] = std::string(stats_padding, 'x');
     return j;
   }
+  bool defer(const ControlRequest& r, const ControlClientInfo&,
+             const DeferredReply& later) override {
+    if (!defer_stats || r.command != ControlCommand::stats) return false;
+    requests.push_back(r);
+    deferred.push_back(later);
+    return true;
+  }
+  bool defer_stats = false;  ///< stats are answered later, through `deferred`
+  std::vector<DeferredReply> deferred;
   std::vector<ControlRequest> requests;
   std::vector<ControlClientInfo> clients;
   bool throw_next = false;
@@ -672,6 +681,95 @@ TEST(ControlServerOptions, FromDaemonConfig) {
   EXPECT_EQ(o.client_queue_bytes, 1u << 20);
   EXPECT_EQ(o.idle_timeout, 2500ms);
   EXPECT_EQ(o.socket_mode, 0660u);
+}
+
+}  // namespace
+}  // namespace nightsky
+
+namespace nightsky {
+namespace {
+
+TEST_F(ControlServerTest, DeferredRepliesKeepTheClientsOrderWhileOthersAreServed) {
+  handler.defer_stats = true;
+  start();
+  Client a = connect();
+  Client b = connect();
+  send(a, "stats\nstatus\n");
+  while (handler.deferred.empty()) ASSERT_TRUE(loop->run_once(5ms));
+  send(b, "status\n");
+  auto rb = reply(b);  // b is answered while a's stats is still being computed
+  ASSERT_TRUE(rb);
+  EXPECT_EQ((*rb)["class"], "status");
+  drain(a);
+  EXPECT_TRUE(a.buffer.empty()) << a.buffer;  // nothing for a: its status waits behind its stats
+  ASSERT_EQ(handler.requests.size(), 2u);     // a's stats, b's status: not a's status yet
+  EXPECT_EQ(server->counters().deferred, 1u);
+  handler.deferred[0].send(Json{{"class", "stats"}, {"n", 42}});
+  auto r1 = reply(a);
+  auto r2 = reply(a);
+  ASSERT_TRUE(r1 && r2);
+  EXPECT_EQ((*r1)["class"], "stats");
+  EXPECT_EQ((*r1)["n"], 42);
+  EXPECT_EQ((*r2)["class"], "status");
+  handler.deferred[0].send(Json{{"class", "stats"}, {"n", 43}});  // a second call: ignored
+  send(a, "status\n");
+  auto r3 = reply(a);
+  ASSERT_TRUE(r3);
+  EXPECT_EQ((*r3)["class"], "status");
+}
+
+TEST_F(ControlServerTest, ADeferredLineIsSentAsItIsAndAnIdGoesThroughJson) {
+  handler.defer_stats = true;
+  start();
+  Client c = connect();
+  send(c, "stats\n");
+  while (handler.deferred.empty()) ASSERT_TRUE(loop->run_once(5ms));
+  EXPECT_FALSE(handler.deferred[0].has_id());
+  handler.deferred[0].send_line(
+      std::make_shared<const std::string>(R"({"class":"stats","value":1.5})"));
+  auto r = reply(c);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(*r, Json::parse(R"({"class":"stats","value":1.5})"));
+  send(c, "{\"cmd\":\"stats\",\"id\":7}\n");
+  while (handler.deferred.size() < 2) ASSERT_TRUE(loop->run_once(5ms));
+  EXPECT_TRUE(handler.deferred[1].has_id());
+  handler.deferred[1].send(Json{{"class", "stats"}, {"value", 2}});
+  r = reply(c);
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["id"], 7);
+  EXPECT_EQ((*r)["value"], 2);
+}
+
+TEST_F(ControlServerTest, ADeferredReplyLongerThanTheQueueIsAnErrorReply) {
+  opts.client_queue_bytes = 1024;
+  handler.defer_stats = true;
+  start();
+  Client c = connect();
+  send(c, "stats\n");
+  while (handler.deferred.empty()) ASSERT_TRUE(loop->run_once(5ms));
+  handler.deferred[0].send_line(std::make_shared<const std::string>(
+      R"({"class":"stats","pad":")" + std::string(2000, 'x') + R"("})"));
+  auto r = reply(c);
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["class"], "error");
+  EXPECT_EQ(server->counters().oversize_replies, 1u);
+}
+
+TEST_F(ControlServerTest, ADeferredReplyToAClientThatLeftOrAGoneServerIsDropped) {
+  handler.defer_stats = true;
+  start();
+  {
+    Client c = connect();
+    send(c, "stats\n");
+    while (handler.deferred.empty()) ASSERT_TRUE(loop->run_once(5ms));
+  }  // closed before its reply
+  while (server->client_count() > 0) ASSERT_TRUE(loop->run_once(5ms));
+  handler.deferred[0].send(Json{{"class", "stats"}});  // nobody to send it to: nothing happens
+  Client d = connect();
+  send(d, "stats\n");
+  while (handler.deferred.size() < 2) ASSERT_TRUE(loop->run_once(5ms));
+  server.reset();
+  handler.deferred[1].send(Json{{"class", "stats"}});  // the server is gone: nothing happens
 }
 
 }  // namespace
