@@ -13,7 +13,7 @@ target_compile_definitions(nightsky-bench-daemon-load PRIVATE NIGHTSKY_BIN_DIR="
 
 # The stats document's cost on the event loop, on a long night with marks.
 add_executable(nightsky-bench-stats bench_stats_document.cpp)
-target_link_libraries(nightsky-bench-stats PRIVATE nightsky::pipeline nightsky_warnings CLI11::CLI11)
+target_link_libraries(nightsky-bench-stats PRIVATE nightsky::daemon nightsky_warnings CLI11::CLI11)
 # A campaign of 8 compressed 12 h nights on every core (replay_campaign).
 add_executable(nightsky-bench-campaign bench_campaign.cpp)
 target_link_libraries(nightsky-bench-campaign PRIVATE nightsky::campaign nightsky::sim nightsky_warnings CLI11::CLI11)

@@ -1,8 +1,10 @@
 // nightskyd: the single-threaded event loop that owns the serial port, the
 // session (capture + stats.json), the clock and PPS monitors, the control socket and systemd
-// notifications, and wires them to the RequestEngine and the Pipeline. The only other thread is
-// the BackgroundWriter's, which does the blocking fdatasync/fsync calls (capture, stats.json) so
-// that a slow disk cannot make the loop miss poll slots (background_writer.hpp).
+// notifications, and wires them to the RequestEngine and the Pipeline. Other threads: the
+// BackgroundWriter's, which does the blocking fdatasync/fsync calls (capture, stats.json) so
+// that a slow disk cannot make the loop miss poll slots (background_writer.hpp); the
+// StatsBuilder's, which builds the stats document from a replica of the pipeline
+// (stats_builder.hpp); the session archiver's.
 //
 // Every capture record the daemon writes (tx, rx, ev) is fed to the Pipeline in the same order,
 // so `nightsky-replay --json DIR/current/capture` reproduces the published figures.
