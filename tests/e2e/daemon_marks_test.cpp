@@ -67,10 +67,13 @@ TEST(DaemonMarks, TwentyThousandMarksKeepTheStatsReplyBoundedAlsoAfterResume) {
   ASSERT_EQ(send_marks(rig.socket, 0, 2000, text), 2000u) << rig.daemon_log().substr(0, 2000);
   const long rss_2k = vm_rss_kib(rig.daemon.pid());
   ASSERT_EQ(send_marks(rig.socket, 2000, 18000, text), 18000u);
-  const long rss_20k = vm_rss_kib(rig.daemon.pid());
 
   const auto reply = control_request(rig.socket, "stats", 60s);
   ASSERT_TRUE(reply) << "no stats reply after 20,000 marks";
+  // After the reply: its document is built by the stats thread from a replica fed every record
+  // (stats_builder.hpp), so the marks are in both pipelines, and records not yet applied wait in
+  // its queue; the reply means the replica has caught up with them.
+  const long rss_20k = vm_rss_kib(rig.daemon.pid());
   const auto& marks = (*reply)["marks"];
   ASSERT_EQ(marks.size(), 1000u);
   EXPECT_EQ((*reply)["marks_total"], 20000);
@@ -82,9 +85,11 @@ TEST(DaemonMarks, TwentyThousandMarksKeepTheStatsReplyBoundedAlsoAfterResume) {
   // 1000 marks of ~260 bytes each and the rest of the document: far under the 1 MiB queue.
   EXPECT_LT(bytes, 400u * 1024u) << bytes;
   EXPECT_GT(rss_2k, 0);
-  // Marks kept are bounded, so 18,000 more do not grow the daemon (40,000 once took 43 MiB).
+  // Marks kept are bounded, so 18,000 more do not grow the daemon: kept unbounded, 40,000 once
+  // took 43 MiB, so 18,000 in the loop's pipeline and the replica would be ~35 MiB. What the
+  // allocator keeps of the freed queue (glibc does not give it back at once) stays well under 8.
   if (kRssIsMeaningful) {
-    EXPECT_LT(rss_20k - rss_2k, 4 * 1024) << "VmRSS " << rss_2k << " -> " << rss_20k << " KiB";
+    EXPECT_LT(rss_20k - rss_2k, 8 * 1024) << "VmRSS " << rss_2k << " -> " << rss_20k << " KiB";
   }
   const auto st = rig.request("status");
   ASSERT_TRUE(st);
