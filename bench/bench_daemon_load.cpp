@@ -27,18 +27,6 @@ using namespace nightsky::test;
 
 namespace {
 
-int connect_to(const std::string& path) {
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_un a{};
-  a.sun_family = AF_UNIX;
-  std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-    ::close(fd);
-    return -1;
-  }
-  return fd;
-}
-
 /// One request, one reply line on an open connection; seconds, or < 0 on failure (no reply, or
 /// an error reply such as "too many clients").
 double timed_request(int fd, const std::string& line, std::string& buf) {
@@ -284,7 +272,7 @@ int main(int argc, char** argv) {
     std::vector<std::thread> ws;
     for (int w = 0; w < watchers; ++w) {
       ws.emplace_back([&] {
-        const int fd = connect_to(rig.socket);
+        const int fd = connect_control(rig.socket);
         if (fd < 0) return;
         const std::string req = "watch\n";
         (void)::send(fd, req.data(), req.size(), MSG_NOSIGNAL);
@@ -306,7 +294,7 @@ int main(int argc, char** argv) {
     const auto tc = Clock::now();
     for (int c = 0; c < clients; ++c) {
       cs.emplace_back([&, c] {
-        const int fd = connect_to(rig.socket);
+        const int fd = connect_control(rig.socket);
         if (fd < 0) {
           fails += static_cast<std::uint64_t>(requests);
           ++refusals;

@@ -13,15 +13,8 @@ namespace {
 /// number of "ok" replies.
 std::size_t send_marks(const std::string& socket_path, std::size_t first, std::size_t n,
                        const std::string& text) {
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  const int fd = connect_control(socket_path);
   if (fd < 0) return 0;
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  std::strncpy(addr.sun_path, socket_path.c_str(), sizeof addr.sun_path - 1);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    ::close(fd);
-    return 0;
-  }
   std::string out;
   for (std::size_t i = 0; i < n; ++i)
     out +=

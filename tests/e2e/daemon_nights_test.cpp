@@ -16,17 +16,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string current_target(const std::string& state) {
-  std::error_code ec;
-  const auto p = fs::canonical(state + "/current", ec);
-  return ec ? std::string{} : p.string();
-}
-
-nlohmann::json parse_or_null(const std::string& text) {
-  auto j = nlohmann::json::parse(text, nullptr, false);
-  return j.is_discarded() ? nlohmann::json() : j;
-}
-
 TEST(DaemonNights, AGapStartsANewNightAndTheFinishedOneIsArchived) {
   TempDir tmp;
   DaemonRig rig(tmp.path);

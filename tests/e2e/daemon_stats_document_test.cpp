@@ -17,19 +17,6 @@ using namespace nightsky::test;
 
 namespace {
 
-/// A connected client socket (blocking), or -1.
-int connect_to(const std::string& path) {
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_un a{};
-  a.sun_family = AF_UNIX;
-  std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-    ::close(fd);
-    return -1;
-  }
-  return fd;
-}
-
 /// Every reply line until the daemon closes the connection or `want` lines came (or `timeout`,
 /// a failure bound).
 std::vector<std::string> read_lines(int fd, std::size_t want, std::chrono::milliseconds timeout) {
@@ -70,7 +57,7 @@ TEST(DaemonStatsDocument, PipelinedRequestsAreAnsweredInOrderEachWithItsInstants
   TempDir tmp;
   DaemonRig rig(tmp.path);
   start_rig(rig);
-  const int fd = connect_to(rig.socket);
+  const int fd = connect_control(rig.socket);
   ASSERT_GE(fd, 0);
   const std::string burst =
       "stats\nstatus\nstats\n{\"cmd\":\"stats\",\"id\":9}\nstatus\nsessions\nstats\n";
@@ -136,7 +123,7 @@ TEST(DaemonStatsDocument, SigtermWithStatsRequestsQueuedStopsCleanlyAndLosesNoSa
   TempDir tmp;
   DaemonRig rig(tmp.path);
   start_rig(rig);
-  const int fd = connect_to(rig.socket);
+  const int fd = connect_control(rig.socket);
   ASSERT_GE(fd, 0);
   std::string burst;
   for (int i = 0; i < 200; ++i) burst += "stats\n";

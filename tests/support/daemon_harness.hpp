@@ -151,19 +151,39 @@ class Child {
   int status_ = 0;
 };
 
-/// One request on the control socket; the first reply line parsed, or nullopt.
-inline std::optional<nlohmann::json> control_request(const std::string& socket_path,
-                                                     const std::string& line,
-                                                     std::chrono::milliseconds timeout = 30s) {
+/// The session directory the state directory's `current` link points at, or empty.
+inline std::string current_target(const std::string& state) {
+  std::error_code ec;
+  const auto p = std::filesystem::canonical(state + "/current", ec);
+  return ec ? std::string{} : p.string();
+}
+
+/// `text` parsed as JSON, or null when it is not JSON.
+inline nlohmann::json parse_or_null(const std::string& text) {
+  auto j = nlohmann::json::parse(text, nullptr, false);
+  return j.is_discarded() ? nlohmann::json() : j;
+}
+
+/// A blocking client connection to the control socket at `socket_path`, or -1.
+inline int connect_control(const std::string& socket_path) {
   const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return std::nullopt;
+  if (fd < 0) return -1;
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   std::strncpy(addr.sun_path, socket_path.c_str(), sizeof addr.sun_path - 1);
   if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
     ::close(fd);
-    return std::nullopt;
+    return -1;
   }
+  return fd;
+}
+
+/// One request on the control socket; the first reply line parsed, or nullopt.
+inline std::optional<nlohmann::json> control_request(const std::string& socket_path,
+                                                     const std::string& line,
+                                                     std::chrono::milliseconds timeout = 30s) {
+  const int fd = connect_control(socket_path);
+  if (fd < 0) return std::nullopt;
   const std::string req = line + "\n";
   if (::send(fd, req.data(), req.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(req.size())) {
     ::close(fd);
