@@ -65,6 +65,9 @@ class Child {
 
   bool start(const std::vector<std::string>& argv, const std::string& stderr_path,
              const std::vector<std::string>& extra_env = {}) {
+    // A Child started again forgets the process before: without this, the exit status kept from
+    // it made wait_exit() and signal() act on the old process, and the new one outlived the test.
+    reset();
     int out[2];
     if (::pipe2(out, O_CLOEXEC) != 0) return false;
     pid_ = ::fork();
