@@ -13,16 +13,13 @@
 #include "nightsky/core/units.hpp"
 #include "nightsky/daemon/night_splitter.hpp"
 #include "nightsky/earth/sun_position.hpp"
+#include "process_cpu.hpp"
 
 using namespace nightsky;
 
 namespace {
 
-double cpu_s() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
+using nightsky::bench::cpu_s;
 
 constexpr std::int64_t kT0 = 1'797'552'000LL * kNsPerSecond;  // 2026-12-18T00:00:00Z
 

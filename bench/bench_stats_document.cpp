@@ -18,16 +18,13 @@
 #include "nightsky/daemon/stats_builder.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
+#include "process_cpu.hpp"
 
 using namespace nightsky;
 
 namespace {
 
-double cpu_s() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
+using nightsky::bench::cpu_s;
 
 }  // namespace
 
