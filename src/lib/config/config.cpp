@@ -95,15 +95,21 @@ std::optional<double> number_of(const toml::node& n) {
   return std::nullopt;
 }
 
+/// The reader of real() and optional_real(): a finite number into `field`.
+template <class Field>
+Apply finite_number_into(Field field) {
+  return [field](const toml::node& n, Config& c) -> std::optional<std::string> {
+    const auto v = number_of(n);
+    if (!v) return "must be a number, not " + type_name(n);
+    if (!std::isfinite(*v)) return "must be a finite number";
+    field(c) = *v;
+    return std::nullopt;
+  };
+}
+
 template <class Field>
 Accessor real(Field field) {
-  return {[field](const toml::node& n, Config& c) -> std::optional<std::string> {
-            const auto v = number_of(n);
-            if (!v) return "must be a number, not " + type_name(n);
-            if (!std::isfinite(*v)) return "must be a finite number";
-            field(c) = *v;
-            return std::nullopt;
-          },
+  return {finite_number_into(field),
           [field](const Config& c, toml::table& t, const std::string& k) {
             t.insert_or_assign(k, static_cast<double>(read(field, c)));
           }};
@@ -177,13 +183,7 @@ Accessor choice(Parse parse, Field field, std::string allowed) {
 // An optional number: absent from the file = unset, and then absent from to_toml too.
 template <class Field>
 Accessor optional_real(Field field) {
-  return {[field](const toml::node& n, Config& c) -> std::optional<std::string> {
-            const auto v = number_of(n);
-            if (!v) return "must be a number, not " + type_name(n);
-            if (!std::isfinite(*v)) return "must be a finite number";
-            field(c) = *v;
-            return std::nullopt;
-          },
+  return {finite_number_into(field),
           [field](const Config& c, toml::table& t, const std::string& k) {
             if (const std::optional<double>& v = read(field, c)) t.insert_or_assign(k, *v);
           }};
