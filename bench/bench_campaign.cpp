@@ -20,6 +20,7 @@
 #include "nightsky/campaign/campaign_replay.hpp"
 #include "nightsky/capture/capture_archive.hpp"
 #include "nightsky/sim/capture_generator.hpp"
+#include "process_cpu.hpp"
 
 using namespace nightsky;
 namespace fs = std::filesystem;
@@ -62,6 +63,7 @@ std::uint64_t samples_of(const std::vector<CampaignNight>& nights) {
 
 struct Run {
   double wall = 1e300;
+  double cpu = 0.0;  ///< CPU seconds of every thread during the best run
   std::uint64_t samples = 0;
   std::vector<CampaignNight> nights;
 };
@@ -71,13 +73,14 @@ Run best_of(int repeats, const std::vector<CampaignNightInput>& inputs, unsigned
   for (int r = 0; r < repeats; ++r) {
     CampaignOptions o;
     o.workers = workers;
-    const double t0 = wall_s();
+    const double t0 = wall_s(), c0 = bench::cpu_s();
     auto nights = replay_campaign(inputs, o);
-    const double dt = wall_s() - t0;
+    const double dt = wall_s() - t0, dc = bench::cpu_s() - c0;
     for (const auto& n : nights)
       if (!n.ok) std::fprintf(stderr, "night %s: %s\n", n.input.session.c_str(), n.error.c_str());
     if (dt < best.wall) {
       best.wall = dt;
+      best.cpu = dc;
       best.samples = samples_of(nights);
       best.nights = std::move(nights);
     }
@@ -144,8 +147,8 @@ int main(int argc, char** argv) {
   const bool same =
       make_campaign_json(all.nights).dump() == make_campaign_json(one_worker.nights).dump();
   auto line = [](const char* what, const Run& r) {
-    std::printf("  %-38s %9llu samples  %7.3f s wall  %10.0f samples/s\n", what,
-                static_cast<unsigned long long>(r.samples), r.wall,
+    std::printf("  %-38s %9llu samples  %7.3f s wall  %7.3f s CPU  %10.0f samples/s\n", what,
+                static_cast<unsigned long long>(r.samples), r.wall, r.cpu,
                 static_cast<double>(r.samples) / r.wall);
   };
   char label[64];
@@ -162,6 +165,9 @@ int main(int argc, char** argv) {
               rate_all / rate_one);
   std::printf("  compressed / plain (time)     %10.2fx            (target <= 1.2x)\n",
               zst.wall / pl.wall);
+  // A single night decompresses on a second core (CaptureReaderOptions::decompress_thread):
+  // its CPU seconds say what that costs.
+  std::printf("  compressed / plain (CPU)      %10.2fx\n", zst.cpu / pl.cpu);
   std::printf("  per-night documents, N vs 1 worker: %s\n", same ? "identical" : "DIFFERENT");
   return same ? 0 : 1;
 }

@@ -148,7 +148,10 @@ int main(int argc, char** argv) {
                  "========================================", w - filled, "", 100.0 * f);
     if (p.bytes_done >= p.bytes_total) std::fputc('\n', stderr);
   };
-  auto rep = replay_captures(captures, pipeline, progress);
+  // One night: a compressed capture is decompressed on a second core, ahead of the parser.
+  CaptureReaderOptions reader;
+  reader.decompress_thread = true;
+  auto rep = replay_captures(captures, pipeline, progress, reader);
   if (!rep) {
     std::cerr << "nightsky-replay: " << rep.error().to_string() << "\n";
     // A system error reading a capture, or a malformed one (errno 0).

@@ -3,7 +3,8 @@
 // lines found with memchr, table-driven hex, and no allocation per record once the caller's
 // CaptureRecord has grown (its vector and strings are reused). Also reads from memory (tests,
 // fuzzing) through the same code path. zstd-compressed captures (recognised by the zstd magic
-// number, whatever the name) are decompressed on the fly, a buffer at a time; `-` is stdin.
+// number, whatever the name) are decompressed on the fly, a buffer at a time (or ahead, on a
+// thread: CaptureReaderOptions::decompress_thread); `-` is stdin.
 #pragma once
 
 #include "nightsky/capture/layer.hpp"
@@ -27,6 +28,11 @@ struct CaptureReaderOptions {
   /// faults: each page of the buffer is faulted in once, ~10 us apiece on a virtual machine.
   std::size_t buffer_bytes = 256 << 10;
   std::size_t max_line_bytes = 64 << 20;  ///< a longer line is a (fatal) error
+  /// A compressed regular file is decompressed ahead of the parser on a thread of its own
+  /// (~4 MiB of buffers): a compressed night then replays about as fast as a plain one where a
+  /// core is free. Off by default: not for a reader that stops after a few records, nor where
+  /// every core already replays a night (campaign workers).
+  bool decompress_thread = false;
 };
 
 class CaptureReader {

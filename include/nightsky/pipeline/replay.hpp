@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/capture/capture_record.hpp"
 #include "nightsky/core/result.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
@@ -28,9 +29,11 @@ struct ReplayReport {
 };
 
 /// Feeds every record of `paths` to `pipeline`. A malformed line stops the replay with an error
-/// naming file and line (nothing already fed is lost: the pipeline keeps its figures).
+/// naming file and line (nothing already fed is lost: the pipeline keeps its figures). `reader`
+/// is how each file is opened (decompress_thread for a replay that has a core to spare).
 Expected<ReplayReport, CaptureError> replay_captures(
     const std::vector<std::string>& paths, Pipeline& pipeline,
-    const std::function<void(const ReplayProgress&)>& progress = {});
+    const std::function<void(const ReplayProgress&)>& progress = {},
+    const CaptureReaderOptions& reader = {});
 
 }  // namespace nightsky

@@ -21,7 +21,8 @@ int exit_code_for(const CaptureError& e) {
 }
 
 /// The steps of nightsky-replay's main, for one night.
-CampaignNight replay_night(const CampaignNightInput& in, const CampaignOptions& options) {
+CampaignNight replay_night(const CampaignNightInput& in, const CampaignOptions& options,
+                           bool decompress_thread) {
   CampaignNight night;
   night.input = in;
   if (!in.error.empty()) {
@@ -52,7 +53,9 @@ CampaignNight replay_night(const CampaignNightInput& in, const CampaignOptions& 
   // No sample hook: the temperature range comes from the estimator's thermal accumulator, which
   // sees the same samples (accepted, with telemetry); a hook cost 3 % of the replay
   // (docs/performance.md).
-  auto rep = replay_captures(in.captures, pipeline);
+  CaptureReaderOptions reader;
+  reader.decompress_thread = decompress_thread;
+  auto rep = replay_captures(in.captures, pipeline, {}, reader);
   if (!rep) {
     night.error = rep.error().to_string();
     night.exit_code = exit_code_for(rep.error());
@@ -81,10 +84,13 @@ std::vector<CampaignNight> replay_campaign(const std::vector<CampaignNightInput>
                                            const CampaignOptions& options) {
   std::vector<CampaignNight> out(nights.size());
   std::atomic<std::size_t> next{0};
+  // A night's decompression gets a thread of its own only when there are cores to spare (fewer
+  // nights than cores); otherwise every core already replays a night.
+  const bool spare_cores = nights.size() < std::max(1u, std::thread::hardware_concurrency());
   auto work = [&] {
     for (std::size_t i = next++; i < nights.size(); i = next++) {
       try {
-        out[i] = replay_night(nights[i], options);
+        out[i] = replay_night(nights[i], options, spare_cores);
       } catch (const std::exception& e) {
         // Out of memory and the like: this night fails, the others go on.
         out[i] = CampaignNight{};

@@ -2,6 +2,7 @@
 #include "nightsky/capture/session_capture.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <zstd.h>
 
@@ -9,8 +10,12 @@
 #include <array>
 #include <bit>
 #include <cerrno>
+#include <condition_variable>
 #include <cstring>
+#include <deque>
 #include <limits>
+#include <mutex>
+#include <thread>
 #include <vector>
 
 #if defined(__SSE2__)
@@ -118,6 +123,23 @@ bool decode_sixteen_hex(const char* in, std::uint8_t* out) noexcept {
   _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(pairs, pairs));
   return _mm_movemask_epi8(_mm_or_si128(digit, letter)) == 0xFFFF;
 }
+
+/// decode_sixteen_hex, returning instead which of the sixteen characters are hex digits (bit j
+/// for in[j]); the bytes stored for a pair with a non-digit are garbage.
+unsigned decode_sixteen_hex_mask(const char* in, std::uint8_t* out) noexcept {
+  const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in));
+  const __m128i digit = _mm_and_si128(_mm_cmpgt_epi8(c, _mm_set1_epi8('0' - 1)),
+                                      _mm_cmplt_epi8(c, _mm_set1_epi8('9' + 1)));
+  const __m128i folded = _mm_or_si128(c, _mm_set1_epi8(0x20));
+  const __m128i letter = _mm_and_si128(_mm_cmpgt_epi8(folded, _mm_set1_epi8('a' - 1)),
+                                       _mm_cmplt_epi8(folded, _mm_set1_epi8('f' + 1)));
+  const __m128i nibbles =
+      _mm_add_epi8(_mm_and_si128(c, _mm_set1_epi8(0x0F)), _mm_and_si128(letter, _mm_set1_epi8(9)));
+  const __m128i pairs = _mm_or_si128(
+      _mm_and_si128(_mm_slli_epi16(nibbles, 4), _mm_set1_epi16(0xF0)), _mm_srli_epi16(nibbles, 8));
+  _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(pairs, pairs));
+  return static_cast<unsigned>(_mm_movemask_epi8(_mm_or_si128(digit, letter)));
+}
 #endif
 
 /// rec.type = type. Records alternate between a few two-letter types, so the string usually
@@ -168,6 +190,160 @@ struct ZstdSource {
   ZstdSource& operator=(const ZstdSource&) = delete;
 
   std::uint64_t consumed() const noexcept { return in_base + in.pos; }
+
+  /// What fill() did: bytes written, end of input reached (every frame complete and flushed),
+  /// or an error (message naming the compressed offset; errno for a read error).
+  struct Fill {
+    std::size_t produced = 0;
+    bool eof = false;
+    std::string error;
+    int err_no = 0;
+  };
+
+  /// Decompresses into out[0, cap), reading more compressed bytes from fd (fd < 0: the input is
+  /// all in memory) as needed, until out is full or the input ends.
+  Fill fill(int fd, char* out_data, std::size_t cap) {
+    Fill f;
+    ZSTD_outBuffer out{out_data, cap, 0};
+    while (out.pos < out.size) {
+      if (in.pos == in.size && !in_eof && fd >= 0) {
+        in_base += in.size;
+        in.src = in_storage.data();
+        in.size = in.pos = 0;
+        ssize_t n;
+        do {
+          n = ::read(fd, in_storage.data(), in_storage.size());
+        } while (n < 0 && errno == EINTR);
+        if (n < 0) {
+          f.err_no = errno;
+          f.error = "read failed";
+          return f;
+        }
+        if (n == 0) in_eof = true;
+        in.size = static_cast<std::size_t>(n);
+      }
+      const bool input_done = in.pos == in.size && (in_eof || fd < 0);
+      if (input_done && frame_hint == 0) {  // every frame complete and flushed
+        f.eof = true;
+        break;
+      }
+      const std::size_t before = out.pos;
+      const std::size_t r = ZSTD_decompressStream(dctx, &out, &in);
+      if (ZSTD_isError(r)) {
+        f.error = "corrupt zstd data at compressed byte offset " + std::to_string(consumed()) +
+                  " (" + ZSTD_getErrorName(r) + ")";
+        return f;
+      }
+      frame_hint = r;
+      if (input_done && out.pos == before && r != 0) {
+        f.error =
+            "truncated zstd data: the input ends inside a frame at compressed byte offset " +
+            std::to_string(consumed()) + " (a partial copy or an interrupted compression?)";
+        return f;
+      }
+    }
+    f.produced = out.pos;
+    return f;
+  }
+};
+
+/// Decompression ahead of the parser, on a thread of its own (CaptureReaderOptions::
+/// decompress_thread): the thread fills buffers of kChunk bytes behind kHeadroom free bytes and
+/// queues them; the reader takes each whole buffer as its input window, copying only the
+/// partial line it still holds into the headroom in front (no copy of the text itself). At most
+/// kBuffers buffers exist (~4 MiB), so memory stays bounded however far the parser lags.
+class ZstdAhead {
+ public:
+  static constexpr std::size_t kHeadroom = 64 << 10;
+  static constexpr std::size_t kChunk = 1 << 20;
+  static constexpr std::size_t kBuffers = 4;
+
+  struct Chunk {
+    std::vector<char> buf;     ///< text at [kHeadroom, kHeadroom + size)
+    std::size_t size = 0;
+    bool eof = false;          ///< the input ended after this chunk's text
+    std::string error;         ///< set: decompression failed after the chunks before this one
+    int err_no = 0;
+    std::uint64_t consumed = 0;  ///< compressed bytes taken, up to the end of this chunk
+  };
+
+  ZstdAhead(std::unique_ptr<ZstdSource> z, int fd) : z_(std::move(z)), fd_(fd) {
+    thread_ = std::thread([this] { run(); });
+  }
+  ~ZstdAhead() {
+    {
+      const std::lock_guard lock(m_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  ZstdAhead(const ZstdAhead&) = delete;
+  ZstdAhead& operator=(const ZstdAhead&) = delete;
+
+  /// The next chunk, waiting for it if need be. After a chunk with eof or an error there are
+  /// no more: take() must not be called again.
+  Chunk take() {
+    std::unique_lock lock(m_);
+    cv_.wait(lock, [this] { return !ready_.empty(); });
+    Chunk c = std::move(ready_.front());
+    ready_.pop_front();
+    return c;
+  }
+  /// A buffer the reader is done with, for the thread to fill again.
+  void give_back(std::vector<char>&& buf) {
+    if (buf.size() != kHeadroom + kChunk) return;
+    {
+      const std::lock_guard lock(m_);
+      free_.push_back(std::move(buf));
+    }
+    cv_.notify_all();
+  }
+
+ private:
+  void run() {
+    std::size_t made = 0;
+    for (;;) {
+      std::vector<char> buf;
+      {
+        std::unique_lock lock(m_);
+        cv_.wait(lock, [&] { return stop_ || !free_.empty() || made < kBuffers; });
+        if (stop_) return;
+        if (!free_.empty()) {
+          buf = std::move(free_.back());
+          free_.pop_back();
+        }
+      }
+      if (buf.empty()) {
+        buf.resize(kHeadroom + kChunk);
+        ++made;
+      }
+      const ZstdSource::Fill f = z_->fill(fd_, buf.data() + kHeadroom, kChunk);
+      Chunk c;
+      c.size = f.error.empty() ? f.produced : 0;  // a failed fill's text is dropped, as refill's
+      c.eof = f.eof;
+      c.error = f.error;
+      c.err_no = f.err_no;
+      c.consumed = z_->consumed();
+      c.buf = std::move(buf);
+      const bool last = c.eof || !c.error.empty();
+      {
+        const std::lock_guard lock(m_);
+        ready_.push_back(std::move(c));
+      }
+      cv_.notify_all();
+      if (last) return;
+    }
+  }
+
+  std::unique_ptr<ZstdSource> z_;
+  int fd_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<Chunk> ready_;
+  std::vector<std::vector<char>> free_;
+  bool stop_ = false;
+  std::thread thread_;
 };
 
 }  // namespace
@@ -180,6 +356,9 @@ struct CaptureReader::Impl {
   // Memory mode: data points at the caller's bytes and eof is set from the start.
   int fd = -1;
   std::unique_ptr<ZstdSource> zstd;  ///< set when the input is zstd-compressed
+  std::unique_ptr<ZstdAhead> ahead;  ///< decompress_thread: owns the ZstdSource instead
+  bool compressed_input = false;
+  std::uint64_t ahead_consumed = 0;  ///< ahead: compressed bytes behind the text taken so far
   std::vector<char> storage;
   const char* data = nullptr;
   std::size_t begin = 0;
@@ -201,8 +380,10 @@ struct CaptureReader::Impl {
   // record's time and their value, reused when the next record starts with the same eight.
   std::uint64_t time_head_word = 0x3030'3030'3030'3030;  // "00000000", whose value is 0
   std::uint64_t time_head_value = 0;
+  std::vector<std::uint8_t> hex_scratch;  ///< one_pass_record's decoded bytes
 
   ~Impl() {
+    ahead.reset();  // joins the thread, which reads fd
     if (fd >= 0) ::close(fd);
   }
 
@@ -214,6 +395,7 @@ struct CaptureReader::Impl {
 
   /// Reads more input into storage; false with errno on a read error.
   bool refill(CaptureError& err) {
+    if (ahead) return refill_ahead(err);
     if (begin > 0) {  // keep the partial line at the front
       std::memmove(storage.data(), storage.data() + begin, end - begin);
       end -= begin;
@@ -248,47 +430,53 @@ struct CaptureReader::Impl {
 
   /// refill() for a compressed input: decompresses into [end, storage.size()).
   bool refill_zstd(CaptureError& err) {
-    ZstdSource& z = *zstd;
-    ZSTD_outBuffer out{storage.data() + end, storage.size() - end, 0};
-    while (out.pos < out.size) {
-      if (z.in.pos == z.in.size && !z.in_eof && fd >= 0) {
-        z.in_base += z.in.size;
-        z.in.src = z.in_storage.data();
-        z.in.size = z.in.pos = 0;
-        ssize_t n;
-        do {
-          n = ::read(fd, z.in_storage.data(), z.in_storage.size());
-        } while (n < 0 && errno == EINTR);
-        if (n < 0) {
-          err = error_at(0, "read failed", errno);
-          return false;
-        }
-        if (n == 0) z.in_eof = true;
-        z.in.size = static_cast<std::size_t>(n);
-      }
-      const bool input_done = z.in.pos == z.in.size && (z.in_eof || fd < 0);
-      if (input_done && z.frame_hint == 0) {  // every frame complete and flushed
-        eof = true;
-        break;
-      }
-      const std::size_t before = out.pos;
-      const std::size_t r = ZSTD_decompressStream(z.dctx, &out, &z.in);
-      if (ZSTD_isError(r)) {
-        err = error_at(0, "corrupt zstd data at compressed byte offset " +
-                              std::to_string(z.consumed()) + " (" + ZSTD_getErrorName(r) + ")");
-        return false;
-      }
-      z.frame_hint = r;
-      if (input_done && out.pos == before && r != 0) {
-        err = error_at(0,
-                       "truncated zstd data: the input ends inside a frame at compressed byte "
-                       "offset " +
-                           std::to_string(z.consumed()) +
-                           " (a partial copy or an interrupted compression?)");
-        return false;
-      }
+    const ZstdSource::Fill f = zstd->fill(fd, storage.data() + end, storage.size() - end);
+    if (!f.error.empty()) {
+      err = error_at(0, f.error, f.err_no);
+      return false;
     }
-    end += out.pos;
+    end += f.produced;
+    if (f.eof) eof = true;
+    return true;
+  }
+
+  /// refill() from the decompression thread: the next chunk becomes the input window, with the
+  /// partial line still held copied in front of it (into its headroom; a line longer than that
+  /// is appended to instead, as refill() grows the buffer for a long line).
+  bool refill_ahead(CaptureError& err) {
+    ZstdAhead::Chunk c = ahead->take();
+    if (!c.error.empty()) {
+      ahead_consumed = c.consumed;
+      err = error_at(0, c.error, c.err_no);
+      return false;
+    }
+    ahead_consumed = c.consumed;
+    if (c.eof) eof = true;
+    const std::size_t tail = end - begin;
+    if (tail <= ZstdAhead::kHeadroom) {
+      const std::size_t at = ZstdAhead::kHeadroom - tail;
+      if (tail > 0) std::memcpy(c.buf.data() + at, data + begin, tail);
+      scanned = at + (scanned - begin);
+      begin = at;
+      end = ZstdAhead::kHeadroom + c.size;
+      storage.swap(c.buf);
+      ahead->give_back(std::move(c.buf));
+    } else {
+      if (tail >= options.max_line_bytes) {
+        err = error_at(line + 1,
+                       "line longer than " + std::to_string(options.max_line_bytes) + " bytes");
+        return false;
+      }
+      std::memmove(storage.data(), storage.data() + begin, tail);
+      scanned -= begin;
+      begin = 0;
+      end = tail;
+      if (storage.size() < tail + c.size) storage.resize(tail + c.size);
+      std::memcpy(storage.data() + end, c.buf.data() + ZstdAhead::kHeadroom, c.size);
+      end += c.size;
+      ahead->give_back(std::move(c.buf));
+    }
+    data = storage.data();
     return true;
   }
 
@@ -297,6 +485,7 @@ struct CaptureReader::Impl {
   /// refill; memory mode: data is the caller's.
   void detect_zstd(bool memory) {
     if (!is_zstd_magic(data + begin, end - begin)) return;
+    compressed_input = true;
     zstd = std::make_unique<ZstdSource>();
     // Our own archives are at most ~2 MiB windows; allow what `zstd --long` writes by default
     // (2^27), refusing larger windows instead of allocating them.
@@ -316,7 +505,21 @@ struct CaptureReader::Impl {
     eof = false;
   }
 
-  std::uint64_t input_consumed() const noexcept { return zstd ? zstd->consumed() : consumed; }
+  std::uint64_t input_consumed() const noexcept {
+    if (ahead) return ahead_consumed;
+    return zstd ? zstd->consumed() : consumed;
+  }
+
+  /// decompress_thread: hands the decoder to a thread of its own once the header is read (a
+  /// regular file only: a pipe's read could block the reader's destruction).
+  void start_ahead() {
+    if (!zstd || fd < 0 || eof) return;
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) return;
+    // Text the reader already holds stays in storage; the thread continues from there.
+    ahead_consumed = zstd->consumed();
+    ahead = std::make_unique<ZstdAhead>(std::move(zstd), fd);
+  }
 
   /// The next line without its newline.
   Fetch fetch(std::string_view& out, CaptureError& err) {
@@ -408,6 +611,10 @@ struct CaptureReader::Impl {
   Expected<bool, CaptureError> next(CaptureRecord& rec) {
     for (;;) {
       if (fatal) return false;
+      if (one_pass_record(rec)) {
+        ++records;
+        return true;
+      }
       std::string_view l;
       switch (fetch(l, fetch_error)) {
         case Fetch::end:
@@ -438,6 +645,102 @@ struct CaptureReader::Impl {
     }
   }
 
+  /// The common record, a well-formed tx or rx line wholly in the window, parsed in one pass:
+  /// the hex decoder finds the newline (its first non-hex character), so the line is not also
+  /// scanned by memchr. false, having consumed nothing, for anything else (a comment, an event,
+  /// a malformed line, a line reaching the end of the window): fetch() and parse_record() then
+  /// take it, and give the same record or the error.
+  bool one_pass_record(CaptureRecord& rec) {
+#if defined(__SSE2__)
+    if constexpr (kSwar) {
+      if (scanned != begin) return false;  // a line already known to straddle a refill
+      const char* const p = data + begin;
+      const std::size_t n = end - begin;
+      if (n < 64) return false;
+      std::size_t i = 0;
+      std::uint64_t t = 0;
+      if (!leading_time(p, n, i, t) || i == 0 || i + 4 > n || p[i] != ' ') return false;
+      const char* const ty = p + i + 1;
+      CaptureRecord::Dir dir;
+      if (ty[0] == 't' && ty[1] == 'x' && ty[2] == ' ') {
+        dir = CaptureRecord::Dir::tx;
+      } else if (ty[0] == 'r' && ty[1] == 'x' && ty[2] == ' ') {
+        dir = CaptureRecord::Dir::rx;
+      } else {
+        return false;
+      }
+      const char* const hex = ty + 3;
+      const std::size_t room = n - static_cast<std::size_t>(hex - p);  // characters left
+      // Decoded into a scratch buffer that only grows, then copied (rec.bytes's resize would
+      // zero-fill what it grows by, for every record).
+      std::vector<std::uint8_t>& out = hex_scratch;
+      std::size_t k = 0;  // bytes decoded
+      for (;;) {
+        if (2 * k + 16 > room) return false;  // the line may reach the window's end
+        if (out.size() < k + 8) out.resize(std::max<std::size_t>(2 * out.size(), k + 256));
+        const unsigned valid = decode_sixteen_hex_mask(hex + 2 * k, out.data() + k);
+        if (valid == 0xFFFF) {
+          k += 8;
+          continue;
+        }
+        const auto j = static_cast<std::size_t>(std::countr_zero(~valid));  // first non-hex
+        if (hex[2 * k + j] != '\n' || j % 2 != 0) return false;
+        k += j / 2;
+        break;
+      }
+      if (k == 0) return false;  // no hex: the slow path's error
+      rec.bytes.assign(out.data(), out.data() + k);
+      const std::size_t len = static_cast<std::size_t>(hex - p) + 2 * k;  // without the newline
+      rec.t_ns = static_cast<std::int64_t>(t);
+      rec.dir = dir;
+      assign_type(rec.type, std::string_view(ty, 2));
+      rec.text.clear();
+      ++line;
+      rec.line = line;
+      consumed += len + 1;
+      begin = scanned = begin + len + 1;
+      return true;
+    }
+#endif
+    return false;
+  }
+
+  /// The leading decimal digits of p[0, n) (the time field): their count in i and value in t
+  /// (t is meaningful only for i > 0). false: more than 19 digits or above int64 max.
+  bool leading_time(const char* p, std::size_t n, std::size_t& i, std::uint64_t& t) {
+    constexpr auto kMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+    i = 0;
+    t = 0;
+    // Up to eight digits per step while eight characters are left: as no step takes t past 19
+    // digits, t < 10^19 < 2^64 cannot wrap before it is checked.
+    if constexpr (kSwar) {
+      if (n >= 8 && load_word(p) == time_head_word) {  // eight digits, checked when stored
+        t = time_head_value;
+        i = 8;
+      }
+      while (n - i >= 8) {
+        const std::uint64_t w = load_word(p + i);
+        const std::size_t d = leading_digits(w);
+        if (d == 0) break;
+        if (i + d > 19) return false;
+        t = t * kPow10[d] + parse_leading_digits(w, d);
+        if (i == 0 && d == 8) {
+          time_head_word = w;
+          time_head_value = t;
+        }
+        i += d;
+        if (d < 8) break;  // p[i] is not a digit
+      }
+      if (t > kMax) return false;
+    }
+    while (i < n && p[i] >= '0' && p[i] <= '9') {
+      t = t * 10 + static_cast<std::uint64_t>(p[i] - '0');
+      if (t > kMax || i >= 19) return false;
+      ++i;
+    }
+    return true;
+  }
+
   enum class Parsed : std::uint8_t { record, skipped, error };
 
   /// Parsed::error with `message` about the current line kept in parse_error (the hot path
@@ -455,41 +758,7 @@ struct CaptureReader::Impl {
     // <t_ns>: decimal digits, int64 (capture-format.md: integer ns since the POSIX epoch).
     std::size_t i = 0;
     std::uint64_t t = 0;
-    constexpr auto kMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
-    // Up to eight digits per step while eight characters are left. The checks are those of the
-    // byte loop below: more than 19 digits, or a value above kMax, is an error; as no step
-    // takes t past 19 digits, t < 10^19 < 2^64 cannot wrap before it is checked.
-    if constexpr (kSwar) {
-      if (n >= 8 && load_word(p) == time_head_word) {  // eight digits, checked when stored
-        t = time_head_value;
-        i = 8;
-      }
-      while (n - i >= 8) {
-        const std::uint64_t w = load_word(p + i);
-        const std::size_t d = leading_digits(w);
-        if (d == 0) break;
-        if (i + d > 19) {
-          return fail("malformed time: more than int64 nanoseconds");
-        }
-        t = t * kPow10[d] + parse_leading_digits(w, d);
-        if (i == 0 && d == 8) {
-          time_head_word = w;
-          time_head_value = t;
-        }
-        i += d;
-        if (d < 8) break;  // p[i] is not a digit
-      }
-      if (t > kMax) {
-        return fail("malformed time: more than int64 nanoseconds");
-      }
-    }
-    while (i < n && p[i] >= '0' && p[i] <= '9') {
-      t = t * 10 + static_cast<std::uint64_t>(p[i] - '0');
-      if (t > kMax || i >= 19) {
-        return fail("malformed time: more than int64 nanoseconds");
-      }
-      ++i;
-    }
+    if (!leading_time(p, n, i, t)) return fail("malformed time: more than int64 nanoseconds");
     if (i == 0 || (i < n && p[i] != ' ')) {
       const std::size_t sp = l.find(' ');
       return fail("malformed time '" + std::string(l.substr(0, std::min<std::size_t>(sp, 40))) +
@@ -650,8 +919,9 @@ Expected<CaptureReader, CaptureError> CaptureReader::from_fd(UniqueFd fd, std::s
   }
   impl->detect_zstd(false);
   if (auto h = impl->read_header(); !h) {
-    return Unexpected{with_zstd_name_hint(h.error(), impl->zstd != nullptr)};
+    return Unexpected{with_zstd_name_hint(h.error(), impl->compressed_input)};
   }
+  if (options.decompress_thread) impl->start_ahead();
   return CaptureReader(std::move(impl));
 }
 
@@ -669,7 +939,7 @@ Expected<CaptureReader, CaptureError> CaptureReader::from_memory(
     impl->options.max_line_bytes = std::max(options.max_line_bytes, impl->options.buffer_bytes);
   }
   if (auto h = impl->read_header(); !h) {
-    return Unexpected{with_zstd_name_hint(h.error(), impl->zstd != nullptr)};
+    return Unexpected{with_zstd_name_hint(h.error(), impl->compressed_input)};
   }
   return CaptureReader(std::move(impl));
 }
@@ -702,7 +972,7 @@ std::uint64_t CaptureReader::bytes_consumed() const noexcept {
   return impl_->input_consumed();
 }
 bool CaptureReader::compressed() const noexcept {
-  return impl_->zstd != nullptr;
+  return impl_->compressed_input;
 }
 bool CaptureReader::fatal() const noexcept {
   return impl_->fatal;

@@ -7,11 +7,18 @@
 namespace nightsky {
 
 Mat3 dcm_from_quat(const Quat& qin) {
-  Vec4 q = qin.as_vec();
-  q.normalize();
-  const double q0 = q[0];
-  const Vec3 v(q[1], q[2], q[3]);
-  return (q0 * q0 - v.dot(v)) * Mat3::Identity() + 2.0 * v * v.transpose() - 2.0 * q0 * skew(v);
+  // C = ((q0^2 - v.v) I + 2 v v^T - 2 q0 [v x]) / |q|^2: every term is quadratic in q, so
+  // dividing by the squared norm normalises q without a square root.
+  const Vec4 q = qin.as_vec();
+  const double q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3];
+  const double s = 1.0 / q.squaredNorm();
+  const double d = (q0 * q0 - q1 * q1 - q2 * q2 - q3 * q3) * s;
+  const double t = 2.0 * s;
+  Mat3 C;
+  C << d + t * q1 * q1, t * (q1 * q2 + q0 * q3), t * (q1 * q3 - q0 * q2),  //
+      t * (q1 * q2 - q0 * q3), d + t * q2 * q2, t * (q2 * q3 + q0 * q1),   //
+      t * (q1 * q3 + q0 * q2), t * (q2 * q3 - q0 * q1), d + t * q3 * q3;
+  return C;
 }
 
 Quat quat_from_dcm(const Mat3& C) {

@@ -89,9 +89,20 @@ Mat3 AnnualAberration::correct(const Mat3& C_body_gcrs_reported, UtcNs t) {
 }
 
 Mat3 AnnualAberration::correct(const Mat3& C_body_gcrs_reported, const AberrationState& s) {
-  const Vec3 boresight = C_body_gcrs_reported.row(2).transpose();
-  const Mat3 delta = boresight_rotation(boresight, s);
-  return C_body_gcrs_reported * delta.transpose();
+  // C delta^T with delta = boresight_rotation(): row r of the result is delta r, and
+  // delta r = r + v x r + v x (v x r) / (1 + c) -- two cross products a row instead of forming
+  // delta and a matrix product.
+  const Vec3 b = C_body_gcrs_reported.row(2).transpose();
+  const Vec3 b_ab = apply(b, s);
+  const Vec3 v = b.cross(b_ab);
+  const double k = 1.0 / (1.0 + b.dot(b_ab));
+  Mat3 out;
+  for (Eigen::Index r = 0; r < 3; ++r) {
+    const Vec3 row = C_body_gcrs_reported.row(r).transpose();
+    const Vec3 vr = v.cross(row);
+    out.row(r) = (row + vr + k * v.cross(vr)).transpose();
+  }
+  return out;
 }
 
 Mat3 AnnualAberration::inject(const Mat3& C_body_gcrs_true, UtcNs t) {

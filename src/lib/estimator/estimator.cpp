@@ -185,9 +185,9 @@ void Estimator::RaTrack::add(const Observation& o, UtcNs t0, std::uint64_t id,
   last_id = id;
   const double t = seconds_between(t0, o.t);
   ++n;
-  const auto dn = static_cast<double>(n);
+  const double inv_n = 1.0 / static_cast<double>(n);  // one division for the four means
   const double dt = t - mean_t;
-  mean_t += dt / dn;
+  mean_t += dt * inv_n;
   m2_t += dt * (t - mean_t);
   for (std::size_t k = 0; k < 3; ++k) {
     const auto row = static_cast<Eigen::Index>(k);
@@ -216,7 +216,7 @@ void Estimator::RaTrack::add(const Observation& o, UtcNs t0, std::uint64_t id,
     px[k] = x;
     py[k] = y;
     const double dy = ra[k] - mean_ra[k];
-    mean_ra[k] += dy / dn;
+    mean_ra[k] += dy * inv_n;
     m2_ra[k] += dy * (ra[k] - mean_ra[k]);
     c_t_ra[k] += dt * (ra[k] - mean_ra[k]);
   }

@@ -9,7 +9,8 @@ namespace nightsky {
 
 Expected<ReplayReport, CaptureError> replay_captures(
     const std::vector<std::string>& paths, Pipeline& pipeline,
-    const std::function<void(const ReplayProgress&)>& progress) {
+    const std::function<void(const ReplayProgress&)>& progress,
+    const CaptureReaderOptions& reader_options) {
   ReplayReport rep;
   ReplayProgress prog;
   for (const auto& p : paths) {
@@ -20,7 +21,7 @@ Expected<ReplayReport, CaptureError> replay_captures(
   }
   CaptureRecord rec;
   for (const auto& path : paths) {
-    auto opened = CaptureReader::open(path);
+    auto opened = CaptureReader::open(path, reader_options);
     if (!opened) return Unexpected{opened.error()};
     CaptureReader& reader = opened.value();
     const std::uint64_t base = prog.bytes_done;

@@ -54,7 +54,9 @@ Expected<std::uint64_t, std::string> write_samples_csv(const std::vector<std::st
     std::fprintf(f.get(), ",%.6f,%.6f,%.6f\n", rad_to_arcsec(j.x()), rad_to_arcsec(j.y()),
                  rad_to_arcsec(j.z()));
   });
-  auto r = replay_captures(captures, pass);
+  CaptureReaderOptions reader;
+  reader.decompress_thread = true;  // one night: decompressed on a second core
+  auto r = replay_captures(captures, pass, {}, reader);
   if (!r) return Unexpected{r.error().to_string()};
   pass.finish();
   if (std::fclose(f.release()) != 0)

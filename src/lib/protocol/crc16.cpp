@@ -5,8 +5,20 @@
 #include <cstddef>
 #include <cstring>
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define NIGHTSKY_CRC16_CLMUL 1
+#include <immintrin.h>
+#else
+#define NIGHTSKY_CRC16_CLMUL 0
+#endif
+
 namespace nightsky::nsp {
 namespace {
+
+/// The table-driven CRC (slicing-by-8) over p[0, n), from register r.
+unsigned crc16_tables(unsigned r, const std::uint8_t* p, std::size_t n) noexcept;
+/// Shorter frames are not worth the set-up of the carry-less folding.
+constexpr std::size_t kClmulMinBytes = 48;
 
 // Byte-at-a-time table for the reflected polynomial: the register shifts right, so entry i is
 // the register after shifting byte i through eight steps of the bitwise algorithm.
@@ -36,12 +48,78 @@ constexpr std::array<Table, kSlices> make_tables() {
 
 constexpr std::array<Table, kSlices> kTables = make_tables();
 
+#if NIGHTSKY_CRC16_CLMUL
+// Carry-less multiplication (PCLMULQDQ) folds a message sixteen bytes per step, for the frames
+// long enough to gain (a result image is ~120 bytes). The CRC is linear over GF(2): with the
+// running 128-bit value F = H x^64 + L and the next block B, F x^128 + B has the same CRC as
+// H (x^192 mod P) + L (x^128 mod P) + B, a value of under 128 bits again; after the last block
+// the table code finishes over F's sixteen bytes and the tail. In the reflected bit order of
+// this CRC (bit i of the register is the coefficient of x^(127 - i)), a carry-less product of
+// two 64-bit halves comes out one place short, so the constants are x^191 and x^127 mod P
+// (the product then carries the missing factor x), each bit-reversed into a 64-bit word.
+constexpr unsigned kPolyNormal = 0x11021;  // x^16 + x^12 + x^5 + 1 (0x8408 reflected)
+
+constexpr std::uint64_t reflected_x_pow_mod(unsigned k) {
+  unsigned r = 1;
+  for (unsigned i = 0; i < k; ++i) {
+    r <<= 1;
+    if ((r & 0x10000U) != 0) r ^= kPolyNormal;
+  }
+  std::uint64_t c = 0;
+  for (unsigned d = 0; d < 16; ++d)
+    if (((r >> d) & 1U) != 0) c |= std::uint64_t{1} << (63 - d);
+  return c;
+}
+constexpr std::uint64_t kFoldHigh = reflected_x_pow_mod(191);  // for H, the register's low half
+constexpr std::uint64_t kFoldLow = reflected_x_pow_mod(127);   // for L, its high half
+
+__attribute__((target("pclmul,sse2"))) unsigned fold_clmul(unsigned r, const std::uint8_t*& p,
+                                                            std::size_t& n) noexcept {
+  const __m128i k = _mm_set_epi64x(static_cast<long long>(kFoldLow),
+                                   static_cast<long long>(kFoldHigh));
+  // The register folds into the first two bytes, as in the table code.
+  __m128i f = _mm_xor_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)),
+                            _mm_cvtsi32_si128(static_cast<int>(r)));
+  p += 16;
+  n -= 16;
+  for (; n >= 16; n -= 16, p += 16) {
+    const __m128i hi = _mm_clmulepi64_si128(f, k, 0x00);  // H * x^191
+    const __m128i lo = _mm_clmulepi64_si128(f, k, 0x11);  // L * x^127
+    f = _mm_xor_si128(_mm_xor_si128(hi, lo),
+                      _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+  }
+  alignas(16) std::uint8_t folded[16];
+  _mm_store_si128(reinterpret_cast<__m128i*>(folded), f);
+  return crc16_tables(0, folded, sizeof folded);
+}
+
+bool have_clmul() noexcept {
+  static const bool yes = __builtin_cpu_supports("pclmul") && __builtin_cpu_supports("sse2");
+  return yes;
+}
+#endif
+
 }  // namespace
 
 std::uint16_t crc16_update(std::uint16_t crc, std::span<const std::uint8_t> bytes) noexcept {
-  unsigned r = crc;
   const std::uint8_t* p = bytes.data();
   std::size_t n = bytes.size();
+#if NIGHTSKY_CRC16_CLMUL
+  if (n >= kClmulMinBytes && have_clmul()) {
+    const unsigned r = fold_clmul(crc, p, n);  // p, n: the tail after the last whole block
+    return static_cast<std::uint16_t>(crc16_tables(r, p, n));
+  }
+#endif
+  return static_cast<std::uint16_t>(crc16_tables(crc, p, n));
+}
+
+std::uint16_t crc16_update_tables(std::uint16_t crc, std::span<const std::uint8_t> bytes) noexcept {
+  return static_cast<std::uint16_t>(crc16_tables(crc, bytes.data(), bytes.size()));
+}
+
+namespace {
+
+unsigned crc16_tables(unsigned r, const std::uint8_t* p, std::size_t n) noexcept {
   if constexpr (std::endian::native == std::endian::little) {
     // Eight bytes per step: the 16-bit register folds into the first two, after which the
     // register is zero and the new one is the XOR of the eight bytes' table entries (the first
@@ -67,7 +145,8 @@ std::uint16_t crc16_update(std::uint16_t crc, std::span<const std::uint8_t> byte
     }
   }
   for (; n > 0; --n, ++p) r = (r >> 8) ^ kTables[0][(r ^ *p) & 0xFFU];
-  return static_cast<std::uint16_t>(r);
+  return r;
 }
 
+}  // namespace
 }  // namespace nightsky::nsp

@@ -100,7 +100,9 @@ Expected<ReportData, std::string> collect_report_data(const std::vector<std::str
           static_cast<float>(ev.solution->hw->detector_temp_raw * nsp::kDetectorTempDegCPerCount);
     valid.push_back(s);
   });
-  auto replayed = replay_captures(captures, pipeline);
+  CaptureReaderOptions reader;
+  reader.decompress_thread = true;  // one night: decompressed on a second core
+  auto replayed = replay_captures(captures, pipeline, {}, reader);
   if (!replayed) return Unexpected{replayed.error().to_string()};
   pipeline.finish();
 
