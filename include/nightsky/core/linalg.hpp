@@ -23,7 +23,21 @@ Mat3 so3_exp(const Vec3& phi_rad);
 
 /// Rotation vector phi with so3_exp(phi) == R, |phi| <= pi. Accurate to machine precision for
 /// small angles (no acos of a number near 1): the angle comes from atan2(|axis|, trace term).
-Vec3 so3_log(const Mat3& R);
+/// so3_log_general is its out-of-line part, for any angle.
+Vec3 so3_log_general(const Mat3& R);
+inline Vec3 so3_log(const Mat3& R) {
+  // Axis vector w = 2 sin(theta) * u from the antisymmetric part; cos from the trace.
+  const Vec3 w(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
+  const double ww = w.squaredNorm();  // 4 sin^2(theta)
+  if (ww < 4e-6 && R.trace() > 1.0) {
+    // The per-sample case, inline: theta / sin(theta) = asin(s)/s by its series in
+    // s = sin(theta) < 1e-3 (q = s^2 = |w|^2 / 4): the first omitted term is 35 s^8 / 1152
+    // < 1e-25 -- exact, with neither atan2 nor a square root.
+    const double q = 0.25 * ww;
+    return 0.5 * (1.0 + q * (1.0 / 6.0 + q * (3.0 / 40.0 + q * (5.0 / 112.0)))) * w;
+  }
+  return so3_log_general(R);
+}
 
 /// Nearest rotation matrix to A in the Frobenius sense (orthogonal polar factor with det +1):
 /// A = U S V^T, R = U diag(1, 1, det(U V^T)) V^T. This is the exact Wahba solution (method.md 4).

@@ -66,6 +66,9 @@ class EarthOrientation {
   mutable double era_ref_k_ = 0.0;  ///< the reference's cell: jd2_ref = k * kEraReferenceSpanDays
   mutable double era_ref_jd2_ = 0.0;
   mutable double era_ref_rad_ = -1.0;  ///< < 0: no reference yet
+  mutable double era_ref_sin_ = 0.0, era_ref_cos_ = 1.0;
+  /// The ERA reference of t's cell (updated when t leaves it) and, in d_rad, t's increment.
+  double era_ref(UtcNs t, double& d_rad) const;
 };
 
 }  // namespace nightsky

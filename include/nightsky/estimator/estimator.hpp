@@ -195,6 +195,7 @@ class Estimator {
   // Rolling windows: the samples of the longest window (bounded by its duration).
   double longest_window_s_ = 0.0;
   std::deque<std::pair<UtcNs, Mat3>> window_;
+  std::deque<std::int64_t> window_t_ns_;  ///< window_'s times again, for the expiry test
 };
 
 std::string to_string(EarthRateVerdict v);

@@ -21,6 +21,9 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#endif
 
 namespace nightsky {
 namespace {
@@ -140,6 +143,34 @@ unsigned decode_sixteen_hex_mask(const char* in, std::uint8_t* out) noexcept {
   _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(pairs, pairs));
   return static_cast<unsigned>(_mm_movemask_epi8(_mm_or_si128(digit, letter)));
 }
+#endif
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+/// The same for thirty-two characters to sixteen bytes, with AVX2 (call only where
+/// cpu_has_avx2()): the digit pairs combine by one multiply-add (first * 16 + second).
+__attribute__((target("avx2"))) unsigned decode_thirty_two_hex_mask(const char* in,
+                                                                   std::uint8_t* out) noexcept {
+  const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(in));
+  const __m256i digit = _mm256_and_si256(_mm256_cmpgt_epi8(c, _mm256_set1_epi8('0' - 1)),
+                                         _mm256_cmpgt_epi8(_mm256_set1_epi8('9' + 1), c));
+  const __m256i folded = _mm256_or_si256(c, _mm256_set1_epi8(0x20));
+  const __m256i letter = _mm256_and_si256(_mm256_cmpgt_epi8(folded, _mm256_set1_epi8('a' - 1)),
+                                          _mm256_cmpgt_epi8(_mm256_set1_epi8('f' + 1), folded));
+  const __m256i nibbles = _mm256_add_epi8(_mm256_and_si256(c, _mm256_set1_epi8(0x0F)),
+                                          _mm256_and_si256(letter, _mm256_set1_epi8(9)));
+  const __m256i pairs = _mm256_maddubs_epi16(nibbles, _mm256_set1_epi16(0x0110));
+  // packus works within each 128-bit half: bytes 0-7 and 16-23 hold the results.
+  const __m256i packed = _mm256_permute4x64_epi64(_mm256_packus_epi16(pairs, pairs), 0x08);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm256_castsi256_si128(packed));
+  return static_cast<unsigned>(_mm256_movemask_epi8(_mm256_or_si256(digit, letter)));
+}
+bool cpu_has_avx2() noexcept {
+  __builtin_cpu_init();  // may run before the constructors that would otherwise do it
+  return __builtin_cpu_supports("avx2");
+}
+#else
+bool cpu_has_avx2() noexcept { return false; }
+unsigned decode_thirty_two_hex_mask(const char*, std::uint8_t*) noexcept { return 0; }
 #endif
 
 /// rec.type = type. Records alternate between a few two-letter types, so the string usually
@@ -381,6 +412,7 @@ struct CaptureReader::Impl {
   std::uint64_t time_head_word = 0x3030'3030'3030'3030;  // "00000000", whose value is 0
   std::uint64_t time_head_value = 0;
   std::vector<std::uint8_t> hex_scratch;  ///< one_pass_record's decoded bytes
+  const bool avx2 = cpu_has_avx2();       ///< one_pass_record decodes 32 characters a step
 
   ~Impl() {
     ahead.reset();  // joins the thread, which reads fd
@@ -676,11 +708,24 @@ struct CaptureReader::Impl {
       std::vector<std::uint8_t>& out = hex_scratch;
       std::size_t k = 0;  // bytes decoded
       for (;;) {
-        if (2 * k + 16 > room) return false;  // the line may reach the window's end
-        if (out.size() < k + 8) out.resize(std::max<std::size_t>(2 * out.size(), k + 256));
-        const unsigned valid = decode_sixteen_hex_mask(hex + 2 * k, out.data() + k);
-        if (valid == 0xFFFF) {
-          k += 8;
+        if (out.size() < k + 16) out.resize(std::max<std::size_t>(2 * out.size(), k + 256));
+        // 32 characters per step where the CPU has AVX2 and the window has them, else 16.
+        unsigned valid;
+        unsigned all;
+        std::size_t width;
+        if (avx2 && 2 * k + 32 <= room) {
+          valid = decode_thirty_two_hex_mask(hex + 2 * k, out.data() + k);
+          all = 0xFFFF'FFFFU;
+          width = 16;
+        } else if (2 * k + 16 <= room) {
+          valid = decode_sixteen_hex_mask(hex + 2 * k, out.data() + k);
+          all = 0xFFFFU;
+          width = 8;
+        } else {
+          return false;  // the line may reach the window's end
+        }
+        if (valid == all) {
+          k += width;
           continue;
         }
         const auto j = static_cast<std::size_t>(std::countr_zero(~valid));  // first non-hex

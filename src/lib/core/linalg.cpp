@@ -28,18 +28,10 @@ Mat3 so3_exp(const Vec3& phi) {
   return Mat3::Identity() + a * K + b * (K * K);
 }
 
-Vec3 so3_log(const Mat3& R) {
-  // Axis vector w = 2 sin(theta) * u from the antisymmetric part; cos from the trace.
+Vec3 so3_log_general(const Mat3& R) {
   const Vec3 w(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
   const double ww = w.squaredNorm();  // 4 sin^2(theta)
   const double c2 = R.trace() - 1.0;  // 2 cos(theta)
-  if (ww < 4e-6 && c2 > 0.0) {
-    // theta / sin(theta) = asin(s)/s by its series in s = sin(theta) < 1e-3: the first omitted
-    // term is 35 s^8 / 1152 < 1e-25 -- exact, and neither atan2 nor a square root in the
-    // per-sample path (q = s^2 = |w|^2 / 4).
-    const double q = 0.25 * ww;
-    return 0.5 * (1.0 + q * (1.0 / 6.0 + q * (3.0 / 40.0 + q * (5.0 / 112.0)))) * w;
-  }
   const double s2 = std::sqrt(ww);  // 2 sin(theta)
   const double theta = std::atan2(s2, c2);
   if (theta < 1e-4) {

@@ -63,8 +63,8 @@ Vec3 AnnualAberration::apply(const Vec3& p, const AberrationState& s) {
   double pnat[3] = {p.x(), p.y(), p.z()};
   double v[3] = {s.v_over_c.x(), s.v_over_c.y(), s.v_over_c.z()};
   double ppr[3];
-  eraAb(pnat, v, s.sun_dist_au, s.bm1, ppr);
-  return Vec3(ppr[0], ppr[1], ppr[2]).normalized();
+  eraAb(pnat, v, s.sun_dist_au, s.bm1, ppr);  // a unit vector (eraAb normalises it)
+  return Vec3(ppr[0], ppr[1], ppr[2]);
 }
 
 Vec3 AnnualAberration::unapply(const Vec3& p_apparent, const AberrationState& s) {

@@ -145,8 +145,14 @@ void Estimator::accept(const Observation& o, std::uint64_t id) {
   add_allan(o, d_ref);
   if (longest_window_s_ > 0.0) {
     window_.emplace_back(o.t, o.C_body_itrs);
+    window_t_ns_.push_back(o.t.ns);
     const auto horizon_ns = static_cast<std::int64_t>(longest_window_s_ * 1e9);
-    while (!window_.empty() && window_.front().first.ns <= o.t.ns - horizon_ns) window_.pop_front();
+    // The expiry test reads the times' own queue: window_'s front is an hour of samples
+    // (~3 MB) behind, out of every cache, and reading it cost a miss per sample.
+    while (!window_t_ns_.empty() && window_t_ns_.front() <= o.t.ns - horizon_ns) {
+      window_t_ns_.pop_front();
+      window_.pop_front();
+    }
   }
 }
 

@@ -94,7 +94,10 @@ __attribute__((target("pclmul,sse2"))) unsigned fold_clmul(unsigned r, const std
 }
 
 bool have_clmul() noexcept {
-  static const bool yes = __builtin_cpu_supports("pclmul") && __builtin_cpu_supports("sse2");
+  static const bool yes = [] {
+    __builtin_cpu_init();  // may run before the constructors that would otherwise do it
+    return __builtin_cpu_supports("pclmul") && __builtin_cpu_supports("sse2");
+  }();
   return yes;
 }
 #endif
