@@ -323,6 +323,87 @@ TEST(CaptureReader, FileAndMemoryAgreeAcrossBufferBoundaries) {
   EXPECT_EQ(f.metadata, m.metadata);
 }
 
+/// The record a line is, by a plain reference reading of capture-format.md (for well-formed
+/// tx/rx lines only).
+CaptureRecord reference_record(const std::string& line, std::size_t line_no) {
+  CaptureRecord r;
+  const std::size_t sp1 = line.find(' '), sp2 = line.find(' ', sp1 + 1);
+  r.t_ns = std::stoll(line.substr(0, sp1));
+  r.type = line.substr(sp1 + 1, sp2 - sp1 - 1);
+  r.dir = r.type == "tx" ? Dir::tx : Dir::rx;
+  const std::string hex = line.substr(sp2 + 1);
+  for (std::size_t i = 0; i < hex.size(); i += 2)
+    r.bytes.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
+  r.line = line_no;
+  return r;
+}
+
+TEST(CaptureReader, EveryHexLengthAndCaseAgreesWithAReferenceReading) {
+  // The common tx/rx line is parsed in one pass, its newline found by the hex decoder 16 or 32
+  // characters at a time; lines of every length around those steps, upper and lower case,
+  // times of 1 to 19 digits, must give exactly the records a plain reading gives, from memory
+  // and from a file read through a small buffer (lines then straddle refills).
+  std::string text = "# nightsky-capture 1\n";
+  std::vector<std::string> lines;
+  std::uint32_t x = 12345;
+  const auto rnd = [&x] { return (x = x * 1664525U + 1013904223U) >> 8; };
+  for (int i = 0; i < 2000; ++i) {
+    const std::size_t nbytes = 1 + static_cast<std::size_t>(i % 83);
+    std::string hex;
+    for (std::size_t k = 0; k < nbytes; ++k) {
+      static constexpr char kLower[] = "0123456789abcdef", kUpper[] = "0123456789ABCDEF";
+      const char* digits = (i % 7 == 3) ? kUpper : kLower;
+      const unsigned b = rnd() & 0xFF;
+      hex += digits[b >> 4];
+      hex += digits[b & 0xF];
+    }
+    const std::int64_t t = i % 19 == 0 ? static_cast<std::int64_t>(rnd() % 1000) : kT0 + i;
+    lines.push_back(std::to_string(t) + (i % 3 == 0 ? " tx " : " rx ") + hex);
+    text += lines.back() + "\n";
+  }
+  TempPath p;
+  write_file(p.str(), text);
+  CaptureReaderOptions small;
+  small.buffer_bytes = 4096;
+  for (const ReadAll& got : {read_text(text), read_all(CaptureReader::open(p.str(), small)),
+                             read_all(CaptureReader::open(p.str()))}) {
+    ASSERT_FALSE(got.open_error);
+    ASSERT_TRUE(got.errors.empty()) << got.errors.front().to_string();
+    ASSERT_EQ(got.records.size(), lines.size());
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      const CaptureRecord want = reference_record(lines[i], i + 2);
+      const CaptureRecord& r = got.records[i];
+      ASSERT_TRUE(r.t_ns == want.t_ns && r.dir == want.dir && r.type == want.type &&
+                  r.bytes == want.bytes && r.line == want.line && r.text.empty())
+          << "line " << i + 2 << ": " << lines[i];
+    }
+  }
+}
+
+TEST(CaptureReader, MalformedLinesGiveTheirErrorsInTheMiddleOfTheInputToo) {
+  // The one-pass parser sees a line only when plenty of input follows it; a malformed line must
+  // then be left to the general parser and give the same error as at the end of the input.
+  const std::vector<std::string> bad = {
+      "1797620400001250304 tx c0e",       "1797620400001250304 tx c0zz",
+      "1797620400001250304 tx c0 11a",    "1797620400001250304 tx c011\r",
+      "1797620400001250304 tx",           "1797620400001250304 rx ",
+      "99999999999999999999 tx c0",       "1797620400001250304  tx c0",
+      "12a3 tx c0",                       "1797620400001250304 tx " + std::string(39, 'a'),
+      "1797620400001250304 tx " + std::string(64, 'b') + "g0",
+  };
+  const std::string good = std::to_string(kT0) + " rx " + std::string(120, 'c');
+  for (const std::string& line : bad) {
+    const std::string tail = "\n" + good + "\n" + good + "\n";
+    const ReadAll end = read_text("# nightsky-capture 1\n" + good + "\n" + line + "\n");
+    const ReadAll mid = read_text("# nightsky-capture 1\n" + good + "\n" + line + tail);
+    ASSERT_EQ(end.errors.size(), 1U) << line;
+    ASSERT_EQ(mid.errors.size(), 1U) << line;
+    EXPECT_EQ(mid.errors[0].line, 3U) << line;
+    EXPECT_EQ(mid.errors[0].message, end.errors[0].message) << line;
+    EXPECT_EQ(mid.records.size(), 3U) << line;  // the good lines around it
+  }
+}
+
 TEST(CaptureReader, OverlongLineIsFatal) {
   TempPath p;
   write_file(p.str(), "# nightsky-capture 1\n1 tx " + std::string(20000, 'a') + "\n2 tx c0\n");

@@ -264,6 +264,129 @@ TEST_F(CaptureZstd, ReadsAPipe) {
   }
 }
 
+/// A few MiB of capture text: records of many lengths, and lines longer than the decompression
+/// thread's headroom (64 KiB) and than its chunks (1 MiB), which it must join across chunks.
+std::string big_capture_text() {
+  std::string text = "# nightsky-capture 1\n# device: /dev/ttyUSB0\n";
+  std::uint32_t x = 7;
+  for (int i = 0; i < 60000; ++i) {
+    text += std::to_string(1797620400001250304 + 100'000'000LL * i) + (i % 4 == 0 ? " tx " : " rx ");
+    const int n = 1 + i % 61;
+    for (int k = 0; k < n; ++k) {
+      static constexpr char kHexDigits[] = "0123456789abcdef";
+      x = x * 1664525U + 1013904223U;
+      text += kHexDigits[x >> 28];
+      text += kHexDigits[(x >> 24) & 0xF];
+    }
+    text += '\n';
+    if (i == 20000) text += "1797620400001250304 ev " + std::string(100'000, 'e') + "\n";
+    if (i == 40000) text += "1797620400001250304 rx " + std::string(3'000'000, 'd') + "\n";
+  }
+  return text;
+}
+
+/// Compressed with a content checksum, as our archives are (damage is then always caught).
+std::string zstd_compress_checked(std::string_view text) {
+  ZSTD_CCtx* c = ZSTD_createCCtx();
+  EXPECT_FALSE(ZSTD_isError(ZSTD_CCtx_setParameter(c, ZSTD_c_checksumFlag, 1)));
+  std::string out(ZSTD_compressBound(text.size()), '\0');
+  const std::size_t n = ZSTD_compress2(c, out.data(), out.size(), text.data(), text.size());
+  ZSTD_freeCCtx(c);
+  EXPECT_FALSE(ZSTD_isError(n));
+  out.resize(n);
+  return out;
+}
+
+CaptureReaderOptions threaded() {
+  CaptureReaderOptions o;
+  o.decompress_thread = true;
+  return o;
+}
+
+TEST_F(CaptureZstd, DecompressedAheadOnAThreadGivesTheSameRecordsErrorsAndProgress) {
+  const std::string text = big_capture_text();
+  spit(path("big.cap"), text);
+  const std::string z = zstd_compress(text, 1);
+  spit(path("big.zst"), z);
+  const Drained plain = drain(CaptureReader::open(path("big.cap")));
+  ASSERT_EQ(plain.records.size(), 60002U);
+  expect_same_records(plain, drain(CaptureReader::open(path("big.zst"), threaded())));
+  CaptureReaderOptions small = threaded();
+  small.buffer_bytes = 4096;
+  expect_same_records(plain, drain(CaptureReader::open(path("big.zst"), small)));
+  // The committed night too, and its figures.
+  expect_same_records(drain(CaptureReader::open(kNight)),
+                      drain(CaptureReader::open(zst_, threaded())));
+  Pipeline pipe(PipelineConfig{}, Pipeline::Source::replay);
+  ASSERT_TRUE(replay_captures({zst_}, pipe, {}, threaded()));
+  EXPECT_EQ(pipe.stats_json(), replay_json({kNight}));
+
+  // Progress: the compressed bytes behind the text taken, all of them at the end.
+  {
+    auto r = CaptureReader::open(path("big.zst"), threaded());
+    ASSERT_TRUE(r);
+    CaptureRecord rec;
+    std::uint64_t last = 0;
+    while (r->next(rec).value()) {
+      EXPECT_GE(r->bytes_consumed(), last);
+      last = r->bytes_consumed();
+    }
+    EXPECT_EQ(r->bytes_consumed(), z.size());
+    EXPECT_TRUE(r->compressed());
+  }
+  // Truncated and corrupt: the same fatal errors as without the thread.
+  for (const std::size_t keep : {std::size_t{300}, z.size() / 2, z.size() - 1}) {
+    spit(path("cut.zst"), z.substr(0, keep));
+    const Drained a = drain(CaptureReader::open(path("cut.zst")));
+    const Drained b = drain(CaptureReader::open(path("cut.zst"), threaded()));
+    EXPECT_NE(b.error.find("truncated zstd data"), std::string::npos) << b.error;
+    EXPECT_NE(b.error.find("compressed byte offset " + std::to_string(keep)), std::string::npos)
+        << b.error;
+    EXPECT_EQ(a.error, b.error);
+  }
+  std::string bad = zstd_compress_checked(text);
+  bad[bad.size() / 3] = static_cast<char>(bad[bad.size() / 3] ^ 0x5A);
+  spit(path("bad.zst"), bad);
+  // Caught by the checksum at the frame's end; the offset is where the decoder had got to,
+  // which depends on how much it was asked for at a time, so only its range is checked.
+  for (const CaptureReaderOptions& o : {CaptureReaderOptions{}, threaded()}) {
+    const Drained d = drain(CaptureReader::open(path("bad.zst"), o));
+    const std::string want = path("bad.zst") + ": corrupt zstd data at compressed byte offset ";
+    const std::size_t found = d.error.find(want);
+    ASSERT_NE(found, std::string::npos) << d.error;
+    const std::uint64_t offset = std::stoull(d.error.substr(found + want.size()));
+    EXPECT_LE(offset, bad.size());
+    EXPECT_GE(offset + 140 * 1024, bad.size() / 3) << d.error;
+  }
+}
+
+TEST_F(CaptureZstd, AReaderLeftEarlyStopsItsDecompressionThread) {
+  // A reader closed after a few records (a probe, an error) joins its thread, which may be
+  // waiting for a free buffer; with a pipe there is no thread at all (its read could block).
+  spit(path("big.zst"), zstd_compress(big_capture_text(), 1));
+  for (int i = 0; i < 20; ++i) {
+    auto r = CaptureReader::open(path("big.zst"), threaded());
+    ASSERT_TRUE(r);
+    CaptureRecord rec;
+    for (int k = 0; k < i * 50; ++k) ASSERT_TRUE(r->next(rec).value());
+  }
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  std::thread writer([&, w = fds[1]] {
+    const std::string data = bytes_;
+    std::size_t off = 0;
+    while (off < data.size()) {
+      const ssize_t n = ::write(w, data.data() + off, data.size() - off);
+      if (n <= 0) break;
+      off += static_cast<std::size_t>(n);
+    }
+    ::close(w);
+  });
+  const Drained d = drain(CaptureReader::from_fd(UniqueFd(fds[0]), "<pipe>", threaded()));
+  writer.join();
+  expect_same_records(drain(CaptureReader::open(kNight)), d);
+}
+
 /// Standard input replaced by `path` for the scope.
 class StdinFrom {
  public:
