@@ -7,13 +7,13 @@
 #include "nightsky/estimator/layer.hpp"
 
 #include <array>
-#include <deque>
 #include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "nightsky/core/rejection.hpp"
+#include "nightsky/core/ring.hpp"
 #include "nightsky/core/time.hpp"
 #include "nightsky/earth/earth_config.hpp"
 #include "nightsky/estimator/allan.hpp"
@@ -194,8 +194,8 @@ class Estimator {
   std::optional<UtcNs> allan_prev_t_;
   // Rolling windows: the samples of the longest window (bounded by its duration).
   double longest_window_s_ = 0.0;
-  std::deque<std::pair<UtcNs, Mat3>> window_;
-  std::deque<std::int64_t> window_t_ns_;  ///< window_'s times again, for the expiry test
+  Ring<std::pair<UtcNs, Mat3>> window_;
+  Ring<std::int64_t> window_t_ns_;  ///< window_'s times again, for the expiry test
 };
 
 std::string to_string(EarthRateVerdict v);

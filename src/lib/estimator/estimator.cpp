@@ -144,7 +144,7 @@ void Estimator::accept(const Observation& o, std::uint64_t id) {
   if (temp_now_) thermal_.add(d_ref, *temp_now_);
   add_allan(o, d_ref);
   if (longest_window_s_ > 0.0) {
-    window_.emplace_back(o.t, o.C_body_itrs);
+    window_.push_back({o.t, o.C_body_itrs});
     window_t_ns_.push_back(o.t.ns);
     const auto horizon_ns = static_cast<std::int64_t>(longest_window_s_ * 1e9);
     // The expiry test reads the times' own queue: window_'s front is an hour of samples
@@ -339,8 +339,9 @@ void Estimator::finalize(EstimatorSummary& s, Scope scope) const {
     for (double w : cfg_.windows_s) {
       const auto horizon_ns = static_cast<std::int64_t>(w * 1e9);
       std::size_t count = 0;
-      for (auto it = window_.rbegin(); it != window_.rend(); ++it, ++count) {
-        if (it->first.ns <= t_end.ns - horizon_ns) break;
+      while (count < window_.size() &&
+             window_[window_.size() - 1 - count].first.ns > t_end.ns - horizon_ns) {
+        ++count;
       }
       const std::size_t first = window_.size() - count;
       WindowFigures wf{
