@@ -47,6 +47,8 @@ class EarthOrientation {
   Mat3 C_itrs_gcrs(UtcNs t);
   /// C_itrs_cirs = W * R3(ERA): ITRS from CIRS.
   Mat3 C_itrs_cirs(UtcNs t) const;
+  /// C_body_cirs * C_itrs_cirs(t)^T, in fewer operations than forming C_itrs_cirs.
+  Mat3 C_body_itrs(const Mat3& C_body_cirs, UtcNs t) const;
 
   const TimeScales& time_scales() const { return ts_; }
   /// Number of full eraC2i06a evaluations made by the cache (for benchmarks and tests).
@@ -69,6 +71,8 @@ class EarthOrientation {
   mutable double era_ref_sin_ = 0.0, era_ref_cos_ = 1.0;
   /// The ERA reference of t's cell (updated when t leaves it) and, in d_rad, t's increment.
   double era_ref(UtcNs t, double& d_rad) const;
+  /// sin and cos of era_rad(t), from the reference's (no sincos per sample).
+  void era_sin_cos(UtcNs t, double& s, double& c) const;
 };
 
 }  // namespace nightsky

@@ -55,7 +55,9 @@ AberrationState AnnualAberration::state(UtcNs t) {
   AberrationState s{};
   s.v_over_c = a_.v_over_c + f * (b_.v_over_c - a_.v_over_c);
   s.sun_dist_au = a_.sun_dist_au + f * (b_.sun_dist_au - a_.sun_dist_au);
-  s.bm1 = std::sqrt(1.0 - s.v_over_c.squaredNorm());
+  // sqrt(1 - |v|^2) ~ 1 - 5e-9 moves by ~1e-13 in an hour: interpolated like the rest (its
+  // curvature between the nodes is ~1e-22), not a square root per sample.
+  s.bm1 = a_.bm1 + f * (b_.bm1 - a_.bm1);
   return s;
 }
 

@@ -112,8 +112,27 @@ Mat3 EarthOrientation::C_cirs_gcrs(UtcNs t) {
   return node_a_ + f * (node_b_ - node_a_);
 }
 
+Mat3 EarthOrientation::C_body_itrs(const Mat3& C_body_cirs, UtcNs t) const {
+  // C_body_cirs (W R3(ERA))^T = (C_body_cirs R3(ERA)^T) W^T; R3^T mixes two columns only.
+  double s = 0.0, c = 1.0;
+  era_sin_cos(t, s, c);
+  Mat3 tirs;
+  tirs.col(0) = c * C_body_cirs.col(0) + s * C_body_cirs.col(1);
+  tirs.col(1) = c * C_body_cirs.col(1) - s * C_body_cirs.col(0);
+  tirs.col(2) = C_body_cirs.col(2);
+  return tirs * W_.transpose();
+}
+
 Mat3 EarthOrientation::C_itrs_cirs(UtcNs t) const {
-  // R3(ERA) from the reference's sine and cosine and the increment d (0 <= d < 0.064 rad, the
+  double s = 0.0, c = 1.0;
+  era_sin_cos(t, s, c);
+  Mat3 r3;
+  r3 << c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0;  // rot_z_passive(ERA)
+  return W_ * r3;
+}
+
+void EarthOrientation::era_sin_cos(UtcNs t, double& s, double& c) const {
+  // From the reference's sine and cosine and the increment d (0 <= d < 0.064 rad, the
   // span of a reference cell) by the angle-addition formulas, sin d and cos d by their series
   // (first omitted terms d^11/11! < 2e-21 and d^12/12! < 1e-23): no sincos per sample.
   double d = 0.0;
@@ -123,11 +142,8 @@ Mat3 EarthOrientation::C_itrs_cirs(UtcNs t) const {
       d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
   const double cd =
       1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
-  const double s = era_ref_sin_ * cd + era_ref_cos_ * sd;
-  const double c = era_ref_cos_ * cd - era_ref_sin_ * sd;
-  Mat3 r3;
-  r3 << c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0;  // rot_z_passive(ERA)
-  return W_ * r3;
+  s = era_ref_sin_ * cd + era_ref_cos_ * sd;
+  c = era_ref_cos_ * cd - era_ref_sin_ * sd;
 }
 
 Mat3 EarthOrientation::C_itrs_gcrs(UtcNs t) {

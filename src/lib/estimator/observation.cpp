@@ -17,8 +17,7 @@ Observation ObservationBuilder::build(UtcNs t, const Mat3& C_reported) {
       mode_ == AberrationMode::annual ? aberration_.correct(C_reported, t) : C_reported;
   const Mat3 C_cirs_gcrs = earth_.C_cirs_gcrs(t);
   const Mat3 C_body_cirs = C_body_gcrs * C_cirs_gcrs.transpose();
-  const Mat3 C_itrs_cirs = earth_.C_itrs_cirs(t);
-  return {t, C_body_cirs * C_itrs_cirs.transpose(), C_body_cirs};
+  return {t, earth_.C_body_itrs(C_body_cirs, t), C_body_cirs};
 }
 
 Observation ObservationBuilder::build_full(UtcNs t, const Mat3& C_reported) {
