@@ -21,7 +21,8 @@ options re-run the night with other choices.
 
 A _CAPTURE_ is a file (plain or zstd-compressed), _-_ for standard input, or a session directory
 of *nightskyd*(8): its _capture_, else its _capture.zst_ (after a crash during archiving both may
-be there; the night is read once).
+be there; the night is read once). A compressed file is decompressed on a second thread, ahead
+of the replay, so on a machine with a free core it replays about as fast as the plain file.
 
 With *--campaign* the inputs are the nights of a campaign: capture files (plain or _.zst_),
 session directories (_<state>/<session-id>/_ with _capture_ or _capture.zst_) or state
@@ -30,6 +31,8 @@ whose session events carry the same id are one night (a night split over files),
 time order; different sessions are different nights. The nights are replayed in parallel, one
 per worker thread, each with the configuration recorded in its own capture (or *--config* and
 the flags, for every night), and each night's figures are those of a replay of that night alone.
+(With at least as many nights as cores, each worker decompresses its own night: the cores are
+already busy.)
 Without *--json* a line per night and the campaign summary are printed; with *--json* the
 document nightsky-campaign/1 (docs/campaign-json.md).
 

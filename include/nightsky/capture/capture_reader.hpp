@@ -1,10 +1,13 @@
 // Streaming reader of capture files, version 1 (capture-format.md). Built for whole nights
-// (~100 MB, ~864k records, parsed well above 200 MB/s): 256 KiB read(2) calls into one buffer,
-// lines found with memchr, table-driven hex, and no allocation per record once the caller's
-// CaptureRecord has grown (its vector and strings are reused). Also reads from memory (tests,
-// fuzzing) through the same code path. zstd-compressed captures (recognised by the zstd magic
-// number, whatever the name) are decompressed on the fly, a buffer at a time (or ahead, on a
-// thread: CaptureReaderOptions::decompress_thread); `-` is stdin.
+// (~100 MB, ~1.8 M records): 256 KiB read(2) calls into one buffer, and no allocation per record
+// once the caller's CaptureRecord has grown (its vector and strings are reused). The common
+// record, a well-formed tx/rx line, is parsed in one pass: SIMD hex (32 digits a step with AVX2
+// where the CPU has it, else 16 with SSE2) whose first non-hex character is the newline; any
+// other line (comments, events, malformed lines, a line at the end of the buffer) goes through
+// the general parser, which finds the line with memchr and names what is wrong. Also reads from
+// memory (tests, fuzzing) through the same code. zstd-compressed captures (recognised by the
+// zstd magic number, whatever the name) are decompressed on the fly, a buffer at a time (or
+// ahead, on a thread: CaptureReaderOptions::decompress_thread); `-` is stdin.
 #pragma once
 
 #include "nightsky/capture/layer.hpp"
