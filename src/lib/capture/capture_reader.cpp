@@ -411,7 +411,6 @@ struct CaptureReader::Impl {
   // record's time and their value, reused when the next record starts with the same eight.
   std::uint64_t time_head_word = 0x3030'3030'3030'3030;  // "00000000", whose value is 0
   std::uint64_t time_head_value = 0;
-  std::vector<std::uint8_t> hex_scratch;  ///< one_pass_record's decoded bytes
   const bool avx2 = cpu_has_avx2();       ///< one_pass_record decodes 32 characters a step
 
   ~Impl() {
@@ -703,9 +702,9 @@ struct CaptureReader::Impl {
       }
       const char* const hex = ty + 3;
       const std::size_t room = n - static_cast<std::size_t>(hex - p);  // characters left
-      // Decoded into a scratch buffer that only grows, then copied (rec.bytes's resize would
-      // zero-fill what it grows by, for every record).
-      std::vector<std::uint8_t>& out = hex_scratch;
+      // Decoded in place: rec.bytes grows without zero-filling (CaptureRecord::Bytes), and
+      // shrinks to the record's length at the end (keeping its capacity).
+      CaptureRecord::Bytes& out = rec.bytes;
       std::size_t k = 0;  // bytes decoded
       for (;;) {
         if (out.size() < k + 16) out.resize(std::max<std::size_t>(2 * out.size(), k + 256));
@@ -734,7 +733,7 @@ struct CaptureReader::Impl {
         break;
       }
       if (k == 0) return false;  // no hex: the slow path's error
-      rec.bytes.assign(out.data(), out.data() + k);
+      out.resize(k);
       const std::size_t len = static_cast<std::size_t>(hex - p) + 2 * k;  // without the newline
       rec.t_ns = static_cast<std::int64_t>(t);
       rec.dir = dir;

@@ -17,7 +17,7 @@ namespace nightsky {
 namespace {
 
 namespace fs = std::filesystem;
-using Bytes = std::vector<std::uint8_t>;
+using Bytes = CaptureRecord::Bytes;
 using Dir = CaptureRecord::Dir;
 
 constexpr std::int64_t kT0 = 1797620400001250304;
