@@ -54,10 +54,10 @@ struct CaptureRecord {
 
   std::int64_t t_ns = 0;  ///< ns since 1970-01-01T00:00:00 UTC, POSIX count (CLOCK_REALTIME)
   Dir dir = Dir::tx;
-  Bytes bytes;                      ///< tx / rx: raw wire bytes (SLIP escaped, FENDs included)
-  std::string text;                 ///< ev: payload; other: the rest of the line after the type
-  std::string type;                 ///< the record type word as written ("tx", "rx", "ev", ...)
-  std::size_t line = 0;             ///< 1-based line number in the file (reader only)
+  Bytes bytes;           ///< tx / rx: raw wire bytes (SLIP escaped, FENDs included)
+  std::string text;      ///< ev: payload; other: the rest of the line after the type
+  std::string type;      ///< the record type word as written ("tx", "rx", "ev", ...)
+  std::size_t line = 0;  ///< 1-based line number in the file (reader only)
 };
 
 /// "tx", "rx", "ev", "other".

@@ -149,7 +149,7 @@ unsigned decode_sixteen_hex_mask(const char* in, std::uint8_t* out) noexcept {
 /// The same for thirty-two characters to sixteen bytes, with AVX2 (call only where
 /// cpu_has_avx2()): the digit pairs combine by one multiply-add (first * 16 + second).
 __attribute__((target("avx2"))) unsigned decode_thirty_two_hex_mask(const char* in,
-                                                                   std::uint8_t* out) noexcept {
+                                                                    std::uint8_t* out) noexcept {
   const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(in));
   const __m256i digit = _mm256_and_si256(_mm256_cmpgt_epi8(c, _mm256_set1_epi8('0' - 1)),
                                          _mm256_cmpgt_epi8(_mm256_set1_epi8('9' + 1), c));
@@ -169,8 +169,12 @@ bool cpu_has_avx2() noexcept {
   return __builtin_cpu_supports("avx2");
 }
 #else
-bool cpu_has_avx2() noexcept { return false; }
-unsigned decode_thirty_two_hex_mask(const char*, std::uint8_t*) noexcept { return 0; }
+bool cpu_has_avx2() noexcept {
+  return false;
+}
+unsigned decode_thirty_two_hex_mask(const char*, std::uint8_t*) noexcept {
+  return 0;
+}
 #endif
 
 /// rec.type = type. Records alternate between a few two-letter types, so the string usually
@@ -267,9 +271,8 @@ struct ZstdSource {
       }
       frame_hint = r;
       if (input_done && out.pos == before && r != 0) {
-        f.error =
-            "truncated zstd data: the input ends inside a frame at compressed byte offset " +
-            std::to_string(consumed()) + " (a partial copy or an interrupted compression?)";
+        f.error = "truncated zstd data: the input ends inside a frame at compressed byte offset " +
+                  std::to_string(consumed()) + " (a partial copy or an interrupted compression?)";
         return f;
       }
     }
@@ -290,10 +293,10 @@ class ZstdAhead {
   static constexpr std::size_t kBuffers = 4;
 
   struct Chunk {
-    std::vector<char> buf;     ///< text at [kHeadroom, kHeadroom + size)
+    std::vector<char> buf;  ///< text at [kHeadroom, kHeadroom + size)
     std::size_t size = 0;
-    bool eof = false;          ///< the input ended after this chunk's text
-    std::string error;         ///< set: decompression failed after the chunks before this one
+    bool eof = false;   ///< the input ended after this chunk's text
+    std::string error;  ///< set: decompression failed after the chunks before this one
     int err_no = 0;
     std::uint64_t consumed = 0;  ///< compressed bytes taken, up to the end of this chunk
   };
@@ -411,7 +414,7 @@ struct CaptureReader::Impl {
   // record's time and their value, reused when the next record starts with the same eight.
   std::uint64_t time_head_word = 0x3030'3030'3030'3030;  // "00000000", whose value is 0
   std::uint64_t time_head_value = 0;
-  const bool avx2 = cpu_has_avx2();       ///< one_pass_record decodes 32 characters a step
+  const bool avx2 = cpu_has_avx2();  ///< one_pass_record decodes 32 characters a step
 
   ~Impl() {
     ahead.reset();  // joins the thread, which reads fd

@@ -32,7 +32,7 @@ Vec3 so3_log_general(const Mat3& R) {
   const Vec3 w(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
   const double ww = w.squaredNorm();  // 4 sin^2(theta)
   const double c2 = R.trace() - 1.0;  // 2 cos(theta)
-  const double s2 = std::sqrt(ww);  // 2 sin(theta)
+  const double s2 = std::sqrt(ww);    // 2 sin(theta)
   const double theta = std::atan2(s2, c2);
   if (theta < 1e-4) {
     // theta / sin(theta) by series: exact to < 1e-20 relative here.

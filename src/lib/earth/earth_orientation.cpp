@@ -141,7 +141,8 @@ void EarthOrientation::era_sin_cos(UtcNs t, double& s, double& c) const {
   const double sd =
       d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
   const double cd =
-      1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
+      1.0 -
+      d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
   s = era_ref_sin_ * cd + era_ref_cos_ * sd;
   c = era_ref_cos_ * cd - era_ref_sin_ * sd;
 }

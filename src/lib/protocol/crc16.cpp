@@ -74,9 +74,9 @@ constexpr std::uint64_t kFoldHigh = reflected_x_pow_mod(191);  // for H, the reg
 constexpr std::uint64_t kFoldLow = reflected_x_pow_mod(127);   // for L, its high half
 
 __attribute__((target("pclmul,sse2"))) unsigned fold_clmul(unsigned r, const std::uint8_t*& p,
-                                                            std::size_t& n) noexcept {
-  const __m128i k = _mm_set_epi64x(static_cast<long long>(kFoldLow),
-                                   static_cast<long long>(kFoldHigh));
+                                                           std::size_t& n) noexcept {
+  const __m128i k =
+      _mm_set_epi64x(static_cast<long long>(kFoldLow), static_cast<long long>(kFoldHigh));
   // The register folds into the first two bytes, as in the table code.
   __m128i f = _mm_xor_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)),
                             _mm_cvtsi32_si128(static_cast<int>(r)));
@@ -85,8 +85,7 @@ __attribute__((target("pclmul,sse2"))) unsigned fold_clmul(unsigned r, const std
   for (; n >= 16; n -= 16, p += 16) {
     const __m128i hi = _mm_clmulepi64_si128(f, k, 0x00);  // H * x^191
     const __m128i lo = _mm_clmulepi64_si128(f, k, 0x11);  // L * x^127
-    f = _mm_xor_si128(_mm_xor_si128(hi, lo),
-                      _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+    f = _mm_xor_si128(_mm_xor_si128(hi, lo), _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
   }
   alignas(16) std::uint8_t folded[16];
   _mm_store_si128(reinterpret_cast<__m128i*>(folded), f);

@@ -384,11 +384,16 @@ TEST(CaptureReader, MalformedLinesGiveTheirErrorsInTheMiddleOfTheInputToo) {
   // The one-pass parser sees a line only when plenty of input follows it; a malformed line must
   // then be left to the general parser and give the same error as at the end of the input.
   const std::vector<std::string> bad = {
-      "1797620400001250304 tx c0e",       "1797620400001250304 tx c0zz",
-      "1797620400001250304 tx c0 11a",    "1797620400001250304 tx c011\r",
-      "1797620400001250304 tx",           "1797620400001250304 rx ",
-      "99999999999999999999 tx c0",       "1797620400001250304  tx c0",
-      "12a3 tx c0",                       "1797620400001250304 tx " + std::string(39, 'a'),
+      "1797620400001250304 tx c0e",
+      "1797620400001250304 tx c0zz",
+      "1797620400001250304 tx c0 11a",
+      "1797620400001250304 tx c011\r",
+      "1797620400001250304 tx",
+      "1797620400001250304 rx ",
+      "99999999999999999999 tx c0",
+      "1797620400001250304  tx c0",
+      "12a3 tx c0",
+      "1797620400001250304 tx " + std::string(39, 'a'),
       "1797620400001250304 tx " + std::string(64, 'b') + "g0",
   };
   const std::string good = std::to_string(kT0) + " rx " + std::string(120, 'c');

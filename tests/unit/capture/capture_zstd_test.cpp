@@ -270,7 +270,8 @@ std::string big_capture_text() {
   std::string text = "# nightsky-capture 1\n# device: /dev/ttyUSB0\n";
   std::uint32_t x = 7;
   for (int i = 0; i < 60000; ++i) {
-    text += std::to_string(1797620400001250304 + 100'000'000LL * i) + (i % 4 == 0 ? " tx " : " rx ");
+    text +=
+        std::to_string(1797620400001250304 + 100'000'000LL * i) + (i % 4 == 0 ? " tx " : " rx ");
     const int n = 1 + i % 61;
     for (int k = 0; k < n; ++k) {
       static constexpr char kHexDigits[] = "0123456789abcdef";
