@@ -13,6 +13,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <deque>
+#include <exception>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -108,8 +109,9 @@ std::uint32_t decode_eight_hex(std::uint64_t w, std::uint64_t& bad) noexcept {
 
 #if defined(__SSE2__)
 /// Sixteen hex digits to eight bytes with SSE2 (every x86-64 host): decode_eight_hex's steps
-/// with one character per lane. false if a character is not a hex digit (out is then garbage).
-bool decode_sixteen_hex(const char* in, std::uint8_t* out) noexcept {
+/// with one character per lane. Returns which of the sixteen characters are hex digits (bit j
+/// for in[j]); the bytes stored for a pair with a non-digit are garbage.
+unsigned decode_sixteen_hex_mask(const char* in, std::uint8_t* out) noexcept {
   const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in));
   // Signed compares: bytes >= 0x80 are negative, so they fall outside both ranges.
   const __m128i digit = _mm_and_si128(_mm_cmpgt_epi8(c, _mm_set1_epi8('0' - 1)),
@@ -124,24 +126,12 @@ bool decode_sixteen_hex(const char* in, std::uint8_t* out) noexcept {
   const __m128i pairs = _mm_or_si128(
       _mm_and_si128(_mm_slli_epi16(nibbles, 4), _mm_set1_epi16(0xF0)), _mm_srli_epi16(nibbles, 8));
   _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(pairs, pairs));
-  return _mm_movemask_epi8(_mm_or_si128(digit, letter)) == 0xFFFF;
+  return static_cast<unsigned>(_mm_movemask_epi8(_mm_or_si128(digit, letter)));
 }
 
-/// decode_sixteen_hex, returning instead which of the sixteen characters are hex digits (bit j
-/// for in[j]); the bytes stored for a pair with a non-digit are garbage.
-unsigned decode_sixteen_hex_mask(const char* in, std::uint8_t* out) noexcept {
-  const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in));
-  const __m128i digit = _mm_and_si128(_mm_cmpgt_epi8(c, _mm_set1_epi8('0' - 1)),
-                                      _mm_cmplt_epi8(c, _mm_set1_epi8('9' + 1)));
-  const __m128i folded = _mm_or_si128(c, _mm_set1_epi8(0x20));
-  const __m128i letter = _mm_and_si128(_mm_cmpgt_epi8(folded, _mm_set1_epi8('a' - 1)),
-                                       _mm_cmplt_epi8(folded, _mm_set1_epi8('f' + 1)));
-  const __m128i nibbles =
-      _mm_add_epi8(_mm_and_si128(c, _mm_set1_epi8(0x0F)), _mm_and_si128(letter, _mm_set1_epi8(9)));
-  const __m128i pairs = _mm_or_si128(
-      _mm_and_si128(_mm_slli_epi16(nibbles, 4), _mm_set1_epi16(0xF0)), _mm_srli_epi16(nibbles, 8));
-  _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(pairs, pairs));
-  return static_cast<unsigned>(_mm_movemask_epi8(_mm_or_si128(digit, letter)));
+/// decode_sixteen_hex_mask: false if a character is not a hex digit (out is then garbage).
+bool decode_sixteen_hex(const char* in, std::uint8_t* out) noexcept {
+  return decode_sixteen_hex_mask(in, out) == 0xFFFFU;
 }
 #endif
 
@@ -301,8 +291,14 @@ class ZstdAhead {
     std::uint64_t consumed = 0;  ///< compressed bytes taken, up to the end of this chunk
   };
 
-  ZstdAhead(std::unique_ptr<ZstdSource> z, int fd) : z_(std::move(z)), fd_(fd) {
-    thread_ = std::thread([this] { run(); });
+  /// Takes z (given back if the thread cannot be started: std::system_error is rethrown).
+  ZstdAhead(std::unique_ptr<ZstdSource>& z, int fd) : z_(std::move(z)), fd_(fd) {
+    try {
+      thread_ = std::thread([this] { run(); });
+    } catch (...) {
+      z = std::move(z_);
+      throw;
+    }
   }
   ~ZstdAhead() {
     {
@@ -335,7 +331,22 @@ class ZstdAhead {
   }
 
  private:
-  void run() {
+  void run() noexcept {
+    try {
+      produce();
+    } catch (const std::exception& e) {  // out of memory for a buffer: the reader's error
+      Chunk c;
+      c.error = std::string("decompression stopped: ") + e.what();
+      c.consumed = z_->consumed();
+      {
+        const std::lock_guard lock(m_);
+        ready_.push_back(std::move(c));
+      }
+      cv_.notify_all();
+    }
+  }
+
+  void produce() {
     std::size_t made = 0;
     for (;;) {
       std::vector<char> buf;
@@ -552,7 +563,11 @@ struct CaptureReader::Impl {
     if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) return;
     // Text the reader already holds stays in storage; the thread continues from there.
     ahead_consumed = zstd->consumed();
-    ahead = std::make_unique<ZstdAhead>(std::move(zstd), fd);
+    try {
+      ahead = std::make_unique<ZstdAhead>(zstd, fd);
+    } catch (const std::exception&) {
+      ahead.reset();  // no thread to be had: the reader decompresses as it goes (zstd is back)
+    }
   }
 
   /// The next line without its newline.
