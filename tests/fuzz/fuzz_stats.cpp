@@ -83,7 +83,7 @@ void as_link_bytes(std::string_view raw) {
     rec.t_ns = t_ns;
     rec.dir = dir;
     rec.type = dir == CaptureRecord::Dir::tx ? "tx" : "rx";
-    rec.bytes = std::move(bytes);
+    rec.bytes.assign(bytes.begin(), bytes.end());
     p.on_record(rec);
   };
   const std::int64_t t0 = 1797620400000000000;
