@@ -55,5 +55,7 @@ double angle_between(const Vec3& a, const Vec3& b);
 
 /// Rotation about the body z axis by angle: the passive R3 of ERFA (eraRz convention).
 Mat3 rot_z_passive(double angle_rad);
+/// The same from the angle's sine and cosine.
+Mat3 rot_z_passive(double sin_angle, double cos_angle);
 
 }  // namespace nightsky

@@ -69,8 +69,8 @@ class EarthOrientation {
   mutable double era_ref_jd2_ = 0.0;
   mutable double era_ref_rad_ = -1.0;  ///< < 0: no reference yet
   mutable double era_ref_sin_ = 0.0, era_ref_cos_ = 1.0;
-  /// The ERA reference of t's cell (updated when t leaves it) and, in d_rad, t's increment.
-  double era_ref(UtcNs t, double& d_rad) const;
+  /// ERA(t) - era_ref_rad_, with the reference moved to t's cell first when t has left it.
+  double era_increment(UtcNs t) const;
   /// sin and cos of era_rad(t), from the reference's (no sincos per sample).
   void era_sin_cos(UtcNs t, double& s, double& c) const;
 };

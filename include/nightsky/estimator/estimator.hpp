@@ -194,8 +194,9 @@ class Estimator {
   std::optional<UtcNs> allan_prev_t_;
   // Rolling windows: the samples of the longest window (bounded by its duration).
   double longest_window_s_ = 0.0;
-  Ring<std::pair<UtcNs, Mat3>> window_;
-  Ring<std::int64_t> window_t_ns_;  ///< window_'s times again, for the expiry test
+  // The samples of the longest window, oldest first: matrices and times in rings of their own.
+  Ring<Mat3> window_M_;
+  Ring<std::int64_t> window_t_ns_;
 };
 
 std::string to_string(EarthRateVerdict v);

@@ -490,12 +490,11 @@ struct CaptureReader::Impl {
   /// is appended to instead, as refill() grows the buffer for a long line).
   bool refill_ahead(CaptureError& err) {
     ZstdAhead::Chunk c = ahead->take();
+    ahead_consumed = c.consumed;
     if (!c.error.empty()) {
-      ahead_consumed = c.consumed;
       err = error_at(0, c.error, c.err_no);
       return false;
     }
-    ahead_consumed = c.consumed;
     if (c.eof) eof = true;
     const std::size_t tail = end - begin;
     if (tail <= ZstdAhead::kHeadroom) {

@@ -74,8 +74,10 @@ double angle_between(const Vec3& a, const Vec3& b) {
 }
 
 Mat3 rot_z_passive(double angle_rad) {
-  const double s = std::sin(angle_rad);
-  const double c = std::cos(angle_rad);
+  return rot_z_passive(std::sin(angle_rad), std::cos(angle_rad));
+}
+
+Mat3 rot_z_passive(double s, double c) {
   Mat3 m;
   m << c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0;
   return m;

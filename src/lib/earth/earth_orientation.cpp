@@ -35,13 +35,13 @@ EarthOrientation::EarthOrientation(const EarthConfig& cfg)
 }
 
 double EarthOrientation::era_rad(UtcNs t) const {
-  double d_rad = 0.0;
-  double era = era_ref(t, d_rad) + d_rad;
+  const double d_rad = era_increment(t);
+  double era = era_ref_rad_ + d_rad;
   if (era >= ERFA_D2PI) era -= ERFA_D2PI;
   return era;
 }
 
-double EarthOrientation::era_ref(UtcNs t, double& d_rad) const {
+double EarthOrientation::era_increment(UtcNs t) const {
   const JulianDate u = ts_.ut1(t);
   // The reference is on a fixed grid of the UT1 day (jd2 = k * span), so the result does not
   // depend on the order or the set of queries (live == replay). Within a cell jd2 - jd2_ref is
@@ -59,8 +59,7 @@ double EarthOrientation::era_ref(UtcNs t, double& d_rad) const {
   // dERA/dUT1 = 2 pi * 1.00273781191135448 per day (eraEra00: 2 pi (f + 0.7790572732640 +
   // 0.00273781191135448 Tu), f the fractional part of the date).
   constexpr double kEraRadPerDay = 2.0 * std::numbers::pi * 1.00273781191135448;
-  d_rad = kEraRadPerDay * (u.jd2 - era_ref_jd2_);
-  return era_ref_rad_;
+  return kEraRadPerDay * (u.jd2 - era_ref_jd2_);
 }
 
 double EarthOrientation::era_rad_erfa(UtcNs t) const {
@@ -126,17 +125,14 @@ Mat3 EarthOrientation::C_body_itrs(const Mat3& C_body_cirs, UtcNs t) const {
 Mat3 EarthOrientation::C_itrs_cirs(UtcNs t) const {
   double s = 0.0, c = 1.0;
   era_sin_cos(t, s, c);
-  Mat3 r3;
-  r3 << c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0;  // rot_z_passive(ERA)
-  return W_ * r3;
+  return W_ * rot_z_passive(s, c);
 }
 
 void EarthOrientation::era_sin_cos(UtcNs t, double& s, double& c) const {
   // From the reference's sine and cosine and the increment d (0 <= d < 0.064 rad, the
   // span of a reference cell) by the angle-addition formulas, sin d and cos d by their series
   // (first omitted terms d^11/11! < 2e-21 and d^12/12! < 1e-23): no sincos per sample.
-  double d = 0.0;
-  (void)era_ref(t, d);
+  const double d = era_increment(t);
   const double d2 = d * d;
   const double sd =
       d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));

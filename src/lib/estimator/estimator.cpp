@@ -144,14 +144,14 @@ void Estimator::accept(const Observation& o, std::uint64_t id) {
   if (temp_now_) thermal_.add(d_ref, *temp_now_);
   add_allan(o, d_ref);
   if (longest_window_s_ > 0.0) {
-    window_.push_back({o.t, o.C_body_itrs});
+    window_M_.push_back(o.C_body_itrs);
     window_t_ns_.push_back(o.t.ns);
     const auto horizon_ns = static_cast<std::int64_t>(longest_window_s_ * 1e9);
-    // The expiry test reads the times' own queue: window_'s front is an hour of samples
-    // (~3 MB) behind, out of every cache, and reading it cost a miss per sample.
+    // The expiry test reads only the times: the matrices' front is an hour of samples (~3 MB)
+    // behind, out of every cache, and reading it with the time cost a miss per sample.
     while (!window_t_ns_.empty() && window_t_ns_.front() <= o.t.ns - horizon_ns) {
       window_t_ns_.pop_front();
-      window_.pop_front();
+      window_M_.pop_front();
     }
   }
 }
@@ -334,31 +334,30 @@ void Estimator::finalize(EstimatorSummary& s, Scope scope) const {
   }
   if (allan_) s.allan = allan_->result();
   if (scope == Scope::without_windows) return;
-  if (!window_.empty()) {
-    const UtcNs t_end = window_.back().first;
+  if (!window_t_ns_.empty()) {
+    const std::int64_t t_end_ns = window_t_ns_.back();
     for (double w : cfg_.windows_s) {
       const auto horizon_ns = static_cast<std::int64_t>(w * 1e9);
       std::size_t count = 0;
-      while (count < window_.size() &&
-             window_[window_.size() - 1 - count].first.ns > t_end.ns - horizon_ns) {
+      while (count < window_t_ns_.size() &&
+             window_t_ns_[window_t_ns_.size() - 1 - count] > t_end_ns - horizon_ns) {
         ++count;
       }
-      const std::size_t first = window_.size() - count;
+      const std::size_t first = window_t_ns_.size() - count;
       WindowFigures wf{
           w,
-          exact_figures(count,
-                        [&](std::size_t i) -> const Mat3& { return window_[first + i].second; }),
+          exact_figures(count, [&](std::size_t i) -> const Mat3& { return window_M_[first + i]; }),
           {},
           std::nullopt};
       if (count >= 2) {
         std::vector<Vec3> e(count);
         const Mat3 RT = wf.figures.C_body_itrs_opt.transpose();
-        for (std::size_t i = 0; i < count; ++i) e[i] = -so3_log(window_[first + i].second * RT);
+        for (std::size_t i = 0; i < count; ++i) e[i] = -so3_log(window_M_[first + i] * RT);
         wf.intervals = intervals_of(wf.figures, std_intervals(e));
         if (count >= 3) {
           // At the night's nominal period, so that a window's gaps are told as the night's are.
           ErrorClassAccumulator classes(classes_.nominal_period_s());
-          for (std::size_t i = 0; i < count; ++i) classes.add(window_[first + i].first, e[i]);
+          for (std::size_t i = 0; i < count; ++i) classes.add(UtcNs{window_t_ns_[first + i]}, e[i]);
           wf.error_classes =
               classes.result(tau_scales(boresight_dec_rad(wf.figures.C_body_itrs_opt),
                                         cfg_.pixel_scale_arcsec, cfg_.fov_deg));
