@@ -21,29 +21,45 @@
 // white series puts the fraction 2^-j of its energy in level j, as an ideal dyadic filter
 // bank would). R is slower than any complete level of a run: it goes to "slow".
 //
-// White-noise leakage. White temporal noise spreads over every level (2^-j of it in level j),
-// so a band's raw energy overstates its class. The white level is the shortest scale's:
-// sigma_w^2 = E_1 / n_1 per axis (the Allan variance at the shortest interval, method.md
-// section 10), and every band's expected white share n_j sigma_w^2 (dim(R) sigma_w^2 for R,
-// dim(R) = N - 1 - sum_j n_j) moves to temporal noise, capped at the band's energy so that no
-// band goes negative and the partition stays exact. What is left of a band is non-white; it is
-// split among the classes by the overlap, in log(period), of the band's octave with each class's
-// range (an octave straddling a boundary is shared in proportion):
-//   temporal noise  periods up to tau_px / 4 (level 1's remainder is zero by construction: the
-//                   sample-to-sample part is temporal even when samples are sparser than
-//                   tau_px / 4 apart, as method.md section 10 asks);
-//   pixel spatial   tau_px / 4 .. 10 tau_px;
-//   FOV spatial     10 tau_px .. tau_fov;
-//   slow            beyond tau_fov (and R).
-// A class whose range the data cannot hold is null with its reason (pixel needs a contiguous
-// run of 10 tau_px, FOV of tau_fov, slow of 2 tau_fov); the energy that would have gone to it
-// is reported as `unresolved`, so that the published classes plus it still add up to the total.
+// The drift. A drift linear in time leaks into every Haar level (a ramp of slope r gives the
+// same detail -r 4^(j-1) at every detail of level j: a share ~(3/4)(L/N)^2 of its variance at
+// block length L). Its least-squares slope over the night (running sums of t, t^2, t e) is
+// removed from every detail exactly (sum of (d - u)^2 from the sums of d^2 and d per level), so
+// its energy is R's, i.e. slow's.
+//
+// Leakage. The Haar filter is a poor band filter: a sinusoid of frequency f (cycles per sample)
+// puts the fraction F_k(f) = sin^4(pi f 2^k) / (4^k sin^2(pi f)) of its energy into level k + 1
+// (about half of it into the neighbouring octaves), so a level's energy is not its octave's. The
+// partition deconvolves it. Let band i (i >= 1) be the octave of periods [2^(i+1), 2^(i+2)]
+// samples and p_i the variance the errors hold there beyond white; white noise of variance
+// sigma_w^2 gives every level the mean square sigma_w^2 (the transform is orthonormal). Then the
+// levels' mean squares are, in expectation, S_k^2 = sigma_w^2 + sum_i g(k, i) p_i with g(k, i)
+// the mean square of level k + 1 for a unit-variance error spread evenly over band i
+// (2^(k+1) times F_k averaged over the band), and the K levels give K equations for the K
+// unknowns sigma_w^2, p_1 .. p_(K-1): band 0, the shortest octave, is taken as white (the
+// sample-to-sample part is temporal noise, method.md section 10). The solution is linear in the
+// S_k^2. The classes' variances, with N the samples:
+//   temporal noise  sigma_w^2, plus the bands below tau_px / 4;
+//   pixel spatial   the bands in tau_px / 4 .. 10 tau_px;
+//   FOV spatial     the bands in 10 tau_px .. tau_fov;
+//   slow            the bands beyond tau_fov, plus R / (N - 1) less R's white share dim(R)
+//                   sigma_w^2 and less what the bands are expected to hold there (the energy of
+//                   band i outside the levels, N - sum_k n_k g(k, i), and its share along the
+//                   removed drift, 12 / (w N)^2 of a sinusoid's energy on average over its phase);
+// each band i contributes N p_i / (N - 1), shared among the classes by the overlap, in
+// log(period), of its octave with each class's range. The published classes are these
+// estimates clamped at zero; their variances add up to the total up to that clamping and the
+// drift term (within method.md's 2 %). A class whose range the data cannot hold is null with its
+// reason (pixel needs a contiguous run of 10 tau_px, FOV of tau_fov, slow of 2 tau_fov); its
+// estimate is reported as `unresolved`.
 //
 // Known limits (stated where the figures are published):
-//  - Haar bands overlap (its frequency response decays as 1/f): a sinusoid leaks a few percent
-//    of its variance into the neighbouring octaves, and a linear drift over a night of N samples
-//    leaves ~(3/4)(L/N)^2 of its variance at block length L, i.e. a few percent below tau_fov on
-//    a 6 h night. The white part is removed exactly in expectation; other leakage is not.
+//  - Where in its octave an error lies is not known to the filter bank. The point estimate takes
+//    every band as spread evenly over its frequencies; the intervals (below) are the envelope of
+//    the intervals for that and for four other shapes: a line at a quarter and at three quarters
+//    of the band, and the sidelobes into slower levels at their crest and at their zero (a line
+//    can sit anywhere between). On the test nights of sinusoids the estimates are within 3 % in
+//    the pixel and FOV classes, and 10 % in slow (tests/unit/estimator/error_classes_test.cpp).
 //  - Levels count samples, not seconds: a missing sample (rejection) shortens the run and
 //    stretches the levels slightly; the mean interval tau absorbs a steady rejection rate. A gap
 //    longer than 5 nominal periods ends the run (as for the Allan deviation, estimator.hpp).
@@ -53,8 +69,29 @@
 //    variances differ by O(|c|) relative (L = I - [c x]/2 rotates the error by |c|/2 rad,
 //    ~1e-4 for c of tens of arcseconds), far below the figures' noise.
 //
+// Intervals. Each class's variance is a linear combination of the bands' mean squares,
+// V = sum_q lambda_q S_q^2, S_q^2 = E_q / n_q for a level (n_q details) and for R (dim(R)
+// dimensions), with coefficients of both signs (the deconvolution). Each S_q^2 is taken as
+// sigma_q^2 chi2(n_q) / n_q: the Haar details of a level are orthonormal projections,
+// independent for white Gaussian errors and nearly so within an octave for any smooth spectrum.
+// The 95 % interval of V is the modified large-sample interval for a linear combination of mean
+// squares with coefficients of both signs (Graybill & Wang 1980; Ting, Burdick, Graybill & Gui
+// 1990; Burdick & Graybill, "Confidence Intervals on Variance Components", 1992; the cross terms
+// are left out):
+//   L = V - sqrt(sum_(lambda>0) G_q^2 l_q^2 + sum_(lambda<0) H_q^2 l_q^2),
+//   U = V + sqrt(sum_(lambda>0) H_q^2 l_q^2 + sum_(lambda<0) G_q^2 l_q^2),
+//   l_q = lambda_q S_q^2,  G_q = 1 - n_q / chi2_0.975(n_q),  H_q = n_q / chi2_0.025(n_q) - 1,
+// which is the exact chi-square interval when a single positive term remains. The class's std
+// interval is [sqrt(max(L, 0)), sqrt(U)] (widened to hold the clamped point estimate), the
+// envelope over the band shapes above; the class is significant when L > 0 for every shape, and
+// otherwise published as "< sqrt(U)". The detection limit is sqrt of L's margin with every S_q^2
+// at the white level: the std a class needs, on a night with this white noise and these band
+// counts, for its interval to exclude zero. Coverage on 100 simulated nights per case:
+// docs/method-notes.md.
+//
 // Cost: add() is O(1) amortised (two levels on average; 40 levels reserved, so no allocation),
-// memory O(log N): one carry and energies per level.
+// memory O(log N): one carry, energies and detail sums per level. result() solves five K x K
+// systems (K = log2 of the longest run) and evaluates the leakage table once per process.
 #pragma once
 
 #include "nightsky/estimator/layer.hpp"
@@ -107,9 +144,22 @@ inline constexpr std::size_t kErrorClassCount = 4;
 /// "temporal_noise", "pixel_spatial", "fov_spatial", "slow" (the stats document's keys).
 const char* to_key(ErrorClass c);
 
+/// A class's 95 % interval and detection limit (the file comment's "Intervals").
+struct ClassInterval {
+  /// [lower, upper] of the class's std, rad; the lower end is 0 when the variance's lower bound
+  /// is not above zero.
+  std::array<double, 2> ci95_std_rad{};
+  bool significant = false;  ///< the variance's lower bound is above zero
+  /// The smallest std this class could have shown on this night: with every band at the
+  /// night's white level, the std whose interval would just exclude zero, rad.
+  double detection_limit_std_rad = 0.0;
+};
+
 /// One axis's classes, standard deviations in radians.
 struct AxisErrorClasses {
   std::array<std::optional<double>, kErrorClassCount> std_rad;  ///< by ErrorClass; null: reason
+  /// by ErrorClass, present with std_rad.
+  std::array<std::optional<ClassInterval>, kErrorClassCount> interval;
   double total_std_rad = 0.0;       ///< the axis std, (N - 1) normalisation
   double unresolved_std_rad = 0.0;  ///< energy of the null classes' ranges (0 when none null)
   /// sum of the classes' variances plus unresolved^2 over total^2 (1 up to rounding).
@@ -163,10 +213,11 @@ class ErrorClassAccumulator {
 
  private:
   struct Level {
-    Vec3 carry = Vec3::Zero();   ///< sum of a complete 2^k block awaiting its partner, rad
-    Vec3 energy = Vec3::Zero();  ///< sum of squared detail coefficients of level k + 1, rad^2
-    std::uint64_t details = 0;   ///< n_(k+1)
-    double scale = 1.0;          ///< 2^-(k+1), the detail's squared normalisation
+    Vec3 carry = Vec3::Zero();     ///< sum of a complete 2^k block awaiting its partner, rad
+    Vec3 energy = Vec3::Zero();    ///< sum of squared detail coefficients of level k + 1, rad^2
+    Vec3 diff_sum = Vec3::Zero();  ///< sum of the unnormalised details S_a - S_b, rad
+    std::uint64_t details = 0;     ///< n_(k+1)
+    double scale = 1.0;            ///< 2^-(k+1), the detail's squared normalisation
     bool has_carry = false;
   };
 
@@ -185,6 +236,10 @@ class ErrorClassAccumulator {
   Vec3 anchor_ = Vec3::Zero();
   Vec3 sum_ = Vec3::Zero();
   Vec3 sum_sq_ = Vec3::Zero();
+  // The least-squares drift in time: t in seconds since the first sample (t0_).
+  UtcNs t0_{};
+  double sum_t_ = 0.0, sum_tt_ = 0.0;
+  Vec3 sum_td_ = Vec3::Zero();
   std::vector<Level> levels_;  ///< levels_[k]: carries of 2^k blocks, details of level k + 1
 };
 

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <limits>
 
+#include <Eigen/LU>
+
 #include "nightsky/core/units.hpp"
 #include "nightsky/estimator/variance_interval.hpp"
 
@@ -66,6 +68,8 @@ void ErrorClassAccumulator::add(UtcNs t, const Vec3& e_rad) {
       contiguous_dt_sum_s_ += dt_s;
       ++contiguous_dt_count_;
     }
+  } else {
+    t0_ = t;
   }
   prev_t_ = t;
   if (run_samples_ == 0) ++runs_;
@@ -75,6 +79,10 @@ void ErrorClassAccumulator::add(UtcNs t, const Vec3& e_rad) {
   const Vec3 d = e_rad - anchor_;
   sum_ += d;
   sum_sq_ += d.cwiseProduct(d);
+  const double t_s = seconds_between(t0_, t);
+  sum_t_ += t_s;
+  sum_tt_ += t_s * t_s;
+  sum_td_ += t_s * d;
 
   // Haar tree: levels_[k] holds at most one complete block of 2^k samples; pairing it with the
   // next gives one detail coefficient of level k + 1, (S_a - S_b) / sqrt(2^(k+1)), and one block
@@ -93,6 +101,7 @@ void ErrorClassAccumulator::add(UtcNs t, const Vec3& e_rad) {
     }
     const Vec3 diff = level.carry - s;
     level.energy += diff.cwiseProduct(diff) * level.scale;
+    level.diff_sum += diff;
     ++level.details;
     s += level.carry;
     level.has_carry = false;
@@ -119,6 +128,138 @@ double octave_share(double lo, double a, double b) {
   const double from = std::max(lo, a), to = std::min(hi, b);
   if (!(to > from)) return 0.0;
   return std::log2(to / from);
+}
+
+/// The Haar leakage tables (error_classes.hpp, "Leakage"): g(k, i), the mean square of level
+/// k + 1's details for an error of unit variance in band i, f in [2^-(i+2), 2^-(i+1)] cycles per
+/// sample. A sinusoid of frequency f puts the fraction F_k(f) = sin^4(pi f 2^k) / (4^k
+/// sin^2(pi f)) of its energy into level k + 1, whose 2^-(k+1) N details then have the mean
+/// square 2^(k+1) F_k(f) times its variance. Shape kFlat averages that over the band (an error
+/// spread evenly over its frequencies; midpoint rule, and 3/8 for sin^4 where it oscillates more
+/// than 64 times across the band); kLine1 and kLine3 take a single line at a quarter and three
+/// quarters of the band (in log f); kSidelobeHigh and kSidelobeLow are kFlat with the sidelobes
+/// of the slower levels (k >= i + 2, where sin^4 oscillates and a line can sit anywhere from a
+/// zero to a crest) at their crest (sin^4 = 1) and at zero. The spread of the shapes is the
+/// filter's own uncertainty about where in its octave an error lies.
+enum class BandShape : std::size_t { kFlat = 0, kLine1, kLine3, kSidelobeHigh, kSidelobeLow };
+inline constexpr std::size_t kBandShapes = 5;
+
+class LeakageTable {
+ public:
+  static constexpr std::size_t kLevels = 48;
+
+  static const LeakageTable& get() {
+    static const LeakageTable table;
+    return table;
+  }
+  double g(BandShape shape, std::size_t k, std::size_t i) const {
+    return g_[(static_cast<std::size_t>(shape) * kLevels + k) * kLevels + i];
+  }
+
+ private:
+  static double line_share(double f, double block) {
+    const double sf = std::sin(kPi * f);
+    return std::pow(std::sin(kPi * f * block), 4) / (block * block * sf * sf);
+  }
+
+  LeakageTable() : g_(kBandShapes * kLevels * kLevels) {
+    constexpr std::size_t kTable = kLevels * kLevels;
+    for (std::size_t i = 0; i < kLevels; ++i) {
+      const double a = std::ldexp(1.0, -static_cast<int>(i + 2)), width = a;
+      for (std::size_t k = 0; k < kLevels; ++k) {
+        const double block = std::ldexp(1.0, static_cast<int>(k));
+        const double cycles = block * width;
+        const bool averaged = cycles > 64.0;
+        const auto points = static_cast<int>(averaged ? 256.0 : std::max(256.0, 16.0 * cycles));
+        double sum = 0.0, envelope = 0.0;
+        for (int j = 0; j < points; ++j) {
+          const double f = a + width * (j + 0.5) / points;
+          const double sf = std::sin(kPi * f);
+          const double crest = 1.0 / (block * block * sf * sf);
+          sum += averaged ? 0.375 * crest : line_share(f, block);
+          envelope += crest;
+        }
+        const std::size_t at = k * kLevels + i;
+        const double flat = 2.0 * block * sum / points;
+        const bool sidelobe = k >= i + 2;
+        g_[at] = flat;
+        g_[kTable + at] = 2.0 * block * line_share(a * std::pow(2.0, 0.25), block);
+        g_[2 * kTable + at] = 2.0 * block * line_share(a * std::pow(2.0, 0.75), block);
+        g_[3 * kTable + at] = sidelobe ? 2.0 * block * envelope / points : flat;
+        g_[4 * kTable + at] = sidelobe ? 0.0 : flat;
+      }
+    }
+  }
+  std::vector<double> g_;
+};
+
+/// The fraction of a band-i error's energy that the least-squares drift over n samples takes
+/// out of the levels (into R): for a sinusoid of angular frequency w (rad per sample), 24
+/// cos^2(phase) / (w n)^2 of it, 12 / (w n)^2 on average over the phase; for each shape of
+/// LeakageTable at the band's frequencies (the crest shape at the band's slowest, the zero
+/// shape none), at most 1.
+double trend_share(BandShape shape, std::size_t i, double n) {
+  const double a = std::ldexp(1.0, -static_cast<int>(i + 2));  // the band's lowest f
+  const auto share = [&](double f, double k) {
+    const double wn = 2.0 * kPi * f * n;
+    return std::min(1.0, k / (wn * wn));
+  };
+  switch (shape) {
+    case BandShape::kFlat: {
+      // 12 / (2 pi n)^2 times the mean of 1 / f^2 over [a, 2a]: 1 / (2 a^2).
+      return std::min(1.0, 12.0 / (4.0 * kPi * kPi * n * n) / (2.0 * a * a));
+    }
+    case BandShape::kLine1:
+      return share(a * std::pow(2.0, 0.25), 12.0);
+    case BandShape::kLine3:
+      return share(a * std::pow(2.0, 0.75), 12.0);
+    case BandShape::kSidelobeHigh:
+      return share(a, 24.0);
+    case BandShape::kSidelobeLow:
+      return 0.0;
+  }
+  return 0.0;
+}
+
+/// One band of the partition as a mean square: dof n, S^2 (rad^2).
+struct Band {
+  double dof = 0.0;
+  double mean_square = 0.0;
+};
+
+/// G and H of the modified large-sample interval for a mean square with dof degrees of freedom
+/// (error_classes.hpp, "Intervals"); zero for a band with no degrees of freedom.
+struct MlsFactors {
+  double g = 0.0, h = 0.0;
+};
+MlsFactors mls_factors(double dof) {
+  if (!(dof > 0.0)) return {};
+  return {1.0 - dof / chi2_quantile(0.975, dof), dof / chi2_quantile(0.025, dof) - 1.0};
+}
+
+/// The class's interval from its variance's coefficients on the bands' mean squares
+/// (error_classes.hpp, "Intervals"); factors[q] = mls_factors(bands[q].dof). white_ms: the white
+/// level, which every band's mean square takes for the detection limit.
+ClassInterval class_interval(const std::vector<Band>& bands, const std::vector<MlsFactors>& factors,
+                             const std::vector<double>& lambda, double white_ms) {
+  double v = 0.0, v_lower = 0.0, v_upper = 0.0, v_null = 0.0;
+  for (std::size_t q = 0; q < bands.size(); ++q) {
+    if (lambda[q] == 0.0 || !(bands[q].dof > 0.0)) continue;
+    const MlsFactors& f = factors[q];
+    const double l = lambda[q] * bands[q].mean_square;
+    const double l_null = lambda[q] * white_ms;
+    v += l;
+    const double down = lambda[q] > 0.0 ? f.g : f.h, up = lambda[q] > 0.0 ? f.h : f.g;
+    v_lower += down * down * l * l;
+    v_upper += up * up * l * l;
+    v_null += down * down * l_null * l_null;
+  }
+  ClassInterval out;
+  const double lower = v - std::sqrt(v_lower), upper = v + std::sqrt(v_upper);
+  out.significant = lower > 0.0;
+  out.ci95_std_rad = {std::sqrt(std::max(lower, 0.0)), std::sqrt(std::max(upper, 0.0))};
+  out.detection_limit_std_rad = std::sqrt(std::sqrt(v_null));
+  return out;
 }
 
 std::string seconds_text(double s) {
@@ -153,9 +294,11 @@ std::optional<ErrorClassesResult> ErrorClassAccumulator::result(
   const std::array<const char*, kErrorClassCount> needs_what = {"", "10 tau_px", "tau_fov",
                                                                 "2 tau_fov"};
   std::array<bool, kErrorClassCount> resolved{};
-  const bool has_details = !levels_.empty() && levels_[0].details > 0;
-  resolved[0] = has_details;
-  if (!has_details) r.null_reason[0] = "temporal_noise needs at least 2 consecutive samples";
+  // The levels holding details (contiguous from the first: a level pairs the one below's blocks).
+  std::size_t K = 0;
+  while (K < levels_.size() && K < LeakageTable::kLevels && levels_[K].details > 0) ++K;
+  resolved[0] = K > 0;
+  if (K == 0) r.null_reason[0] = "temporal_noise needs at least 2 consecutive samples";
   for (std::size_t c = 1; c < kErrorClassCount; ++c) {
     resolved[c] = resolved[c - 1] && r.longest_run_s >= needs_s[c];
     if (!resolved[c])
@@ -164,49 +307,111 @@ std::optional<ErrorClassesResult> ErrorClassAccumulator::result(
                          "); the longest run is " + seconds_text(r.longest_run_s) + " s";
   }
 
-  const double n = static_cast<double>(n_);
+  const double n = static_cast<double>(n_), dof = n - 1.0;
+  double detail_dims = 0.0;
+  for (std::size_t k = 0; k < K; ++k) detail_dims += static_cast<double>(levels_[k].details);
+  const double residual_dims = std::max(0.0, dof - detail_dims);
+
+  // The linear map from the bands' mean squares to the classes' variances (file comment,
+  // "Leakage"), for each band shape: x = B^-1 s, s_k = S_k^2 the levels' mean squares,
+  // x = (white variance, the variances p_1 .. p_(K-1) of the non-white bands);
+  // V_c = w_c . x (+ R / (N - 1) for slow). The coefficients on s, lambda_c = B^-T w_c, are the
+  // same on every axis. lambda[shape][c]: on the K levels, then R.
+  std::array<std::array<std::vector<double>, kErrorClassCount>, kBandShapes> lambda;
+  for (auto& by_class : lambda)
+    for (auto& l : by_class) l.assign(K + 1, 0.0);
+  const LeakageTable& table = LeakageTable::get();
+  for (std::size_t shape = 0; shape < kBandShapes && K > 0; ++shape) {
+    const auto sh = static_cast<BandShape>(shape);
+    Eigen::MatrixXd B(K, K);
+    for (std::size_t k = 0; k < K; ++k) {
+      B(static_cast<Eigen::Index>(k), 0) = 1.0;
+      for (std::size_t i = 1; i < K; ++i)
+        B(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(i)) = table.g(sh, k, i);
+    }
+    const Eigen::PartialPivLU<Eigen::MatrixXd> lu(B.transpose());
+    for (std::size_t c = 0; c < kErrorClassCount; ++c) {
+      Eigen::VectorXd w = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(K));
+      if (c == 0) w(0) = 1.0;                   // the white variance is temporal noise
+      if (c == 3) w(0) = -residual_dims / dof;  // R's white share, taken from slow
+      for (std::size_t i = 1; i < K; ++i) {
+        // Band i's energy, N p_i, goes to the classes by period; what of it is not in the
+        // levels (N - sum_k n_k g(k, i)) p_i is in R, which slow holds: taken from there.
+        const double lo_s = std::ldexp(dt_s, static_cast<int>(i + 1));
+        double wi = octave_share(lo_s, bound[c], bound[c + 1]) * n / dof;
+        if (c == 3) {
+          double in_levels = 0.0;
+          for (std::size_t k = 0; k < K; ++k)
+            in_levels += static_cast<double>(levels_[k].details) * table.g(sh, k, i);
+          // ... and what the drift's removal took out of the levels into R.
+          wi -= (n - in_levels + n * trend_share(sh, i, n)) / dof;
+        }
+        w(static_cast<Eigen::Index>(i)) = wi;
+      }
+      const Eigen::VectorXd l = lu.solve(w);
+      for (std::size_t k = 0; k < K; ++k) lambda[shape][c][k] = l(static_cast<Eigen::Index>(k));
+      if (c == 3)
+        lambda[shape][c][K] = residual_dims / dof;  // R / (N - 1) = dim(R) S_R^2 / (N - 1)
+    }
+  }
+  // The bands' degrees of freedom are the same on every axis: their interval factors once.
+  std::vector<MlsFactors> factors;
+  for (std::size_t k = 0; k < K; ++k)
+    factors.push_back(mls_factors(static_cast<double>(levels_[k].details)));
+  factors.push_back(mls_factors(residual_dims));
+
+  // A linear drift in time: its least-squares slope per sample (rad), removed from every detail
+  // (a ramp of slope r gives S_a - S_b = -r 2^(2k) at level k + 1, the same for every detail),
+  // so that its energy is R's (slow), not leaked into every level by the Haar filter.
+  const double stt = sum_tt_ - sum_t_ * sum_t_ / n;
   for (int a = 0; a < 3; ++a) {
     const double total_ss = std::max(0.0, sum_sq_[a] - sum_[a] * sum_[a] / n);
-    const double white_var =
-        has_details ? levels_[0].energy[a] / static_cast<double>(levels_[0].details) : 0.0;
-    std::array<double, kErrorClassCount> energy{};
-    double unresolved = 0.0;
-    const auto assign = [&](std::size_t c, double e) {
-      (resolved[c] ? energy[c] : unresolved) += e;
-    };
-    double detail_ss = 0.0, detail_dims = 0.0;
-    for (std::size_t k = 0; k < levels_.size(); ++k) {
+    const double slope =
+        stt > 0.0 ? (sum_td_[a] - sum_t_ * sum_[a] / n) / stt * dt_s : 0.0;  // rad per sample
+    std::vector<Band> bands(K + 1);
+    double detail_ss = 0.0;
+    for (std::size_t k = 0; k < K; ++k) {
       const Level& level = levels_[k];
-      if (level.details == 0) continue;
-      const double e = level.energy[a];
+      const double u = -slope * std::ldexp(1.0, 2 * static_cast<int>(k));
       const double dims = static_cast<double>(level.details);
+      const double e = std::max(
+          0.0, level.energy[a] + level.scale * (dims * u * u - 2.0 * u * level.diff_sum[a]));
       detail_ss += e;
-      detail_dims += dims;
-      const double white = std::min(e, dims * white_var);
-      assign(0, white);
-      const double rest = e - white;
-      if (rest <= 0.0) continue;
-      const double lo_s = std::ldexp(dt_s, static_cast<int>(k + 1));  // level k + 1's octave
-      for (std::size_t c = 0; c < kErrorClassCount; ++c)
-        assign(c, rest * octave_share(lo_s, bound[c], bound[c + 1]));
+      bands[k] = {dims, e / dims};
     }
-    // R: between the blocks never paired and between runs; slower than every complete level.
     const double residual = std::max(0.0, total_ss - detail_ss);
-    const double residual_dims = std::max(0.0, n - 1.0 - detail_dims);
-    const double residual_white = std::min(residual, residual_dims * white_var);
-    assign(0, residual_white);
-    assign(3, residual - residual_white);
+    const double white_ms = K > 0 ? bands[0].mean_square : 0.0;
+    bands[K] = {residual_dims, residual_dims >= 1.0 ? residual / residual_dims : white_ms};
 
     AxisErrorClasses& out = r.axis[static_cast<std::size_t>(a)];
-    const double dof = n - 1.0;
     out.total_std_rad = std::sqrt(total_ss / dof);
-    double sum_var = unresolved / dof;
-    for (std::size_t c = 0; c < kErrorClassCount; ++c) {
-      if (resolved[c]) out.std_rad[c] = std::sqrt(energy[c] / dof);
-      sum_var += energy[c] / dof;
-    }
-    out.unresolved_std_rad = std::sqrt(unresolved / dof);
     const double total_var = total_ss / dof;
+    double unresolved = 0.0, sum_var = 0.0;
+    for (std::size_t c = 0; c < kErrorClassCount; ++c) {
+      const auto& flat = lambda[static_cast<std::size_t>(BandShape::kFlat)][c];
+      double v = 0.0;
+      for (std::size_t q = 0; q <= K; ++q) v += flat[q] * bands[q].mean_square;
+      v = std::max(v, 0.0);
+      sum_var += v;
+      if (!resolved[c]) {
+        unresolved += v;
+        continue;
+      }
+      out.std_rad[c] = std::sqrt(v);
+      // The interval: the envelope of the shapes' intervals; the detection limit the flat one's.
+      ClassInterval iv = class_interval(bands, factors, flat, white_ms);
+      for (std::size_t shape = 1; shape < kBandShapes; ++shape) {
+        const ClassInterval other = class_interval(bands, factors, lambda[shape][c], white_ms);
+        iv.ci95_std_rad[0] = std::min(iv.ci95_std_rad[0], other.ci95_std_rad[0]);
+        iv.ci95_std_rad[1] = std::max(iv.ci95_std_rad[1], other.ci95_std_rad[1]);
+        iv.significant = iv.significant && other.significant;
+      }
+      // The published std stays inside its interval (a point estimate clamped at zero, or one
+      // whose band sums came out below their expectation, can sit past the linear bound).
+      iv.ci95_std_rad[1] = std::max(iv.ci95_std_rad[1], *out.std_rad[c]);
+      out.interval[c] = iv;
+    }
+    out.unresolved_std_rad = std::sqrt(unresolved);
     out.additivity = total_var > 0.0 ? sum_var / total_var : 1.0;
   }
   return r;

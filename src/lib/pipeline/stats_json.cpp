@@ -84,6 +84,52 @@ json classes_json(const ErrorClassesResult& r) {
   return j;
 }
 
+/// The classes' 95 % intervals (docs/stats-json-extensions.md), arcsec; null per class where the
+/// class itself is null, and the whole block null without classes.
+json classes_ci_json(const std::optional<ErrorClassesResult>& r) {
+  if (!r) return nullptr;
+  json j = json::object();
+  for (std::size_t k = 0; k < 3; ++k) {
+    json a = json::object();
+    for (std::size_t c = 0; c < kErrorClassCount; ++c) {
+      const auto& iv = r->axis[k].interval[c];
+      const char* key = to_key(static_cast<ErrorClass>(c));
+      if (!iv) {
+        a[key] = nullptr;
+        continue;
+      }
+      const double upper = rad_to_arcsec(iv->ci95_std_rad[1]);
+      a[key] = {{"ci95", {rad_to_arcsec(iv->ci95_std_rad[0]), upper}},
+                {"significant", iv->significant},
+                {"upper_bound", iv->significant ? json(nullptr) : json(upper)},
+                {"detection_limit", rad_to_arcsec(iv->detection_limit_std_rad)}};
+    }
+    j[std::string(1, "xyz"[k])] = a;
+  }
+  return j;
+}
+
+/// The Allan deviation with its intervals and degrees of freedom (allan.hpp).
+json allan_json(const AllanResult& a) {
+  json j = {{"tau_s", a.tau_s},          {"x", a.adev_arcsec[0]},        {"y", a.adev_arcsec[1]},
+            {"z", a.adev_arcsec[2]},     {"differences", a.differences}, {"terms", a.terms},
+            {"estimator", "overlapping"}};
+  json ci = json::object(), edf = json::object(), alpha = json::object();
+  for (std::size_t k = 0; k < 3; ++k) {
+    json points = json::array();
+    for (const auto& p : a.ci95_arcsec[k])
+      points.push_back(p ? json({(*p)[0], (*p)[1]}) : json(nullptr));
+    const std::string axis(1, "xyz"[k]);
+    ci[axis] = points;
+    edf[axis] = a.edf[k];
+    alpha[axis] = a.noise_alpha[k];
+  }
+  j["ci95"] = ci;
+  j["edf"] = edf;
+  j["noise_alpha"] = alpha;
+  return j;
+}
+
 json classes_block(const EstimatorSummary& s) {
   if (!s.error_classes) return nullptr;
   json j = classes_json(*s.error_classes);
@@ -193,6 +239,7 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
   j["error_arcsec"] = error_block(s.figures, s.intervals);
   j["verdict"] = verdict_block(night_verdict(s, p));
   j["error_classes_arcsec"] = classes_block(s);
+  j["error_classes_ci95_arcsec"] = classes_ci_json(s.error_classes);
   j["axis_angle_arcsec"] = {{"x", series(s.figures.axis_angle[0])},
                             {"y", series(s.figures.axis_angle[1])},
                             {"z", series(s.figures.axis_angle[2])}};
@@ -226,14 +273,11 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
     // too small for it).
     json& wj = windows[window_key(w.seconds)];
     wj["error_classes_arcsec"] = w.error_classes ? classes_json(*w.error_classes) : json(nullptr);
+    wj["error_classes_ci95_arcsec"] = classes_ci_json(w.error_classes);
     if (!w.error_classes) wj["error_classes_reason"] = "fewer than 3 samples in the window";
   }
   j["windows"] = windows;
-  j["allan_deviation_arcsec"] = {{"tau_s", s.allan.tau_s},
-                                 {"x", s.allan.adev_arcsec[0]},
-                                 {"y", s.allan.adev_arcsec[1]},
-                                 {"z", s.allan.adev_arcsec[2]},
-                                 {"differences", s.allan.differences}};
+  j["allan_deviation_arcsec"] = allan_json(s.allan);
   const ClockSummary& c = p.clock();
   j["clock"] = {{"events", c.events},
                 {"unsynchronised_events", c.unsynchronised_events},
@@ -353,14 +397,24 @@ std::string format_stats_text(const nlohmann::json& s) {
     o << "  error classes (arcsec, std)  temporal     pixel       fov      slow     total"
          "   [tau_px "
       << fmt(c["tau_px_s"], "%.2f") << " s, tau_fov " << fmt(c["tau_fov_s"], "%.0f") << " s]\n";
+    const json& ci =
+        s.contains("error_classes_ci95_arcsec") ? s["error_classes_ci95_arcsec"] : json(nullptr);
     for (const char* k : keys) {
       const auto& a = c[k];
+      // A class whose interval holds zero is shown as "< upper bound", never as a bare number.
+      const auto cls = [&](const char* key) {
+        const json* iv = ci.is_object() && ci[k].is_object() ? &ci[k][key] : nullptr;
+        if (iv && iv->is_object() && !iv->value("significant", true))
+          return "<" + fmt((*iv)["upper_bound"]);
+        return fmt(a[key]);
+      };
       char line[200];
       std::snprintf(line, sizeof line, "    %s %24s %9s %9s %9s %9s\n", k,
-                    fmt(a["temporal_noise"]).c_str(), fmt(a["pixel_spatial"]).c_str(),
-                    fmt(a["fov_spatial"]).c_str(), fmt(a["slow"]).c_str(), fmt(a["total"]).c_str());
+                    cls("temporal_noise").c_str(), cls("pixel_spatial").c_str(),
+                    cls("fov_spatial").c_str(), cls("slow").c_str(), fmt(a["total"]).c_str());
       o << line;
     }
+    o << "    (\"<u\": not significant, the class's 95 % upper bound; docs/method.md section 10)\n";
     for (const auto& [cls, why] : c["reasons"].items())
       o << "    (" << cls << ": " << why.get<std::string>() << ")\n";
     if (c.contains("thermal")) {

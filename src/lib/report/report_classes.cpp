@@ -75,14 +75,28 @@ std::string error_classes_table(const ReportData& d) {
   for (std::size_t k = 0; k < kClassLabels.size(); ++k)
     o << "<th><span class=\"swatch cls-" << k << "\"></span>" << kClassLabels[k] << "</th>";
   o << "<th>total</th><th class=\"l\">share of the variance</th></tr>\n";
+  // The classes' 95 % intervals: a class whose interval holds zero is "< upper bound", never a
+  // bare number, and its bar segment is marked (hatched) as not significant.
+  const JsonView ci = JsonView(d.stats)["error_classes_ci95_arcsec"];
   for (std::size_t a = 0; a < 3; ++a) {
     const JsonView ax = c[kAxisNames[a]];
     const double total = number(ax["total"]);
     o << "<tr id=\"classes-" << kAxisNames[a] << "\"><td class=\"l\">" << kAxisNames[a] << "</td>";
     std::array<double, 4> v{};
+    std::array<bool, 4> insignificant{};
     for (std::size_t k = 0; k < kClassKeys.size(); ++k) {
       v[k] = number(ax[kClassKeys[k]]);
-      o << "<td>" << cell(v[k], 3) << "</td>";
+      const JsonView iv = ci[kAxisNames[a]][kClassKeys[k]];
+      if (iv.json().is_object() && iv.json().value("significant", true) == false) {
+        insignificant[k] = true;
+        o << "<td class=\"insig\" title=\"not significant: its 95 % interval holds zero\">&lt; "
+          << cell(number(iv["upper_bound"]), 3) << "</td>";
+      } else if (iv.json().is_object()) {
+        o << "<td>" << cell(v[k], 3) << "<br><small>[" << cell(number(iv["ci95"][0]), 3) << ", "
+          << cell(number(iv["ci95"][1]), 3) << "]</small></td>";
+      } else {
+        o << "<td>" << cell(v[k], 3) << "</td>";
+      }
     }
     o << "<td>" << cell(total, 3) << "</td><td class=\"l\"><div class=\"stack\">";
     // Widths are variance shares: the classes' variances add up to the total's.
@@ -90,12 +104,17 @@ std::string error_classes_table(const ReportData& d) {
       for (std::size_t k = 0; k < v.size(); ++k) {
         if (!std::isfinite(v[k])) continue;
         const double share = 100.0 * v[k] * v[k] / (total * total);
-        o << "<span class=\"cls-" << k << "\" style=\"width:" << svg::fixed(share, 1)
-          << "%\" title=\"" << kClassLabels[k] << " " << svg::fixed(share, 1) << " %\"></span>";
+        o << "<span class=\"cls-" << k << (insignificant[k] ? " insig" : "")
+          << "\" style=\"width:" << svg::fixed(share, 1) << "%\" title=\"" << kClassLabels[k]
+          << " " << svg::fixed(share, 1) << " %" << (insignificant[k] ? ", not significant" : "")
+          << "\"></span>";
       }
     }
     o << "</div></td></tr>\n";
   }
+  o << "<tr><td class=\"l\" colspan=\"7\">[lo, hi]: the class's 95 % interval; &lt; u: not "
+       "significant (its interval holds zero), u its 95 % upper bound (docs/method.md section "
+       "10)</td></tr>\n";
   const JsonView reasons = c["reasons"];
   if (reasons.json().is_object())
     for (const auto& [key, why] : reasons.json().items())

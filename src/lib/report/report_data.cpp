@@ -154,18 +154,13 @@ Expected<ReportData, std::string> collect_report_data(const std::vector<std::str
     for (const auto& d : dec) r.dec_dev_arcsec[k].push_back(rad_to_arcsec(d[k] - mean));
   }
 
-  // Gaps, and the Allan deviation broken at them (allan.hpp: evenly spaced samples assumed).
+  // Gaps (evenly spaced samples assumed). The Allan deviation is the estimator's, the one the
+  // stats document publishes, with its intervals.
   const double max_step_s = ReportData::kGapPeriods * r.period_s;
-  AllanAccumulator allan(r.period_s > 0.0 ? r.period_s : 1.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i > 0 && r.period_s > 0.0 && r.t_s[i] - r.t_s[i - 1] > max_step_s) {
+  for (std::size_t i = 1; i < n; ++i)
+    if (r.period_s > 0.0 && r.t_s[i] - r.t_s[i - 1] > max_step_s)
       r.gaps.push_back({r.t_s[i - 1], r.t_s[i]});
-      allan.break_continuity();
-    }
-    allan.add(arcsec_to_rad(1.0) *
-              Vec3(r.error_arcsec[0][i], r.error_arcsec[1][i], r.error_arcsec[2][i]));
-  }
-  r.allan = allan.result();
+  r.allan = summary.allan;
   return r;
 }
 

@@ -377,28 +377,46 @@ std::string rolling_sigma(const FigureContext& c) {
 std::string allan_deviation(const FigureContext& c) {
   const AllanResult& a = c.data.allan;
   svg::Plot p("plot-allan", c.width_px, 340);
-  p.set_title("Allan deviation per axis (non-overlapping, octave \u03c4, \u03c40 = " +
-              svg::fixed(c.data.period_s, 3) + " s); dashed: white noise \u03c4^\u22121/2");
+  p.set_title("Allan deviation per axis (overlapping, octave \u03c4, \u03c40 = " +
+              svg::fixed(c.data.period_s, 3) +
+              " s) with 95 % intervals; dashed: white noise \u03c4^\u22121/2");
   p.set_legend({{"line c-x", "x", svg::LegendEntry::Kind::line},
                 {"line c-y", "y", svg::LegendEntry::Kind::line},
                 {"line c-z", "z", svg::LegendEntry::Kind::line},
                 {"ref", "white noise \u03c4^\u22121/2", svg::LegendEntry::Kind::dashed}});
-  if (a.tau_s.empty()) {
+  // The points with an interval (allan.hpp: too few degrees of freedom, none, and not drawn).
+  std::array<std::vector<double>, 3> tau, adev, lo, hi;
+  for (std::size_t k = 0; k < 3; ++k) {
+    for (std::size_t i = 0; i < a.tau_s.size(); ++i) {
+      const auto& ci = a.ci95_arcsec[k][i];
+      if (!ci) continue;
+      tau[k].push_back(a.tau_s[i]);
+      adev[k].push_back(a.adev_arcsec[k][i]);
+      lo[k].push_back((*ci)[0]);
+      hi[k].push_back((*ci)[1]);
+    }
+  }
+  if (tau[0].empty() && tau[1].empty() && tau[2].empty()) {
     p.set_x({{0.1, 1000.0}, svg::Scale::log10, "averaging time \u03c4 (s)", {}});
     p.set_y({{0.1, 100.0}, svg::Scale::log10, "Allan deviation (arcsec)", {}});
     p.message("too few samples");
     return p.render();
   }
-  const double tau0 = a.tau_s.front(), tau1 = a.tau_s.back();
+  double tau0 = std::numeric_limits<double>::infinity(), tau1 = 0.0;
+  for (const auto& t : tau)
+    if (!t.empty()) {
+      tau0 = std::min(tau0, t.front());
+      tau1 = std::max(tau1, t.back());
+    }
   std::array<std::vector<double>, 3> ref;
   svg::Range yr{std::numeric_limits<double>::infinity(), 0.0};
   for (std::size_t k = 0; k < 3; ++k) {
-    const double a0 = a.adev_arcsec[k].front();
+    if (adev[k].empty()) continue;
+    const double a0 = adev[k].front() * std::sqrt(tau[k].front() / tau0);
     ref[k] = {a0, a0 * std::sqrt(tau0 / tau1)};
-    for (double v : a.adev_arcsec[k])
-      if (v > 0.0) yr = svg::merge(yr, {v, v});
-    for (double v : ref[k])
-      if (v > 0.0) yr = svg::merge(yr, {v, v});
+    for (const auto* v : {&adev[k], &lo[k], &hi[k], &ref[k]})
+      for (double x : *v)
+        if (x > 0.0) yr = svg::merge(yr, {x, x});
   }
   p.set_x({log_range(with_class_bounds({tau0, tau1}, c.data), 1.4),
            svg::Scale::log10,
@@ -409,9 +427,11 @@ std::string allan_deviation(const FigureContext& c) {
   const std::vector<double> ref_tau = {tau0, tau1};
   for (int k = 0; k < 3; ++k) {
     const auto ks = static_cast<std::size_t>(k);
+    if (adev[ks].empty()) continue;
     p.polyline(ref_tau, ref[ks], axis_class("ref", k));
-    p.polyline(a.tau_s, a.adev_arcsec[ks], axis_class("line", k));
-    p.markers(a.tau_s, a.adev_arcsec[ks], axis_class("mk", k), 5.0);
+    p.polyline(tau[ks], adev[ks], axis_class("line", k));
+    p.error_bars(tau[ks], lo[ks], hi[ks], axis_class("err", k));
+    p.markers(tau[ks], adev[ks], axis_class("mk", k), 5.0);
   }
   return p.render();
 }

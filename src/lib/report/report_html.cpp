@@ -89,6 +89,9 @@ svg.plot .thermal-fit{fill:none;stroke:#b91c1c;stroke-width:1.4;stroke-dasharray
 .swatch{display:inline-block;width:10px;height:10px;margin-right:4px}
 .cls-0{background:#0072b2}.cls-1{background:#e69f00}.cls-2{background:#009e73}
 .cls-3{background:#cc79a7}
+.stack span.insig{opacity:.45;background-image:repeating-linear-gradient(45deg,#fff 0 2px,transparent 2px 5px)}
+td.insig{color:#6b7280}
+svg.plot .err{fill:none;stroke-width:1.1}
 svg.plot .r-crc{fill:#e69f00}
 svg.plot .r-timeout{fill:#56b4e9}
 svg.plot .r-nack{fill:#f0e442}

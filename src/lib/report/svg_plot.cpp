@@ -374,6 +374,29 @@ void Plot::markers(std::span<const double> x, std::span<const double> y, std::st
   body_.append("\"/>");
 }
 
+void Plot::error_bars(std::span<const double> x, std::span<const double> lo,
+                      std::span<const double> hi, std::string_view cls, double cap_px) {
+  const std::size_t n = std::min({x.size(), lo.size(), hi.size()});
+  std::string d;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = px(x[i]), b0 = py(lo[i]), b1 = py(hi[i]);
+    if (!std::isfinite(a) || !std::isfinite(b0) || !std::isfinite(b1)) continue;
+    put_xy(d, 'M', a, b0);
+    d.push_back('V');
+    put(d, b1);
+    put_xy(d, 'M', a - 0.5 * cap_px, b0);
+    d.push_back('h');
+    put(d, cap_px);
+    put_xy(d, 'M', a - 0.5 * cap_px, b1);
+    d.push_back('h');
+    put(d, cap_px);
+  }
+  if (d.empty()) return;
+  open_path(body_, cls);
+  body_.append(d);
+  body_.append("\"/>");
+}
+
 void Plot::message(std::string_view text) {
   body_.append("<text class=\"msg\"");
   attr(body_, "x", kLeft + 0.5 * data_width_px());

@@ -17,39 +17,37 @@ namespace {
 
 using Series = std::vector<Vec3>;
 
-/// The definition written out: contiguous segments, non-overlapping blocks of m = 2^k samples
-/// (a partial block at a segment's end is dropped), differences of consecutive block means
-/// within a segment, AVAR = sum d^2 / (2 D). Levels with D < kMinDifferences are left out.
+/// The definition written out (allan.hpp): contiguous segments, running sums X of each, the
+/// overlapping terms D_p = X_p - 2 X_(p-m) + X_(p-2m) at p = 2m, 2m + s, ... (s the stride),
+/// AVAR = sum (D_p / m)^2 / (2 T); the independent differences floor(N / m) - 1 per segment
+/// decide which levels are published (at least kMinDifferences).
 AllanResult direct_allan(const std::vector<Series>& segments, double tau0_s) {
   AllanResult r;
   for (int k = 0; k < 62; ++k) {
     const std::size_t m = std::size_t{1} << k;
+    const std::size_t stride = std::max<std::size_t>(1, m / AllanAccumulator::kStrideDivisor);
     Vec3 sum_sq = Vec3::Zero();
-    std::uint64_t d = 0;
+    std::uint64_t d = 0, terms = 0;
     bool any_block = false;
     for (const Series& s : segments) {
-      const std::size_t blocks = s.size() / m;
-      if (blocks > 0) any_block = true;
-      Vec3 prev = Vec3::Zero();
-      for (std::size_t j = 0; j < blocks; ++j) {
-        Vec3 mean = Vec3::Zero();
-        for (std::size_t i = 0; i < m; ++i) mean += s[j * m + i];
-        mean /= static_cast<double>(m);
-        if (j > 0) {
-          const Vec3 diff = mean - prev;
-          sum_sq += diff.cwiseProduct(diff);
-          ++d;
-        }
-        prev = mean;
+      if (s.size() >= m) any_block = true;
+      if (s.size() / m >= 2) d += s.size() / m - 1;
+      std::vector<Vec3> x(s.size() + 1, Vec3::Zero());
+      for (std::size_t i = 0; i < s.size(); ++i) x[i + 1] = x[i] + (s[i] - s[0]);
+      for (std::size_t p = 2 * m; p <= s.size(); p += stride) {
+        const Vec3 diff = (x[p] - 2.0 * x[p - m] + x[p - 2 * m]) / static_cast<double>(m);
+        sum_sq += diff.cwiseProduct(diff);
+        ++terms;
       }
     }
     if (!any_block) break;
     if (d < AllanAccumulator::kMinDifferences) continue;
     r.tau_s.push_back(tau0_s * static_cast<double>(m));
     r.differences.push_back(d);
+    r.terms.push_back(terms);
     for (std::size_t a = 0; a < 3; ++a)
-      r.adev_arcsec[a].push_back(
-          rad_to_arcsec(std::sqrt(sum_sq[static_cast<Eigen::Index>(a)] / (2.0 * double(d)))));
+      r.adev_arcsec[a].push_back(rad_to_arcsec(
+          std::sqrt(sum_sq[static_cast<Eigen::Index>(a)] / (2.0 * static_cast<double>(terms)))));
   }
   return r;
 }
@@ -86,6 +84,7 @@ AllanResult run(const Series& s, double tau0_s) {
 void expect_same(const AllanResult& got, const AllanResult& want, double rel_tol) {
   ASSERT_EQ(got.tau_s.size(), want.tau_s.size());
   ASSERT_EQ(got.differences, want.differences);
+  ASSERT_EQ(got.terms, want.terms);
   for (std::size_t i = 0; i < want.tau_s.size(); ++i) {
     EXPECT_DOUBLE_EQ(got.tau_s[i], want.tau_s[i]);
     for (std::size_t a = 0; a < 3; ++a) {
@@ -208,3 +207,108 @@ TEST(Allan, MemoryGrowsAsLogN) {
 }
 
 }  // namespace
+
+// --- The intervals (allan.hpp: edf from NIST SP 1065 Table 5) ------------------------------
+
+namespace {
+
+/// Fraction of the published points with an interval whose interval holds the theoretical
+/// deviation, over nights of n samples: white noise sigma plus a random walk of step sigma_rw
+/// (AVAR = sigma^2 / m + sigma_rw^2 (2 m^2 + 1) / (6 m) for averages of m samples).
+struct AllanCoverage {
+  int points = 0, contained = 0, undrawn = 0;
+};
+
+AllanCoverage allan_coverage(int nights, std::size_t n, const Vec3& sigma_arcsec,
+                             const Vec3& rw_arcsec) {
+  AllanCoverage cov;
+  for (int night = 0; night < nights; ++night) {
+    std::mt19937_64 rng(500 + static_cast<std::uint64_t>(night));
+    std::normal_distribution<double> g(0.0, 1.0);
+    AllanAccumulator acc(1.0);
+    Vec3 walk = Vec3::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      Vec3 w;
+      for (int a = 0; a < 3; ++a) {
+        walk[a] += rw_arcsec[a] * g(rng);
+        w[a] = sigma_arcsec[a] * g(rng) + walk[a];
+      }
+      acc.add(arcsec_to_rad(1.0) * w);
+    }
+    const AllanResult r = acc.result();
+    for (std::size_t a = 0; a < 3; ++a) {
+      for (std::size_t i = 0; i < r.tau_s.size(); ++i) {
+        const double m = r.tau_s[i];
+        const double s2 = sigma_arcsec[static_cast<Eigen::Index>(a)],
+                     q2 = rw_arcsec[static_cast<Eigen::Index>(a)];
+        const double theory = std::sqrt(s2 * s2 / m + q2 * q2 * (2.0 * m * m + 1.0) / (6.0 * m));
+        const auto& ci = r.ci95_arcsec[a][i];
+        if (!ci) {
+          ++cov.undrawn;
+          EXPECT_LT(r.edf[a][i], AllanAccumulator::kMinEdf);
+          continue;
+        }
+        EXPECT_LE((*ci)[0], r.adev_arcsec[a][i]);
+        EXPECT_GE((*ci)[1], r.adev_arcsec[a][i]);
+        ++cov.points;
+        if ((*ci)[0] <= theory && theory <= (*ci)[1]) ++cov.contained;
+      }
+    }
+  }
+  std::printf(
+      "Allan intervals: %d of %d points contain the theoretical deviation (%.1f %%), %d "
+      "points without an interval\n",
+      cov.contained, cov.points, 100.0 * cov.contained / std::max(cov.points, 1), cov.undrawn);
+  return cov;
+}
+
+}  // namespace
+
+TEST(AllanIntervals, EdfFormulasOfNistSp1065Table5) {
+  // White FM, N = 1025 phase points, m = 1: (3 * 1024 / 2 - 2 * 1023 / 1025) * 4 / 9.
+  EXPECT_NEAR(overlapping_avar_edf(1025, 1, 0), (1536.0 - 2.0 * 1023.0 / 1025.0) * 4.0 / 9.0, 1e-9);
+  // Flicker FM: m = 1 and m = 8.
+  EXPECT_NEAR(overlapping_avar_edf(1025, 1, -1), 2.0 * 1023.0 / (2.3 * 1025.0 - 4.9), 1e-12);
+  EXPECT_NEAR(overlapping_avar_edf(1025, 8, -1), 5.0 * 1025.0 * 1025.0 / (32.0 * (1025.0 + 24.0)),
+              1e-9);
+  // Random walk FM at m = N / 4: about 2.
+  EXPECT_NEAR(overlapping_avar_edf(4097, 1024, -2), 2.0, 0.01);
+  // No term: no degrees of freedom.
+  EXPECT_EQ(overlapping_avar_edf(16, 8, 0), 0.0);
+  // Redder noise, fewer degrees of freedom at a long tau.
+  EXPECT_GT(overlapping_avar_edf(100001, 1024, 0), overlapping_avar_edf(100001, 1024, -1));
+  EXPECT_GT(overlapping_avar_edf(100001, 1024, -1), overlapping_avar_edf(100001, 1024, -2));
+}
+
+TEST(AllanIntervals, CoverTheWhiteNoiseDeviation) {
+  const AllanCoverage cov = allan_coverage(100, 1 << 15, Vec3(5.0, 5.0, 55.0), Vec3::Zero());
+  EXPECT_GE(cov.contained, 0.90 * cov.points);
+  EXPECT_GE(cov.points, 100 * 3 * 10);
+}
+
+TEST(AllanIntervals, CoverWhiteNoiseWithARandomWalk) {
+  // The random walk takes over from a few hundred samples on: white, then flicker-like, then
+  // random walk slopes.
+  const AllanCoverage cov =
+      allan_coverage(100, 1 << 15, Vec3(5.0, 5.0, 55.0), Vec3(0.05, 0.1, 0.5));
+  EXPECT_GE(cov.contained, 0.90 * cov.points);
+}
+
+TEST(AllanIntervals, IdentifiesTheNoiseType) {
+  AllanAccumulator acc(0.5);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  double walk = 0.0;
+  for (int i = 0; i < (1 << 16); ++i) {
+    walk += g(rng);
+    acc.add(arcsec_to_rad(1.0) * Vec3(g(rng), walk, 0.0));
+  }
+  const AllanResult r = acc.result();
+  ASSERT_GE(r.tau_s.size(), 10u);
+  for (std::size_t i = 1; i + 3 < r.tau_s.size(); ++i) {
+    EXPECT_EQ(r.noise_alpha[0][i], 0) << "white at tau " << r.tau_s[i];
+    EXPECT_EQ(r.noise_alpha[1][i], -2) << "random walk at tau " << r.tau_s[i];
+  }
+  // A constant axis: no variance, white by convention, and its interval [0, 0].
+  EXPECT_EQ(r.adev_arcsec[2][0], 0.0);
+}

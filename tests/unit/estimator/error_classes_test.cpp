@@ -164,7 +164,9 @@ TEST(ErrorClasses, RecoversEachInjectedClassOnASixHourNight) {
           << "axis " << a << " " << to_key(static_cast<ErrorClass>(c));
     }
     EXPECT_NEAR(additivity_of(r, a), 1.0, 0.02) << "axis " << a;
-    EXPECT_NEAR(r.axis[static_cast<std::size_t>(a)].additivity, 1.0, 1e-9);
+    // The deconvolved partition adds up up to the drift's share of the bands (error_classes.hpp,
+    // "Leakage"): well inside method.md's 2 %.
+    EXPECT_NEAR(r.axis[static_cast<std::size_t>(a)].additivity, 1.0, 0.002);
     EXPECT_EQ(r.axis[static_cast<std::size_t>(a)].unresolved_std_rad, 0.0);
   }
   for (const std::string& reason : r.null_reason) EXPECT_TRUE(reason.empty()) << reason;
@@ -282,6 +284,136 @@ TEST(ErrorClasses, MemoryIsLogarithmic) {
   few.add(UtcNs{0}, Vec3::Zero());
   few.add(UtcNs{250'000'000}, Vec3::Ones());
   EXPECT_FALSE(few.result(night_tau()).has_value());
+}
+
+// --- The classes' intervals (error_classes.hpp, "Intervals"; docs/method-notes.md) -----------
+
+namespace {
+
+/// How often, over nights of one injection with the seed varied, each class's 95 % interval
+/// contains the injected truth (a class not injected: zero, i.e. the class insignificant).
+struct Coverage {
+  int nights = 0;
+  std::array<std::array<int, kErrorClassCount>, 3> contains{};     ///< [axis][class]
+  std::array<std::array<int, kErrorClassCount>, 3> significant{};  ///< [axis][class]
+};
+
+Coverage coverage_of(Injection inj, int nights, const std::array<bool, kErrorClassCount>& injected,
+                     const char* name) {
+  Coverage cov;
+  for (int i = 0; i < nights; ++i) {
+    inj.seed = 1000 + static_cast<std::uint64_t>(i);
+    const Night night = make_night(inj);
+    const ErrorClassesResult r = classes_of(night);
+    ++cov.nights;
+    for (std::size_t a = 0; a < 3; ++a) {
+      for (std::size_t c = 0; c < kErrorClassCount; ++c) {
+        const auto& iv = r.axis[a].interval[c];
+        EXPECT_TRUE(iv.has_value());
+        if (!iv) continue;
+        const double truth =
+            injected[c] ? night.truth_std_arcsec[c][static_cast<Eigen::Index>(a)] : 0.0;
+        const double lo = rad_to_arcsec(iv->ci95_std_rad[0]),
+                     hi = rad_to_arcsec(iv->ci95_std_rad[1]);
+        if (injected[c] ? (lo <= truth && truth <= hi) : !iv->significant) ++cov.contains[a][c];
+        if (iv->significant) ++cov.significant[a][c];
+        // The published std sits in its interval or, insignificant, below its upper bound.
+        EXPECT_LE(rad_to_arcsec(*r.axis[a].std_rad[c]), hi * (1.0 + 1e-9));
+        EXPECT_LE(lo, hi);
+      }
+    }
+  }
+  for (std::size_t a = 0; a < 3; ++a) {
+    std::printf("%-12s axis %zu  contains truth:", name, a);
+    for (std::size_t c = 0; c < kErrorClassCount; ++c)
+      std::printf("  %s %d/%d", to_key(static_cast<ErrorClass>(c)), cov.contains[a][c], nights);
+    std::printf("   significant:");
+    for (std::size_t c = 0; c < kErrorClassCount; ++c) std::printf(" %d", cov.significant[a][c]);
+    std::printf("\n");
+  }
+  return cov;
+}
+
+void expect_coverage(const Coverage& cov, double at_least) {
+  for (std::size_t a = 0; a < 3; ++a)
+    for (std::size_t c = 0; c < kErrorClassCount; ++c)
+      EXPECT_GE(cov.contains[a][c], at_least * cov.nights)
+          << "axis " << a << " " << to_key(static_cast<ErrorClass>(c));
+}
+
+Injection white_night() {
+  Injection inj;
+  inj.white_arcsec = {3.0, 3.0, 30.0};
+  return inj;
+}
+
+constexpr int kCoverageNights = 100;
+
+}  // namespace
+
+TEST(ErrorClassIntervals, WhiteOnlyNightsCallEveryOtherClassInsignificant) {
+  const Coverage cov =
+      coverage_of(white_night(), kCoverageNights, {true, false, false, false}, "white");
+  expect_coverage(cov, 0.90);
+  // The temporal class is the night's noise: always significant.
+  for (std::size_t a = 0; a < 3; ++a) EXPECT_EQ(cov.significant[a][0], kCoverageNights);
+}
+
+TEST(ErrorClassIntervals, CoverAnInjectedPixelBandError) {
+  Injection inj = white_night();
+  inj.pixel_rms_arcsec = {2.0, 2.0, 20.0};
+  expect_coverage(coverage_of(inj, kCoverageNights, {true, true, false, false}, "white+pixel"),
+                  0.90);
+}
+
+TEST(ErrorClassIntervals, CoverAnInjectedFovBandError) {
+  Injection inj = white_night();
+  inj.fov_rms_arcsec = {2.0, 2.0, 20.0};
+  expect_coverage(coverage_of(inj, kCoverageNights, {true, false, true, false}, "white+fov"), 0.90);
+}
+
+TEST(ErrorClassIntervals, CoverAnInjectedDrift) {
+  Injection inj = white_night();
+  inj.drift_arcsec_per_h = {1.0, 1.0, 10.0};
+  expect_coverage(coverage_of(inj, kCoverageNights, {true, false, false, true}, "white+drift"),
+                  0.90);
+}
+
+TEST(ErrorClassIntervals, AClassTwiceItsDetectionLimitIsSignificant) {
+  // The detection limit of a white-only night: the std at which a class just clears zero.
+  Injection inj = white_night();
+  inj.seed = 5;
+  const ErrorClassesResult white = classes_of(make_night(inj));
+  Vec3 limit_arcsec;
+  for (std::size_t a = 0; a < 3; ++a) {
+    const auto& iv = white.axis[a].interval[static_cast<std::size_t>(ErrorClass::kPixelSpatial)];
+    ASSERT_TRUE(iv.has_value());
+    limit_arcsec[static_cast<Eigen::Index>(a)] = rad_to_arcsec(iv->detection_limit_std_rad);
+    std::printf("axis %zu pixel_spatial detection limit %.3f arcsec (white %.1f)\n", a,
+                limit_arcsec[static_cast<Eigen::Index>(a)],
+                inj.white_arcsec[static_cast<Eigen::Index>(a)]);
+    // Far below the white noise itself, and above nothing.
+    EXPECT_GT(limit_arcsec[static_cast<Eigen::Index>(a)], 0.0);
+    EXPECT_LT(limit_arcsec[static_cast<Eigen::Index>(a)],
+              0.5 * inj.white_arcsec[static_cast<Eigen::Index>(a)]);
+  }
+  int significant_twice = 0, significant_half = 0;
+  constexpr int kNights = 40;
+  for (int i = 0; i < kNights; ++i) {
+    inj.seed = 2000 + static_cast<std::uint64_t>(i);
+    inj.pixel_rms_arcsec = 2.0 * limit_arcsec;
+    const ErrorClassesResult twice = classes_of(make_night(inj));
+    inj.pixel_rms_arcsec = 0.5 * limit_arcsec;
+    const ErrorClassesResult half = classes_of(make_night(inj));
+    for (std::size_t a = 0; a < 3; ++a) {
+      significant_twice += twice.axis[a].interval[1]->significant ? 1 : 0;
+      significant_half += half.axis[a].interval[1]->significant ? 1 : 0;
+    }
+  }
+  std::printf("pixel at 2x the detection limit significant %d/%d, at 0.5x %d/%d\n",
+              significant_twice, 3 * kNights, significant_half, 3 * kNights);
+  EXPECT_GE(significant_twice, 0.9 * 3 * kNights);
+  EXPECT_LE(significant_half, 0.3 * 3 * kNights);
 }
 
 // --- Thermal slope ---------------------------------------------------------------------------
