@@ -56,6 +56,13 @@ document nightsky-campaign/1 (docs/campaign-json.md).
 *--outlier-gate-arcsec* _A_
 	Outlier gate, arcseconds. Default 300.
 
+*--set* _SECTION.KEY=VALUE_
+	Override one configuration key (repeatable), over the recorded configuration or *--config*:
+	a night recorded under a wrong reading of the tracker is decoded again under the right one,
+	e.g. *--set tracker.quaternion_order=scalar-last*, *--set protocol.image_base_offset=-2*.
+	The value is a TOML value; a bare word is read as a string. Checked like the same key in a
+	file (exit 78).
+
 *--samples-csv* _FILE_
 	Also write every sample with its errors to _FILE_ (CSV). The file is written beside its
 	target and renamed over it (a failure leaves the previous one as it was); a symbolic link
@@ -127,6 +134,7 @@ output and on standard error. *64* and *78* keep their meaning (a bad command li
 
 	nightsky-replay /var/lib/nightsky/ttyUSB0/current/capture
 	nightsky-replay --aberration none --json night.cap > stats.json
+	nightsky-replay --set tracker.quaternion_order=scalar-last night.cap
 	nightsky-replay --campaign --json /var/lib/nightsky/ttyUSB0 > campaign.json
 
 # SEE ALSO

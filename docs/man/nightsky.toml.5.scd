@@ -68,6 +68,19 @@ Integers may be written in decimal or as TOML hex, octal or binary literals (0x2
 	The inertial frame of the quaternion: "gcrs" or "j2000" (mean J2000; the frame bias is then
 	applied exactly).
 
+*detector_temp_formula* = "linear"
+	How the telemetry's detector temperature becomes deg C: "linear" (scale \* raw + offset) or
+	"cosmos" (the COSMOS driver's (raw >> 4) / 16). The sky cannot decide it (docs/protocol.md).
+
+*detector_temp_scale_degC_per_count* = 0.1, *detector_temp_offset_degC* = 0.0
+	The linear detector reading. The scale must not be 0.
+
+*processor_temp_formula* = "linear"
+	The processor temperature: "linear" or "cosmos" (25 + (raw - 0x32) \* 1.5).
+
+*processor_temp_scale_degC_per_count* = 1.0, *processor_temp_offset_degC* = 0.0
+	The linear processor reading (raw units by default; no figure uses it).
+
 # [protocol]
 
 NSP link parameters; change them only against the vendor ICD or the unit's configuration.
@@ -97,6 +110,14 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 
 *latency_ns* = 0
 	Constant added to every time tag, nanoseconds. Within +-1 s.
+
+*image_base_offset* = 0
+	Reply-chunk offset at which the result image starts, bytes, -64 to 64: a field documented at
+	offset F arrives at chunk offset F + *image_base_offset*. The COSMOS driver implies -2 or +2;
+	*nightsky-probe*(1) decides it.
+
+*init_to_ping_delay_ms* = 10.0
+	Wait after the INIT reply (or its timeout) before the PING, milliseconds, 0 to 10000.
 
 # [acquisition]
 

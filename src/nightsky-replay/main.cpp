@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> captures;
   std::string config_path, aberration, order, direction, frame, csv_path;
   std::optional<double> gate;
+  std::vector<std::string> assignments;
   bool json = false, no_progress = false, campaign = false;
   unsigned jobs = 0;
   add_capture_inputs(app, captures, argc, argv);
@@ -39,6 +40,10 @@ int main(int argc, char** argv) {
   app.add_option("--quaternion-direction", direction, "inertial-to-body|body-to-inertial");
   app.add_option("--inertial-frame", frame, "gcrs|j2000");
   app.add_option("--outlier-gate-arcsec", gate, "outlier gate (default 300)");
+  app.add_option("--set", assignments,
+                 "override one configuration key, SECTION.KEY=VALUE (repeatable; e.g. "
+                 "tracker.quaternion_order=scalar-last): the night re-decoded under another "
+                 "reading");
   app.add_option("--samples-csv", csv_path,
                  "write every sample with its errors to this CSV (- for standard output: the "
                  "summary then goes to standard error)");
@@ -88,6 +93,13 @@ int main(int argc, char** argv) {
         problems.push_back("--inertial-frame: expected gcrs or j2000");
     }
     if (gate) cfg.estimator.outlier_gate_arcsec = *gate;
+    for (const auto& a : assignments) {
+      try {
+        apply_assignment(cfg, a);
+      } catch (const ConfigError& e) {
+        problems.insert(problems.end(), e.problems().begin(), e.problems().end());
+      }
+    }
     if (!problems.empty()) throw ConfigError(problems);
   };
   if (campaign) {

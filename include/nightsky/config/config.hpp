@@ -47,6 +47,11 @@ std::string to_toml(const Config& c);
 /// The dotted keys whose values differ between a and b, in key order.
 std::vector<std::string> config_differences(const Config& a, const Config& b);
 
+/// One `--set KEY=VALUE` (KEY dotted, e.g. tracker.quaternion_order=scalar-last): the value is a
+/// TOML value (0x2F, 1.5, true, "text"); a bare word that is not one is read as a string. Checked
+/// like the same key in a file; throws ConfigError naming the key.
+void apply_assignment(Config& c, const std::string& assignment);
+
 /// Checks ranges of a fully assembled config (after flags); throws ConfigError listing all.
 void validate_config(const Config& c);
 

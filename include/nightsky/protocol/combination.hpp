@@ -75,6 +75,8 @@ class ResultAssembler {
 
   /// Starts a new reply for the selection the request asked for.
   void reset(std::uint32_t selection) noexcept;
+  /// The chunk offset of image byte 0 (ProtocolConfig::image_base_offset); kept across reset().
+  void set_image_base(int image_base_offset) noexcept { image_base_ = image_base_offset; }
 
   /// One reply frame's data (u16 LE offset, then image bytes); final_frame = the frame's P bit.
   ChunkStatus add_chunk(std::span<const std::uint8_t> data, bool final_frame) noexcept;
@@ -104,6 +106,7 @@ class ResultAssembler {
   ByteMask required_{};  ///< bytes of the selected known fields (none for selection_ 0)
   std::uint32_t selection_ = 0;
   std::size_t chunks_ = 0;
+  int image_base_ = 0;
   bool final_seen_ = false;
 };
 
@@ -119,9 +122,17 @@ std::vector<std::uint8_t> encode_result_image(const TrackerSolution& s, std::uin
 /// Wire bytes of each reply frame for a COMBINATION (or READ_RESULT: command) request. With ack,
 /// the selected fields are sent as chunks of at most max_chunk image bytes (clamped to
 /// 1 .. cfg.max_data_bytes - 2), all frames but the last with P clear. Without ack: one NACK frame
-/// (A clear, P set, no data).
+/// (A clear, P set, no data). Chunk offsets are sent as image offset + cfg.image_base_offset
+/// (u16 arithmetic): a simulated tracker with another image base.
 std::vector<std::vector<std::uint8_t>> make_combination_reply_frames(
     const ProtocolConfig& cfg, const TrackerSolution& s, std::uint32_t selection,
     std::size_t max_chunk, bool ack, std::uint8_t command = kCmdCombination);
+
+/// Reply frames for a READ_RESULT request as COSMOS sends it (docs/protocol.md "READ_RESULT"):
+/// `length` bytes of the stored result image from image offset `address`, echoing kCmdReadResult,
+/// in chunks of at most max_chunk bytes; bytes beyond the known image are zero.
+std::vector<std::vector<std::uint8_t>> make_read_result_reply_frames(
+    const ProtocolConfig& cfg, std::span<const std::uint8_t> image, std::size_t address,
+    std::size_t length, std::size_t max_chunk);
 
 }  // namespace nightsky::nsp

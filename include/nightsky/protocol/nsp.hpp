@@ -86,6 +86,9 @@ Message make_combination_request(const ProtocolConfig& cfg, std::uint8_t go_flag
                                  std::uint32_t selection);
 /// COMBINATION with cfg.go_flags and cfg.selection.
 Message make_combination_request(const ProtocolConfig& cfg);
+/// READ_RESULT (kReadResultRequestBytes): u16 LE image address, u16 LE length.
+Message make_read_result_request(const ProtocolConfig& cfg, std::uint16_t address,
+                                 std::uint16_t length);
 
 // Tracker replies, for the simulator (tracker_address -> host_address; a reply swaps the
 // addresses and echoes the command code; A set = ACK; P set on the final frame).

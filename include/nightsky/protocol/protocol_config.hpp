@@ -75,6 +75,9 @@ inline constexpr std::size_t kChunkOffsetBytes = 2;
 /// The selection is sent as the low 3 bytes (LE) of a u32 (st16-protocol.md "Commands used here").
 inline constexpr std::size_t kSelectionWireBytes = 3;
 inline constexpr std::uint32_t kSelectionWireMask = 0x00FF'FFFF;
+/// READ_RESULT request data, the one layout nightsky reads and sends (COSMOS's host driver:
+/// docs/protocol.md "READ_RESULT"): u16 LE image address, u16 LE length.
+inline constexpr std::size_t kReadResultRequestBytes = 4;
 
 // Result-selection bits whose image offsets are not publicly known (not parsed here).
 inline constexpr std::uint32_t kSelStatistics = 0x040;
@@ -98,6 +101,32 @@ inline constexpr std::uint8_t kGoNoReset = 0x20;
 /// it). Correct it here against the vendor ICD: nothing else holds the number.
 inline constexpr double kDetectorTempDegCPerCount = 0.1;
 
+// The COSMOS/core Sinclair driver's temperature conversions (its debug prints; docs/protocol.md):
+// detector `(raw >> 4) / 16` deg C, processor `25 + (raw - 0x32) * 1.5` deg C.
+inline constexpr int kCosmosDetectorShift = 4;
+inline constexpr double kCosmosDetectorCountsPerDegC = 16.0;
+inline constexpr double kCosmosProcessorBaseDegC = 25.0;
+inline constexpr int kCosmosProcessorZeroCount = 0x32;
+inline constexpr double kCosmosProcessorDegCPerCount = 1.5;
+
+/// The image offsets public sources use besides 0: COSMOS's hand decoders read the result image
+/// 2 bytes early in one place and 2 bytes late in another ("off by 2 bytes").
+inline constexpr int kImageBaseCandidates[] = {0, -2, 2};
+
+/// INIT -> PING delay the public drivers wait (st16-protocol.md "Start-up sequence").
+inline constexpr double kInitToPingDelayMs = 10.0;
+
+/// How a raw hardware-telemetry temperature becomes deg C ([tracker] *_temp_*).
+enum class TempFormula : std::uint8_t {
+  linear,  ///< scale_degC_per_count * raw + offset_degC
+  cosmos,  ///< the COSMOS driver's formula for that sensor (constants above)
+};
+struct TempConversion {
+  TempFormula formula = TempFormula::linear;
+  double scale_degC_per_count = 1.0;  ///< linear only
+  double offset_degC = 0.0;           ///< linear only
+};
+
 /// Link parameters that configuration may override (config key in brackets).
 struct ProtocolConfig {
   std::uint8_t host_address = 0x11;     ///< [protocol.host_address]
@@ -108,6 +137,12 @@ struct ProtocolConfig {
   std::uint32_t init_address = 0x00002000;  ///< [protocol.init_address] INIT application start
   std::size_t max_data_bytes = 2048;        ///< [protocol.max_data_bytes] longer frames are errors
   std::int64_t latency_ns = 0;              ///< [protocol.latency_ns] added to each time tag
+  /// [protocol.image_base_offset] the reply-chunk offset at which the result image starts: a
+  /// field documented at offset F arrives at chunk offset F + image_base_offset (u16 arithmetic).
+  /// 0 per st16-protocol.md; COSMOS's decoders imply -2 or +2 (docs/protocol.md).
+  int image_base_offset = 0;
+  /// [protocol.init_to_ping_delay_ms] wait after the INIT reply (or its timeout) before PING.
+  double init_to_ping_delay_ms = kInitToPingDelayMs;
 };
 
 }  // namespace nightsky::nsp
@@ -118,6 +153,10 @@ namespace nightsky {
 struct TrackerConfig {
   TrackerConvention convention;  ///< [tracker.quaternion_order], [tracker.quaternion_direction]
   nsp::ProtocolConfig protocol;  ///< [protocol.*]
+  /// [tracker.detector_temp_*]: default nightsky's assumption, kDetectorTempDegCPerCount.
+  nsp::TempConversion detector_temp{nsp::TempFormula::linear, nsp::kDetectorTempDegCPerCount, 0.0};
+  /// [tracker.processor_temp_*]: default raw units (1 per count; nightsky does not use it).
+  nsp::TempConversion processor_temp{};
 };
 
 }  // namespace nightsky

@@ -4,6 +4,7 @@
 // one ConfigError, each line naming the full key (and, from a file, where it is).
 #include "nightsky/config/config.hpp"
 #include "nightsky/core/errno_text.hpp"
+#include "nightsky/protocol/temperature.hpp"
 
 #include <toml++/toml.h>
 #include <algorithm>
@@ -264,6 +265,23 @@ const std::vector<KeySpec>& key_specs() {
               [](Config& c) -> InertialFrame& { return c.tracker.convention.frame; },
               "\"gcrs\", \"j2000\"")},
 
+      {"tracker", "detector_temp_formula",
+       choice([](const std::string& s) { return nsp::parse_temp_formula(s); },
+              [](Config& c) -> nsp::TempFormula& { return c.tracker.detector_temp.formula; },
+              "\"linear\", \"cosmos\"")},
+      {"tracker", "detector_temp_scale_degC_per_count",
+       real([](Config& c) -> double& { return c.tracker.detector_temp.scale_degC_per_count; })},
+      {"tracker", "detector_temp_offset_degC",
+       real([](Config& c) -> double& { return c.tracker.detector_temp.offset_degC; })},
+      {"tracker", "processor_temp_formula",
+       choice([](const std::string& s) { return nsp::parse_temp_formula(s); },
+              [](Config& c) -> nsp::TempFormula& { return c.tracker.processor_temp.formula; },
+              "\"linear\", \"cosmos\"")},
+      {"tracker", "processor_temp_scale_degC_per_count",
+       real([](Config& c) -> double& { return c.tracker.processor_temp.scale_degC_per_count; })},
+      {"tracker", "processor_temp_offset_degC",
+       real([](Config& c) -> double& { return c.tracker.processor_temp.offset_degC; })},
+
       {"protocol", "host_address",
        integer<std::uint8_t>(
            [](Config& c) -> std::uint8_t& { return c.tracker.protocol.host_address; }, 0, kU8)},
@@ -290,6 +308,12 @@ const std::vector<KeySpec>& key_specs() {
        integer<std::int64_t>(
            [](Config& c) -> std::int64_t& { return c.tracker.protocol.latency_ns; }, -kNsPerS,
            kNsPerS)},
+
+      {"protocol", "image_base_offset",
+       integer<int>([](Config& c) -> int& { return c.tracker.protocol.image_base_offset; }, -64,
+                    64)},
+      {"protocol", "init_to_ping_delay_ms",
+       real([](Config& c) -> double& { return c.tracker.protocol.init_to_ping_delay_ms; })},
 
       {"acquisition", "device",
        text([](Config& c) -> std::string& { return c.acquisition.device; })},
@@ -429,6 +453,17 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
   if (c.tracker.protocol.max_data_bytes < 16 || c.tracker.protocol.max_data_bytes > 65'536) {
     bad("protocol.max_data_bytes", "must be between 16 and 65536 (got " +
                                        std::to_string(c.tracker.protocol.max_data_bytes) + ")");
+  }
+  if (!(c.tracker.protocol.init_to_ping_delay_ms >= 0.0 &&
+        c.tracker.protocol.init_to_ping_delay_ms <= 10'000.0)) {
+    bad("protocol.init_to_ping_delay_ms", "must be between 0 and 10000 ms (got " +
+                                              num(c.tracker.protocol.init_to_ping_delay_ms) + ")");
+  }
+  if (c.tracker.detector_temp.scale_degC_per_count == 0.0) {
+    bad("tracker.detector_temp_scale_degC_per_count", "must not be 0");
+  }
+  if (c.tracker.processor_temp.scale_degC_per_count == 0.0) {
+    bad("tracker.processor_temp_scale_degC_per_count", "must not be 0");
   }
   if (c.tracker.protocol.latency_ns < -kNsPerS || c.tracker.protocol.latency_ns > kNsPerS) {
     bad("protocol.latency_ns",
@@ -617,6 +652,43 @@ void validate_config(const Config& c) {
   std::vector<Problem> problems;
   check_ranges(c, problems);
   if (!problems.empty()) throw ConfigError(format(problems, ""));
+}
+
+void apply_assignment(Config& c, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  const std::string key = eq == std::string::npos ? assignment : assignment.substr(0, eq);
+  const auto dot = key.rfind('.');
+  if (eq == std::string::npos || dot == std::string::npos || dot == 0 || dot + 1 == key.size()) {
+    throw ConfigError({"--set " + assignment + ": expected SECTION.KEY=VALUE"});
+  }
+  const std::string section = key.substr(0, dot);
+  const std::string name = key.substr(dot + 1);
+  const std::string value = assignment.substr(eq + 1);
+  const std::string origin = "--set " + key;
+  const auto as_toml = [&](const std::string& v) {
+    return "[" + section + "]\n" + name + " = " + v + "\n";
+  };
+  try {
+    c = load_config_string(as_toml(value), origin, c);
+    return;
+  } catch (const ConfigError&) {
+    // A bare word (scalar-last) is not a TOML value: read it as a string, unless the value
+    // parsed and the key itself refused it (then that is the error to show).
+    bool is_toml = true;
+    try {
+      (void)toml::parse(as_toml(value), origin);
+    } catch (const toml::parse_error&) {
+      is_toml = false;
+    }
+    if (is_toml) throw;
+  }
+  std::string quoted = "\"";
+  for (char ch : value) {
+    if (ch == '"' || ch == '\\') quoted += '\\';
+    quoted += ch;
+  }
+  quoted += '"';
+  c = load_config_string(as_toml(quoted), origin, c);
 }
 
 std::string to_toml(const Config& c) {

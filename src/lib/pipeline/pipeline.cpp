@@ -8,6 +8,7 @@
 #include "nightsky/core/rotation.hpp"
 #include "nightsky/core/units.hpp"
 #include "nightsky/core/utf8.hpp"
+#include "nightsky/protocol/temperature.hpp"
 
 namespace nightsky {
 
@@ -127,7 +128,8 @@ void Pipeline::on_outcome(const nsp::LinkOutcome& o) {
     const Mat3 C = *ev.C_body_gcrs;
     std::optional<double> temp_degC;
     if (ev.solution && ev.solution->hw)
-      temp_degC = ev.solution->hw->detector_temp_raw * nsp::kDetectorTempDegCPerCount;
+      temp_degC =
+          nsp::detector_temp_degC(cfg_.tracker.detector_temp, ev.solution->hw->detector_temp_raw);
     emit(std::move(ev), true);  // held before add(): the decision may come from inside it
     estimator_.add(t, C, temp_degC);
   }

@@ -49,7 +49,9 @@ void ResultAssembler::reset(std::uint32_t selection) noexcept {
 ResultAssembler::ChunkStatus ResultAssembler::add_chunk(std::span<const std::uint8_t> data,
                                                         bool final_frame) noexcept {
   if (data.size() < kChunkOffsetBytes) return ChunkStatus::malformed;
-  const std::size_t offset = le::load_u16(data.data());
+  // The image starts at chunk offset image_base_ (u16 arithmetic: a base of -2 puts image byte 0
+  // at chunk offset 0xFFFE).
+  const std::size_t offset = static_cast<std::uint16_t>(le::load_u16(data.data()) - image_base_);
   const auto bytes = data.subspan(kChunkOffsetBytes);
   // Only the known part is kept; bytes of fields without public offsets are dropped here.
   if (offset < kKnownResultImageBytes) {
@@ -156,11 +158,35 @@ std::vector<std::vector<std::uint8_t>> make_combination_reply_frames(
   std::vector<std::uint8_t> data;
   for (std::size_t i = 0; i < pieces.size(); ++i) {
     data.assign(kChunkOffsetBytes, 0);
-    le::store_u16(data.data(), static_cast<std::uint16_t>(pieces[i].offset));
+    le::store_u16(data.data(), static_cast<std::uint16_t>(static_cast<int>(pieces[i].offset) +
+                                                          cfg.image_base_offset));
     const auto from = image.begin() + static_cast<std::ptrdiff_t>(pieces[i].offset);
     data.insert(data.end(), from, from + static_cast<std::ptrdiff_t>(pieces[i].bytes));
     frames.push_back(make_reply(cfg, command, /*ack=*/true, i + 1 == pieces.size(), data));
   }
+  return frames;
+}
+
+std::vector<std::vector<std::uint8_t>> make_read_result_reply_frames(
+    const ProtocolConfig& cfg, std::span<const std::uint8_t> image, std::size_t address,
+    std::size_t length, std::size_t max_chunk) {
+  std::vector<std::vector<std::uint8_t>> frames;
+  const std::size_t data_limit =
+      cfg.max_data_bytes > kChunkOffsetBytes ? cfg.max_data_bytes - kChunkOffsetBytes : 1;
+  const std::size_t chunk = std::clamp<std::size_t>(max_chunk, 1, data_limit);
+  std::size_t at = address;
+  const std::size_t end = address + length;
+  std::vector<std::uint8_t> data;
+  do {
+    const std::size_t n = std::min(chunk, end - at);
+    data.assign(kChunkOffsetBytes, 0);
+    le::store_u16(data.data(),
+                  static_cast<std::uint16_t>(static_cast<int>(at) + cfg.image_base_offset));
+    for (std::size_t i = at; i < at + n; ++i)
+      data.push_back(i < image.size() ? image[i] : std::uint8_t{0});
+    at += n;
+    frames.push_back(make_reply(cfg, kCmdReadResult, /*ack=*/true, at >= end, data));
+  } while (at < end);
   return frames;
 }
 

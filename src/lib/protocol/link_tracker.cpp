@@ -14,16 +14,27 @@ std::uint32_t load_selection(const std::uint8_t* p) noexcept {
          (static_cast<std::uint32_t>(p[2]) << 16);
 }
 
+/// The known fields lying wholly inside image bytes [address, address + length).
+std::uint32_t fields_in_range(std::size_t address, std::size_t length) noexcept {
+  std::uint32_t sel = 0;
+  for (const ResultField& f : kResultFields) {
+    if (f.offset >= address && f.offset + f.bytes <= address + length) sel |= f.selection_bit;
+  }
+  return sel;
+}
+
 /// The selection a result request asked for. COMBINATION: GO flags then 3 selection bytes
-/// (st16-protocol.md "Commands used here"). READ_RESULT's request data is not public; 3 bytes
-/// are read as a selection, anything else falls back to the configured selection.
+/// (st16-protocol.md "Commands used here"). READ_RESULT: u16 LE address + u16 LE length (the one
+/// layout, docs/protocol.md "READ_RESULT"): the known fields inside that range; a request of
+/// another length falls back to the configured selection.
 std::uint32_t request_selection(const ProtocolConfig& cfg, std::uint8_t command,
                                 std::span<const std::uint8_t> data) noexcept {
   if (command == kCmdCombination && data.size() >= 1 + kSelectionWireBytes) {
     return load_selection(data.data() + 1);
   }
-  if (command == kCmdReadResult && data.size() == kSelectionWireBytes) {
-    return load_selection(data.data());
+  if (command == kCmdReadResult && data.size() == kReadResultRequestBytes) {
+    return fields_in_range(data[0] | (std::size_t{data[1]} << 8),
+                           data[2] | (std::size_t{data[3]} << 8));
   }
   return cfg.selection & kSelectionWireMask;
 }
@@ -34,7 +45,9 @@ LinkTracker::LinkTracker(const ProtocolConfig& cfg, Sink sink)
     : cfg_(cfg),
       sink_(std::move(sink)),
       tx_decoder_(max_message_bytes(cfg.max_data_bytes)),
-      rx_decoder_(max_message_bytes(cfg.max_data_bytes)) {}
+      rx_decoder_(max_message_bytes(cfg.max_data_bytes)) {
+  assembler_.set_image_base(cfg.image_base_offset);
+}
 
 std::optional<UtcNs> LinkTracker::pending_t_request() const noexcept {
   if (!active_) return std::nullopt;

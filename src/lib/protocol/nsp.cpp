@@ -101,6 +101,14 @@ Message make_combination_request(const ProtocolConfig& cfg) {
   return make_combination_request(cfg, cfg.go_flags, cfg.selection);
 }
 
+Message make_read_result_request(const ProtocolConfig& cfg, std::uint16_t address,
+                                 std::uint16_t length) {
+  Message m = request(cfg, kCmdReadResult);
+  m.data = {static_cast<std::uint8_t>(address & 0xFF), static_cast<std::uint8_t>(address >> 8),
+            static_cast<std::uint8_t>(length & 0xFF), static_cast<std::uint8_t>(length >> 8)};
+  return m;
+}
+
 std::vector<std::uint8_t> make_reply(const ProtocolConfig& cfg, std::uint8_t command, bool ack,
                                      bool final_frame, std::span<const std::uint8_t> data) {
   return encode_message(MessageView{cfg.host_address, cfg.tracker_address,

@@ -7,6 +7,7 @@
 #include "nightsky/core/units.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
+#include "nightsky/protocol/temperature.hpp"
 #include "nightsky/report/report.hpp"
 
 namespace nightsky {
@@ -96,8 +97,8 @@ Expected<ReportData, std::string> collect_report_data(const std::vector<std::str
     s.ra_z_rad = ra_z(axis_ra_dec(o.C_body_cirs, 2).ra_rad);
     s.temp_c = std::numeric_limits<float>::quiet_NaN();
     if (ev.solution && ev.solution->hw)
-      s.temp_c =
-          static_cast<float>(ev.solution->hw->detector_temp_raw * nsp::kDetectorTempDegCPerCount);
+      s.temp_c = static_cast<float>(
+          nsp::detector_temp_degC(cfg.tracker.detector_temp, ev.solution->hw->detector_temp_raw));
     valid.push_back(s);
   });
   CaptureReaderOptions reader;

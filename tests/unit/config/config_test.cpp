@@ -34,6 +34,16 @@ void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.tracker.protocol.valid_mask, b.tracker.protocol.valid_mask);
   EXPECT_EQ(a.tracker.protocol.init_address, b.tracker.protocol.init_address);
   EXPECT_EQ(a.tracker.protocol.max_data_bytes, b.tracker.protocol.max_data_bytes);
+  EXPECT_EQ(a.tracker.protocol.image_base_offset, b.tracker.protocol.image_base_offset);
+  EXPECT_EQ(a.tracker.protocol.init_to_ping_delay_ms, b.tracker.protocol.init_to_ping_delay_ms);
+  EXPECT_EQ(a.tracker.detector_temp.formula, b.tracker.detector_temp.formula);
+  EXPECT_EQ(a.tracker.detector_temp.scale_degC_per_count,
+            b.tracker.detector_temp.scale_degC_per_count);
+  EXPECT_EQ(a.tracker.detector_temp.offset_degC, b.tracker.detector_temp.offset_degC);
+  EXPECT_EQ(a.tracker.processor_temp.formula, b.tracker.processor_temp.formula);
+  EXPECT_EQ(a.tracker.processor_temp.scale_degC_per_count,
+            b.tracker.processor_temp.scale_degC_per_count);
+  EXPECT_EQ(a.tracker.processor_temp.offset_degC, b.tracker.processor_temp.offset_degC);
   EXPECT_EQ(a.tracker.protocol.latency_ns, b.tracker.protocol.latency_ns);
   EXPECT_EQ(a.acquisition.device, b.acquisition.device);
   EXPECT_EQ(a.acquisition.baud, b.acquisition.baud);
@@ -82,6 +92,10 @@ Config all_changed() {
   c.tracker.protocol.init_address = 0x4000;
   c.tracker.protocol.max_data_bytes = 1024;
   c.tracker.protocol.latency_ns = 1000;
+  c.tracker.protocol.image_base_offset = -2;
+  c.tracker.protocol.init_to_ping_delay_ms = 25.0;
+  c.tracker.detector_temp = {nsp::TempFormula::cosmos, 0.5, 1.5};
+  c.tracker.processor_temp = {nsp::TempFormula::cosmos, 2.0, -3.0};
   c.acquisition = {"/dev/ttyUSB3", 9600, 0.25, 2.0, false};
   c.daemon.state_dir = "/tmp/state";
   c.daemon.socket = "/tmp/x.sock";
@@ -122,6 +136,38 @@ TEST(Config, ExampleFileHoldsExactlyTheDefaults) {
   expect_same(load_config_file(kExampleConfig, all_changed()), Config{});
   EXPECT_NO_THROW(validate_config(Config{}));
   EXPECT_NO_THROW(validate_config(all_changed()));
+}
+
+TEST(Config, EveryReadingRoundTripsThroughTheRecordedToml) {
+  // The capture's config event is to_toml(): each reading of issue 20 must come back from it.
+  expect_same(load_config_string(to_toml(all_changed()), "recorded"), all_changed());
+}
+
+TEST(Config, SetAssignmentsReadTomlValuesAndBareWords) {
+  Config c;
+  apply_assignment(c, "tracker.quaternion_order=scalar-last");
+  EXPECT_EQ(c.tracker.convention.order, QuatOrder::scalar_last);
+  apply_assignment(c, "protocol.go_flags=0x0B");
+  EXPECT_EQ(c.tracker.protocol.go_flags, 0x0B);
+  apply_assignment(c, "protocol.image_base_offset=-2");
+  EXPECT_EQ(c.tracker.protocol.image_base_offset, -2);
+  apply_assignment(c, "tracker.detector_temp_formula=\"cosmos\"");
+  EXPECT_EQ(c.tracker.detector_temp.formula, nsp::TempFormula::cosmos);
+  apply_assignment(c, "tracker.detector_temp_scale_degC_per_count=0.0625");
+  EXPECT_EQ(c.tracker.detector_temp.scale_degC_per_count, 0.0625);
+  const auto message = [](const std::string& a) {
+    Config x;
+    try {
+      apply_assignment(x, a);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("tracker.quaternion_order=sideways").find("scalar-first"), std::string::npos);
+  EXPECT_NE(message("protocol.go_flags=0x1FF").find("between 0 and 255"), std::string::npos);
+  EXPECT_NE(message("tracker.no_such_key=1").find("no_such_key"), std::string::npos);
+  EXPECT_NE(message("noequals").find("SECTION.KEY=VALUE"), std::string::npos);
 }
 
 TEST(Config, EmptyTextKeepsTheBase) {

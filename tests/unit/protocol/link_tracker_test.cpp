@@ -337,14 +337,60 @@ TEST_F(LinkTrackerTest, RequestSelectionDecidesCompleteness) {
 }
 
 TEST_F(LinkTrackerTest, ReadResultIsASampleToo) {
-  const Message req{
-      cfg.tracker_address, cfg.host_address, make_mcf(kCmdReadResult, true), {0x1F, 0x00, 0x00}};
+  // The agreed layout (docs/protocol.md "READ_RESULT"): u16 LE address, u16 LE length; the reply
+  // echoes 0x0D and carries the stored image from that address.
+  const Message req = make_read_result_request(cfg, 0, 0x48);
+  EXPECT_EQ(req.data, (std::vector<std::uint8_t>{0x00, 0x00, 0x48, 0x00}));
+  EXPECT_EQ(req.mcf, 0x8D);
   tx(kT0, encode_message(req));
-  rx(kT0 + 1,
-     join(make_combination_reply_frames(cfg, solution(3), 0x01F, 50, true, kCmdReadResult)));
+  const auto image = encode_result_image(solution(3), 0x01F);
+  rx(kT0 + 1, join(make_read_result_reply_frames(cfg, image, 0, 0x48, 50)));
   ASSERT_EQ(out.size(), 1U);
   EXPECT_EQ(out[0].kind, Kind::solution);
   EXPECT_EQ(out[0].command, kCmdReadResult);
+  EXPECT_EQ(out[0].solution, solution(3));
+}
+
+TEST_F(LinkTrackerTest, ReadResultOfPartOfTheImageAsksOnlyForTheFieldsInside) {
+  // Address 0x08, 32 bytes: the quaternion only; the reply is complete without sequence etc.
+  tx(kT0, encode_message(make_read_result_request(cfg, 0x08, 32)));
+  const auto image = encode_result_image(solution(4), 0x01F);
+  rx(kT0 + 1, join(make_read_result_reply_frames(cfg, image, 0x08, 32, 2048)));
+  ASSERT_EQ(out.size(), 1U);
+  EXPECT_EQ(out[0].kind, Kind::solution);
+  EXPECT_EQ(out[0].solution.q_raw, solution(4).q_raw);
+  EXPECT_EQ(out[0].solution.sequence, 0U);  // not asked for
+}
+
+TEST(LinkTrackerImageBase, TheImageBaseMovesEveryChunkAndOnlyTheMatchingReadingDecodes) {
+  for (const int tracker_base : kImageBaseCandidates) {
+    ProtocolConfig sim;
+    sim.image_base_offset = tracker_base;
+    TrackerSolution s;
+    s.sequence = 7;
+    s.return_code = 0x5F;
+    s.q_raw = {0.5, 0.5, 0.5, 0.5};
+    const auto frames = make_combination_reply_frames(sim, s, 0x01F, 40, true);
+    for (const int reading : kImageBaseCandidates) {
+      ProtocolConfig host;
+      host.image_base_offset = reading;
+      std::vector<LinkOutcome> got;
+      LinkTracker t(host, [&](const LinkOutcome& o) { got.push_back(o); });
+      t.on_tx(UtcNs{1}, encode_message(make_combination_request(host)));
+      for (const auto& f : frames) t.on_rx(UtcNs{2}, f);
+      t.finish();
+      ASSERT_EQ(got.size(), 1U);
+      if (reading == tracker_base) {
+        EXPECT_EQ(got[0].kind, LinkOutcome::Kind::solution) << tracker_base;
+        EXPECT_EQ(got[0].solution, s);
+      } else {
+        // A wrong base leaves bytes of the image uncovered (or fills it with the wrong ones):
+        // never the tracker's solution.
+        EXPECT_FALSE(got[0].kind == LinkOutcome::Kind::solution && got[0].solution == s)
+            << "tracker " << tracker_base << " read with " << reading;
+      }
+    }
+  }
 }
 
 TEST_F(LinkTrackerTest, TruncatedReplyAtFinish) {
