@@ -100,6 +100,8 @@ class RequestEngine {
   std::chrono::nanoseconds period_;
   std::chrono::nanoseconds timeout_;
   bool send_init_;
+  std::chrono::nanoseconds init_to_ping_;  ///< ProtocolConfig::init_to_ping_delay_ms
+  bool init_in_flight_ = false;            ///< the request in flight is the INIT
   std::vector<std::uint8_t> init_wire_, ping_wire_, poll_wire_;
 
   Phase phase_ = Phase::stopped;

@@ -64,11 +64,17 @@ IoError serial_open_error(int err, std::string_view path, std::string_view devic
           "present)";
       break;
     case EBUSY:
-    case EWOULDBLOCK:
-      // EWOULDBLOCK comes from our flock(): another cooperating process holds the port.
+      // TIOCEXCL of whoever holds it (nightskyd and nightsky-probe set it) refused our open(2).
       m = "serial device " + dev +
-          " is busy: another program has it open (a second nightskyd, a terminal program, "
-          "ModemManager?); `fuser -v " +
+          " is locked: another program holds it exclusively (a second nightskyd or "
+          "nightsky-probe on the same port, a terminal program, ModemManager?); `fuser -v " +
+          std::string(device.empty() ? path : device) + "` shows who";
+      break;
+    case EWOULDBLOCK:
+      // Our flock(): another nightsky program (even one running as root) holds the port.
+      m = "serial device " + dev +
+          " is locked by another nightsky program (flock): a second nightskyd or nightsky-probe "
+          "on the same port; `fuser -v " +
           std::string(device.empty() ? path : device) + "` shows who";
       err = EBUSY;
       break;

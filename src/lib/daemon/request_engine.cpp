@@ -31,6 +31,7 @@ RequestEngine::RequestEngine(const AcquisitionConfig& acq, const nsp::ProtocolCo
     : period_(seconds_to_ns(acq.poll_interval_s)),
       timeout_(seconds_to_ns(acq.reply_timeout_s)),
       send_init_(acq.send_init),
+      init_to_ping_(seconds_to_ns(proto.init_to_ping_delay_ms * 1e-3)),
       init_wire_(nsp::encode_message(nsp::make_init_request(proto))),
       ping_wire_(nsp::encode_message(nsp::make_ping_request(proto))),
       poll_wire_(nsp::encode_message(nsp::make_combination_request(proto))) {}
@@ -39,6 +40,7 @@ void RequestEngine::start(MonoTime now) {
   ++counters_.starts;
   phase_ = send_init_ ? Phase::init : Phase::ping;
   in_flight_ = false;
+  init_in_flight_ = false;
   grid_pending_ = false;
   next_slot_ = now;
 }
@@ -46,6 +48,7 @@ void RequestEngine::start(MonoTime now) {
 void RequestEngine::stop() {
   phase_ = Phase::stopped;
   in_flight_ = false;
+  init_in_flight_ = false;
 }
 
 void RequestEngine::identify() {
@@ -83,6 +86,12 @@ void RequestEngine::service(MonoTime now, RequestPort& port) {
       in_flight_ = false;
       ++counters_.timeouts;
     }
+    if (!in_flight_ && init_in_flight_) {
+      // The tracker leaves its boot loader after the INIT reply: public drivers wait before the
+      // PING (st16-protocol.md "Start-up sequence").
+      init_in_flight_ = false;
+      next_slot_ = now + init_to_ping_;
+    }
   }
   switch (phase_) {
     case Phase::stopped:
@@ -90,7 +99,10 @@ void RequestEngine::service(MonoTime now, RequestPort& port) {
     case Phase::init:
       if (in_flight_ || now < next_slot_) return;
       send(now, port, init_wire_, false);
-      if (in_flight_) phase_ = Phase::ping;
+      if (in_flight_) {
+        phase_ = Phase::ping;
+        init_in_flight_ = true;
+      }
       return;
     case Phase::ping:
       if (in_flight_ || now < next_slot_) return;

@@ -125,7 +125,8 @@ std::optional<speed_t> termios_speed(int baud) {
 }
 
 // flock() keeps out a second cooperating process even when it runs as root (TIOCEXCL does
-// not); TIOCEXCL keeps out everything else that open(2)s the tty. Both end with the descriptor.
+// not); TIOCEXCL keeps out everything else that open(2)s the tty. The flock ends with the
+// descriptor; TIOCEXCL is cleared by close() (see there).
 IoResult<void> make_exclusive(int fd) {
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) return Unexpected{IoError{errno, {}}};
   if (::ioctl(fd, TIOCEXCL) != 0) return Unexpected{IoError{errno, {}}};
@@ -328,6 +329,11 @@ bool SerialPort::is_open() const {
 }
 
 void SerialPort::close() {
+  // TIOCEXCL is a flag of the tty, not of our descriptor: it outlives our close while anything
+  // else (a pty's master side, the simulator's own slave descriptor, a getty) keeps the tty
+  // open, and then every later open(2) by a non-root user fails with EBUSY, the next nightskyd
+  // included. Clear it before closing; the flock() goes with the descriptor.
+  if (const int d = fd(); d >= 0) (void)::ioctl(d, TIOCNXCL);
   if (sp_port_ != nullptr) {
     sp_close(sp_port_);
     sp_free_port(sp_port_);

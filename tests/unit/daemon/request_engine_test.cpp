@@ -74,12 +74,46 @@ class RequestEngineTest : public ::testing::Test {
     ASSERT_EQ(port.last_command(), nsp::kCmdInit);
     port.rx(nsp::make_init_reply(port.cfg));
     e.service(now, port);
+    ASSERT_EQ(port.last_command(), nsp::kCmdInit);  // the PING waits init_to_ping_delay_ms
+    advance(10ms);
+    e.service(now, port);
     ASSERT_EQ(port.last_command(), nsp::kCmdPing);
     port.rx(nsp::make_ping_reply(port.cfg, "ST-16RT2 test"));
     e.service(now, port);
     ASSERT_EQ(e.phase(), RequestEngine::Phase::polling);
   }
 };
+
+TEST_F(RequestEngineTest, PingWaitsTheConfiguredDelayAfterTheInitReply) {
+  port.cfg.init_to_ping_delay_ms = 25.0;
+  RequestEngine e(acq, port.cfg);
+  e.start(now);
+  e.service(now, port);
+  ASSERT_EQ(port.last_command(), nsp::kCmdInit);
+  advance(3ms);
+  port.rx(nsp::make_init_reply(port.cfg));
+  e.service(now, port);
+  ASSERT_TRUE(e.next_wakeup());
+  EXPECT_EQ(*e.next_wakeup() - now, 25ms);
+  advance(24ms);
+  e.service(now, port);
+  EXPECT_EQ(port.sent.size(), 1u);  // not yet
+  advance(1ms);
+  e.service(now, port);
+  ASSERT_EQ(port.sent.size(), 2u);
+  EXPECT_EQ(port.last_command(), nsp::kCmdPing);
+  // An INIT that times out is waited after as well (the timeout, then the delay).
+  RequestEngine f(acq, port.cfg);
+  FakePort silent;
+  silent.cfg = port.cfg;
+  f.start(now);
+  f.service(now, silent);
+  advance(1s);  // the reply timeout
+  silent.now_ns = port.now_ns;
+  f.service(now, silent);
+  EXPECT_EQ(silent.sent.size(), 1u);
+  EXPECT_EQ(*f.next_wakeup() - now, 25ms);
+}
 
 TEST_F(RequestEngineTest, StartsWithInitThenPingThenPollsOnTheGrid) {
   RequestEngine e(acq, port.cfg);

@@ -143,12 +143,29 @@ TEST(SerialPort, SecondOpenOfTheSamePortIsBusy) {
   auto second = SerialPort::open(pty.slave, 115200);
   ASSERT_FALSE(second);
   EXPECT_EQ(second.error().errno_value, EBUSY);
-  EXPECT_NE(second.error().message.find("busy"), std::string::npos) << second.error().message;
+  EXPECT_NE(second.error().message.find("is locked"), std::string::npos) << second.error().message;
 
   // Once the first closes, the port can be opened again.
   first->close();
   auto third = SerialPort::open(pty.slave, 115200);
   EXPECT_TRUE(third) << third.error().message;
+}
+
+TEST(SerialPort, ExclusivityEndsWithTheCloseEvenWhileAnotherDescriptorKeepsTheTtyOpen) {
+  // nightsky-sim keeps a slave descriptor of its own (a tty that is never fully closed keeps
+  // its TIOCEXCL flag): without TIOCNXCL on close, every later non-root open failed with EBUSY.
+  if (::geteuid() == 0) GTEST_SKIP() << "root opens a TIOCEXCL tty anyway";
+  Pty pty = open_pty();
+  UniqueFd keeper(::open(pty.slave.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
+  ASSERT_TRUE(keeper.valid());
+  for (int round = 0; round < 3; ++round) {
+    auto first = SerialPort::open(pty.slave, 115200);
+    ASSERT_TRUE(first) << "round " << round << ": " << first.error().message;
+    auto second = SerialPort::open(pty.slave, 115200);
+    ASSERT_FALSE(second);
+    EXPECT_EQ(second.error().errno_value, EBUSY);
+    first->close();
+  }
 }
 
 TEST(SerialPort, OpensThroughASymlinkLikeSerialById) {
