@@ -169,6 +169,25 @@ recover.
 *--quaternion-order* _scalar-first_|_scalar-last_, *--quaternion-direction* _inertial-to-body_|_body-to-inertial_, *--inertial-frame* _gcrs_|_j2000_
 	The quaternion convention the simulated tracker reports in.
 
+*--image-base-shift* _N_
+	Send the result image at chunk offset _N_ (bytes, -64 to 64; default 0): a tracker as the
+	COSMOS driver's decoders read it (-2 or +2). Read it with *protocol.image_base_offset* = _N_.
+
+*--temperature-formula* _linear_|_cosmos_
+	How the telemetry encodes temperatures: _linear_ (0.1 deg C per count, the default) or
+	_cosmos_ (detector (raw >> 4) / 16, processor 25 + (raw - 0x32) \* 1.5 deg C).
+
+*--nack-go-flags* _BYTE_...
+	NACK every COMBINATION whose GO byte is one of these (e.g. _0x2F_: a tracker that refuses
+	NOT_OFF, as the COSMOS agent found; it ACKs 0x0B).
+
+*--init-boot-ms* _MS_
+	A slow INIT: requests that arrive within _MS_ milliseconds after an INIT are not answered.
+
+READ_RESULT (0x0D) is answered as docs/protocol.md describes: the request's u16 address and u16
+length select bytes of the stored result image (the last COMBINATION's), sent in chunks that echo
+0x0D; a request of another length is NACKed.
+
 *--clock-offset-s* _S_
 	Constant host clock offset.
 
@@ -222,4 +241,4 @@ The same table for every nightsky program (sysexits(3)):
 
 # SEE ALSO
 
-*nightsky-replay*(1), *nightskyd*(8)
+*nightsky-probe*(1), *nightsky-replay*(1), *nightskyd*(8)

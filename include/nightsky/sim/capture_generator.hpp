@@ -22,6 +22,7 @@ namespace nightsky::sim {
 struct GeneratorConfig {
   SkyConfig sky;
   FaultModel faults;
+  TrackerVariant variant;  ///< which reading of the public sources the tracker follows
   nsp::ProtocolConfig protocol;
   UtcNs start{1797620400000000000};  ///< 2026-12-18T19:00:00Z
   double duration_s = 3600.0;

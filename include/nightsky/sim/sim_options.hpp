@@ -26,6 +26,8 @@ struct SimOptions {
   std::string order = "scalar-first";
   std::string direction = "inertial-to-body";
   std::string frame = "gcrs";
+  std::string temperature_formula = "linear";  ///< --temperature-formula: linear|cosmos
+  std::vector<int> nack_go_flags;              ///< --nack-go-flags
 };
 
 /// Adds the model options (site, mounting, noise, faults, conventions, seed) to `app`.

@@ -49,7 +49,7 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
 
   nsp::ProtocolConfig proto = cfg.protocol;
   if (cfg.telemetry) proto.selection |= nsp::kSelHardwareTelemetry;
-  TrackerResponder tracker(cfg.sky, cfg.faults, proto, cfg.ident);
+  TrackerResponder tracker(cfg.sky, cfg.faults, proto, cfg.ident, cfg.variant);
   std::mt19937_64 rng(cfg.sky.seed * 7919 + 17);
   std::uniform_int_distribution<std::int64_t> jitter_ns(0, 2'000'000);  // host write jitter
   std::uniform_int_distribution<std::size_t> piece(1, 64);              // read sizes

@@ -205,7 +205,7 @@ class PtySim {
       : opt_(opt),
         pty_opt_(pty),
         proto_(make_protocol(opt)),
-        responder_(opt.gen.sky, opt.gen.faults, proto_, opt.gen.ident),
+        responder_(opt.gen.sky, opt.gen.faults, proto_, opt.gen.ident, opt.gen.variant),
         decoder_(nsp::max_message_bytes(proto_.max_data_bytes)),
         garbage_rng_(opt.gen.sky.seed * 6364136223846793005ULL + 1442695040888963407ULL) {
     const double cap_ms = 400.0 / opt.gen.rate_hz;  // a reply well inside the request period

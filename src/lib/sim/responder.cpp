@@ -5,6 +5,7 @@
 
 #include "nightsky/protocol/combination.hpp"
 #include "nightsky/protocol/little_endian.hpp"
+#include "nightsky/protocol/temperature.hpp"
 
 namespace nightsky::sim {
 
@@ -16,40 +17,58 @@ nlohmann::json InjectedCounts::to_json() const {
 }
 
 TrackerResponder::TrackerResponder(const SkyConfig& sky, const FaultModel& faults,
-                                   const nsp::ProtocolConfig& protocol, std::string ident)
+                                   const nsp::ProtocolConfig& protocol, std::string ident,
+                                   TrackerVariant variant)
     : sky_(sky),
       faults_(faults),
       protocol_(protocol),
       ident_(std::move(ident)),
-      rng_(sky.seed ^ 0x9E3779B97F4A7C15ULL) {}
+      variant_(std::move(variant)),
+      rng_(sky.seed ^ 0x9E3779B97F4A7C15ULL) {
+  protocol_.image_base_offset = variant_.image_base_offset;
+}
 
 std::int16_t TrackerResponder::detector_temp_raw(UtcNs t) {
   // The telemetry's unit (protocol_config.hpp); the simulated detector follows the sky model's
   // temperature profile, which also drives the thermo-elastic error.
-  const double counts = sky_.detector_temp_degC(t) * (1.0 / nsp::kDetectorTempDegCPerCount);
-  return static_cast<std::int16_t>(std::clamp(std::lround(counts), -32768L, 32767L));
+  return nsp::detector_temp_raw(variant_.detector_temp, sky_.detector_temp_degC(t));
 }
 
 Reply TrackerResponder::respond(UtcNs t, const nsp::Message& request) {
   const std::uint8_t cmd = nsp::mcf_command(request.mcf);
   Reply r;
   if (request.dst != protocol_.tracker_address) return r;  // not for us: silence
+  if (booting_until_) {
+    if (t < *booting_until_) return r;  // still leaving the boot loader: silence
+    booting_until_.reset();
+  }
   switch (cmd) {
     case nsp::kCmdPing:
       r.frames.push_back(nsp::make_ping_reply(protocol_, ident_));
       return r;
     case nsp::kCmdInit:
       r.frames.push_back(nsp::make_init_reply(protocol_, true));
+      if (variant_.init_boot_ms > 0.0) {
+        booting_until_ =
+            UtcNs{t.ns + static_cast<std::int64_t>(std::llround(variant_.init_boot_ms * 1e6))};
+      }
       return r;
-    case nsp::kCmdCombination:
-    case nsp::kCmdReadResult: {
+    case nsp::kCmdCombination: {
       std::uint32_t selection = protocol_.selection;
       if (request.data.size() >= 4)
         selection = static_cast<std::uint32_t>(request.data[1]) |
                     (static_cast<std::uint32_t>(request.data[2]) << 8) |
                     (static_cast<std::uint32_t>(request.data[3]) << 16);
+      if (!request.data.empty() &&
+          std::find(variant_.nack_go_flags.begin(), variant_.nack_go_flags.end(),
+                    request.data[0]) != variant_.nack_go_flags.end()) {
+        r.frames.push_back(nsp::make_reply(protocol_, cmd, false, true, {}));
+        return r;
+      }
       return combination(t, selection);
     }
+    case nsp::kCmdReadResult:
+      return read_result(request);
     default:
       r.frames.push_back(nsp::make_reply(protocol_, cmd, false, true, {}));
       return r;
@@ -93,8 +112,16 @@ Reply TrackerResponder::combination(UtcNs t, std::uint32_t selection) {
   s.omega_rad_s = sky_.angular_velocity_body();
   s.epoch_s = seconds_between(*t0_, t) + 1000.0;  // the tracker's own clock, arbitrary origin
   if (selection & nsp::kSelHardwareTelemetry) {
-    s.hw = nsp::HardwareTelemetry{detector_temp_raw(t), 350, 0};
+    // Processor: 350 raw counts under nightsky's reading (as before); COSMOS's formula encodes
+    // 10 deg C above the detector.
+    const std::uint16_t processor =
+        variant_.processor_temp.formula == nsp::TempFormula::cosmos
+            ? nsp::processor_temp_raw(variant_.processor_temp, sky_.detector_temp_degC(t) + 10.0)
+            : std::uint16_t{350};
+    s.hw = nsp::HardwareTelemetry{detector_temp_raw(t), processor, 0};
   }
+  // The stored result READ_RESULT returns (every known field).
+  stored_image_ = nsp::encode_result_image(s, 0x03F);
   if (timeout) {
     ++counts_.timeout;
     return r;
@@ -130,6 +157,19 @@ Reply TrackerResponder::combination(UtcNs t, std::uint32_t selection) {
   } else {
     ++counts_.good;
   }
+  return r;
+}
+
+Reply TrackerResponder::read_result(const nsp::Message& request) {
+  Reply r;
+  if (request.data.size() != nsp::kReadResultRequestBytes || stored_image_.empty()) {
+    r.frames.push_back(nsp::make_reply(protocol_, nsp::kCmdReadResult, false, true, {}));
+    return r;
+  }
+  const std::size_t address = request.data[0] | (std::size_t{request.data[1]} << 8);
+  const std::size_t length = request.data[2] | (std::size_t{request.data[3]} << 8);
+  const std::size_t chunk = faults_.max_chunk == 0 ? protocol_.max_data_bytes : faults_.max_chunk;
+  r.frames = nsp::make_read_result_reply_frames(protocol_, stored_image_, address, length, chunk);
   return r;
 }
 

@@ -103,6 +103,23 @@ void add_model_options(CLI::App& app, SimOptions& o) {
                  "not necessarily UTF-8)")
       ->capture_default_str();
   app.add_option("--seed", g.sky.seed, "random seed (runs are repeatable)")->capture_default_str();
+  // Which reading of the public sources the simulated tracker follows (docs/protocol.md).
+  app.add_option("--image-base-shift", g.variant.image_base_offset,
+                 "send the result image at this chunk offset (COSMOS's decoders: -2 or +2)")
+      ->capture_default_str()
+      ->check(CLI::Range(-64, 64));
+  app.add_option("--temperature-formula", o.temperature_formula,
+                 "telemetry temperature encoding: linear (0.1 deg C per count) or cosmos "
+                 "(detector (raw >> 4) / 16, processor 25 + (raw - 0x32) * 1.5)")
+      ->capture_default_str();
+  app.add_option("--nack-go-flags", o.nack_go_flags,
+                 "NACK COMBINATION requests with these GO bytes (e.g. 0x2F: a tracker that "
+                 "refuses NOT_OFF)")
+      ->check(CLI::Range(0, 255));
+  app.add_option("--init-boot-ms", g.variant.init_boot_ms,
+                 "a slow INIT: requests within this many ms after an INIT are not answered")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
 }
 
 void finish_model_options(SimOptions& o) {
@@ -161,6 +178,14 @@ void finish_model_options(SimOptions& o) {
     throw CLI::ValidationError("--quaternion-direction", "inertial-to-body or body-to-inertial");
   if (!frame) throw CLI::ValidationError("--inertial-frame", "gcrs or j2000");
   g.sky.convention = {*ord, *dir, *frame};
+  if (o.temperature_formula == "cosmos") {
+    g.variant.detector_temp = {nsp::TempFormula::cosmos, 1.0, 0.0};
+    g.variant.processor_temp = {nsp::TempFormula::cosmos, 1.0, 0.0};
+  } else if (o.temperature_formula != "linear") {
+    throw CLI::ValidationError("--temperature-formula", "linear or cosmos");
+  }
+  g.variant.nack_go_flags.clear();
+  for (int f : o.nack_go_flags) g.variant.nack_go_flags.push_back(static_cast<std::uint8_t>(f));
 }
 
 }  // namespace nightsky::sim
