@@ -12,6 +12,8 @@ namespace nightsky {
 namespace {
 constexpr double kMinCheckSpanS = 60.0;     ///< below this the Earth-rate slope is not judged
 constexpr double kSlopeSignificance = 5.0;  ///< a failure must also be this many sigma away
+/// Samples a check shorter than kMinCheckSpanS needs for its slope's sigma to be trusted.
+constexpr std::uint64_t kMinShortCheckSamples = 20;
 }  // namespace
 
 std::string to_string(EarthRateVerdict v) {
@@ -307,7 +309,15 @@ void Estimator::finalize(EstimatorSummary& s, Scope scope) const {
     er.relative_error = diff / er.reference_rad_s;
     const bool significant =
         !er.slope_sigma_rad_s || std::abs(diff) > kSlopeSignificance * *er.slope_sigma_rad_s;
-    if (span_s < kMinCheckSpanS) {
+    // Under 60 s the check decides only when the slope's own standard error allows it: a
+    // failure far outside its sigma (a wrong convention is off by orders of magnitude), or a
+    // pass whose whole 5-sigma band lies inside the tolerance.
+    const double tol_rad_s = cfg_.earth_rate_tolerance * er.reference_rad_s;
+    const bool sigma_known = er.slope_sigma_rad_s && z.n >= kMinShortCheckSamples;
+    const bool short_fail = sigma_known && std::abs(diff) > tol_rad_s && significant;
+    const bool short_pass =
+        sigma_known && std::abs(diff) + kSlopeSignificance * *er.slope_sigma_rad_s <= tol_rad_s;
+    if (span_s < kMinCheckSpanS && !short_fail && !short_pass) {
       er.verdict = EarthRateVerdict::insufficient;
       er.reason = "less than 60 s of data: the Earth-rate check needs a longer span";
     } else if (std::abs(*er.relative_error) > cfg_.earth_rate_tolerance && significant) {

@@ -164,6 +164,22 @@ Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p) {
                           " rejected: see samples.rejected)");
     }
   }
+  // A wrong reading is never a verdict on the tracker (issue 20): when the Earth-rate check
+  // fails, or most samples are outliers about one Earth-fixed frame (the estimator folds that
+  // into the check), the figures describe how the bytes were read, not the tracker.
+  if (s.earth_rate.verdict == EarthRateVerdict::fail) {
+    const TrackerConvention& c = p.config().tracker.convention;
+    const std::string why =
+        "reading: no verdict on the tracker while its attitude does not follow the Earth's "
+        "rotation as read (tracker.quaternion_order = " +
+        to_string(c.order) + ", tracker.quaternion_direction = " + to_string(c.direction) +
+        "): " + s.earth_rate.reason +
+        ". Run nightsky-probe on the port to find the reading (docs/protocol.md), or replay "
+        "with --set tracker.quaternion_order=... / tracker.quaternion_direction=...";
+    for (AxisVerdict& a : v.axis) a = AxisVerdict{VerdictResult::none, std::nullopt, why};
+    v.result = VerdictResult::none;
+    v.reasons = {why};
+  }
   return v;
 }
 

@@ -164,6 +164,12 @@ Verdict report_verdict(const ReportData& d) {
   }
   Verdict v =
       judge(ev, d.config.spec.cross_boresight_1sigma_arcsec, d.config.spec.boresight_1sigma_arcsec);
+  // A night the stats document could not judge (a wrong reading, issue 20) is not judged here
+  // under another [spec] either.
+  if (stats(d)["verdict"]["result"].json() == "none") {
+    for (AxisVerdict& a : v.axis) a = AxisVerdict{VerdictResult::none, std::nullopt, {}};
+    v.result = VerdictResult::none;
+  }
   // The stats document's reasons say why nothing could be judged (e.g. the clock).
   if (v.result == VerdictResult::none) {
     const json& r = stats(d)["verdict"]["reasons"].json();
@@ -209,9 +215,12 @@ void verdict_banner(std::ostringstream& o, const ReportData& d) {
                             ". 95 % intervals of each std (docs/method.md section 9). " +
                             escape(clock_text(d)) + ".</small>";
   if (check == "fail") {
-    o << "<div class=\"verdict invalid\" id=\"verdict\">MEASUREMENT NOT VALID: the Earth-rate "
-         "check failed<small>"
-      << escape(text_or(stats(d)["earth_rate"]["reason"], ""))
+    // Verdict none (issue 20): its reason names the reading the night was decoded with.
+    std::string why;
+    for (const auto& r : v.reasons) why += (why.empty() ? "" : "; ") + r;
+    o << "<div class=\"verdict invalid\" id=\"verdict\">NO VERDICT (none) &mdash; MEASUREMENT "
+         "NOT VALID: the Earth-rate check failed<small>"
+      << escape(why.empty() ? text_or(stats(d)["earth_rate"]["reason"], "") : why)
       << " &mdash; check the quaternion convention, the mounting and the clock before reading "
          "the figures.</small>"
       << small << "</div>\n";
