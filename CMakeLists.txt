@@ -77,7 +77,7 @@ nightsky_module(estimator
   DEPENDS nightsky::earth)
 nightsky_module(protocol
   SOURCES ${L}/protocol/combination.cpp ${L}/protocol/crc16.cpp ${L}/protocol/link_tracker.cpp
-          ${L}/protocol/nsp.cpp ${L}/protocol/slip.cpp
+          ${L}/protocol/nsp.cpp ${L}/protocol/slip.cpp ${L}/protocol/temperature.cpp
   DEPENDS nightsky::core)
 nightsky_module(capture
   SOURCES ${L}/capture/capture_archive.cpp ${L}/capture/capture_event.cpp
@@ -87,7 +87,7 @@ nightsky_module(capture
 nightsky_module(pipeline
   SOURCES ${L}/pipeline/clock_rule.cpp ${L}/pipeline/mark_log.cpp ${L}/pipeline/pipeline.cpp
           ${L}/pipeline/prometheus_text.cpp ${L}/pipeline/replay.cpp ${L}/pipeline/sample_screen.cpp
-          ${L}/pipeline/samples_csv.cpp
+          ${L}/pipeline/reading_probe.cpp ${L}/pipeline/samples_csv.cpp
           ${L}/pipeline/stats_json.cpp
   DEPENDS nightsky::estimator nightsky::protocol nightsky::capture nlohmann_json::nlohmann_json)
 # The daemon's own settings, header only, so that the configuration can aggregate them.
@@ -122,7 +122,7 @@ nightsky_module(daemon
           ${L}/daemon/clock_recorder.cpp ${L}/daemon/control_server.cpp ${L}/daemon/daemon.cpp
           ${L}/daemon/daemon_control.cpp ${L}/daemon/dusk_crossings.cpp ${L}/daemon/event_loop.cpp
           ${L}/daemon/night_boundary.cpp
-          ${L}/daemon/night_splitter.cpp ${L}/daemon/pps_monitor.cpp
+          ${L}/daemon/night_splitter.cpp ${L}/daemon/pps_monitor.cpp ${L}/daemon/probe_link.cpp
           ${L}/daemon/request_engine.cpp ${L}/daemon/sd_notify.cpp ${L}/daemon/serial_port.cpp
           ${L}/daemon/session.cpp ${L}/daemon/session_archiver.cpp ${L}/daemon/session_catalog.cpp
           ${L}/daemon/startup.cpp ${L}/daemon/journal_log.cpp ${L}/daemon/operator_warnings.cpp
@@ -140,6 +140,7 @@ endfunction()
 nightsky_program(nightsky-replay nightsky::campaign)
 nightsky_program(nightsky-sim nightsky::sim nightsky::estimator)
 nightsky_program(nightskyd nightsky::daemon)
+nightsky_program(nightsky-probe nightsky::daemon)
 nightsky_program(nightskyctl nightsky::control)
 nightsky_program(nightsky-report nightsky::report nightsky::campaign)
 

@@ -15,14 +15,16 @@ namespace nightsky {
 
 /// Unscoped so that a main can `return kExitUsage;`.
 enum ExitCode : int {
-  kExitOk = 0,           ///< success
-  kExitFailed = 1,       ///< the program ran to the end and the measured result is a failure
-  kExitUsage = 64,       ///< EX_USAGE: the command line is wrong
-  kExitDataErr = 65,     ///< EX_DATAERR: an input file is malformed
-  kExitNoInput = 66,     ///< EX_NOINPUT: an input file (or device, or socket) does not exist
-  kExitCantCreate = 73,  ///< EX_CANTCREAT: an output file cannot be created or written
-  kExitIoErr = 74,       ///< EX_IOERR: an I/O error on a device, socket or file in use
-  kExitConfig = 78,      ///< EX_CONFIG: the configuration file is invalid
+  kExitOk = 0,            ///< success
+  kExitFailed = 1,        ///< the program ran to the end and the measured result is a failure
+  kExitUsage = 64,        ///< EX_USAGE: the command line is wrong
+  kExitDataErr = 65,      ///< EX_DATAERR: an input file is malformed
+  kExitNoInput = 66,      ///< EX_NOINPUT: an input file (or device, or socket) does not exist
+  kExitUnavailable = 69,  ///< EX_UNAVAILABLE: nothing answers (nightsky-probe: no tracker)
+  kExitCantCreate = 73,   ///< EX_CANTCREAT: an output file cannot be created or written
+  kExitIoErr = 74,        ///< EX_IOERR: an I/O error on a device, socket or file in use
+  kExitTempFail = 75,     ///< EX_TEMPFAIL: not decided yet, try again (nightsky-probe: longer)
+  kExitConfig = 78,       ///< EX_CONFIG: the configuration file is invalid
 };
 
 struct ExitCodeInfo {
@@ -31,14 +33,16 @@ struct ExitCodeInfo {
   std::string_view meaning;  ///< one line, as in the man pages
 };
 
-inline constexpr std::array<ExitCodeInfo, 8> kExitCodes = {{
+inline constexpr std::array<ExitCodeInfo, 10> kExitCodes = {{
     {kExitOk, "EXIT_SUCCESS", "success"},
     {kExitFailed, "EXIT_FAILURE", "the measured result is a failure"},
     {kExitUsage, "EX_USAGE", "command line usage error"},
     {kExitDataErr, "EX_DATAERR", "an input file is malformed"},
     {kExitNoInput, "EX_NOINPUT", "an input file, device or socket does not exist"},
+    {kExitUnavailable, "EX_UNAVAILABLE", "nothing answers (no tracker on the port)"},
     {kExitCantCreate, "EX_CANTCREAT", "an output file cannot be created"},
     {kExitIoErr, "EX_IOERR", "I/O error"},
+    {kExitTempFail, "EX_TEMPFAIL", "not decided yet: run again, longer"},
     {kExitConfig, "EX_CONFIG", "configuration error"},
 }};
 
