@@ -25,7 +25,8 @@ const std::vector<std::string> kFastSim = {"--rate-hz", "50",     "--reply-delay
                                            "1",         "--seed", "2020"};
 
 ProbeRun run_probe(DaemonRig& rig, const std::vector<std::string>& sim_args,
-                   const std::string& duration = "8") {
+                   const std::string& duration = "8",
+                   const std::vector<std::string>& probe_args = {}) {
   ProbeRun r;
   std::vector<std::string> args = kFastSim;
   args.insert(args.end(), sim_args.begin(), sim_args.end());
@@ -149,10 +150,12 @@ TEST(Probe, SlowInitIsWaitedFor) {
 TEST(Probe, NoTrackerAnsweringIs69) {
   TempDir tmp("nightsky-probe");
   DaemonRig rig(tmp.path);
-  const ProbeRun r = run_probe(rig, {"--stall-after-requests", "0", "--stall-s", "1000"}, "1");
+  // Nothing answers at this address (the simulator keeps silent for another tracker's frames).
+  const ProbeRun r = run_probe(rig, {}, "1", {"--set", "protocol.tracker_address=0x0F"});
   ASSERT_TRUE(r.code.has_value()) << r.out;
   EXPECT_EQ(*r.code, kExitUnavailable) << r.out;
   EXPECT_TRUE(has(r.out, "no tracker answering")) << r.out;
+  EXPECT_TRUE(has(r.out, "protocol.tracker_address = 0x0F")) << r.out;
   EXPECT_TRUE(has(r.out, "probe.cap")) << r.out;
 }
 
