@@ -55,7 +55,8 @@ TEST(DaemonPortLock, SecondDaemonIsRefusedByTheLockAndANewOneOpensThePortAfterTh
   const std::string log_b = read_file(tmp.path + "/b.log");
   ASSERT_TRUE(code.has_value()) << log_b;
   EXPECT_EQ(*code, kExitIoErr) << log_b;
-  EXPECT_NE(log_b.find("is locked"), std::string::npos) << log_b;
+  EXPECT_NE(log_b.find("is busy: another program holds it exclusively"), std::string::npos)
+      << log_b;
   EXPECT_NE(log_b.find("a second nightskyd"), std::string::npos) << log_b;
   EXPECT_GE(accepted(sock_a), 2U);  // the first went on
 

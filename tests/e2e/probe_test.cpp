@@ -32,10 +32,12 @@ ProbeRun run_probe(DaemonRig& rig, const std::vector<std::string>& sim_args,
   args.insert(args.end(), sim_args.begin(), sim_args.end());
   EXPECT_TRUE(rig.start_sim(args));
   Child probe;
-  EXPECT_TRUE(probe.start(
-      {bin("nightsky-probe"), "--device", rig.link, "--duration", duration, "--poll-interval",
-       "0.02", "--reply-timeout", "0.25", "--capture", rig.dir + "/probe.cap"},
-      rig.dir + "/probe.log"));
+  std::vector<std::string> argv = {
+      bin("nightsky-probe"), "--device", rig.link,          "--duration", duration,
+      "--poll-interval",     "0.02",     "--reply-timeout", "0.25",       "--capture",
+      rig.dir + "/probe.cap"};
+  argv.insert(argv.end(), probe_args.begin(), probe_args.end());
+  EXPECT_TRUE(probe.start(argv, rig.dir + "/probe.log"));
   while (auto line = probe.read_line(300s)) r.out += *line + "\n";
   r.code = probe.wait_exit(60s);
   const auto b = r.out.find("# ---- nightsky-probe");

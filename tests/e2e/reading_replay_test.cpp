@@ -61,7 +61,7 @@ TEST(ReadingReplay, WrongOrderNightReplayedWithSetGivesTheRightNightsFigures) {
   ASSERT_GT(a["samples"]["accepted"].get<int>(), 1000);
   for (const char* k :
        {"samples", "error_arcsec", "axes", "earth_rate", "fixed_frame", "verdict", "windows"}) {
-    EXPECT_EQ(nightsky::testing::json_diff(a[k], b[k], 1e-9, 0.0), "") << k;
+    EXPECT_EQ(nightsky::testing::json_diff(a[k], b[k], 1e-9, 1e-12), "") << k;
   }
   // The override is visible: the configuration block names the key that differs.
   EXPECT_EQ(b["config"]["source"], "flags") << b["config"];

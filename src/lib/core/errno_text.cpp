@@ -66,15 +66,15 @@ IoError serial_open_error(int err, std::string_view path, std::string_view devic
     case EBUSY:
       // TIOCEXCL of whoever holds it (nightskyd and nightsky-probe set it) refused our open(2).
       m = "serial device " + dev +
-          " is locked: another program holds it exclusively (a second nightskyd or "
+          " is busy: another program holds it exclusively (TIOCEXCL: a second nightskyd or "
           "nightsky-probe on the same port, a terminal program, ModemManager?); `fuser -v " +
           std::string(device.empty() ? path : device) + "` shows who";
       break;
     case EWOULDBLOCK:
       // Our flock(): another nightsky program (even one running as root) holds the port.
       m = "serial device " + dev +
-          " is locked by another nightsky program (flock): a second nightskyd or nightsky-probe "
-          "on the same port; `fuser -v " +
+          " is busy: it is locked by another nightsky program (flock): a second nightskyd or "
+          "nightsky-probe on the same port; `fuser -v " +
           std::string(device.empty() ? path : device) + "` shows who";
       err = EBUSY;
       break;

@@ -445,7 +445,7 @@ TEST(Config, DifferencesNameEveryChangedKey) {
             (std::vector<std::string>{"estimator.outlier_gate_arcsec", "estimator.windows_s",
                                       "clock.require_sync"}));
   // Every key of all_changed() differs from its default: one name per key with a default.
-  EXPECT_EQ(config_differences(Config{}, all_changed()).size(), 42u);
+  EXPECT_EQ(config_differences(Config{}, all_changed()).size(), 50u);
 }
 
 TEST(Config, TheDuskRuleIsOffByDefaultAndNeedsTheSite) {

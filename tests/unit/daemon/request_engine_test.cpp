@@ -190,8 +190,11 @@ TEST_F(RequestEngineTest, UnansweredStartupRequestTimesOutAndMovesOn) {
   EXPECT_EQ(port.sent.size(), 1u);
   advance(1ms);
   e.service(now, port);
-  EXPECT_EQ(port.last_command(), nsp::kCmdPing);
+  EXPECT_EQ(port.sent.size(), 1u);  // the INIT timed out: init_to_ping_delay_ms before the PING
   EXPECT_EQ(e.counters().timeouts, 1u);
+  advance(10ms);
+  e.service(now, port);
+  EXPECT_EQ(port.last_command(), nsp::kCmdPing);
 }
 
 TEST_F(RequestEngineTest, TimeoutMissesOneSlotAndIsCountedByTheTrackerAtTheNextRequest) {

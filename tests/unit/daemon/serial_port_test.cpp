@@ -143,7 +143,7 @@ TEST(SerialPort, SecondOpenOfTheSamePortIsBusy) {
   auto second = SerialPort::open(pty.slave, 115200);
   ASSERT_FALSE(second);
   EXPECT_EQ(second.error().errno_value, EBUSY);
-  EXPECT_NE(second.error().message.find("is locked"), std::string::npos) << second.error().message;
+  EXPECT_NE(second.error().message.find("is busy"), std::string::npos) << second.error().message;
 
   // Once the first closes, the port can be opened again.
   first->close();
@@ -206,7 +206,9 @@ TEST(SerialPort, OpenFailureTextsNameTheFix) {
 
   const IoError locked = serial_open_error(EWOULDBLOCK, "/dev/ttyUSB0", "/dev/ttyUSB0");
   EXPECT_EQ(locked.errno_value, EBUSY);
-  EXPECT_NE(locked.message.find("busy"), std::string::npos);
+  EXPECT_NE(locked.message.find("locked by another nightsky program"), std::string::npos);
+  const IoError excl = serial_open_error(EBUSY, "/dev/ttyUSB0", "/dev/ttyUSB0");
+  EXPECT_NE(excl.message.find("is busy: another program holds it exclusively"), std::string::npos);
 }
 
 TEST(SerialPort, ListPortsSucceedsAndDescribesUsbMetadata) {

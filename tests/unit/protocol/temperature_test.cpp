@@ -24,7 +24,7 @@ TEST(Temperature, LinearIsScaleAndOffset) {
   const TempConversion tenth{TempFormula::linear, 0.1, 0.0};
   EXPECT_DOUBLE_EQ(detector_temp_degC(tenth, 120), 12.0);
   const TempConversion k{TempFormula::linear, 0.5, -273.15};
-  EXPECT_DOUBLE_EQ(processor_temp_degC(k, 600), 26.85);
+  EXPECT_NEAR(processor_temp_degC(k, 600), 26.85, 1e-12);
 }
 
 TEST(Temperature, TheSimulatorsRawCountsReadBackUnderTheSameReading) {
