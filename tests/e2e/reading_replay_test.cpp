@@ -59,9 +59,20 @@ TEST(ReadingReplay, WrongOrderNightReplayedWithSetGivesTheRightNightsFigures) {
       replay_json(tmp.path, "--set tracker.quaternion_order=scalar-last " + wrong);
   ASSERT_TRUE(a.is_object() && b.is_object());
   ASSERT_GT(a["samples"]["accepted"].get<int>(), 1000);
+  // 1e-9 relative; figures that are zero by construction (the error means, ~1e-9", the
+  // mean-of-axes angle, ~1e-5") are compared to 1e-9 in their own unit: the two simulated
+  // nights' quaternions agree to the last bit or two, not bit for bit.
+  // (The error classes are left out: a band whose variance is zero within rounding shows
+  // sqrt(1e-16) ~ 1e-8", the square root amplifying the last bits.)
   for (const char* k :
-       {"samples", "error_arcsec", "axes", "earth_rate", "fixed_frame", "verdict", "windows"}) {
-    EXPECT_EQ(nightsky::testing::json_diff(a[k], b[k], 1e-9, 1e-12), "") << k;
+       {"samples", "error_arcsec", "axes", "earth_rate", "fixed_frame", "verdict"}) {
+    EXPECT_EQ(nightsky::testing::json_diff(a[k], b[k], 1e-9, 1e-9), "") << k;
+  }
+  for (const auto& [w, fig] : a["windows"].items()) {
+    EXPECT_EQ(nightsky::testing::json_diff(fig["error_arcsec"], b["windows"][w]["error_arcsec"],
+                                           1e-9, 1e-9),
+              "")
+        << w;
   }
   // The override is visible: the configuration block names the key that differs.
   EXPECT_EQ(b["config"]["source"], "flags") << b["config"];
