@@ -48,8 +48,9 @@
 //                   removed drift, 12 / (w N)^2 of a sinusoid's energy on average over its phase);
 // each band i contributes N p_i / (N - 1), shared among the classes by the overlap, in
 // log(period), of its octave with each class's range. The published classes are these
-// estimates clamped at zero; their variances add up to the total up to that clamping and the
-// drift term (within method.md's 2 %). A class whose range the data cannot hold is null with its
+// estimates clamped at zero, except temporal noise, which is what the other classes (and
+// `unresolved`) leave of the total: the partition adds up exactly while that remainder is not
+// negative (its interval is the linear estimate's, widened to hold it). A class whose range the data cannot hold is null with its
 // reason (pixel needs a contiguous run of 10 tau_px, FOV of tau_fov, slow of 2 tau_fov); its
 // estimate is reported as `unresolved`.
 //

@@ -118,8 +118,8 @@ class Plot {
                double size_px = 2.0);
   /// Vertical bars from lo[i] to hi[i] at x[i], capped cap_px wide; a non-finite end (or one a
   /// log axis cannot show) leaves that bar out.
-  void error_bars(std::span<const double> x, std::span<const double> lo,
-                  std::span<const double> hi, std::string_view cls, double cap_px = 6.0);
+  void error_bars(std::span<const double> x, std::span<const double> lo, std::span<const double> hi,
+                  std::string_view cls, double cap_px = 6.0);
   /// A message in the middle of the data area (e.g. "no data").
   void message(std::string_view text);
   void set_legend(std::vector<LegendEntry> entries) { legend_ = std::move(entries); }

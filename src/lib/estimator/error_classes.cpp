@@ -387,11 +387,21 @@ std::optional<ErrorClassesResult> ErrorClassAccumulator::result(
     out.total_std_rad = std::sqrt(total_ss / dof);
     const double total_var = total_ss / dof;
     double unresolved = 0.0, sum_var = 0.0;
+    // The classes' point estimates, clamped at zero; temporal noise is what the others leave of
+    // the total (its linear estimate differs from that by the clamped parts), so that the
+    // partition adds up.
+    std::array<double, kErrorClassCount> var{};
+    double others = 0.0;
     for (std::size_t c = 0; c < kErrorClassCount; ++c) {
       const auto& flat = lambda[static_cast<std::size_t>(BandShape::kFlat)][c];
-      double v = 0.0;
-      for (std::size_t q = 0; q <= K; ++q) v += flat[q] * bands[q].mean_square;
-      v = std::max(v, 0.0);
+      for (std::size_t q = 0; q <= K; ++q) var[c] += flat[q] * bands[q].mean_square;
+      var[c] = std::max(var[c], 0.0);
+      if (c > 0) others += var[c];
+    }
+    if (K > 0) var[0] = std::max(0.0, total_var - others);
+    for (std::size_t c = 0; c < kErrorClassCount; ++c) {
+      const auto& flat = lambda[static_cast<std::size_t>(BandShape::kFlat)][c];
+      const double v = var[c];
       sum_var += v;
       if (!resolved[c]) {
         unresolved += v;
@@ -406,8 +416,9 @@ std::optional<ErrorClassesResult> ErrorClassAccumulator::result(
         iv.ci95_std_rad[1] = std::max(iv.ci95_std_rad[1], other.ci95_std_rad[1]);
         iv.significant = iv.significant && other.significant;
       }
-      // The published std stays inside its interval (a point estimate clamped at zero, or one
-      // whose band sums came out below their expectation, can sit past the linear bound).
+      // The published std stays inside its interval (a point estimate clamped at zero, or
+      // temporal noise as the remainder, can sit past the linear estimate's bounds).
+      iv.ci95_std_rad[0] = std::min(iv.ci95_std_rad[0], *out.std_rad[c]);
       iv.ci95_std_rad[1] = std::max(iv.ci95_std_rad[1], *out.std_rad[c]);
       out.interval[c] = iv;
     }

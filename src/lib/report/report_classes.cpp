@@ -105,8 +105,8 @@ std::string error_classes_table(const ReportData& d) {
         if (!std::isfinite(v[k])) continue;
         const double share = 100.0 * v[k] * v[k] / (total * total);
         o << "<span class=\"cls-" << k << (insignificant[k] ? " insig" : "")
-          << "\" style=\"width:" << svg::fixed(share, 1) << "%\" title=\"" << kClassLabels[k]
-          << " " << svg::fixed(share, 1) << " %" << (insignificant[k] ? ", not significant" : "")
+          << "\" style=\"width:" << svg::fixed(share, 1) << "%\" title=\"" << kClassLabels[k] << " "
+          << svg::fixed(share, 1) << " %" << (insignificant[k] ? ", not significant" : "")
           << "\"></span>";
       }
     }

@@ -164,9 +164,7 @@ TEST(ErrorClasses, RecoversEachInjectedClassOnASixHourNight) {
           << "axis " << a << " " << to_key(static_cast<ErrorClass>(c));
     }
     EXPECT_NEAR(additivity_of(r, a), 1.0, 0.02) << "axis " << a;
-    // The deconvolved partition adds up up to the drift's share of the bands (error_classes.hpp,
-    // "Leakage"): well inside method.md's 2 %.
-    EXPECT_NEAR(r.axis[static_cast<std::size_t>(a)].additivity, 1.0, 0.002);
+    EXPECT_NEAR(r.axis[static_cast<std::size_t>(a)].additivity, 1.0, 1e-9);
     EXPECT_EQ(r.axis[static_cast<std::size_t>(a)].unresolved_std_rad, 0.0);
   }
   for (const std::string& reason : r.null_reason) EXPECT_TRUE(reason.empty()) << reason;

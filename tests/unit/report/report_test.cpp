@@ -344,6 +344,13 @@ namespace {
 std::string fixed_text(double v, int decimals) {
   return svg::fixed(v, decimals);
 }
+/// The bar segment's index of a class key (report_classes.cpp).
+int class_index(const std::string& key) {
+  const char* keys[] = {"temporal_noise", "pixel_spatial", "fov_spatial", "slow"};
+  for (int i = 0; i < 4; ++i)
+    if (key == keys[i]) return i;
+  return -1;
+}
 /// The markup of the element with this id, up to its row / svg end.
 std::string element(const std::string& html, const std::string& id, const std::string& end) {
   const std::size_t at = html.find("id=\"" + id + "\"");
@@ -371,8 +378,26 @@ TEST(ReportHtml, ErrorClassesTableAllanBoundariesAndThermalSlope) {
         continue;
       }
       const double v = a[cls].get<double>();
-      EXPECT_NE(row.find("<td>" + fixed_text(v, 3) + "</td>"), std::string::npos) << cls << row;
-      EXPECT_NE(row.find("width:" + fixed_text(100.0 * v * v / (total * total), 1) + "%"),
+      // A significant class with its interval; one whose interval holds zero as "< upper bound"
+      // and its bar segment marked.
+      const nlohmann::json& iv = d.stats["error_classes_ci95_arcsec"][axis][cls];
+      ASSERT_TRUE(iv.is_object()) << cls;
+      if (iv["significant"].get<bool>()) {
+        EXPECT_NE(row.find("<td>" + fixed_text(v, 3) + "<br><small>[" +
+                           fixed_text(iv["ci95"][0].get<double>(), 3) + ", " +
+                           fixed_text(iv["ci95"][1].get<double>(), 3) + "]</small></td>"),
+                  std::string::npos)
+            << cls << row;
+      } else {
+        EXPECT_NE(row.find(">&lt; " + fixed_text(iv["upper_bound"].get<double>(), 3) + "</td>"),
+                  std::string::npos)
+            << cls << row;
+        EXPECT_EQ(row.find("<td>" + fixed_text(v, 3) + "</td>"), std::string::npos) << cls << row;
+      }
+      const std::string segment = "cls-" + std::to_string(class_index(cls)) +
+                                  (iv["significant"].get<bool>() ? "\"" : " insig\"");
+      EXPECT_NE(row.find(segment +
+                         " style=\"width:" + fixed_text(100.0 * v * v / (total * total), 1) + "%"),
                 std::string::npos)
           << cls << row;
     }
@@ -389,8 +414,14 @@ TEST(ReportHtml, ErrorClassesTableAllanBoundariesAndThermalSlope) {
               std::string::npos)
         << row;
   }
-  // The Allan plot marks tau_px and tau_fov with their values.
+  // The Allan plot marks tau_px and tau_fov with their values, and draws each point that has an
+  // interval with its error bar (the estimator's Allan deviation, as the stats document has it).
   const std::string allan = element(html, "plot-allan", "</svg>");
+  const nlohmann::json& adev = d.stats["allan_deviation_arcsec"];
+  ASSERT_FALSE(adev["ci95"]["x"].empty());
+  EXPECT_EQ(adev["tau_s"].size(), d.allan.tau_s.size());
+  for (const char* axis : {"x", "y", "z"})
+    EXPECT_EQ(occurrences(allan, std::string("class=\"err c-") + axis + "\""), 1u) << axis;
   EXPECT_EQ(occurrences(allan, "class=\"class-bound\""), 2u);
   EXPECT_NE(allan.find("\u03c4px " + fixed_text(c["tau_px_s"].get<double>(), 2) + " s"),
             std::string::npos);
