@@ -35,6 +35,16 @@ target_compile_options(nightsky_warnings INTERFACE -Wall -Wextra -Wshadow -Wconv
 if(NIGHTSKY_WERROR)
   target_compile_options(nightsky_warnings INTERFACE -Werror)
 endif()
+# Debian's hardening (what `DEB_BUILD_MAINT_OPTIONS=hardening=+all dpkg-buildflags` gives on
+# Debian 12, PIE being the compiler's default there): stack protector, format checks, fortified
+# libc calls (they need optimisation, so not in Debug), RELRO and immediate binding. Left out of
+# the sanitizer and fuzz builds, whose run-time checks replace them.
+option(NIGHTSKY_HARDENING "Build with Debian's hardening flags (stack protector, fortify, relro, now)" ON)
+if(NIGHTSKY_HARDENING AND NOT NIGHTSKY_SANITIZE AND NOT NIGHTSKY_FUZZ)
+  add_compile_options(-fstack-protector-strong -Wformat -Werror=format-security
+                      $<$<NOT:$<CONFIG:Debug>>:-D_FORTIFY_SOURCE=2>)
+  add_link_options(LINKER:-z,relro LINKER:-z,now)
+endif()
 if(NIGHTSKY_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -135,7 +145,12 @@ nightsky_module(daemon
 function(nightsky_program name)
   add_executable(${name} src/${name}/main.cpp)
   target_link_libraries(${name} PRIVATE nightsky_warnings CLI11::CLI11 ${ARGN})
-  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  # The daemon (section 8) goes to sbin, as chronyd and gpsd do; the unit names it there.
+  if(name STREQUAL "nightskyd")
+    install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
+  else()
+    install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
 endfunction()
 nightsky_program(nightsky-replay nightsky::campaign)
 nightsky_program(nightsky-sim nightsky::sim nightsky::estimator)
@@ -146,6 +161,9 @@ nightsky_program(nightsky-report nightsky::report nightsky::campaign)
 install(FILES config/nightsky.toml config/chrony.conf.example config/gpsd.example
               systemd/99-nightsky.rules
         DESTINATION ${CMAKE_INSTALL_DATADIR}/nightsky/examples)
+# The Grafana dashboard and the Prometheus alerting rules (docs/monitoring.md).
+install(FILES grafana/nightsky.json DESTINATION ${CMAKE_INSTALL_DATADIR}/nightsky/grafana)
+install(FILES prometheus/nightsky.rules.yml DESTINATION ${CMAKE_INSTALL_DATADIR}/nightsky/prometheus)
 install(FILES README.md docs/clock.md docs/method.md docs/architecture.md docs/report.md
               docs/stats-json-extensions.md docs/capture-format-extensions.md docs/exit-codes.md
               docs/monitoring.md

@@ -11,6 +11,15 @@ option(NIGHTSKY_MANPAGES "Build the man pages (needs scdoc)" ON)
 set(NIGHTSKY_SYSTEMDUNITDIR "lib/systemd/system" CACHE STRING "systemd unit directory (relative to the prefix)")
 set(NIGHTSKY_SYSUSERSDIR "lib/sysusers.d" CACHE STRING "sysusers.d directory (relative to the prefix)")
 mark_as_advanced(NIGHTSKY_SYSTEMDUNITDIR NIGHTSKY_SYSUSERSDIR)
+# Installed to /usr (the package), the unit goes where the distribution's systemd wants it:
+# Debian 12's pkg-config says /lib/systemd/system (dh_installsystemd's directory too).
+pkg_get_variable(nightsky_pc_unitdir systemd systemdsystemunitdir)
+if(NOT nightsky_pc_unitdir)
+  set(nightsky_pc_unitdir /lib/systemd/system)
+endif()
+set(NIGHTSKY_SYSTEMD_USR_UNITDIR "${nightsky_pc_unitdir}"
+    CACHE STRING "systemd unit directory when installing to the prefix /usr")
+mark_as_advanced(NIGHTSKY_SYSTEMD_USR_UNITDIR)
 
 # ---- Man pages: docs/man/<page>.<section>.scd -> build/man/<page>.<section>.gz
 if(NIGHTSKY_MANPAGES)
@@ -46,7 +55,7 @@ include(${CMAKE_CURRENT_LIST_DIR}/nightsky_unit.cmake)
 # The unit for the configured prefix, in the build tree (what `cmake --install` writes with it).
 nightsky_configure_unit(${PROJECT_SOURCE_DIR}/systemd/nightsky@.service.in
                         ${PROJECT_BINARY_DIR}/systemd/nightsky@.service
-                        "${CMAKE_INSTALL_PREFIX}" "${CMAKE_INSTALL_BINDIR}"
+                        "${CMAKE_INSTALL_PREFIX}" "${CMAKE_INSTALL_SBINDIR}"
                         "${CMAKE_INSTALL_DOCDIR}" "${CMAKE_INSTALL_SYSCONFDIR}")
 # The installed one is written at install time, for the prefix installed to.
 install(CODE "
@@ -54,7 +63,8 @@ install(CODE "
   set(NIGHTSKY_UNIT_TEMPLATE \"${PROJECT_SOURCE_DIR}/systemd/nightsky@.service.in\")
   set(NIGHTSKY_CONFIG_SOURCE \"${PROJECT_SOURCE_DIR}/config/nightsky.toml\")
   set(NIGHTSKY_SYSTEMDUNITDIR \"${NIGHTSKY_SYSTEMDUNITDIR}\")
-  set(NIGHTSKY_BINDIR \"${CMAKE_INSTALL_BINDIR}\")
+  set(NIGHTSKY_SBINDIR \"${CMAKE_INSTALL_SBINDIR}\")
+  set(NIGHTSKY_SYSTEMD_USR_UNITDIR \"${NIGHTSKY_SYSTEMD_USR_UNITDIR}\")
   set(NIGHTSKY_DOCDIR \"${CMAKE_INSTALL_DOCDIR}\")
   set(NIGHTSKY_SYSCONFDIR \"${CMAKE_INSTALL_SYSCONFDIR}\")")
 install(SCRIPT ${CMAKE_CURRENT_LIST_DIR}/nightsky_unit.cmake)
@@ -63,22 +73,45 @@ install(FILES ${PROJECT_SOURCE_DIR}/systemd/nightsky.sysusers
         DESTINATION ${NIGHTSKY_SYSUSERSDIR} RENAME nightsky.conf)
 
 # ---- The Debian package
-set(NIGHTSKY_PACKAGE_MAINTAINER "nightsky maintainers <nightsky@localhost>"
+# The default is the identity the project's commits are made with; a package published
+# elsewhere sets its own (-DNIGHTSKY_PACKAGE_MAINTAINER="Name <address>").
+set(NIGHTSKY_PACKAGE_MAINTAINER
+    "nightsky maintainers <maintainers@users.noreply.nightsky.example>"
     CACHE STRING "Maintainer field of the Debian package")
+# The earlier default (a localhost address, which lintian rejects) in an existing build's cache.
+if(NIGHTSKY_PACKAGE_MAINTAINER STREQUAL "nightsky maintainers <nightsky@localhost>")
+  set(NIGHTSKY_PACKAGE_MAINTAINER
+      "nightsky maintainers <maintainers@users.noreply.nightsky.example>"
+      CACHE STRING "Maintainer field of the Debian package" FORCE)
+endif()
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME nightsky)
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_CONTACT "${NIGHTSKY_PACKAGE_MAINTAINER}")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "star-tracker relative accuracy from the night sky")
+# One line per line of the control file (at most 80 columns, as lintian wants); CPack indents
+# them by one space.
 string(CONCAT CPACK_PACKAGE_DESCRIPTION
-    "nightsky measures a star tracker's relative accuracy by watching the night sky from a fixed "
-    "mount: the service nightskyd polls a Sinclair ST-16RT2 over RS-485, records every byte of the "
-    "link and publishes rolling accuracy figures. nightskyctl queries it, nightsky-replay and "
-    "nightsky-report turn captures into figures and a morning report, nightsky-sim simulates the "
+    "nightsky measures a star tracker's relative accuracy by watching the night\n"
+    "sky from a fixed mount: the service nightskyd polls a Sinclair ST-16RT2 over\n"
+    "RS-485, records every byte of the link and publishes rolling accuracy\n"
+    "figures. nightskyctl queries it, nightsky-replay and nightsky-report turn\n"
+    "captures into figures and a morning report, nightsky-sim simulates the\n"
     "tracker.")
-# The package's paths are its own, whatever prefix the build was configured for; DESTDIR so that
-# the install-time unit (cmake/nightsky_unit.cmake) sees the real prefix /usr, not CPack's
-# staging directory, and /etc lands in the package.
+# Debian's changelog (compressed, as for a native package) and machine-readable copyright file.
+configure_file(${CMAKE_CURRENT_LIST_DIR}/debian/changelog.in
+               ${PROJECT_BINARY_DIR}/debian/changelog @ONLY)
+find_program(NIGHTSKY_GZIP_CHANGELOG gzip REQUIRED)
+add_custom_command(
+  OUTPUT ${PROJECT_BINARY_DIR}/debian/changelog.gz
+  COMMAND ${NIGHTSKY_GZIP_CHANGELOG} -9nc ${PROJECT_BINARY_DIR}/debian/changelog
+          > ${PROJECT_BINARY_DIR}/debian/changelog.gz
+  DEPENDS ${PROJECT_BINARY_DIR}/debian/changelog
+  COMMENT "Debian changelog"
+  VERBATIM)
+add_custom_target(nightsky_debian_changelog ALL DEPENDS ${PROJECT_BINARY_DIR}/debian/changelog.gz)
+install(FILES ${PROJECT_BINARY_DIR}/debian/changelog.gz ${CMAKE_CURRENT_LIST_DIR}/debian/copyright
+        DESTINATION ${CMAKE_INSTALL_DOCDIR})
 set(CPACK_SET_DESTDIR ON)
 set(CPACK_INSTALL_PREFIX /usr)
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
@@ -90,6 +123,8 @@ set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 # Depends from the shared libraries the programs link (dpkg-shlibdeps, from dpkg-dev).
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# postinst creates the user with systemd-sysusers (what dh_installsysusers depends on).
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd | systemd-standalone-sysusers | systemd-sysusers")
 # The time tags are only as good as the clock (docs/clock.md).
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "chrony")
 set(CPACK_DEBIAN_PACKAGE_SUGGESTS "gpsd, pps-tools")

@@ -2,7 +2,11 @@
 # Installs every Debian 12 package nightsky needs to build, test, run and package (scdoc for the
 # man pages; dpkg-dev, whose dpkg-shlibdeps with file computes the package's Depends; groff-base
 # and man-db to check that the man pages render; python3-prometheus-client, whose exposition-format
-# parser reads the daemon's Prometheus textfile in tests/e2e/prometheus_export_test.cpp).
+# parser reads the daemon's Prometheus textfile in tests/e2e/prometheus_export_test.cpp; lintian,
+# which tests/e2e/package_test.cpp runs on the package; prometheus, for its promtool, which checks
+# prometheus/nightsky.rules.yml in tests/package/monitoring_check.py; init-system-helpers, whose
+# deb-systemd-helper and deb-systemd-invoke the maintainer scripts call in
+# tests/package/lifecycle_test.sh).
 # Idempotent: packages already present are left alone. Needs root (or sudo).
 set -euo pipefail
 
@@ -15,6 +19,7 @@ PACKAGES=(
   systemd chromium
   scdoc dpkg-dev file groff-base man-db
   python3-prometheus-client
+  lintian prometheus init-system-helpers
 )
 
 missing=()

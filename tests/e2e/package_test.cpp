@@ -1,9 +1,12 @@
 // The Debian package (cmake/packaging.cmake): cpack builds it from this build into a scratch
 // directory (the build tree keeps no package), and dpkg-deb shows what an `apt install` would put
-// on a machine: the five programs in /usr/bin, a unit that starts the packaged nightskyd with the
-// packaged configuration, that configuration as a conffile, Depends from the linked libraries,
-// man pages that render without warnings. Also `cmake --install` to a scratch prefix: the unit is
-// written for the prefix installed to, and an edited configuration survives a reinstall.
+// on a machine: nightskyd in /usr/sbin and the four other programs in /usr/bin, a unit in Debian's
+// unit directory that starts the packaged nightskyd with the packaged configuration, that
+// configuration as a conffile, Depends from the linked libraries, man pages that render without
+// warnings, the changelog and copyright, the dashboard and alert rules; lintian finds no error
+// or warning. Also `cmake --install` to a scratch prefix: the unit is written for the prefix
+// installed to, and an edited configuration survives a reinstall. The package's life on a
+// machine (install, upgrade, remove, purge) is tests/package/lifecycle_test.sh.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -29,13 +32,18 @@ using nightsky::test::TempDir;
 
 const std::vector<std::string> kPrograms = {"nightskyd", "nightskyctl", "nightsky-replay",
                                             "nightsky-report", "nightsky-sim"};
+/// Where the package puts a program: the daemon (section 8) in sbin, as chronyd and gpsd.
+std::string program_path(const std::string& p) {
+  return (p == "nightskyd" ? "usr/sbin/" : "usr/bin/") + p;
+}
 const std::vector<std::string> kManPages = {
     "man8/nightskyd.8.gz",       "man1/nightskyctl.1.gz",  "man1/nightsky-replay.1.gz",
     "man1/nightsky-report.1.gz", "man1/nightsky-sim.1.gz", "man5/nightsky.toml.5.gz"};
-const std::string kUnitPath = "usr/lib/systemd/system/nightsky@.service";
+// Debian 12's unit directory (pkg-config systemd: systemdsystemunitdir).
+const std::string kUnitPath = "lib/systemd/system/nightsky@.service";
 const std::string kConfig = "/etc/nightsky/nightsky.toml";
 const std::string kExecStart =
-    "ExecStart=/usr/bin/nightskyd --device /dev/%I --state-dir ${STATE_DIRECTORY} --config " +
+    "ExecStart=/usr/sbin/nightskyd --device /dev/%I --state-dir ${STATE_DIRECTORY} --config " +
     kConfig;
 
 struct Output {
@@ -141,14 +149,19 @@ class Package : public ::testing::Test {
 };
 
 TEST_F(Package, HoldsTheProgramsUnitConfigurationAndDocumentation) {
-  for (const auto& p : kPrograms) EXPECT_EQ(listed_mode("usr/bin/" + p), "-rwxr-xr-x") << p;
+  for (const auto& p : kPrograms) EXPECT_EQ(listed_mode(program_path(p)), "-rwxr-xr-x") << p;
+  EXPECT_TRUE(listed_mode("usr/bin/nightskyd").empty());
   for (const auto& m : kManPages) EXPECT_FALSE(listed_mode("usr/share/man/" + m).empty()) << m;
   for (const std::string& f : {kUnitPath, std::string("usr/lib/sysusers.d/nightsky.conf"),
                                kConfig.substr(1), std::string("usr/share/doc/nightsky/README.md"),
                                std::string("usr/share/doc/nightsky/clock.md"),
                                std::string("usr/share/doc/nightsky/exit-codes.md"),
                                std::string("usr/share/nightsky/examples/nightsky.toml"),
-                               std::string("usr/share/nightsky/examples/99-nightsky.rules")})
+                               std::string("usr/share/nightsky/examples/99-nightsky.rules"),
+                               std::string("usr/share/nightsky/grafana/nightsky.json"),
+                               std::string("usr/share/nightsky/prometheus/nightsky.rules.yml"),
+                               std::string("usr/share/doc/nightsky/copyright"),
+                               std::string("usr/share/doc/nightsky/changelog.gz")})
     EXPECT_EQ(listed_mode(f), "-rw-r--r--") << f << "\n" << listing_;
   // Nothing of the build machine's prefix, no static libraries or headers.
   EXPECT_EQ(listing_.find("/usr/local"), std::string::npos) << listing_;
@@ -181,8 +194,39 @@ TEST_F(Package, TheConfigurationIsAConffile) {
     ASSERT_EQ(::stat((control_ + "/" + script).c_str(), &st), 0) << script;
     EXPECT_EQ(st.st_mode & 0777, 0755U) << script;
   }
-  EXPECT_NE(read_file(control_ + "/postinst").find("systemd-sysusers nightsky.conf"),
-            std::string::npos);
+  EXPECT_NE(read_file(control_ + "/postinst").find("systemd-sysusers "), std::string::npos);
+  // The sysusers Depends dh_installsysusers adds; no adduser in the scripts.
+  EXPECT_NE(field(deb_, "Depends").find("systemd | systemd-standalone-sysusers | systemd-sysusers"),
+            std::string::npos)
+      << field(deb_, "Depends");
+  for (const char* script : {"postinst", "prerm", "postrm"})
+    EXPECT_EQ(read_file(control_ + "/" + script).find("adduser "), std::string::npos) << script;
+}
+
+TEST_F(Package, LintianFindsNoErrorOrWarning) {
+  const std::string lintian = find_in_path("lintian");
+  if (lintian.empty()) GTEST_SKIP() << "lintian not installed (tools/install-deps.sh)";
+  // The default level (errors, warnings), as a packager runs it. Root gets a note about running
+  // as root on stderr, which is not a tag.
+  const auto out = run(lintian + " --no-cfg " + deb_ + " 2>/dev/null");
+  std::size_t errors = 0, warnings = 0;
+  for (const auto& l : lines(out.text)) {
+    if (l.rfind("E: ", 0) == 0) ++errors;
+    if (l.rfind("W: ", 0) == 0) ++warnings;
+  }
+  EXPECT_EQ(errors, 0u) << out.text;
+  EXPECT_EQ(warnings, 0u) << out.text;
+  EXPECT_EQ(out.status, 0) << out.text;
+  // The hardening lintian checks for is there (blhc's and lintian's own checks): BIND_NOW, RELRO,
+  // the stack protector and fortified calls in the daemon.
+  const std::string daemon = tree_ + "/usr/sbin/nightskyd";
+  const auto dynamic = run("readelf -d " + daemon);
+  EXPECT_NE(dynamic.text.find("BIND_NOW"), std::string::npos) << dynamic.text;
+  const auto segments = run("readelf -lW " + daemon);
+  EXPECT_NE(segments.text.find("GNU_RELRO"), std::string::npos);
+  const auto symbols = run("readelf --dyn-syms -W " + daemon);
+  EXPECT_NE(symbols.text.find("__stack_chk_fail"), std::string::npos);
+  EXPECT_NE(symbols.text.find("_chk@"), std::string::npos) << "no fortified libc call";
 }
 
 TEST_F(Package, TheUnitStartsThePackagedDaemonWithThePackagedConfiguration) {
@@ -197,14 +241,14 @@ TEST_F(Package, TheUnitStartsThePackagedDaemonWithThePackagedConfiguration) {
   EXPECT_EQ(unit.find("@NIGHTSKY_"), std::string::npos) << unit;
   EXPECT_EQ(unit.find("/usr/local"), std::string::npos) << unit;
   // What it names is in the package.
-  EXPECT_EQ(::access((tree_ + "/usr/bin/nightskyd").c_str(), X_OK), 0);
+  EXPECT_EQ(::access((tree_ + "/usr/sbin/nightskyd").c_str(), X_OK), 0);
   EXPECT_TRUE(fs::is_regular_file(tree_ + kConfig));
   EXPECT_TRUE(fs::is_regular_file(tree_ + "/usr/share/doc/nightsky/clock.md"));
 }
 
 TEST_F(Package, ThePackagedProgramsRun) {
   for (const auto& p : kPrograms) {
-    const auto o = run(tree_ + "/usr/bin/" + p + " --version");
+    const auto o = run(tree_ + "/" + program_path(p) + " --version");
     EXPECT_EQ(o.status, 0) << p << ": " << o.text;
     EXPECT_EQ(o.text, p + " " + NIGHTSKY_VERSION + "\n") << p;
   }
@@ -237,9 +281,9 @@ TEST_F(Package, SystemdAnalyzeVerifyPassesOnThePackagedUnit) {
   // verify checks that ExecStart's program exists and that the man: page is found; point them at
   // the unpacked package, as an installation would have them in /usr.
   std::string unit = read_file(tree_ + "/" + kUnitPath);
-  const auto at = unit.find("ExecStart=/usr/bin/nightskyd");
+  const auto at = unit.find("ExecStart=/usr/sbin/nightskyd");
   ASSERT_NE(at, std::string::npos) << unit;
-  unit.replace(at + 10, std::string("/usr/bin").size(), tree_ + "/usr/bin");
+  unit.replace(at + 10, std::string("/usr/sbin").size(), tree_ + "/usr/sbin");
   const TempDir dir("nightsky-unit");
   {
     std::ofstream f(dir / "nightsky@.service");
@@ -270,12 +314,13 @@ TEST(PackageInstall, CmakeInstallWritesTheUnitForThePrefixAndKeepsAnEditedConfig
   const std::string config = prefix.path + "/etc/nightsky/nightsky.toml";
   const std::string unit = read_file(prefix.path + "/lib/systemd/system/nightsky@.service");
   EXPECT_NE(unit.find("ExecStart=" + prefix.path +
-                      "/bin/nightskyd --device /dev/%I --state-dir "
+                      "/sbin/nightskyd --device /dev/%I --state-dir "
                       "${STATE_DIRECTORY} --config " +
                       config + "\n"),
             std::string::npos)
       << unit;
-  EXPECT_EQ(::access((prefix.path + "/bin/nightskyd").c_str(), X_OK), 0);
+  EXPECT_EQ(::access((prefix.path + "/sbin/nightskyd").c_str(), X_OK), 0);
+  EXPECT_EQ(::access((prefix.path + "/bin/nightskyctl").c_str(), X_OK), 0);
   EXPECT_TRUE(fs::is_regular_file(config));
   EXPECT_TRUE(fs::is_regular_file(prefix.path + "/share/man/man8/nightskyd.8.gz"));
   EXPECT_TRUE(fs::is_regular_file(prefix.path + "/lib/sysusers.d/nightsky.conf"));

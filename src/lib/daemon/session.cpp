@@ -87,7 +87,9 @@ IoResult<UniqueFd> lock_state_dir(const std::string& state_dir) {
   }
   if (::ftruncate(fd.get(), 0) == 0) {
     const std::string pid = std::to_string(::getpid()) + "\n";
-    (void)::pwrite(fd.get(), pid.data(), pid.size(), 0);
+    // For people (lock_holder); the lock holds without it. A variable, because glibc's fortified
+    // pwrite is warn_unused_result and a cast to void does not silence GCC.
+    [[maybe_unused]] const ssize_t written = ::pwrite(fd.get(), pid.data(), pid.size(), 0);
   }
   return fd;
 }
