@@ -26,3 +26,22 @@ endif()
 
 # The build enforces the layers (docs/architecture.md).
 add_subdirectory(layering)
+
+# The monitoring files the package ships (docs/monitoring.md): the dashboard's and the rules'
+# queries name only exported metrics; promtool checks the rules (skipped without promtool).
+add_test(NAME monitoring_dashboard
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/package/monitoring_check.py
+                 ${PROJECT_SOURCE_DIR} dashboard)
+find_program(NIGHTSKY_PROMTOOL promtool)
+add_test(NAME monitoring_rules
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/package/monitoring_check.py
+                 ${PROJECT_SOURCE_DIR} rules "${NIGHTSKY_PROMTOOL}")
+set_tests_properties(monitoring_rules PROPERTIES SKIP_RETURN_CODE 77)
+
+# The package's life on a machine: install, enable an instance, upgrade, remove, purge, with the
+# real dpkg and maintainer scripts in a throw-away copy-on-write view of this machine
+# (tests/package/lifecycle_test.sh; needs root, skipped otherwise).
+add_test(NAME package_lifecycle
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/lifecycle_test.sh ${CMAKE_CPACK_COMMAND}
+                 ${PROJECT_BINARY_DIR} ${PROJECT_VERSION})
+set_tests_properties(package_lifecycle PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -52,7 +52,7 @@ TEST(PrometheusExport, TextfileAgreesWithStatsJsonThroughARealParser) {
 
   const std::string cmd = std::string(kDebianPython) + " " + NIGHTSKY_SOURCE_DIR +
                           "/tests/e2e/prometheus_textfile_check.py " + prom + " " + stats +
-                          " 2>&1; echo exit=$?";
+                          " " NIGHTSKY_VERSION " 2>&1; echo exit=$?";
   const std::string out = run_capture(cmd);
   EXPECT_NE(out.find("\nexit=0"), std::string::npos) << out << "\n" << read_file(prom);
   EXPECT_EQ(out.rfind("ok ", 0), 0u) << out;

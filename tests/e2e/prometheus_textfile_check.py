@@ -3,7 +3,7 @@
 python3-prometheus-client, prometheus_client.parser) and compares every value with the
 stats.json written from the same document. Used by tests/e2e/prometheus_export_test.cpp.
 
-usage: prometheus_textfile_check.py TEXTFILE STATS_JSON
+usage: prometheus_textfile_check.py TEXTFILE STATS_JSON VERSION (nightsky_build_info's)
 Prints one line per mismatch and exits 1 if there is any; prints "ok N samples" and exits 0.
 """
 import datetime
@@ -15,7 +15,7 @@ from prometheus_client.parser import text_string_to_metric_families
 VERDICT = {"pass": 1, "inconclusive": 0, "fail": -1}
 
 
-def main(textfile, stats_path):
+def main(textfile, stats_path, stats_version):
     with open(textfile, encoding="utf-8") as f:
         text = f.read()
     with open(stats_path, encoding="utf-8") as f:
@@ -40,6 +40,13 @@ def main(textfile, stats_path):
         "nightsky_last_sample_age_seconds": "gauge",
         "nightsky_last_sample_timestamp_seconds": "gauge",
         "nightsky_tracker_info": "gauge",
+        "nightsky_link_bad_frames": "counter",
+        "nightsky_link_reconnects": "counter",
+        "nightsky_device_losses": "counter",
+        "nightsky_capture_write_errors": "counter",
+        "nightsky_capture_dropped_records": "counter",
+        "nightsky_build_info": "gauge",
+        "nightsky_spec_std_arcsec": "gauge",
     }
     for name, typ in want_types.items():
         fam = families.get(name)
@@ -109,6 +116,29 @@ def main(textfile, stats_path):
            stats["tracker"]["ident"])
     n += 5
 
+    # The clock's estimated error (absent until the first clock check), the link and capture
+    # faults of the daemon's block, the build.
+    est = stats["clock"].get("esterror_s")
+    expect("nightsky_clock_estimated_error_seconds",
+           single("nightsky_clock_estimated_error_seconds"),
+           None if est is None else float(est))
+    for metric, block, key in (("nightsky_link_bad_frames", "link", "bad_frames"),
+                               ("nightsky_link_reconnects", "daemon", "reconnects"),
+                               ("nightsky_device_losses", "daemon", "device_losses"),
+                               ("nightsky_capture_write_errors", "daemon", "capture_write_errors"),
+                               ("nightsky_capture_dropped_records", "daemon",
+                                "capture_dropped_records")):
+        got = [s.value for s in values(metric) if s.name == metric + "_total"]
+        expect(metric + "_total", got[0] if len(got) == 1 else None,
+               float(stats[block][key]))
+    specs = {s.labels["axis"]: s.value for s in values("nightsky_spec_std_arcsec")}
+    expect("nightsky_spec_std_arcsec", specs,
+           {a: float(v) for a, v in stats["verdict"]["spec_1sigma_arcsec"].items()})
+    build = values("nightsky_build_info")
+    expect("nightsky_build_info version", build[0].labels.get("version") if build else None,
+           stats_version)
+    n += 7
+
     for p in problems:
         print(p)
     if problems:
@@ -118,4 +148,4 @@ def main(textfile, stats_path):
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1], sys.argv[2]))
+    sys.exit(main(sys.argv[1], sys.argv[2], sys.argv[3]))

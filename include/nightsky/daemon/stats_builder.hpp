@@ -50,6 +50,7 @@ struct DaemonStatsFacts {
   std::uint64_t slots_missed = 0;
   std::string session;
   std::uint64_t capture_dropped_records = 0;
+  std::uint64_t capture_write_errors = 0;
   bool device_open = false;
   bool operator==(const DaemonStatsFacts&) const = default;
 };

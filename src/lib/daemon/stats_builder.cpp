@@ -23,6 +23,7 @@ nlohmann::json daemon_stats_document(const Pipeline& p, const DaemonStatsFacts& 
       {"reconnects", f.reconnects}, {"device_losses", f.device_losses},
       {"polls_sent", f.polls_sent}, {"slots_missed", f.slots_missed},
       {"session", f.session},       {"capture_dropped_records", f.capture_dropped_records}};
+  j["daemon"]["capture_write_errors"] = f.capture_write_errors;
   j["daemon"]["device_open"] = f.device_open;
   return j;
 }

@@ -154,6 +154,16 @@ std::string format_prometheus_textfile(const json& stats, UtcNs now) {
            "night or a rolling window.",
            stds);
 
+  std::vector<Sample> specs;
+  for (const char* axis : kAxes) {
+    if (const auto v = number_at(stats, {"verdict", "spec_1sigma_arcsec", axis}))
+      specs.push_back({{{"axis", axis}}, number(*v)});
+  }
+  t.family("nightsky_spec_std_arcsec", "gauge",
+           "The specification the verdict judges each axis against: its 1-sigma error, "
+           "arcseconds.",
+           specs);
+
   std::vector<Sample> verdicts;
   for (const char* axis : kAxes) {
     const json* r = find(stats, {"verdict", axis, "result"});
@@ -189,11 +199,36 @@ std::string format_prometheus_textfile(const json& stats, UtcNs now) {
                {{{}, number(unix_seconds(*t_last))}});
     }
   }
+  if (const auto e = number_at(stats, {"clock", "esterror_s"})) {
+    t.family("nightsky_clock_estimated_error_seconds", "gauge",
+             "The kernel's estimated error of the system clock at the latest clock check "
+             "(adjtimex esterror), seconds.",
+             {{{}, number(*e)}});
+  }
+  // Counters of the live daemon's block (absent from a replay's document).
+  const auto counter = [&](std::string_view name, std::initializer_list<std::string_view> path,
+                           std::string_view help) {
+    if (const json* v = find(stats, path); v && v->is_number())
+      t.family(name, "counter", help, {{{}, integer(*v)}});
+  };
+  counter("nightsky_link_bad_frames_total", {"link", "bad_frames"},
+          "Frames on the serial link that could not be decoded (CRC, framing, junk, strays).");
+  counter("nightsky_link_reconnects_total", {"daemon", "reconnects"},
+          "Times nightskyd reopened the tracker's serial device after losing it.");
+  counter("nightsky_device_losses_total", {"daemon", "device_losses"},
+          "Times the tracker's serial device was lost (unplugged, I/O error).");
+  counter("nightsky_capture_write_errors_total", {"daemon", "capture_write_errors"},
+          "Failed writes of the session's capture (the records wait in the writer's backlog).");
+  counter("nightsky_capture_dropped_records_total", {"daemon", "capture_dropped_records"},
+          "Capture records the writer could not keep (backlog overflow, disk still full at the "
+          "stop).");
   if (const json* id = find(stats, {"tracker", "ident"}); id && id->is_string()) {
     t.family("nightsky_tracker_info", "gauge",
              "Always 1; the tracker's identification (PING reply) as a label.",
              {{{{"ident", id->get<std::string>()}}, "1"}});
   }
+  t.family("nightsky_build_info", "gauge", "Always 1; the version of nightsky as a label.",
+           {{{{"version", NIGHTSKY_VERSION}}, "1"}});
   return t.take();
 }
 

@@ -32,9 +32,16 @@ json document() {
        {{"x", {{"result", "pass"}}},
         {"y", {{"result", "inconclusive"}}},
         {"z", {{"result", "fail"}}},
-        {"result", "fail"}}},
-      {"clock", {{"synchronised", true}}},
-      {"daemon", {{"device_open", false}}},
+        {"result", "fail"},
+        {"spec_1sigma_arcsec", {{"x", 5.0}, {"y", 5.0}, {"z", 55.0}}}}},
+      {"clock", {{"synchronised", true}, {"esterror_s", 2.5e-05}}},
+      {"link", {{"bad_frames", 91}}},
+      {"daemon",
+       {{"device_open", false},
+        {"reconnects", 2},
+        {"device_losses", 3},
+        {"capture_write_errors", 5},
+        {"capture_dropped_records", 7}}},
       {"tracker", {{"ident", "ST-16RT2 \"a\\b\"\nv2"}}},
   };
 }
@@ -56,7 +63,15 @@ TEST(PrometheusText, EveryFamilyHasHelpAndTypeThenItsSamples) {
                                {"nightsky_device_connected", "gauge"},
                                {"nightsky_last_sample_age_seconds", "gauge"},
                                {"nightsky_last_sample_timestamp_seconds", "gauge"},
-                               {"nightsky_tracker_info", "gauge"}};
+                               {"nightsky_tracker_info", "gauge"},
+                               {"nightsky_clock_estimated_error_seconds", "gauge"},
+                               {"nightsky_link_bad_frames_total", "counter"},
+                               {"nightsky_link_reconnects_total", "counter"},
+                               {"nightsky_device_losses_total", "counter"},
+                               {"nightsky_capture_write_errors_total", "counter"},
+                               {"nightsky_capture_dropped_records_total", "counter"},
+                               {"nightsky_build_info", "gauge"},
+                               {"nightsky_spec_std_arcsec", "gauge"}};
   for (const auto& [name, type] : families) {
     const std::string help = std::string("# HELP ") + name + " ";
     const auto h = t.find(help);
@@ -101,6 +116,27 @@ TEST(PrometheusText, ClockDeviceAndLastSampleAge) {
   EXPECT_TRUE(has_line(t, "nightsky_last_sample_timestamp_seconds 1797624000.25"));
 }
 
+TEST(PrometheusText, ClockErrorLinkFaultsCaptureLossesAndBuild) {
+  const std::string t = format_prometheus_textfile(document(), kNow);
+  EXPECT_TRUE(has_line(t, "nightsky_clock_estimated_error_seconds 2.5e-05")) << t;
+  EXPECT_TRUE(has_line(t, "nightsky_link_bad_frames_total 91"));
+  EXPECT_TRUE(has_line(t, "nightsky_spec_std_arcsec{axis=\"x\"} 5"));
+  EXPECT_TRUE(has_line(t, "nightsky_spec_std_arcsec{axis=\"z\"} 55"));
+  EXPECT_TRUE(has_line(t, "nightsky_link_reconnects_total 2"));
+  EXPECT_TRUE(has_line(t, "nightsky_device_losses_total 3"));
+  EXPECT_TRUE(has_line(t, "nightsky_capture_write_errors_total 5"));
+  EXPECT_TRUE(has_line(t, "nightsky_capture_dropped_records_total 7"));
+  EXPECT_TRUE(
+      has_line(t, std::string("nightsky_build_info{version=\"") + NIGHTSKY_VERSION + "\"} 1"));
+  // A replay's document has no daemon block: no daemon counters, still the build.
+  json replay = document();
+  replay.erase("daemon");
+  const std::string r = format_prometheus_textfile(replay, kNow);
+  EXPECT_EQ(r.find("nightsky_link_reconnects_total"), std::string::npos) << r;
+  EXPECT_EQ(r.find("nightsky_capture_dropped_records_total"), std::string::npos) << r;
+  EXPECT_NE(r.find("nightsky_build_info{"), std::string::npos) << r;
+}
+
 TEST(PrometheusText, LabelValuesAreEscaped) {
   const std::string t = format_prometheus_textfile(document(), kNow);
   EXPECT_TRUE(has_line(t, R"(nightsky_tracker_info{ident="ST-16RT2 \"a\\b\"\nv2"} 1)")) << t;
@@ -116,10 +152,12 @@ TEST(PrometheusText, BeforeAnySampleOnlyWhatIsKnown) {
   }
   d["windows"] = json::object();
   d["clock"]["synchronised"] = nullptr;
+  d["clock"]["esterror_s"] = nullptr;
   const std::string t = format_prometheus_textfile(d, kNow);
   EXPECT_TRUE(has_line(t, "nightsky_samples_total{result=\"accepted\"} 7100"));
-  for (const char* absent : {"nightsky_error_std_arcsec", "nightsky_verdict",
-                             "nightsky_clock_synchronised", "nightsky_last_sample_age_seconds"})
+  for (const char* absent :
+       {"nightsky_error_std_arcsec", "nightsky_verdict", "nightsky_clock_synchronised",
+        "nightsky_last_sample_age_seconds", "nightsky_clock_estimated_error_seconds"})
     EXPECT_EQ(t.find(absent), std::string::npos) << absent << "\n" << t;
   EXPECT_TRUE(has_line(t, "nightsky_device_connected 0"));
 }
