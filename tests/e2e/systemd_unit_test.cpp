@@ -80,35 +80,20 @@ Output run(const std::string& cmd) {
 TEST(SystemdUnit, HasTheSettingsTheDaemonNeeds) {
   const auto s = settings(read_file(kUnit));
   const std::set<std::string> have(s.begin(), s.end());
-  for (const char* want : {"Type=notify",
-                           "NotifyAccess=main",
-                           "WatchdogSec=30",
-                           "Restart=on-failure",
-                           "RestartSec=5",
-                           "StateDirectory=nightsky/%i",
-                           "RuntimeDirectory=nightsky/%i",
-                           "RuntimeDirectoryMode=0750",
-                           "SupplementaryGroups=dialout",
-                           "DynamicUser=no",
-                           "User=nightsky",
-                           "DevicePolicy=closed",
-                           "DeviceAllow=char-ttyUSB rw",
-                           "DeviceAllow=char-ttyACM rw",
-                           "DeviceAllow=/dev/%I rw",
-                           "DeviceAllow=char-pps r",
-                           "ProtectSystem=strict",
-                           "ProtectHome=yes",
-                           "PrivateTmp=yes",
-                           "NoNewPrivileges=yes",
-                           "ProtectKernelTunables=yes",
-                           "ProtectKernelModules=yes",
-                           "ProtectKernelLogs=yes",
-                           "RestrictAddressFamilies=AF_UNIX",
-                           "LockPersonality=yes",
-                           "MemoryDenyWriteExecute=yes",
-                           "RestrictRealtime=yes",
-                           "SystemCallArchitectures=native",
-                           "CapabilityBoundingSet="})
+  for (const char* want :
+       {"Type=notify", "NotifyAccess=main", "WatchdogSec=30", "Restart=on-failure", "RestartSec=5",
+        "StateDirectory=nightsky/%i", "RuntimeDirectory=nightsky/%i", "RuntimeDirectoryMode=0750",
+        "SupplementaryGroups=dialout", "DynamicUser=no", "User=nightsky", "DevicePolicy=closed",
+        "DeviceAllow=char-ttyUSB rw", "DeviceAllow=char-ttyACM rw", "DeviceAllow=/dev/%I rw",
+        "DeviceAllow=char-pps r", "ProtectSystem=strict", "ProtectHome=yes", "PrivateTmp=yes",
+        "NoNewPrivileges=yes", "ProtectKernelTunables=yes", "ProtectKernelModules=yes",
+        "ProtectKernelLogs=yes", "RestrictAddressFamilies=AF_UNIX", "LockPersonality=yes",
+        "MemoryDenyWriteExecute=yes", "RestrictRealtime=yes", "SystemCallArchitectures=native",
+        "CapabilityBoundingSet=", "PrivateNetwork=yes", "IPAddressDeny=any",
+        "ProtectProc=invisible", "ProcSubset=pid", "RemoveIPC=yes",
+        "SystemCallFilter=@system-service",
+        // adjtimex (in @clock, part of @privileged) allowed again after it
+        "SystemCallFilter=adjtimex clock_adjtime"})
     EXPECT_TRUE(have.count(want)) << want;
   for (const auto& l : s) {
     // ProtectClock's filter denies even the read-only adjtimex the clock monitor needs.
@@ -155,6 +140,39 @@ TEST(SystemdUnit, SystemdAnalyzeVerifyPasses) {
       EXPECT_EQ(l.find("Failed"), std::string::npos) << name << ": " << l;
       EXPECT_EQ(l.find("not executable"), std::string::npos) << name << ": " << l;
     }
+  }
+}
+
+TEST(SystemdUnit, ExposureIsAtMostTwo) {
+  const std::string analyze = find_in_path("systemd-analyze");
+  if (analyze.empty()) GTEST_SKIP() << "systemd-analyze not installed";
+  // `systemd-analyze security` of an instance, offline (the unit file, no running manager):
+  // systemd's own exposure score, 0 (locked down) to 10, from the sandboxing settings.
+  const nightsky::test::TempDir scratch("nightsky-unit");
+  const fs::path dir = scratch.path;
+  {
+    std::ofstream f(dir / "nightsky@.service");
+    f << read_file(kUnit);
+  }
+  const auto out = run("cd " + dir.string() + " && " + analyze +
+                       " security --offline=yes --no-pager ./nightsky@.service");
+  ASSERT_EQ(out.status, 0) << out.text;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out.text, m,
+                                std::regex(R"(Overall exposure level for \S+: ([0-9]+\.[0-9]+))")))
+      << out.text;
+  const double exposure = std::stod(m[1]);
+  EXPECT_LE(exposure, 2.0) << out.text;
+  EXPECT_GE(exposure, 0.0);
+  // The settings the daemon needs cost what they cost; nothing else is left open.
+  for (const char* open_setting :
+       {"PrivateNetwork=", "IPAddressDeny=", "ProtectProc=", "ProcSubset=", "RemoveIPC=",
+        "NoNewPrivileges=", "RestrictNamespaces=~user", "SystemCallArchitectures="}) {
+    std::stringstream lines(out.text);
+    std::string l;
+    while (std::getline(lines, l))
+      if (l.find(open_setting) != std::string::npos)
+        EXPECT_EQ(l.rfind("\u2717", 0), std::string::npos) << l;  // a cross: not protected
   }
 }
 
