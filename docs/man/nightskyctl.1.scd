@@ -31,8 +31,12 @@ also follow the command.
 	the full status document, nothing else.
 
 *watch*
-	One line per second (the latest figures and the last sample's decision) until interrupted
-	with Ctrl-C.
+	One line per second until interrupted with Ctrl-C, at most about 120 columns: the time
+	(UTC), the samples accepted and rejected, the cross-boresight rms and the z std (arcsec),
+	the verdict, "device closed" while the port is, the poll slots missed when there are some,
+	and the estimator's decision about the last sample with its error. E.g.
+	_20:00:01Z 71106 accepted 894 rejected | xy rms 7.07" z std 55.09" | inconclusive | last
+	accepted 6.12"_.
 
 *mark* _TEXT_...
 	Annotate the capture and the summary with _TEXT_ (e.g. "covered the baffle"). The daemon

@@ -54,9 +54,12 @@ Logs go to standard error. When that is the journal (*$JOURNAL_STREAM* names sta
 device and inode, as systemd sets it; *systemd.exec*(5)), each line starts with its sd-daemon
 priority (_<3>_ error, _<4>_ warning, _<6>_ info, _<7>_ debug) and carries no timestamp of its
 own (the journal adds one), so that *journalctl -p warning -u nightsky@ttyUSB0* finds the
-warnings. Otherwise lines are "[date time] [nightskyd] [level] message". The daemon reports
-READY to systemd once the port is open and the socket bound, and pets the watchdog from its main
-loop.
+warnings. Every line of a start-up failure (a usage error, a missing *--config* file, a
+configuration error, an output or a device that cannot be used) is at error priority, so that
+*journalctl -p err -u nightsky@ttyUSB0* says why a start failed. Otherwise lines are
+"[date time] [nightskyd] [level] message". The daemon reports READY to systemd once the port is
+open and the socket bound, its figures as STATUS (ending "stopping" at a normal stop, "device
+lost" while the device is away), and pets the watchdog from its main loop.
 
 Before it creates or resumes a session, the daemon checks everything that can fail at start-up,
 in this order: the socket path (at most 107 bytes); that the state directory, if it exists, is a

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <sstream>
 #include <string>
 
 #include <spdlog/spdlog.h>
@@ -14,6 +15,21 @@
 #include "nightsky/daemon/daemon.hpp"
 #include "nightsky/daemon/journal_log.hpp"
 #include "nightsky/daemon/serial_port.hpp"
+
+namespace {
+
+/// A start-up failure (usage, configuration, output, ports): every line at error priority when
+/// stderr is the journal ("<3>", sd-daemon(3)), so that `journalctl -p err` shows why a start
+/// failed; plain lines on a terminal or in a file.
+void startup_failure(const std::string& text) {
+  const bool journal = nightsky::stderr_is_journal();
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) std::cerr << (journal ? "<3>" : "") << line << "\n";
+  std::cerr.flush();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"nightskyd: polls the star tracker, captures the link, publishes figures"};
@@ -30,7 +46,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return nightsky::command_line_exit(app, e, "nightskyd");
+    std::ostringstream err;
+    const int rc = nightsky::command_line_exit(app, e, "nightskyd", std::cout, err);
+    startup_failure(err.str());
+    return rc;
   }
   // Logs go to stderr, with "<N>" priorities and no timestamp when that is the journal
   // (journal_log.hpp); stdout is for --list-ports.
@@ -39,7 +58,7 @@ int main(int argc, char** argv) {
   if (list) {
     auto ports = nightsky::list_ports();
     if (!ports) {
-      std::cerr << "nightskyd: " << ports.error().message << "\n";
+      startup_failure("nightskyd: " + ports.error().message);
       return nightsky::kExitIoErr;
     }
     for (const auto& p : ports.value()) std::cout << nightsky::describe(p) << "\n";
@@ -53,22 +72,23 @@ int main(int argc, char** argv) {
     if (!state_dir.empty()) opts.config.daemon.state_dir = state_dir;
     nightsky::validate_config(opts.config);
   } catch (const nightsky::ConfigError& e) {
-    std::cerr << "nightskyd: configuration errors:\n";
-    for (const auto& p : e.problems()) std::cerr << "  " << p << "\n";
+    std::string text = "nightskyd: configuration errors:";
+    for (const auto& p : e.problems()) text += "\n  " + p;
+    startup_failure(text);
     return nightsky::kExitConfig;
   } catch (const std::exception& e) {
-    std::cerr << "nightskyd: " << e.what() << "\n";
+    startup_failure(std::string("nightskyd: ") + e.what());
     return nightsky::kExitConfig;
   }
   if (opts.config.acquisition.device.empty()) {
-    std::cerr << "nightskyd: no device: give --device PATH (or acquisition.device)\n";
+    startup_failure("nightskyd: no device: give --device PATH (or acquisition.device)");
     return nightsky::kExitUsage;
   }
   // Checked before any session is made: the textfile is outside the state directory, so it
   // follows the safe-output rule (a FIFO, device or directory is refused; docs/monitoring.md).
   if (const std::string& prom = opts.config.exports.prometheus_textfile; !prom.empty()) {
     if (auto t = nightsky::resolve_output(prom); !t) {
-      std::cerr << "nightskyd: export.prometheus_textfile: " << t.error().message << "\n";
+      startup_failure("nightskyd: export.prometheus_textfile: " + t.error().message);
       return nightsky::kExitCantCreate;
     }
   }

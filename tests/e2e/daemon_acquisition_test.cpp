@@ -214,6 +214,9 @@ TEST(DaemonAcquisition, ThreeHundredPollsAtTenHzWithFaultsMatchReplay) {
   EXPECT_NE(msgs.find("samples accepted"), std::string::npos) << msgs;
   EXPECT_NE(msgs.find(", verdict "), std::string::npos) << msgs;
   EXPECT_NE(msgs.find("WATCHDOG=1"), std::string::npos) << msgs;
+  // The stop (SIGTERM) closes the port: its last STATUS says so, not that the device was lost.
+  EXPECT_EQ(msgs.find("device lost"), std::string::npos) << msgs;
+  EXPECT_NE(msgs.find(", stopping"), std::string::npos) << msgs;
 }
 
 }  // namespace

@@ -3,11 +3,14 @@
 // 105/106/109), 66 for an input that does not exist, 78 for a bad configuration file, 65 for a
 // malformed capture, 73 for an output that cannot be written.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -201,6 +204,98 @@ TEST(ExitCodes, DaemonStartupFailuresUseTheTable) {
   EXPECT_EQ(not_tty.status, nightsky::kExitIoErr) << not_tty.err;
   for (const Result* r : {&missing, &long_socket, &not_dir, &not_tty})
     EXPECT_NE(r->err.find("cannot start: "), std::string::npos) << r->err;
+}
+
+/// Runs nightskyd with its stderr a file that $JOURNAL_STREAM names, as systemd connects a
+/// service's stderr to the journal; returns the status and what it wrote.
+Result run_daemon_in_journal(const TempDir& dir, const std::string& args) {
+  const std::string log = dir / "journal";
+  { std::ofstream touch(log, std::ios::trunc); }
+  struct stat st {};
+  if (::stat(log.c_str(), &st) != 0) return {};
+  // `2>` truncates the same file: the inode stays the one the variable names.
+  return nightsky::test::run_command(
+      "env -u NIGHTSKY_SOCKET JOURNAL_STREAM=" +
+          std::to_string(static_cast<unsigned long long>(st.st_dev)) + ":" +
+          std::to_string(static_cast<unsigned long long>(st.st_ino)) + " " + bin("nightskyd") +
+          " " + args,
+      log);
+}
+
+TEST(ExitCodes, DaemonStartupFailuresAreAtErrorPriorityInTheJournal) {
+  // What `journalctl -p err` shows is the lines whose "<N>" prefix is 3 or less: each start-up
+  // failure must be there, with its reason; nothing may be without a prefix.
+  const TempDir dir("nightsky-journal");
+  const std::string state = (dir / "state").string();
+  const std::string unknown_key = dir / "unknown.toml";
+  write(unknown_key, "[estimator]\nno_such_key = 1\n");
+  const std::string not_toml = dir / "syntax.toml";
+  write(not_toml, "[estimator\n");
+  const std::string prom_dir = dir / "prom.toml";
+  write(prom_dir, "[export]\nprometheus_textfile = \"" + dir.path + "/no-such-dir/x.prom\"\n");
+  struct Case {
+    std::string args;
+    int status;
+    std::string reason;  ///< a text the error lines must hold
+  };
+  const std::vector<Case> cases = {
+      {"--no-such-option --device /dev/null", nightsky::kExitUsage, "--no-such-option"},
+      {"--state-dir " + state, nightsky::kExitUsage, "no device"},
+      {"--state-dir " + state + " --device", nightsky::kExitUsage, "--device"},
+      {"--config " + (dir / "missing.toml").string() + " --device /dev/null",
+       nightsky::kExitNoInput, "missing.toml"},
+      {"--config " + unknown_key + " --device /dev/null --state-dir " + state,
+       nightsky::kExitConfig, "no_such_key"},
+      {"--config " + not_toml + " --device /dev/null --state-dir " + state, nightsky::kExitConfig,
+       "syntax.toml"},
+      {"--config " + prom_dir + " --device /dev/null --state-dir " + state,
+       nightsky::kExitCantCreate, "prometheus_textfile"},
+      {"--device " + (dir / "no-tty").string() + " --state-dir " + state, nightsky::kExitNoInput,
+       "no-tty"},
+      {"--device /dev/null --state-dir " + state, nightsky::kExitIoErr, "/dev/null"},
+  };
+  for (const auto& c : cases) {
+    const Result r = run_daemon_in_journal(dir, c.args);
+    EXPECT_EQ(r.status, c.status) << c.args << ":\n" << r.err;
+    std::istringstream in(r.err);
+    std::string line, errors;
+    std::size_t n = 0;
+    while (std::getline(in, line)) {
+      ++n;
+      // Every line has a priority; a failure is at error priority, never warning or notice.
+      EXPECT_TRUE(std::regex_match(line, std::regex("<[0-3]>.*|<[67]>.*")))
+          << c.args << ": " << line;
+      if (std::regex_match(line, std::regex("<[0-3]>.*"))) errors += line + "\n";
+    }
+    EXPECT_GE(n, 1u) << c.args;
+    EXPECT_NE(errors.find(c.reason), std::string::npos)
+        << c.args << ": the error lines do not say why:\n"
+        << r.err;
+  }
+  // Without the journal, the same failures are plain lines (a terminal, a file).
+  const Result plain = run("nightskyd", "--no-such-option --device /dev/null");
+  EXPECT_EQ(plain.err.find("<3>"), std::string::npos) << plain.err;
+  EXPECT_NE(plain.err.find("--no-such-option"), std::string::npos) << plain.err;
+}
+
+TEST(ExitCodes, UnknownOptionBeforeTheCommandIsNamed) {
+  const Result r = run("nightskyctl", "--bogus");
+  EXPECT_EQ(r.status, nightsky::kExitUsage) << r.err;
+  EXPECT_NE(r.err.find("unknown option '--bogus'"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("A subcommand is required"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("the commands are: stats"), std::string::npos) << r.err;
+  const Result sim = run("nightsky-sim", "--bogus");
+  EXPECT_EQ(sim.status, nightsky::kExitUsage) << sim.err;
+  EXPECT_NE(sim.err.find("unknown option '--bogus'"), std::string::npos) << sim.err;
+}
+
+TEST(ExitCodes, HelpNamesTheProgramNotItsPath) {
+  for (const auto& p : kPrograms) {
+    const Result r = run(p, "--help");
+    EXPECT_EQ(r.status, nightsky::kExitOk) << p;
+    EXPECT_NE(r.out.find("Usage: " + p + " "), std::string::npos) << p << ":\n" << r.out;
+    EXPECT_EQ(r.out.find(NIGHTSKY_BIN_DIR), std::string::npos) << p << ":\n" << r.out;
+  }
 }
 
 TEST(ExitCodes, SimPtyLinkThatCannotBeCreatedIs73) {

@@ -50,31 +50,41 @@ void add_version_flag(App& app, std::string_view program) {
 }
 
 /// The exit status for a command line CLI11 rejected, after printing CLI11's message
-/// (`app.exit`). CLI11 reports --help and --version as errors of status 0, and its usage errors
-/// with statuses of its own (105, 106, 109, ...); here every usage error is 64, except an input
-/// file named on the command line that does not exist (CLI::ExistingFile, ExistingPath), which is
-/// 66 like a file that disappears later. A program with subcommands names them when none (or an
-/// unknown word) was given, because CLI11's own message does not.
+/// (`app.exit`) to `err` (help and version to `out`). CLI11 reports --help and --version as
+/// errors of status 0, and its usage errors with statuses of its own (105, 106, 109, ...); here
+/// every usage error is 64, except an input file named on the command line that does not exist
+/// (CLI::ExistingFile, ExistingPath), which is 66 like a file that disappears later. The help
+/// names the program by `program`, not by the path it was started with. A program with
+/// subcommands names them when none (or an unknown word) was given, because CLI11's own message
+/// does not; an unknown option before any command is named (CLI11 would only say that a
+/// subcommand is required).
 template <class App, class Error>
-int command_line_exit(App& app, const Error& e, std::string_view program) {
-  if (app.exit(e) == 0) return kExitOk;
+int command_line_exit(App& app, const Error& e, std::string_view program,
+                      std::ostream& out = std::cout, std::ostream& err = std::cerr) {
+  app.name(std::string(program));
+  const auto all = app.get_subcommands([](const auto*) { return true; });
+  const auto rest = app.remaining();
+  const bool no_command = !all.empty() && app.get_subcommands().empty();
+  if (no_command && !rest.empty() && rest.front().size() > 1 && rest.front()[0] == '-' &&
+      e.get_exit_code() != 0) {
+    err << program << ": unknown option '" << rest.front() << "'\n"
+        << "Run with --help for more information.\n";
+  } else if (app.exit(e, out, err) == 0) {
+    return kExitOk;
+  }
   const std::string_view what = e.what();
   // The texts of CLI11's ExistingFile and ExistingPath validators.
   if (what.find("File does not exist: ") != std::string_view::npos ||
       what.find("Path does not exist: ") != std::string_view::npos ||
       what.find("File is actually a directory: ") != std::string_view::npos)
     return kExitNoInput;
-  if (app.get_subcommands().empty()) {
-    const auto all = app.get_subcommands([](const auto*) { return true; });
-    if (!all.empty()) {
-      std::cerr << program << ": ";
-      const auto rest = app.remaining();
-      if (!rest.empty() && !rest.front().empty() && rest.front()[0] != '-')
-        std::cerr << "unknown command '" << rest.front() << "'; ";
-      std::cerr << "the commands are:";
-      for (const auto* sub : all) std::cerr << " " << sub->get_name();
-      std::cerr << "\n";
-    }
+  if (no_command) {
+    err << program << ": ";
+    if (!rest.empty() && !rest.front().empty() && rest.front()[0] != '-')
+      err << "unknown command '" << rest.front() << "'; ";
+    err << "the commands are:";
+    for (const auto* sub : all) err << " " << sub->get_name();
+    err << "\n";
   }
   return kExitUsage;
 }

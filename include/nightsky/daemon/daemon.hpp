@@ -205,6 +205,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   std::vector<std::pair<std::string, std::chrono::steady_clock::time_point>> archive_backlog_;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   int exit_code_ = 0;
+  bool stopping_ = false;  ///< the loop has ended: the port is closed by the stop, not lost
 };
 
 }  // namespace nightsky

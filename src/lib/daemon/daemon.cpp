@@ -684,6 +684,7 @@ DaemonStatsFacts Daemon::stats_facts() const {
   f.slots_missed = e.slots_missed;
   f.session = session_.path;
   f.capture_dropped_records = capture_ ? capture_->status().dropped_records : 0;
+  f.capture_write_errors = capture_ ? capture_->status().write_errors : 0;
   f.device_open = port_.has_value();
   return f;
 }
@@ -752,7 +753,9 @@ void Daemon::write_stats_document(const std::string& path, const StatsDocument& 
   (void)systemd::status(fmt::format("{} samples accepted, cross-boresight sigma {}, verdict {}, {}",
                                     j["samples"]["accepted"].get<std::uint64_t>(), sigma,
                                     j["verdict"]["result"].get<std::string>(),
-                                    port_ ? "acquiring" : "device lost"));
+                                    port_       ? "acquiring"
+                                    : stopping_ ? "stopping"
+                                                : "device lost"));
 }
 
 void Daemon::watchdog_tick() {
@@ -808,6 +811,7 @@ int Daemon::run() {
     exit_code_ = 1;
   }
   (void)systemd::stopping();
+  stopping_ = true;
   if (port_) {
     loop_->unwatch(port_watch_);
     port_watch_ = 0;

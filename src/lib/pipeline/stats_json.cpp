@@ -311,8 +311,14 @@ std::string format_stats_text(const nlohmann::json& s) {
   for (const auto& [k, v] : smp["rejected"].items()) o << ' ' << k << ' ' << v.get<std::uint64_t>();
   o << "\n  link       " << s["link"]["bad_frames"].get<std::uint64_t>() << " bad frames\n";
   o << "  aberration " << s["corrections"]["aberration"].get<std::string>() << "\n\n";
-  o << "  error (arcsec)      mean       rms       std   3-sigma   max|e|   std 95 % interval"
-       "      n_eff\n";
+  // The header by the rows' own format, so that each title sits right-aligned over its column.
+  constexpr const char* kRow = "%-21s %9s %9s %9s %9s %9s   %-20s %9s\n";
+  {
+    char header[200];
+    std::snprintf(header, sizeof header, kRow, "  error (arcsec)", "mean", "rms", "std", "3-sigma",
+                  "max|e|", "std 95 % interval", "n_eff");
+    o << header;
+  }
   const auto& e = s["error_arcsec"];
   const char* label[3] = {"  x (cross-boresight)", "  y (cross-boresight)",
                           "  z (about boresight)"};
@@ -325,10 +331,9 @@ std::string format_stats_text(const nlohmann::json& s) {
   for (int k = 0; k < 3; ++k) {
     const auto& a = e[keys[k]];
     char line[200];
-    std::snprintf(line, sizeof line, "%s %9s %9s %9s %9s %9s   %-20s %9s\n", label[k],
-                  fmt(a["mean"]).c_str(), fmt(a["rms"]).c_str(), fmt(a["std"]).c_str(),
-                  fmt(a["three_sigma"]).c_str(), fmt(a["max_abs"]).c_str(), ci_text(a).c_str(),
-                  fmt(a.value("n_eff", nlohmann::json()), "%.0f").c_str());
+    std::snprintf(line, sizeof line, kRow, label[k], fmt(a["mean"]).c_str(), fmt(a["rms"]).c_str(),
+                  fmt(a["std"]).c_str(), fmt(a["three_sigma"]).c_str(), fmt(a["max_abs"]).c_str(),
+                  ci_text(a).c_str(), fmt(a.value("n_eff", nlohmann::json()), "%.0f").c_str());
     o << line;
   }
   o << "  cross-boresight     rms " << fmt(e["cross_boresight"]["rms"]) << "   3-sigma "

@@ -129,6 +129,37 @@ TEST(CtlClient, WatchLineIsCompact) {
   EXPECT_EQ(ctl::format_watch_line(reply), "accepted=120 sigma.x=4.5 sigma.y=5.25");
 }
 
+TEST(CtlClient, DaemonWatchLineIsShort) {
+  // Daemon::watch_line's keys, with the widest values of a long night (14 h at 10 Hz, a tenth
+  // rejected, outliers of up to 1000").
+  const json reply = {{"class", "watch"},
+                      {"t", "2026-12-18T20:00:01.123456789Z"},
+                      {"accepted", 504000},
+                      {"rejected", 50400},
+                      {"cross_boresight_rms_arcsec", 7.0681234567},
+                      {"z_std_arcsec", 55.0861234567},
+                      {"verdict", "inconclusive"},
+                      {"acquiring", true},
+                      {"slots_missed", 1234},
+                      {"last_sample",
+                       {{"t", "2026-12-18T20:00:00.923456789Z"},
+                        {"result", "outlier"},
+                        {"error_arcsec", 999.994}}}};
+  const std::string line = ctl::format_watch_line(reply);
+  EXPECT_EQ(line,
+            "20:00:01Z 504000 accepted 50400 rejected | xy rms 7.07\" z std 55.09\" | "
+            "inconclusive | 1234 missed | last outlier 999.99\"");
+  EXPECT_LE(line.size(), 120u) << line;
+  json lost = reply;
+  lost["acquiring"] = false;
+  lost["slots_missed"] = 0;
+  lost["last_sample"] = nullptr;
+  lost["cross_boresight_rms_arcsec"] = nullptr;
+  EXPECT_EQ(ctl::format_watch_line(lost),
+            "20:00:01Z 504000 accepted 50400 rejected | xy rms - z std 55.09\" | "
+            "inconclusive | device closed");
+}
+
 TEST(CtlClient, ErrorMessage) {
   EXPECT_EQ(ctl::error_message(json{{"class", "error"}, {"error", "boom"}}), "boom");
   EXPECT_FALSE(ctl::error_message(json{{"class", "status"}}));
