@@ -171,8 +171,9 @@ TEST(SystemdUnit, ExposureIsAtMostTwo) {
     std::stringstream lines(out.text);
     std::string l;
     while (std::getline(lines, l))
-      if (l.find(open_setting) != std::string::npos)
+      if (l.find(open_setting) != std::string::npos) {
         EXPECT_EQ(l.rfind("\u2717", 0), std::string::npos) << l;  // a cross: not protected
+      }
   }
 }
 

@@ -436,6 +436,34 @@ TEST(CtlClient, StatsUsesTheStatsTable) {
   EXPECT_NE(r3.err.find("not in the expected form"), std::string::npos);
 }
 
+TEST(CtlClient, StatsColumnTitlesSitOverTheirValues) {
+  std::ifstream f(std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.expected.json");
+  const std::string table = format_stats_text(json::parse(f));
+  std::string header, row;
+  for (const auto& l : lines_of(table)) {
+    if (l.rfind("  error (arcsec)", 0) == 0) header = l;
+    if (l.rfind("  x (cross-boresight)", 0) == 0) row = l;
+  }
+  ASSERT_FALSE(header.empty()) << table;
+  ASSERT_FALSE(row.empty()) << table;
+  // The first five values are numbers right-aligned under mean, rms, std, 3-sigma, max|e|.
+  std::vector<std::size_t> ends;
+  for (std::size_t i = 21; i < row.size() && ends.size() < 5; ++i)
+    if (row[i] != ' ' && (i + 1 == row.size() || row[i + 1] == ' ')) ends.push_back(i + 1);
+  ASSERT_EQ(ends.size(), 5u) << row;
+  const char* titles[5] = {"mean", "rms", "std", "3-sigma", "max|e|"};
+  for (std::size_t k = 0; k < 5; ++k) {
+    const auto at = header.find(std::string(" ") + titles[k] + " ");
+    ASSERT_NE(at, std::string::npos) << titles[k] << "\n" << header;
+    EXPECT_EQ(at + 1 + std::string(titles[k]).size(), ends[k]) << titles[k] << "\n"
+                                                               << header << "\n"
+                                                               << row;
+  }
+  // The interval starts under its title, and n_eff ends where the row does.
+  EXPECT_EQ(header.find("std 95 % interval"), row.find('[')) << header << "\n" << row;
+  EXPECT_EQ(header.size(), row.size()) << header << "\n" << row;
+}
+
 TEST(CtlClient, BadRepliesAndSilenceAreErrors) {
   {
     FakeDaemon d({"this is not json"});
