@@ -89,6 +89,9 @@ TEST(DaemonAcquisition, ThreeHundredPollsAtTenHzWithFaultsMatchReplay) {
   // 300 poll slots served (30 s at 10 Hz on an idle machine), by the daemon's own count: the
   // 300 s bound only ends a test that has already failed.
   long rss_first = 0, rss_max = 0;
+  // Drained as the run goes: a datagram socket queues only net.unix.max_dgram_qlen (10) messages,
+  // and the daemon drops what does not fit, so the last ones (the stop's) would be lost.
+  std::string msgs;
   const auto polls_sent = [&] {
     const auto s = rig.request("status");
     return s ? (*s)["acquisition"]["polls_sent"].get<std::uint64_t>() : 0;
@@ -96,6 +99,7 @@ TEST(DaemonAcquisition, ThreeHundredPollsAtTenHzWithFaultsMatchReplay) {
   ASSERT_TRUE(wait_until(
       [&] {
         if (!rig.daemon.running()) return true;
+        msgs += notify.drain();
         const std::uint64_t polls = polls_sent();
         const long rss = vm_rss_kib(rig.daemon.pid());
         if (rss_first == 0 && polls >= 50) rss_first = rss;
@@ -106,8 +110,10 @@ TEST(DaemonAcquisition, ThreeHundredPollsAtTenHzWithFaultsMatchReplay) {
   ASSERT_TRUE(rig.daemon.running()) << rig.daemon_log();
   const auto status = rig.request("status");
   ASSERT_TRUE(status);
+  msgs += notify.drain();
   rig.daemon.signal(SIGTERM);
   ASSERT_EQ(rig.daemon.wait_exit(60s), 0) << rig.daemon_log();
+  msgs += notify.drain();
 
   const std::string session = rig.state + "/current";
   const auto live = nlohmann::json::parse(read_file(session + "/stats.json"));
@@ -208,7 +214,6 @@ TEST(DaemonAcquisition, ThreeHundredPollsAtTenHzWithFaultsMatchReplay) {
   }
 
   // systemd notifications.
-  const std::string msgs = notify.drain();
   EXPECT_NE(msgs.find("READY=1"), std::string::npos) << msgs;
   EXPECT_NE(msgs.find("STATUS="), std::string::npos) << msgs;
   EXPECT_NE(msgs.find("samples accepted"), std::string::npos) << msgs;
@@ -216,6 +221,7 @@ TEST(DaemonAcquisition, ThreeHundredPollsAtTenHzWithFaultsMatchReplay) {
   EXPECT_NE(msgs.find("WATCHDOG=1"), std::string::npos) << msgs;
   // The stop (SIGTERM) closes the port: its last STATUS says so, not that the device was lost.
   EXPECT_EQ(msgs.find("device lost"), std::string::npos) << msgs;
+  EXPECT_NE(msgs.find("STOPPING=1"), std::string::npos) << msgs;
   EXPECT_NE(msgs.find(", stopping"), std::string::npos) << msgs;
 }
 
