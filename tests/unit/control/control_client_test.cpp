@@ -129,6 +129,37 @@ TEST(CtlClient, WatchLineIsCompact) {
   EXPECT_EQ(ctl::format_watch_line(reply), "accepted=120 sigma.x=4.5 sigma.y=5.25");
 }
 
+TEST(CtlClient, DaemonWatchLineIsShort) {
+  // Daemon::watch_line's keys, with the widest values of a long night (14 h at 10 Hz, a tenth
+  // rejected, outliers of up to 1000").
+  const json reply = {{"class", "watch"},
+                      {"t", "2026-12-18T20:00:01.123456789Z"},
+                      {"accepted", 504000},
+                      {"rejected", 50400},
+                      {"cross_boresight_rms_arcsec", 7.0681234567},
+                      {"z_std_arcsec", 55.0861234567},
+                      {"verdict", "inconclusive"},
+                      {"acquiring", true},
+                      {"slots_missed", 1234},
+                      {"last_sample",
+                       {{"t", "2026-12-18T20:00:00.923456789Z"},
+                        {"result", "outlier"},
+                        {"error_arcsec", 999.994}}}};
+  const std::string line = ctl::format_watch_line(reply);
+  EXPECT_EQ(line,
+            "20:00:01Z 504000 accepted 50400 rejected | xy rms 7.07\" z std 55.09\" | "
+            "inconclusive | 1234 missed | last outlier 999.99\"");
+  EXPECT_LE(line.size(), 120u) << line;
+  json lost = reply;
+  lost["acquiring"] = false;
+  lost["slots_missed"] = 0;
+  lost["last_sample"] = nullptr;
+  lost["cross_boresight_rms_arcsec"] = nullptr;
+  EXPECT_EQ(ctl::format_watch_line(lost),
+            "20:00:01Z 504000 accepted 50400 rejected | xy rms - z std 55.09\" | "
+            "inconclusive | device closed");
+}
+
 TEST(CtlClient, ErrorMessage) {
   EXPECT_EQ(ctl::error_message(json{{"class", "error"}, {"error", "boom"}}), "boom");
   EXPECT_FALSE(ctl::error_message(json{{"class", "status"}}));
@@ -403,6 +434,34 @@ TEST(CtlClient, StatsUsesTheStatsTable) {
   EXPECT_EQ(r3.code, 0);
   EXPECT_EQ(r3.out, "samples.accepted  1\n");
   EXPECT_NE(r3.err.find("not in the expected form"), std::string::npos);
+}
+
+TEST(CtlClient, StatsColumnTitlesSitOverTheirValues) {
+  std::ifstream f(std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.expected.json");
+  const std::string table = format_stats_text(json::parse(f));
+  std::string header, row;
+  for (const auto& l : lines_of(table)) {
+    if (l.rfind("  error (arcsec)", 0) == 0) header = l;
+    if (l.rfind("  x (cross-boresight)", 0) == 0) row = l;
+  }
+  ASSERT_FALSE(header.empty()) << table;
+  ASSERT_FALSE(row.empty()) << table;
+  // The first five values are numbers right-aligned under mean, rms, std, 3-sigma, max|e|.
+  std::vector<std::size_t> ends;
+  for (std::size_t i = 21; i < row.size() && ends.size() < 5; ++i)
+    if (row[i] != ' ' && (i + 1 == row.size() || row[i + 1] == ' ')) ends.push_back(i + 1);
+  ASSERT_EQ(ends.size(), 5u) << row;
+  const char* titles[5] = {"mean", "rms", "std", "3-sigma", "max|e|"};
+  for (std::size_t k = 0; k < 5; ++k) {
+    const auto at = header.find(std::string(" ") + titles[k] + " ");
+    ASSERT_NE(at, std::string::npos) << titles[k] << "\n" << header;
+    EXPECT_EQ(at + 1 + std::string(titles[k]).size(), ends[k]) << titles[k] << "\n"
+                                                               << header << "\n"
+                                                               << row;
+  }
+  // The interval starts under its title, and n_eff ends where the row does.
+  EXPECT_EQ(header.find("std 95 % interval"), row.find('[')) << header << "\n" << row;
+  EXPECT_EQ(header.size(), row.size()) << header << "\n" << row;
 }
 
 TEST(CtlClient, BadRepliesAndSilenceAreErrors) {
