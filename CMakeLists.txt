@@ -103,6 +103,11 @@ nightsky_module(campaign
   SOURCES ${L}/campaign/campaign_inputs.cpp ${L}/campaign/campaign_json.cpp
           ${L}/campaign/campaign_replay.cpp
   DEPENDS nightsky::config nlohmann_json::nlohmann_json PRIVATE_DEPENDS Threads::Threads)
+# Several trackers on one mount: pairing, the N-cornered hat, nightsky-joint/1 (docs/joint-json.md).
+nightsky_module(joint
+  SOURCES ${L}/joint/epoch_pairing.cpp ${L}/joint/joint_accumulator.cpp ${L}/joint/joint_json.cpp
+          ${L}/joint/joint_replay.cpp
+  DEPENDS nightsky::config nlohmann_json::nlohmann_json)
 nightsky_module(report
   SOURCES ${L}/report/campaign_html.cpp ${L}/report/mark_clusters.cpp ${L}/report/report_classes.cpp
           ${L}/report/report_data.cpp ${L}/report/report_figures.cpp ${L}/report/report_html.cpp
@@ -113,7 +118,7 @@ nightsky_module(control
           ${L}/control/sessions_text.cpp
   DEPENDS nightsky::pipeline nlohmann_json::nlohmann_json)
 nightsky_module(sim
-  SOURCES ${L}/sim/capture_generator.cpp ${L}/sim/pty_sim.cpp ${L}/sim/responder.cpp
+  SOURCES ${L}/sim/capture_generator.cpp ${L}/sim/mount_model.cpp ${L}/sim/pty_sim.cpp ${L}/sim/responder.cpp
           ${L}/sim/sim_options.cpp ${L}/sim/sky_model.cpp
   DEPENDS nightsky::earth nightsky::protocol nightsky::capture CLI11::CLI11
   PRIVATE_DEPENDS nlohmann_json::nlohmann_json)
@@ -137,7 +142,7 @@ function(nightsky_program name)
   target_link_libraries(${name} PRIVATE nightsky_warnings CLI11::CLI11 ${ARGN})
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
-nightsky_program(nightsky-replay nightsky::campaign)
+nightsky_program(nightsky-replay nightsky::campaign nightsky::joint)
 nightsky_program(nightsky-sim nightsky::sim nightsky::estimator)
 nightsky_program(nightskyd nightsky::daemon)
 nightsky_program(nightskyctl nightsky::control)
@@ -147,7 +152,7 @@ install(FILES config/nightsky.toml config/chrony.conf.example config/gpsd.exampl
               systemd/99-nightsky.rules
         DESTINATION ${CMAKE_INSTALL_DATADIR}/nightsky/examples)
 install(FILES README.md docs/clock.md docs/method.md docs/architecture.md docs/report.md
-              docs/stats-json-extensions.md docs/capture-format-extensions.md docs/exit-codes.md
+              docs/stats-json-extensions.md docs/capture-format-extensions.md docs/joint-json-extensions.md docs/exit-codes.md
               docs/monitoring.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
 # The man pages, the systemd unit and the configuration file, and the Debian package (cpack).

@@ -20,3 +20,8 @@ target_link_libraries(nightsky-bench-campaign PRIVATE nightsky::campaign nightsk
 # The dusk rule's cost per sample in nightskyd (NightSplitter, the Sun on its 60 s grid).
 add_executable(nightsky-bench-dusk bench_dusk.cpp)
 target_link_libraries(nightsky-bench-dusk PRIVATE nightsky::daemon nightsky_warnings CLI11::CLI11)
+# nightsky-replay --joint over several trackers of one mount (throughput and peak RSS).
+add_executable(nightsky-bench-joint bench_joint.cpp)
+target_link_libraries(nightsky-bench-joint PRIVATE nightsky::sim nightsky_warnings CLI11::CLI11)
+target_compile_definitions(nightsky-bench-joint PRIVATE NIGHTSKY_BIN_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(nightsky-bench-joint nightsky-replay)

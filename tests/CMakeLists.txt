@@ -4,7 +4,7 @@ include(GoogleTest)
 # Tiers 1-3 (maths properties, components with fakes, replay of committed captures): one binary.
 file(GLOB_RECURSE NIGHTSKY_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(nightsky_unit_tests ${NIGHTSKY_UNIT_TESTS})
-target_link_libraries(nightsky_unit_tests PRIVATE nightsky::daemon nightsky::campaign nightsky::report nightsky::sim nightsky_warnings GTest::gtest_main GTest::gmock)
+target_link_libraries(nightsky_unit_tests PRIVATE nightsky::daemon nightsky::campaign nightsky::joint nightsky::report nightsky::sim nightsky_warnings GTest::gtest_main GTest::gmock)
 target_include_directories(nightsky_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(nightsky_unit_tests PRIVATE
   NIGHTSKY_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

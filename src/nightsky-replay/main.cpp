@@ -16,6 +16,8 @@
 #include "nightsky/core/exit_codes.hpp"
 #include "nightsky/core/json_text.hpp"
 #include "nightsky/core/safe_output.hpp"
+#include "nightsky/joint/joint_json.hpp"
+#include "nightsky/joint/joint_replay.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
 #include "nightsky/pipeline/samples_csv.hpp"
@@ -28,7 +30,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> captures;
   std::string config_path, aberration, order, direction, frame, csv_path;
   std::optional<double> gate;
-  bool json = false, no_progress = false, campaign = false;
+  bool json = false, no_progress = false, campaign = false, joint = false;
+  std::optional<double> max_skew_s;
   unsigned jobs = 0;
   add_capture_inputs(app, captures, argc, argv);
   app.add_option("--config", config_path,
@@ -48,6 +51,14 @@ int main(int argc, char** argv) {
                "the inputs are the nights of a campaign: group them by session, replay them in "
                "parallel, print the campaign (nightsky-campaign/1 with --json)");
   app.add_option("--jobs", jobs, "campaign: worker threads (default: every core)");
+  app.add_flag("--joint", joint,
+               "the inputs are several trackers on one mount, one capture or session each: pair "
+               "their samples and print each tracker's own noise, the common part and the pair "
+               "figures (nightsky-joint/1 with --json; docs/method.md section 11)");
+  app.add_option("--max-skew-s", max_skew_s,
+                 "joint: largest difference of time tags within a pair (default: half the "
+                 "longest poll period)")
+      ->check(CLI::NonNegativeNumber);
   add_version_flag(app, "nightsky-replay");
   try {
     app.parse(argc, argv);
@@ -90,6 +101,39 @@ int main(int argc, char** argv) {
     if (gate) cfg.estimator.outlier_gate_arcsec = *gate;
     if (!problems.empty()) throw ConfigError(problems);
   };
+  if (joint) {
+    if (campaign) {
+      std::cerr << "nightsky-replay: --campaign --joint is not implemented yet\n";
+      return kExitUsage;
+    }
+    if (!csv_path.empty() || std::find(captures.begin(), captures.end(), "-") != captures.end() ||
+        captures.size() < 2) {
+      std::cerr << "nightsky-replay: --joint takes two or more capture files or session "
+                   "directories, one per tracker (not - or --samples-csv)\n";
+      return kExitUsage;
+    }
+    try {
+      const auto run = run_joint(captures, JointOptions{config_path, apply_flags, max_skew_s});
+      if (!run) {
+        std::cerr << "nightsky-replay: " << run.error() << "\n";
+        return kExitDataErr;
+      }
+      for (const auto& t : run.value().trackers) {
+        for (const auto& n : t.notes)
+          std::cerr << "nightsky-replay: " << t.name << ": " << n << "\n";
+        for (const auto& w : t.warnings)
+          std::cerr << "nightsky-replay: " << t.name << ": warning: " << w << "\n";
+      }
+      if (json)
+        std::cout << json_text(make_joint_json(run.value()), 2) << "\n";
+      else
+        std::cout << format_joint_text(run.value());
+      return run.value().figures ? kExitOk : kExitDataErr;
+    } catch (const ConfigError& e) {
+      std::cerr << "nightsky-replay: configuration error:\n" << e.what() << "\n";
+      return kExitConfig;
+    }
+  }
   if (campaign) {
     if (!csv_path.empty() || std::find(captures.begin(), captures.end(), "-") != captures.end()) {
       std::cerr << "nightsky-replay: --campaign reads files and session directories (not - or "

@@ -8,6 +8,7 @@
 #include "nightsky/core/json_text.hpp"
 #include "nightsky/core/safe_output.hpp"
 #include "nightsky/sim/capture_generator.hpp"
+#include "nightsky/sim/mount_model.hpp"
 #include "nightsky/sim/pty_sim.hpp"
 #include "nightsky/sim/sim_options.hpp"
 
@@ -29,6 +30,8 @@ int main(int argc, char** argv) {
                   "open the capture with a session event of this id (captures with one id are "
                   "one night of a campaign)");
   sim::add_model_options(*cap, opt);
+  sim::MountOptions mount_opt;
+  sim::add_mount_options(*cap, mount_opt);
 
   sim::PtyOptions pty_opt;
   auto* pty = app.add_subcommand("pty", "serve the protocol live on a pseudo-terminal");
@@ -63,6 +66,14 @@ int main(int argc, char** argv) {
       if (auto t = resolve_output(path); !t) {
         std::cerr << "nightsky-sim: " << t.error().message << "\n";
         return kExitCantCreate;
+      }
+    }
+    if (mount_opt.trackers > 1) {
+      try {
+        return sim::run_mount_capture(opt, mount_opt, out, truth);
+      } catch (const CLI::ValidationError& e) {
+        std::cerr << "nightsky-sim: " << e.what() << "\n";
+        return kExitUsage;
       }
     }
     try {

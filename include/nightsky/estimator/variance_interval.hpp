@@ -94,6 +94,14 @@ double chi2_quantile(double p, double dof);
 /// n_eff - 1 degrees of freedom (method.md section 9). Requires n_eff > 1, 0 < confidence < 1.
 StdInterval std_interval(double std, double n_eff, double confidence = 0.95);
 
+/// Var(mean y) of a series y_1..y_N from its per-block sums (K = block_y.size() complete blocks
+/// of b samples each): batch means, the autocovariance of the block means added over lags while
+/// it stays above its noise level 2 c_0 / sqrt(K) (the rule above), Var = b G / N. nullopt with
+/// fewer than 2 blocks. Shared by StdIntervalAccumulator and the joint (several-tracker) figures,
+/// whose estimates are means of quadratic forms of the errors.
+std::optional<double> batch_means_variance_of_mean(std::span<const double> block_y, std::uint64_t b,
+                                                   std::uint64_t n);
+
 /// The accumulator of section 9's statistics, fed one 3-vector per accepted sample.
 ///
 /// Use from the estimator (frame_accumulator.hpp's anchored phase): feed the same d_i it adds to

@@ -30,6 +30,7 @@
 #include "nightsky/earth/aberration.hpp"
 #include "nightsky/earth/earth_config.hpp"
 #include "nightsky/earth/earth_orientation.hpp"
+#include "nightsky/sim/mount_motion.hpp"
 
 namespace nightsky::sim {
 
@@ -111,8 +112,16 @@ struct SkyConfig {
   double clock_offset_s = 0.0;   ///< host time tag - true UTC (a constant offset)
   TrackerConvention convention;  ///< how the simulated tracker sends its quaternion
   std::uint64_t seed = 1;
+  /// Several trackers on one mount (mount_model.hpp): the plate's common motion, applied as
+  /// C_body_itrs exp(-[c(t) x]); nullopt: a fixed mount.
+  std::optional<MountMotionConfig> mount;
+  /// Host clock rate error: a request at true t is tagged t + offset + rate (t - clock_epoch).
+  double clock_rate_ppm = 0.0;
+  UtcNs clock_epoch;
 };
 
+/// East, north, up (rows) in ITRS at the site (geodetic normal).
+Mat3 site_C_enu_itrs(const Site& site);
 /// C_body_itrs of a ground-fixed sensor (body +Z = boresight).
 Mat3 mounting_C_body_itrs(const Site& site, const Mounting& m);
 
@@ -166,6 +175,7 @@ class SkyModel {
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   std::optional<UtcNs> t0_;
+  std::optional<MountMotion> mount_;
 };
 
 }  // namespace nightsky::sim

@@ -67,8 +67,21 @@ double effective_n(std::span<const double> block_y, std::uint64_t b, double tota
                    std::uint64_t n, double cap) {
   const double dn = static_cast<double>(n);
   const double s2 = total_y / (dn - 1.0);
+  if (!(s2 > 0.0)) return cap;
+  const auto var_mean_y = batch_means_variance_of_mean(block_y, b, n);
+  if (!var_mean_y) return cap;
+  const double var_s2 = *var_mean_y * (dn / (dn - 1.0)) * (dn / (dn - 1.0));
+  if (!(var_s2 > 0.0)) return cap;
+  return std::clamp(2.0 * s2 * s2 / var_s2, std::min(2.0, cap), cap);
+}
+
+}  // namespace
+
+std::optional<double> batch_means_variance_of_mean(std::span<const double> block_y, std::uint64_t b,
+                                                   std::uint64_t n) {
   const std::size_t k_blocks = block_y.size();
-  if (k_blocks < 2 || !(s2 > 0.0)) return cap;
+  if (k_blocks < 2 || b == 0 || n == 0) return std::nullopt;
+  const double dn = static_cast<double>(n);
   const double db = static_cast<double>(b);
   double zbar = 0.0;
   for (double y : block_y) zbar += y / db;
@@ -94,13 +107,8 @@ double effective_n(std::span<const double> block_y, std::uint64_t b, double tota
     if (!(ck > threshold)) break;
     g += 2.0 * ck;
   }
-  const double var_mean_y = db * g / dn;
-  const double var_s2 = var_mean_y * (dn / (dn - 1.0)) * (dn / (dn - 1.0));
-  if (!(var_s2 > 0.0)) return cap;
-  return std::clamp(2.0 * s2 * s2 / var_s2, std::min(2.0, cap), cap);
+  return db * g / dn;
 }
-
-}  // namespace
 
 double regularized_gamma_p(double a, double x) {
   assert(a > 0.0);

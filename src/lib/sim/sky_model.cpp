@@ -8,7 +8,7 @@
 
 namespace nightsky::sim {
 
-Mat3 mounting_C_body_itrs(const Site& site, const Mounting& m) {
+Mat3 site_C_enu_itrs(const Site& site) {
   const double phi = site.latitude_deg * kRadPerDeg;
   const double lam = site.longitude_deg * kRadPerDeg;
   // Rows: the local East, North, Up unit vectors in ITRS (geodetic normal).
@@ -16,6 +16,11 @@ Mat3 mounting_C_body_itrs(const Site& site, const Mounting& m) {
   C_enu_itrs << -std::sin(lam), std::cos(lam), 0.0,                                   //
       -std::sin(phi) * std::cos(lam), -std::sin(phi) * std::sin(lam), std::cos(phi),  //
       std::cos(phi) * std::cos(lam), std::cos(phi) * std::sin(lam), std::sin(phi);
+  return C_enu_itrs;
+}
+
+Mat3 mounting_C_body_itrs(const Site& site, const Mounting& m) {
+  const Mat3 C_enu_itrs = site_C_enu_itrs(site);
   const double az = m.azimuth_deg * kRadPerDeg;
   const double el = m.elevation_deg * kRadPerDeg;
   const Vec3 z(std::cos(el) * std::sin(az), std::cos(el) * std::cos(az), std::sin(el));
@@ -50,7 +55,9 @@ SkyModel::SkyModel(const SkyConfig& cfg)
       C_body_itrs_(mounting_C_body_itrs(cfg.site, cfg.mounting)),
       earth_(true_earth(cfg)),
       aberration_(cfg.dut1_true_s),
-      rng_(cfg.seed) {}
+      rng_(cfg.seed) {
+  if (cfg.mount) mount_.emplace(*cfg.mount, site_C_enu_itrs(cfg.site));
+}
 
 Mat3 SkyModel::true_C_body_gcrs(UtcNs t_true) const {
   return C_body_itrs_ * earth_.C_itrs_gcrs_full(t_true);
@@ -103,7 +110,12 @@ Vec3 SkyModel::ComponentSums::std_dev(std::uint64_t n) const {
 }
 
 UtcNs SkyModel::true_time(UtcNs t_tag) const {
-  return UtcNs{t_tag.ns - static_cast<std::int64_t>(std::llround(cfg_.clock_offset_s * 1e9))};
+  const UtcNs t{t_tag.ns - static_cast<std::int64_t>(std::llround(cfg_.clock_offset_s * 1e9))};
+  if (cfg_.clock_rate_ppm == 0.0) return t;
+  // tag = t + rate (t - epoch): t = epoch + (tag' - epoch) / (1 + rate), tag' without the offset.
+  const double since = seconds_between(cfg_.clock_epoch, t);
+  const double rate = cfg_.clock_rate_ppm * 1e-6;
+  return UtcNs{t.ns - static_cast<std::int64_t>(std::llround(since * rate / (1.0 + rate) * 1e9))};
 }
 
 double SkyModel::elapsed_s(UtcNs t_true) {
@@ -178,7 +190,10 @@ Mat3 SkyModel::reported_C_body_inertial(UtcNs t_tag) {
   // that attitude against catalogue places, i.e. with the aberration of where it (noisily)
   // points. (Evaluating the aberration at the noise-free boresight instead differs by
   // 20" x |noise| ~ 5e-4" per sample: docs/method-notes.md.)
-  Mat3 C = so3_exp(-draw_error_rad(t_true)) * true_C_body_gcrs(t_true);
+  const Vec3 n = draw_error_rad(t_true);
+  Mat3 C = mount_ ? Mat3(so3_exp(-n) * C_body_itrs_ * so3_exp(-mount_->rotation_itrs_rad(t_true)) *
+                         earth_.C_itrs_gcrs_full(t_true))
+                  : Mat3(so3_exp(-n) * true_C_body_gcrs(t_true));
   if (cfg_.aberration) C = AnnualAberration::inject(C, aberration_.state_full(t_true));
   return C;
 }

@@ -1,0 +1,56 @@
+// `nightsky-replay --joint A B [C ...]`: several trackers of one mount, each replayed through its
+// own pipeline with its own recorded configuration (config/replay_config.hpp), their accepted
+// samples paired into epochs (epoch_pairing.hpp) and the joint figures accumulated
+// (joint_accumulator.hpp). The captures are read side by side, always advancing the tracker that is
+// furthest behind in time, so memory holds a few samples per tracker, never the night.
+#pragma once
+
+#include "nightsky/joint/layer.hpp"
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nightsky/config/config.hpp"
+#include "nightsky/core/result.hpp"
+#include "nightsky/estimator/estimator.hpp"
+#include "nightsky/joint/joint_accumulator.hpp"
+
+namespace nightsky {
+
+struct JointOptions {
+  std::string config_path;                   ///< non-empty: replaces every recorded config
+  std::function<void(Config&)> apply_flags;  ///< the replay's flags, for every tracker
+  std::optional<double> max_skew_s;          ///< nullopt: half the longest poll period
+};
+
+struct JointTracker {
+  std::string name;   ///< the recorded acquisition device's file name, else the input's
+  std::string input;  ///< as given
+  Config config;
+  ConfigProvenance provenance;
+  std::vector<std::string> notes;  ///< the configuration used, keys differing from the recording
+  double poll_period_s = 0.0;  ///< recorded acquisition.poll_interval_s, else the capture's rate
+  EstimatorSummary summary;    ///< every accepted sample (the single-tracker figures)
+  std::uint64_t paired = 0;
+  std::vector<std::string> warnings;  ///< the reader's (e.g. a torn last line)
+};
+
+struct JointRun {
+  std::vector<JointTracker> trackers;
+  double max_skew_s = 0.0;
+  std::optional<Mat3> C_enu_itrs;        ///< from the first tracker's [site], when set
+  std::optional<JointFigures> figures;   ///< nullopt with fewer than 2 paired epochs
+  std::optional<UtcNs> first_t, last_t;  ///< of the paired epochs
+};
+
+/// East, north, up (rows) in ITRS at a geodetic site (the geodetic normal).
+Mat3 enu_from_itrs(double latitude_deg, double longitude_deg);
+
+/// Replays the inputs (at least 2). A capture that cannot be read (or a malformed line) is an
+/// error naming it; a bad configuration throws ConfigError (as resolve_replay_config).
+Expected<JointRun, std::string> run_joint(const std::vector<std::string>& inputs,
+                                          const JointOptions& options);
+
+}  // namespace nightsky

@@ -1,0 +1,137 @@
+#include "nightsky/joint/joint_replay.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <memory>
+
+#include "nightsky/capture/capture_reader.hpp"
+#include "nightsky/config/replay_config.hpp"
+#include "nightsky/core/units.hpp"
+#include "nightsky/joint/epoch_pairing.hpp"
+#include "nightsky/pipeline/pipeline.hpp"
+
+namespace nightsky {
+
+Mat3 enu_from_itrs(double latitude_deg, double longitude_deg) {
+  const double phi = latitude_deg * kRadPerDeg;
+  const double lam = longitude_deg * kRadPerDeg;
+  Mat3 C;
+  C << -std::sin(lam), std::cos(lam), 0.0,                                            //
+      -std::sin(phi) * std::cos(lam), -std::sin(phi) * std::sin(lam), std::cos(phi),  //
+      std::cos(phi) * std::cos(lam), std::cos(phi) * std::sin(lam), std::sin(phi);
+  return C;
+}
+
+namespace {
+
+struct Stream {
+  std::unique_ptr<Pipeline> pipeline;
+  std::optional<CaptureReader> reader;
+  bool done = false;
+  std::uint64_t pushed = 0;
+  std::int64_t last_t_ns = std::numeric_limits<std::int64_t>::min();
+};
+
+std::string file_name(const std::string& path) {
+  std::string p = path;
+  while (p.size() > 1 && p.back() == '/') p.pop_back();
+  return std::filesystem::path(p).filename().string();
+}
+
+}  // namespace
+
+Expected<JointRun, std::string> run_joint(const std::vector<std::string>& inputs,
+                                          const JointOptions& options) {
+  if (inputs.size() < 2) return Unexpected{std::string("--joint needs at least two captures")};
+  JointRun run;
+  const std::size_t nt = inputs.size();
+  run.trackers.resize(nt);
+  std::vector<Stream> streams(nt);
+  // Configurations first (a bad one is named before any replay), then the readers.
+  for (std::size_t k = 0; k < nt; ++k) {
+    JointTracker& tr = run.trackers[k];
+    tr.input = inputs[k];
+    const auto found = find_recorded_config({inputs[k]});
+    if (!found) return Unexpected{found.error().to_string()};
+    const std::optional<ConfigEvent> recorded = found.value();
+    ReplayConfig rc = resolve_replay_config(recorded, options.config_path, options.apply_flags);
+    tr.config = rc.config;
+    tr.provenance = rc.provenance;
+    tr.notes = rc.notes;
+    tr.name = file_name(inputs[k]);
+    if (recorded && !tr.config.acquisition.device.empty())
+      tr.name = file_name(tr.config.acquisition.device);
+    auto opened = CaptureReader::open(inputs[k]);
+    if (!opened) return Unexpected{opened.error().to_string()};
+    streams[k].reader.emplace(std::move(opened.value()));
+    tr.poll_period_s = tr.config.acquisition.poll_interval_s;
+    if (!recorded) {
+      // A capture without a recorded configuration (another tool, the simulator): its rate.
+      if (auto r = streams[k].reader->metadata_value("rate_hz")) {
+        const double hz = std::atof(std::string(*r).c_str());
+        if (hz > 0.0) tr.poll_period_s = 1.0 / hz;
+      }
+    }
+  }
+  double longest = 0.0;
+  for (const auto& tr : run.trackers) longest = std::max(longest, tr.poll_period_s);
+  run.max_skew_s = options.max_skew_s ? *options.max_skew_s : 0.5 * longest;
+  for (const auto& tr : run.trackers) {
+    if (tr.config.site.latitude_deg && tr.config.site.longitude_deg) {
+      run.C_enu_itrs = enu_from_itrs(*tr.config.site.latitude_deg, *tr.config.site.longitude_deg);
+      break;
+    }
+  }
+
+  JointAccumulator acc(nt);
+  EpochPairer pairer(nt, run.max_skew_s,
+                     [&](std::span<const Mat3> M, std::span<const UtcNs> t) { acc.add(M, t); });
+  for (std::size_t k = 0; k < nt; ++k) {
+    streams[k].pipeline =
+        std::make_unique<Pipeline>(run.trackers[k].config, Pipeline::Source::replay);
+    streams[k].pipeline->set_config_provenance(run.trackers[k].provenance);
+    streams[k].pipeline->set_sample_hook([&, k](const SampleEvent& ev) {
+      if (ev.rejected || !ev.obs) return;
+      pairer.add(k, ev.t, ev.obs->C_body_itrs);
+      ++streams[k].pushed;
+      streams[k].last_t_ns = ev.t.ns;
+    });
+  }
+  // Advance the tracker furthest behind until it has given one more sample (or ended).
+  CaptureRecord rec;
+  for (;;) {
+    std::size_t k = nt;
+    for (std::size_t j = 0; j < nt; ++j)
+      if (!streams[j].done && (k == nt || streams[j].last_t_ns < streams[k].last_t_ns)) k = j;
+    if (k == nt) break;
+    Stream& s = streams[k];
+    const std::uint64_t before = s.pushed;
+    while (s.pushed == before) {
+      auto more = s.reader->next(rec);
+      if (!more) return Unexpected{more.error().to_string()};
+      if (!more.value()) {
+        s.pipeline->end_stream();
+        s.pipeline->finish();
+        if (!s.reader->warning().empty()) run.trackers[k].warnings.push_back(s.reader->warning());
+        s.done = true;
+        break;
+      }
+      s.pipeline->on_record(rec);
+    }
+  }
+  pairer.finish();
+  acc.flush();
+  std::vector<Mat3> R(nt);
+  for (std::size_t k = 0; k < nt; ++k) {
+    run.trackers[k].summary = streams[k].pipeline->summary();
+    run.trackers[k].paired = pairer.epochs();
+    R[k] = run.trackers[k].summary.figures.C_body_itrs_opt;
+  }
+  run.first_t = acc.first_t();
+  run.last_t = acc.last_t();
+  if (acc.epochs() >= 2) run.figures = acc.result(R, run.C_enu_itrs);
+  return run;
+}
+
+}  // namespace nightsky
