@@ -68,6 +68,17 @@ int main(int argc, char** argv) {
         return kExitCantCreate;
       }
     }
+    if (mount_opt.trackers == 1) {
+      for (const char* name :
+           {"--tracker-noise-arcsec", "--tracker-roll-deg", "--tracker-elevation-deg",
+            "--tracker-azimuth-deg", "--mount-tilt-arcsec", "--mount-tilt-period-s",
+            "--mount-walk-arcsec-per-sqrt-h", "--clock-rate-ppm"}) {
+        if (cap->count(name) > 0) {
+          std::cerr << "nightsky-sim: " << name << " needs --trackers N (N >= 2)\n";
+          return kExitUsage;
+        }
+      }
+    }
     if (mount_opt.trackers > 1) {
       try {
         return sim::run_mount_capture(opt, mount_opt, out, truth);

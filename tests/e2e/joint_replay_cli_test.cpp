@@ -66,6 +66,8 @@ TEST(JointReplayCli, BadCommandLines) {
       run(dir, "nightsky-sim", "capture --trackers 2 --tracker-noise-arcsec 1 2 3 -o " + night);
   EXPECT_EQ(bad.status, 64);
   EXPECT_NE(bad.err.find("--tracker-noise-arcsec"), std::string::npos) << bad.err;
+  // A mount option without --trackers would be silently ignored: refused.
+  EXPECT_EQ(run(dir, "nightsky-sim", "capture --clock-rate-ppm 1 -o " + night).status, 64);
 }
 
 }  // namespace
