@@ -124,6 +124,35 @@ TEST(JointReplay, TwoTrackersPairRelativeStdMatchesTruth) {
   EXPECT_EQ(doc["assumption"], "two trackers: equal trackers assumed");
 }
 
+// The clock's part of the common motion: a host clock running fast turns every tracker about the
+// Earth's axis (ITRS z) by -w r t; with a tilt about north (which has an ITRS z component) the
+// truth's z std depends on that sign. Quiet trackers, so that the common part is measured well.
+TEST(JointReplay, ClockRateAndTiltAddUpAsTheTruthSays) {
+  test::TempDir dir("nightsky-joint-clock");
+  sim::SimOptions model;
+  model.gen.duration_s = 3600.0;
+  model.gen.rate_hz = 1.0;
+  sim::MountOptions mo;
+  mo.trackers = 3;
+  mo.noise = {1, 1, 1, 1, 1, 1, 1, 1, 1};
+  mo.tilt = {0.0, 20.0, 0.0};
+  mo.tilt_period_s = 7200.0;
+  mo.walk_arcsec_per_sqrt_h = 0.0;
+  mo.clock_rate_ppm = 300.0;
+  const auto paths = paths_of(dir, 3);
+  const auto truth = sim::generate_mount_captures(sim::make_mount_config(model, mo), paths);
+  const auto run = run_joint(paths, JointOptions{});
+  ASSERT_TRUE(run && run->figures);
+  for (std::size_t a = 0; a < 3; ++a) {
+    const char* key[] = {"x", "y", "z"};
+    const auto& h = run->figures->common_itrs[a];
+    ASSERT_TRUE(h.std_rad) << key[a];
+    EXPECT_NEAR(*h.std_rad * kArcsecPerRad / truth.truth["common_std_arcsec"][key[a]].get<double>(),
+                1.0, 0.02)
+        << key[a];
+  }
+}
+
 TEST(JointReplay, NeedsTwoInputsAndNamesAnUnreadableOne) {
   EXPECT_FALSE(run_joint({"/nonexistent.cap"}, JointOptions{}));
   const auto r = run_joint({"/nonexistent-a.cap", "/nonexistent-b.cap"}, JointOptions{});
