@@ -62,12 +62,15 @@ TEST(ReadingReplay, WrongOrderNightReplayedWithSetGivesTheRightNightsFigures) {
   // 1e-9 relative; figures that are zero by construction (the error means, ~1e-9", the
   // mean-of-axes angle, ~1e-5") are compared to 1e-9 in their own unit: the two simulated
   // nights' quaternions agree to the last bit or two, not bit for bit.
-  // (The error classes are left out: a band whose variance is zero within rounding shows
-  // sqrt(1e-16) ~ 1e-8", the square root amplifying the last bits.)
   for (const char* k :
        {"samples", "error_arcsec", "axes", "earth_rate", "fixed_frame", "verdict"}) {
     EXPECT_EQ(nightsky::testing::json_diff(a[k], b[k], 1e-9, 1e-9), "") << k;
   }
+  // The error classes and the Allan deviation likewise, with 1e-6" for a class whose variance is
+  // zero within rounding (its sqrt(1e-16) ~ 1e-8": the square root amplifies the last bits).
+  for (const char* k :
+       {"error_classes_arcsec", "error_classes_ci95_arcsec", "allan_deviation_arcsec"})
+    EXPECT_EQ(nightsky::testing::json_diff(a[k], b[k], 1e-9, 1e-6), "") << k;
   for (const auto& [w, fig] : a["windows"].items()) {
     EXPECT_EQ(nightsky::testing::json_diff(fig["error_arcsec"], b["windows"][w]["error_arcsec"],
                                            1e-9, 1e-9),

@@ -378,7 +378,7 @@ std::string allan_deviation(const FigureContext& c) {
   const AllanResult& a = c.data.allan;
   svg::Plot p("plot-allan", c.width_px, 340);
   p.set_title("Allan deviation per axis (overlapping, octave \u03c4, \u03c40 = " +
-              svg::fixed(c.data.period_s, 3) +
+              svg::fixed(a.tau_s.empty() ? c.data.period_s : a.tau_s.front(), 3) +
               " s) with 95 % intervals; dashed: white noise \u03c4^\u22121/2");
   p.set_legend({{"line c-x", "x", svg::LegendEntry::Kind::line},
                 {"line c-y", "y", svg::LegendEntry::Kind::line},

@@ -200,9 +200,17 @@ TEST(ReportData, ErrorsAboutTheFinalFrameMatchThePublishedFigures) {
   EXPECT_TRUE(d.has_telemetry);        // the capture selects hardware telemetry (0x3F)
   EXPECT_TRUE(d.gaps.empty());
   EXPECT_TRUE(d.reconnect_t_s.empty());
-  // Allan deviation at tau0 of white 5" noise is ~5".
+  // Allan deviation at tau0 of white 5" noise is ~5": the estimator's curve, the one the stats
+  // document publishes (its tau0 is the median of the first intervals, within the tags' jitter
+  // of the report's median period).
   ASSERT_FALSE(d.allan.tau_s.empty());
-  EXPECT_DOUBLE_EQ(d.allan.tau_s.front(), d.period_s);
+  const nlohmann::json& published = d.stats["allan_deviation_arcsec"];
+  ASSERT_EQ(published["tau_s"].size(), d.allan.tau_s.size());
+  for (std::size_t i = 0; i < d.allan.tau_s.size(); ++i) {
+    EXPECT_DOUBLE_EQ(d.allan.tau_s[i], published["tau_s"][i].get<double>());
+    EXPECT_DOUBLE_EQ(d.allan.adev_arcsec[2][i], published["z"][i].get<double>());
+  }
+  EXPECT_NEAR(d.allan.tau_s.front(), d.period_s, 1e-3);
   EXPECT_NEAR(d.allan.adev_arcsec[0].front(), 5.0, 0.5);
   EXPECT_NEAR(d.allan.adev_arcsec[2].front(), 55.0, 5.5);
 }
