@@ -50,9 +50,9 @@
 // log(period), of its octave with each class's range. The published classes are these
 // estimates clamped at zero, except temporal noise, which is what the other classes (and
 // `unresolved`) leave of the total: the partition adds up exactly while that remainder is not
-// negative (its interval is the linear estimate's, widened to hold it). A class whose range the data cannot hold is null with its
-// reason (pixel needs a contiguous run of 10 tau_px, FOV of tau_fov, slow of 2 tau_fov); its
-// estimate is reported as `unresolved`.
+// negative (its interval is the linear estimate's, widened to hold it). A class whose range the
+// data cannot hold is null with its reason (pixel needs a contiguous run of 10 tau_px, FOV of
+// tau_fov, slow of 2 tau_fov); its estimate is reported as `unresolved`.
 //
 // Known limits (stated where the figures are published):
 //  - Where in its octave an error lies is not known to the filter bank. The point estimate takes
