@@ -508,9 +508,11 @@ std::string render_report_html(const ReportData& d, const ReportOptions& opt) {
          "Compare the early night (warm detector, low stars) with the rest; a rising &sigma; "
          "shows dew, cloud or temperature effects.");
   figure(o, "fig-allan", "Allan deviation", allan_deviation(c),
-         "Non-overlapping Allan deviation per axis at octave averaging times &tau; = "
-         "2<sup>k</sup>&tau;<sub>0</sub> (levels with at least 3 differences; samples taken "
-         "as evenly spaced, broken at gaps). White (temporal) noise follows the dashed "
+         "Overlapping Allan deviation per axis at octave averaging times &tau; = "
+         "2<sup>k</sup>&tau;<sub>0</sub>, the one the stats document publishes, with 95 % "
+         "error bars from its equivalent degrees of freedom (a point with fewer than 3 is not "
+         "drawn; samples taken as evenly spaced, broken at gaps). White (temporal) noise follows "
+         "the dashed "
          "&tau;<sup>&minus;1/2</sup> lines; a flattening or rise at long &tau; is a slow error "
          "(thermal, residual aberration, clock) that averaging does not remove. Green dashed: "
          "&tau;<sub>px</sub> (a star crosses one pixel) and &tau;<sub>fov</sub> (it crosses the "
