@@ -218,7 +218,13 @@ TEST_F(Package, LintianFindsNoErrorOrWarning) {
   EXPECT_EQ(warnings, 0u) << out.text;
   EXPECT_EQ(out.status, 0) << out.text;
   // The hardening lintian checks for is there (blhc's and lintian's own checks): BIND_NOW, RELRO,
-  // the stack protector and fortified calls in the daemon.
+  // the stack protector and fortified calls in the daemon. Not in the sanitizer or fuzz builds,
+  // which leave the hardening flags out (CMakeLists.txt: their run-time checks replace them) and
+  // are never packaged.
+  if (!NIGHTSKY_HARDENED_BUILD) {
+    std::printf("this build leaves the hardening flags out (sanitizers): not checked here\n");
+    return;
+  }
   const std::string daemon = tree_ + "/usr/sbin/nightskyd";
   const auto dynamic = run("readelf -d " + daemon);
   EXPECT_NE(dynamic.text.find("BIND_NOW"), std::string::npos) << dynamic.text;
