@@ -11,6 +11,22 @@ target_compile_definitions(nightsky_unit_tests PRIVATE
   NIGHTSKY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(nightsky_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
+# The headers (nearly) every test parses, precompiled once per test binary: a test file's own
+# includes still say what it uses, this only saves the compiler re-reading them (about a quarter
+# of a test file's compile time, docs/performance.md).
+option(NIGHTSKY_TEST_PCH "Precompile the test binaries' common headers" ON)
+set(NIGHTSKY_TEST_PCH_HEADERS <gtest/gtest.h> <nlohmann/json.hpp> <Eigen/Core> <Eigen/Geometry>
+    <filesystem> <fstream> <optional> <sstream> <string> <vector>)
+# GCC 12 loses the system-header mark of libstdc++'s inlined string code through a precompiled
+# header, so its known false positives (-Warray-bounds, -Wstringop-overflow on std::string's
+# operator+, GCC bugs 105329 and 105651) would fail the -Werror build of the tests; they are
+# turned off for the test binaries only, never for the code the tests test.
+set(NIGHTSKY_TEST_PCH_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds -Wno-stringop-overflow -Wno-restrict>)
+if(NIGHTSKY_TEST_PCH)
+  target_precompile_headers(nightsky_unit_tests PRIVATE ${NIGHTSKY_TEST_PCH_HEADERS})
+  target_compile_options(nightsky_unit_tests PRIVATE ${NIGHTSKY_TEST_PCH_OPTIONS})
+endif()
+
 # Tier 4: the real binaries, over pseudo-terminals and sockets.
 file(GLOB_RECURSE NIGHTSKY_E2E_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/*.cpp)
 if(NIGHTSKY_E2E_TESTS)
@@ -23,6 +39,10 @@ if(NIGHTSKY_E2E_TESTS)
     NIGHTSKY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     NIGHTSKY_HARDENED_BUILD=$<BOOL:$<AND:$<BOOL:${NIGHTSKY_HARDENING}>,$<NOT:$<BOOL:${NIGHTSKY_SANITIZE}>>,$<NOT:$<BOOL:${NIGHTSKY_FUZZ}>>>>)
   gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+  if(NIGHTSKY_TEST_PCH)
+    target_precompile_headers(nightsky_e2e_tests PRIVATE ${NIGHTSKY_TEST_PCH_HEADERS})
+    target_compile_options(nightsky_e2e_tests PRIVATE ${NIGHTSKY_TEST_PCH_OPTIONS})
+  endif()
 endif()
 
 # The build enforces the layers (docs/architecture.md).

@@ -1,35 +1,69 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and passes every test: the formatting check, the normal build
-# (warnings as errors), the sanitizer build (ASan + UBSan: every unit, component, replay and
-# end-to-end test again), and the libFuzzer targets for a bounded time each (clang).
+# Installs what is missing, builds, and passes every test.
+#
+#   ./tools/run-tests.sh         the formatting check, the normal build (warnings as errors) and
+#                                every test: the README's test command
+#   ./tools/run-tests.sh --all   the same, then the sanitizer build (ASan + UBSan: every test
+#                                again, but the Debian-package ones) and the libFuzzer targets for
+#                                a bounded time each (clang): what CI runs (.ci/run)
+#
+# The test builds carry line tables only (-g1: a sanitizer report or a backtrace still names the
+# file and line), which saves about a third of the compile time of full debug information;
+# `cmake -S . -B build` without these flags gives the usual RelWithDebInfo build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+all=0
+for arg in "$@"; do
+  case "$arg" in
+  --all) all=1 ;;
+  -h | --help)
+    sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'
+    exit 0
+    ;;
+  *)
+    echo "run-tests.sh: unknown argument '$arg' (try --help)" >&2
+    exit 64
+    ;;
+  esac
+done
+
 ./tools/install-deps.sh
 JOBS="$(nproc)"
+FLAGS=(-DCMAKE_BUILD_TYPE=RelWithDebInfo
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG"
+  "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG")
+stamp() { echo "== $1 ($(date -u +%H:%M:%S), ${SECONDS} s so far)"; }
 
-echo "== formatting (.clang-format)"
+stamp "formatting (.clang-format)"
 ./tools/check-format.sh
 
-echo "== build (warnings are errors)"
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DNIGHTSKY_WERROR=ON >/dev/null
+stamp "build (warnings are errors)"
+cmake -S . -B build -G Ninja "${FLAGS[@]}" -DNIGHTSKY_WERROR=ON >/dev/null
 cmake --build build -j"$JOBS"
-echo "== tests"
+stamp "tests"
 ctest --test-dir build --output-on-failure -j"$JOBS"
 
-echo "== sanitizer build (ASan + UBSan)"
-# Optimised (-O2) so that the maths tests stay quick; every test (the programs the end-to-end
-# tests run are the sanitized ones of this build) runs again under the sanitizers.
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DNIGHTSKY_SANITIZE=ON \
-  -DNIGHTSKY_BUILD_BENCHMARKS=OFF >/dev/null
-cmake --build build-asan -j"$JOBS"
-echo "== every test under sanitizers"
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan --output-on-failure -j"$JOBS"
+if [[ "$all" == 1 ]]; then
+  stamp "sanitizer build (ASan + UBSan)"
+  # Optimised (-O2) so that the maths tests stay quick; every test (the programs the end-to-end
+  # tests run are the sanitized ones of this build) runs again under the sanitizers, but the
+  # Debian-package tests: a package is only ever made from the normal build, whose run above
+  # checked it.
+  cmake -S . -B build-asan -G Ninja "${FLAGS[@]}" -DNIGHTSKY_SANITIZE=ON \
+    -DNIGHTSKY_BUILD_BENCHMARKS=OFF >/dev/null
+  cmake --build build-asan -j"$JOBS"
+  stamp "every test under sanitizers"
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir build-asan --output-on-failure -j"$JOBS" -E '^(Package\.|package_lifecycle$)'
 
-if [[ -f tests/fuzz/CMakeLists.txt ]]; then
-  echo "== fuzzing the capture parser, the stats document, the control parser, the config (bounded)"
+  stamp "fuzzing the capture parser, the stats document, the control parser, the config (bounded)"
   cmake -S . -B build-fuzz -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG" \
+    "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG" \
     -DNIGHTSKY_FUZZ=ON -DNIGHTSKY_BUILD_TESTS=OFF -DNIGHTSKY_BUILD_BENCHMARKS=OFF >/dev/null
   cmake --build build-fuzz -j"$JOBS" --target fuzz_capture fuzz_stats fuzz_control fuzz_config
   ctest --test-dir build-fuzz --output-on-failure
 fi
+stamp "passed"

@@ -180,7 +180,7 @@ TEST(Probe, FragmentGivenToNightskydGetsTheInjectedNoiseBack) {
   {
     // The fragment's readings ([tracker], [protocol]) as printed. Its [acquisition] suggestion
     // (twice the p99 latency: 10 Hz on a busy test machine) is replaced by 50 Hz so that the
-    // 4000 samples take a minute or two, not seven.
+    // 2000 samples take under a minute, not three.
     const auto acq = r.fragment.find("[acquisition]");
     ASSERT_NE(acq, std::string::npos) << r.fragment;
     std::ofstream f(rig.config);
@@ -190,7 +190,7 @@ TEST(Probe, FragmentGivenToNightskydGetsTheInjectedNoiseBack) {
       << "[clock]\nrequire_sync = false\nmax_error_s = 1000.0\n";
   }
   ASSERT_TRUE(rig.start_daemon()) << rig.daemon_log();
-  constexpr std::uint64_t kSamples = 4000;  // std's relative standard error 1/sqrt(2N) = 1.1 %
+  constexpr std::uint64_t kSamples = 2000;  // std's relative standard error 1/sqrt(2N) = 1.6 %
   ASSERT_TRUE(wait_until([&] { return rig.accepted() >= kSamples || !rig.daemon.running(); }, 900s))
       << rig.daemon_log();
   const auto stats = rig.request("stats");
@@ -202,7 +202,7 @@ TEST(Probe, FragmentGivenToNightskydGetsTheInjectedNoiseBack) {
     const double std_k = e[axes[k]]["std"].get<double>();
     std::cout << "axis " << axes[k] << ": std " << std_k << " injected " << injected[k] << " over "
               << (*stats)["samples"]["accepted"] << " samples\n";
-    EXPECT_NEAR(std_k / injected[k], 1.0, 0.03) << axes[k];
+    EXPECT_NEAR(std_k / injected[k], 1.0, 0.05) << axes[k];  // 3.2 standard errors
   }
   EXPECT_EQ((*stats)["samples"]["rejected"]["invalid"], 0);
   EXPECT_EQ((*stats)["samples"]["rejected"]["nack"], 0);

@@ -422,7 +422,7 @@ std::string format_stats_text(const nlohmann::json& s) {
         s.contains("error_classes_ci95_arcsec") ? s["error_classes_ci95_arcsec"] : json(nullptr);
     for (const char* k : keys) {
       const auto& a = c[k];
-      // A class whose interval holds zero is shown as "< upper bound", never as a bare number.
+      // A class that is not significant is shown as "< upper bound", never as a bare number.
       const auto cls = [&](const char* key) {
         const json* iv = ci.is_object() && ci[k].is_object() ? &ci[k][key] : nullptr;
         if (iv && iv->is_object() && !iv->value("significant", true))

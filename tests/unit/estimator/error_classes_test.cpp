@@ -294,6 +294,7 @@ struct Coverage {
   int nights = 0;
   std::array<std::array<int, kErrorClassCount>, 3> contains{};     ///< [axis][class]
   std::array<std::array<int, kErrorClassCount>, 3> significant{};  ///< [axis][class]
+  int false_alarm_nights = 0;  ///< nights calling any class not injected significant
 };
 
 Coverage coverage_of(Injection inj, int nights, const std::array<bool, kErrorClassCount>& injected,
@@ -304,6 +305,7 @@ Coverage coverage_of(Injection inj, int nights, const std::array<bool, kErrorCla
     const Night night = make_night(inj);
     const ErrorClassesResult r = classes_of(night);
     ++cov.nights;
+    bool false_alarm = false;
     for (std::size_t a = 0; a < 3; ++a) {
       for (std::size_t c = 0; c < kErrorClassCount; ++c) {
         const auto& iv = r.axis[a].interval[c];
@@ -315,12 +317,16 @@ Coverage coverage_of(Injection inj, int nights, const std::array<bool, kErrorCla
                      hi = rad_to_arcsec(iv->ci95_std_rad[1]);
         if (injected[c] ? (lo <= truth && truth <= hi) : !iv->significant) ++cov.contains[a][c];
         if (iv->significant) ++cov.significant[a][c];
+        if (iv->significant && !injected[c]) false_alarm = true;
         // The published std sits in its interval or, insignificant, below its upper bound.
         EXPECT_LE(rad_to_arcsec(*r.axis[a].std_rad[c]), hi * (1.0 + 1e-9));
         EXPECT_LE(lo, hi);
       }
     }
+    if (false_alarm) ++cov.false_alarm_nights;
   }
+  std::printf("%-12s nights calling a class not injected significant: %d/%d\n", name,
+              cov.false_alarm_nights, nights);
   for (std::size_t a = 0; a < 3; ++a) {
     std::printf("%-12s axis %zu  contains truth:", name, a);
     for (std::size_t c = 0; c < kErrorClassCount; ++c)
@@ -353,6 +359,9 @@ TEST(ErrorClassIntervals, WhiteOnlyNightsCallEveryOtherClassInsignificant) {
   const Coverage cov =
       coverage_of(white_night(), kCoverageNights, {true, false, false, false}, "white");
   expect_coverage(cov, 0.90);
+  // Family-wise: twelve questions a night, 5 % shared (kSignificanceTestAlpha); at 95 % each,
+  // 7 of these 100 nights called something significant (0 at 5 % / 12).
+  EXPECT_LE(cov.false_alarm_nights, 0.05 * kCoverageNights);
   // The temporal class is the night's noise: always significant.
   for (std::size_t a = 0; a < 3; ++a) EXPECT_EQ(cov.significant[a][0], kCoverageNights);
 }

@@ -386,7 +386,7 @@ TEST(ReportHtml, ErrorClassesTableAllanBoundariesAndThermalSlope) {
         continue;
       }
       const double v = a[cls].get<double>();
-      // A significant class with its interval; one whose interval holds zero as "< upper bound"
+      // A significant class with its interval; one that is not significant as "< upper bound"
       // and its bar segment marked.
       const nlohmann::json& iv = d.stats["error_classes_ci95_arcsec"][axis][cls];
       ASSERT_TRUE(iv.is_object()) << cls;
