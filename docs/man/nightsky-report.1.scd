@@ -10,6 +10,8 @@ nightsky-report - the night's relative-accuracy figures as one HTML page
 
 *nightsky-report* *--campaign* [*--jobs* _N_] [_OPTIONS_] *-o* _FILE_ _CAPTURE_|_SESSION_DIR_...
 
+*nightsky-report* *--joint* [*--max-skew-s* _S_] [_OPTIONS_] *-o* _FILE_ _CAPTURE_|_SESSION_DIR_ _CAPTURE_|_SESSION_DIR_...
+
 # DESCRIPTION
 
 *nightsky-report* replays the captures (as *nightsky-replay*(1) does) and writes the morning
@@ -27,6 +29,12 @@ table with a row per night (date, span, samples accepted and rejected, each axis
 95 % interval, the verdict, the detector temperature range), the trend of the per-night std,
 the fixed frame's drift between consecutive nights, and a section per night with its headline
 figures or the reason it could not be analysed (docs/report.md).
+
+With *--joint* the inputs are one night of several trackers on one mount, one input per tracker,
+replayed and paired as *nightsky-replay --joint* does, and the page shows per tracker the
+single-tracker and own std against the specification with their intervals, the verdict on its
+own noise beside the single-tracker verdict, the common part through the night and its Allan
+deviation, and the inter-boresight angles (docs/report.md).
 
 # OPTIONS
 
@@ -52,6 +60,14 @@ figures or the reason it could not be analysed (docs/report.md).
 *--jobs* _N_
 	With *--campaign*: the number of worker threads. Default: one per core.
 
+*--joint*
+	One page over several trackers of one mount (see DESCRIPTION): at least two inputs, not
+	_-_, not with *--campaign*. Fewer than 2 paired epochs is exit 65.
+
+*--max-skew-s* _S_
+	With *--joint*: the largest difference between the trackers' time tags within one paired
+	epoch. Default: half the longest poll period.
+
 *--version*
 	Print "nightsky-report <version>" and exit.
 
@@ -66,10 +82,12 @@ The same table for every nightsky program (sysexits(3)):
 	The report was written; *--help*, *--version*.
 
 *64* (EX_USAGE)
-	Command line usage error: an unknown option, no capture, no *-o*.
+	Command line usage error: an unknown option, no capture, no *-o*; *--joint* with fewer than
+	two inputs, with _-_ or with *--campaign*.
 
 *65* (EX_DATAERR)
-	A capture is malformed or cannot be read (the message names the file and line).
+	A capture is malformed or cannot be read (the message names the file and line); with
+	*--joint*, fewer than 2 paired epochs.
 
 *66* (EX_NOINPUT)
 	A capture or the *--config* file does not exist.
@@ -95,6 +113,8 @@ the page and on standard error. *64* and *78* keep their meaning (a bad command 
 
 	nightsky-report /var/lib/nightsky/ttyUSB0/current/capture -o night.html
 	nightsky-report --campaign /var/lib/nightsky/ttyUSB0 -o campaign.html
+	nightsky-report --joint /var/lib/nightsky/ttyUSB0/current /var/lib/nightsky/ttyUSB1/current \
+	    /var/lib/nightsky/ttyUSB2/current -o joint.html
 
 	nightsky-report night.cap -o - | gzip > night.html.gz
 

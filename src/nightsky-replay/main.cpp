@@ -125,7 +125,7 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
     try {
-      const auto run = run_joint(captures, JointOptions{config_path, apply_flags, max_skew_s});
+      const auto run = run_joint(captures, JointOptions{config_path, apply_flags, max_skew_s, {}});
       if (!run) {
         std::cerr << "nightsky-replay: " << run.error() << "\n";
         return kExitDataErr;

@@ -13,6 +13,7 @@
 #include "nightsky/core/exit_codes.hpp"
 #include "nightsky/core/safe_output.hpp"
 #include "nightsky/report/campaign_html.hpp"
+#include "nightsky/report/joint_report.hpp"
 #include "nightsky/report/report.hpp"
 
 using namespace nightsky;
@@ -45,12 +46,20 @@ int main(int argc, char** argv) {
   std::vector<std::string> captures;
   std::string out_path, config_path, aberration;
   ReportOptions options;
-  bool campaign = false;
+  bool campaign = false, joint = false;
+  std::optional<double> max_skew_s;
   unsigned jobs = 0;
   add_capture_inputs(app, captures, argc, argv);
   app.add_flag("--campaign", campaign,
                "one page over the nights of a campaign (captures and session directories, "
                "grouped by session)");
+  app.add_flag("--joint", joint,
+               "one page over several trackers of one mount (captures or session directories of "
+               "the same night, one per tracker): own noise, common part, inter-boresight angles");
+  app.add_option("--max-skew-s", max_skew_s,
+                 "--joint: largest difference of time tags within a paired epoch (default: half "
+                 "the longest poll period)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--jobs", jobs, "campaign: worker threads (default: every core)");
   app.add_option("-o,--output", out_path,
                  "HTML file to write (replaced atomically; - for standard output)")
@@ -78,6 +87,44 @@ int main(int argc, char** argv) {
     if (!m) throw ConfigError({"--aberration: expected annual or none, got '" + aberration + "'"});
     cfg.estimator.aberration = *m;
   };
+  if (joint) {
+    if (campaign) {
+      std::cerr << "nightsky-report: --joint and --campaign are not combined (one night's page)\n";
+      return kExitUsage;
+    }
+    if (captures.size() < 2) {
+      std::cerr << "nightsky-report: --joint needs at least two captures (one per tracker)\n";
+      return kExitUsage;
+    }
+    if (std::find(captures.begin(), captures.end(), "-") != captures.end()) {
+      std::cerr << "nightsky-report: --joint reads files and session directories, not -\n";
+      return kExitUsage;
+    }
+    Expected<JointReportData, std::string> data = Unexpected{std::string()};
+    try {
+      data = collect_joint_report_data(captures, {config_path, apply_flags, max_skew_s, {}});
+    } catch (const ConfigError& e) {
+      std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
+      return kExitConfig;
+    }
+    if (!data) {
+      std::cerr << "nightsky-report: " << data.error() << "\n";
+      return kExitDataErr;
+    }
+    for (const auto& t : data.value().run.trackers) {
+      for (const auto& n : t.notes) std::cerr << "nightsky-report: " << t.name << ": " << n << "\n";
+      for (const auto& w : t.warnings)
+        std::cerr << "nightsky-report: " << t.name << ": " << w << "\n";
+    }
+    JointReportOptions page;
+    if (app.count("--title")) page.title = options.title;
+    const std::string html = render_joint_report_html(data.value(), page);
+    if (const int rc = write_page(out_path, html); rc != kExitOk) return rc;
+    note_stream(out_path) << "nightsky-report: wrote " << output_name(out_path) << " ("
+                          << html.size() << " bytes, " << data.value().run.trackers.size()
+                          << " trackers, " << data.value().t_s.size() << " paired epochs)\n";
+    return kExitOk;
+  }
   if (campaign) {
     if (std::find(captures.begin(), captures.end(), "-") != captures.end()) {
       std::cerr << "nightsky-report: --campaign reads files and session directories, not -\n";

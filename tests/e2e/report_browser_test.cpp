@@ -15,12 +15,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "support/temp_files.hpp"
 
@@ -185,6 +188,148 @@ TEST_F(ReportBrowser, SimulatedNightRendersCleanlyWithEveryPlot) {
   EXPECT_NE(dom.out.find("Simulated night (e2e)"), std::string::npos);
   EXPECT_EQ(source.find("http://"), std::string::npos);
   EXPECT_EQ(source.find("https://"), std::string::npos);
+}
+
+/// The number the page shows in the element with this id: the first number after the id's
+/// opening tag (past "&lt; " of an upper bound and a <span class="v">); NaN when missing.
+double page_number(const std::string& dom, const std::string& id) {
+  const std::size_t at = dom.find("id=\"" + id + "\"");
+  if (at == std::string::npos) return std::nan("");
+  std::size_t i = dom.find('>', at);
+  while (i != std::string::npos && i + 1 < dom.size()) {
+    const char c = dom[i + 1];
+    if ((c >= '0' && c <= '9') || c == '-') return std::strtod(dom.c_str() + i + 1, nullptr);
+    if (c == '<') {
+      i = dom.find('>', i + 1);  // into the next tag's content
+      continue;
+    }
+    ++i;
+  }
+  return std::nan("");
+}
+
+/// The text of the element with this id (up to the next tag).
+std::string page_text(const std::string& dom, const std::string& id) {
+  const std::size_t at = dom.find("id=\"" + id + "\"");
+  if (at == std::string::npos) return {};
+  const std::size_t b = dom.find('>', at) + 1, e = dom.find('<', b);
+  return dom.substr(b, e - b);
+}
+
+/// The figure a hat block publishes: its std, else its upper bound.
+double hat_value(const nlohmann::json& h) {
+  return h["std"].is_number() ? h["std"].get<double>() : h["upper_bound"].get<double>();
+}
+
+TEST_F(ReportBrowser, JointPageShowsTheJointDocumentsFigures) {
+  // Three simulated trackers of one mount (1 h at 1 Hz); the site in a configuration, so that the
+  // common part is also given about east, north and up.
+  const fs::path night = work_ / "mount.cap";
+  ASSERT_EQ(sh("timeout 300 " + kBin +
+               "/nightsky-sim capture --trackers 3 --tracker-noise-arcsec 5 5 55 3 3 30 8 8 80"
+               " --rate-hz 1 --duration-s 3600 --seed 11 -o " +
+               quote(night.string()) + " >/dev/null 2>&1"),
+            0);
+  const fs::path cfg = work_ / "site.toml";
+  std::ofstream(cfg) << "[site]\nlatitude_deg = 35.7\nlongitude_deg = 51.4\n";
+  std::string inputs;
+  for (int k = 1; k <= 3; ++k)
+    inputs += " " + quote((work_ / ("mount." + std::to_string(k) + ".cap")).string());
+  const fs::path doc_path = work_ / "joint.json";
+  ASSERT_EQ(sh("timeout 300 " + kBin + "/nightsky-replay --joint --json --config " +
+               quote(cfg.string()) + inputs + " >" + quote(doc_path.string()) + " 2>/dev/null"),
+            0);
+  const auto doc = nlohmann::json::parse(slurp(doc_path));
+  const auto truth = nlohmann::json::parse(slurp(night.string() + ".truth.json"));
+
+  const fs::path artifacts = fs::path(kBin) / "test-artifacts";
+  fs::create_directories(artifacts);
+  const fs::path html = artifacts / "joint.html";
+  const fs::path out = work_ / "joint-report.out";
+  ASSERT_EQ(sh("timeout 300 " + kBin + "/nightsky-report --joint --config " + quote(cfg.string()) +
+               inputs + " -o " + quote(html.string()) + " >" + quote(out.string()) + " 2>&1"),
+            0)
+      << slurp(out);
+  EXPECT_NE(slurp(out).find("3 trackers, 3599 paired epochs"), std::string::npos) << slurp(out);
+
+  const BrowserRun dom = chromium(work_.path, "--dump-dom", html, "joint-dom");
+  EXPECT_EQ(dom.status, 0) << dom.log;
+  std::ofstream(artifacts / "joint-dom.html") << dom.out;
+  EXPECT_EQ(console_lines(dom.log), std::vector<std::string>{}) << joined(console_lines(dom.log));
+  ASSERT_NE(dom.out.find("</html>"), std::string::npos) << "no DOM dumped";
+  for (const char* id : {"plot-joint-std-cross", "plot-joint-std-boresight", "plot-common-east",
+                         "plot-common-north", "plot-common-up", "plot-common-allan",
+                         "plot-angle-0-1", "plot-angle-0-2", "plot-angle-1-2"})
+    EXPECT_NE(dom.out.find(std::string("<svg id=\"") + id + "\" class=\"plot"), std::string::npos)
+        << id << " missing from the DOM";
+
+  // Every figure on the page is the joint document's, to the 3 decimals shown.
+  constexpr double kShown = 0.0005 + 1e-9;
+  EXPECT_EQ(page_number(dom.out, "epochs"), doc["epochs"].get<double>());
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto& t = doc["trackers"][k];
+    const std::string ks = std::to_string(k);
+    for (const char* a : {"x", "y", "z"}) {
+      const std::string id = ks + "-" + a;
+      EXPECT_NEAR(page_number(dom.out, "single-" + id), t["single"][a]["std"].get<double>(), kShown)
+          << id;
+      EXPECT_NEAR(page_number(dom.out, "own-" + id), hat_value(t["own"][a]), kShown) << id;
+    }
+    EXPECT_EQ(page_text(dom.out, "verdict-single-" + ks), t["verdict"]["single"]["result"]) << k;
+    EXPECT_EQ(page_text(dom.out, "verdict-own-" + ks), t["verdict"]["own"]["result"]) << k;
+    // And the own figures hold the simulator's truth: within their 95 % intervals (this seed),
+    // and x, y within 8 % (1 h: a std of a std ~ 1.2 %, the hat's leakage of the roll noise a few
+    // %; z, the roll, is separated less well: its interval is about +-10 %).
+    std::size_t ai = 0;
+    for (const char* a : {"x", "y", "z"}) {
+      const double own = page_number(dom.out, "own-" + ks + "-" + a);
+      const double real = truth["trackers"][k]["own_std_arcsec"][ai++].get<double>();
+      const auto& ci = t["own"][a]["std_ci95"];
+      ASSERT_TRUE(ci.is_array()) << k << a;
+      EXPECT_LE(ci[0].get<double>(), real) << k << a;
+      EXPECT_GE(ci[1].get<double>(), real) << k << a;
+      if (std::string(a) != "z") {
+        EXPECT_NEAR(own / real, 1.0, 0.08) << k << a;
+      }
+    }
+  }
+  // The quiet tracker passes on its own noise; the 8/8/80" one fails on both.
+  EXPECT_EQ(page_text(dom.out, "verdict-own-1"), "pass");
+  EXPECT_EQ(page_text(dom.out, "verdict-own-2"), "fail");
+  for (const char* a : {"x", "y", "z", "east", "north", "up"})
+    EXPECT_NEAR(page_number(dom.out, std::string("common-") + a), hat_value(doc["common"][a]),
+                kShown)
+        << a;
+  for (const auto& p : doc["pairs"]) {
+    const std::string id =
+        "pair-" + std::to_string(p["a"].get<int>()) + "-" + std::to_string(p["b"].get<int>());
+    EXPECT_NEAR(page_number(dom.out, id + "-x"), p["relative_std_arcsec"]["x"].get<double>(),
+                kShown);
+    EXPECT_NEAR(page_number(dom.out, id + "-angle-std"),
+                p["inter_boresight_angle_arcsec"]["std"].get<double>(), kShown);
+    EXPECT_NEAR(page_number(dom.out, id + "-angle-max"),
+                p["inter_boresight_angle_arcsec"]["max_abs_dev"].get<double>(), kShown);
+    EXPECT_NEAR(page_number(dom.out, id + "-drift"),
+                p["relative_frame_drift_arcsec_per_h"].get<double>(), kShown);
+  }
+  EXPECT_NE(dom.out.find("N-cornered hat"), std::string::npos);
+}
+
+TEST(ReportProgram, JointBadCommandLines) {
+  const nightsky::test::TempDir work("nightsky-report-joint-bad");
+  const fs::path cap = work / "one.cap", out = work / "never.html";
+  ASSERT_EQ(sh(kBin + "/nightsky-sim capture --duration-s 60 -o " + quote(cap.string()) +
+               " >/dev/null 2>&1"),
+            0);
+  const std::string report = kBin + "/nightsky-report --joint ";
+  EXPECT_EQ(sh(report + quote(cap.string()) + " -o " + quote(out.string()) + " 2>/dev/null"), 64);
+  EXPECT_EQ(sh(report + "--campaign " + quote(cap.string()) + " " + quote(cap.string()) + " -o " +
+               quote(out.string()) + " 2>/dev/null"),
+            64);
+  EXPECT_EQ(sh(report + quote(cap.string()) + " " + quote((work / "missing.cap").string()) +
+               " -o " + quote(out.string()) + " 2>/dev/null"),
+            66);  // EX_NOINPUT, as for one capture
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST(ReportProgram, MissingCaptureFailsWithoutWritingAPage) {

@@ -9,12 +9,14 @@
 
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "nightsky/config/config.hpp"
 #include "nightsky/core/result.hpp"
 #include "nightsky/estimator/estimator.hpp"
+#include "nightsky/estimator/verdict.hpp"
 #include "nightsky/joint/joint_accumulator.hpp"
 
 namespace nightsky {
@@ -23,6 +25,9 @@ struct JointOptions {
   std::string config_path;                   ///< non-empty: replaces every recorded config
   std::function<void(Config&)> apply_flags;  ///< the replay's flags, for every tracker
   std::optional<double> max_skew_s;          ///< nullopt: half the longest poll period
+  /// Called with every paired epoch (tracker order), as the accumulator is: the report draws
+  /// the epochs' series from it.
+  std::function<void(std::span<const Mat3> M_body_itrs, std::span<const UtcNs> t)> on_epoch;
 };
 
 struct JointTracker {
@@ -35,6 +40,10 @@ struct JointTracker {
   EstimatorSummary summary;    ///< every accepted sample (the single-tracker figures)
   std::uint64_t paired = 0;
   std::vector<std::string> warnings;  ///< the reader's (e.g. a torn last line)
+  Verdict single_verdict;             ///< the tracker's own stats document's verdict
+  /// The verdict judged on its own noise (the hat's own std per axis) against its [spec];
+  /// nullopt without joint figures. Two trackers: under the equal-trackers assumption.
+  std::optional<Verdict> own_verdict;
 };
 
 struct JointRun {
@@ -44,6 +53,12 @@ struct JointRun {
   std::optional<JointFigures> figures;   ///< nullopt with fewer than 2 paired epochs
   std::optional<UtcNs> first_t, last_t;  ///< of the paired epochs
 };
+
+/// The verdict on a tracker's own noise (method.md section 11): per axis as section 9's verdict on
+/// the hat's std and its 95 % interval (n_eff from the hat). An upper bound u (the own variance
+/// not significant) passes when u <= spec, and is inconclusive otherwise.
+Verdict judge_own_noise(const std::array<HatFigure, 3>& own, std::uint64_t epochs,
+                        double elapsed_hours, const SpecConfig& spec);
 
 /// East, north, up (rows) in ITRS at a geodetic site (the geodetic normal).
 Mat3 enu_from_itrs(double latitude_deg, double longitude_deg);

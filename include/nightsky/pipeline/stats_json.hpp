@@ -19,6 +19,9 @@ class Pipeline;
 /// reasons name the cause (e.g. every sample rejected because the clock is not synchronised).
 Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p);
 
+/// The stats document's `verdict` block of a verdict (also the joint document's, per tracker).
+nlohmann::json verdict_json(const Verdict& v);
+
 /// Builds the stats document from the pieces (used by Pipeline::stats_json).
 nlohmann::json make_stats_json(const EstimatorSummary& s, const Pipeline& p,
                                const std::string& source);

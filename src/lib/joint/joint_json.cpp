@@ -6,6 +6,7 @@
 
 #include "nightsky/core/units.hpp"
 #include "nightsky/estimator/variance_interval.hpp"
+#include "nightsky/pipeline/stats_json.hpp"
 
 namespace nightsky {
 
@@ -81,6 +82,12 @@ json make_joint_json(const JointRun& run) {
     }
     t["single"] = single;
     t["own"] = own;
+    // The verdict on the tracker's own noise beside its single-tracker verdict (the same [spec]).
+    json own_verdict = tr.own_verdict ? verdict_json(*tr.own_verdict) : json(nullptr);
+    if (tr.own_verdict)
+      own_verdict["basis"] = nt >= 3 ? "own noise: N-cornered hat, common part removed"
+                                     : "own noise: equal trackers assumed, common part removed";
+    t["verdict"] = {{"single", verdict_json(tr.single_verdict)}, {"own", own_verdict}};
     if (f)
       t["boresight_itrs"] = {f->boresight_itrs[k].x(), f->boresight_itrs[k].y(),
                              f->boresight_itrs[k].z()};
@@ -190,6 +197,10 @@ std::string format_joint_text(const JointRun& run) {
                     t["own"].is_object() ? hat(t["own"][a]).c_str() : "-");
       o << buf;
     }
+    const json& v = t["verdict"];
+    o << "    verdict  single " << v["single"]["result"].get<std::string>()
+      << "   on its own noise "
+      << (v["own"].is_object() ? v["own"]["result"].get<std::string>() : std::string("-")) << "\n";
   }
   if (doc["common"].is_object()) {
     o << "common part (mount and environment), arcsec\n";

@@ -10,6 +10,7 @@
 #include "nightsky/core/units.hpp"
 #include "nightsky/joint/epoch_pairing.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
+#include "nightsky/pipeline/stats_json.hpp"
 
 namespace nightsky {
 
@@ -21,6 +22,39 @@ Mat3 enu_from_itrs(double latitude_deg, double longitude_deg) {
       -std::sin(phi) * std::cos(lam), -std::sin(phi) * std::sin(lam), std::cos(phi),  //
       std::cos(phi) * std::cos(lam), std::cos(phi) * std::sin(lam), std::sin(phi);
   return C;
+}
+
+Verdict judge_own_noise(const std::array<HatFigure, 3>& own, std::uint64_t epochs,
+                        double elapsed_hours, const SpecConfig& spec) {
+  std::array<AxisEvidence, 3> ev;
+  for (std::size_t a = 0; a < 3; ++a) {
+    const HatFigure& h = own[a];
+    ev[a].count = epochs;
+    ev[a].elapsed_hours = elapsed_hours;
+    if (h.significant && h.std_rad && h.ci95_rad) {
+      ev[a].std_dev = *h.std_rad * kArcsecPerRad;
+      ev[a].ci = {h.ci95_rad->lower * kArcsecPerRad, h.ci95_rad->upper * kArcsecPerRad};
+      ev[a].n_eff = h.n_eff;
+    }
+  }
+  Verdict v = judge(ev, spec.cross_boresight_1sigma_arcsec, spec.boresight_1sigma_arcsec);
+  // An upper bound: below the spec it passes (the own noise is at most u); above, nothing is
+  // decided (the noise may be anywhere below u).
+  v.reasons.clear();
+  for (std::size_t a = 0; a < 3; ++a) {
+    const HatFigure& h = own[a];
+    if (h.significant || !h.upper_bound_rad) continue;
+    const double s = a == 2 ? spec.boresight_1sigma_arcsec : spec.cross_boresight_1sigma_arcsec;
+    const double u = *h.upper_bound_rad * kArcsecPerRad;
+    v.axis[a] = u <= s ? AxisVerdict{VerdictResult::pass, 0.0, {}}
+                       : AxisVerdict{VerdictResult::inconclusive, std::nullopt,
+                                     "own variance not significant: upper bound above the spec"};
+  }
+  v.result = combine(v.axis);
+  for (std::size_t a = 0; a < 3; ++a)
+    if (!v.axis[a].reason.empty())
+      v.reasons.push_back(std::string(1, "xyz"[a]) + ": " + v.axis[a].reason);
+  return v;
 }
 
 namespace {
@@ -85,8 +119,10 @@ Expected<JointRun, std::string> run_joint(const std::vector<std::string>& inputs
   }
 
   JointAccumulator acc(nt);
-  EpochPairer pairer(nt, run.max_skew_s,
-                     [&](std::span<const Mat3> M, std::span<const UtcNs> t) { acc.add(M, t); });
+  EpochPairer pairer(nt, run.max_skew_s, [&](std::span<const Mat3> M, std::span<const UtcNs> t) {
+    acc.add(M, t);
+    if (options.on_epoch) options.on_epoch(M, t);
+  });
   for (std::size_t k = 0; k < nt; ++k) {
     streams[k].pipeline =
         std::make_unique<Pipeline>(run.trackers[k].config, Pipeline::Source::replay);
@@ -131,6 +167,15 @@ Expected<JointRun, std::string> run_joint(const std::vector<std::string>& inputs
   run.first_t = acc.first_t();
   run.last_t = acc.last_t();
   if (acc.epochs() >= 2) run.figures = acc.result(R, run.C_enu_itrs);
+  const double span_h =
+      run.first_t && run.last_t ? seconds_between(*run.first_t, *run.last_t) / 3600.0 : 0.0;
+  for (std::size_t k = 0; k < nt; ++k) {
+    JointTracker& tr = run.trackers[k];
+    tr.single_verdict = night_verdict(tr.summary, *streams[k].pipeline);
+    if (run.figures)
+      tr.own_verdict =
+          judge_own_noise(run.figures->own[k], run.figures->epochs, span_h, tr.config.spec);
+  }
   return run;
 }
 

@@ -176,6 +176,10 @@ std::string window_key(double seconds) {
 
 }  // namespace
 
+json verdict_json(const Verdict& v) {
+  return verdict_block(v);
+}
+
 Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p) {
   const double span_h =
       (s.first_t && s.last_t) ? seconds_between(*s.first_t, *s.last_t) / 3600.0 : 0.0;

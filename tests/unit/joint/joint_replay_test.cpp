@@ -79,7 +79,7 @@ TEST(JointReplay, ThreeTrackersFromCapturesMatchTheSimulatorsTruth) {
     o << "[site]\nlatitude_deg = " << cfg.base.sky.site.latitude_deg
       << "\nlongitude_deg = " << cfg.base.sky.site.longitude_deg << "\n";
   }
-  const auto with_site = run_joint(paths, JointOptions{toml, {}, std::nullopt});
+  const auto with_site = run_joint(paths, JointOptions{toml, {}, std::nullopt, {}});
   ASSERT_TRUE(with_site) << with_site.error();
   ASSERT_TRUE(with_site->figures && with_site->figures->common_enu);
   const auto& enu = *with_site->figures->common_enu;
