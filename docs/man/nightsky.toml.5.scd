@@ -143,6 +143,18 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 	answers again it logs one line with the silent duration. The status reply shows the
 	silence (_acquisition.tracker_silent_s_). > 0.
 
+*align_to_utc* = false
+	Poll on a grid aligned to UTC: every COMBINATION request at a whole multiple of
+	*poll_interval_s* in UTC (the system clock, e.g. 21:00:00.0, 21:00:00.5, ... for 0.5 s), so
+	that several *nightskyd* instances (several trackers on one mount, on one host or on hosts
+	with disciplined clocks) request at the same instants and their samples pair to within the
+	link latency (*nightsky-replay --joint*). The first slot after the PING reply is the next
+	multiple; every slot re-reads the clock, so a clock step moves the grid with it after one
+	slot. Default *false* when the key is absent, so that an existing configuration keeps its
+	older behaviour (the grid starts when the PING is answered, at an arbitrary phase); the
+	shipped _nightsky.toml_ and *nightsky-probe*'s fragment set *true*, so new configurations
+	poll on the UTC grid.
+
 # [daemon]
 
 *state_dir* = "/var/lib/nightsky"

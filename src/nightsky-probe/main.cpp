@@ -290,6 +290,7 @@ int main(int argc, char** argv) {
   o << "poll_interval_s = " << fmt("%.2f", suggested) << "\n";
   o << "reply_timeout_s = "
     << fmt("%.3f", std::min(0.9 * suggested, cfg.acquisition.reply_timeout_s)) << "\n";
+  o << "align_to_utc = true\n";  // a new configuration polls on the UTC grid (several daemons pair)
   o << "# ---- end ----\n";
   std::cout << o.str();
   if (contradiction) {

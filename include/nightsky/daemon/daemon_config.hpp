@@ -23,6 +23,11 @@ struct AcquisitionConfig {
   /// [acquisition.silence_warning_s] no valid reply for this long: one warning (and a line on
   /// recovery); well above the reply timeout, so that a single lost reply says nothing.
   double silence_warning_s = 10.0;
+  /// [acquisition.align_to_utc] Poll slots at whole multiples of poll_interval_s in UTC (the
+  /// system clock), so that several daemons' samples pair to within the link latency
+  /// (daemon/utc_grid.hpp). Off when the key is absent (the grid then starts when the PING is
+  /// answered, as before); the shipped nightsky.toml and nightsky-probe's fragment set it.
+  bool align_to_utc = false;
 };
 
 struct DaemonConfig {

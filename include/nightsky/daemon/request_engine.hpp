@@ -18,12 +18,18 @@
 // period after the slot time (the loop was late), or when whole slots passed without a call.
 // A late slot is skipped rather than served late, so every request is within half a period of
 // its grid time.
+//
+// With acquisition.align_to_utc the grid's slots are whole multiples of the period in UTC
+// (utc_grid.hpp): the first slot after the PING is the next multiple, and after every slot the
+// next one is the first multiple more than half a period ahead, read afresh from the UTC clock
+// the daemon gives (set_utc_clock), so the grid follows a clock step within one slot.
 #pragma once
 
 #include "nightsky/daemon/layer.hpp"
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string_view>
@@ -78,6 +84,10 @@ class RequestEngine {
   /// polling (INIT or PING still to come) nothing changes: a PING is on its way anyway.
   void identify();
 
+  /// The UTC clock for acquisition.align_to_utc (the daemon's CLOCK_REALTIME; a fake in tests).
+  /// Without one the grid is not aligned.
+  void set_utc_clock(std::function<UtcNs()> clock) { utc_clock_ = std::move(clock); }
+
   /// Does whatever is due at `now` (notices a completed reply or a timeout, sends the next
   /// request). Call after every rx record and when next_wakeup() is reached.
   void service(MonoTime now, RequestPort& port);
@@ -96,10 +106,14 @@ class RequestEngine {
 
  private:
   void send(MonoTime now, RequestPort& port, std::span<const std::uint8_t> wire, bool poll);
+  /// The first slot at or after not_before: on the UTC grid when aligned, else not_before.
+  MonoTime grid_slot(MonoTime now, MonoTime not_before) const;
 
   std::chrono::nanoseconds period_;
   std::chrono::nanoseconds timeout_;
   bool send_init_;
+  bool align_to_utc_;
+  std::function<UtcNs()> utc_clock_;
   std::chrono::nanoseconds init_to_ping_;  ///< ProtocolConfig::init_to_ping_delay_ms
   bool init_in_flight_ = false;            ///< the request in flight is the INIT
   std::vector<std::uint8_t> init_wire_, ping_wire_, poll_wire_;

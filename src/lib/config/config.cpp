@@ -327,6 +327,8 @@ const std::vector<KeySpec>& key_specs() {
        boolean([](Config& c) -> bool& { return c.acquisition.send_init; })},
       {"acquisition", "silence_warning_s",
        real([](Config& c) -> double& { return c.acquisition.silence_warning_s; })},
+      {"acquisition", "align_to_utc",
+       boolean([](Config& c) -> bool& { return c.acquisition.align_to_utc; })},
 
       {"daemon", "state_dir", text([](Config& c) -> std::string& { return c.daemon.state_dir; })},
       {"daemon", "socket", text([](Config& c) -> std::string& { return c.daemon.socket; })},

@@ -65,7 +65,9 @@ Daemon::Daemon(DaemonOptions opts)
       engine_(cfg_.acquisition, cfg_.tracker.protocol),
       clock_rec_(cfg_.clock),
       silence_(seconds_ns(cfg_.acquisition.silence_warning_s)),
-      night_(cfg_, cfg_.session, cfg_.site) {}
+      night_(cfg_, cfg_.session, cfg_.site) {
+  engine_.set_utc_clock(realtime_now);  // [acquisition] align_to_utc
+}
 
 Daemon::~Daemon() {
   if (stats_watch_ != 0 && loop_) loop_->unwatch(stats_watch_);

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include "nightsky/daemon/utc_grid.hpp"
 #include "nightsky/protocol/nsp.hpp"
 
 namespace nightsky {
@@ -31,6 +32,7 @@ RequestEngine::RequestEngine(const AcquisitionConfig& acq, const nsp::ProtocolCo
     : period_(seconds_to_ns(acq.poll_interval_s)),
       timeout_(seconds_to_ns(acq.reply_timeout_s)),
       send_init_(acq.send_init),
+      align_to_utc_(acq.align_to_utc),
       init_to_ping_(seconds_to_ns(proto.init_to_ping_delay_ms * 1e-3)),
       init_wire_(nsp::encode_message(nsp::make_init_request(proto))),
       ping_wire_(nsp::encode_message(nsp::make_ping_request(proto))),
@@ -56,6 +58,11 @@ void RequestEngine::identify() {
   // An already pending start of the grid (a PING in flight) needs nothing more.
   if (grid_pending_) return;
   phase_ = Phase::ping;  // sent at next_slot_, the slot it replaces
+}
+
+MonoTime RequestEngine::grid_slot(MonoTime now, MonoTime not_before) const {
+  if (!align_to_utc_ || !utc_clock_ || period_.count() <= 0) return not_before;
+  return next_utc_multiple(not_before, now, utc_clock_(), period_);
 }
 
 void RequestEngine::send(MonoTime now, RequestPort& port, std::span<const std::uint8_t> wire,
@@ -118,7 +125,7 @@ void RequestEngine::service(MonoTime now, RequestPort& port) {
   if (grid_pending_) {
     if (in_flight_) return;
     grid_pending_ = false;
-    next_slot_ = now;
+    next_slot_ = grid_slot(now, now);
   }
   if (now < next_slot_) return;
   if (period_.count() <= 0) return;
@@ -128,6 +135,9 @@ void RequestEngine::service(MonoTime now, RequestPort& port) {
   const auto lateness = behind - k * period_;
   counters_.slots_missed += static_cast<std::uint64_t>(k);  // passed without a call at all
   next_slot_ += (k + 1) * period_;
+  // Aligned: the next multiple more than half a period ahead (the same slot when on time).
+  if (align_to_utc_ && utc_clock_)
+    next_slot_ = grid_slot(now, now + period_ / 2 + std::chrono::nanoseconds(1));
   if (in_flight_ || lateness * 2 > period_) {
     ++counters_.slots_missed;
     return;

@@ -50,6 +50,7 @@ void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.acquisition.poll_interval_s, b.acquisition.poll_interval_s);
   EXPECT_EQ(a.acquisition.reply_timeout_s, b.acquisition.reply_timeout_s);
   EXPECT_EQ(a.acquisition.send_init, b.acquisition.send_init);
+  EXPECT_EQ(a.acquisition.align_to_utc, b.acquisition.align_to_utc);
   EXPECT_EQ(a.daemon.state_dir, b.daemon.state_dir);
   EXPECT_EQ(a.daemon.socket, b.daemon.socket);
   EXPECT_EQ(a.daemon.fsync_interval_s, b.daemon.fsync_interval_s);
@@ -97,6 +98,7 @@ Config all_changed() {
   c.tracker.detector_temp = {nsp::TempFormula::cosmos, 0.5, 1.5};
   c.tracker.processor_temp = {nsp::TempFormula::cosmos, 2.0, -3.0};
   c.acquisition = {"/dev/ttyUSB3", 9600, 0.25, 2.0, false};
+  c.acquisition.align_to_utc = true;
   c.daemon.state_dir = "/tmp/state";
   c.daemon.socket = "/tmp/x.sock";
   c.daemon.fsync_interval_s = 1.0;
@@ -130,10 +132,17 @@ bool any_contains(const std::vector<std::string>& v, const std::string& a,
 }
 
 TEST(Config, ExampleFileHoldsExactlyTheDefaults) {
-  expect_same(load_config_file(kExampleConfig), Config{});
+  // The defaults, except that a new installation polls on the UTC grid (a configuration without
+  // the key keeps the older, unaligned grid: the built-in default).
+  Config shipped;
+  shipped.acquisition.align_to_utc = true;
+  expect_same(load_config_file(kExampleConfig), shipped);
+  EXPECT_FALSE(Config{}.acquisition.align_to_utc);
   // Loaded over a base where every field differs, it still gives the defaults: so the file
   // names every key (a missing one would keep the base's value).
-  expect_same(load_config_file(kExampleConfig, all_changed()), Config{});
+  Config base = all_changed();
+  base.acquisition.align_to_utc = false;
+  expect_same(load_config_file(kExampleConfig, base), shipped);
   EXPECT_NO_THROW(validate_config(Config{}));
   EXPECT_NO_THROW(validate_config(all_changed()));
 }
@@ -445,7 +454,7 @@ TEST(Config, DifferencesNameEveryChangedKey) {
             (std::vector<std::string>{"estimator.outlier_gate_arcsec", "estimator.windows_s",
                                       "clock.require_sync"}));
   // Every key of all_changed() differs from its default: one name per key with a default.
-  EXPECT_EQ(config_differences(Config{}, all_changed()).size(), 50u);
+  EXPECT_EQ(config_differences(Config{}, all_changed()).size(), 51u);
 }
 
 TEST(Config, TheDuskRuleIsOffByDefaultAndNeedsTheSite) {

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "nightsky/protocol/link_tracker.hpp"
@@ -83,6 +84,106 @@ class RequestEngineTest : public ::testing::Test {
     ASSERT_EQ(e.phase(), RequestEngine::Phase::polling);
   }
 };
+
+/// The UTC time tags of the first `polls` COMBINATION requests of an engine on the UTC-aligned
+/// grid ([acquisition] align_to_utc), its own fake port and clocks: UTC starts at utc_start_ns,
+/// the monotonic clock at mono_start; every request answered 20 ms later. After the poll with
+/// index step_after, the UTC clock steps by step_ns (the monotonic one does not).
+std::vector<std::int64_t> aligned_polls(AcquisitionConfig acq, std::int64_t utc_start_ns,
+                                        MonoTime mono, int polls, int step_after = -1,
+                                        std::int64_t step_ns = 0) {
+  acq.align_to_utc = true;
+  FakePort q;
+  q.now_ns = utc_start_ns;
+  sim::SkyConfig sky;
+  sim::TrackerResponder responder{sky, sim::FaultModel{}, q.cfg};
+  RequestEngine e(acq, q.cfg);
+  e.set_utc_clock([&q] { return UtcNs{q.now_ns}; });
+  const auto advance = [&](std::chrono::nanoseconds d) {
+    mono += d;
+    q.now_ns += d.count();
+  };
+  e.start(mono);
+  e.service(mono, q);
+  q.rx(nsp::make_init_reply(q.cfg));
+  e.service(mono, q);
+  advance(10ms);
+  e.service(mono, q);
+  q.rx(nsp::make_ping_reply(q.cfg, "ST-16RT2 test"));
+  e.service(mono, q);
+  std::vector<std::int64_t> t;
+  while (static_cast<int>(t.size()) < polls) {
+    const auto wake = e.next_wakeup();
+    if (!wake) break;
+    advance(*wake - mono);
+    const std::size_t before = q.sent.size();
+    e.service(mono, q);
+    if (q.sent.size() == before) continue;
+    EXPECT_EQ(q.last_command(), nsp::kCmdCombination);
+    t.push_back(q.now_ns);
+    advance(20ms);
+    auto r = responder.respond(UtcNs{q.now_ns}, nsp::make_combination_request(q.cfg));
+    for (const auto& f : r.frames) q.rx(f);
+    e.service(mono, q);
+    if (static_cast<int>(t.size()) - 1 == step_after) q.now_ns += step_ns;
+  }
+  EXPECT_EQ(e.counters().polls_sent, t.size());
+  return t;
+}
+
+TEST_F(RequestEngineTest, AlignedGridPollsAtWholeMultiplesOfThePeriodInUtc) {
+  // UTC and the monotonic clock at an arbitrary phase to each other and to the grid.
+  const std::int64_t start = kT0 + 123'456'789;
+  const auto t = aligned_polls(acq, start, now, 20);
+  ASSERT_EQ(t.size(), 20u);
+  // The first slot is the first multiple of 0.5 s after the PING's reply (10 ms after start).
+  EXPECT_EQ(t.front(), kT0 + 500'000'000);
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    EXPECT_EQ(t[i] % 500'000'000, 0) << i;
+    if (i) {
+      EXPECT_EQ(t[i] - t[i - 1], 500'000'000) << i;
+    }
+  }
+  // A period that does not divide a second: multiples of 0.3 s since the POSIX epoch.
+  AcquisitionConfig odd = acq;
+  odd.poll_interval_s = 0.3;
+  for (const std::int64_t x : aligned_polls(odd, start, now, 10)) EXPECT_EQ(x % 300'000'000, 0);
+}
+
+TEST_F(RequestEngineTest, TwoDaemonsStartedApartPollAtTheSameUtcInstants) {
+  // Started 2.25 s apart in UTC, with unrelated monotonic clocks: the same instants.
+  const auto a = aligned_polls(acq, kT0 + 123'456'789, MonoTime{std::chrono::seconds(1000)}, 20);
+  const auto b =
+      aligned_polls(acq, kT0 + 2'377'000'001, MonoTime{std::chrono::seconds(777'777)}, 16);
+  ASSERT_EQ(a.size(), 20u);
+  ASSERT_EQ(b.size(), 16u);
+  std::size_t common = 0;
+  for (const std::int64_t x : b) common += std::count(a.begin(), a.end(), x);
+  EXPECT_EQ(b.front(), kT0 + 2'500'000'000);
+  EXPECT_EQ(common, 16u);  // every one of b's (kT0 + 2.5 s ... 10 s) is one of a's (0.5 ... 10 s)
+  // Unaligned (the built-in default), the two grids keep their start phases.
+  EXPECT_FALSE(AcquisitionConfig{}.align_to_utc);
+}
+
+TEST_F(RequestEngineTest, AlignedGridFollowsAClockStepWithinOneSlot) {
+  for (const std::int64_t step :
+       {std::int64_t{200'000'000}, std::int64_t{-300'000'000}, std::int64_t{3'700'000'000}}) {
+    const auto t = aligned_polls(acq, kT0 + 123'456'789, now, 14, 5, step);
+    ASSERT_EQ(t.size(), 14u) << step;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      // The slot after the step was scheduled before it (off the grid by the step); from the
+      // next one on, every request is on the grid again.
+      if (i != 6) {
+        EXPECT_EQ(t[i] % 500'000'000, 0) << step << " " << i;
+      }
+      // Never two requests less than half a period apart (a backward step repeats no slot
+      // early); a forward step skips the slots it jumped over.
+      if (i) {
+        EXPECT_GT(t[i] - t[i - 1], step < 0 ? 0 : 250'000'000) << step << " " << i;
+      }
+    }
+  }
+}
 
 TEST_F(RequestEngineTest, PingWaitsTheConfiguredDelayAfterTheInitReply) {
   port.cfg.init_to_ping_delay_ms = 25.0;
