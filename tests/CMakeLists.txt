@@ -22,7 +22,11 @@ if(NIGHTSKY_E2E_TESTS)
     NIGHTSKY_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     NIGHTSKY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     NIGHTSKY_HARDENED_BUILD=$<BOOL:$<AND:$<BOOL:${NIGHTSKY_HARDENING}>,$<NOT:$<BOOL:${NIGHTSKY_SANITIZE}>>,$<NOT:$<BOOL:${NIGHTSKY_FUZZ}>>>>)
-  gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+  gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-JointLive.*"
+                       PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+  # Three daemons on a simulated mount (about 45 s): its own, shorter bound.
+  gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "JointLive.*"
+                       PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE)
 endif()
 
 # The build enforces the layers (docs/architecture.md).
