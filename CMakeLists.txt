@@ -115,9 +115,9 @@ nightsky_module(campaign
   DEPENDS nightsky::config nlohmann_json::nlohmann_json PRIVATE_DEPENDS Threads::Threads)
 # Several trackers on one mount: pairing, the N-cornered hat, nightsky-joint/1 (docs/joint-json.md).
 nightsky_module(joint
-  SOURCES ${L}/joint/epoch_pairing.cpp ${L}/joint/joint_accumulator.cpp ${L}/joint/joint_json.cpp
-          ${L}/joint/joint_replay.cpp
-  DEPENDS nightsky::config nlohmann_json::nlohmann_json)
+  SOURCES ${L}/joint/epoch_pairing.cpp ${L}/joint/joint_accumulator.cpp ${L}/joint/joint_campaign.cpp
+          ${L}/joint/joint_json.cpp ${L}/joint/joint_replay.cpp
+  DEPENDS nightsky::config nightsky::campaign nlohmann_json::nlohmann_json)
 nightsky_module(report
   SOURCES ${L}/report/campaign_html.cpp ${L}/report/mark_clusters.cpp ${L}/report/report_classes.cpp
           ${L}/report/joint_html.cpp ${L}/report/report_data.cpp ${L}/report/report_figures.cpp

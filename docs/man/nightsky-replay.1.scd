@@ -10,6 +10,10 @@ nightsky-replay - star-tracker relative accuracy from captured serial streams
 
 *nightsky-replay* *--campaign* [*--json*] [*--jobs* _N_] [_OPTIONS_] _CAPTURE_|_SESSION_DIR_...
 
+*nightsky-replay* *--joint* [*--json*] [*--max-skew-s* _S_] [_OPTIONS_] _INPUT_ _INPUT_...
+
+*nightsky-replay* *--campaign* *--joint* [*--json*] [*--max-skew-s* _S_] [_OPTIONS_] _STATE_DIR_ _STATE_DIR_...
+
 # DESCRIPTION
 
 *nightsky-replay* feeds the records of each capture file (format v1, as *nightskyd*(8) and
@@ -35,6 +39,16 @@ the flags, for every night), and each night's figures are those of a replay of t
 already busy.)
 Without *--json* a line per night and the campaign summary are printed; with *--json* the
 document nightsky-campaign/1 (docs/campaign-json.md).
+
+With *--joint* the inputs are one night of several trackers on one mount, one capture or session
+directory per tracker: their accepted samples are paired within *--max-skew-s*, and each
+tracker's own noise, the common part and the pair figures are printed (docs/method.md section
+11; *--json*: nightsky-joint/1, docs/joint-json-extensions.md). With *--campaign --joint* the
+inputs are one state directory per tracker: each is grouped into nights as a campaign is, the
+nights of different trackers whose spans overlap are replayed together, and the joint figures
+are printed per night (*--json*: nightsky-joint-campaign/1); a night no other tracker overlaps is
+listed as unpaired. A night split over several captures is not analysed (one capture per tracker
+and night).
 
 # OPTIONS
 
@@ -79,6 +93,14 @@ document nightsky-campaign/1 (docs/campaign-json.md).
 
 *--jobs* _N_
 	With *--campaign*: the number of worker threads. Default: one per core.
+
+*--joint*
+	Several trackers of one mount (see DESCRIPTION): at least two inputs, not _-_ or
+	*--samples-csv*. Fewer than 2 paired epochs is exit 65.
+
+*--max-skew-s* _S_
+	With *--joint*: the largest difference between the trackers' time tags within one paired
+	epoch. Default: half the longest poll period.
 
 *--no-progress*
 	Never draw a progress bar (one is drawn on a terminal for captures over 20 MiB).
@@ -130,12 +152,18 @@ reason (the reader's message, naming the file and the line or compressed byte of
 output and on standard error. *64* and *78* keep their meaning (a bad command line, a bad
 *--config* or flag: no night is replayed).
 
+With *--campaign --joint* the same order holds (65 over 66 over 74) for the joint nights and the
+inputs: a joint night with fewer than 2 paired epochs is 65; a night without a partner is not an
+error.
+
 # EXAMPLES
 
 	nightsky-replay /var/lib/nightsky/ttyUSB0/current/capture
 	nightsky-replay --aberration none --json night.cap > stats.json
 	nightsky-replay --set tracker.quaternion_order=scalar-last night.cap
 	nightsky-replay --campaign --json /var/lib/nightsky/ttyUSB0 > campaign.json
+	nightsky-replay --joint /var/lib/nightsky/ttyUSB0/current /var/lib/nightsky/ttyUSB1/current
+	nightsky-replay --campaign --joint /var/lib/nightsky/ttyUSB0 /var/lib/nightsky/ttyUSB1
 
 # SEE ALSO
 

@@ -16,6 +16,7 @@
 #include "nightsky/core/exit_codes.hpp"
 #include "nightsky/core/json_text.hpp"
 #include "nightsky/core/safe_output.hpp"
+#include "nightsky/joint/joint_campaign.hpp"
 #include "nightsky/joint/joint_json.hpp"
 #include "nightsky/joint/joint_replay.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
@@ -115,8 +116,28 @@ int main(int argc, char** argv) {
   };
   if (joint) {
     if (campaign) {
-      std::cerr << "nightsky-replay: --campaign --joint is not implemented yet\n";
-      return kExitUsage;
+      // One state directory (or session directory, or capture) per tracker: the nights that
+      // overlap are replayed together (joint/joint_campaign.hpp).
+      if (!csv_path.empty() || std::find(captures.begin(), captures.end(), "-") != captures.end() ||
+          captures.size() < 2) {
+        std::cerr << "nightsky-replay: --campaign --joint takes two or more state directories, "
+                     "one per tracker (not - or --samples-csv)\n";
+        return kExitUsage;
+      }
+      try {
+        (void)resolve_replay_config(std::nullopt, config_path, apply_flags);
+        const JointCampaign c =
+            run_joint_campaign(captures, JointOptions{config_path, apply_flags, max_skew_s, {}});
+        for (const auto& e : c.errors) std::cerr << "nightsky-replay: " << e << "\n";
+        if (json)
+          std::cout << json_text(make_joint_campaign_json(c), 2) << "\n";
+        else
+          std::cout << format_joint_campaign_text(c);
+        return c.exit_code;
+      } catch (const ConfigError& e) {
+        std::cerr << "nightsky-replay: configuration error:\n" << e.what() << "\n";
+        return kExitConfig;
+      }
     }
     if (!csv_path.empty() || std::find(captures.begin(), captures.end(), "-") != captures.end() ||
         captures.size() < 2) {

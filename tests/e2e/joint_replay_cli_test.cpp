@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "support/temp_files.hpp"
@@ -56,12 +57,79 @@ TEST(JointReplayCli, ThreeSimulatedTrackersGiveTheirOwnNoise) {
   EXPECT_NE(text.out.find("three or more trackers"), std::string::npos);
 }
 
+TEST(JointReplayCli, CampaignGroupsTheNightsThatOverlap) {
+  // Two trackers' state directories over three nights: two nights seen by both, one by the first
+  // tracker only. Each joint night's figures are those of --joint over that night's captures.
+  TempDir dir("nightsky-joint-campaign");
+  const auto sim = [&](const std::string& args) {
+    const auto r = run(dir, "nightsky-sim", "capture --rate-hz 1 --duration-s 1800 " + args);
+    ASSERT_EQ(r.status, 0) << r.err;
+  };
+  sim("--trackers 2 --seed 3 --start 2026-12-18T19:00:00Z -o " + (dir / "n1.cap").string());
+  sim("--trackers 2 --seed 4 --start 2026-12-19T19:30:00Z -o " + (dir / "n2.cap").string());
+  sim("--seed 5 --start 2026-12-21T19:00:00Z -o " + (dir / "lone.cap").string());
+  namespace fs = std::filesystem;
+  const auto place = [&](const std::string& state, const std::string& session,
+                         const std::string& cap) {
+    fs::create_directories(dir / state / session);
+    fs::copy_file(dir / cap, dir / state / session / "capture");
+  };
+  place("a", "night-1", "n1.1.cap");
+  place("a", "night-2", "n2.1.cap");
+  place("a", "night-3", "lone.cap");
+  place("b", "night-1", "n1.2.cap");
+  place("b", "night-2", "n2.2.cap");
+  const auto r =
+      run(dir, "nightsky-replay",
+          "--campaign --joint --json " + (dir / "a").string() + " " + (dir / "b").string());
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["schema"], "nightsky-joint-campaign/1");
+  ASSERT_EQ(doc["nights"].size(), 2u);
+  ASSERT_EQ(doc["unpaired"].size(), 1u);
+  EXPECT_EQ(doc["unpaired"][0]["session"], "night-3");
+  EXPECT_EQ(doc["unpaired"][0]["tracker"], 0);
+  for (std::size_t n = 0; n < 2; ++n) {
+    const auto& night = doc["nights"][n];
+    ASSERT_EQ(night["members"].size(), 2u);
+    EXPECT_EQ(night["members"][0]["session"], "night-" + std::to_string(n + 1));
+    EXPECT_EQ(night["members"][1]["tracker"], 1);
+    const std::string base = (dir / ("n" + std::to_string(n + 1))).string();
+    const auto direct =
+        run(dir, "nightsky-replay", "--joint --json " + base + ".1.cap " + base + ".2.cap");
+    ASSERT_EQ(direct.status, 0) << direct.err;
+    const auto want = nlohmann::json::parse(direct.out);
+    const auto& got = night["joint"];
+    ASSERT_TRUE(got.is_object()) << night.dump();
+    EXPECT_EQ(got["epochs"], want["epochs"]);
+    EXPECT_GT(got["epochs"].get<int>(), 1700);
+    EXPECT_EQ(got["pairs"], want["pairs"]);
+    EXPECT_EQ(got["common"], want["common"]);
+    for (std::size_t k = 0; k < 2; ++k) {
+      EXPECT_EQ(got["trackers"][k]["own"], want["trackers"][k]["own"]) << n << k;
+      EXPECT_EQ(got["trackers"][k]["single"], want["trackers"][k]["single"]) << n << k;
+    }
+  }
+  // The text names every night and the unpaired one.
+  const auto text = run(dir, "nightsky-replay",
+                        "--campaign --joint " + (dir / "a").string() + " " + (dir / "b").string());
+  ASSERT_EQ(text.status, 0) << text.err;
+  EXPECT_NE(text.out.find("2 joint nights, 1 unpaired"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("night-3"), std::string::npos);
+  // A missing state directory: the others are still analysed, the status says so (66).
+  const auto missing = run(dir, "nightsky-replay",
+                           "--campaign --joint " + (dir / "a").string() + " " +
+                               (dir / "b").string() + " " + (dir / "nope").string());
+  EXPECT_EQ(missing.status, 66) << missing.err;
+  EXPECT_NE(missing.out.find("2 joint nights"), std::string::npos) << missing.out;
+}
+
 TEST(JointReplayCli, BadCommandLines) {
   TempDir dir("nightsky-joint-cli-bad");
   const std::string night = (dir / "night.cap").string();
   ASSERT_EQ(run(dir, "nightsky-sim", "capture --duration-s 60 -o " + night).status, 0);
-  EXPECT_EQ(run(dir, "nightsky-replay", "--joint " + night).status, 64);  // one tracker
-  EXPECT_EQ(run(dir, "nightsky-replay", "--joint --campaign " + night + " " + night).status, 64);
+  EXPECT_EQ(run(dir, "nightsky-replay", "--joint " + night).status, 64);             // one tracker
+  EXPECT_EQ(run(dir, "nightsky-replay", "--joint --campaign " + night).status, 64);  // one
   const auto bad =
       run(dir, "nightsky-sim", "capture --trackers 2 --tracker-noise-arcsec 1 2 3 -o " + night);
   EXPECT_EQ(bad.status, 64);
