@@ -81,19 +81,21 @@
 // are left out):
 //   L = V - sqrt(sum_(lambda>0) G_q^2 l_q^2 + sum_(lambda<0) H_q^2 l_q^2),
 //   U = V + sqrt(sum_(lambda>0) H_q^2 l_q^2 + sum_(lambda<0) G_q^2 l_q^2),
-//   l_q = lambda_q S_q^2,  G_q = 1 - n_q / chi2_0.975(n_q),  H_q = n_q / chi2_0.025(n_q) - 1,
-// which is the exact chi-square interval when a single positive term remains. The class's std
-// interval is [sqrt(max(L, 0)), sqrt(U)] (widened to hold the clamped point estimate), the
-// envelope over the band shapes above.
-// Significance. A night asks twelve questions at once (four classes besides temporal noise, three
-// axes), so a class is called significant when the lower bound L' of the same interval at the
-// one-sided level kSignificanceTestAlpha = 5 % / 12 (Bonferroni) is above zero for every shape:
-// a night of white noise alone calls any of its twelve classes significant with a chance of at
-// most about 5 %, not 1 - 0.975^12 = 26 %. A class that is not significant is published as
-// "< sqrt(U)" (U of the 95 % interval). The detection limit is sqrt of L''s margin with every
-// S_q^2 at the white level: the std a class needs, on a night with this white noise and these
-// band counts, to be called significant. Coverage and the false-alarm rate on 100 simulated
-// nights per case: docs/method-notes.md.
+//   l_q = lambda_q S_q^2,  G_q = 1 - n_q / chi2_(1-p)(n_q),  H_q = n_q / chi2_p(n_q) - 1,
+// with p = 2.5 % for U and p = kClassLowerTail for L (below), which is the exact chi-square
+// interval when a single positive term remains. The class's std interval is
+// [sqrt(max(L, 0)), sqrt(U)] (widened to hold the clamped point estimate), the envelope over the
+// band shapes above.
+// Significance. A night asks twelve questions at once (temporal noise, pixel, FOV and slow
+// error, on three axes), so the lower ends are taken at 2.5 % / 12 (Bonferroni): a night of
+// white noise alone calls any of its twelve classes significant with a chance of at most 2.5 %,
+// as a single class with an ordinary 95 % interval would; with every lower end at 2.5 %, about
+// one night in fifteen called one. Each interval is still a 95 % interval (it misses its truth
+// with a chance of at most 2.5 % + 2.5 % / 12), wider at its lower end. A class is significant
+// when its interval excludes zero (L > 0 for every shape), and otherwise published as
+// "< sqrt(U)". The detection limit is sqrt of L's margin with every S_q^2 at the white level: the
+// std a class needs, on a night with this white noise and these band counts, for its interval
+// to exclude zero. Coverage on 100 simulated nights per case: docs/method-notes.md.
 //
 // Cost: add() is O(1) amortised (two levels on average; 40 levels reserved, so no allocation),
 // memory O(log N): one carry, energies and detail sums per level. result() solves five K x K
@@ -151,19 +153,17 @@ inline constexpr std::size_t kErrorClassCount = 4;
 const char* to_key(ErrorClass c);
 
 /// A class's 95 % interval and detection limit (the file comment's "Intervals").
-/// The one-sided level of each class's significance test: 5 % shared (Bonferroni) by the twelve
-/// questions a night asks (the four classes besides temporal noise, on three axes).
-inline constexpr double kSignificanceTestAlpha = 0.05 / 12.0;
+/// The lower tail of each class's interval: the night's twelve questions (four classes, three
+/// axes) share the 2.5 % of one interval's lower tail (Bonferroni).
+inline constexpr double kClassLowerTail = 0.025 / 12.0;
 
 struct ClassInterval {
-  /// [lower, upper] of the class's std, rad; the lower end is 0 when the variance's lower bound
-  /// is not above zero.
+  /// [lower, upper] of the class's std, rad: a 95 % interval whose lower end is at the night's
+  /// shared tail (kClassLowerTail); 0 when the variance's lower bound is not above zero.
   std::array<double, 2> ci95_std_rad{};
-  /// The variance's lower bound at the family-wise test level (kSignificanceTestAlpha) is above
-  /// zero.
-  bool significant = false;
+  bool significant = false;  ///< the variance's lower bound is above zero
   /// The smallest std this class could have shown on this night: with every band at the
-  /// night's white level, the std that would just be called significant, rad.
+  /// night's white level, the std whose interval would just exclude zero, rad.
   double detection_limit_std_rad = 0.0;
 };
 

@@ -228,17 +228,16 @@ struct Band {
 };
 
 /// G and H of the modified large-sample interval for a mean square with dof degrees of freedom
-/// (error_classes.hpp, "Intervals"): g, h at the 95 % interval's quantiles, g_test, h_test at the
-/// significance test's (kSignificanceTestAlpha on each side); zero for a band with no degrees of
-/// freedom.
+/// (error_classes.hpp, "Intervals"): for the lower bound at the tail kClassLowerTail, for the
+/// upper bound at 2.5 %; zero for a band with no degrees of freedom.
 struct MlsFactors {
-  double g = 0.0, h = 0.0, g_test = 0.0, h_test = 0.0;
+  double g_lower = 0.0, h_lower = 0.0, g_upper = 0.0, h_upper = 0.0;
 };
 MlsFactors mls_factors(double dof) {
   if (!(dof > 0.0)) return {};
-  const double a = kSignificanceTestAlpha;
-  return {1.0 - dof / chi2_quantile(0.975, dof), dof / chi2_quantile(0.025, dof) - 1.0,
-          1.0 - dof / chi2_quantile(1.0 - a, dof), dof / chi2_quantile(a, dof) - 1.0};
+  const double p = kClassLowerTail;
+  return {1.0 - dof / chi2_quantile(1.0 - p, dof), dof / chi2_quantile(p, dof) - 1.0,
+          1.0 - dof / chi2_quantile(0.975, dof), dof / chi2_quantile(0.025, dof) - 1.0};
 }
 
 /// The class's interval from its variance's coefficients on the bands' mean squares
@@ -246,7 +245,7 @@ MlsFactors mls_factors(double dof) {
 /// level, which every band's mean square takes for the detection limit.
 ClassInterval class_interval(const std::vector<Band>& bands, const std::vector<MlsFactors>& factors,
                              const std::vector<double>& lambda, double white_ms) {
-  double v = 0.0, v_lower = 0.0, v_upper = 0.0, v_test = 0.0, v_null = 0.0;
+  double v = 0.0, v_lower = 0.0, v_upper = 0.0, v_null = 0.0;
   for (std::size_t q = 0; q < bands.size(); ++q) {
     if (lambda[q] == 0.0 || !(bands[q].dof > 0.0)) continue;
     const MlsFactors& f = factors[q];
@@ -254,16 +253,14 @@ ClassInterval class_interval(const std::vector<Band>& bands, const std::vector<M
     const double l_null = lambda[q] * white_ms;
     v += l;
     const bool positive = lambda[q] > 0.0;
-    const double down = positive ? f.g : f.h, up = positive ? f.h : f.g;
-    const double test = positive ? f.g_test : f.h_test;
+    const double down = positive ? f.g_lower : f.h_lower, up = positive ? f.h_upper : f.g_upper;
     v_lower += down * down * l * l;
     v_upper += up * up * l * l;
-    v_test += test * test * l * l;
-    v_null += test * test * l_null * l_null;
+    v_null += down * down * l_null * l_null;
   }
   ClassInterval out;
   const double lower = v - std::sqrt(v_lower), upper = v + std::sqrt(v_upper);
-  out.significant = v - std::sqrt(v_test) > 0.0;
+  out.significant = lower > 0.0;
   out.ci95_std_rad = {std::sqrt(std::max(lower, 0.0)), std::sqrt(std::max(upper, 0.0))};
   out.detection_limit_std_rad = std::sqrt(std::sqrt(v_null));
   return out;

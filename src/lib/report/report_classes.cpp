@@ -75,8 +75,8 @@ std::string error_classes_table(const ReportData& d) {
   for (std::size_t k = 0; k < kClassLabels.size(); ++k)
     o << "<th><span class=\"swatch cls-" << k << "\"></span>" << kClassLabels[k] << "</th>";
   o << "<th>total</th><th class=\"l\">share of the variance</th></tr>\n";
-  // The classes' 95 % intervals: a class that is not significant (docs/method.md section 10) is
-  // "< upper bound", never a bare number, and its bar segment is marked (hatched).
+  // The classes' 95 % intervals: a class whose interval holds zero is "< upper bound", never a
+  // bare number, and its bar segment is marked (hatched) as not significant.
   const JsonView ci = JsonView(d.stats)["error_classes_ci95_arcsec"];
   for (std::size_t a = 0; a < 3; ++a) {
     const JsonView ax = c[kAxisNames[a]];
@@ -113,9 +113,9 @@ std::string error_classes_table(const ReportData& d) {
     }
     o << "</div></td></tr>\n";
   }
-  o << "<tr><td class=\"l\" colspan=\"7\">[lo, hi]: the class's 95 % interval; &lt; u: not "
-       "significant (tested at 5 % shared by the night's twelve classes), u its 95 % upper bound "
-       "(docs/method.md section 10)</td></tr>\n";
+  o << "<tr><td class=\"l\" colspan=\"7\">[lo, hi]: the class's 95 % interval (the lower "
+       "ends of the night's twelve share one 2.5 % tail); &lt; u: not significant (its interval "
+       "holds zero), u its 95 % upper bound (docs/method.md section 10)</td></tr>\n";
   const JsonView reasons = c["reasons"];
   if (reasons.json().is_object())
     for (const auto& [key, why] : reasons.json().items())

@@ -288,7 +288,7 @@ TEST(ErrorClasses, MemoryIsLogarithmic) {
 
 namespace {
 
-/// How often, over nights of one injection with the seed varied, each class's 95 % interval
+/// How often, over nights of one injection with the seed varied, each class's interval
 /// contains the injected truth (a class not injected: zero, i.e. the class insignificant).
 struct Coverage {
   int nights = 0;
@@ -359,9 +359,9 @@ TEST(ErrorClassIntervals, WhiteOnlyNightsCallEveryOtherClassInsignificant) {
   const Coverage cov =
       coverage_of(white_night(), kCoverageNights, {true, false, false, false}, "white");
   expect_coverage(cov, 0.90);
-  // Family-wise: twelve questions a night, 5 % shared (kSignificanceTestAlpha); at 95 % each,
-  // 7 of these 100 nights called something significant (0 at 5 % / 12).
-  EXPECT_LE(cov.false_alarm_nights, 0.05 * kCoverageNights);
+  // The twelve lower ends share 2.5 % (kClassLowerTail); with every lower end at 2.5 %, 7 of
+  // these 100 nights called something significant.
+  EXPECT_LE(cov.false_alarm_nights, 0.025 * kCoverageNights);
   // The temporal class is the night's noise: always significant.
   for (std::size_t a = 0; a < 3; ++a) EXPECT_EQ(cov.significant[a][0], kCoverageNights);
 }
