@@ -93,6 +93,7 @@ nightsky_module(capture
   SOURCES ${L}/capture/capture_archive.cpp ${L}/capture/capture_event.cpp
           ${L}/capture/capture_reader.cpp ${L}/capture/capture_record.cpp
           ${L}/capture/capture_writer.cpp ${L}/capture/session_capture.cpp
+          ${L}/capture/stream_inputs.cpp
   DEPENDS nightsky::core PRIVATE_DEPENDS nlohmann_json::nlohmann_json PkgConfig::ZSTD)
 nightsky_module(pipeline
   SOURCES ${L}/pipeline/clock_rule.cpp ${L}/pipeline/mark_log.cpp ${L}/pipeline/pipeline.cpp
@@ -143,6 +144,7 @@ nightsky_module(daemon
           ${L}/daemon/startup.cpp ${L}/daemon/journal_log.cpp ${L}/daemon/operator_warnings.cpp
           ${L}/daemon/worker_thread.cpp
           ${L}/daemon/stats_builder.cpp
+          ${L}/daemon/state_dir_guard.cpp
   DEPENDS nightsky::config nightsky::control nightsky::pipeline spdlog::spdlog
   PRIVATE_DEPENDS PkgConfig::SERIALPORT Threads::Threads)
 

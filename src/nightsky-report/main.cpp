@@ -2,12 +2,14 @@
 // self-contained HTML page with the night's figures against the specification.
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cerrno>
 #include <iostream>
 
 #include "nightsky/campaign/campaign_inputs.hpp"
 #include "nightsky/campaign/campaign_json.hpp"
 #include "nightsky/campaign/campaign_replay.hpp"
 #include "nightsky/campaign/capture_inputs_option.hpp"
+#include "nightsky/capture/stream_inputs.hpp"
 #include "nightsky/config/config.hpp"
 #include "nightsky/config/replay_config.hpp"
 #include "nightsky/core/exit_codes.hpp"
@@ -103,6 +105,12 @@ int main(int argc, char** argv) {
     return campaign_exit_status(nights);
   }
 
+  // A stream (-, a FIFO, <(...)) is read once, into a temporary file that every later read
+  // starts from (stream_inputs.hpp).
+  if (auto spooled = spool_stream_inputs(captures); !spooled) {
+    std::cerr << "nightsky-report: " << spooled.error().to_string() << "\n";
+    return spooled.error().errno_value == ENOENT ? kExitNoInput : kExitIoErr;
+  }
   ReplayConfig rc;
   try {
     // A capture that cannot be read is reported by the replay itself (after the configuration,

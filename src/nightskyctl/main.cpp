@@ -2,6 +2,7 @@
 //   nightskyctl [--socket PATH] stats|status|watch|sessions|mark TEXT|new-session [--json]
 #include <signal.h>
 #include <unistd.h>
+#include <cerrno>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -71,8 +72,12 @@ int main(int argc, char** argv) {
   auto fd = ctl::connect_unix(*path, req.timeout);
   if (!fd) {
     std::cerr << "nightskyctl: " << fd.error() << "\n";
-    // No socket file: no daemon there. A socket nobody answers on is an I/O error.
-    return ::access(path->c_str(), F_OK) != 0 ? kExitNoInput : kExitIoErr;
+    // No socket file: no daemon there (66). A socket nobody answers on, or one this user may
+    // not reach (the socket's mode, or a directory it cannot search: also EACCES), is an I/O
+    // error (74), whichever of the two refuses (docs/exit-codes.md).
+    const bool missing =
+        ::access(path->c_str(), F_OK) != 0 && (errno == ENOENT || errno == ENOTDIR);
+    return missing ? kExitNoInput : kExitIoErr;
   }
   // Ctrl-C ends a watch cleanly (the refreshing line gets its newline).
   struct sigaction sa {};

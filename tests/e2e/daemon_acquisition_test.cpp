@@ -22,7 +22,6 @@ nlohmann::json comparable(nlohmann::json j) {
   j.erase("source");
   j.erase("daemon");
   j.erase("class");
-  if (j.contains("link")) j["link"].erase("resets");  // replay ends one more stream (end of file)
   return j;
 }
 
@@ -192,6 +191,10 @@ TEST(DaemonAcquisition, ThreeHundredPollsAtTenHzWithFaultsMatchReplay) {
   EXPECT_EQ(replay["source"], "replay");
   EXPECT_EQ(replay["config"]["source"], "capture");
   EXPECT_EQ(nightsky::testing::json_diff(comparable(live), comparable(replay), 1e-9, 1e-9), "");
+  // Issue 21: link.resets too (it was 1 live and 2 in replay: the end of the file after the
+  // clean stop's `link closed` was counted as a second reset).
+  EXPECT_EQ(live["link"]["resets"], 1);
+  EXPECT_EQ(replay["link"]["resets"], live["link"]["resets"]);
 
   // Overriding the recording is allowed, and said: stderr and the config block name the keys.
   const std::string overridden =

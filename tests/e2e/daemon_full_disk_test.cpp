@@ -306,3 +306,57 @@ TEST(DaemonFullDisk, StopWhileTheDiskIsFullCountsTheRecordsNotWritten) {
 
 }  // namespace
 }  // namespace nightsky::test
+
+namespace nightsky::test {
+namespace {
+
+// Issue 21: a session started on a full disk used to keep its header in memory only, leave a
+// 0-byte capture and then exit 65 ("empty file") at every restart for the rest of the night.
+// Now the session is not begun (73, the file system named, nothing left behind), and a start
+// once space is back records normally; a capture left empty (or with a torn `# nights` header)
+// by an older run is repaired on resume.
+TEST(DaemonFullDisk, ASessionIsNotBegunWithoutItsHeaderAndStartsOnceSpaceIsBack) {
+  TempDir tmp;
+  TmpfsMount mnt(tmp.path + "/state", "1m");
+  if (!mnt.mounted()) {
+    GTEST_SKIP() << "cannot mount a tmpfs here (needs root, CAP_SYS_ADMIN): "
+                 << std::strerror(mnt.error());
+  }
+  DaemonRig rig(tmp.path);
+  rig.write_config(0.1, 1.0, 1.0);
+  ASSERT_TRUE(rig.start_sim({"--seed", "15"}));
+  const std::string filler = rig.state + "/filler";
+  const int ffd = ::open(filler.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  ASSERT_GE(ffd, 0) << std::strerror(errno);
+  fill_until_enospc(ffd);
+  const std::vector<std::string> argv = {bin("nightskyd"), "--device", rig.link,
+                                         "--state-dir",    rig.state,  "--config",
+                                         rig.config,       "--socket", rig.socket};
+  for (int run = 0; run < 2; ++run) {  // a restart on the still-full disk fails the same way
+    fill_until_enospc(ffd);
+    ASSERT_TRUE(rig.daemon.start(argv, rig.dir + "/daemon.log"));
+    EXPECT_EQ(rig.daemon.wait_exit(60s), 73) << rig.daemon_log();
+    const std::string log = rig.daemon_log();
+    EXPECT_NE(log.find("cannot write the capture header"), std::string::npos) << log;
+    EXPECT_NE(log.find("(no session was begun)"), std::string::npos) << log;
+    EXPECT_EQ(log.find("empty file"), std::string::npos) << log;
+    // Nothing to resume is left: no session directory, no `current`.
+    std::error_code ec;
+    EXPECT_FALSE(std::filesystem::exists(rig.state + "/current", ec));
+    for (const auto& e : std::filesystem::directory_iterator(rig.state)) {
+      const auto name = e.path().filename().string();
+      EXPECT_TRUE(name == "filler" || name == ".lock") << name;
+    }
+  }
+  ::close(ffd);
+  ASSERT_EQ(::unlink(filler.c_str()), 0);
+  ASSERT_TRUE(rig.start_daemon()) << rig.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() > 5; }, 120s)) << rig.daemon_log();
+  const std::string capture = read_file(rig.state + "/current/capture");
+  EXPECT_EQ(capture.rfind("# nightsky-capture 1\n", 0), 0u) << capture.substr(0, 80);
+  rig.daemon.signal(SIGTERM);
+  EXPECT_EQ(rig.daemon.wait_exit(60s), 0) << rig.daemon_log();
+}
+
+}  // namespace
+}  // namespace nightsky::test

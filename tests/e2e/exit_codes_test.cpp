@@ -3,8 +3,11 @@
 // 105/106/109), 66 for an input that does not exist, 78 for a bad configuration file, 65 for a
 // malformed capture, 73 for an output that cannot be written.
 #include <gtest/gtest.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -127,6 +130,44 @@ TEST(ExitCodes, MissingInputIs66) {
     EXPECT_EQ(r.status, nightsky::kExitNoInput) << p << " " << args << ": " << r.err;
     EXPECT_FALSE(r.err.empty()) << p << " " << args;
   }
+}
+
+// Issue 21: a socket this user may not reach was 74 when the socket's own mode refused and 66
+// when its directory did (0750): both are "cannot connect" (74), as docs/exit-codes.md says;
+// 66 is only for a socket that is not there. Needs root (to run nightskyctl as nobody).
+TEST(ExitCodes, APermissionDeniedSocketIs74WhicheverModeRefuses) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root: nightskyctl runs as nobody (setpriv)";
+  const TempDir dir("nightsky-exit-perm");
+  ASSERT_EQ(::chmod(dir.path.c_str(), 0755), 0);
+  const auto listen_at = [](const std::string& path) {
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
+    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0) << path;
+    EXPECT_EQ(::listen(fd, 4), 0);
+    return fd;
+  };
+  const std::string open_dir = dir / "open", closed_dir = dir / "closed";
+  ASSERT_EQ(::mkdir(open_dir.c_str(), 0755), 0);
+  ASSERT_EQ(::mkdir(closed_dir.c_str(), 0750), 0);
+  const int a = listen_at(open_dir + "/ns.sock");
+  ASSERT_EQ(::chmod((open_dir + "/ns.sock").c_str(), 0600), 0);
+  const int b = listen_at(closed_dir + "/ns.sock");
+  const std::string as_nobody =
+      "env -u NIGHTSKY_SOCKET /usr/bin/setpriv --reuid=65534 --regid=65534 --clear-groups -- " +
+      bin("nightskyctl") + " --socket ";
+  for (const std::string& sock : {open_dir + "/ns.sock", closed_dir + "/ns.sock"}) {
+    const Result r = nightsky::test::run_command(as_nobody + sock + " status", dir / "err");
+    EXPECT_EQ(r.status, nightsky::kExitIoErr) << sock << ": " << r.err;
+    EXPECT_NE(r.err.find("ermission denied"), std::string::npos) << r.err;
+  }
+  // Not there at all: still "no socket", 66.
+  const Result m = nightsky::test::run_command(
+      as_nobody + (dir / "open/missing.sock").string() + " status", dir / "err");
+  EXPECT_EQ(m.status, nightsky::kExitNoInput) << m.err;
+  ::close(a);
+  ::close(b);
 }
 
 TEST(ExitCodes, BadConfigurationIs78) {

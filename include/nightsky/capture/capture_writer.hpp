@@ -27,6 +27,14 @@ struct CaptureWriterOptions {
   std::size_t max_backlog_bytes = std::size_t{64} << 20;  ///< unwritten bytes kept in memory
   /// The write(2) to use; empty = ::write. A seam for tests (a disk that fills and empties).
   std::function<ssize_t(int fd, const void* buf, std::size_t count)> write_fn;
+  /// A new capture's header is written, fdatasync'd (and the directory entry fsync'd) inside
+  /// open(), which fails (leaving an empty file) when it cannot be: a session is then not begun
+  /// rather than begun with a header held only in memory (nightskyd). false: the header waits in
+  /// the backlog like any record.
+  bool durable_header = false;
+  /// Refuse (ELOOP) a path whose last component is a symbolic link, or a file of another user
+  /// (nightskyd's state directory, state_dir_guard.hpp).
+  bool no_follow = false;
 };
 
 struct CaptureWriterStatus {
@@ -45,8 +53,9 @@ class CaptureWriter {
   /// Opens path for appending. A new (or empty) file gets the v1 header and one `# key: value`
   /// line per metadata entry. An existing capture is resumed: its first line must be the v1
   /// magic, and a torn last line left by a crash is cut off so the next record starts a line.
-  /// Fails only when the file cannot be opened or is not a v1 capture; a failed header write is
-  /// kept in the backlog like any record.
+  /// Fails only when the file cannot be opened or is not a v1 capture, or (durable_header) when
+  /// the header cannot be written and synced; otherwise a failed header write is kept in the
+  /// backlog like any record.
   static Expected<CaptureWriter, CaptureError> open(const std::string& path,
                                                     const CaptureMetadata& metadata = {},
                                                     CaptureWriterOptions options = {});
@@ -82,6 +91,7 @@ class CaptureWriter {
   std::size_t write_some(const char* p, std::size_t n) noexcept;  ///< bytes written; errno set
   bool flush_backlog() noexcept;
   void note_error(int err) noexcept;
+  Expected<void, CaptureError> write_header_durably();
 
   UniqueFd fd_;
   std::string path_;

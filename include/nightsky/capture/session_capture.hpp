@@ -26,4 +26,9 @@ Expected<std::string, CaptureError> session_capture_file(const std::string& dir)
 /// `path` itself, or for a directory its session capture (session_capture_file).
 Expected<std::string, CaptureError> resolve_capture_path(const std::string& path);
 
+/// True when `path` is a regular file holding no more than a torn header: empty, or a strict
+/// prefix of the v1 magic line (`# nights`). Such a capture recorded nothing; a writer that
+/// resumes it writes the header anew (capture_writer.hpp) instead of replaying it.
+bool capture_without_header(const std::string& path);
+
 }  // namespace nightsky

@@ -3,7 +3,10 @@
 // written by one rule, so that nothing a user owns is replaced by accident:
 //   - "-" is standard output;
 //   - a symlink is followed to its target (also a dangling one: the target is created); the link
-//     stays, its target is replaced;
+//     stays, its target is replaced; but a link the kernel's fs.protected_symlinks rule would not
+//     let this user follow (one in a sticky world-writable directory such as /tmp, owned neither
+//     by the user nor by the directory's owner) is refused, whether or not the sysctl is on: a
+//     root-run program would otherwise replace any file a local user points it at;
 //   - a FIFO, socket, character or block device or directory is refused before anything is
 //     opened or written (no open() that could block on a FIFO or reach a device);
 //   - a regular file (or a new one) is written to a temporary file in the target's directory,
@@ -31,8 +34,14 @@ struct OutputTarget {
   unsigned mode = 0;       ///< its permission bits, when it exists
 };
 
+/// Why the kernel's fs.protected_symlinks rule would refuse to let this process (its effective
+/// uid) follow the symlink `link`: it is in a sticky world-writable directory and owned neither
+/// by the follower nor by the directory's owner. nullopt when `link` is no such link.
+std::optional<std::string> protected_symlink_problem(const std::string& link);
+
 /// Where output named `given` goes; an error (naming `given`, and the link's target) for a
-/// FIFO, socket, device or directory, a symlink loop, or a missing directory. Opens nothing.
+/// FIFO, socket, device or directory, a symlink loop, a link protected_symlink_problem refuses,
+/// or a missing directory. Opens nothing.
 IoResult<OutputTarget> resolve_output(std::string_view given);
 
 struct OutputOptions {

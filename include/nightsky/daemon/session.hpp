@@ -41,6 +41,11 @@ std::string session_name(UtcNs t);
 /// (replaced atomically: a temporary symlink renamed over it).
 IoResult<SessionDir> open_session(const std::string& state_dir, bool new_session, UtcNs now);
 
+/// Undoes a new session whose capture could not be begun (its header cannot be written: a full
+/// disk): removes its empty capture and its directory, and DIR/current when it names it, so
+/// that no session without a header is left to resume.
+void abandon_new_session(const std::string& state_dir, const SessionDir& session);
+
 /// Writes `content` to path.tmp, fsyncs it, renames it over `path` and fsyncs the directory.
 IoResult<void> write_file_atomic(const std::string& path, std::string_view content);
 

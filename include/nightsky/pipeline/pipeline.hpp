@@ -122,6 +122,9 @@ class Pipeline {
   bool pending_clock_ok_ = true;  ///< clock verdict at the tx of the pending request
   MarkLog marks_;
   std::uint64_t link_resets_ = 0;
+  /// No byte since the last reset: an end of the file right after the daemon's `link closed`
+  /// (a clean stop) is the same reset, not a second one (so live and replay count alike).
+  bool link_idle_since_reset_ = false;
   std::uint64_t records_ = 0;
   std::uint64_t bad_events_ = 0;
   std::optional<UtcNs> last_t_;

@@ -166,9 +166,9 @@ std::string archive_path_for(const std::string& path) {
 }
 
 Expected<void, CaptureError> verify_archive(const std::string& archive, const std::string& plain) {
-  UniqueFd z(::open(archive.c_str(), O_RDONLY | O_CLOEXEC));
+  UniqueFd z(::open(archive.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC));
   if (!z) return Unexpected{CaptureError{archive, 0, errno, "cannot open"}};
-  UniqueFd p(::open(plain.c_str(), O_RDONLY | O_CLOEXEC));
+  UniqueFd p(::open(plain.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC));
   if (!p) return Unexpected{CaptureError{plain, 0, errno, "cannot open"}};
   return compare_streams(z.get(), archive, p.get(), plain);
 }
@@ -188,7 +188,7 @@ Expected<ArchiveResult, CaptureError> archive_capture(const std::string& path,
     return Unexpected{CaptureError{path, 0, err, std::move(message)}};
   };
 
-  UniqueFd plain(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  UniqueFd plain(::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC));
   if (!plain) {
     const int err = errno;
     struct stat zst {};
@@ -211,7 +211,8 @@ Expected<ArchiveResult, CaptureError> archive_capture(const std::string& path,
   if (::unlink(tmp.c_str()) != 0 && errno != ENOENT) {
     return fail("cannot remove the stale " + tmp, errno);
   }
-  UniqueFd out(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, st.st_mode & 0666));
+  UniqueFd out(
+      ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, st.st_mode & 0666));
   if (!out) return fail("cannot create " + tmp, errno);
   step(ArchiveStep::tmp_created);
   // From here on a failure removes the .tmp: on a full disk it is what holds the space.
@@ -284,7 +285,7 @@ Expected<ArchiveResult, CaptureError> archive_capture(const std::string& path,
   (void)::posix_fadvise(out.get(), 0, 0, POSIX_FADV_DONTNEED);
   out.reset();
   {
-    UniqueFd z(::open(tmp.c_str(), O_RDONLY | O_CLOEXEC));
+    UniqueFd z(::open(tmp.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC));
     if (!z) return fail_tmp("cannot reopen " + tmp, errno);
     if (::lseek(plain.get(), 0, SEEK_SET) != 0) return fail_tmp("cannot seek", errno);
     if (auto v = compare_streams(z.get(), tmp, plain.get(), path); !v) {

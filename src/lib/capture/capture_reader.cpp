@@ -1,5 +1,6 @@
 #include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/capture/session_capture.hpp"
+#include "nightsky/capture/stream_inputs.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -948,6 +949,13 @@ CaptureError with_zstd_name_hint(CaptureError e, bool compressed) {
 
 Expected<CaptureReader, CaptureError> CaptureReader::open(const std::string& path,
                                                           const CaptureReaderOptions& options) {
+  if (const int spooled = spooled_input_fd(path); spooled >= 0) {
+    // A stream read once into a temporary file (stream_inputs.hpp): read from its start, by a
+    // descriptor of its own (its own offset), under the input's name.
+    UniqueFd fd(::open(("/proc/self/fd/" + std::to_string(spooled)).c_str(), O_RDONLY | O_CLOEXEC));
+    if (!fd) return Unexpected{CaptureError{path, 0, errno, "cannot reopen its temporary copy"}};
+    return from_fd(std::move(fd), path == "-" ? std::string("<stdin>") : path, options);
+  }
   if (path == "-") {
     // A duplicate, so that closing the reader leaves the process's stdin open.
     const int fd = ::fcntl(STDIN_FILENO, F_DUPFD_CLOEXEC, 0);

@@ -47,12 +47,22 @@ Expected<CaptureWriter, CaptureError> CaptureWriter::open(const std::string& pat
   CaptureWriter w;
   w.path_ = path;
   w.options_ = std::move(options);
-  w.fd_.reset(::open(path.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644));
-  if (!w.fd_) return Unexpected{CaptureError{path, 0, errno, "cannot open for appending"}};
+  const int nofollow = w.options_.no_follow ? O_NOFOLLOW | O_NONBLOCK : 0;
+  w.fd_.reset(::open(path.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC | nofollow, 0644));
+  if (!w.fd_) {
+    return Unexpected{CaptureError{path, 0, errno,
+                                   errno == ELOOP && nofollow != 0
+                                       ? "is a symbolic link: refused, not opened for appending"
+                                       : "cannot open for appending"}};
+  }
 
   struct stat st {};
   if (::fstat(w.fd_.get(), &st) != 0)
     return Unexpected{CaptureError{path, 0, errno, "cannot stat"}};
+  if (w.options_.no_follow && (!S_ISREG(st.st_mode) || st.st_uid != ::geteuid())) {
+    return Unexpected{
+        CaptureError{path, 0, 0, "is not a regular file of this user: refused, not appended to"}};
+  }
   bool fresh = true;
   if (S_ISREG(st.st_mode) && st.st_size > 0) {
     constexpr std::size_t kMagicLine = kCaptureMagicV1.size() + 1;
@@ -95,9 +105,36 @@ Expected<CaptureWriter, CaptureError> CaptureWriter::open(const std::string& pat
       append_one_line(w.line_, value);
       w.line_ += '\n';
     }
-    w.submit(/*is_record=*/false);
+    if (w.options_.durable_header) {
+      if (auto h = w.write_header_durably(); !h) return Unexpected{h.error()};
+    } else {
+      w.submit(/*is_record=*/false);
+    }
   }
   return w;
+}
+
+Expected<void, CaptureError> CaptureWriter::write_header_durably() {
+  const std::size_t n = line_.size();
+  const std::size_t w = write_some(line_.data(), n);
+  const int write_err = errno;
+  if (w != n || ::fdatasync(fd_.get()) != 0) {
+    const int err = w != n ? write_err : errno;
+    // Nothing half-written stays behind: the file is empty again (a resume writes it anew).
+    [[maybe_unused]] const int cut = ::ftruncate(fd_.get(), 0);
+    status_.bytes_written = 0;
+    return Unexpected{CaptureError{
+        path_, 0, err,
+        w != n ? "cannot write the capture header" : "cannot sync the capture header"}};
+  }
+  // The file's name too: a crash now leaves the capture with its header, not no capture.
+  const auto slash = path_.rfind('/');
+  const std::string dir = slash == std::string::npos ? std::string(".") : path_.substr(0, slash);
+  UniqueFd d(::open(dir.empty() ? "/" : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (d && ::fsync(d.get()) != 0 && errno != EINVAL) {
+    return Unexpected{CaptureError{path_, 0, errno, "cannot sync the directory holding it"}};
+  }
+  return {};
 }
 
 CaptureWriter::CaptureWriter(CaptureWriter&& o) noexcept {

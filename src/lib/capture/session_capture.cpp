@@ -2,7 +2,14 @@
 
 #include <sys/stat.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <array>
 #include <cerrno>
+#include <string_view>
+
+#include "nightsky/core/unique_fd.hpp"
 
 namespace nightsky {
 
@@ -25,6 +32,18 @@ Expected<std::string, CaptureError> session_capture_file(const std::string& dir)
   return Unexpected{CaptureError{dir, 0, ENOENT,
                                  std::string("a directory without a session capture (no ") +
                                      kSessionCaptureName + " or " + kSessionArchiveName + ")"}};
+}
+
+bool capture_without_header(const std::string& path) {
+  UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK));
+  struct stat st {};
+  if (!fd || ::fstat(fd.get(), &st) != 0 || !S_ISREG(st.st_mode)) return false;
+  const std::size_t magic_line = kCaptureMagicV1.size() + 1;
+  if (static_cast<std::size_t>(st.st_size) >= magic_line) return false;
+  std::array<char, 64> head{};
+  const ssize_t n = ::pread(fd.get(), head.data(), head.size(), 0);
+  if (n < 0 || static_cast<std::size_t>(n) >= magic_line) return false;
+  return kCaptureMagicV1.starts_with(std::string_view(head.data(), static_cast<std::size_t>(n)));
 }
 
 Expected<std::string, CaptureError> resolve_capture_path(const std::string& path) {

@@ -385,6 +385,7 @@ constexpr int kStandardBauds[] = {1200,    2400,    4800,    9600,    19200,   3
 
 // Below this a stats document does not fit in a client's queue and every `stats` would drop it.
 constexpr std::size_t kMinClientQueueBytes = 64 * 1024;
+constexpr std::size_t kMaxClientQueueBytes = std::size_t{1} << 30;
 // sockaddr_un.sun_path is 108 bytes including the terminating NUL.
 constexpr std::size_t kMaxSocketPath = 107;
 
@@ -394,6 +395,15 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
   };
   auto positive = [&](const char* key, double v) {
     if (!(v > 0.0)) bad(key, "must be > 0 (got " + num(v) + ")");
+  };
+  // Intervals and limits in seconds: below `lo` a timer spins a core, above `hi` it never fires
+  // (or overflows the nanosecond clock), both an error rather than a night lost (issue 21).
+  auto seconds = [&](const char* key, double v, double lo, double hi) {
+    if (!(v >= lo && v <= hi)) {
+      std::ostringstream range;  // the bounds as written here, not to 17 digits
+      range << "must be between " << lo << " and " << hi << " s (got " << num(v) << ")";
+      bad(key, range.str());
+    }
   };
 
   // UT1 - UTC is kept within 0.9 s by leap seconds (IERS): anything else is a typo.
@@ -423,9 +433,9 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
     std::set<double> seen;
     for (std::size_t i = 0; i < c.estimator.windows_s.size(); ++i) {
       const double w = c.estimator.windows_s[i];
-      if (!(w > 0.0)) {
-        bad("estimator.windows_s",
-            "element " + std::to_string(i + 1) + " must be > 0 s (got " + num(w) + ")");
+      if (!(w > 0.0 && w <= 1e7)) {
+        bad("estimator.windows_s", "element " + std::to_string(i + 1) +
+                                       " must be > 0 and at most 1e7 s (got " + num(w) + ")");
       } else if (!seen.insert(w).second) {
         bad("estimator.windows_s", "window " + num(w) + " s is listed twice");
       }
@@ -477,9 +487,9 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
     bad("acquisition.baud",
         "must be a standard rate (" + list + "; got " + std::to_string(c.acquisition.baud) + ")");
   }
-  positive("acquisition.poll_interval_s", c.acquisition.poll_interval_s);
-  positive("acquisition.reply_timeout_s", c.acquisition.reply_timeout_s);
-  positive("acquisition.silence_warning_s", c.acquisition.silence_warning_s);
+  seconds("acquisition.poll_interval_s", c.acquisition.poll_interval_s, 0.01, 3600.0);
+  seconds("acquisition.reply_timeout_s", c.acquisition.reply_timeout_s, 0.001, 60.0);
+  seconds("acquisition.silence_warning_s", c.acquisition.silence_warning_s, 0.1, 86400.0);
 
   if (c.daemon.state_dir.empty()) bad("daemon.state_dir", "must not be empty");
   if (c.daemon.socket.size() > kMaxSocketPath) {
@@ -487,8 +497,8 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
                              " bytes (a Unix socket path limit; got " +
                              std::to_string(c.daemon.socket.size()) + ")");
   }
-  positive("daemon.fsync_interval_s", c.daemon.fsync_interval_s);
-  positive("daemon.stats_interval_s", c.daemon.stats_interval_s);
+  seconds("daemon.fsync_interval_s", c.daemon.fsync_interval_s, 0.01, 3600.0);
+  seconds("daemon.stats_interval_s", c.daemon.stats_interval_s, 0.1, 3600.0);
   if (c.daemon.max_clients < 1 || c.daemon.max_clients > 1024) {
     bad("daemon.max_clients",
         "must be between 1 and 1024 (got " + std::to_string(c.daemon.max_clients) + ")");
@@ -497,12 +507,13 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
     bad("daemon.max_request_bytes",
         "must be between 64 and 1048576 (got " + std::to_string(c.daemon.max_request_bytes) + ")");
   }
-  if (c.daemon.client_queue_bytes < kMinClientQueueBytes) {
-    bad("daemon.client_queue_bytes", "must be >= " + std::to_string(kMinClientQueueBytes) +
-                                         " (got " + std::to_string(c.daemon.client_queue_bytes) +
-                                         ")");
+  if (c.daemon.client_queue_bytes < kMinClientQueueBytes ||
+      c.daemon.client_queue_bytes > kMaxClientQueueBytes) {
+    bad("daemon.client_queue_bytes", "must be between " + std::to_string(kMinClientQueueBytes) +
+                                         " and " + std::to_string(kMaxClientQueueBytes) + " (got " +
+                                         std::to_string(c.daemon.client_queue_bytes) + ")");
   }
-  positive("daemon.client_idle_timeout_s", c.daemon.client_idle_timeout_s);
+  seconds("daemon.client_idle_timeout_s", c.daemon.client_idle_timeout_s, 0.1, 604800.0);
   if (!(c.session.new_night_after_gap_s >= 0.0 && c.session.new_night_after_gap_s <= 1e9)) {
     bad("session.new_night_after_gap_s", "must be >= 0 s (0: never) and at most 1e9 (got " +
                                              num(c.session.new_night_after_gap_s) + ")");
@@ -541,8 +552,11 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
             p + "')");
   }
 
-  positive("clock.check_interval_s", c.clock.check_interval_s);
-  positive("clock.max_error_s", c.clock.max_error_s);
+  seconds("clock.check_interval_s", c.clock.check_interval_s, 0.1, 3600.0);
+  if (!(c.clock.max_error_s > 0.0 && c.clock.max_error_s <= 86400.0)) {
+    bad("clock.max_error_s",
+        "must be > 0 and at most 86400 s (got " + num(c.clock.max_error_s) + ")");
+  }
 
   positive("spec.cross_boresight_1sigma_arcsec", c.spec.cross_boresight_1sigma_arcsec);
   positive("spec.boresight_1sigma_arcsec", c.spec.boresight_1sigma_arcsec);

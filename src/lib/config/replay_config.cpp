@@ -1,6 +1,7 @@
 #include "nightsky/config/replay_config.hpp"
 
 #include "nightsky/capture/capture_reader.hpp"
+#include "nightsky/capture/stream_inputs.hpp"
 
 namespace nightsky {
 
@@ -9,7 +10,7 @@ Expected<std::optional<ConfigEvent>, CaptureError> find_recorded_config(
   CaptureRecord rec;
   for (const std::string& path : captures) {
     // Standard input can be read only once: the replay itself reads it (pass --config).
-    if (path == "-") continue;
+    if (path == "-" && spooled_input_fd(path) < 0) continue;
     auto opened = CaptureReader::open(path);
     if (!opened) return Unexpected{opened.error()};
     for (;;) {

@@ -7,6 +7,8 @@
 
 #include <array>
 #include <cerrno>
+#include <optional>
+#include <string>
 #include <utility>
 
 #include "nightsky/core/errno_text.hpp"
@@ -62,7 +64,27 @@ std::string random_suffix() {
   return s;
 }
 
+std::optional<std::string> protected_link_problem(const std::string& link, const struct stat& lst) {
+  if (!S_ISLNK(lst.st_mode)) return std::nullopt;
+  const std::string dir = dir_of(link);
+  struct stat ds {};
+  if (::stat(dir.c_str(), &ds) != 0) return std::nullopt;
+  const bool sticky_world_writable = (ds.st_mode & S_ISVTX) != 0 && (ds.st_mode & S_IWOTH) != 0;
+  const uid_t me = ::geteuid();
+  if (!sticky_world_writable || lst.st_uid == me || lst.st_uid == ds.st_uid) return std::nullopt;
+  return link + " is a symbolic link owned by uid " + std::to_string(lst.st_uid) +
+         " in the sticky world-writable directory " + dir + ", owned neither by this user (uid " +
+         std::to_string(me) + ") nor by the directory's owner (uid " + std::to_string(ds.st_uid) +
+         "): not followed (the kernel's fs.protected_symlinks rule; name the target itself)";
+}
+
 }  // namespace
+
+std::optional<std::string> protected_symlink_problem(const std::string& link) {
+  struct stat lst {};
+  if (::lstat(link.c_str(), &lst) != 0) return std::nullopt;
+  return protected_link_problem(link, lst);
+}
 
 IoResult<OutputTarget> resolve_output(std::string_view given) {
   OutputTarget t;
@@ -102,6 +124,10 @@ IoResult<OutputTarget> resolve_output(std::string_view given) {
       if (hops >= kMaxSymlinks) {
         t.path = p;
         return Unexpected{os_error(ELOOP, "cannot write " + t.given)};
+      }
+      if (auto problem = protected_link_problem(p, st)) {
+        t.path = p;
+        return Unexpected{plain_error("cannot write " + t.given + ": " + *problem)};
       }
       std::string target(static_cast<std::size_t>(st.st_size > 0 ? st.st_size : 255) + 1, '\0');
       const ssize_t n = ::readlink(p.c_str(), target.data(), target.size());

@@ -1,7 +1,9 @@
 #include "nightsky/core/time.hpp"
 
+#include "nightsky/core/date_range.hpp"
 #include "nightsky/core/floor_div.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cstdio>
@@ -24,6 +26,21 @@ std::string format_utc_iso(UtcNs t) {
   return buf;
 }
 
+long long utc_year_of(std::int64_t unix_s) {
+  using namespace std::chrono;
+  // Clamped to +-8000 years, where std::chrono::year still holds it.
+  const std::int64_t d =
+      std::clamp<std::int64_t>(floor_div(unix_s, std::int64_t{86400}), -3'650'000, 2'200'000);
+  const year_month_day ymd{sys_days{days{d}}};
+  return static_cast<int>(ymd.year());
+}
+
+std::optional<std::string> unsupported_date(std::int64_t unix_s) {
+  if (unix_s >= kFirstSupportedUnixS && unix_s < kEndSupportedUnixS) return std::nullopt;
+  return "year " + std::to_string(utc_year_of(unix_s)) +
+         " is outside the dates nightsky handles (" + kSupportedDates + ")";
+}
+
 std::optional<UtcNs> parse_utc_iso(std::string_view s) {
   using namespace std::chrono;
   auto num = [&](std::size_t pos, std::size_t len) -> std::optional<int> {
@@ -44,6 +61,7 @@ std::optional<UtcNs> parse_utc_iso(std::string_view s) {
   const year_month_day ymd{year{*Y}, month{static_cast<unsigned>(*M)},
                            day{static_cast<unsigned>(*D)}};
   if (!ymd.ok() || *h > 23 || *m > 59 || *sec > 59) return std::nullopt;
+  if (*Y < 1970 || *Y >= 2200) return std::nullopt;  // kSupportedDates
   std::size_t pos = 19;
   std::int64_t frac_ns = 0;
   if (pos < s.size() && s[pos] == '.') {

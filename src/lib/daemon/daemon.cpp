@@ -1,4 +1,5 @@
 #include "nightsky/daemon/daemon.hpp"
+#include "nightsky/core/date_range.hpp"
 
 #include <sys/stat.h>
 #include <time.h>
@@ -12,6 +13,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "nightsky/capture/session_capture.hpp"
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/json_text.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
@@ -33,6 +35,17 @@ UtcNs realtime_now() {
   timespec ts{};
   ::clock_gettime(CLOCK_REALTIME, &ts);
   return UtcNs{static_cast<std::int64_t>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec};
+}
+
+/// Why the system clock cannot name a session (a date outside kSupportedDates), or nullopt.
+std::optional<std::string> unsupported_clock_date() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_REALTIME, &ts);
+  if (auto problem = unsupported_date(static_cast<std::int64_t>(ts.tv_sec))) {
+    return "the system clock reads " + std::to_string(static_cast<long long>(ts.tv_sec)) +
+           " s since 1970: " + *problem + "; no session is begun until the clock is set";
+  }
+  return std::nullopt;
 }
 
 constexpr std::chrono::milliseconds kBackoffFirst{1000};
@@ -64,7 +77,7 @@ Daemon::Daemon(DaemonOptions opts)
       cfg_(opts_.config),
       engine_(cfg_.acquisition, cfg_.tracker.protocol),
       clock_rec_(cfg_.clock),
-      silence_(seconds_ns(cfg_.acquisition.silence_warning_s)),
+      silence_(seconds_ns(cfg_.acquisition.silence_warning_s), SilenceMonitor::kStallGap),
       night_(cfg_, cfg_.session, cfg_.site) {}
 
 Daemon::~Daemon() {
@@ -151,6 +164,11 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
 }
 
 Expected<void, StartupError> Daemon::start_session(bool new_session) {
+  if (auto bad_clock = unsupported_clock_date()) {
+    // A session is named after the clock (and its records time-tagged by it): not after a clock
+    // that wrapped (2263 read as 1678). 75: the clock may be set right (chrony) before a retry.
+    return Unexpected{StartupError{kExitTempFail, *bad_clock}};
+  }
   auto s = open_session(cfg_.daemon.state_dir, new_session, realtime_now());
   if (!s) return Unexpected{StartupError{kExitCantCreate, s.error().message}};
   std::error_code ec;
@@ -171,18 +189,29 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
   replica->set_config_provenance({"capture", {}});
   ++counters_.sessions;
   const std::string cap = session_.capture_path();
+  if (session_.resumed && capture_without_header(cap)) {
+    // Begun but never written (a crash or a full disk before the header): nothing was recorded,
+    // so the session goes on with its header written again.
+    spdlog::warn(
+        "resume: capture {} has no complete header ({} bytes, nothing recorded): "
+        "writing its header again",
+        cap, std::filesystem::file_size(cap, ec));
+    session_.resumed = false;
+  }
   if (session_.resumed && std::filesystem::exists(cap, ec)) {
     auto rep = replay_captures({cap}, *pipeline_);
-    if (!rep) {
-      return Unexpected{StartupError{kExitDataErr, "cannot resume session " + session_.path + ": " +
-                                                       rep.error().to_string() +
-                                                       " (start with --new-session)"}};
-    }
     // The same file again for the replica, before anything is appended to it (a second read
     // at start-up, ~1 s for 12 h at 20 Hz, instead of a copy of the estimator).
-    if (auto again = replay_captures({cap}, *replica); !again) {
-      return Unexpected{StartupError{kExitDataErr, "cannot resume session " + session_.path + ": " +
-                                                       again.error().to_string()}};
+    auto again = rep ? replay_captures({cap}, *replica) : rep;
+    if (!again) {
+      // A night that cannot be resumed must not end the acquisition (under systemd: a restart
+      // loop for the rest of the night). Its session is left exactly as it was, to look at.
+      spdlog::error(
+          "cannot resume session {}: {}; the session is left as it was and a new "
+          "one is started",
+          session_.path, again.error().to_string());
+      --counters_.sessions;
+      return start_session(true);
     }
     for (const auto& w : rep.value().warnings) spdlog::warn("resume: {}", w);
     spdlog::info("resumed session {} ({} records, {} samples accepted)", session_.path,
@@ -198,10 +227,15 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
   CaptureMetadata meta = {{"device", cfg_.acquisition.device},
                           {"baud", std::to_string(cfg_.acquisition.baud)},
                           {"writer", std::string("nightskyd ") + NIGHTSKY_VERSION}};
-  auto w = CaptureWriter::open(cap, meta);
+  CaptureWriterOptions wopts;
+  wopts.durable_header = true;  // a session exists only once its header is on the disk
+  wopts.no_follow = true;       // the state directory is the daemon's alone
+  auto w = CaptureWriter::open(cap, meta, std::move(wopts));
   if (!w) {
-    return Unexpected{
-        StartupError{kExitCantCreate, "cannot open capture: " + w.error().to_string()}};
+    abandon_new_session(cfg_.daemon.state_dir, session_);
+    return Unexpected{StartupError{
+        kExitCantCreate, "cannot open capture: " + w.error().to_string() +
+                             (session_.resumed ? std::string{} : " (no session was begun)")}};
   }
   capture_.emplace(std::move(w.value()));
   if (session_.resumed) {
@@ -576,7 +610,13 @@ void Daemon::check_silence() {
   const auto ev = silence_.update(pipeline_->link().replies, std::chrono::steady_clock::now());
   if (!ev) return;
   const double silent_s = std::chrono::duration<double>(ev->silent_for).count();
-  if (ev->kind == SilenceMonitor::Event::Kind::silent) {
+  if (ev->kind == SilenceMonitor::Event::Kind::host_stall) {
+    spdlog::warn(
+        "host stall: nightskyd did not run for {:.1f} s (the process was stopped, or the machine "
+        "paused or starved of CPU): no poll could be sent, the tracker is not to blame; the "
+        "missed slots are counted",
+        silent_s);
+  } else if (ev->kind == SilenceMonitor::Event::Kind::silent) {
     spdlog::warn(
         "tracker silent: no valid reply for {:.1f} s (acquisition.silence_warning_s = {}); "
         "polling goes on ({} timeouts so far)",

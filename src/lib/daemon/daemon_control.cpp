@@ -100,6 +100,9 @@ nlohmann::json Daemon::status_document() const {
     j["acquisition"]["tracker_silent_s"] =
         silent ? json(std::chrono::duration<double>(*silent).count()) : json(nullptr);
     j["acquisition"]["tracker_silent"] = silence_.warned();
+    j["acquisition"]["host_stalls"] = silence_.host_stalls();
+    j["acquisition"]["longest_host_stall_s"] =
+        std::chrono::duration<double>(silence_.longest_host_stall()).count();
     j["acquisition"]["silence_warnings"] = silence_.warnings();
     j["acquisition"]["silence_warning_s"] = cfg_.acquisition.silence_warning_s;
   }

@@ -1,5 +1,7 @@
 #include "nightsky/daemon/operator_warnings.hpp"
 
+#include <algorithm>
+
 namespace nightsky {
 
 void SilenceMonitor::start(std::uint64_t valid_replies, Clock::time_point now) {
@@ -7,6 +9,7 @@ void SilenceMonitor::start(std::uint64_t valid_replies, Clock::time_point now) {
   warned_ = false;
   replies_seen_ = valid_replies;
   last_reply_ = now;
+  last_update_ = now;
 }
 
 void SilenceMonitor::stop() {
@@ -17,6 +20,15 @@ void SilenceMonitor::stop() {
 std::optional<SilenceMonitor::Event> SilenceMonitor::update(std::uint64_t valid_replies,
                                                             Clock::time_point now) {
   if (!running_) return std::nullopt;
+  const auto since_update = now - last_update_;
+  last_update_ = now;
+  if (since_update >= stall_gap_) {
+    // The daemon did not run: the tracker had no request to answer. That time is not silence.
+    last_reply_ += since_update;
+    ++host_stalls_;
+    longest_stall_ = std::max(longest_stall_, std::chrono::nanoseconds(since_update));
+    return Event{Event::Kind::host_stall, since_update};
+  }
   if (valid_replies != replies_seen_) {
     replies_seen_ = valid_replies;
     const auto silent = now - last_reply_;

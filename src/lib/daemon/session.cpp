@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <cstdio>
 #include <ctime>
@@ -61,7 +62,8 @@ IoError in_use_error(const std::string& state_dir, const std::string& holder) {
 
 std::optional<IoError> state_dir_in_use(const std::string& state_dir) {
   // Read-only and a shared lock, at once released: the lock file is neither created nor written.
-  UniqueFd fd(::open((state_dir + "/.lock").c_str(), O_RDONLY | O_CLOEXEC));
+  UniqueFd fd(
+      ::open((state_dir + "/.lock").c_str(), O_RDONLY | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC));
   if (!fd) return std::nullopt;
   if (::flock(fd.get(), LOCK_SH | LOCK_NB) == 0) return std::nullopt;
   if (errno != EWOULDBLOCK) return std::nullopt;  // lock_state_dir reports it
@@ -78,8 +80,15 @@ IoResult<UniqueFd> lock_state_dir(const std::string& state_dir) {
     return Unexpected{last_os_error("state directory is not writable: ", state_dir)};
   }
   const std::string lock_path = state_dir + "/.lock";
-  UniqueFd fd(::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644));
+  // Never through a link, and only a regular file of ours (state_dir_guard.hpp).
+  UniqueFd fd(::open(lock_path.c_str(),
+                     O_RDWR | O_CREAT | O_NOFOLLOW | O_NONBLOCK | O_NOCTTY | O_CLOEXEC, 0644));
   if (!fd) return Unexpected{last_os_error("cannot open lock file ", lock_path)};
+  struct stat lst {};
+  if (::fstat(fd.get(), &lst) != 0 || !S_ISREG(lst.st_mode) || lst.st_uid != ::geteuid()) {
+    return Unexpected{os_error(
+        EPERM, "lock file " + lock_path + " is not a regular file of nightskyd's user: refused")};
+  }
   if (::flock(fd.get(), LOCK_EX | LOCK_NB) != 0) {
     const int err = errno;
     if (err == EWOULDBLOCK) return Unexpected{in_use_error(state_dir, lock_holder(fd.get()))};
@@ -131,9 +140,26 @@ IoResult<SessionDir> open_session(const std::string& state_dir, bool new_session
   return SessionDir{dir, false};
 }
 
+void abandon_new_session(const std::string& state_dir, const SessionDir& session) {
+  if (session.resumed) return;
+  const std::string name = fs::path(session.path).filename().string();
+  ::unlink(session.capture_path().c_str());
+  ::unlink(session.stats_path().c_str());
+  ::rmdir(session.path.c_str());
+  const std::string current = state_dir + "/current";
+  std::array<char, 256> target{};
+  const ssize_t n = ::readlink(current.c_str(), target.data(), target.size() - 1);
+  if (n > 0 && std::string(target.data(), static_cast<std::size_t>(n)) == name) {
+    ::unlink(current.c_str());
+  }
+  (void)fsync_dir(state_dir);
+}
+
 IoResult<void> write_file_atomic(const std::string& path, std::string_view content) {
   const std::string tmp = path + ".tmp";
-  UniqueFd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
+  // A fresh file, never through a link or into a file someone left there.
+  ::unlink(tmp.c_str());
+  UniqueFd fd(::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644));
   if (!fd) return Unexpected{last_os_error("cannot create ", tmp)};
   if (auto w = write_all_fd(fd.get(), content, tmp); !w) return w;
   if (::fsync(fd.get()) != 0) return Unexpected{last_os_error("cannot fsync ", tmp)};

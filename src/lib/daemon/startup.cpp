@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "nightsky/core/errno_text.hpp"
+#include "nightsky/daemon/state_dir_guard.hpp"
 
 namespace nightsky {
 
@@ -49,6 +50,9 @@ Expected<void, StartupError> check_state_dir(const std::string& state_dir) {
     return Unexpected{StartupError{
         kExitCantCreate, last_os_error("state directory is not writable: ", state_dir).message}};
   }
+  if (auto ours = check_state_dir_is_ours(state_dir); !ours) {
+    return Unexpected{StartupError{kExitCantCreate, ours.error().message}};
+  }
   return {};
 }
 
@@ -63,6 +67,10 @@ Expected<void, StartupError> prepare_state_dir(const std::string& state_dir) {
       return Unexpected{
           StartupError{kExitCantCreate,
                        os_error(ec.value(), "cannot create state directory " + state_dir).message}};
+    }
+    // Writable by nightskyd's user alone, whatever the umask (state_dir_guard.hpp).
+    if (::stat(state_dir.c_str(), &st) == 0 && (st.st_mode & (S_IWGRP | S_IWOTH)) != 0) {
+      ::chmod(state_dir.c_str(), st.st_mode & 07755);
     }
   }
   if (::access(state_dir.c_str(), W_OK | X_OK) != 0) {

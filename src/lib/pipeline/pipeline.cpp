@@ -33,11 +33,13 @@ void Pipeline::on_record(const CaptureRecord& r) {
   last_t_ = t;
   switch (r.dir) {
     case CaptureRecord::Dir::tx:
+      link_idle_since_reset_ = false;
       // Outcomes emitted inside on_tx close the *previous* request: they keep its clock verdict.
       link_.on_tx(t, r.bytes);
       pending_clock_ok_ = clock_ok_now();
       break;
     case CaptureRecord::Dir::rx:
+      link_idle_since_reset_ = false;
       link_.on_rx(t, r.bytes);
       break;
     case CaptureRecord::Dir::ev:
@@ -50,6 +52,8 @@ void Pipeline::on_record(const CaptureRecord& r) {
 
 void Pipeline::end_stream() {
   link_.finish();
+  if (link_idle_since_reset_) return;
+  link_idle_since_reset_ = true;
   ++link_resets_;
 }
 

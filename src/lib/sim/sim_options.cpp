@@ -1,4 +1,5 @@
 #include "nightsky/sim/sim_options.hpp"
+#include "nightsky/core/date_range.hpp"
 
 #include "nightsky/core/rotation.hpp"
 #include "nightsky/earth/time_scales.hpp"
@@ -125,7 +126,9 @@ void add_model_options(CLI::App& app, SimOptions& o) {
 void finish_model_options(SimOptions& o) {
   GeneratorConfig& g = o.gen;
   const auto start = parse_utc_iso(o.start_iso);
-  if (!start) throw CLI::ValidationError("--start", "not an ISO 8601 UTC time: " + o.start_iso);
+  if (!start)
+    throw CLI::ValidationError("--start", std::string("not an ISO 8601 UTC time within ") +
+                                              kSupportedDates + ": " + o.start_iso);
   g.start = *start;
   if (!(g.rate_hz > 0.0 && g.rate_hz <= 50.0))
     throw CLI::ValidationError("--rate-hz", "must be in (0, 50]");

@@ -12,6 +12,7 @@
 
 #include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/capture/capture_writer.hpp"
+#include "nightsky/capture/session_capture.hpp"
 
 namespace nightsky {
 namespace {
@@ -625,6 +626,85 @@ TEST(CaptureWriter, RealFullDeviceNeverThrows) {
   EXPECT_LE(w->status().backlog_bytes, 64U);
   EXPECT_GT(w->status().dropped_records, 90U);
   EXPECT_FALSE(w->sync());
+}
+
+}  // namespace
+}  // namespace nightsky
+
+namespace nightsky {
+namespace {
+
+// Issue 21: nightskyd's capture is durable from its first byte. With durable_header the header
+// is written and synced inside open(), or open() fails and leaves an empty file (a full disk):
+// before, the header waited in the backlog and was dropped at the stop, leaving 0 bytes.
+TEST(CaptureWriter, ADurableHeaderIsOnTheDiskOrOpenFails) {
+  TempPath p;
+  CaptureWriterOptions full;
+  full.durable_header = true;
+  full.write_fn = [](int, const void*, std::size_t) -> ssize_t {
+    errno = ENOSPC;
+    return -1;
+  };
+  auto refused = CaptureWriter::open(p.str(), {{"device", "/dev/ttyUSB0"}}, full);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().errno_value, ENOSPC);
+  EXPECT_NE(refused.error().to_string().find("cannot write the capture header"), std::string::npos);
+  EXPECT_EQ(read_file(p.str()), "");
+  // Half a header written, then the disk is full: cut back to nothing, not a torn header.
+  CaptureWriterOptions half = full;
+  bool first = true;
+  half.write_fn = [&first](int fd, const void* b, std::size_t n) -> ssize_t {
+    if (first) {
+      first = false;
+      return ::write(fd, b, n / 2);
+    }
+    errno = ENOSPC;
+    return -1;
+  };
+  ASSERT_FALSE(CaptureWriter::open(p.str(), {{"device", "/dev/ttyUSB0"}}, half));
+  EXPECT_EQ(read_file(p.str()), "");
+  CaptureWriterOptions ok;
+  ok.durable_header = true;
+  auto w = CaptureWriter::open(p.str(), {{"device", "/dev/ttyUSB0"}}, ok);
+  ASSERT_TRUE(w);
+  EXPECT_EQ(read_file(p.str()), "# nightsky-capture 1\n# device: /dev/ttyUSB0\n");  // before any
+  EXPECT_EQ(w->status().bytes_written, 44u);                                        // sync()
+}
+
+TEST(CaptureWriter, NoFollowRefusesALinkAndAnotherUsersFile) {
+  TempPath target, link;
+  { std::ofstream(target.str()) << "someone else's\nlast"; }
+  std::filesystem::remove(link.str());
+  std::filesystem::create_symlink(target.str(), link.str());
+  CaptureWriterOptions o;
+  o.no_follow = true;
+  auto r = CaptureWriter::open(link.str(), {}, o);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().errno_value, ELOOP);
+  EXPECT_NE(r.error().to_string().find("is a symbolic link: refused"), std::string::npos);
+  EXPECT_EQ(read_file(target.str()), "someone else's\nlast");  // not cut, nothing appended
+  if (::geteuid() == 0) {
+    ASSERT_EQ(::chown(target.str().c_str(), 65534, 65534), 0);
+    auto foreign = CaptureWriter::open(target.str(), {}, o);
+    ASSERT_FALSE(foreign);
+    EXPECT_NE(foreign.error().to_string().find("not a regular file of this user"),
+              std::string::npos);
+    EXPECT_EQ(read_file(target.str()), "someone else's\nlast");
+  }
+}
+
+TEST(SessionCapture, WithoutHeaderIsAnEmptyFileOrATornMagicLineOnly) {
+  TempPath p;
+  EXPECT_FALSE(capture_without_header(p.str()));  // no file
+  for (const char* torn : {"", "#", "# nights", "# nightsky-capture 1"}) {
+    write_file(p.str(), torn);
+    EXPECT_TRUE(capture_without_header(p.str())) << '"' << torn << '"';
+  }
+  for (const char* whole : {"# nightsky-capture 1\n", "# nightsky-capture 1\n# dev", "garbage",
+                            "# nightsky-capture 2"}) {
+    write_file(p.str(), whole);
+    EXPECT_FALSE(capture_without_header(p.str())) << '"' << whole << '"';
+  }
 }
 
 }  // namespace

@@ -345,6 +345,38 @@ boresight_1sigma_arcsec = -55
   EXPECT_EQ(p.size(), 19u);
 }
 
+// Issue 21: 1e-9 s spun a core at 100 %, 1e300 s never fired (or overflowed the clock) and
+// client_idle_timeout_s = 1e300 failed later "limits must be positive" without the key.
+TEST(Config, EveryIntervalIsRangeCheckedBothWaysWithItsKeyNamed) {
+  const char* keys[][2] = {
+      {"acquisition", "poll_interval_s"},   {"acquisition", "reply_timeout_s"},
+      {"acquisition", "silence_warning_s"}, {"daemon", "fsync_interval_s"},
+      {"daemon", "stats_interval_s"},       {"daemon", "client_idle_timeout_s"},
+      {"clock", "check_interval_s"},        {"clock", "max_error_s"}};
+  for (const char* value : {"1e-9", "1e300"}) {
+    for (const auto& k : keys) {
+      const std::string key = std::string(k[0]) + "." + k[1];
+      if (key == "clock.max_error_s" && std::string(value) == "1e-9") continue;  // a threshold
+      SCOPED_TRACE(key + " = " + value);
+      const auto p =
+          problems_of("[" + std::string(k[0]) + "]\n" + k[1] + " = " + std::string(value) + "\n");
+      ASSERT_EQ(p.size(), 1u);
+      EXPECT_TRUE(any_contains(p, key + ": must be ")) << p[0];
+      EXPECT_TRUE(any_contains(p, key, std::string(value) == "1e-9" ? "e-09)" : "e+300)")) << p[0];
+    }
+  }
+  const auto w = problems_of("[estimator]\nwindows_s = [600, 1e300]\n");
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_TRUE(any_contains(w, "estimator.windows_s", "element 2 must be > 0 and at most 1e7 s"));
+  const auto q = problems_of("[daemon]\nclient_queue_bytes = 2147483647\n");
+  ASSERT_EQ(q.size(), 1u);
+  EXPECT_TRUE(any_contains(q, "daemon.client_queue_bytes", "must be between 65536 and")) << q[0];
+  // The edges themselves are accepted.
+  EXPECT_NO_THROW(load_config_string(
+      "[acquisition]\npoll_interval_s = 0.01\n[daemon]\nclient_idle_timeout_s = 604800\n",
+      "edges.toml"));
+}
+
 TEST(Config, AllProblemsAtOnceOnePerLineWithPositions) {
   const std::string text =
       "[estimator]\n"               // 1
@@ -403,7 +435,7 @@ TEST(Config, ValidateAfterFlagsListsEveryProblem) {
     ASSERT_EQ(e.problems().size(), 4u);
     const auto& p = e.problems();
     EXPECT_TRUE(any_contains(p, "acquisition.baud: must be a standard rate"));
-    EXPECT_TRUE(any_contains(p, "acquisition.poll_interval_s: must be > 0"));
+    EXPECT_TRUE(any_contains(p, "acquisition.poll_interval_s: must be between 0.01 and 3600 s"));
     EXPECT_TRUE(any_contains(p, "daemon.socket: must be at most 107 bytes"));
     EXPECT_TRUE(any_contains(p, "estimator.windows_s: must list at least one window"));
   }

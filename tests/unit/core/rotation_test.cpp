@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "nightsky/core/date_range.hpp"
 #include "nightsky/core/linalg.hpp"
 #include "nightsky/core/rotation.hpp"
 #include "nightsky/core/time.hpp"
@@ -115,4 +116,31 @@ TEST(Time, IsoFormatAndParse) {
   EXPECT_EQ(format_utc_iso(UtcNs{-1}), "1969-12-31T23:59:59.999Z");
   EXPECT_FALSE(parse_utc_iso("2026-13-18T19:00:00Z"));
   EXPECT_FALSE(parse_utc_iso("yesterday"));
+}
+
+// Issue 21: a clock in 2263 is past the end of int64 nanoseconds (2262-04-11) and named a
+// session 1678-06-12. Dates outside 1970-01-01 .. 2200-01-01 are refused, with the year named.
+TEST(Time, DatesOutsideTheSupportedSpanAreRefused) {
+  EXPECT_TRUE(parse_utc_iso("1970-01-01T00:00:00Z"));
+  EXPECT_TRUE(parse_utc_iso("2199-12-31T23:59:59.999Z"));
+  EXPECT_FALSE(parse_utc_iso("1969-12-31T23:59:59Z"));
+  EXPECT_FALSE(parse_utc_iso("2200-01-01T00:00:00Z"));
+  EXPECT_FALSE(parse_utc_iso("2263-01-01T00:00:00Z"));
+  EXPECT_FALSE(parse_utc_iso("9999-12-31T23:59:59Z"));
+
+  EXPECT_EQ(utc_year_of(0), 1970);
+  EXPECT_EQ(utc_year_of(-1), 1969);
+  EXPECT_EQ(utc_year_of(kEndSupportedUnixS), 2200);
+  EXPECT_EQ(utc_year_of(kEndSupportedUnixS - 1), 2199);
+  EXPECT_EQ(utc_year_of(9'309'000'000), 2264);  // 2264-12-xx, past int64 ns
+  EXPECT_FALSE(unsupported_date(0));
+  EXPECT_FALSE(unsupported_date(1'797'620'400));  // 2026-12-18
+  EXPECT_FALSE(unsupported_date(kEndSupportedUnixS - 1));
+  const auto late = unsupported_date(9'309'000'000);
+  ASSERT_TRUE(late);
+  EXPECT_EQ(*late,
+            "year 2264 is outside the dates nightsky handles (1970-01-01 to 2200-01-01 UTC)");
+  ASSERT_TRUE(unsupported_date(-86400));
+  EXPECT_NE(unsupported_date(-86400)->find("year 1969"), std::string::npos);
+  ASSERT_TRUE(unsupported_date(kEndSupportedUnixS));
 }

@@ -67,6 +67,36 @@ TEST(SilenceMonitor, SilenceCountsFromThePortOpenAndNotWhileClosed) {
   EXPECT_EQ(m.warnings(), 1u);
 }
 
+// Issue 21: SIGSTOP for 30 s (or a paused VM) is a gap in the daemon's own updates, which come
+// every second while it runs: reported as a host stall, and that time is not tracker silence.
+TEST(SilenceMonitor, AGapInTheUpdatesIsAHostStallNotASilentTracker) {
+  SilenceMonitor m(10s, SilenceMonitor::kStallGap);
+  m.start(0, kT0);
+  std::uint64_t replies = 0;
+  for (int i = 1; i <= 5; ++i) EXPECT_FALSE(m.update(++replies, kT0 + i * 1s)) << i;
+  const auto stall = m.update(replies, kT0 + 35s);  // stopped from 5 s to 35 s
+  ASSERT_TRUE(stall);
+  EXPECT_EQ(stall->kind, Kind::host_stall);
+  EXPECT_EQ(stall->silent_for, 30s);
+  EXPECT_FALSE(m.warned());
+  EXPECT_EQ(m.host_stalls(), 1u);
+  EXPECT_EQ(m.longest_host_stall(), 30s);
+  // Running again: the tracker answers at once, nothing about silence is said.
+  EXPECT_FALSE(m.update(++replies, kT0 + 35s + 200ms));
+  EXPECT_EQ(m.warnings(), 0u);
+  // A tracker really silent after the stall is still warned about, counted from the resume.
+  for (int i = 1; i < 10; ++i) EXPECT_FALSE(m.update(replies, kT0 + 35s + 200ms + i * 1s)) << i;
+  const auto w = m.update(replies, kT0 + 45s + 200ms);
+  ASSERT_TRUE(w);
+  EXPECT_EQ(w->kind, Kind::silent);
+  EXPECT_EQ(w->silent_for, 10s);
+  // Updates 4.9 s apart (a busy machine) are no stall.
+  SilenceMonitor b(100s, SilenceMonitor::kStallGap);
+  b.start(0, kT0);
+  for (int i = 1; i <= 10; ++i) EXPECT_FALSE(b.update(0, kT0 + i * 4900ms)) << i;
+  EXPECT_EQ(b.host_stalls(), 0u);
+}
+
 TEST(ClockWarningSchedule, WarnsAtStartThenEveryTenMinutesWhileItLasts) {
   ClockWarningSchedule s;
   EXPECT_EQ(s.update(false, kT0, true), Say::warn);

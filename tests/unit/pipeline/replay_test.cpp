@@ -123,6 +123,20 @@ TEST(Replay, SeveralCapturesAreOneNight) {
   EXPECT_EQ(two["link"]["resets"], 2);
 }
 
+// Issue 21: after a clean stop the daemon has counted one reset (its `link closed`); the end of
+// the file right after it is the same reset, not a second one. Traffic after a close (a resume)
+// makes the next end a reset of its own.
+TEST(Replay, TheEndOfTheFileRightAfterLinkClosedIsTheSameReset) {
+  std::string text = test::read_file(kData + "/night-faults.cap");
+  const std::string closed =
+      format_event(LinkEvent{LinkEvent::State::closed, {}, {}, "session end"});
+  text += "1797621299662402890 ev " + closed + "\n";
+  EXPECT_EQ(replay_json({write_temp("stopped.cap", text)})["link"]["resets"], 1);
+  // A resume: closed, traffic again, and the file ends without a close (a crash).
+  text += "1797621299762402890 rx c0\n";
+  EXPECT_EQ(replay_json({write_temp("resumed.cap", text)})["link"]["resets"], 2);
+}
+
 TEST(ReplayBadInput, EmptyFileIsAClearError) {
   Pipeline p(PipelineConfig{}, Pipeline::Source::replay);
   auto r = replay_captures({write_temp("empty.cap", "")}, p);
