@@ -236,8 +236,12 @@ The same table for every nightsky program (sysexits(3)):
 # EXAMPLES
 
 	nightsky-sim capture -o night.cap --duration-s 36000 --crc 0.002
-	nightsky-sim pty --link /tmp/startracker &
-	nightskyd --device /tmp/startracker --state-dir /tmp/ns
+	nightsky-sim pty --link ~/startracker &
+	nightskyd --device ~/startracker --state-dir ~/nightsky-state
+
+The state directory is a private one (in the home directory, not under _/tmp_, where another
+user could have made it first: *nightskyd* refuses a state directory that is not its user's,
+nightskyd(8)).
 
 # SEE ALSO
 

@@ -50,7 +50,7 @@ Integers may be written in decimal or as TOML hex, octal or binary literals (0x2
 
 *windows_s* = [600.0, 3600.0]
 	Rolling windows, seconds: figures are also published over the last N seconds for each
-	entry. At least one; each > 0; no duplicates.
+	entry. At least one; each > 0 and at most 1e7; no duplicates.
 
 *earth_rate_tolerance* = 1e-3
 	The measured rotation rate may differ from the Earth's by at most this fraction before the
@@ -129,10 +129,11 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 	Line speed (8N1, no flow control), a standard rate from 1200 to 4000000.
 
 *poll_interval_s* = 0.5
-	COMBINATION request period, seconds. > 0.
+	COMBINATION request period, seconds. 0.01 to 3600.
 
 *reply_timeout_s* = 1.0
-	A request without a complete reply after this is counted as _timeout_ (or _crc_). > 0.
+	A request without a complete reply after this is counted as _timeout_ (or _crc_). 0.001 to
+	60 s.
 
 *send_init* = true
 	Send INIT at start-up, before PING.
@@ -141,7 +142,9 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 	Seconds without a valid reply from the tracker (a decoded reply frame: solution, NACK or
 	PING answer) while the port is open before *nightskyd* logs one warning; when the tracker
 	answers again it logs one line with the silent duration. The status reply shows the
-	silence (_acquisition.tracker_silent_s_). > 0.
+	silence (_acquisition.tracker_silent_s_). 0.1 to 86400. A gap of 5 s or more in which
+	*nightskyd* itself did not run (SIGSTOP, a paused virtual machine) is logged as a host stall
+	(_acquisition.host_stalls_), not as a silent tracker, and is not counted as silence.
 
 # [daemon]
 
@@ -154,10 +157,10 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 	bytes.
 
 *fsync_interval_s* = 5.0
-	The capture is fsync'd at least this often, seconds. > 0.
+	The capture is fsync'd at least this often, seconds. 0.01 to 3600.
 
 *stats_interval_s* = 10.0
-	_stats.json_ is rewritten (atomically) this often, seconds. > 0.
+	_stats.json_ is rewritten (atomically) this often, seconds. 0.1 to 3600.
 
 *max_clients* = 32
 	Most control-socket clients at once. 1 to 1024. The last slot is kept for the daemon's uid
@@ -167,12 +170,13 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 	Longest control request line, bytes. 64 to 1048576.
 
 *client_queue_bytes* = 1048576
-	Per-client output queue, bytes; a client that lets more pile up is dropped. At least 65536.
+	Per-client output queue, bytes; a client that lets more pile up is dropped. 65536 to
+	1073741824.
 
 *client_idle_timeout_s* = 600.0
 	A client that sends nothing for this long is closed (watchers excepted), seconds; so is any
 	client, watchers included, whose queued output has not moved for this long (it stopped
-	reading). > 0.
+	reading). 0.1 to 604800 (a week).
 
 # [session]
 
@@ -211,10 +215,12 @@ depends on the site. Neither key has a default.
 # [clock]
 
 *check_interval_s* = 2.0
-	The kernel clock-discipline state (adjtimex, read-only) is checked this often, seconds.
+	The kernel clock-discipline state (adjtimex, read-only) is checked this often, seconds. 0.1
+	to 3600.
 
 *max_error_s* = 1e-3
 	Samples are rejected as _clock_ while the kernel's estimated error exceeds this, seconds.
+	> 0, at most 86400.
 
 *require_sync* = true
 	Also reject samples as _clock_ while the kernel says the clock is unsynchronised.

@@ -24,6 +24,24 @@ Each run is a session: a directory _STATE_DIR_/<UTC start>/ holding _capture_ an
 with _STATE_DIR_/current a symbolic link to the latest one. A restarted daemon resumes the
 session _current_ names (replaying its capture) unless *--new-session* is given.
 
+A capture is durable from its first byte: a session is begun only once its capture's header is
+written and fsynced (on a full disk the start fails with 73 and leaves no session behind, and a
+later start, once there is space, records normally). A capture that recorded nothing (empty, or
+a torn header such as _# nights_, left by an older version or a crash) is resumed by writing its
+header again. A session whose capture cannot be replayed (malformed further on, unreadable) is
+not resumed and nothing is appended to it: the daemon logs an error naming it ("cannot resume
+session ...: ...; the session is left as it was and a new one is started") and records into a
+new session, so a broken night never becomes a restart loop under systemd; the old session is
+then a finished one, archived losslessly like any other.
+
+The state directory is the daemon's alone. Before anything is created or written, it must be a
+directory owned by the daemon's user and writable by no one else, and every entry in it and in
+its session directories must be owned by that user and must not be a symbolic link, except
+_current_, which must name a session directory beside it by a plain name. A planted link
+(_.lock_, _current_ pointing elsewhere, _current/capture_, _stats.json.tmp_) or another user's
+file is refused with 73 and a message naming it; every file there is also opened with
+O_NOFOLLOW. Use a private directory (not one under _/tmp_ that another user could have made).
+
 Left for weeks, the daemon keeps one session per night by itself: when a usable sample comes
 after *session.new_night_after_gap_s* (default 3 h) without one, the session is closed (its final
 _stats.json_ written) and a new one started, whose first sample is that one; the log says
@@ -136,15 +154,14 @@ The same table for every nightsky program (sysexits(3)):
 	Command line usage error: an unknown option, a missing argument; no device given (neither
 	*--device* nor *acquisition.device*).
 
-*65* (EX_DATAERR)
-	The session to resume has a capture that cannot be replayed (start with *--new-session*).
-
 *66* (EX_NOINPUT)
 	The *--config* file does not exist; the device does not exist.
 
 *73* (EX_CANTCREAT)
-	The state directory cannot be created, is not a directory or is not writable; the session
-	directory or its capture cannot be created.
+	The state directory cannot be created, is not a directory or is not writable, is not the
+	daemon's (another owner, writable by group or others) or holds a symbolic link or another
+	user's file (see DESCRIPTION); the session directory or its capture cannot be created, or
+	the capture's header cannot be written and synced (a full disk: no session is begun).
 
 *73* (EX_CANTCREAT)
 	*export.prometheus_textfile* names a FIFO, socket, device or directory, or a missing or
@@ -157,12 +174,20 @@ The same table for every nightsky program (sysexits(3)):
 	listens on it); the event loop failed while running; *--list-ports* could not list the
 	ports.
 
+*75* (EX_TEMPFAIL)
+	The system clock reads a date outside 1970-01-01 to 2200-01-01 UTC (a session is named
+	after it, and nanoseconds since 1970 end in 2262): no session is begun until the clock is
+	set.
+
 *78* (EX_CONFIG)
-	The configuration is invalid: unknown keys, wrong types, values out of range (all are
-	listed); the control socket path is longer than 107 bytes.
+	The configuration is invalid: unknown keys, wrong types, values out of range, every interval
+	and limit included (all are listed, each with its key); the control socket path is longer
+	than 107 bytes.
 
 *nightsky@.service* restarts the daemon on failure except after 64 and 78
 (_RestartPreventExitStatus=64 78_), which need someone to edit the unit or the configuration.
+A session that cannot be resumed is no failure (a new session is started), so it does not make
+the unit restart again and again.
 
 # FILES
 
