@@ -142,7 +142,8 @@ nightsky_module(daemon
           ${L}/daemon/session.cpp ${L}/daemon/session_archiver.cpp ${L}/daemon/session_catalog.cpp
           ${L}/daemon/startup.cpp ${L}/daemon/journal_log.cpp ${L}/daemon/operator_warnings.cpp
           ${L}/daemon/worker_thread.cpp
-          ${L}/daemon/stats_builder.cpp
+          ${L}/daemon/stats_builder.cpp ${L}/daemon/clock_step.cpp
+          ${L}/daemon/mark_limiter.cpp ${L}/daemon/sessions_index.cpp
   DEPENDS nightsky::config nightsky::control nightsky::pipeline spdlog::spdlog
   PRIVATE_DEPENDS PkgConfig::SERIALPORT Threads::Threads)
 

@@ -3,24 +3,34 @@
 // bound holds again when the marks come back from the capture on resume.
 #include <gtest/gtest.h>
 
+#include <thread>
+#include <vector>
+
 #include "support/daemon_harness.hpp"
 
 namespace nightsky::test {
 namespace {
 
+/// Replies of one connection's marks: ok and refused (error) counts.
+struct MarkReplies {
+  std::size_t ok = 0, refused = 0;
+  std::string last_error;
+};
+
 /// Sends marks `first` .. `first + n - 1` ("<number> <text>") on one connection, reading the
 /// replies as they come (the daemon stops reading a client whose replies are queued); returns the
 /// number of "ok" replies.
-std::size_t send_marks(const std::string& socket_path, std::size_t first, std::size_t n,
-                       const std::string& text) {
+MarkReplies send_marks_counted(const std::string& socket_path, std::size_t first, std::size_t n,
+                               const std::string& text) {
+  MarkReplies out_r;
   const int fd = connect_control(socket_path);
-  if (fd < 0) return 0;
+  if (fd < 0) return out_r;
   std::string out;
   for (std::size_t i = 0; i < n; ++i)
     out +=
         nlohmann::json{{"cmd", "mark"}, {"text", std::to_string(first + i) + " " + text}}.dump() +
         "\n";
-  std::size_t sent = 0, ok = 0, replies = 0;
+  std::size_t sent = 0, replies = 0;
   std::string in;
   const auto end = Clock::now() + 120s;  // a failure timeout, not the measured condition
   while (replies < n && Clock::now() < end) {
@@ -41,17 +51,32 @@ std::size_t send_marks(const std::string& socket_path, std::size_t first, std::s
         const auto j = nlohmann::json::parse(in.substr(0, nl), nullptr, false);
         in.erase(0, nl + 1);
         ++replies;
-        if (!j.is_discarded() && j.value("class", "") == "ok") ++ok;
+        if (!j.is_discarded() && j.value("class", "") == "ok") {
+          ++out_r.ok;
+        } else if (!j.is_discarded() && j.value("class", "") == "error") {
+          ++out_r.refused;
+          out_r.last_error = j.value("error", "");
+        }
       }
     }
   }
   ::close(fd);
-  return ok;
+  return out_r;
+}
+
+std::size_t send_marks(const std::string& socket_path, std::size_t first, std::size_t n,
+                       const std::string& text) {
+  return send_marks_counted(socket_path, first, n, text).ok;
 }
 
 TEST(DaemonMarks, TwentyThousandMarksKeepTheStatsReplyBoundedAlsoAfterResume) {
   TempDir tmp;
   DaemonRig rig(tmp.path);
+  // The mark limits raised far above the defaults (the next tests hold those): what is shown
+  // here is the bound on the marks kept, whatever the limits let through.
+  rig.daemon_extra =
+      "mark_burst = 1e6\nmark_rate_hz = 1e6\nmark_total_burst = 1e6\nmark_total_rate_hz = 1e6\n"
+      "max_marks_per_session = 100000\n";
   rig.write_config(0.1, 1.0, 60.0);
   ASSERT_TRUE(rig.start_sim({"--seed", "5"}));
   ASSERT_TRUE(rig.start_daemon());
@@ -107,6 +132,90 @@ TEST(DaemonMarks, TwentyThousandMarksKeepTheStatsReplyBoundedAlsoAfterResume) {
   EXPECT_EQ((*one)["truncated"], true);
   EXPECT_EQ((*one)["text"].get<std::string>().size(), 200u);
   EXPECT_EQ((*one)["marks_total"], 20001);
+  rig.daemon.signal(SIGTERM);
+  EXPECT_EQ(rig.daemon.wait_exit(60s), 0);
+}
+
+std::uint64_t file_size_or_0(const std::string& path) {
+  std::error_code ec;
+  const auto n = std::filesystem::file_size(path, ec);
+  return ec ? 0 : n;
+}
+
+// Issue 21: with the default limits a flood of marks from four connections costs neither samples
+// nor disk: the excess is refused with an error reply and counted, the capture grows by the
+// marks let through only (burst + rate x time), and no poll slot is missed.
+TEST(DaemonMarks, AFloodIsRateLimitedRefusedAndCountedWithNoMissedSlot) {
+  TempDir tmp;
+  DaemonRig rig(tmp.path);
+  rig.write_config(0.2, 1.0, 60.0);
+  ASSERT_TRUE(rig.start_sim({"--seed", "6"}));
+  ASSERT_TRUE(rig.start_daemon());
+  ASSERT_TRUE(wait_until([&] { return rig.accepted() >= 5; }, 120s)) << rig.daemon_log();
+  const std::string capture = current_target(rig.state) + "/capture";
+  const auto before = rig.request("status");
+  ASSERT_TRUE(before);
+  const std::uint64_t bytes_before = (*before)["capture"]["bytes_written"].get<std::uint64_t>();
+  const auto t0 = Clock::now();
+  std::vector<MarkReplies> got(4);
+  {
+    std::vector<std::thread> th;
+    for (std::size_t k = 0; k < 4; ++k)
+      th.emplace_back([&, k] { got[k] = send_marks_counted(rig.socket, k * 5000, 5000, "flood"); });
+    for (auto& t : th) t.join();
+  }
+  const double elapsed_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::size_t ok = 0, refused = 0;
+  for (const auto& g : got) {
+    ok += g.ok;
+    refused += g.refused;
+    EXPECT_EQ(g.ok + g.refused, 5000u);
+    EXPECT_LE(g.ok, 10u + static_cast<std::size_t>(elapsed_s * 1.0) + 1);  // per connection
+  }
+  EXPECT_EQ(ok + refused, 20000u);
+  EXPECT_GE(ok, 30u);  // the overall burst, at least
+  EXPECT_LE(ok, 30u + static_cast<std::size_t>(elapsed_s * 5.0) + 1);  // overall
+  EXPECT_NE(got[0].last_error.find("mark refused"), std::string::npos) << got[0].last_error;
+
+  const auto after = rig.request("status");
+  ASSERT_TRUE(after);
+  EXPECT_EQ((*after)["socket"]["marks_refused_rate"], refused);
+  EXPECT_EQ((*after)["acquisition"]["slots_missed"], 0);
+  // The capture grew by the marks let through (each under 300 bytes) and the night's own records
+  // meanwhile, not by 20,000 marks (4.8 MB).
+  const std::uint64_t grown =
+      (*after)["capture"]["bytes_written"].get<std::uint64_t>() - bytes_before;
+  const std::uint64_t polls = (*after)["acquisition"]["polls_sent"].get<std::uint64_t>() -
+                              (*before)["acquisition"]["polls_sent"].get<std::uint64_t>();
+  EXPECT_LT(grown, ok * 300u + (polls + 20u) * 600u) << grown;
+  EXPECT_GT(file_size_or_0(capture), 0u);
+  rig.daemon.signal(SIGTERM);
+  EXPECT_EQ(rig.daemon.wait_exit(60s), 0);
+}
+
+TEST(DaemonMarks, ASessionHoldsAtMostItsMarkBudgetAlsoAfterResume) {
+  TempDir tmp;
+  DaemonRig rig(tmp.path);
+  rig.daemon_extra =
+      "mark_burst = 1e6\nmark_rate_hz = 1e6\nmark_total_burst = 1e6\nmark_total_rate_hz = 1e6\n"
+      "max_marks_per_session = 50\n";
+  rig.write_config(0.2, 1.0, 60.0);
+  ASSERT_TRUE(rig.start_sim({"--seed", "7"}));
+  ASSERT_TRUE(rig.start_daemon());
+  const auto r = send_marks_counted(rig.socket, 0, 80, "budget");
+  EXPECT_EQ(r.ok, 50u);
+  EXPECT_EQ(r.refused, 30u);
+  EXPECT_NE(r.last_error.find("daemon.max_marks_per_session"), std::string::npos) << r.last_error;
+  auto st = rig.request("status");
+  ASSERT_TRUE(st);
+  EXPECT_EQ((*st)["socket"]["marks_refused_budget"], 30);
+  rig.daemon.signal(SIGTERM);
+  ASSERT_EQ(rig.daemon.wait_exit(60s), 0);
+  rig.daemon.reset();
+  ASSERT_TRUE(rig.start_daemon());  // resumed: the 50 marks come back from the capture
+  const auto again = send_marks_counted(rig.socket, 100, 5, "budget");
+  EXPECT_EQ(again.ok, 0u);
+  EXPECT_EQ(again.refused, 5u);
   rig.daemon.signal(SIGTERM);
   EXPECT_EQ(rig.daemon.wait_exit(60s), 0);
 }

@@ -9,6 +9,7 @@
 
 #include "nightsky/capture/layer.hpp"
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -62,6 +63,15 @@ struct ClockEvent {
   ClockState clock;
 };
 
+/// {"event":"clock_step","step_s":...,"expected_ns":...}: CLOCK_REALTIME stepped against the
+/// monotonic clock by step_s (positive: forward) just before this record; `expected_ns` is what
+/// it would have read without the step. Time tags after it are in a new time base: the pipeline
+/// begins a new clock segment (docs/method.md, "Clock steps").
+struct ClockStepEvent {
+  double step_s = 0.0;
+  std::int64_t expected_ns = 0;
+};
+
 /// {"event":"mark","text":...}: an operator's annotation (nightskyctl mark).
 struct MarkEvent {
   std::string text;
@@ -80,8 +90,8 @@ struct UnknownEvent {
   std::string kind;
 };
 
-using CaptureEvent =
-    std::variant<SessionEvent, LinkEvent, ClockEvent, MarkEvent, ConfigEvent, UnknownEvent>;
+using CaptureEvent = std::variant<SessionEvent, LinkEvent, ClockEvent, ClockStepEvent, MarkEvent,
+                                  ConfigEvent, UnknownEvent>;
 
 /// The `ev` record's payload: one line of JSON. Numbers read back bit for bit.
 std::string format_event(const CaptureEvent& event);

@@ -36,8 +36,10 @@
 #include "nightsky/daemon/background_writer.hpp"
 #include "nightsky/daemon/clock_monitor.hpp"
 #include "nightsky/daemon/clock_recorder.hpp"
+#include "nightsky/daemon/clock_step.hpp"
 #include "nightsky/daemon/control_server.hpp"
 #include "nightsky/daemon/event_loop.hpp"
+#include "nightsky/daemon/mark_limiter.hpp"
 #include "nightsky/daemon/night_boundary.hpp"
 #include "nightsky/daemon/operator_warnings.hpp"
 #include "nightsky/daemon/pps_monitor.hpp"
@@ -45,6 +47,7 @@
 #include "nightsky/daemon/serial_port.hpp"
 #include "nightsky/daemon/session.hpp"
 #include "nightsky/daemon/session_archiver.hpp"
+#include "nightsky/daemon/sessions_index.hpp"
 #include "nightsky/daemon/startup.hpp"
 #include "nightsky/daemon/stats_builder.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
@@ -76,7 +79,9 @@ struct DaemonCounters {
   std::uint64_t new_nights = 0;     ///< sessions started by the night boundary
   std::uint64_t archives_done = 0;  ///< finished sessions' captures archived
   std::uint64_t archive_failures = 0;
-  std::uint64_t hangups = 0;  ///< SIGHUPs received (logged; the night goes on)
+  std::uint64_t hangups = 0;               ///< SIGHUPs received (logged; the night goes on)
+  std::uint64_t marks_refused_rate = 0;    ///< over a rate limit (mark_limiter.hpp)
+  std::uint64_t marks_refused_budget = 0;  ///< over kMaxMarksPerSession
 };
 
 class Daemon final : public ControlHandler, private RequestPort {
@@ -125,6 +130,10 @@ class Daemon final : public ControlHandler, private RequestPort {
   void collect_archives();           ///< once a second: hand over queued ones, log outcomes
   nlohmann::json sessions_document(const nlohmann::json& stats) const;
   void emit_event(const CaptureEvent& ev);  ///< an `ev` record, appended and fed
+  /// A record's time tag (CLOCK_REALTIME). A clock step seen by this read is logged and written
+  /// (a `clock_step` event) first, so the record that saw it is the first of the new segment.
+  UtcNs tag_now();
+  void on_clock_step(const ClockStep& step);
   void install_port(SerialPort port);
   void on_port_event(IoEvents ev);
   void lose_device(const std::string& why);
@@ -169,6 +178,8 @@ class Daemon final : public ControlHandler, private RequestPort {
   RequestEngine engine_;
   KernelClockSource clock_src_;
   ClockRecorder clock_rec_;
+  KernelTimeSource time_src_;
+  ClockStepDetector step_detector_;
   std::optional<ClockState> clock_now_;  ///< latest read (not necessarily written)
   std::unique_ptr<KernelPpsSource> pps_;
   std::optional<PpsSample> pps_last_;
@@ -201,6 +212,8 @@ class Daemon final : public ControlHandler, private RequestPort {
   NightBoundary night_;
   bool splitting_ = false;  ///< begin_new_night's own records bypass the night boundary
   std::unique_ptr<SessionArchiver> archiver_;
+  std::unique_ptr<SessionsIndex> sessions_index_;  ///< `sessions`, off the loop
+  MarkLimiter mark_limiter_;
   /// Captures waiting for the writer to be idle (at most kArchiveWait), with their queue time.
   std::vector<std::pair<std::string, std::chrono::steady_clock::time_point>> archive_backlog_;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();

@@ -34,6 +34,12 @@ struct DaemonConfig {
   std::size_t max_request_bytes = 4096;      ///< [daemon.max_request_bytes]
   std::size_t client_queue_bytes = 1 << 20;  ///< [daemon.client_queue_bytes] slow clients dropped
   double client_idle_timeout_s = 600.0;      ///< [daemon.client_idle_timeout_s]
+  /// `mark` limits (daemon/mark_limiter.hpp): per connection, for all together, per session.
+  double mark_burst = 10.0;                  ///< [daemon.mark_burst]
+  double mark_rate_hz = 1.0;                 ///< [daemon.mark_rate_hz]
+  double mark_total_burst = 30.0;            ///< [daemon.mark_total_burst]
+  double mark_total_rate_hz = 5.0;           ///< [daemon.mark_total_rate_hz]
+  std::size_t max_marks_per_session = 2000;  ///< [daemon.max_marks_per_session]
 };
 
 /// When nightskyd closes a session and starts the next one by itself ([session]).

@@ -2,6 +2,10 @@
 // new night (night_splitter.hpp) is the new night's first sample, in its capture and its
 // figures, and in no other: the old session's capture then replays to its final stats.json.
 //
+// Gaps are measured in one time base across clock steps: at a `clock_step` event the previous
+// sample's tag is moved by the step (NightSplitter::shift), so a gap is the time that passed on the
+// monotonic clock and a step is never a new night (docs/clock.md).
+//
 // Every record the daemon writes passes through feed() first. A SampleScreen (the Pipeline's
 // checks before the estimator, pipeline/sample_screen.hpp) sees every record, so the boundary
 // knows when a request is pending and whether its reply gives a usable sample. While a new
@@ -58,6 +62,13 @@ class NightBoundary {
 
  private:
   void note_usable();
+  /// A `clock_step` ev record: the splitter's time base follows the step.
+  void on_clock_step(const CaptureRecord& rec);
+
+  /// Steps seen since the pending request's tx (its sample's tag is in the time base before them).
+  std::int64_t shift_since_tx_ns_ = 0;
+  /// The shift that applies to the samples the current record closed.
+  std::int64_t closed_shift_ns_ = 0;
 
   SampleScreen screen_;
   NightSplitter splitter_;

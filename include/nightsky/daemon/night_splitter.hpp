@@ -46,6 +46,12 @@ class NightSplitter {
   /// time tag before the latest one, a clock step, is kept as the latest too: the gap is measured
   /// from the most recent sample the night received).
   void add(UtcNs t);
+  /// The wall clock stepped by `ns` (a clock_step event): the previous sample's tag is moved into
+  /// the new time base, so that the gap is the time that passed (the monotonic clock's), and a
+  /// step is never a new night.
+  void shift(std::int64_t ns) {
+    if (last_) last_->ns += ns;
+  }
   /// A new night begins; `last` seeds it (a resumed session: its last sample), or nothing.
   void reset(std::optional<UtcNs> last = std::nullopt);
 

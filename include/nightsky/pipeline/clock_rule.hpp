@@ -17,6 +17,9 @@ struct ClockConfig {
   double max_error_s = 1e-3;      ///< [clock.max_error_s] reject samples above this esterror
   bool require_sync = true;       ///< [clock.require_sync] reject when unsynchronised
   std::string pps_device;         ///< [clock.pps_device] e.g. /dev/pps0, empty = off (the daemon's)
+  /// [clock.step_threshold_s] a change of CLOCK_REALTIME against the monotonic clock larger than
+  /// this between two reads is a clock step (the daemon's; daemon/clock_step.hpp)
+  double step_threshold_s = 0.5;
 };
 
 /// May samples time-tagged under `s` be accepted? Two independent rules, each configurable:

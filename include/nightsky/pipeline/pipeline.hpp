@@ -9,6 +9,7 @@
 
 #include <deque>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,6 +46,19 @@ struct LastDecision {
   Vec3 error_rad = Vec3::Zero();
 };
 
+/// One clock segment of the night: the samples between two clock steps (`clock_step` events,
+/// docs/method.md "Clock steps"). Each has its own estimator, so no sample is judged against a
+/// frame built in another time base.
+struct ClockSegmentInfo {
+  std::size_t index = 0;
+  std::optional<double> step_before_s;  ///< the step that began it (nullopt: the first)
+  std::optional<UtcNs> began_t;         ///< time tag of that step's record
+  /// Its figures (the stats document's `clock_segments.segments[]` entry), frozen when it ended;
+  /// empty for the current segment (computed when asked).
+  nlohmann::json frozen;
+  std::uint64_t accepted = 0;
+};
+
 /// Counters of the clock-discipline events seen in the capture.
 struct ClockSummary {
   std::uint64_t events = 0;
@@ -74,11 +88,28 @@ class Pipeline {
 
   /// The stats document (stats-json.md), computed now.
   nlohmann::json stats_json() const;
+  /// The headline segment's figures (the whole night when the clock never stepped).
   EstimatorSummary summary(Estimator::Scope scope = Estimator::Scope::all) const {
-    return estimator_.summary(scope);
+    return estimator().summary(scope);
   }
 
-  const Estimator& estimator() const { return estimator_; }
+  /// The headline segment's estimator: the clock segment with the most accepted samples (the
+  /// earlier on a tie); the only one when the clock never stepped.
+  const Estimator& estimator() const {
+    return best_ && best_->accepted() >= current_->accepted() ? *best_ : *current_;
+  }
+  /// The estimator of the clock segment being recorded (the latest).
+  const Estimator& current_estimator() const { return *current_; }
+  /// Index of the headline segment in segments().
+  std::size_t headline_segment() const;
+  /// Every clock segment so far, oldest first (at most kMaxListedSegments kept: the first and
+  /// the latest ones; segments_dropped() counts the others).
+  const std::deque<ClockSegmentInfo>& segments() const { return segments_; }
+  std::uint64_t segments_dropped() const { return segments_dropped_; }
+  std::uint64_t clock_steps() const { return clock_steps_; }
+  /// The stats document's `clock_segments` block (only meaningful after a step).
+  nlohmann::json clock_segments_json() const;
+  static constexpr std::size_t kMaxListedSegments = 64;
   const nsp::LinkCounters& link() const { return link_.counters(); }
   /// A request is waiting for its reply (nightskyd's request engine: one request in flight).
   bool request_pending() const { return link_.request_pending(); }
@@ -100,13 +131,26 @@ class Pipeline {
   void on_outcome(const nsp::LinkOutcome& o);
   void on_event(UtcNs t, const std::string& text);
   void on_decision(const SampleDecision& d);
+  /// A `clock_step` event: the current segment ends (its start-up samples decided, its figures
+  /// frozen) and a new one begins.
+  void begin_segment(UtcNs t, double step_s);
+  std::unique_ptr<Estimator> make_estimator();
+  nlohmann::json segment_json(const Estimator& e, const ClockSegmentInfo& info) const;
   void emit(SampleEvent ev, bool awaits_decision);
   bool clock_ok_now() const;
 
   PipelineConfig cfg_;
   ConfigProvenance provenance_;
   Source source_;
-  Estimator estimator_;
+  std::unique_ptr<Estimator> current_;  ///< the segment being recorded
+  /// The finished segment with the most accepted samples, while it has more than current_ (the
+  /// headline may be it); dropped once current_ has as many.
+  std::unique_ptr<Estimator> best_;
+  std::size_t best_index_ = 0;
+  std::deque<ClockSegmentInfo> segments_;
+  std::uint64_t segments_dropped_ = 0;
+  std::uint64_t clock_steps_ = 0;
+  std::size_t pending_segment_ = 0;  ///< segment index at the tx of the pending request
   nsp::LinkTracker link_;
   SampleHook hook_;
   /// Samples not yet given to the hook, in request order (only while a hook is set): those with

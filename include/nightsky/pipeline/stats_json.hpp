@@ -14,6 +14,7 @@
 namespace nightsky {
 
 class Pipeline;
+struct ClockSegmentInfo;
 
 /// The night's verdict against [spec] (method.md section 9); when nothing can be judged, its
 /// reasons name the cause (e.g. every sample rejected because the clock is not synchronised).
@@ -22,6 +23,10 @@ Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p);
 /// Builds the stats document from the pieces (used by Pipeline::stats_json).
 nlohmann::json make_stats_json(const EstimatorSummary& s, const Pipeline& p,
                                const std::string& source);
+
+/// One clock segment's entry of `clock_segments.segments` (docs/stats-json-extensions.md).
+nlohmann::json make_segment_json(const EstimatorSummary& s, const Pipeline& p,
+                                 const ClockSegmentInfo& info);
 
 /// Readable summary of a stats document (nightsky-replay's default output, nightskyctl stats).
 std::string format_stats_text(const nlohmann::json& stats);

@@ -1,5 +1,7 @@
 #include "nightsky/capture/capture_event.hpp"
 
+#include <cmath>
+
 #include <sys/timex.h>
 
 #include <nlohmann/json.hpp>
@@ -119,6 +121,10 @@ struct Writer {
     return json_text(j);
   }
   std::string operator()(const ClockEvent& e) const { return format_clock(e.clock); }
+  std::string operator()(const ClockStepEvent& e) const {
+    return json_text(nlohmann::json{
+        {"event", "clock_step"}, {"step_s", e.step_s}, {"expected_ns", e.expected_ns}});
+  }
   std::string operator()(const MarkEvent& e) const {
     return json_text(nlohmann::json{{"event", "mark"}, {"text", e.text}});
   }
@@ -155,6 +161,16 @@ Expected<CaptureEvent, std::string> parse_event(std::string_view text) {
     auto c = parse_clock(j);
     if (!c) return Unexpected{c.error()};
     return CaptureEvent{ClockEvent{c.value()}};
+  }
+  if (kind == "clock_step") {
+    const auto st = j.find("step_s");
+    if (st == j.end() || !st->is_number() || !std::isfinite(st->get<double>()))
+      return Unexpected{std::string("clock_step event: missing or mistyped step_s")};
+    ClockStepEvent e;
+    e.step_s = st->get<double>();
+    if (const auto x = j.find("expected_ns"); x != j.end() && x->is_number_integer())
+      e.expected_ns = x->get<std::int64_t>();
+    return CaptureEvent{e};
   }
   if (kind == "mark") return CaptureEvent{MarkEvent{text_of(j, "text")}};
   if (kind == "config") {

@@ -345,6 +345,15 @@ const std::vector<KeySpec>& key_specs() {
                             0, kMaxSize)},
       {"daemon", "client_idle_timeout_s",
        real([](Config& c) -> double& { return c.daemon.client_idle_timeout_s; })},
+      {"daemon", "mark_burst", real([](Config& c) -> double& { return c.daemon.mark_burst; })},
+      {"daemon", "mark_rate_hz", real([](Config& c) -> double& { return c.daemon.mark_rate_hz; })},
+      {"daemon", "mark_total_burst",
+       real([](Config& c) -> double& { return c.daemon.mark_total_burst; })},
+      {"daemon", "mark_total_rate_hz",
+       real([](Config& c) -> double& { return c.daemon.mark_total_rate_hz; })},
+      {"daemon", "max_marks_per_session",
+       integer<std::size_t>(
+           [](Config& c) -> std::size_t& { return c.daemon.max_marks_per_session; }, 0, kMaxSize)},
 
       {"session", "new_night_after_gap_s",
        real([](Config& c) -> double& { return c.session.new_night_after_gap_s; })},
@@ -361,6 +370,8 @@ const std::vector<KeySpec>& key_specs() {
       {"clock", "check_interval_s",
        real([](Config& c) -> double& { return c.clock.check_interval_s; })},
       {"clock", "max_error_s", real([](Config& c) -> double& { return c.clock.max_error_s; })},
+      {"clock", "step_threshold_s",
+       real([](Config& c) -> double& { return c.clock.step_threshold_s; })},
       {"clock", "require_sync", boolean([](Config& c) -> bool& { return c.clock.require_sync; })},
       {"clock", "pps_device", text([](Config& c) -> std::string& { return c.clock.pps_device; })},
 
@@ -503,6 +514,19 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
                                          ")");
   }
   positive("daemon.client_idle_timeout_s", c.daemon.client_idle_timeout_s);
+  const auto between = [&](const char* key, double v, double lo, double hi, const char* what) {
+    if (!(v >= lo && v <= hi))
+      bad(key, std::string("must be between ") + num(lo) + " and " + num(hi) + " " + what +
+                   " (got " + num(v) + ")");
+  };
+  between("daemon.mark_burst", c.daemon.mark_burst, 1.0, 1e6, "marks");
+  between("daemon.mark_rate_hz", c.daemon.mark_rate_hz, 1e-3, 1e6, "marks per second");
+  between("daemon.mark_total_burst", c.daemon.mark_total_burst, 1.0, 1e6, "marks");
+  between("daemon.mark_total_rate_hz", c.daemon.mark_total_rate_hz, 1e-3, 1e6, "marks per second");
+  if (c.daemon.max_marks_per_session < 1 || c.daemon.max_marks_per_session > 10'000'000) {
+    bad("daemon.max_marks_per_session", "must be between 1 and 10000000 (got " +
+                                            std::to_string(c.daemon.max_marks_per_session) + ")");
+  }
   if (!(c.session.new_night_after_gap_s >= 0.0 && c.session.new_night_after_gap_s <= 1e9)) {
     bad("session.new_night_after_gap_s", "must be >= 0 s (0: never) and at most 1e9 (got " +
                                              num(c.session.new_night_after_gap_s) + ")");
@@ -543,6 +567,12 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
 
   positive("clock.check_interval_s", c.clock.check_interval_s);
   positive("clock.max_error_s", c.clock.max_error_s);
+  if (!(c.clock.step_threshold_s >= 1e-3 && c.clock.step_threshold_s <= 3600.0)) {
+    bad("clock.step_threshold_s",
+        "must be between 0.001 and 3600 s (a change of the wall clock against the monotonic "
+        "clock above it is a clock step; got " +
+            num(c.clock.step_threshold_s) + ")");
+  }
 
   positive("spec.cross_boresight_1sigma_arcsec", c.spec.cross_boresight_1sigma_arcsec);
   positive("spec.boresight_1sigma_arcsec", c.spec.boresight_1sigma_arcsec);

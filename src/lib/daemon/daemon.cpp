@@ -64,8 +64,13 @@ Daemon::Daemon(DaemonOptions opts)
       cfg_(opts_.config),
       engine_(cfg_.acquisition, cfg_.tracker.protocol),
       clock_rec_(cfg_.clock),
+      step_detector_(cfg_.clock.step_threshold_s),
       silence_(seconds_ns(cfg_.acquisition.silence_warning_s)),
-      night_(cfg_, cfg_.session, cfg_.site) {}
+      night_(cfg_, cfg_.session, cfg_.site),
+      mark_limiter_(
+          MarkLimits{cfg_.daemon.mark_burst, cfg_.daemon.mark_rate_hz, cfg_.daemon.mark_total_burst,
+                     cfg_.daemon.mark_total_rate_hz, cfg_.daemon.max_marks_per_session},
+          std::chrono::steady_clock::now()) {}
 
 Daemon::~Daemon() {
   if (stats_watch_ != 0 && loop_) loop_->unwatch(stats_watch_);
@@ -144,6 +149,9 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
   if (!archiver) return fail(kExitIoErr, archiver.error().message);
   d->archiver_ = std::move(archiver.value());
   d->archive_finished_sessions();
+  auto index = SessionsIndex::start(cfg.daemon.state_dir);
+  if (!index) return fail(kExitIoErr, index.error().message);
+  d->sessions_index_ = std::move(index.value());
 
   d->check_clock(true);  // the first clock event precedes the first request
   d->install_port(std::move(port.value()));
@@ -163,6 +171,7 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
     if (!s) return Unexpected{StartupError{kExitCantCreate, s.error().message}};
   }
   session_ = s.value();
+  if (sessions_index_) sessions_index_->refresh_soon();
   if (auto b = start_stats_builder(); !b) return b;
   pipeline_ = std::make_unique<Pipeline>(cfg_, Pipeline::Source::live);
   pipeline_->set_config_provenance({"capture", {}});  // the configuration this capture records
@@ -334,6 +343,7 @@ void Daemon::collect_archives() {
       continue;
     }
     ++counters_.archives_done;
+    if (sessions_index_) sessions_index_->refresh_soon();
     const auto& r = o.result.value();
     if (r.already_archived) {
       spdlog::info("archived {}: already done ({} bytes)", r.archive_path, r.compressed_bytes);
@@ -369,9 +379,25 @@ void Daemon::write_record(CaptureRecord rec) {
   stats_builder_->feed(std::move(rec));
 }
 
+UtcNs Daemon::tag_now() {
+  const auto r = step_detector_.read(time_src_);
+  if (r.step) on_clock_step(*r.step);
+  return r.t;
+}
+
+void Daemon::on_clock_step(const ClockStep& step) {
+  spdlog::warn(
+      "clock step: the system clock moved by {:+.3f} s against the monotonic clock (now {}, "
+      "expected {}; clock.step_threshold_s = {}): a new clock segment begins, the night's "
+      "figures are computed per segment (docs/clock.md)",
+      step.step_s, format_utc_iso(step.now), format_utc_iso(step.expected),
+      cfg_.clock.step_threshold_s);
+  emit_event(ClockStepEvent{step.step_s, step.expected.ns});
+}
+
 void Daemon::emit_event(const CaptureEvent& ev) {
   CaptureRecord r;
-  r.t_ns = realtime_now().ns;
+  r.t_ns = tag_now().ns;
   r.dir = CaptureRecord::Dir::ev;
   r.type = "ev";
   r.text = format_event(ev);
@@ -389,7 +415,7 @@ IoResult<UtcNs> Daemon::send_request(std::span<const std::uint8_t> wire) {
     return Unexpected{w.error()};
   }
   CaptureRecord r;
-  r.t_ns = realtime_now().ns;  // the time tag: right after the write returned
+  r.t_ns = tag_now().ns;  // the time tag: right after the write returned
   r.dir = CaptureRecord::Dir::tx;
   r.type = "tx";
   r.bytes.assign(wire.begin(), wire.end());
@@ -430,7 +456,7 @@ void Daemon::on_port_event(IoEvents ev) {
     const auto r = port_->read_some(buf);
     if (r.status == ReadResult::Status::data) {
       CaptureRecord rec;
-      rec.t_ns = realtime_now().ns;
+      rec.t_ns = tag_now().ns;
       rec.dir = CaptureRecord::Dir::rx;
       rec.type = "rx";
       rec.bytes.assign(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(r.bytes));
@@ -523,6 +549,7 @@ void Daemon::rearm_engine_timer() {
 }
 
 void Daemon::check_clock(bool force) {
+  (void)tag_now();  // a step is seen within a check interval even while nothing is recorded
   auto st = clock_src_.read();
   if (!st) {
     ++counters_.clock_read_errors;

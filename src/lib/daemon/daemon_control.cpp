@@ -105,7 +105,8 @@ nlohmann::json Daemon::status_document() const {
   }
   j["signals"] = {{"hangups", counters_.hangups}};
   // Not summary(): that computes every figure and window; status must stay cheap under load.
-  j["samples"] = {{"accepted", pipeline_->estimator().accepted()}};
+  j["samples"] = {{"accepted", pipeline_->estimator().accepted()},
+                  {"current_segment_accepted", pipeline_->current_estimator().accepted()}};
   if (clock_now_) {
     j["clock"] = {{"synchronised", clock_now_->synchronised},
                   {"ok", clock_ok(*clock_now_, cfg_.clock)},
@@ -118,6 +119,16 @@ nlohmann::json Daemon::status_document() const {
                   {"read_errors", counters_.clock_read_errors}};
   } else {
     j["clock"] = {{"ok", nullptr}, {"read_errors", counters_.clock_read_errors}};
+  }
+  {
+    // Clock steps seen by this process (clock_step.hpp), and the segments of this session.
+    const auto& last = step_detector_.last_step();
+    j["clock"]["steps"] = step_detector_.steps();
+    j["clock"]["step_threshold_s"] = cfg_.clock.step_threshold_s;
+    j["clock"]["last_step_s"] = last ? json(last->step_s) : json(nullptr);
+    j["clock"]["last_step_utc"] = last ? json(format_utc_iso(last->now)) : json(nullptr);
+    j["clock"]["segments"] = pipeline_->clock_steps() + 1;
+    j["clock"]["headline_segment"] = pipeline_->headline_segment();
   }
   if (cfg_.clock.pps_device.empty()) {
     j["pps"] = nullptr;
@@ -162,7 +173,13 @@ nlohmann::json Daemon::status_document() const {
                    {"dropped_stalled", c.dropped_stalled},
                    {"rejected_too_many", c.rejected_too_many},
                    {"rejected_reserved", c.rejected_reserved},
-                   {"oversize_replies", c.oversize_replies}};
+                   {"oversize_replies", c.oversize_replies},
+                   {"marks_refused_rate", counters_.marks_refused_rate},
+                   {"marks_refused_budget", counters_.marks_refused_budget}};
+    if (sessions_index_) {
+      const auto ic = sessions_index_->counters();
+      j["socket"]["sessions_index"] = {{"scans", ic.scans}, {"stats_reads", ic.stats_reads}};
+    }
   }
   return j;
 }
@@ -186,9 +203,20 @@ bool Daemon::defer(const ControlRequest& request, const ControlClientInfo& /*cli
       });
       return true;
     case ControlCommand::sessions:
+      // The finished sessions' rows come from the index (sessions_index.hpp: read off the loop);
+      // only the current session's row is made here, from the live document.
       request_stats_document(false, [this, later](const std::shared_ptr<const StatsDocument>& doc) {
-        later.send(doc ? sessions_document(doc->json)
-                       : control_error("no stats document (no session)"));
+        if (!doc) {
+          later.send(control_error("no stats document (no session)"));
+          return;
+        }
+        auto line = std::make_shared<const std::string>(
+            SessionsIndex::reply_line(*sessions_index_->snapshot(), doc->json));
+        if (later.has_id()) {
+          later.send(nlohmann::json::parse(*line));
+        } else {
+          later.send_line(std::move(line));
+        }
       });
       return true;
     default:
@@ -210,6 +238,29 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
     case ControlCommand::watch:
       return watch_line();
     case ControlCommand::mark: {
+      // Rate-limited and budgeted before anything is written (mark_limiter.hpp).
+      const MarkLimits& lim = mark_limiter_.limits();
+      if (pipeline_->mark_log().total() >= lim.per_session) {
+        ++counters_.marks_refused_budget;
+        return control_error("mark refused: this session holds " + std::to_string(lim.per_session) +
+                             " marks, daemon.max_marks_per_session (docs/protocol.md)");
+      }
+      switch (mark_limiter_.admit(client.id, std::chrono::steady_clock::now())) {
+        case MarkLimiter::Verdict::ok:
+          break;
+        case MarkLimiter::Verdict::client_rate:
+          ++counters_.marks_refused_rate;
+          return control_error(
+              fmt::format("mark refused: more than {:g} marks at once or {:g} per second from this "
+                          "connection (daemon.mark_burst, daemon.mark_rate_hz; docs/protocol.md)",
+                          lim.client_burst, lim.client_rate_hz));
+        case MarkLimiter::Verdict::overall_rate:
+          ++counters_.marks_refused_rate;
+          return control_error(fmt::format(
+              "mark refused: more than {:g} marks at once or {:g} per second from all clients "
+              "(daemon.mark_total_burst, daemon.mark_total_rate_hz; docs/protocol.md)",
+              lim.total_burst, lim.total_rate_hz));
+      }
       // Bounded before it reaches the capture: what is kept is what a replay will read.
       bool cut = false;
       const std::string text = bounded_mark_text(request.text, &cut);

@@ -1,6 +1,9 @@
 #include "nightsky/daemon/night_boundary.hpp"
 
+#include <cmath>
 #include <utility>
+
+#include "nightsky/capture/capture_event.hpp"
 
 namespace nightsky {
 
@@ -12,13 +15,29 @@ NightBoundary::NightBoundary(const PipelineConfig& pipeline, const SessionConfig
 
 void NightBoundary::note_usable() {
   for (const auto& c : screen_.closed()) {
-    if (c.usable) splitter_.add(c.t);
+    if (c.usable) splitter_.add(UtcNs{c.t.ns + closed_shift_ns_});
+  }
+}
+
+void NightBoundary::on_clock_step(const CaptureRecord& rec) {
+  if (rec.text.find("clock_step") == std::string::npos) return;  // cheap test first
+  auto ev = parse_event(rec.text);
+  if (!ev) return;
+  if (const auto* s = std::get_if<ClockStepEvent>(&ev.value())) {
+    const auto ns = static_cast<std::int64_t>(std::llround(s->step_s * 1e9));
+    splitter_.shift(ns);
+    shift_since_tx_ns_ += ns;
   }
 }
 
 NightBoundary::Release NightBoundary::feed(CaptureRecord rec) {
   const bool is_tx = rec.dir == CaptureRecord::Dir::tx;
   const UtcNs t{rec.t_ns};
+  if (rec.dir == CaptureRecord::Dir::ev) on_clock_step(rec);
+  // A tx closes the previous request (sent in the time base of the steps since its own tx);
+  // anything else closes the pending one.
+  closed_shift_ns_ = shift_since_tx_ns_;
+  if (is_tx) shift_since_tx_ns_ = 0;
   screen_.on_record(rec);
   Release out;
   if (!held_.empty()) {
@@ -31,10 +50,11 @@ NightBoundary::Release NightBoundary::feed(CaptureRecord rec) {
       // This record closed the held request: it goes with it.
       held_.push_back(std::move(rec));
       for (const auto& c : screen_.closed()) {
-        if (c.usable && splitter_.starts_new_night(c.t)) {
+        const UtcNs ct{c.t.ns + closed_shift_ns_};
+        if (c.usable && splitter_.starts_new_night(ct)) {
           out.new_night = true;
-          out.gap_s = seconds_between(*splitter_.last(), c.t);
-          out.dusk = splitter_.dusk_before(c.t);
+          out.gap_s = seconds_between(*splitter_.last(), ct);
+          out.dusk = splitter_.dusk_before(ct);
           splitter_.reset();
           break;
         }

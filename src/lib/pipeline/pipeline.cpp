@@ -15,9 +15,46 @@ namespace nightsky {
 Pipeline::Pipeline(const PipelineConfig& cfg, Source source)
     : cfg_(cfg),
       source_(source),
-      estimator_(cfg.estimator, cfg.earth),
+      current_(make_estimator()),
       link_(cfg.tracker.protocol, [this](const nsp::LinkOutcome& o) { on_outcome(o); }) {
-  estimator_.set_decision_sink([this](const SampleDecision& d) { on_decision(d); });
+  segments_.push_back(ClockSegmentInfo{});
+}
+
+std::unique_ptr<Estimator> Pipeline::make_estimator() {
+  auto e = std::make_unique<Estimator>(cfg_.estimator, cfg_.earth);
+  e->set_decision_sink([this](const SampleDecision& d) { on_decision(d); });
+  return e;
+}
+
+std::size_t Pipeline::headline_segment() const {
+  return best_ && best_->accepted() >= current_->accepted() ? best_index_ : clock_steps_;
+}
+
+void Pipeline::begin_segment(UtcNs t, double step_s) {
+  // The segment's samples still awaiting the start-up consensus are decided now, in their own
+  // time base, as a capture ending here would decide them.
+  current_->finish();
+  ClockSegmentInfo& done = segments_.back();
+  done.accepted = current_->accepted();
+  done.frozen = segment_json(*current_, done);
+  // Keep the finished segment with the most samples (the earlier on a tie) while the headline
+  // may be it; memory holds two estimators whatever the number of steps.
+  if (!best_ || current_->accepted() > best_->accepted()) {
+    best_ = std::move(current_);
+    best_index_ = clock_steps_;
+  }
+  ++clock_steps_;
+  current_ = make_estimator();
+  ClockSegmentInfo next;
+  next.index = clock_steps_;
+  next.step_before_s = step_s;
+  next.began_t = t;
+  segments_.push_back(std::move(next));
+  if (segments_.size() > kMaxListedSegments) {
+    // The first segment and the latest ones stay listed.
+    segments_.erase(segments_.begin() + 1);
+    ++segments_dropped_;
+  }
 }
 
 bool Pipeline::clock_ok_now() const {
@@ -36,6 +73,7 @@ void Pipeline::on_record(const CaptureRecord& r) {
       // Outcomes emitted inside on_tx close the *previous* request: they keep its clock verdict.
       link_.on_tx(t, r.bytes);
       pending_clock_ok_ = clock_ok_now();
+      pending_segment_ = clock_steps_;
       break;
     case CaptureRecord::Dir::rx:
       link_.on_rx(t, r.bytes);
@@ -54,7 +92,7 @@ void Pipeline::end_stream() {
 }
 
 void Pipeline::finish() {
-  estimator_.finish();
+  current_->finish();
 }
 
 void Pipeline::on_event(UtcNs t, const std::string& text) {
@@ -63,7 +101,9 @@ void Pipeline::on_event(UtcNs t, const std::string& text) {
     ++bad_events_;
     return;
   }
-  if (const auto* c = std::get_if<ClockEvent>(&parsed.value())) {
+  if (const auto* st = std::get_if<ClockStepEvent>(&parsed.value())) {
+    begin_segment(t, st->step_s);
+  } else if (const auto* c = std::get_if<ClockEvent>(&parsed.value())) {
     clock_.last = c->clock;
     ++clock_.events;
     clock_.worst_esterror_s = std::max(clock_.worst_esterror_s, c->clock.esterror_s);
@@ -119,9 +159,12 @@ void Pipeline::on_outcome(const nsp::LinkOutcome& o) {
   } else {
     ev.solution = o.solution;
     ev.rejected = screen_solution(o.solution, cfg_.tracker, pending_clock_ok_, ev.C_body_gcrs);
+    // A request sent before a clock step and answered after it: its time tag is of the old time
+    // base, the segment it belonged to has ended. Rejected as `clock` (one sample per step).
+    if (!ev.rejected && pending_segment_ != clock_steps_) ev.rejected = Rejection::clock;
   }
   if (ev.rejected) {
-    estimator_.reject(*ev.rejected);
+    current_->reject(*ev.rejected);
     emit(std::move(ev), false);
   } else {
     const UtcNs t = ev.t;
@@ -131,12 +174,32 @@ void Pipeline::on_outcome(const nsp::LinkOutcome& o) {
       temp_degC =
           nsp::detector_temp_degC(cfg_.tracker.detector_temp, ev.solution->hw->detector_temp_raw);
     emit(std::move(ev), true);  // held before add(): the decision may come from inside it
-    estimator_.add(t, C, temp_degC);
+    current_->add(t, C, temp_degC);
   }
 }
 
 nlohmann::json Pipeline::stats_json() const {
-  return make_stats_json(estimator_.summary(), *this, source_ == Source::live ? "live" : "replay");
+  auto j =
+      make_stats_json(estimator().summary(), *this, source_ == Source::live ? "live" : "replay");
+  // Only after a step: a night without one keeps the document it always had.
+  if (clock_steps_ > 0) j["clock_segments"] = clock_segments_json();
+  return j;
+}
+
+nlohmann::json Pipeline::segment_json(const Estimator& e, const ClockSegmentInfo& info) const {
+  return make_segment_json(e.summary(Estimator::Scope::without_windows), *this, info);
+}
+
+nlohmann::json Pipeline::clock_segments_json() const {
+  nlohmann::json list = nlohmann::json::array();
+  for (const ClockSegmentInfo& s : segments_) {
+    list.push_back(s.frozen.is_null() ? segment_json(*current_, s) : s.frozen);
+  }
+  return {{"steps", clock_steps_},
+          {"headline", headline_segment()},
+          {"headline_rule", "most accepted samples (the earlier on a tie)"},
+          {"segments", list},
+          {"segments_not_listed", segments_dropped_}};
 }
 
 }  // namespace nightsky

@@ -320,6 +320,22 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
   return j;
 }
 
+json make_segment_json(const EstimatorSummary& s, const Pipeline& p, const ClockSegmentInfo& info) {
+  json rejected = json::object();
+  for (std::size_t i = 0; i < kRejectionCount; ++i)
+    rejected[std::string(kRejectionNames[i])] = s.rejected.n[i];
+  return {{"index", info.index},
+          {"step_before_s", num(info.step_before_s)},
+          {"began_utc", info.began_t ? json(format_utc_iso(*info.began_t)) : json(nullptr)},
+          {"samples", {{"accepted", s.accepted}, {"rejected", rejected}}},
+          {"first_utc", s.first_t ? json(format_utc_iso(*s.first_t)) : json(nullptr)},
+          {"last_utc", s.last_t ? json(format_utc_iso(*s.last_t)) : json(nullptr)},
+          {"span_s",
+           (s.first_t && s.last_t) ? json(seconds_between(*s.first_t, *s.last_t)) : json(nullptr)},
+          {"error_arcsec", error_block(s.figures, s.intervals)},
+          {"verdict", std::string(to_string(night_verdict(s, p).result))}};
+}
+
 namespace {
 
 std::string fmt(const nlohmann::json& v, const char* f = "%.3f") {
@@ -460,6 +476,20 @@ std::string format_stats_text(const nlohmann::json& s) {
     << fmt(s["axes"]["y"]["dec_std_arcsec"]) << "  z " << fmt(s["axes"]["z"]["dec_std_arcsec"])
     << "\n";
   format_marks_text(s, o);
+  if (const auto cs = s.find("clock_segments"); cs != s.end() && cs->is_object()) {
+    o << "  clock      " << cs->value("steps", 0) << " step(s): figures above are of segment "
+      << cs->value("headline", 0) << " (" << cs->value("headline_rule", "") << ")\n";
+    for (const auto& g : (*cs)["segments"]) {
+      const auto& ge = g["error_arcsec"];
+      o << "    segment " << g.value("index", 0) << ": "
+        << (g["step_before_s"].is_number() ? "after a step of " + fmt(g["step_before_s"], "%+.3f") +
+                                                 " s at " + g["began_utc"].get<std::string>()
+                                           : std::string("from the start"))
+        << ", " << g["samples"]["accepted"].get<std::uint64_t>() << " accepted, x std "
+        << fmt(ge["x"]["std"]) << "  y std " << fmt(ge["y"]["std"]) << "  z std "
+        << fmt(ge["z"]["std"]) << "\n";
+    }
+  }
   if (s.contains("windows")) {
     for (const auto& [name, w] : s["windows"].items()) {
       o << "  " << name << " (" << w["samples"].get<std::uint64_t>() << " samples): x std "

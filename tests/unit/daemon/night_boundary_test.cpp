@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "nightsky/capture/capture_event.hpp"
 #include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/sample_screen.hpp"
@@ -143,6 +144,64 @@ TEST_F(NightBoundaryTest, RequestPendingFollowsTheHeldRecordsToo) {
     reference.on_record(r);
     ASSERT_EQ(nb.request_pending(), reference.request_pending());
   }
+}
+
+// Issue 21: a clock step is never a new night. The same records without a day, the wall clock
+// stepped +1 h (or -10 min, then a later +1 h) in the middle: with the gap rule at 1800 s, the
+// step alone cut a false new night; with the step's clock_step event in the stream (as nightskyd
+// writes it) the gap is measured across it in one time base and no night is cut.
+CaptureRecord step_event(std::int64_t t_ns, double step_s) {
+  CaptureRecord r;
+  r.t_ns = t_ns;
+  r.dir = CaptureRecord::Dir::ev;
+  r.type = "ev";
+  r.text = format_event(ClockStepEvent{step_s, t_ns - static_cast<std::int64_t>(step_s * 1e9)});
+  return r;
+}
+
+int cuts_of(const std::vector<CaptureRecord>& recs, double gap_s) {
+  SessionConfig sc;
+  sc.new_night_after_gap_s = gap_s;
+  NightBoundary nb(PipelineConfig{}, sc);
+  int cuts = 0;
+  std::size_t out_n = 0;
+  for (const auto& r : recs) {
+    auto out = nb.feed(r);
+    cuts += out.new_night ? 1 : 0;
+    out_n += out.records.size();
+  }
+  out_n += nb.release().size();
+  EXPECT_EQ(out_n, recs.size());
+  return cuts;
+}
+
+TEST(NightBoundaryClockStep, AStepIsNeverANewNight) {
+  const auto recs = read_all(kNight);
+  ASSERT_GT(recs.size(), 1000u);
+  std::size_t cut = recs.size() / 2;
+  while (recs[cut].dir != CaptureRecord::Dir::tx) ++cut;
+  const std::int64_t hour = 3600 * kNsPerSecond;
+  std::vector<CaptureRecord> stepped = recs, with_event;
+  for (std::size_t i = cut; i < stepped.size(); ++i) stepped[i].t_ns += hour;
+  with_event.assign(stepped.begin(), stepped.begin() + static_cast<std::ptrdiff_t>(cut));
+  with_event.push_back(step_event(stepped[cut].t_ns, 3600.0));
+  with_event.insert(with_event.end(), stepped.begin() + static_cast<std::ptrdiff_t>(cut),
+                    stepped.end());
+  EXPECT_EQ(cuts_of(stepped, 1800.0), 1);     // the finding: a false new night
+  EXPECT_EQ(cuts_of(with_event, 1800.0), 0);  // the step recorded: none
+
+  // Between a request and its reply (the reply's read saw the step), and a step back.
+  std::size_t tx = recs.size() / 3;
+  while (recs[tx].dir != CaptureRecord::Dir::tx) ++tx;
+  std::vector<CaptureRecord> two(recs.begin(), recs.begin() + static_cast<std::ptrdiff_t>(tx + 1));
+  two.push_back(step_event(recs[tx + 1].t_ns + hour, 3600.0));
+  const std::int64_t back = -600 * kNsPerSecond;
+  for (std::size_t i = tx + 1; i < recs.size(); ++i) {
+    two.push_back(recs[i]);
+    two.back().t_ns += hour + (i >= cut ? back : 0);
+    if (i + 1 == cut) two.push_back(step_event(recs[cut].t_ns + hour + back, -600.0));
+  }
+  EXPECT_EQ(cuts_of(two, 1800.0), 0);
 }
 
 }  // namespace
