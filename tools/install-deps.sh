@@ -6,7 +6,8 @@
 # which tests/e2e/package_test.cpp runs on the package; prometheus, for its promtool, which checks
 # prometheus/nightsky.rules.yml in tests/package/monitoring_check.py; init-system-helpers, whose
 # deb-systemd-helper and deb-systemd-invoke the maintainer scripts call in
-# tests/package/lifecycle_test.sh).
+# tests/package/lifecycle_test.sh; faketime, whose libfaketime steps the daemon's wall clock with
+# the monotonic clock left alone in tests/e2e/daemon_clock_step_test.cpp).
 # Idempotent: packages already present are left alone. Needs root (or sudo).
 set -euo pipefail
 
@@ -20,6 +21,7 @@ PACKAGES=(
   scdoc dpkg-dev file groff-base man-db
   python3-prometheus-client
   lintian prometheus init-system-helpers
+  faketime
 )
 
 missing=()

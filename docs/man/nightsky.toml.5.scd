@@ -174,6 +174,17 @@ NSP link parameters; change them only against the vendor ICD or the unit's confi
 	client, watchers included, whose queued output has not moved for this long (it stopped
 	reading). > 0.
 
+*mark_burst* = 10.0, *mark_rate_hz* = 1.0
+	*nightskyctl mark* per connection: a burst of this many marks, then this many per second;
+	more are refused with an error and counted. Burst 1 to 1e6, rate 0.001 to 1e6.
+
+*mark_total_burst* = 30.0, *mark_total_rate_hz* = 5.0
+	The same for all connections together.
+
+*max_marks_per_session* = 2000
+	Most marks in one session (resumed ones included; a mark record is at most ~260 bytes of
+	capture). 1 to 1e7.
+
 # [session]
 
 *new_night_after_gap_s* = 10800.0
@@ -221,6 +232,12 @@ depends on the site. Neither key has a default.
 
 *pps_device* = ""
 	PPS device to monitor (RFC 2783), e.g. "/dev/pps0". Empty: none.
+
+*step_threshold_s* = 0.5
+	A change of the wall clock (CLOCK_REALTIME) against the monotonic clock (CLOCK_BOOTTIME)
+	larger than this between two reads is a clock step: logged at warning, written to the
+	capture as a _clock_step_ event, and the night's figures are computed per clock segment
+	(docs/clock.md). 0.001 to 3600.
 
 # [export]
 

@@ -42,7 +42,12 @@ also follow the command.
 	Annotate the capture and the summary with _TEXT_ (e.g. "covered the baffle"). The daemon
 	keeps the text to 200 bytes (invalid UTF-8 as U+FFFD, control characters as spaces) and
 	the newest 1000 marks; older ones are counted (*marks_total*, *marks_dropped* in the stats
-	document).
+	document). Each mark is a capture record, so marks are limited: per connection a burst of
+	10, then 1 per second; for all clients together a burst of 30, then 5 per second; at most
+	2000 in a session (about 0.5 MB of capture). A mark over a limit is refused with an error
+	naming the limit and counted (*socket.marks_refused_rate*, *socket.marks_refused_budget* in
+	*status*); the limits are the *[daemon]* keys *mark_burst*, *mark_rate_hz*,
+	*mark_total_burst*, *mark_total_rate_hz* and *max_marks_per_session* (*nightsky.toml*(5)).
 
 *new-session*
 	Start a new session (the daemon's user or root only). The previous one is archived.
@@ -51,8 +56,11 @@ also follow the command.
 	The nights (session directories under the daemon's state directory), oldest first: "\*" for
 	the current one, id (the UTC start), first and last sample (UTC), span in hours, samples
 	accepted and rejected, verdict, and the capture file (_capture_, or _capture.zst_ once
-	archived) with its size. Taken from each session's _stats.json_ (the current one: live), so
-	it is cheap; a session without a readable one shows "-" and says why. With *--json*:
+	archived) with its size. Taken from each session's _stats.json_ (the current one: live),
+	read by a thread of the daemon's own that rescans the state directory every 5 s and after
+	each new or archived session, and rereads only a _stats.json_ that changed: any number of
+	clients asking cannot delay a poll; a finished session's row is at most 5 s old. A session
+	without a readable one shows "-" and says why. With *--json*:
 	{"class":"sessions","sessions":[{"id","current","first_utc","last_utc","span_s","accepted",
 	"rejected","verdict","capture","capture_bytes","archived"},...]}.
 
