@@ -1,4 +1,4 @@
-// How many marks a socket client may add (docs/protocol.md "mark"; issue 21): each mark is a
+// How many marks a socket client may add (nightskyctl(1) "mark"; issue 21): each mark is a
 // capture record, so a client that floods `mark` would cost the disk (20,000 marks in 0.6 s grew
 // a capture by 4.8 MB). Two token buckets, one per connection and one for all of them, and a
 // budget per session ([daemon] keys, defaults here):

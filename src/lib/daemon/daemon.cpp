@@ -196,8 +196,9 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
     for (const auto& w : rep.value().warnings) spdlog::warn("resume: {}", w);
     spdlog::info("resumed session {} ({} records, {} samples accepted)", session_.path,
                  rep.value().records, pipeline_->estimator().accepted());
-    // The gap to a new night runs from the resumed night's last accepted sample.
-    night_.reset(pipeline_->summary(Estimator::Scope::without_windows).last_t);
+    // The gap to a new night runs from the resumed night's last accepted sample, in the time
+    // base of now: the current clock segment's (after a step, the headline's may be another).
+    night_.reset(pipeline_->current_estimator().summary(Estimator::Scope::without_windows).last_t);
   } else {
     spdlog::info("new session {}", session_.path);
     // (A new night begun by the boundary keeps the sample that began it.)

@@ -243,7 +243,7 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
       if (pipeline_->mark_log().total() >= lim.per_session) {
         ++counters_.marks_refused_budget;
         return control_error("mark refused: this session holds " + std::to_string(lim.per_session) +
-                             " marks, daemon.max_marks_per_session (docs/protocol.md)");
+                             " marks, daemon.max_marks_per_session (nightskyctl(1))");
       }
       switch (mark_limiter_.admit(client.id, std::chrono::steady_clock::now())) {
         case MarkLimiter::Verdict::ok:
@@ -252,13 +252,13 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
           ++counters_.marks_refused_rate;
           return control_error(
               fmt::format("mark refused: more than {:g} marks at once or {:g} per second from this "
-                          "connection (daemon.mark_burst, daemon.mark_rate_hz; docs/protocol.md)",
+                          "connection (daemon.mark_burst, daemon.mark_rate_hz; nightskyctl(1))",
                           lim.client_burst, lim.client_rate_hz));
         case MarkLimiter::Verdict::overall_rate:
           ++counters_.marks_refused_rate;
           return control_error(fmt::format(
               "mark refused: more than {:g} marks at once or {:g} per second from all clients "
-              "(daemon.mark_total_burst, daemon.mark_total_rate_hz; docs/protocol.md)",
+              "(daemon.mark_total_burst, daemon.mark_total_rate_hz; nightskyctl(1))",
               lim.total_burst, lim.total_rate_hz));
       }
       // Bounded before it reaches the capture: what is kept is what a replay will read.

@@ -19,8 +19,9 @@ struct ValidSample {
   std::int64_t t_ns;
   Vec3 d_rad;  ///< -log(M_i A^T), M_i = C_body_itrs, A the anchor
   std::array<double, 3> dec_rad;
-  double ra_z_rad;  ///< unwrapped
-  float temp_c;     ///< NaN: no telemetry
+  double ra_z_rad;          ///< unwrapped
+  float temp_c;             ///< NaN: no telemetry
+  std::size_t segment = 0;  ///< clock segment (pipeline.hpp): only the headline's are drawn
 };
 
 /// Unwraps an angle series (jumps of more than pi are turns).
@@ -68,6 +69,7 @@ Expected<ReportData, std::string> collect_report_data(const std::vector<std::str
   std::vector<std::int64_t> outlier_ns;
   std::vector<std::int64_t> reconnect_ns;
   std::optional<Mat3> anchor;
+  std::vector<Mat3> anchors;  ///< per clock segment: the first sample of each
   Unwrapper ra_z;
   std::uint64_t resets_seen = 0;
 
@@ -88,10 +90,13 @@ Expected<ReportData, std::string> collect_report_data(const std::vector<std::str
       return;
     }
     const Observation& o = *ev.obs;
-    if (!anchor) anchor = o.C_body_itrs;
+    // Samples of each clock segment about that segment's own anchor (a step changes the frame).
+    const std::size_t seg = pipeline.clock_steps();
+    while (anchors.size() <= seg) anchors.push_back(o.C_body_itrs);
     ValidSample s;
+    s.segment = seg;
     s.t_ns = ev.t.ns;
-    s.d_rad = -so3_log(o.C_body_itrs * anchor->transpose());
+    s.d_rad = -so3_log(o.C_body_itrs * anchors[seg].transpose());
     for (int k = 0; k < 3; ++k)
       s.dec_rad[static_cast<std::size_t>(k)] = axis_ra_dec(o.C_body_cirs, k).dec_rad;
     s.ra_z_rad = ra_z(axis_ra_dec(o.C_body_cirs, 2).ra_rad);
@@ -109,6 +114,15 @@ Expected<ReportData, std::string> collect_report_data(const std::vector<std::str
 
   r.stats = pipeline.stats_json();
   const EstimatorSummary summary = pipeline.summary();
+  if (pipeline.clock_steps() > 0) {
+    // After a clock step the figures are the headline segment's (docs/method.md, "Clock steps"):
+    // so are the plotted samples; the others are in their own frames.
+    const std::size_t head = pipeline.headline_segment();
+    std::erase_if(valid, [&](const ValidSample& v) { return v.segment != head; });
+    if (head < anchors.size()) anchor = anchors[head];
+  } else if (!anchors.empty()) {
+    anchor = anchors[0];
+  }
 
   std::int64_t t0_ns = 0;
   if (!request_ns.empty()) t0_ns = *std::min_element(request_ns.begin(), request_ns.end());

@@ -208,6 +208,11 @@ std::string clock_text(const ReportData& d) {
          " unsynchronised, worst estimated error " + opt_sci(num(c["worst_esterror_s"]), "%.3g") +
          " s; " + count(stats(d)["samples"]["rejected"]["clock"]) + " samples rejected as clock";
   }
+  if (const auto& j = stats(d)["clock_segments"].json(); j.is_object()) {
+    s += "; " + count(stats(d)["clock_segments"]["steps"]) +
+         " clock step(s): the figures are those of clock segment " +
+         count(stats(d)["clock_segments"]["headline"]) + ", the one with the most samples";
+  }
   return s;
 }
 
@@ -402,6 +407,25 @@ void clock_table(std::ostringstream& o, const ReportData& d) {
   }
   o << "<tr><td class=\"l\">samples rejected: clock</td><td>"
     << count(stats(d)["samples"]["rejected"]["clock"]) << "</td></tr>\n";
+  // Clock steps (docs/method.md, "Clock steps"): each segment measured in its own time base.
+  if (const auto& cs = stats(d)["clock_segments"].json(); cs.is_object()) {
+    o << "<tr><td class=\"l\">clock steps</td><td>" << count(stats(d)["clock_segments"]["steps"])
+      << " (figures and plots: segment " << count(stats(d)["clock_segments"]["headline"])
+      << ", the one with the most accepted samples)</td></tr>\n";
+    for (const auto& g : cs.value("segments", nlohmann::json::array())) {
+      const JsonView gv(g);
+      const auto& step = g.value("step_before_s", nlohmann::json());
+      o << "<tr class=\"clock-segment\"><td class=\"l\">segment " << count(gv["index"])
+        << (step.is_number() ? " (after " + fixed(step.get<double>(), 3) + " s at " +
+                                   escape(text_or(gv["began_utc"])) + ")"
+                             : std::string(" (from the start)"))
+        << "</td><td>" << count(gv["samples"]["accepted"]) << " accepted; std x "
+        << opt_fixed(gv["error_arcsec"]["x"]["std"], 3) << "\u2033, y "
+        << opt_fixed(gv["error_arcsec"]["y"]["std"], 3) << "\u2033, z "
+        << opt_fixed(gv["error_arcsec"]["z"]["std"], 3) << "\u2033; "
+        << escape(text_or(gv["verdict"])) << "</td></tr>\n";
+    }
+  }
   o << "</table>\n";
 }
 
