@@ -6,12 +6,14 @@
 // and the headline is the segment with the most accepted samples.
 #include <gtest/gtest.h>
 
+#include <set>
 #include <string>
 #include <vector>
 
 #include "nightsky/capture/capture_event.hpp"
 #include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
+#include "nightsky/pipeline/sample_screen.hpp"
 #include "support/json_compare.hpp"
 
 namespace nightsky {
@@ -155,11 +157,21 @@ TEST(ClockSegments, TheEarlierSegmentIsTheHeadlineWhileItIsLonger) {
 TEST(ClockSegments, ARequestAnsweredAcrossTheStepIsRejectedAsClock) {
   auto recs = read_all(kNight);
   ASSERT_GT(recs.size(), 1000u);
-  // The step between a request and its reply.
+  // The step between a request whose sample is usable and its reply.
+  std::set<std::int64_t> usable;
+  {
+    SampleScreen screen(PipelineConfig{});
+    for (const auto& r : recs) {
+      screen.on_record(r);
+      for (const auto& c : screen.closed())
+        if (c.usable) usable.insert(c.t.ns);
+    }
+  }
   std::size_t tx = recs.size() / 2;
-  while (recs[tx].dir != CaptureRecord::Dir::tx) ++tx;
+  while (recs[tx].dir != CaptureRecord::Dir::tx || recs[tx + 1].dir != CaptureRecord::Dir::rx ||
+         usable.count(recs[tx].t_ns) == 0)
+    ++tx;
   const std::size_t rx = tx + 1;
-  ASSERT_EQ(recs[rx].dir, CaptureRecord::Dir::rx);
   const json plain = run(recs);
   std::vector<CaptureRecord> with(recs.begin(), recs.begin() + static_cast<std::ptrdiff_t>(rx));
   with.push_back(step_record(recs[rx].t_ns + 3600 * kNsPerSecond, 3600.0));
