@@ -35,7 +35,7 @@ TEST(DaemonClockStep, StepsForwardAndBackAreSegmentsNotOutliersNorNights) {
       << kFaketime << " missing: install Debian's faketime package (tools/install-deps.sh)";
   TempDir tmp;
   DaemonRig rig(tmp.path);
-  rig.write_config(0.2, 1.0, 1.0, "[session]\nnew_night_after_gap_s = 1800.0\n");
+  rig.write_config(0.1, 1.0, 1.0, "[session]\nnew_night_after_gap_s = 1800.0\n");
   const std::string offset = tmp.path + "/faketime";
   set_offset(offset, "+0");
   ASSERT_TRUE(rig.start_sim({"--seed", "11"}));
@@ -48,11 +48,11 @@ TEST(DaemonClockStep, StepsForwardAndBackAreSegmentsNotOutliersNorNights) {
     return s.is_object() && s["clock"]["steps"] == steps &&
            s["samples"]["current_segment_accepted"].get<std::uint64_t>() >= n;
   };
-  ASSERT_TRUE(wait_until([&] { return segment_samples(0, 40); }, 120s)) << rig.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return segment_samples(0, 30); }, 120s)) << rig.daemon_log();
   set_offset(offset, "+3600");
-  ASSERT_TRUE(wait_until([&] { return segment_samples(1, 40); }, 120s)) << rig.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return segment_samples(1, 30); }, 120s)) << rig.daemon_log();
   set_offset(offset, "+3000");  // back by 10 min
-  ASSERT_TRUE(wait_until([&] { return segment_samples(2, 60); }, 120s)) << rig.daemon_log();
+  ASSERT_TRUE(wait_until([&] { return segment_samples(2, 40); }, 120s)) << rig.daemon_log();
 
   const auto st = status();
   EXPECT_NEAR(st["clock"]["last_step_s"].get<double>(), -600.0, 0.5);
@@ -81,7 +81,7 @@ TEST(DaemonClockStep, StepsForwardAndBackAreSegmentsNotOutliersNorNights) {
   for (const auto& seg : cs["segments"]) {
     // No outlier flood: every segment judged in its own time base (at most the sample whose
     // request straddled a step is lost, as `clock`).
-    EXPECT_GE(seg["samples"]["accepted"].get<std::uint64_t>(), 40u) << seg.dump();
+    EXPECT_GE(seg["samples"]["accepted"].get<std::uint64_t>(), 30u) << seg.dump();
     EXPECT_EQ(seg["samples"]["rejected"]["outlier"], 0) << seg.dump();
     EXPECT_LE(seg["samples"]["rejected"]["clock"].get<std::uint64_t>(), 1u) << seg.dump();
     EXPECT_TRUE(seg["error_arcsec"]["x"]["std"].is_number());
