@@ -100,7 +100,7 @@ class Pipeline {
   }
   /// The estimator of the clock segment being recorded (the latest).
   const Estimator& current_estimator() const { return *current_; }
-  /// Index of the headline segment in segments().
+  /// The headline segment's number (its ClockSegmentInfo::index: 0 before the first step).
   std::size_t headline_segment() const;
   /// Every clock segment so far, oldest first (at most kMaxListedSegments kept: the first and
   /// the latest ones; segments_dropped() counts the others).
@@ -143,8 +143,8 @@ class Pipeline {
   ConfigProvenance provenance_;
   Source source_;
   std::unique_ptr<Estimator> current_;  ///< the segment being recorded
-  /// The finished segment with the most accepted samples, while it has more than current_ (the
-  /// headline may be it); dropped once current_ has as many.
+  /// The finished segment with the most accepted samples (the headline while it has at least as
+  /// many as current_), replaced only by a finished segment with more.
   std::unique_ptr<Estimator> best_;
   std::size_t best_index_ = 0;
   std::deque<ClockSegmentInfo> segments_;
