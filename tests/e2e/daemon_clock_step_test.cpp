@@ -31,6 +31,11 @@ std::uint64_t count_of(const std::string& text, const std::string& what) {
 }
 
 TEST(DaemonClockStep, StepsForwardAndBackAreSegmentsNotOutliersNorNights) {
+#if defined(__SANITIZE_ADDRESS__)
+  // libfaketime, preloaded, would come before the ASan runtime, which then refuses to start;
+  // the steps' logic runs under the sanitizers in the unit tests (ClockSegments.*).
+  GTEST_SKIP() << "libfaketime cannot be preloaded into a sanitized nightskyd";
+#endif
   ASSERT_TRUE(std::filesystem::exists(kFaketime))
       << kFaketime << " missing: install Debian's faketime package (tools/install-deps.sh)";
   TempDir tmp;

@@ -118,6 +118,10 @@ TEST(DaemonHostStall, AStoppedDaemonReportsAHostStallNotASilentTracker) {
 // 1678-06-12. libfaketime (Debian's faketime package) sets the daemon's CLOCK_REALTIME only;
 // skipped when it is not installed.
 TEST(DaemonClockRange, AClockIn2263BeginsNoSession) {
+#if defined(__SANITIZE_ADDRESS__)
+  // libfaketime, preloaded, would come before the ASan runtime, which then refuses to start.
+  GTEST_SKIP() << "libfaketime cannot be preloaded into a sanitized nightskyd";
+#endif
   const std::string lib = "/usr/lib/x86_64-linux-gnu/faketime/libfaketime.so.1";
   if (!std::filesystem::exists(lib)) GTEST_SKIP() << "libfaketime not installed (" << lib << ")";
   TempDir tmp;

@@ -88,7 +88,11 @@ TEST(DaemonSessionsFlood, SixteenClientsOverAThousandSessionsMissNoSlot) {
   const auto polls = (*after)["acquisition"]["polls_sent"].get<std::uint64_t>() -
                      (*before)["acquisition"]["polls_sent"].get<std::uint64_t>();
   EXPECT_GT(polls, 0u);
+#if !defined(__SANITIZE_ADDRESS__)
+  // A timing figure: the sanitized daemon runs several times slower, so there the flood is run
+  // for its memory checks only.
   EXPECT_EQ((*after)["acquisition"]["slots_missed"], 0) << (*after)["acquisition"].dump();
+#endif
   // Each finished session's stats.json read about once (a rescan rereads only changed files),
   // not 400 times (16 clients x 25 requests).
   EXPECT_LT((*after)["socket"]["sessions_index"]["stats_reads"].get<std::uint64_t>(),
