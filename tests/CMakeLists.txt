@@ -38,11 +38,18 @@ if(NIGHTSKY_E2E_TESTS)
     NIGHTSKY_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     NIGHTSKY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     NIGHTSKY_HARDENED_BUILD=$<BOOL:$<AND:$<BOOL:${NIGHTSKY_HARDENING}>,$<NOT:$<BOOL:${NIGHTSKY_SANITIZE}>>,$<NOT:$<BOOL:${NIGHTSKY_FUZZ}>>>>)
-  gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-JointLive.*"
-                       PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
-  # Three daemons on a simulated mount (about 45 s): its own, shorter bound.
-  gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "JointLive.*"
-                       PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE)
+  # Most end-to-end tests wait on a daemon, a pty or a browser and run beside the others. Those
+  # that measure the daemon's timing at 10-20 Hz (and the libfaketime ones, whose preloaded clock
+  # slows every call) run alone; the package tests share the build directory's CPack tree.
+  set(NIGHTSKY_E2E_ALONE
+      "JointLive.*:DaemonAcquisition.*:DaemonSessionsFlood.*:DaemonClockStep.*:DaemonClockRange.*:Probe.FragmentGivenToNightskydGetsTheInjectedNoiseBack")
+  gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60
+                       TEST_FILTER "-${NIGHTSKY_E2E_ALONE}:Package*"
+                       PROPERTIES TIMEOUT 900)
+  gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Package*"
+                       PROPERTIES TIMEOUT 900 RESOURCE_LOCK cpack)
+  gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${NIGHTSKY_E2E_ALONE}"
+                       PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
   if(NIGHTSKY_TEST_PCH)
     target_precompile_headers(nightsky_e2e_tests PRIVATE ${NIGHTSKY_TEST_PCH_HEADERS})
     target_compile_options(nightsky_e2e_tests PRIVATE ${NIGHTSKY_TEST_PCH_OPTIONS})
@@ -69,4 +76,4 @@ set_tests_properties(monitoring_rules PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME package_lifecycle
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/lifecycle_test.sh ${CMAKE_CPACK_COMMAND}
                  ${PROJECT_BINARY_DIR} ${PROJECT_VERSION})
-set_tests_properties(package_lifecycle PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+set_tests_properties(package_lifecycle PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RESOURCE_LOCK cpack)

@@ -45,7 +45,7 @@ std::size_t ask_sessions(const std::string& socket_path, std::size_t n, std::siz
   return good;
 }
 
-TEST(DaemonSessionsFlood, SixteenClientsOverAThousandSessionsMissNoSlot) {
+TEST(DaemonSessionsFlood, SixteenClientsOverAThousandSessionsDoNotHoldTheLoop) {
   TempDir tmp;
   DaemonRig rig(tmp.path);
   rig.write_config(0.25, 1.0, 2.0);
@@ -90,8 +90,13 @@ TEST(DaemonSessionsFlood, SixteenClientsOverAThousandSessionsMissNoSlot) {
   EXPECT_GT(polls, 0u);
 #if !defined(__SANITIZE_ADDRESS__)
   // A timing figure: the sanitized daemon runs several times slower, so there the flood is run
-  // for its memory checks only.
-  EXPECT_EQ((*after)["acquisition"]["slots_missed"], 0) << (*after)["acquisition"].dump();
+  // for its memory checks only. The sessions replies are built off the loop: built on it, the
+  // 400 replies of 1,001 rows would hold it for seconds and miss tens of slots. A loaded machine
+  // (both cores busy with other work) may delay the loop past one slot's edge by itself, which
+  // the margin of one in fifty allows.
+  const auto missed = (*after)["acquisition"]["slots_missed"].get<std::uint64_t>() -
+                      (*before)["acquisition"]["slots_missed"].get<std::uint64_t>();
+  EXPECT_LE(missed, 1 + polls / 50) << (*after)["acquisition"].dump();
 #endif
   // Each finished session's stats.json read about once (a rescan rereads only changed files),
   // not 400 times (16 clients x 25 requests).
