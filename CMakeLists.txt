@@ -126,8 +126,8 @@ nightsky_module(report
   DEPENDS nightsky::pipeline nightsky::joint)
 nightsky_module(control
   SOURCES ${L}/control/control_client.cpp ${L}/control/control_protocol.cpp
-          ${L}/control/sessions_text.cpp
-  DEPENDS nightsky::pipeline nlohmann_json::nlohmann_json)
+          ${L}/control/sessions_text.cpp ${L}/control/stats_text.cpp
+  DEPENDS nightsky::core nlohmann_json::nlohmann_json)
 nightsky_module(sim
   SOURCES ${L}/sim/capture_generator.cpp ${L}/sim/mount_model.cpp ${L}/sim/pty_sim.cpp ${L}/sim/responder.cpp
           ${L}/sim/sim_options.cpp ${L}/sim/sky_model.cpp
@@ -159,7 +159,7 @@ function(nightsky_program name)
     install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
 endfunction()
-nightsky_program(nightsky-replay nightsky::campaign nightsky::joint)
+nightsky_program(nightsky-replay nightsky::campaign nightsky::joint nightsky::control)
 nightsky_program(nightsky-sim nightsky::sim nightsky::estimator)
 nightsky_program(nightskyd nightsky::daemon)
 nightsky_program(nightsky-probe nightsky::daemon)

@@ -14,6 +14,7 @@
 #include "nightsky/capture/stream_inputs.hpp"
 #include "nightsky/config/config.hpp"
 #include "nightsky/config/replay_config.hpp"
+#include "nightsky/control/stats_text.hpp"
 #include "nightsky/core/exit_codes.hpp"
 #include "nightsky/core/json_text.hpp"
 #include "nightsky/core/safe_output.hpp"

@@ -26,7 +26,8 @@ file(GLOB NIGHTSKY_FUZZ_DOC_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/src/lib/pipeline/*.cpp
   ${PROJECT_SOURCE_DIR}/src/lib/config/*.cpp)
 add_library(nightsky_fuzz_docs STATIC ${NIGHTSKY_FUZZ_DOC_SOURCES}
-            ${PROJECT_SOURCE_DIR}/src/lib/control/control_protocol.cpp)
+            ${PROJECT_SOURCE_DIR}/src/lib/control/control_protocol.cpp
+            ${PROJECT_SOURCE_DIR}/src/lib/control/stats_text.cpp)
 target_include_directories(nightsky_fuzz_docs PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(nightsky_fuzz_docs PUBLIC NIGHTSKY_VERSION="${PROJECT_VERSION}"
   NIGHTSKY_LAYER_CORE=1 NIGHTSKY_LAYER_EARTH=1 NIGHTSKY_LAYER_ESTIMATOR=1

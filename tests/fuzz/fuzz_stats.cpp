@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "nightsky/capture/capture_reader.hpp"
+#include "nightsky/control/stats_text.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/prometheus_text.hpp"
 #include "nightsky/pipeline/stats_json.hpp"

@@ -1,5 +1,6 @@
 // The stats document, `nightsky-stats/1` (stats-json.md and docs/stats-json-extensions.md): the
-// same from nightsky-replay --json and from the daemon's socket, and its readable summary.
+// same from nightsky-replay --json and from the daemon's socket (its readable summary:
+// control/stats_text.hpp).
 #pragma once
 
 #include "nightsky/pipeline/layer.hpp"
@@ -30,8 +31,5 @@ nlohmann::json make_stats_json(const EstimatorSummary& s, const Pipeline& p,
 /// One clock segment's entry of `clock_segments.segments` (docs/stats-json-extensions.md).
 nlohmann::json make_segment_json(const EstimatorSummary& s, const Pipeline& p,
                                  const ClockSegmentInfo& info);
-
-/// Readable summary of a stats document (nightsky-replay's default output, nightskyctl stats).
-std::string format_stats_text(const nlohmann::json& stats);
 
 }  // namespace nightsky

@@ -4,7 +4,7 @@
 #include "nightsky/core/json_text.hpp"
 #include "nightsky/core/utf8.hpp"
 
-#include "nightsky/pipeline/stats_json.hpp"
+#include "nightsky/control/stats_text.hpp"
 
 #include <errno.h>
 #include <fcntl.h>

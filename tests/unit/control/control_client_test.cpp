@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "nightsky/control/sessions_text.hpp"
+#include "nightsky/control/stats_text.hpp"
 #include "nightsky/core/utf8.hpp"
-#include "nightsky/pipeline/stats_json.hpp"
 #include "support/temp_files.hpp"
 
 namespace {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "nightsky/capture/capture_event.hpp"
+#include "nightsky/control/stats_text.hpp"
 #include "nightsky/pipeline/mark_log.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/stats_json.hpp"
