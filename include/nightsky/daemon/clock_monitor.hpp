@@ -43,21 +43,4 @@ class KernelClockSource final : public ClockSource {
   IoResult<ClockState> read() override;
 };
 
-/// A clock source a test sets by hand.
-class FakeClockSource final : public ClockSource {
- public:
-  explicit FakeClockSource(ClockState s = {}) : next_(std::move(s)) {}
-  void set(ClockState s) { next_ = std::move(s); }
-  void fail(IoError f) { next_ = Unexpected{std::move(f)}; }
-  int reads() const { return reads_; }
-  IoResult<ClockState> read() override {
-    ++reads_;
-    return next_;
-  }
-
- private:
-  IoResult<ClockState> next_;
-  int reads_ = 0;
-};
-
 }  // namespace nightsky

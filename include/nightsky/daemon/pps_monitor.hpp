@@ -55,23 +55,4 @@ class KernelPpsSource final : public PpsSource {
   UniqueFd fd_;  ///< with LinuxPPS the descriptor is the pps_handle_t
 };
 
-/// A PPS source a test drives by hand.
-class FakePpsSource final : public PpsSource {
- public:
-  /// Simulates one edge seen at `assert_time`; the sequence number increments.
-  void edge(UtcNs assert_time) {
-    PpsSample s;
-    s.sequence = ++sequence_;
-    s.assert_time = assert_time;
-    s.offset_s = pps_offset_s(assert_time);
-    next_ = std::optional<PpsSample>{s};
-  }
-  void fail(IoError f) { next_ = Unexpected{std::move(f)}; }
-  IoResult<std::optional<PpsSample>> latest() override { return next_; }
-
- private:
-  std::uint64_t sequence_ = 0;
-  IoResult<std::optional<PpsSample>> next_{std::optional<PpsSample>{}};
-};
-
 }  // namespace nightsky

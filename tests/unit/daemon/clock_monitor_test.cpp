@@ -10,8 +10,12 @@
 
 #include <gtest/gtest.h>
 
+#include "support/fake_sources.hpp"
+
 namespace nightsky {
 namespace {
+
+using test::FakeClockSource;
 
 struct timex disciplined_timex() {
   struct timex tx {};

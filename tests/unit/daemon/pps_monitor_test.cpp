@@ -4,8 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include "support/fake_sources.hpp"
+
 namespace nightsky {
 namespace {
+
+using test::FakePpsSource;
 
 constexpr std::int64_t kSecond = 1'797'620'400;  // 2026-12-18T19:00:00Z
 
