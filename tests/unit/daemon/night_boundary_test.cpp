@@ -13,26 +13,14 @@
 #include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/sample_screen.hpp"
+#include "support/capture_records.hpp"
 
 namespace nightsky {
 namespace {
 
-const std::string kNight = std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.cap";
+using test::read_capture_records;
 
-std::vector<CaptureRecord> read_all(const std::string& path) {
-  std::vector<CaptureRecord> out;
-  auto r = CaptureReader::open(path);
-  EXPECT_TRUE(r);
-  if (!r) return out;
-  CaptureRecord rec;
-  for (;;) {
-    auto more = r->next(rec);
-    EXPECT_TRUE(more);
-    if (!more || !more.value()) break;
-    out.push_back(rec);
-  }
-  return out;
-}
+const std::string kNight = std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.cap";
 
 bool same(const CaptureRecord& a, const CaptureRecord& b) {
   return a.t_ns == b.t_ns && a.dir == b.dir && a.bytes == b.bytes && a.text == b.text;
@@ -53,7 +41,7 @@ std::vector<std::int64_t> usable_tags(const std::vector<CaptureRecord>& recs) {
 class NightBoundaryTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    recs_ = read_all(kNight);
+    recs_ = read_capture_records(kNight);
     ASSERT_GT(recs_.size(), 1000u);
     // A "day" of kDay_s after the middle of the night: every later record moves by it.
     cut_ = recs_.size() / 2;
@@ -176,7 +164,7 @@ int cuts_of(const std::vector<CaptureRecord>& recs, double gap_s) {
 }
 
 TEST(NightBoundaryClockStep, AStepIsNeverANewNight) {
-  const auto recs = read_all(kNight);
+  const auto recs = read_capture_records(kNight);
   ASSERT_GT(recs.size(), 1000u);
   std::size_t cut = recs.size() / 2;
   while (recs[cut].dir != CaptureRecord::Dir::tx) ++cut;

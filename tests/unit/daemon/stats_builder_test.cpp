@@ -10,28 +10,15 @@
 
 #include <gtest/gtest.h>
 
-#include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/core/json_text.hpp"
+#include "support/capture_records.hpp"
 
 namespace nightsky {
 namespace {
 
-const std::string kCapture = std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.cap";
+using test::read_capture_records;
 
-std::vector<CaptureRecord> read_records() {
-  std::vector<CaptureRecord> out;
-  auto r = CaptureReader::open(kCapture);
-  EXPECT_TRUE(r);
-  if (!r) return out;
-  CaptureRecord rec;
-  for (;;) {
-    auto more = r.value().next(rec);
-    EXPECT_TRUE(more);
-    if (!more || !more.value()) break;
-    out.push_back(rec);
-  }
-  return out;
-}
+const std::string kCapture = std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.cap";
 
 DaemonStatsFacts facts_at(std::uint64_t i) {
   DaemonStatsFacts f;
@@ -49,7 +36,7 @@ std::unique_ptr<StatsBuilder> start_builder() {
 }
 
 TEST(StatsBuilder, EveryDocumentEqualsTheSynchronousBuildOfTheSameStateInRequestOrder) {
-  const auto records = read_records();
+  const auto records = read_capture_records(kCapture);
   ASSERT_GT(records.size(), 1000u);
   const PipelineConfig cfg;
   Pipeline sync(cfg, Pipeline::Source::live);
@@ -107,7 +94,7 @@ TEST(StatsBuilder, EveryDocumentEqualsTheSynchronousBuildOfTheSameStateInRequest
 }
 
 TEST(StatsBuilder, OtherFactsOrANewSessionMakeANewDocument) {
-  const auto records = read_records();
+  const auto records = read_capture_records(kCapture);
   const PipelineConfig cfg;
   auto builder = start_builder();
   ASSERT_TRUE(builder);
@@ -144,7 +131,7 @@ TEST(StatsBuilder, ARequestBeforeAnySessionGetsNoDocument) {
 }
 
 TEST(StatsBuilder, StoppingWithABuildInFlightAbandonsItsReply) {
-  const auto records = read_records();
+  const auto records = read_capture_records(kCapture);
   const PipelineConfig cfg;
   int calls = 0;
   {

@@ -11,32 +11,19 @@
 #include <vector>
 
 #include "nightsky/capture/capture_event.hpp"
-#include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/sample_screen.hpp"
+#include "support/capture_records.hpp"
 #include "support/json_compare.hpp"
 
 namespace nightsky {
 namespace {
 
+using test::read_capture_records;
+
 using nlohmann::json;
 
 const std::string kNight = std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.cap";
-
-std::vector<CaptureRecord> read_all(const std::string& path) {
-  std::vector<CaptureRecord> out;
-  auto r = CaptureReader::open(path);
-  EXPECT_TRUE(r);
-  if (!r) return out;
-  CaptureRecord rec;
-  for (;;) {
-    auto more = r->next(rec);
-    EXPECT_TRUE(more);
-    if (!more || !more.value()) break;
-    out.push_back(rec);
-  }
-  return out;
-}
 
 CaptureRecord step_record(std::int64_t t_ns, double step_s) {
   CaptureRecord r;
@@ -58,7 +45,7 @@ json run(const std::vector<CaptureRecord>& recs) {
 class ClockSegments : public ::testing::TestWithParam<double> {
  protected:
   void SetUp() override {
-    recs_ = read_all(kNight);
+    recs_ = read_capture_records(kNight);
     ASSERT_GT(recs_.size(), 1000u);
     // The step lands before a request, a third into the night: the second segment is longer.
     cut_ = recs_.size() / 3;
@@ -138,7 +125,7 @@ TEST_P(ClockSegments, ReplayOfTheRecordsGivesTheLiveDocument) {
 INSTANTIATE_TEST_SUITE_P(Steps, ClockSegments, ::testing::Values(3600.0, -600.0));
 
 TEST(ClockSegments, TheEarlierSegmentIsTheHeadlineWhileItIsLonger) {
-  auto recs = read_all(kNight);
+  auto recs = read_capture_records(kNight);
   ASSERT_GT(recs.size(), 1000u);
   std::size_t cut = recs.size() * 2 / 3;
   while (recs[cut].dir != CaptureRecord::Dir::tx) ++cut;
@@ -155,7 +142,7 @@ TEST(ClockSegments, TheEarlierSegmentIsTheHeadlineWhileItIsLonger) {
 }
 
 TEST(ClockSegments, ARequestAnsweredAcrossTheStepIsRejectedAsClock) {
-  auto recs = read_all(kNight);
+  auto recs = read_capture_records(kNight);
   ASSERT_GT(recs.size(), 1000u);
   // The step between a request whose sample is usable and its reply.
   std::set<std::int64_t> usable;
