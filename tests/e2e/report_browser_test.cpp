@@ -46,13 +46,6 @@ std::string quote(const std::string& s) {
   return q + "'";
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream o;
-  o << f.rdbuf();
-  return o.str();
-}
-
 /// Runs a shell command; returns its exit status (-1 when it did not exit normally).
 int sh(const std::string& cmd) {
   const int st = std::system(cmd.c_str());
@@ -81,8 +74,8 @@ BrowserRun chromium(const fs::path& work, const std::string& mode, const fs::pat
                           quote(out.string()) + " 2>" + quote(err.string());
   BrowserRun r;
   r.status = sh(cmd);
-  r.out = slurp(out);
-  r.log = slurp(err);
+  r.out = nightsky::test::read_file(out);
+  r.log = nightsky::test::read_file(err);
   return r;
 }
 
@@ -152,16 +145,16 @@ TEST_F(ReportBrowser, SimulatedNightRendersCleanlyWithEveryPlot) {
                quote(b.string()) + " -o " + quote(html.string()) +
                " --title 'Simulated night (e2e)' >" + quote(report_out.string()) + " 2>&1"),
             0)
-      << slurp(report_out);
-  EXPECT_NE(slurp(report_out).find("wrote"), std::string::npos);
-  const std::string source = slurp(html);
+      << nightsky::test::read_file(report_out);
+  EXPECT_NE(nightsky::test::read_file(report_out).find("wrote"), std::string::npos);
+  const std::string source = nightsky::test::read_file(html);
   ASSERT_FALSE(source.empty());
 
   // The screenshot.
   const BrowserRun shot = chromium(
       work_.path, "--window-size=1400,4000 --screenshot=" + quote(png.string()), html, "shot");
   EXPECT_EQ(shot.status, 0) << shot.log;
-  const std::string image = slurp(png);
+  const std::string image = nightsky::test::read_file(png);
   ASSERT_GT(image.size(), 20u * 1024u) << "screenshot missing or trivial: " << png;
   EXPECT_EQ(image.compare(0, 8, "\x89PNG\r\n\x1a\n"), 0) << "not a PNG";
   EXPECT_EQ(image.compare(12, 4, "IHDR"), 0);
@@ -239,8 +232,9 @@ TEST_F(ReportBrowser, JointPageShowsTheJointDocumentsFigures) {
   ASSERT_EQ(sh("timeout 300 " + kBin + "/nightsky-replay --joint --json --config " +
                quote(cfg.string()) + inputs + " >" + quote(doc_path.string()) + " 2>/dev/null"),
             0);
-  const auto doc = nlohmann::json::parse(slurp(doc_path));
-  const auto truth = nlohmann::json::parse(slurp(night.string() + ".truth.json"));
+  const auto doc = nlohmann::json::parse(nightsky::test::read_file(doc_path));
+  const auto truth =
+      nlohmann::json::parse(nightsky::test::read_file(night.string() + ".truth.json"));
 
   const fs::path artifacts = fs::path(kBin) / "test-artifacts";
   fs::create_directories(artifacts);
@@ -249,8 +243,10 @@ TEST_F(ReportBrowser, JointPageShowsTheJointDocumentsFigures) {
   ASSERT_EQ(sh("timeout 300 " + kBin + "/nightsky-report --joint --config " + quote(cfg.string()) +
                inputs + " -o " + quote(html.string()) + " >" + quote(out.string()) + " 2>&1"),
             0)
-      << slurp(out);
-  EXPECT_NE(slurp(out).find("3 trackers, 3599 paired epochs"), std::string::npos) << slurp(out);
+      << nightsky::test::read_file(out);
+  EXPECT_NE(nightsky::test::read_file(out).find("3 trackers, 3599 paired epochs"),
+            std::string::npos)
+      << nightsky::test::read_file(out);
 
   const BrowserRun dom = chromium(work_.path, "--dump-dom", html, "joint-dom");
   EXPECT_EQ(dom.status, 0) << dom.log;

@@ -20,6 +20,7 @@
 namespace {
 
 namespace fs = std::filesystem;
+using nightsky::test::read_file;
 
 const fs::path kUnit = fs::path(NIGHTSKY_BIN_DIR) / "systemd" / "nightsky@.service";
 
@@ -42,13 +43,6 @@ std::string find_in_path(const std::string& name) {
     if (!d.empty() && ::access((fs::path(d) / name).c_str(), X_OK) == 0)
       return (fs::path(d) / name).string();
   return {};
-}
-
-std::string read_file(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
 }
 
 /// The unit's settings as "Key=value" lines (comments and section headers left out).

@@ -31,8 +31,9 @@ struct TempDir {
   TempDir& operator=(const TempDir&) = delete;
 };
 
+/// A whole file, byte for byte ("" when it cannot be read).
 inline std::string read_file(const std::string& path) {
-  std::ifstream f(path);
+  std::ifstream f(path, std::ios::binary);
   std::stringstream ss;
   ss << f.rdbuf();
   return ss.str();

@@ -21,6 +21,7 @@
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
 #include "support/json_compare.hpp"
+#include "support/replay_json.hpp"
 #include "support/temp_files.hpp"
 
 namespace nightsky {
@@ -28,16 +29,10 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using test::replay_json;
 
 const std::string kData = NIGHTSKY_TEST_DATA_DIR;
 const std::string kNight = kData + "/night-faults.cap";
-
-json replay_json(const std::vector<std::string>& paths) {
-  Pipeline p(PipelineConfig{}, Pipeline::Source::replay);
-  auto r = replay_captures(paths, p);
-  EXPECT_TRUE(r) << (r ? "" : r.error().to_string());
-  return p.stats_json();
-}
 
 class CaptureArchive : public ::testing::Test {
  protected:

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
+
 #include <unistd.h>
+#include "support/temp_files.hpp"
 
 #include <atomic>
 #include <cerrno>
@@ -18,6 +20,7 @@ namespace nightsky {
 namespace {
 
 namespace fs = std::filesystem;
+using test::read_file;
 using Bytes = CaptureRecord::Bytes;
 using Dir = CaptureRecord::Dir;
 
@@ -45,13 +48,6 @@ class TempPath {
 void write_file(const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
   f << text;
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
 }
 
 /// All records of a capture in memory, or the first error.

@@ -19,6 +19,7 @@
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
 #include "support/json_compare.hpp"
+#include "support/replay_json.hpp"
 #include "support/temp_files.hpp"
 
 namespace nightsky {
@@ -26,6 +27,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using test::replay_json;
 
 const std::string kData = NIGHTSKY_TEST_DATA_DIR;
 const std::string kNight = kData + "/night-faults.cap";
@@ -41,13 +43,6 @@ std::string zstd_compress(std::string_view text, int level = 3) {
   EXPECT_FALSE(ZSTD_isError(n));
   out.resize(n);
   return out;
-}
-
-json replay_json(const std::vector<std::string>& paths) {
-  Pipeline p(PipelineConfig{}, Pipeline::Source::replay);
-  auto r = replay_captures(paths, p);
-  EXPECT_TRUE(r) << (r ? "" : r.error().to_string());
-  return p.stats_json();
 }
 
 json read_json(const std::string& path) {

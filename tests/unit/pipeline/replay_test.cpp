@@ -14,6 +14,7 @@
 #include "nightsky/pipeline/replay.hpp"
 #include "nightsky/pipeline/samples_csv.hpp"
 #include "support/json_compare.hpp"
+#include "support/replay_json.hpp"
 #include "support/temp_files.hpp"
 
 using namespace nightsky;
@@ -21,18 +22,13 @@ using nlohmann::json;
 
 namespace {
 
+using test::replay_json;
+
 const std::string kData = NIGHTSKY_TEST_DATA_DIR;
 
 json read_json(const std::string& path) {
   std::ifstream f(path);
   return json::parse(f);
-}
-
-json replay_json(const std::vector<std::string>& paths, const PipelineConfig& cfg = {}) {
-  Pipeline p(cfg, Pipeline::Source::replay);
-  auto r = replay_captures(paths, p);
-  EXPECT_TRUE(r) << (r ? "" : r.error().to_string());
-  return p.stats_json();
 }
 
 std::string write_temp(const std::string& name, const std::string& content) {
