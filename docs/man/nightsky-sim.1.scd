@@ -10,6 +10,10 @@ nightsky-sim - a simulated Sinclair ST-16RT2 star tracker
 
 *nightsky-sim* *pty* [*--link* _PATH_] [_PTY OPTIONS_] [_MODEL OPTIONS_]
 
+*nightsky-sim* *capture* *--trackers* _N_ *-o* _FILE_ [_MOUNT OPTIONS_] [_MODEL OPTIONS_]
+
+*nightsky-sim* *pty* *--trackers* _N_ [*--link* _PATH_] [*--truth* _FILE_] [_MOUNT OPTIONS_] [_MODEL OPTIONS_]
+
 # DESCRIPTION
 
 *nightsky-sim* simulates a star tracker on a fixed mount watching the turning sky, with the
@@ -90,6 +94,46 @@ already gone; a new pty never reuses the hung-up one's path.
 	have been answered (_N_ = 0: from the start); for *--stall-s* seconds, or until _M_
 	requests have been ignored. A stall needs one start and one length; the log says
 	"stall: not answering ..." and "stall over: answering again (K requests ignored)".
+
+# SEVERAL TRACKERS ON ONE MOUNT
+
+*--trackers* _N_ (2 to 16) simulates one mount carrying _N_ trackers (docs/method.md section 11):
+each with its own mounting and white noise and its own seed (noise and fault draws), all moved
+by the common mount motion: a thermal tilt (a sinusoid about east, one in quadrature about north,
+one about up) plus a random walk per east/north/up axis, and the host clock's rate error (a tag
+late by _r_ (_t_ - _t0_) turns the mount by -w _r_ (_t_ - _t0_) about the Earth's axis). The
+other model options (site, faults, conventions, rate) apply to every tracker.
+
+*capture --trackers* _N_ writes _FILE_.1.cap ... _FILE_.N.cap (the index before the extension),
+each with its own sidecar, and the mount's truth (*--truth*, default _FILE_.truth.json).
+
+*pty --trackers* _N_ serves the same mount live from one process on _N_ pseudo-terminals, the
+motion's epoch at start-up, evaluated at each request's true arrival time (the host's clock less
+*--clock-offset-s* and the rate error), so the common part is the same for every tracker at the
+same instant. It prints the _N_ slave paths at start-up, one a line in tracker order, after
+making *--link* _PATH_.1 ... _PATH_.N (removed at exit). At a clean stop (*--duration-s*, SIGTERM,
+SIGINT) it writes the mount's truth to *--truth* _FILE_ (none without it): the same document as
+*capture --trackers* writes, over the requests it answered, with _"mode": "pty"_ and per tracker
+its _pty_, _link_ and _injected_ counts. The link faults (*--hangup-after*, *--garbage-after*,
+*--stall-after* and their companions) are one tracker's and are refused with *--trackers* (exit
+64); *--truth* and every mount option without *--trackers* _N_ >= 2 too.
+
+*--tracker-noise-arcsec* _X1 Y1 Z1 X2 ..._
+	White error per body axis, 3 _N_ values. Default: *--noise-arcsec* for every tracker.
+
+*--tracker-roll-deg*, *--tracker-elevation-deg*, *--tracker-azimuth-deg* _DEG..._
+	_N_ values each. Defaults: *--roll-deg* + 40 _k_; *--elevation-deg*, 1.5 deg lower for
+	every tracker after the first; *--azimuth-deg* + 120 _k_ (co-aligned boresights, rolls 40 deg
+	apart). A list of another length is a usage error (exit 64).
+
+*--mount-tilt-arcsec* _E N U_, *--mount-tilt-period-s* _S_
+	The thermal tilt's amplitudes and period. Default 3 2 0, 21600 s.
+
+*--mount-walk-arcsec-per-sqrt-h* _A_
+	The random walk per east/north/up axis (steps every second). Default 1.
+
+*--clock-rate-ppm* _R_
+	The host clock's rate error, common to every tracker. Default 0.5.
 
 # MODEL OPTIONS
 
@@ -228,7 +272,8 @@ The same table for every nightsky program (sysexits(3)):
 *73* (EX_CANTCREAT)
 	The capture or its *--truth* sidecar cannot be written, or names a FIFO, socket, device or
 	directory; *pty*: the *--link* cannot be
-	created (e.g. _PATH_ exists and is not a symbolic link).
+	created (e.g. _PATH_ exists and is not a symbolic link); *pty --trackers*: the *--truth*
+	file names a FIFO, socket, device or directory (checked at start-up) or cannot be written.
 
 *74* (EX_IOERR)
 	*pty*: the pseudo-terminal cannot be opened.
@@ -238,6 +283,7 @@ The same table for every nightsky program (sysexits(3)):
 	nightsky-sim capture -o night.cap --duration-s 36000 --crc 0.002
 	nightsky-sim pty --link ~/startracker &
 	nightskyd --device ~/startracker --state-dir ~/nightsky-state
+	nightsky-sim pty --trackers 3 --link ~/mount --truth ~/mount.truth.json &
 
 The state directory is a private one (in the home directory, not under _/tmp_, where another
 user could have made it first: *nightskyd* refuses a state directory that is not its user's,

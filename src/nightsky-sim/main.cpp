@@ -37,6 +37,12 @@ int main(int argc, char** argv) {
   auto* pty = app.add_subcommand("pty", "serve the protocol live on a pseudo-terminal");
   sim::add_pty_options(*pty, pty_opt);
   sim::add_model_options(*pty, opt);
+  sim::MountOptions pty_mount;
+  sim::add_mount_options(*pty, pty_mount, true);
+  std::string pty_truth;
+  pty->add_option("--truth", pty_truth,
+                  "with --trackers: write the mount's truth (own and common, over the answered "
+                  "requests) to FILE at a clean stop");
   add_version_flag(app, "nightsky-sim");
 
   try {
@@ -69,14 +75,9 @@ int main(int argc, char** argv) {
       }
     }
     if (mount_opt.trackers == 1) {
-      for (const char* name :
-           {"--tracker-noise-arcsec", "--tracker-roll-deg", "--tracker-elevation-deg",
-            "--tracker-azimuth-deg", "--mount-tilt-arcsec", "--mount-tilt-period-s",
-            "--mount-walk-arcsec-per-sqrt-h", "--clock-rate-ppm"}) {
-        if (cap->count(name) > 0) {
-          std::cerr << "nightsky-sim: " << name << " needs --trackers N (N >= 2)\n";
-          return kExitUsage;
-        }
+      for (const std::string& name : sim::given_mount_options(*cap)) {
+        std::cerr << "nightsky-sim: " << name << " needs --trackers N (N >= 2)\n";
+        return kExitUsage;
       }
     }
     if (mount_opt.trackers > 1) {
@@ -116,7 +117,32 @@ int main(int argc, char** argv) {
         return kExitUsage;
       }
     }
-    return sim::run_pty_sim(opt, pty_opt);
+    if (pty_mount.trackers == 1) {
+      std::vector<std::string> given = sim::given_mount_options(*pty);
+      if (pty->count("--truth") > 0) given.emplace_back("--truth");
+      for (const std::string& name : given) {
+        std::cerr << "nightsky-sim pty: " << name << " needs --trackers N (N >= 2)\n";
+        return kExitUsage;
+      }
+      return sim::run_pty_sim(opt, pty_opt);
+    }
+    // The link faults are one tracker's (one pty that hangs up, stalls or sends garbage).
+    for (const char* name :
+         {"--hangup-after", "--hangup-after-requests", "--return-after", "--return-on-usr1",
+          "--garbage-after", "--garbage-bytes", "--stall-after", "--stall-after-requests",
+          "--stall-s", "--stall-requests"}) {
+      if (pty->count(name) > 0) {
+        std::cerr << "nightsky-sim pty: " << name
+                  << " is a link fault of one tracker, not offered with --trackers N\n";
+        return kExitUsage;
+      }
+    }
+    try {
+      return sim::run_mount_pty_sim(opt, pty_opt, pty_mount, pty_truth);
+    } catch (const CLI::ValidationError& e) {
+      std::cerr << "nightsky-sim pty: " << e.what() << "\n";
+      return kExitUsage;
+    }
   }
   return kExitUsage;
 }

@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "nightsky/protocol/link_tracker.hpp"
 #include "nightsky/protocol/nsp.hpp"
 #include "support/temp_files.hpp"
@@ -387,6 +389,60 @@ TEST_F(SimPty, StallOptionsNeedAStartAndALength) {
     EXPECT_FALSE(sim.line(60'000)) << "a pty was served for " << args[1];
     EXPECT_EQ(sim.wait_exit(60'000), 64) << args[1];
   }
+}
+
+// `pty --trackers N`: N slave paths, one a line, behind LINK.1 ... LINK.N; at SIGTERM the links
+// go and the mount's truth is written (the live mount's figures: tests/e2e/joint_live_test.cpp).
+TEST_F(SimPty, MountServesEachTrackerOnItsOwnPty) {
+  const std::string truth = (dir_ / "mount.truth.json").string();
+  SimProcess sim({"pty", "--trackers", "2", "--link", link_, "--truth", truth, "--rate-hz", "10"},
+                 (dir_ / "mount.log").string());
+  std::vector<std::string> paths;
+  for (int k = 0; k < 2; ++k) {
+    const auto l = sim.line(60'000);
+    ASSERT_TRUE(l) << test::read_file(dir_ / "mount.log");
+    paths.push_back(*l);
+    EXPECT_EQ(fs::canonical(link_ + "." + std::to_string(k + 1)), fs::canonical(*l));
+  }
+  EXPECT_NE(paths[0], paths[1]);
+  EXPECT_FALSE(fs::exists(link_)) << "LINK itself is not made, only LINK.K";
+  EXPECT_EQ(sim.stop(), 0);
+  EXPECT_FALSE(fs::exists(link_ + ".1"));
+  EXPECT_FALSE(fs::exists(link_ + ".2"));
+  const auto doc = nlohmann::json::parse(test::read_file(truth));
+  EXPECT_EQ(doc["schema"], "nightsky-sim-mount/1");
+  EXPECT_EQ(doc["mode"], "pty");
+  ASSERT_EQ(doc["trackers"].size(), 2u);
+  EXPECT_EQ(doc["trackers"][1]["pty"], paths[1]);
+  EXPECT_EQ(doc["trackers"][1]["link"], link_ + ".2");
+  EXPECT_EQ(doc["trackers"][0]["injected"]["requests"], 0);  // nobody asked
+  EXPECT_EQ(doc["common_std_arcsec"]["samples"], 0);
+  EXPECT_EQ(doc["motion"]["tilt_arcsec_enu"], nlohmann::json({3.0, 2.0, 0.0}));  // the default
+}
+
+TEST_F(SimPty, MountOptionsAreCheckedBeforeAnyPty) {
+  // A mount option or --truth without --trackers N >= 2 would be silently ignored; a link fault
+  // is one tracker's; a per-tracker list has N entries: usage errors (64), no pty served.
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"pty", "--clock-rate-ppm", "1"},
+        std::vector<std::string>{"pty", "--truth", (dir_ / "t.json").string()},
+        std::vector<std::string>{"pty", "--trackers", "1", "--mount-tilt-arcsec", "1", "1", "1"},
+        std::vector<std::string>{"pty", "--trackers", "3", "--hangup-after", "1"},
+        std::vector<std::string>{"pty", "--trackers", "3", "--stall-after", "1", "--stall-s", "1"},
+        std::vector<std::string>{"pty", "--trackers", "2", "--tracker-noise-arcsec", "1", "2", "3"},
+        std::vector<std::string>{"pty", "--trackers", "2", "--start", "2026-12-18T19:00:00Z"}}) {
+    SimProcess sim(args, (dir_ / "usage.log").string());
+    EXPECT_FALSE(sim.line(60'000)) << "a pty was served for " << args[1] << " " << args[2];
+    EXPECT_EQ(sim.wait_exit(60'000), 64) << args[1] << " " << args[2];
+  }
+  EXPECT_NE(
+      test::read_file(dir_ / "usage.log").find("--hangup-after is a link fault of one tracker"),
+      std::string::npos)
+      << test::read_file(dir_ / "usage.log");
+  // A truth that could never be written (a directory): 73 before any pty is opened.
+  SimProcess dir_truth({"pty", "--trackers", "2", "--truth", dir_.string()});
+  EXPECT_FALSE(dir_truth.line(60'000));
+  EXPECT_EQ(dir_truth.wait_exit(60'000), 73);
 }
 
 TEST_F(SimPty, RefusesToReplaceANonLink) {

@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 
+#include "nightsky/sim/mount_model.hpp"
 #include "nightsky/sim/sim_options.hpp"
 
 namespace nightsky::sim {
@@ -49,5 +50,19 @@ void add_pty_options(CLI::App& app, PtyOptions& o);
 /// fault events to stderr. Returns the process exit code (0 on a clean stop, 74 when the pty
 /// cannot be made, 73 when the link cannot; docs/exit-codes.md).
 int run_pty_sim(const SimOptions& opt, const PtyOptions& pty);
+
+/// `nightsky-sim pty --trackers N` (N >= 2): one simulated mount served on N pseudo-terminals by
+/// one process, tracker k (1..N) with its own mounting, noise and seed and all of them moved by
+/// the common mount motion and the host clock's rate error (make_mount_config, the model of
+/// `nightsky-sim capture --trackers N`), evaluated at each request's true arrival time, so that
+/// the common part is the same for every tracker at the same instant; its epoch is the start-up.
+/// Prints the N slave paths, one a line in tracker order; with --link L makes L.1 ... L.N
+/// (tracker_capture_path). The link faults (hang-up, garbage, stall) are one tracker's and are
+/// not offered here (the caller refuses them). At a clean stop writes the mount's truth
+/// (nightsky-sim-mount/1, as capture --trackers writes it, over the answered requests) to
+/// `truth_path` when it is not empty. Exit codes as run_pty_sim; 73 also when the truth cannot
+/// be written (checked before any pty is opened).
+int run_mount_pty_sim(const SimOptions& opt, const PtyOptions& pty, const MountOptions& mount,
+                      const std::string& truth_path);
 
 }  // namespace nightsky::sim

@@ -154,10 +154,11 @@ class SkyModel {
   std::mt19937_64& rng() { return rng_; }
   /// The injected truth, as the JSON sidecar records it.
   nlohmann::json truth_json() const;
+  /// The true instant of a request tagged t_tag by the host (its clock offset and rate removed).
+  UtcNs true_time(UtcNs t_tag) const;
 
  private:
   Vec3 draw_error_rad(UtcNs t_true);
-  UtcNs true_time(UtcNs t_tag) const;
   double elapsed_s(UtcNs t_true);
   /// Running sums of each component (about its first value): the sample std's, O(1) per sample.
   struct ComponentSums {

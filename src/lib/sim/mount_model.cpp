@@ -52,55 +52,104 @@ std::string tracker_capture_path(const std::string& path, std::size_t k) {
   return path.substr(0, dot) + idx + path.substr(dot);
 }
 
-namespace {
+void VecSpread::add(const Vec3& v) {
+  if (n == 0) first = v;
+  const Vec3 d = v - first;
+  s += d;
+  ss += d.cwiseProduct(d);
+  ++n;
+}
 
-/// Realised mean-free std's of a 3-vector series, O(1) per sample (about the first value).
-struct Spread {
-  Vec3 first = Vec3::Zero(), s = Vec3::Zero(), ss = Vec3::Zero();
-  std::uint64_t n = 0;
-  void add(const Vec3& v) {
-    if (n == 0) first = v;
-    const Vec3 d = v - first;
-    s += d;
-    ss += d.cwiseProduct(d);
-    ++n;
-  }
-  Vec3 std_dev() const {
-    if (n < 2) return Vec3::Zero();
-    const double dn = static_cast<double>(n);
-    return ((ss - s.cwiseProduct(s) / dn) / (dn - 1.0)).cwiseMax(0.0).cwiseSqrt();
-  }
-};
+Vec3 VecSpread::std_dev() const {
+  if (n < 2) return Vec3::Zero();
+  const double dn = static_cast<double>(n);
+  return ((ss - s.cwiseProduct(s) / dn) / (dn - 1.0)).cwiseMax(0.0).cwiseSqrt();
+}
+
+namespace {
 
 nlohmann::json vec_json(const Vec3& v) {
   return {v.x(), v.y(), v.z()};
 }
 
+MountMotionConfig motion_of(const MountConfig& cfg) {
+  MountMotionConfig motion = cfg.motion;
+  motion.epoch = cfg.base.start;
+  return motion;
+}
+
 }  // namespace
+
+GeneratorConfig mount_tracker_config(const MountConfig& cfg, std::size_t k) {
+  GeneratorConfig g = cfg.base;
+  g.sky.mounting = cfg.trackers.at(k).mounting;
+  g.sky.noise = cfg.trackers[k].noise;
+  g.sky.seed = cfg.trackers[k].seed;
+  g.sky.mount = motion_of(cfg);
+  g.sky.clock_rate_ppm = cfg.clock_rate_ppm;
+  g.sky.clock_epoch = cfg.base.start;
+  return g;
+}
+
+CommonTruth::CommonTruth(const MountConfig& cfg)
+    : motion_(motion_of(cfg), site_C_enu_itrs(cfg.base.sky.site)),
+      C_enu_itrs_(site_C_enu_itrs(cfg.base.sky.site)) {}
+
+void CommonTruth::add(UtcNs t_true, double late_s) {
+  const Vec3 c = motion_.rotation_itrs_rad(t_true) - kEraRateRadPerS * late_s * Vec3::UnitZ();
+  itrs_.add(c * kArcsecPerRad);
+  enu_.add(C_enu_itrs_ * c * kArcsecPerRad);
+}
+
+nlohmann::json CommonTruth::std_json() const {
+  const Vec3 si = itrs_.std_dev(), se = enu_.std_dev();
+  return {{"x", si.x()},     {"y", si.y()},  {"z", si.z()},       {"east", se.x()},
+          {"north", se.y()}, {"up", se.z()}, {"samples", itrs_.n}};
+}
+
+nlohmann::json mount_tracker_truth_json(const MountTracker& t, const nlohmann::json& sky_truth) {
+  nlohmann::json o = {{"mounting",
+                       {{"azimuth_deg", t.mounting.azimuth_deg},
+                        {"elevation_deg", t.mounting.elevation_deg},
+                        {"roll_deg", t.mounting.roll_deg}}},
+                      {"white_arcsec", vec_json(t.noise.white_arcsec)},
+                      {"seed", t.seed}};
+  if (sky_truth.contains("injected_std_arcsec"))
+    o["own_std_arcsec"] = sky_truth["injected_std_arcsec"]["total"];
+  return o;
+}
+
+nlohmann::json mount_truth_json(const MountConfig& cfg, nlohmann::json own,
+                                const CommonTruth& common) {
+  const MountMotionConfig motion = motion_of(cfg);
+  return {{"schema", "nightsky-sim-mount/1"},
+          {"trackers", std::move(own)},
+          {"common_std_arcsec", common.std_json()},
+          {"motion",
+           {{"tilt_arcsec_enu", vec_json(motion.tilt_arcsec)},
+            {"tilt_period_s", motion.tilt_period_s},
+            {"walk_arcsec_per_sqrt_h", motion.walk_arcsec_per_sqrt_h},
+            {"walk_step_s", motion.walk_step_s},
+            {"seed", motion.seed}}},
+          {"clock_rate_ppm", cfg.clock_rate_ppm},
+          {"site",
+           {{"latitude_deg", cfg.base.sky.site.latitude_deg},
+            {"longitude_deg", cfg.base.sky.site.longitude_deg}}},
+          {"start_utc", format_utc_iso(cfg.base.start)},
+          {"duration_s", cfg.base.duration_s},
+          {"rate_hz", cfg.base.rate_hz}};
+}
 
 MountResult generate_mount_captures(const MountConfig& cfg, const std::vector<std::string>& paths) {
   if (paths.size() != cfg.trackers.size() || cfg.trackers.size() < 2)
     throw std::runtime_error("a mount needs at least two trackers and one path per tracker");
-  MountMotionConfig motion = cfg.motion;
-  motion.epoch = cfg.base.start;
   MountResult res;
-  for (std::size_t k = 0; k < cfg.trackers.size(); ++k) {
-    GeneratorConfig g = cfg.base;
-    g.sky.mounting = cfg.trackers[k].mounting;
-    g.sky.noise = cfg.trackers[k].noise;
-    g.sky.seed = cfg.trackers[k].seed;
-    g.sky.mount = motion;
-    g.sky.clock_rate_ppm = cfg.clock_rate_ppm;
-    g.sky.clock_epoch = cfg.base.start;
-    GeneratorResult r = generate_capture(g, paths[k]);
-    res.trackers.push_back(std::move(r));
-  }
+  for (std::size_t k = 0; k < cfg.trackers.size(); ++k)
+    res.trackers.push_back(generate_capture(mount_tracker_config(cfg, k), paths[k]));
   // The common part on the request grid (tags without the host's write jitter): the mount's
   // rotation at the true instant, and the clock's: a tag late by delta = offset + rate (t - t0)
   // removes the Earth rotation of that instant, i.e. turns the mount by -w delta about ITRS z.
-  const Mat3 C_enu_itrs = site_C_enu_itrs(cfg.base.sky.site);
-  MountMotion m(motion, C_enu_itrs);
-  Spread itrs, enu, walk_enu;
+  CommonTruth common(cfg);
   const auto n = static_cast<std::uint64_t>(std::floor(cfg.base.duration_s * cfg.base.rate_hz));
   const double rate = cfg.clock_rate_ppm * 1e-6;
   for (std::uint64_t i = 0; i < n; ++i) {
@@ -110,47 +159,15 @@ MountResult generate_mount_captures(const MountConfig& cfg, const std::vector<st
     const double late_s = rate * t_rel_s / (1.0 + rate);  // tag - true, without the offset
     const UtcNs tag{b.start.ns + static_cast<std::int64_t>(t_rel_s * 1e9)};
     const UtcNs t_true{tag.ns - static_cast<std::int64_t>(std::llround(late_s * 1e9))};
-    const Vec3 c = m.rotation_itrs_rad(t_true) - kEraRateRadPerS * late_s * Vec3::UnitZ();
-    itrs.add(c * kArcsecPerRad);
-    enu.add(C_enu_itrs * c * kArcsecPerRad);
+    common.add(t_true, late_s);
   }
   nlohmann::json own = nlohmann::json::array();
   for (std::size_t k = 0; k < cfg.trackers.size(); ++k) {
-    const auto& t = res.trackers[k].truth;
-    nlohmann::json o = {{"capture", paths[k]},
-                        {"mounting",
-                         {{"azimuth_deg", cfg.trackers[k].mounting.azimuth_deg},
-                          {"elevation_deg", cfg.trackers[k].mounting.elevation_deg},
-                          {"roll_deg", cfg.trackers[k].mounting.roll_deg}}},
-                        {"white_arcsec", vec_json(cfg.trackers[k].noise.white_arcsec)},
-                        {"seed", cfg.trackers[k].seed}};
-    if (t.contains("injected_std_arcsec")) o["own_std_arcsec"] = t["injected_std_arcsec"]["total"];
-    own.push_back(o);
+    nlohmann::json o = mount_tracker_truth_json(cfg.trackers[k], res.trackers[k].truth);
+    o["capture"] = paths[k];
+    own.push_back(std::move(o));
   }
-  const Vec3 si = itrs.std_dev(), se = enu.std_dev();
-  res.truth = {{"schema", "nightsky-sim-mount/1"},
-               {"trackers", own},
-               {"common_std_arcsec",
-                {{"x", si.x()},
-                 {"y", si.y()},
-                 {"z", si.z()},
-                 {"east", se.x()},
-                 {"north", se.y()},
-                 {"up", se.z()},
-                 {"samples", itrs.n}}},
-               {"motion",
-                {{"tilt_arcsec_enu", vec_json(motion.tilt_arcsec)},
-                 {"tilt_period_s", motion.tilt_period_s},
-                 {"walk_arcsec_per_sqrt_h", motion.walk_arcsec_per_sqrt_h},
-                 {"walk_step_s", motion.walk_step_s},
-                 {"seed", motion.seed}}},
-               {"clock_rate_ppm", cfg.clock_rate_ppm},
-               {"site",
-                {{"latitude_deg", cfg.base.sky.site.latitude_deg},
-                 {"longitude_deg", cfg.base.sky.site.longitude_deg}}},
-               {"start_utc", format_utc_iso(cfg.base.start)},
-               {"duration_s", cfg.base.duration_s},
-               {"rate_hz", cfg.base.rate_hz}};
+  res.truth = mount_truth_json(cfg, std::move(own), common);
   for (auto& r : res.trackers) r.truth["mount"] = {{"clock_rate_ppm", cfg.clock_rate_ppm}};
   return res;
 }
@@ -159,11 +176,14 @@ MountResult generate_mount_captures(const MountConfig& cfg, const std::vector<st
 
 namespace nightsky::sim {
 
-void add_mount_options(CLI::App& app, MountOptions& o) {
+void add_mount_options(CLI::App& app, MountOptions& o, bool live) {
   app.add_option("--trackers", o.trackers,
-                 "several trackers on one mount: write N captures of one night (OUT.1.cap ...), "
-                 "each with its own mounting and noise, all moved by the common mount motion "
-                 "(docs/method.md section 11)")
+                 live ? "several trackers on one mount: serve N pseudo-terminals (one slave path "
+                        "a line, --link LINK.1 ...), each tracker with its own mounting and noise, "
+                        "all moved by the common mount motion (docs/method.md section 11)"
+                      : "several trackers on one mount: write N captures of one night (OUT.1.cap "
+                        "...), each with its own mounting and noise, all moved by the common mount "
+                        "motion (docs/method.md section 11)")
       ->check(CLI::Range(1, 16));
   app.add_option("--tracker-noise-arcsec", o.noise,
                  "with --trackers: white error 1-sigma per body axis, X Y Z for each tracker")
@@ -186,6 +206,16 @@ void add_mount_options(CLI::App& app, MountOptions& o) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--clock-rate-ppm", o.clock_rate_ppm,
                  "with --trackers: the host clock's rate error, common to every tracker");
+}
+
+std::vector<std::string> given_mount_options(const CLI::App& app) {
+  std::vector<std::string> given;
+  for (const char* name :
+       {"--tracker-noise-arcsec", "--tracker-roll-deg", "--tracker-elevation-deg",
+        "--tracker-azimuth-deg", "--mount-tilt-arcsec", "--mount-tilt-period-s",
+        "--mount-walk-arcsec-per-sqrt-h", "--clock-rate-ppm"})
+    if (app.count(name) > 0) given.emplace_back(name);
+  return given;
 }
 
 MountConfig make_mount_config(const SimOptions& model, const MountOptions& o) {

@@ -20,11 +20,13 @@
 #include <deque>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <random>
 #include <vector>
 
 #include "nightsky/core/exit_codes.hpp"
 #include "nightsky/core/json_text.hpp"
+#include "nightsky/core/safe_output.hpp"
 #include "nightsky/core/unique_fd.hpp"
 #include "nightsky/protocol/nsp.hpp"
 #include "nightsky/protocol/slip.hpp"
@@ -556,10 +558,281 @@ int PtySim::run() {
   return 0;
 }
 
+/// `nightsky-sim pty --trackers N`: N pseudo-terminals of one mount in one process. No link
+/// faults (they are one tracker's, PtySim's); each tracker's responder has its own fault draws.
+class MountPtySim {
+ public:
+  MountPtySim(const SimOptions& opt, const PtyOptions& pty, MountConfig mc, std::string truth)
+      : opt_(opt), pty_opt_(pty), mc_(std::move(mc)), truth_path_(std::move(truth)) {
+    proto_ = opt.gen.protocol;
+    if (opt.gen.telemetry) proto_.selection |= nsp::kSelHardwareTelemetry;
+    const double cap_ms = 400.0 / opt.gen.rate_hz;
+    reply_delay_ns_ = ns_of(std::min(pty.reply_delay_ms, cap_ms) * 1e-3);
+  }
+
+  int run();
+
+ private:
+  struct PendingReply {
+    std::int64_t due_ns;
+    std::vector<std::uint8_t> bytes;
+  };
+  struct Port {
+    Port(const GeneratorConfig& g, const nsp::ProtocolConfig& proto)
+        : responder(g.sky, g.faults, proto, g.ident, g.variant),
+          decoder(nsp::max_message_bytes(proto.max_data_bytes)) {}
+    TrackerResponder responder;
+    nsp::SlipDecoder decoder;
+    Pty pty;
+    std::string link;
+    std::deque<PendingReply> pending;
+    std::vector<std::uint8_t> out;
+    std::size_t out_pos = 0;
+    std::uint64_t frames = 0, answered = 0, parse_errors = 0, dropped_backlog = 0;
+    bool write_error_logged = false;
+    std::size_t backlog() const { return out.size() - out_pos; }
+  };
+
+  void log(const std::string& what) const {
+    const double t = static_cast<double>(now_ns(CLOCK_MONOTONIC) - start_ns_) * 1e-9;
+    std::fprintf(stderr, "nightsky-sim: [%8.3f s] %s\n", t, what.c_str());
+  }
+  void read_master(std::size_t k);
+  void handle_frame(std::size_t k, std::span<const std::uint8_t> frame, std::int64_t t_real_ns);
+  void flush_out(Port& p);
+  int write_truth(double run_s);
+
+  static constexpr std::size_t kMaxBacklog = 1 << 20;  ///< replies beyond this are dropped
+
+  const SimOptions& opt_;
+  const PtyOptions& pty_opt_;
+  MountConfig mc_;
+  std::string truth_path_;
+  nsp::ProtocolConfig proto_;
+  std::int64_t reply_delay_ns_ = 0;
+  std::int64_t start_ns_ = 0;
+  std::vector<std::unique_ptr<Port>> ports_;
+  std::optional<CommonTruth> common_;
+};
+
+void MountPtySim::flush_out(Port& p) {
+  while (p.pty.master && p.backlog() > 0) {
+    const ssize_t n = ::write(p.pty.master.get(), p.out.data() + p.out_pos, p.backlog());
+    if (n > 0) {
+      p.out_pos += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && errno != EAGAIN && !p.write_error_logged) {
+      p.write_error_logged = true;
+      log("write to " + p.pty.path + " failed: " + errno_description(errno));
+    }
+    break;
+  }
+  if (p.out_pos == p.out.size()) {
+    p.out.clear();
+    p.out_pos = 0;
+  } else if (p.out_pos >= 65536) {
+    p.out.erase(p.out.begin(), p.out.begin() + static_cast<std::ptrdiff_t>(p.out_pos));
+    p.out_pos = 0;
+  }
+}
+
+void MountPtySim::handle_frame(std::size_t k, std::span<const std::uint8_t> frame,
+                               std::int64_t t_real_ns) {
+  Port& p = *ports_[k];
+  auto msg = nsp::parse_message(frame, proto_.max_data_bytes);
+  if (!msg) {
+    if (p.parse_errors++ == 0)
+      log("tracker " + std::to_string(k + 1) + ": unparseable request frame (further counted)");
+    return;
+  }
+  ++p.frames;
+  const UtcNs tag{t_real_ns};
+  const std::uint64_t drawn = p.responder.counts().good;
+  const Reply r = p.responder.respond(tag, msg.value());
+  if (p.responder.counts().good > drawn) {
+    // The common part of this sample, at its true instant (the host's clock is the tag).
+    const UtcNs t_true = p.responder.sky().true_time(tag);
+    common_->add(t_true, seconds_between(t_true, tag) - opt_.gen.sky.clock_offset_s);
+  }
+  PendingReply pr{now_ns(CLOCK_MONOTONIC) + reply_delay_ns_, r.junk};
+  for (const auto& f : r.frames) pr.bytes.insert(pr.bytes.end(), f.begin(), f.end());
+  if (!pr.bytes.empty()) p.pending.push_back(std::move(pr));
+  ++p.answered;
+}
+
+void MountPtySim::read_master(std::size_t k) {
+  Port& p = *ports_[k];
+  std::uint8_t buf[4096];
+  for (;;) {
+    const ssize_t n = ::read(p.pty.master.get(), buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return;
+    const std::int64_t t_real = now_ns(CLOCK_REALTIME);
+    p.decoder.feed(
+        std::span<const std::uint8_t>(buf, static_cast<std::size_t>(n)),
+        [&](std::span<const std::uint8_t> frame) { handle_frame(k, frame, t_real); },
+        [](nsp::SlipError) {});
+  }
+}
+
+int MountPtySim::write_truth(double run_s) {
+  if (truth_path_.empty()) return 0;
+  mc_.base.duration_s = run_s;
+  nlohmann::json own = nlohmann::json::array();
+  for (std::size_t k = 0; k < ports_.size(); ++k) {
+    const Port& p = *ports_[k];
+    nlohmann::json o =
+        mount_tracker_truth_json(mc_.trackers[k], ports_[k]->responder.sky().truth_json());
+    o["pty"] = p.pty.path;
+    if (!p.link.empty()) o["link"] = p.link;
+    o["injected"] = p.responder.counts().to_json();
+    own.push_back(std::move(o));
+  }
+  nlohmann::json truth = mount_truth_json(mc_, std::move(own), *common_);
+  truth["mode"] = "pty";
+  if (auto w = write_output(truth_path_, json_text(truth, 2) + "\n"); !w) {
+    log(w.error().message);
+    return kExitCantCreate;
+  }
+  log("wrote the mount's truth to " + truth_path_);
+  return 0;
+}
+
+int MountPtySim::run() {
+  if (!truth_path_.empty()) {
+    if (auto t = resolve_output(truth_path_); !t) {
+      std::fprintf(stderr, "nightsky-sim: %s\n", t.error().message.c_str());
+      return kExitCantCreate;
+    }
+  }
+  sigset_t mask;
+  sigemptyset(&mask);
+  sigaddset(&mask, SIGTERM);
+  sigaddset(&mask, SIGINT);
+  if (::sigprocmask(SIG_BLOCK, &mask, nullptr) != 0) {
+    log("sigprocmask: " + errno_description(errno));
+    return kExitIoErr;
+  }
+  UniqueFd sigfd(::signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC));
+  if (!sigfd) {
+    log("signalfd: " + errno_description(errno));
+    return kExitIoErr;
+  }
+  ::signal(SIGPIPE, SIG_IGN);
+
+  start_ns_ = now_ns(CLOCK_MONOTONIC);
+  // The mount's motion and the clock's rate error run from the start-up.
+  mc_.base.start = UtcNs{now_ns(CLOCK_REALTIME)};
+  common_.emplace(mc_);
+  int failed = 0;
+  for (std::size_t k = 0; k < mc_.trackers.size() && failed == 0; ++k) {
+    ports_.push_back(std::make_unique<Port>(mount_tracker_config(mc_, k), proto_));
+    Port& p = *ports_.back();
+    std::string err;
+    auto pty = open_pty(err);
+    if (!pty) {
+      log("cannot open a pseudo-terminal: " + err);
+      failed = kExitIoErr;
+      break;
+    }
+    p.pty = std::move(*pty);
+    if (!pty_opt_.link.empty()) {
+      const std::string link = tracker_capture_path(pty_opt_.link, k + 1);
+      if (!point_link(link, p.pty.path, err)) {
+        log(err);
+        failed = kExitCantCreate;
+        break;
+      }
+      p.link = link;
+    }
+  }
+  if (failed != 0) {
+    for (const auto& p : ports_) remove_link_if_ours(p->link, p->pty.path);
+    return failed;
+  }
+  // Every link first, then the paths, one a line in tracker order: whoever reads the lines may
+  // open the links at once.
+  for (const auto& p : ports_) std::cout << p->pty.path << "\n";
+  std::cout << std::flush;
+  for (std::size_t k = 0; k < ports_.size(); ++k)
+    log("tracker " + std::to_string(k + 1) + " serving on " + ports_[k]->pty.path +
+        (ports_[k]->link.empty() ? "" : " (link " + ports_[k]->link + ")"));
+
+  const std::int64_t end_ns = pty_opt_.duration_s > 0.0 ? start_ns_ + ns_of(pty_opt_.duration_s)
+                                                        : std::numeric_limits<std::int64_t>::max();
+  std::string stop_reason = "duration over";
+  std::vector<pollfd> fds(ports_.size() + 1);
+  for (;;) {
+    std::int64_t now = now_ns(CLOCK_MONOTONIC);
+    if (now >= end_ns) break;
+    std::int64_t next = end_ns;
+    for (auto& pp : ports_) {
+      Port& p = *pp;
+      while (!p.pending.empty() && p.pending.front().due_ns <= now) {
+        if (p.backlog() + p.pending.front().bytes.size() > kMaxBacklog) {
+          if (p.dropped_backlog++ == 0)
+            log(p.pty.path + ": host is not reading: dropping replies (counted)");
+        } else {
+          p.out.insert(p.out.end(), p.pending.front().bytes.begin(), p.pending.front().bytes.end());
+        }
+        p.pending.pop_front();
+      }
+      flush_out(p);
+      if (!p.pending.empty()) next = std::min(next, p.pending.front().due_ns);
+    }
+    fds[0] = {sigfd.get(), POLLIN, 0};
+    for (std::size_t k = 0; k < ports_.size(); ++k)
+      fds[k + 1] = {ports_[k]->pty.master.get(),
+                    static_cast<short>(POLLIN | (ports_[k]->backlog() > 0 ? POLLOUT : 0)), 0};
+    now = now_ns(CLOCK_MONOTONIC);
+    const int timeout = next == std::numeric_limits<std::int64_t>::max()
+                            ? -1
+                            : static_cast<int>(std::clamp<std::int64_t>(
+                                  (next - now + 999'999) / 1'000'000, 0, 60'000));
+    const int rc = ::poll(fds.data(), static_cast<nfds_t>(fds.size()), timeout);
+    if (rc < 0) {
+      if (errno == EINTR) continue;
+      log("poll: " + errno_description(errno));
+      break;
+    }
+    if (fds[0].revents & POLLIN) {
+      signalfd_siginfo si{};
+      if (::read(sigfd.get(), &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
+        stop_reason = si.ssi_signo == SIGINT ? "SIGINT" : "SIGTERM";
+        break;
+      }
+    }
+    for (std::size_t k = 0; k < ports_.size(); ++k) {
+      if (fds[k + 1].revents & POLLIN) read_master(k);
+      if (fds[k + 1].revents & POLLOUT) flush_out(*ports_[k]);
+    }
+  }
+  for (const auto& p : ports_) remove_link_if_ours(p->link, p->pty.path);
+  nlohmann::json summary = nlohmann::json::array();
+  for (const auto& p : ports_) {
+    nlohmann::json j = p->responder.counts().to_json();
+    j["frames_received"] = p->frames;
+    j["answered"] = p->answered;
+    j["unparseable_frames"] = p->parse_errors;
+    j["dropped_backlog"] = p->dropped_backlog;
+    summary.push_back(std::move(j));
+  }
+  log("stopping (" + stop_reason + "): " + json_text(summary));
+  return write_truth(static_cast<double>(now_ns(CLOCK_MONOTONIC) - start_ns_) * 1e-9);
+}
+
 }  // namespace
 
 int run_pty_sim(const SimOptions& opt, const PtyOptions& pty) {
   PtySim sim(opt, pty);
+  return sim.run();
+}
+
+int run_mount_pty_sim(const SimOptions& opt, const PtyOptions& pty, const MountOptions& mount,
+                      const std::string& truth_path) {
+  MountPtySim sim(opt, pty, make_mount_config(opt, mount), truth_path);
   return sim.run();
 }
 
