@@ -111,7 +111,7 @@ each with its own sidecar, and the mount's truth (*--truth*, default _FILE_.trut
 motion's epoch at start-up, evaluated at each request's true arrival time (the host's clock less
 *--clock-offset-s* and the rate error), so the common part is the same for every tracker at the
 same instant. It prints the _N_ slave paths at start-up, one a line in tracker order, after
-making *--link* _PATH_.1 ... _PATH_.N (removed at exit). At a clean stop (*--duration-s*, SIGTERM,
+making *--link* _PATH_.1 ... _PATH_.N (the index before an extension, as for *capture*; removed at exit). At a clean stop (*--duration-s*, SIGTERM,
 SIGINT) it writes the mount's truth to *--truth* _FILE_ (none without it): the same document as
 *capture --trackers* writes, over the requests it answered, with _"mode": "pty"_ and per tracker
 its _pty_, _link_ and _injected_ counts. The link faults (*--hangup-after*, *--garbage-after*,
