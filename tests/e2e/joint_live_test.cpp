@@ -65,13 +65,15 @@ nlohmann::json replay_joint(const TempDir& tmp, const std::string& args, std::st
 
 /// The own std of `own` (a tracker's own.<axis>) holds the truth `sigma`: within twice the
 /// half-width of its 95 % interval (a few hundred epochs leave the hat's figures loose), or
-/// below its upper bound.
-void expect_own_holds(const nlohmann::json& own, double sigma, const std::string& what) {
+/// below its upper bound (`ub_fraction`: what a one-sided 95 % bound from a few hundred epochs
+/// may undershoot by).
+void expect_own_holds(const nlohmann::json& own, double sigma, const std::string& what,
+                      double ub_fraction = 0.85) {
   if (own["std"].is_number()) {
     const double half = 0.5 * (own["std_ci95"][1].get<double>() - own["std_ci95"][0].get<double>());
     EXPECT_LE(std::abs(own["std"].get<double>() - sigma), 2.0 * half) << what << " " << own.dump();
   } else {
-    EXPECT_GE(own["upper_bound"].get<double>(), 0.85 * sigma) << what << " " << own.dump();
+    EXPECT_GE(own["upper_bound"].get<double>(), ub_fraction * sigma) << what << " " << own.dump();
   }
 }
 
@@ -210,7 +212,9 @@ TEST(JointLive, OneSimulatedMountServedOnThreePtysGivesItsTruth) {
 
   std::string inputs, err;
   for (auto& rig : rigs) inputs += " " + current_target(rig->state);
-  const auto doc = replay_joint(tmp, "--max-skew-s 0.02" + inputs, err);
+  // The default skew (half the period): a busy machine may delay a request by more than 20 ms,
+  // and the motion moves < 0.1" in 50 ms.
+  const auto doc = replay_joint(tmp, inputs, err);
   ASSERT_TRUE(doc.is_object()) << err;
   ASSERT_EQ(doc["trackers"].size(), 3u);
   EXPECT_GE(doc["epochs"].get<std::uint64_t>(), 360u);
@@ -227,7 +231,8 @@ TEST(JointLive, OneSimulatedMountServedOnThreePtysGivesItsTruth) {
   // each tracker's own variance (25 to 64 arcsec^2 on these axes) from its single variance:
   // with ~400 epochs the sample covariances of own noise with the motion and between trackers
   // are ~ sigma^2 / sqrt(400), a few arcsec^2 against the common variance of 8 to 12 arcsec^2,
-  // i.e. ~10 % in the std (1 sigma).
+  // i.e. ~10 % in the std (1 sigma); over 30 seeds of this plate's captures (400 epochs) the
+  // ratio's spread was 5 % (east) and 6 % (north), its extremes 0.86 and 1.15.
   const auto expect_common = [](const nlohmann::json& d, double ce_t, double cn_t,
                                 const std::string& what) {
     ASSERT_TRUE(d["common"].contains("east")) << what << " (the [site] gives east/north/up)";
@@ -242,13 +247,16 @@ TEST(JointLive, OneSimulatedMountServedOnThreePtysGivesItsTruth) {
     const auto& t = doc["trackers"][k];
     const auto& own_t = truth["trackers"][k]["own_std_arcsec"];
     const char* axes[] = {"x", "y", "z"};
+    // The quiet tracker's figures come out as upper bounds in about one run in four; over 30
+    // seeds of this plate's captures (400 epochs) the lowest bound was 0.82 of the truth.
     for (std::size_t a = 0; a < 3; ++a)
       expect_own_holds(t["own"][axes[a]], own_t[a].get<double>(),
-                       "tracker " + std::to_string(k) + " " + axes[a]);
+                       "tracker " + std::to_string(k) + " " + axes[a], 0.7);
     // Near the zenith the body x and y axes span the horizontal plane: the single variance on
     // them exceeds the own (the realised truth, over the same draws) by the common variance
     // about east and north, to within the sample cross-covariance of own noise and motion
-    // (2 sigma c / sqrt(400) per axis, < 20 % of it at 1 sigma): between half and 1.5 times.
+    // (2 sigma c / sqrt(400) per axis, < 20 % of it at 1 sigma; 11 % over 30 seeds of this
+    // plate's captures, extremes 0.77 and 1.30): between half and 1.5 times.
     double inflation = 0.0;
     for (std::size_t a = 0; a < 2; ++a) {
       const double single = t["single"][axes[a]]["std_paired"].get<double>();
@@ -264,8 +272,9 @@ TEST(JointLive, OneSimulatedMountServedOnThreePtysGivesItsTruth) {
   EXPECT_TRUE(doc["checks"]["single_equals_own_plus_common"].get<bool>()) << doc["checks"].dump();
 
   // The same model through `capture --trackers 3` for as many epochs: the same figures within
-  // what two runs of ~400 epochs allow (each own std within the two runs' 95 % half-widths
-  // combined, each against its own truth as above).
+  // what two runs of ~400 epochs allow: each own std within the two runs' 95 % half-widths
+  // combined, times 1.5 for the nine figures at once (Bonferroni: z 2.77 for 1.96); the common
+  // part against the capture's own truth as above.
   const std::string cap = tmp.path + "/night.cap";
   std::string cap_args = " capture -o " + cap + " --duration-s " +
                          std::to_string(doc["epochs"].get<std::uint64_t>() / 10 + 1);
@@ -292,7 +301,7 @@ TEST(JointLive, OneSimulatedMountServedOnThreePtysGivesItsTruth) {
         return 0.5 * (o["std_ci95"][1].get<double>() - o["std_ci95"][0].get<double>());
       };
       EXPECT_LE(std::abs(live["std"].get<double>() - capd["std"].get<double>()),
-                std::hypot(half(live), half(capd)))
+                1.5 * std::hypot(half(live), half(capd)))
           << "tracker " << k << " " << axis << ": live " << live.dump() << ", capture "
           << capd.dump();
     }
