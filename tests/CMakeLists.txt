@@ -40,7 +40,7 @@ if(NIGHTSKY_E2E_TESTS)
     NIGHTSKY_HARDENED_BUILD=$<BOOL:$<AND:$<BOOL:${NIGHTSKY_HARDENING}>,$<NOT:$<BOOL:${NIGHTSKY_SANITIZE}>>,$<NOT:$<BOOL:${NIGHTSKY_FUZZ}>>>>)
   gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-JointLive.*"
                        PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
-  # Three daemons on a simulated mount (about 45 s): its own, shorter bound.
+  # Three daemons on a simulated mount (two tests, about 45 s each): their own, shorter bound.
   gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "JointLive.*"
                        PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE)
   if(NIGHTSKY_TEST_PCH)
