@@ -47,8 +47,9 @@ tracker's own noise, the common part and the pair figures are printed (docs/meth
 inputs are one state directory per tracker: each is grouped into nights as a campaign is, the
 nights of different trackers whose spans overlap are replayed together, and the joint figures
 are printed per night (*--json*: nightsky-joint-campaign/1); a night no other tracker overlaps is
-listed as unpaired. A night split over several captures is not analysed (one capture per tracker
-and night).
+listed as unpaired, with the reason. A tracker's sessions less than 6 h apart (a restart, a reset,
+*new-session* in the night) are one night of that tracker, replayed as one input; the document
+names the sessions that made each tracker's night.
 
 # OPTIONS
 

@@ -5,8 +5,10 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "support/cut_capture.hpp"
 #include "support/temp_files.hpp"
 
 namespace {
@@ -122,6 +124,81 @@ TEST(JointReplayCli, CampaignGroupsTheNightsThatOverlap) {
                                (dir / "b").string() + " " + (dir / "nope").string());
   EXPECT_EQ(missing.status, 66) << missing.err;
   EXPECT_NE(missing.out.find("2 joint nights"), std::string::npos) << missing.out;
+}
+
+TEST(JointReplayCli, CampaignJoinsATrackersSessionsOfOneNight) {
+  // Three trackers; the first's night is split into two sessions (cut before a request, as a
+  // daemon restart or new_session leaves it). The joint night is the unsplit night's: the same
+  // figures as --joint over the three whole captures. Beside it: a night only the second tracker
+  // recorded, and an evening where the first two recorded one after the other (no overlap).
+  TempDir dir("nightsky-joint-campaign-split");
+  const auto sim = [&](const std::string& args) {
+    const auto r = run(dir, "nightsky-sim", "capture --rate-hz 1 " + args);
+    ASSERT_EQ(r.status, 0) << r.err;
+  };
+  sim("--duration-s 1800 --trackers 3 --seed 7 --start 2026-12-18T19:00:00Z -o " +
+      (dir / "n.cap").string());
+  sim("--duration-s 300 --seed 8 --start 2026-12-20T19:00:00Z -o " + (dir / "lone.cap").string());
+  sim("--duration-s 300 --seed 9 --start 2026-12-22T19:00:00Z -o " + (dir / "early.cap").string());
+  sim("--duration-s 300 --seed 10 --start 2026-12-22T21:00:00Z -o " + (dir / "late.cap").string());
+  namespace fs = std::filesystem;
+  const auto place = [&](const std::string& state, const std::string& session,
+                         const std::string& text) {
+    fs::create_directories(dir / state / session);
+    std::ofstream(dir / state / session / "capture") << text;
+  };
+  const auto halves = nightsky::test::cut_capture((dir / "n.1.cap").string(), 1.0 / 3.0);
+  place("a", "s1", halves.header + halves.first);
+  place("a", "s2", halves.header + halves.second);
+  place("a", "s5", nightsky::test::read_file((dir / "early.cap").string()));
+  place("b", "s1", nightsky::test::read_file((dir / "n.2.cap").string()));
+  place("b", "s3", nightsky::test::read_file((dir / "lone.cap").string()));
+  place("b", "s5", nightsky::test::read_file((dir / "late.cap").string()));
+  place("c", "s1", nightsky::test::read_file((dir / "n.3.cap").string()));
+  const std::string dirs =
+      (dir / "a").string() + " " + (dir / "b").string() + " " + (dir / "c").string();
+  const auto r = run(dir, "nightsky-replay", "--campaign --joint --json " + dirs);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  ASSERT_EQ(doc["nights"].size(), 1u) << doc.dump(1);
+  const auto& night = doc["nights"][0];
+  ASSERT_EQ(night["members"].size(), 3u);
+  const auto& a = night["members"][0];
+  EXPECT_EQ(a["session"], "s1");
+  ASSERT_EQ(a["sessions"].size(), 2u);
+  EXPECT_EQ(a["sessions"][1]["session"], "s2");
+  EXPECT_EQ(a["sessions"][1]["inputs"][0], (dir / "a" / "s2" / "capture").string());
+  EXPECT_EQ(a["last_utc"], a["sessions"][1]["last_utc"]);
+  EXPECT_EQ(night["joint"]["trackers"][0]["inputs"].size(), 2u);
+  const auto direct = run(dir, "nightsky-replay",
+                          "--joint --json " + (dir / "n.1.cap").string() + " " +
+                              (dir / "n.2.cap").string() + " " + (dir / "n.3.cap").string());
+  ASSERT_EQ(direct.status, 0) << direct.err;
+  const auto want = nlohmann::json::parse(direct.out);
+  const auto& got = night["joint"];
+  EXPECT_GT(got["epochs"].get<int>(), 1700);
+  EXPECT_EQ(got["epochs"], want["epochs"]);
+  EXPECT_EQ(got["pairs"], want["pairs"]);
+  EXPECT_EQ(got["common"], want["common"]);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(got["trackers"][k]["own"], want["trackers"][k]["own"]) << k;
+    EXPECT_EQ(got["trackers"][k]["single"], want["trackers"][k]["single"]) << k;
+    EXPECT_EQ(got["trackers"][k]["verdict"], want["trackers"][k]["verdict"]) << k;
+  }
+  // The others are listed with the reason, in time order.
+  ASSERT_EQ(doc["unpaired"].size(), 3u) << doc["unpaired"].dump(1);
+  EXPECT_EQ(doc["unpaired"][0]["session"], "s3");
+  EXPECT_NE(doc["unpaired"][0]["reason"].get<std::string>().find("only "), std::string::npos);
+  for (std::size_t i = 1; i < 3; ++i) {
+    EXPECT_EQ(doc["unpaired"][i]["session"], "s5");
+    EXPECT_NE(doc["unpaired"][i]["reason"].get<std::string>().find("no overlap: "),
+              std::string::npos)
+        << doc["unpaired"][i].dump();
+  }
+  const auto text = run(dir, "nightsky-replay", "--campaign --joint " + dirs);
+  ASSERT_EQ(text.status, 0) << text.err;
+  EXPECT_NE(text.out.find("1 joint nights, 3 unpaired"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("/a/s1+s2"), std::string::npos) << text.out;
 }
 
 TEST(JointReplayCli, BadCommandLines) {

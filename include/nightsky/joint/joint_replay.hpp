@@ -32,7 +32,10 @@ struct JointOptions {
 
 struct JointTracker {
   std::string name;   ///< the recorded acquisition device's file name, else the input's
-  std::string input;  ///< as given
+  std::string input;  ///< as given (the first, for a night of several sessions)
+  /// Every capture replayed for this tracker, in time order: one, or a night's sessions
+  /// (run_joint_nights).
+  std::vector<std::string> inputs;
   Config config;
   ConfigProvenance provenance;
   std::vector<std::string> notes;  ///< the configuration used, keys differing from the recording
@@ -63,9 +66,20 @@ Verdict judge_own_noise(const std::array<HatFigure, 3>& own, std::uint64_t epoch
 /// East, north, up (rows) in ITRS at a geodetic site (the geodetic normal).
 Mat3 enu_from_itrs(double latitude_deg, double longitude_deg);
 
-/// Replays the inputs (at least 2). A capture that cannot be read (or a malformed line) is an
-/// error naming it; a bad configuration throws ConfigError (as resolve_replay_config).
+/// Replays the inputs (at least 2), one capture (or session directory) per tracker. A capture
+/// that cannot be read (or a malformed line) is an error naming it; a bad configuration throws
+/// ConfigError (as resolve_replay_config).
 Expected<JointRun, std::string> run_joint(const std::vector<std::string>& inputs,
                                           const JointOptions& options);
+
+/// The same with several captures per tracker: a night split into sessions (a daemon restart, a
+/// reset, `new_session`). A tracker's captures (in time order) are its night: their records go
+/// through one pipeline, file after file (end_stream() between them, as replay_captures), so its
+/// single-tracker figures and fixed frame are the whole night's, and its samples pair with the
+/// other trackers' as if it had been one capture. The night is replayed under the first recorded
+/// configuration (as the several captures of one session are); a later session whose recorded
+/// configuration differs is named, with the keys, in the tracker's notes.
+Expected<JointRun, std::string> run_joint_nights(
+    const std::vector<std::vector<std::string>>& inputs, const JointOptions& options);
 
 }  // namespace nightsky

@@ -70,6 +70,7 @@ json make_joint_json(const JointRun& run) {
     json t;
     t["name"] = tr.name;
     t["input"] = tr.input;
+    t["inputs"] = tr.inputs;
     t["config_source"] = tr.provenance.source;
     t["samples"] = {{"accepted", tr.summary.accepted}, {"paired", tr.paired}};
     json single, own;

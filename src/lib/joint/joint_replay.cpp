@@ -62,6 +62,7 @@ namespace {
 struct Stream {
   std::unique_ptr<Pipeline> pipeline;
   std::optional<CaptureReader> reader;
+  std::size_t file = 0;  ///< the index of the capture being read in the tracker's inputs
   bool done = false;
   std::uint64_t pushed = 0;
   std::int64_t last_t_ns = std::numeric_limits<std::int64_t>::min();
@@ -77,7 +78,17 @@ std::string file_name(const std::string& path) {
 
 Expected<JointRun, std::string> run_joint(const std::vector<std::string>& inputs,
                                           const JointOptions& options) {
+  std::vector<std::vector<std::string>> nights;
+  nights.reserve(inputs.size());
+  for (const std::string& in : inputs) nights.push_back({in});
+  return run_joint_nights(nights, options);
+}
+
+Expected<JointRun, std::string> run_joint_nights(
+    const std::vector<std::vector<std::string>>& inputs, const JointOptions& options) {
   if (inputs.size() < 2) return Unexpected{std::string("--joint needs at least two captures")};
+  for (const auto& in : inputs)
+    if (in.empty()) return Unexpected{std::string("--joint: a tracker without a capture")};
   JointRun run;
   const std::size_t nt = inputs.size();
   run.trackers.resize(nt);
@@ -85,18 +96,35 @@ Expected<JointRun, std::string> run_joint(const std::vector<std::string>& inputs
   // Configurations first (a bad one is named before any replay), then the readers.
   for (std::size_t k = 0; k < nt; ++k) {
     JointTracker& tr = run.trackers[k];
-    tr.input = inputs[k];
-    const auto found = find_recorded_config({inputs[k]});
+    tr.input = inputs[k].front();
+    tr.inputs = inputs[k];
+    const auto found = find_recorded_config(inputs[k]);
     if (!found) return Unexpected{found.error().to_string()};
     const std::optional<ConfigEvent> recorded = found.value();
     ReplayConfig rc = resolve_replay_config(recorded, options.config_path, options.apply_flags);
     tr.config = rc.config;
     tr.provenance = rc.provenance;
     tr.notes = rc.notes;
-    tr.name = file_name(inputs[k]);
+    if (recorded && options.config_path.empty()) {
+      // A later session recorded under another configuration: the night keeps the first's (one
+      // pipeline, one fixed frame); the differing keys are named.
+      const Config first = load_config_string(recorded->toml, "the recorded configuration");
+      for (std::size_t i = 1; i < inputs[k].size(); ++i) {
+        const auto later = find_recorded_config({inputs[k][i]});
+        if (!later) return Unexpected{later.error().to_string()};
+        if (!later.value() || later.value()->toml == recorded->toml) continue;
+        const auto keys = config_differences(
+            first, load_config_string(later.value()->toml, inputs[k][i] + ": recorded"));
+        if (keys.empty()) continue;
+        std::string note = inputs[k][i] + " recorded another configuration (keys:";
+        for (const auto& key : keys) note += " " + key;
+        tr.notes.push_back(note + "); the night is replayed under the first session's");
+      }
+    }
+    tr.name = file_name(inputs[k].front());
     if (recorded && !tr.config.acquisition.device.empty())
       tr.name = file_name(tr.config.acquisition.device);
-    auto opened = CaptureReader::open(inputs[k]);
+    auto opened = CaptureReader::open(inputs[k].front());
     if (!opened) return Unexpected{opened.error().to_string()};
     streams[k].reader.emplace(std::move(opened.value()));
     tr.poll_period_s = tr.config.acquisition.poll_interval_s;
@@ -148,8 +176,15 @@ Expected<JointRun, std::string> run_joint(const std::vector<std::string>& inputs
       if (!more) return Unexpected{more.error().to_string()};
       if (!more.value()) {
         s.pipeline->end_stream();
-        s.pipeline->finish();
         if (!s.reader->warning().empty()) run.trackers[k].warnings.push_back(s.reader->warning());
+        if (++s.file < inputs[k].size()) {
+          // The tracker's next session: the same pipeline reads on.
+          auto next = CaptureReader::open(inputs[k][s.file]);
+          if (!next) return Unexpected{next.error().to_string()};
+          s.reader.emplace(std::move(next.value()));
+          continue;
+        }
+        s.pipeline->finish();
         s.done = true;
         break;
       }

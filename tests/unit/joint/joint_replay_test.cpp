@@ -4,12 +4,16 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
 
+#include "nightsky/capture/capture_event.hpp"
+#include "nightsky/config/config.hpp"
 #include "nightsky/core/rotation.hpp"
 #include "nightsky/core/units.hpp"
 #include "nightsky/joint/joint_json.hpp"
 #include "nightsky/joint/joint_replay.hpp"
 #include "nightsky/sim/mount_model.hpp"
+#include "support/cut_capture.hpp"
 #include "support/temp_files.hpp"
 
 namespace nightsky {
@@ -151,6 +155,64 @@ TEST(JointReplay, ClockRateAndTiltAddUpAsTheTruthSays) {
                 1.0, 0.02)
         << key[a];
   }
+}
+
+// A night split into two sessions (a daemon restart, new_session): tracker 0's capture cut before
+// a request into two files, each with the header and its own recorded configuration (the second
+// with another [spec]). The split night's figures are the unsplit night's, exactly (the same
+// records through one pipeline, file after file), and the differing keys are named.
+TEST(JointReplay, ATrackersNightSplitIntoSessionsGivesTheUnsplitFigures) {
+  test::TempDir dir("nightsky-joint-split");
+  sim::SimOptions model;
+  model.gen.duration_s = 1200.0;
+  model.gen.rate_hz = 1.0;
+  sim::MountOptions mo;
+  mo.trackers = 3;
+  mo.noise = {5, 5, 55, 3, 3, 30, 8, 8, 80};
+  const auto paths = paths_of(dir, 3);
+  (void)sim::generate_mount_captures(sim::make_mount_config(model, mo), paths);
+  // The recorded configuration of both halves: the defaults (what the whole night replays under),
+  // the second half's [spec] differing.
+  Config second;
+  second.spec.cross_boresight_1sigma_arcsec = 7.0;
+  const auto halves = test::cut_capture(paths[0]);
+  ASSERT_FALSE(halves.cut_t.empty());
+  const auto ev = [](const std::string& t, const ConfigEvent& c) {
+    return t + " ev " + format_event(c) + "\n";
+  };
+  const std::string part1 =
+      halves.header + ev(halves.first_t, ConfigEvent{"test", to_toml(Config{})}) + halves.first;
+  const std::string part2 =
+      halves.header + ev(halves.cut_t, ConfigEvent{"test", to_toml(second)}) + halves.second;
+  const std::string s1 = (dir / "s1.cap").string(), s2 = (dir / "s2.cap").string();
+  std::ofstream(s1) << part1;
+  std::ofstream(s2) << part2;
+
+  const auto whole = run_joint(paths, JointOptions{});
+  const auto split = run_joint_nights({{s1, s2}, {paths[1]}, {paths[2]}}, JointOptions{});
+  ASSERT_TRUE(whole && whole->figures);
+  ASSERT_TRUE(split && split->figures) << (split ? "" : split.error());
+  EXPECT_GT(split->figures->epochs, 1100u);
+  EXPECT_EQ(split->figures->epochs, whole->figures->epochs);
+  EXPECT_EQ(split->trackers[0].summary.accepted, whole->trackers[0].summary.accepted);
+  EXPECT_EQ(split->trackers[0].inputs, (std::vector<std::string>{s1, s2}));
+  for (std::size_t k = 0; k < 3; ++k)
+    for (std::size_t a = 0; a < 3; ++a) {
+      EXPECT_EQ(split->figures->own[k][a].variance, whole->figures->own[k][a].variance) << k << a;
+      EXPECT_EQ(split->trackers[k].summary.figures.error[a]->std_arcsec,
+                whole->trackers[k].summary.figures.error[a]->std_arcsec)
+          << k << a;
+    }
+  for (std::size_t a = 0; a < 3; ++a)
+    EXPECT_EQ(split->figures->common_itrs[a].variance, whole->figures->common_itrs[a].variance);
+  // The night is judged under the first session's [spec]; the second's is named.
+  EXPECT_EQ(split->trackers[0].config.spec.cross_boresight_1sigma_arcsec,
+            Config{}.spec.cross_boresight_1sigma_arcsec);
+  std::ostringstream notes;
+  for (const auto& n : split->trackers[0].notes) notes << n << "\n";
+  EXPECT_NE(notes.str().find("s2.cap recorded another configuration"), std::string::npos)
+      << notes.str();
+  EXPECT_NE(notes.str().find("cross_boresight"), std::string::npos) << notes.str();
 }
 
 TEST(JointReplay, NeedsTwoInputsAndNamesAnUnreadableOne) {
