@@ -121,7 +121,8 @@ nightsky_module(joint
   DEPENDS nightsky::config nightsky::campaign nlohmann_json::nlohmann_json)
 nightsky_module(report
   SOURCES ${L}/report/campaign_html.cpp ${L}/report/mark_clusters.cpp ${L}/report/report_classes.cpp
-          ${L}/report/joint_html.cpp ${L}/report/report_data.cpp ${L}/report/report_figures.cpp
+          ${L}/report/joint_campaign_html.cpp ${L}/report/joint_html.cpp
+          ${L}/report/report_data.cpp ${L}/report/report_figures.cpp
           ${L}/report/report_html.cpp ${L}/report/svg_plot.cpp
   DEPENDS nightsky::pipeline nightsky::joint)
 nightsky_module(control

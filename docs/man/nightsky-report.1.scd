@@ -12,6 +12,8 @@ nightsky-report - the night's relative-accuracy figures as one HTML page
 
 *nightsky-report* *--joint* [*--max-skew-s* _S_] [_OPTIONS_] *-o* _FILE_ _CAPTURE_|_SESSION_DIR_ _CAPTURE_|_SESSION_DIR_...
 
+*nightsky-report* *--campaign* *--joint* [*--night-pages*] [*--max-skew-s* _S_] [_OPTIONS_] *-o* _FILE_ _STATE_DIR_ _STATE_DIR_...
+
 # DESCRIPTION
 
 *nightsky-report* replays the captures (as *nightsky-replay*(1) does) and writes the morning
@@ -35,6 +37,13 @@ replayed and paired as *nightsky-replay --joint* does, and the page shows per tr
 single-tracker and own std against the specification with their intervals, the verdict on its
 own noise beside the single-tracker verdict, the common part through the night and its Allan
 deviation, and the inter-boresight angles (docs/report.md).
+
+With *--campaign --joint* the inputs are one state directory per tracker, grouped into joint
+nights and replayed as *nightsky-replay --campaign --joint* does, and the page shows the joint
+nights (their sessions, paired epochs and the common part's std per axis), per tracker its
+single and own std per night and axis with their intervals against the specification and both
+verdicts, and the nights without a joint night with the reason (docs/report.md). The exit status
+is that of *nightsky-replay --campaign --joint*.
 
 # OPTIONS
 
@@ -62,7 +71,12 @@ deviation, and the inter-boresight angles (docs/report.md).
 
 *--joint*
 	One page over several trackers of one mount (see DESCRIPTION): at least two inputs, not
-	_-_, not with *--campaign*. Fewer than 2 paired epochs is exit 65.
+	_-_. Fewer than 2 paired epochs is exit 65. With *--campaign*: the joint campaign page
+	(see DESCRIPTION), two or more state directories.
+
+*--night-pages*
+	With *--campaign --joint*: also write each joint night's page beside _FILE_, as
+	_NAME.night-N.html_ (N from 1), linked from the campaign page. Not with *-o -*.
 
 *--max-skew-s* _S_
 	With *--joint*: the largest difference between the trackers' time tags within one paired

@@ -3,7 +3,9 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cerrno>
+#include <filesystem>
 #include <iostream>
+#include <span>
 
 #include "nightsky/campaign/campaign_inputs.hpp"
 #include "nightsky/campaign/campaign_json.hpp"
@@ -14,7 +16,9 @@
 #include "nightsky/config/replay_config.hpp"
 #include "nightsky/core/exit_codes.hpp"
 #include "nightsky/core/safe_output.hpp"
+#include "nightsky/joint/joint_campaign.hpp"
 #include "nightsky/report/campaign_html.hpp"
+#include "nightsky/report/joint_campaign_html.hpp"
 #include "nightsky/report/joint_report.hpp"
 #include "nightsky/report/report.hpp"
 
@@ -41,6 +45,49 @@ const char* output_name(const std::string& out_path) {
   return out_path == "-" ? "standard output" : out_path.c_str();
 }
 
+/// `--campaign --joint`: the nights grouped, each replayed once (its series collected for its
+/// own page with --night-pages), then the campaign page from the nightsky-joint-campaign/1
+/// document. Exit status as nightsky-replay --campaign --joint's, or 73 (a page not written).
+int joint_campaign_page(const std::vector<std::string>& dirs, const JointOptions& options,
+                        const std::string& out_path, bool night_pages, const std::string& title) {
+  JointCampaign c = group_joint_campaign(dirs);
+  JointCampaignPageOptions page;
+  if (!title.empty()) page.title = title;
+  page.night_pages.resize(c.nights.size());
+  const std::filesystem::path out(out_path);
+  for (std::size_t i = 0; i < c.nights.size(); ++i) {
+    JointCampaignNight& night = c.nights[i];
+    JointOptions o = options;
+    JointSeriesCollector series(night.members.size());
+    if (night_pages)
+      o.on_epoch = [&](std::span<const Mat3> M, std::span<const UtcNs> t) {
+        series.on_epoch(M, t);
+      };
+    replay_joint_night(c, night, o);
+    if (!night_pages || !night.run || !night.run->figures) continue;
+    auto data = series.finish(*night.run);
+    if (!data) continue;
+    JointReportOptions jp;
+    jp.title = page.title + ": night " + std::to_string(i + 1);
+    const std::string name = out.stem().string() + ".night-" + std::to_string(i + 1) + ".html";
+    if (const int rc = write_page((out.parent_path() / name).string(),
+                                  render_joint_report_html(data.value(), jp));
+        rc != kExitOk)
+      return rc;
+    page.night_pages[i] = name;
+  }
+  for (const auto& e : c.errors) std::cerr << "nightsky-report: " << e << "\n";
+  for (std::size_t i = 0; i < c.nights.size(); ++i)
+    if (!c.nights[i].error.empty())
+      std::cerr << "nightsky-report: joint night " << i + 1 << ": " << c.nights[i].error << "\n";
+  const std::string html = render_joint_campaign_html(make_joint_campaign_json(c), page);
+  if (const int rc = write_page(out_path, html); rc != kExitOk) return rc;
+  note_stream(out_path) << "nightsky-report: wrote " << output_name(out_path) << " (" << html.size()
+                        << " bytes, " << c.nights.size() << " joint nights, " << c.unpaired.size()
+                        << " without a joint night)\n";
+  return c.exit_code;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -48,7 +95,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> captures;
   std::string out_path, config_path, aberration;
   ReportOptions options;
-  bool campaign = false, joint = false;
+  bool campaign = false, joint = false, night_pages = false;
   std::optional<double> max_skew_s;
   unsigned jobs = 0;
   add_capture_inputs(app, captures, argc, argv);
@@ -58,6 +105,9 @@ int main(int argc, char** argv) {
   app.add_flag("--joint", joint,
                "one page over several trackers of one mount (captures or session directories of "
                "the same night, one per tracker): own noise, common part, inter-boresight angles");
+  app.add_flag("--night-pages", night_pages,
+               "--campaign --joint: also write each joint night's page beside the output "
+               "(NAME.night-N.html), linked from the campaign page");
   app.add_option("--max-skew-s", max_skew_s,
                  "--joint: largest difference of time tags within a paired epoch (default: half "
                  "the longest poll period)")
@@ -89,11 +139,30 @@ int main(int argc, char** argv) {
     if (!m) throw ConfigError({"--aberration: expected annual or none, got '" + aberration + "'"});
     cfg.estimator.aberration = *m;
   };
-  if (joint) {
-    if (campaign) {
-      std::cerr << "nightsky-report: --joint and --campaign are not combined (one night's page)\n";
+  if (night_pages && !(joint && campaign)) {
+    std::cerr << "nightsky-report: --night-pages goes with --campaign --joint\n";
+    return kExitUsage;
+  }
+  if (joint && campaign) {
+    if (captures.size() < 2 || std::find(captures.begin(), captures.end(), "-") != captures.end()) {
+      std::cerr << "nightsky-report: --campaign --joint takes two or more state directories, one "
+                   "per tracker (not -)\n";
       return kExitUsage;
     }
+    if (night_pages && out_path == "-") {
+      std::cerr << "nightsky-report: --night-pages writes beside the output: not with -o -\n";
+      return kExitUsage;
+    }
+    try {
+      (void)resolve_replay_config(std::nullopt, config_path, apply_flags);
+    } catch (const ConfigError& e) {
+      std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
+      return kExitConfig;
+    }
+    return joint_campaign_page(captures, {config_path, apply_flags, max_skew_s, {}}, out_path,
+                               night_pages, app.count("--title") ? options.title : "");
+  }
+  if (joint) {
     if (captures.size() < 2) {
       std::cerr << "nightsky-report: --joint needs at least two captures (one per tracker)\n";
       return kExitUsage;

@@ -25,6 +25,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "support/cut_capture.hpp"
 #include "support/temp_files.hpp"
 
 namespace fs = std::filesystem;
@@ -315,6 +316,116 @@ TEST_F(ReportBrowser, JointPageShowsTheJointDocumentsFigures) {
   EXPECT_NE(dom.out.find("N-cornered hat"), std::string::npos);
 }
 
+TEST_F(ReportBrowser, JointCampaignPageShowsTheJointCampaignDocumentsFigures) {
+  // Three trackers' state directories over two nights (30 min at 1 Hz each); the first tracker's
+  // second night split into two sessions; a night only the third tracker recorded.
+  const auto sim = [&](const std::string& args) {
+    return sh("timeout 300 " + kBin + "/nightsky-sim capture --rate-hz 1 " + args +
+              " >/dev/null 2>&1");
+  };
+  ASSERT_EQ(sim("--duration-s 1800 --trackers 3 --tracker-noise-arcsec 5 5 55 3 3 30 8 8 80 "
+                "--seed 21 --start 2026-12-18T19:00:00Z -o " +
+                quote((work_ / "n1.cap").string())),
+            0);
+  ASSERT_EQ(sim("--duration-s 1800 --trackers 3 --tracker-noise-arcsec 5 5 55 3 3 30 8 8 80 "
+                "--seed 22 --start 2026-12-19T19:00:00Z -o " +
+                quote((work_ / "n2.cap").string())),
+            0);
+  ASSERT_EQ(sim("--duration-s 300 --seed 23 --start 2026-12-21T19:00:00Z -o " +
+                quote((work_ / "lone.cap").string())),
+            0);
+  const auto place = [&](const std::string& state, const std::string& session,
+                         const std::string& text) {
+    fs::create_directories(work_ / state / session);
+    std::ofstream(work_ / state / session / "capture") << text;
+  };
+  const char* const states[3] = {"a", "b", "c"};
+  for (int k = 0; k < 3; ++k) {
+    const std::string K = std::to_string(k + 1);
+    place(states[k], "s1", slurp(work_ / ("n1." + K + ".cap")));
+    if (k == 0) {
+      const auto halves = nightsky::test::cut_capture((work_ / "n2.1.cap").string());
+      place("a", "s2", halves.header + halves.first);
+      place("a", "s3", halves.header + halves.second);
+    } else {
+      place(states[k], "s2", slurp(work_ / ("n2." + K + ".cap")));
+    }
+  }
+  place("c", "s9", slurp(work_ / "lone.cap"));
+  const std::string dirs = " " + quote((work_ / "a").string()) + " " +
+                           quote((work_ / "b").string()) + " " + quote((work_ / "c").string());
+  const fs::path doc_path = work_ / "joint-campaign.json";
+  ASSERT_EQ(sh("timeout 300 " + kBin + "/nightsky-replay --campaign --joint --json" + dirs + " >" +
+               quote(doc_path.string()) + " 2>/dev/null"),
+            0);
+  const auto doc = nlohmann::json::parse(slurp(doc_path));
+  ASSERT_EQ(doc["nights"].size(), 2u);
+  ASSERT_EQ(doc["unpaired"].size(), 1u);
+
+  const fs::path artifacts = fs::path(kBin) / "test-artifacts";
+  fs::create_directories(artifacts);
+  const fs::path html = artifacts / "joint-campaign.html";
+  const fs::path out = work_ / "joint-campaign.out";
+  ASSERT_EQ(sh("timeout 300 " + kBin + "/nightsky-report --campaign --joint --night-pages" + dirs +
+               " -o " + quote(html.string()) + " >" + quote(out.string()) + " 2>&1"),
+            0)
+      << slurp(out);
+  EXPECT_NE(slurp(out).find("2 joint nights, 1 without a joint night"), std::string::npos)
+      << slurp(out);
+
+  const BrowserRun dom = chromium(work_.path, "--dump-dom", html, "joint-campaign-dom");
+  EXPECT_EQ(dom.status, 0) << dom.log;
+  std::ofstream(artifacts / "joint-campaign-dom.html") << dom.out;
+  EXPECT_EQ(console_lines(dom.log), std::vector<std::string>{}) << joined(console_lines(dom.log));
+  ASSERT_NE(dom.out.find("</html>"), std::string::npos) << "no DOM dumped";
+  for (const std::string id :
+       {"plot-jc-common", "plot-jc-tracker-0-cross", "plot-jc-tracker-0-boresight",
+        "plot-jc-tracker-1-cross", "plot-jc-tracker-2-boresight"})
+    EXPECT_NE(dom.out.find("<svg id=\"" + id + "\" class=\"plot"), std::string::npos)
+        << id << " missing from the DOM";
+
+  // Every figure on the page is the document's, to the 3 decimals shown.
+  constexpr double kShown = 0.0005 + 1e-9;
+  for (std::size_t n = 0; n < 2; ++n) {
+    const auto& joint = doc["nights"][n]["joint"];
+    const std::string N = std::to_string(n + 1);
+    EXPECT_EQ(page_number(dom.out, "jc-epochs-" + N), joint["epochs"].get<double>()) << N;
+    EXPECT_GT(joint["epochs"].get<int>(), 1700);
+    for (const char* a : {"x", "y", "z"})
+      EXPECT_NEAR(page_number(dom.out, "jc-common-" + N + "-" + a), hat_value(joint["common"][a]),
+                  kShown)
+          << N << a;
+    for (std::size_t k = 0; k < 3; ++k) {
+      const auto& t = joint["trackers"][k];
+      const std::string id = std::to_string(k) + "-" + N;
+      for (const char* a : {"x", "y", "z"}) {
+        EXPECT_NEAR(page_number(dom.out, "jc-single-" + id + "-" + a),
+                    t["single"][a]["std"].get<double>(), kShown)
+            << id << a;
+        EXPECT_NEAR(page_number(dom.out, "jc-own-" + id + "-" + a), hat_value(t["own"][a]), kShown)
+            << id << a;
+      }
+      EXPECT_EQ(page_text(dom.out, "jc-verdict-single-" + id), t["verdict"]["single"]["result"]);
+      EXPECT_EQ(page_text(dom.out, "jc-verdict-own-" + id), t["verdict"]["own"]["result"]);
+    }
+    // Each night links to its joint page, written beside: the same night's figures.
+    const std::string link = "id=\"jc-night-" + N + "-page\" href=\"";
+    const std::size_t at = dom.out.find(link);
+    ASSERT_NE(at, std::string::npos) << N;
+    const std::size_t b = at + link.size();
+    const std::string page = dom.out.substr(b, dom.out.find('"', b) - b);
+    const std::string night_html = slurp(artifacts / page);
+    EXPECT_EQ(page_number(night_html, "epochs"), joint["epochs"].get<double>()) << page;
+    EXPECT_NEAR(page_number(night_html, "own-1-x"), hat_value(joint["trackers"][1]["own"]["x"]),
+                kShown);
+  }
+  // The split night names its sessions; the lone night its reason.
+  EXPECT_NE(dom.out.find("s2 + s3"), std::string::npos);
+  EXPECT_NE(dom.out.find(doc["unpaired"][0]["reason"].get<std::string>()), std::string::npos)
+      << doc["unpaired"][0].dump();
+  EXPECT_EQ(page_number(dom.out, "jc-nights-of-2"), 2.0);
+}
+
 TEST(ReportProgram, JointBadCommandLines) {
   const nightsky::test::TempDir work("nightsky-report-joint-bad");
   const fs::path cap = work / "one.cap", out = work / "never.html";
@@ -323,8 +434,12 @@ TEST(ReportProgram, JointBadCommandLines) {
             0);
   const std::string report = kBin + "/nightsky-report --joint ";
   EXPECT_EQ(sh(report + quote(cap.string()) + " -o " + quote(out.string()) + " 2>/dev/null"), 64);
-  EXPECT_EQ(sh(report + "--campaign " + quote(cap.string()) + " " + quote(cap.string()) + " -o " +
-               quote(out.string()) + " 2>/dev/null"),
+  // --campaign --joint takes two or more state directories; --night-pages goes with it only.
+  EXPECT_EQ(sh(report + "--campaign " + quote(cap.string()) + " -o " + quote(out.string()) +
+               " 2>/dev/null"),
+            64);
+  EXPECT_EQ(sh(report + "--night-pages " + quote(cap.string()) + " " + quote(cap.string()) +
+               " -o " + quote(out.string()) + " 2>/dev/null"),
             64);
   EXPECT_EQ(sh(report + quote(cap.string()) + " " + quote((work / "missing.cap").string()) +
                " -o " + quote(out.string()) + " 2>/dev/null"),

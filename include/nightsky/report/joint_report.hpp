@@ -16,6 +16,7 @@
 #include "nightsky/report/layer.hpp"
 
 #include <array>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,23 @@ struct JointReportData {
   AllanResult common_allan;  ///< of the estimate, tau0 = period_s, broken at gaps
   /// Per pair (doc["pairs"] order): the inter-boresight angle minus its mean, arcsec.
   std::vector<std::vector<double>> angle_dev_arcsec;
+};
+
+/// The series of one joint night from its paired epochs (give on_epoch to JointOptions::on_epoch
+/// of the replay), then the report data once the replay's run is known.
+class JointSeriesCollector {
+ public:
+  explicit JointSeriesCollector(std::size_t trackers);
+  void on_epoch(std::span<const Mat3> M_body_itrs, std::span<const UtcNs> t);
+  /// An error when the run has no joint figures or fewer than 2 epochs were seen.
+  Expected<JointReportData, std::string> finish(JointRun run);
+
+ private:
+  std::size_t nt_;
+  std::vector<Mat3> anchor_;
+  std::vector<std::vector<Vec3>> d_;  ///< per tracker, per epoch
+  std::vector<std::int64_t> t_ns_;
+  std::vector<std::vector<double>> angle_;  ///< per pair
 };
 
 /// Replays the inputs as run_joint() does and collects the series. An error names the input; a

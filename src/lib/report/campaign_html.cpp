@@ -193,6 +193,10 @@ void night_section(std::ostringstream& o, const json& n, std::size_t index) {
 
 }  // namespace
 
+std::string_view campaign_page_css() {
+  return kCampaignCss;
+}
+
 std::string render_campaign_html(const json& c, const CampaignPageOptions& opt) {
   const json& nights = c["nights"];
   const json& sum = c["summary"];
@@ -200,7 +204,7 @@ std::string render_campaign_html(const json& c, const CampaignPageOptions& opt) 
   std::ostringstream o;
   o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>"
-    << escape(opt.title) << "</title>\n<style>" << report_page_css() << kCampaignCss
+    << escape(opt.title) << "</title>\n<style>" << report_page_css() << campaign_page_css()
     << "</style></head>\n<body><main>\n<h1>" << escape(opt.title) << "</h1>\n<p class=\"sub\">"
     << sum["nights"].get<std::size_t>() << " nights: " << sum["ok"].get<std::size_t>()
     << " analysed, " << sum["failed"].get<std::size_t>() << " failed. Verdicts: pass "

@@ -7,12 +7,14 @@
 
 #include <Eigen/Dense>
 
+#include "joint_page_parts.hpp"
 #include "nightsky/core/linalg.hpp"
 #include "nightsky/core/units.hpp"
 #include "nightsky/joint/joint_json.hpp"
 #include "nightsky/report/joint_report.hpp"
 #include "nightsky/report/svg_plot.hpp"
 #include "report_css.hpp"
+#include "report_figures.hpp"
 
 namespace nightsky {
 
@@ -47,35 +49,44 @@ double own_variance_rad2(const HatFigure& h) {
 
 }  // namespace
 
+JointSeriesCollector::JointSeriesCollector(std::size_t trackers)
+    : nt_(trackers), d_(trackers), angle_(trackers * (trackers - 1) / 2) {}
+
+void JointSeriesCollector::on_epoch(std::span<const Mat3> M, std::span<const UtcNs> t) {
+  if (anchor_.empty()) anchor_.assign(M.begin(), M.end());
+  // The epoch's time: the mean of its tags (as the accumulator's), about the first tag.
+  double off = 0.0;
+  for (std::size_t k = 0; k < nt_; ++k) off += static_cast<double>(t[k].ns - t[0].ns);
+  t_ns_.push_back(t[0].ns +
+                  static_cast<std::int64_t>(std::llround(off / static_cast<double>(nt_))));
+  for (std::size_t k = 0; k < nt_; ++k) d_[k].push_back(-so3_log(M[k] * anchor_[k].transpose()));
+  std::size_t p = 0;
+  for (std::size_t a = 0; a < nt_; ++a)
+    for (std::size_t b = a + 1; b < nt_; ++b)
+      angle_[p++].push_back(angle_between(M[a].row(2).transpose(), M[b].row(2).transpose()));
+}
+
 Expected<JointReportData, std::string> collect_joint_report_data(
     const std::vector<std::string>& inputs, const JointOptions& options) {
-  const std::size_t nt = inputs.size();
-  std::vector<Mat3> anchor;
-  std::vector<std::vector<Vec3>> d(nt);  // per tracker, per epoch
-  std::vector<std::int64_t> t_ns;
-  std::vector<std::vector<double>> angle;  // per pair
+  JointSeriesCollector series(inputs.size());
   JointOptions opt = options;
   opt.on_epoch = [&](std::span<const Mat3> M, std::span<const UtcNs> t) {
-    if (anchor.empty()) {
-      anchor.assign(M.begin(), M.end());
-      angle.resize(nt * (nt - 1) / 2);
-    }
-    // The epoch's time: the mean of its tags (as the accumulator's), about the first tag.
-    double off = 0.0;
-    for (std::size_t k = 0; k < nt; ++k) off += static_cast<double>(t[k].ns - t[0].ns);
-    t_ns.push_back(t[0].ns +
-                   static_cast<std::int64_t>(std::llround(off / static_cast<double>(nt))));
-    for (std::size_t k = 0; k < nt; ++k) d[k].push_back(-so3_log(M[k] * anchor[k].transpose()));
-    std::size_t p = 0;
-    for (std::size_t a = 0; a < nt; ++a)
-      for (std::size_t b = a + 1; b < nt; ++b)
-        angle[p++].push_back(angle_between(M[a].row(2).transpose(), M[b].row(2).transpose()));
+    series.on_epoch(M, t);
     if (options.on_epoch) options.on_epoch(M, t);
   };
   auto run = run_joint(inputs, opt);
   if (!run) return Unexpected{run.error()};
+  return series.finish(std::move(run.value()));
+}
+
+Expected<JointReportData, std::string> JointSeriesCollector::finish(JointRun run) {
+  const std::size_t nt = nt_;
+  const auto& t_ns = t_ns_;
+  const auto& anchor = anchor_;
+  const auto& d = d_;
+  const auto& angle = angle_;
   JointReportData r;
-  r.run = std::move(run.value());
+  r.run = std::move(run);
   r.doc = make_joint_json(r.run);
   if (!r.run.figures || t_ns.size() < 2)
     return Unexpected{
@@ -142,44 +153,11 @@ Expected<JointReportData, std::string> collect_joint_report_data(
 
 namespace {
 
-std::string num(const json& v, int decimals = 3) {
-  return v.is_number() ? fixed(v.get<double>(), decimals) : std::string("n/a");
-}
-
-const json& at(const json& j, const char* key) {
-  static const json null_json;
-  if (!j.is_object()) return null_json;
-  const auto it = j.find(key);
-  return it == j.end() ? null_json : *it;
-}
-
-/// "s [lo, hi]" or "&lt; u" (an upper bound); the first number carries the cell's id.
-std::string figure_cell(const json& h, const std::string& id) {
-  std::ostringstream o;
-  if (at(h, "std").is_number()) {
-    const json& ci = at(h, "std_ci95");
-    o << "<td id=\"" << id << "\"><span class=\"v\">" << num(h["std"]) << "</span>";
-    if (ci.is_array() && ci.size() == 2) o << " [" << num(ci[0]) << ", " << num(ci[1]) << "]";
-  } else if (at(h, "upper_bound").is_number()) {
-    o << "<td id=\"" << id << "\">&lt; <span class=\"v\">" << num(h["upper_bound"]) << "</span>";
-  } else {
-    return "<td id=\"" + id + "\" class=\"na\">n/a</td>";
-  }
-  if (at(h, "limited_by").is_string())
-    o << " <small>(" << escape(h["limited_by"].get<std::string>()) << ")</small>";
-  o << "</td>";
-  return o.str();
-}
-
-std::string verdict_cell(const json& v, const std::string& id) {
-  const std::string r = at(v, "result").is_string() ? v["result"].get<std::string>() : "none";
-  const char* cls = r == "pass" ? "pass" : r == "fail" ? "fail" : "na";
-  return "<td id=\"" + id + "\" class=\"" + cls + "\">" + escape(r) + "</td>";
-}
-
-std::string axis_result(const json& v, const char* axis) {
-  return at(at(v, axis), "result").is_string() ? v[axis]["result"].get<std::string>() : "none";
-}
+using joint_page::at;
+using joint_page::axis_result;
+using joint_page::figure_cell;
+using joint_page::num;
+using joint_page::verdict_cell;
 
 /// Mean of the samples in each pixel column (NaN for an empty column), at the column centres.
 void column_means(std::span<const double> x, std::span<const double> y, svg::Range xr, int cols,
@@ -241,61 +219,16 @@ std::string series_plot(const std::string& id, const std::string& title, const T
   return p.render();
 }
 
-/// Single-tracker and own std side by side per tracker and axis, with their 95 % intervals (an
-/// upper bound drawn as a bar from 0), against the spec.
-std::string std_plot(const std::string& id, const std::string& title, const json& doc,
-                     const std::vector<int>& axes, double spec, int width) {
-  svg::Plot p(id, width, 300);
-  p.set_title(title);
-  std::vector<double> sx, sy, slo, shi, ox, oy, olo, ohi, ux, uy, ulo;
-  std::vector<svg::Tick> ticks;
-  double top = spec;
-  double g = 0.0;
-  for (const auto& t : doc["trackers"]) {
-    for (int a : axes) {
-      const char* ax = kAxes[a];
-      ticks.push_back({g, t["name"].get<std::string>() + " " + ax});
-      const json& s = t["single"][ax];
-      if (s["std"].is_number()) {
-        sx.push_back(g - 0.18);
-        sy.push_back(s["std"].get<double>());
-        const json& ci = s["std_ci95"];
-        slo.push_back(ci.is_array() ? ci[0].get<double>() : kNaN);
-        shi.push_back(ci.is_array() ? ci[1].get<double>() : kNaN);
-        top = std::max({top, sy.back(), std::isfinite(shi.back()) ? shi.back() : 0.0});
-      }
-      const json& o = at(t["own"], ax);
-      if (at(o, "std").is_number()) {
-        ox.push_back(g + 0.18);
-        oy.push_back(o["std"].get<double>());
-        const json& ci = o["std_ci95"];
-        olo.push_back(ci.is_array() ? ci[0].get<double>() : kNaN);
-        ohi.push_back(ci.is_array() ? ci[1].get<double>() : kNaN);
-        top = std::max({top, oy.back(), std::isfinite(ohi.back()) ? ohi.back() : 0.0});
-      } else if (at(o, "upper_bound").is_number()) {
-        ux.push_back(g + 0.18);
-        uy.push_back(o["upper_bound"].get<double>());
-        ulo.push_back(0.0);
-        top = std::max(top, uy.back());
-      }
-      g += 1.0;
+/// The std plot's positions: per tracker its axes (single and own).
+std::vector<joint_page::StdGroup> tracker_groups(const json& doc, const std::vector<int>& axes) {
+  std::vector<joint_page::StdGroup> g;
+  for (const auto& t : doc["trackers"])
+    for (std::size_t i = 0; i < axes.size(); ++i) {
+      const char* ax = kAxes[axes[i]];
+      g.push_back({t["name"].get<std::string>() + " " + ax, &t["single"][ax], &at(t["own"], ax),
+                   i == 0 ? 0.5 : 0.0});
     }
-    g += 0.5;
-  }
-  p.set_x({{-0.6, std::max(g - 0.9, 0.6)}, svg::Scale::linear, "tracker, axis", ticks});
-  p.set_y({{0.0, top * 1.15}, svg::Scale::linear, "1\u03c3 std (arcsec)", {}});
-  p.hline(spec, "spec");
-  p.error_bars(sx, slo, shi, "err c-t");
-  p.markers(sx, sy, "mk c-t", 7.0);
-  p.error_bars(ox, olo, ohi, "err c-x");
-  p.markers(ox, oy, "mk c-x", 7.0);
-  p.error_bars(ux, ulo, uy, "err c-y");
-  p.markers(ux, uy, "mk c-y", 7.0);
-  p.set_legend({{"mk c-t", "single tracker (95 %)", svg::LegendEntry::Kind::marker},
-                {"mk c-x", "own noise (95 %)", svg::LegendEntry::Kind::marker},
-                {"mk c-y", "own: upper bound", svg::LegendEntry::Kind::marker},
-                {"spec", "specification 1\u03c3", svg::LegendEntry::Kind::dashed}});
-  return p.render();
+  return g;
 }
 
 std::string common_allan_plot(const JointReportData& d, int width) {
@@ -305,20 +238,15 @@ std::string common_allan_plot(const JointReportData& d, int width) {
   p.set_title(
       "Allan deviation of the common part's estimate (overlapping, 95 % intervals); "
       "dashed: its own-noise residual as white noise");
-  std::array<std::vector<double>, 3> tau, adev, lo, hi, ref;
+  const auto [tau, adev, lo, hi] = report::allan_points(a);
+  std::array<std::vector<double>, 3> ref;
   svg::Range yr{std::numeric_limits<double>::infinity(), 0.0};
   double tau0 = std::numeric_limits<double>::infinity(), tau1 = 0.0;
   for (std::size_t k = 0; k < 3; ++k)
-    for (std::size_t i = 0; i < a.tau_s.size(); ++i) {
-      const auto& ci = a.ci95_arcsec[k][i];
-      if (!ci) continue;
-      tau[k].push_back(a.tau_s[i]);
-      adev[k].push_back(a.adev_arcsec[k][i]);
-      lo[k].push_back((*ci)[0]);
-      hi[k].push_back((*ci)[1]);
-      tau0 = std::min(tau0, a.tau_s[i]);
-      tau1 = std::max(tau1, a.tau_s[i]);
-      for (double x : {adev[k].back(), lo[k].back(), hi[k].back()})
+    for (std::size_t i = 0; i < tau[k].size(); ++i) {
+      tau0 = std::min(tau0, tau[k][i]);
+      tau1 = std::max(tau1, tau[k][i]);
+      for (double x : {adev[k][i], lo[k][i], hi[k][i]})
         if (x > 0.0) yr = svg::merge(yr, {x, x});
     }
   std::vector<svg::LegendEntry> legend;
@@ -367,6 +295,105 @@ void figure(std::ostringstream& o, const char* id, const std::string& heading,
 }
 
 }  // namespace
+
+namespace joint_page {
+
+const json& at(const json& j, const char* key) {
+  static const json null_json;
+  if (!j.is_object()) return null_json;
+  const auto it = j.find(key);
+  return it == j.end() ? null_json : *it;
+}
+
+std::string num(const json& v, int decimals) {
+  return v.is_number() ? fixed(v.get<double>(), decimals) : std::string("n/a");
+}
+
+std::string figure_cell(const json& h, const std::string& id) {
+  std::ostringstream o;
+  if (at(h, "std").is_number()) {
+    const json& ci = at(h, "std_ci95");
+    o << "<td id=\"" << id << "\"><span class=\"v\">" << num(h["std"]) << "</span>";
+    if (ci.is_array() && ci.size() == 2) o << " [" << num(ci[0]) << ", " << num(ci[1]) << "]";
+  } else if (at(h, "upper_bound").is_number()) {
+    o << "<td id=\"" << id << "\">&lt; <span class=\"v\">" << num(h["upper_bound"]) << "</span>";
+  } else {
+    return "<td id=\"" + id + "\" class=\"na\">n/a</td>";
+  }
+  if (at(h, "limited_by").is_string())
+    o << " <small>(" << escape(h["limited_by"].get<std::string>()) << ")</small>";
+  o << "</td>";
+  return o.str();
+}
+
+const char* result_class(const std::string& r) {
+  return r == "pass" ? "pass" : r == "fail" ? "fail" : "na";
+}
+
+std::string verdict_cell(const json& v, const std::string& id) {
+  const std::string r = at(v, "result").is_string() ? v["result"].get<std::string>() : "none";
+  return "<td id=\"" + id + "\" class=\"" + result_class(r) + "\">" + escape(r) + "</td>";
+}
+
+std::string axis_result(const json& v, const char* axis) {
+  return at(at(v, axis), "result").is_string() ? v[axis]["result"].get<std::string>() : "none";
+}
+
+std::string std_plot(const std::string& id, const std::string& title,
+                     const std::vector<StdGroup>& groups, double spec, int width,
+                     const StdPlotLabels& labels) {
+  svg::Plot p(id, width, 300);
+  p.set_title(title);
+  std::vector<double> sx, sy, slo, shi, ox, oy, olo, ohi, ux, uy, ulo;
+  std::vector<svg::Tick> ticks;
+  double top = std::max(spec, 0.0);
+  double g = 0.0;
+  // A figure's std and interval (NaN bounds without one); false without a std.
+  const auto take = [&](const json* f, double x, std::vector<double>& xs, std::vector<double>& ys,
+                        std::vector<double>& lo, std::vector<double>& hi) {
+    if (!f || !at(*f, "std").is_number()) return false;
+    xs.push_back(x);
+    ys.push_back((*f)["std"].get<double>());
+    const json& ci = at(*f, "std_ci95");
+    lo.push_back(ci.is_array() ? ci[0].get<double>() : kNaN);
+    hi.push_back(ci.is_array() ? ci[1].get<double>() : kNaN);
+    top = std::max({top, ys.back(), std::isfinite(hi.back()) ? hi.back() : 0.0});
+    return true;
+  };
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    const StdGroup& grp = groups[i];
+    if (i) g += 1.0 + grp.gap_before;
+    ticks.push_back({g, grp.label});
+    take(grp.single, g - 0.18, sx, sy, slo, shi);
+    if (!take(grp.hat, g + 0.18, ox, oy, olo, ohi) && grp.hat &&
+        at(*grp.hat, "upper_bound").is_number()) {
+      ux.push_back(g + 0.18);
+      uy.push_back((*grp.hat)["upper_bound"].get<double>());
+      ulo.push_back(0.0);
+      top = std::max(top, uy.back());
+    }
+  }
+  p.set_x({{-0.6, std::max(g + 0.6, 0.6)}, svg::Scale::linear, labels.x, ticks});
+  p.set_y({{0.0, (top > 0.0 ? top : 1.0) * 1.15}, svg::Scale::linear, "1\u03c3 std (arcsec)", {}});
+  if (spec > 0.0) p.hline(spec, "spec");
+  p.error_bars(sx, slo, shi, "err c-t");
+  p.markers(sx, sy, "mk c-t", 7.0);
+  p.error_bars(ox, olo, ohi, "err c-x");
+  p.markers(ox, oy, "mk c-x", 7.0);
+  p.error_bars(ux, ulo, uy, "err c-y");
+  p.markers(ux, uy, "mk c-y", 7.0);
+  std::vector<svg::LegendEntry> legend;
+  if (!sx.empty()) legend.push_back({"mk c-t", labels.single, svg::LegendEntry::Kind::marker});
+  legend.push_back({"mk c-x", labels.hat, svg::LegendEntry::Kind::marker});
+  legend.push_back({"mk c-y", labels.bound, svg::LegendEntry::Kind::marker});
+  if (spec > 0.0)
+    legend.push_back({"spec", "specification 1\u03c3", svg::LegendEntry::Kind::dashed});
+  p.set_legend(std::move(legend));
+  if (groups.empty()) p.message("no joint night");
+  return p.render();
+}
+
+}  // namespace joint_page
 
 std::string render_joint_report_html(const JointReportData& d, const JointReportOptions& opt) {
   const json& doc = d.doc;
@@ -428,15 +455,13 @@ std::string render_joint_report_html(const JointReportData& d, const JointReport
       const std::string id = std::to_string(k) + "-" + ax;
       const std::string rs = axis_result(t["verdict"]["single"], ax);
       const std::string ro = axis_result(t["verdict"]["own"], ax);
-      const auto cls = [](const std::string& r) {
-        return r == "pass" ? "pass" : r == "fail" ? "fail" : "na";
-      };
       o << "<tr><td class=\"l\">" << escape(t["name"].get<std::string>()) << "</td><td>" << ax
         << "</td><td>" << num(at(spec, ax), 1) << "</td>"
         << figure_cell(t["single"][ax], "single-" + id) << "<td>"
         << num(at(t["single"][ax], "std_paired")) << "</td>"
-        << figure_cell(at(t["own"], ax), "own-" + id) << "<td class=\"" << cls(rs) << "\">" << rs
-        << "</td><td class=\"" << cls(ro) << "\">" << ro << "</td></tr>\n";
+        << figure_cell(at(t["own"], ax), "own-" + id) << "<td class=\""
+        << joint_page::result_class(rs) << "\">" << rs << "</td><td class=\""
+        << joint_page::result_class(ro) << "\">" << ro << "</td></tr>\n";
     }
   }
   o << "</table></div></div>\n";
@@ -478,10 +503,12 @@ std::string render_joint_report_html(const JointReportData& d, const JointReport
   // Figures.
   const auto& tr0 = d.run.trackers.front().config.spec;
   figure(o, "fig-std", "Single-tracker and own noise against the specification",
-         std_plot("plot-joint-std-cross", "Cross-boresight axes (x, y)", doc, {0, 1},
-                  tr0.cross_boresight_1sigma_arcsec, opt.plot_width_px) +
-             std_plot("plot-joint-std-boresight", "About the boresight (z)", doc, {2},
-                      tr0.boresight_1sigma_arcsec, opt.plot_width_px),
+         joint_page::std_plot("plot-joint-std-cross", "Cross-boresight axes (x, y)",
+                              tracker_groups(doc, {0, 1}), tr0.cross_boresight_1sigma_arcsec,
+                              opt.plot_width_px) +
+             joint_page::std_plot("plot-joint-std-boresight", "About the boresight (z)",
+                                  tracker_groups(doc, {2}), tr0.boresight_1sigma_arcsec,
+                                  opt.plot_width_px),
          "Per tracker and axis: left (purple) the single-tracker std over all its samples, which "
          "holds the common part; right (blue) the tracker's own noise from the joint figures, "
          "each with its 95 % interval; an own variance too small to be significant is drawn as "

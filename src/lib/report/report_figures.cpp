@@ -374,6 +374,21 @@ std::string rolling_sigma(const FigureContext& c) {
   return p.render();
 }
 
+AllanPoints allan_points(const AllanResult& a) {
+  AllanPoints p;
+  for (std::size_t k = 0; k < 3; ++k) {
+    for (std::size_t i = 0; i < a.tau_s.size(); ++i) {
+      const auto& ci = a.ci95_arcsec[k][i];
+      if (!ci) continue;
+      p.tau[k].push_back(a.tau_s[i]);
+      p.adev[k].push_back(a.adev_arcsec[k][i]);
+      p.lo[k].push_back((*ci)[0]);
+      p.hi[k].push_back((*ci)[1]);
+    }
+  }
+  return p;
+}
+
 std::string allan_deviation(const FigureContext& c) {
   const AllanResult& a = c.data.allan;
   svg::Plot p("plot-allan", c.width_px, 340);
@@ -384,18 +399,7 @@ std::string allan_deviation(const FigureContext& c) {
                 {"line c-y", "y", svg::LegendEntry::Kind::line},
                 {"line c-z", "z", svg::LegendEntry::Kind::line},
                 {"ref", "white noise \u03c4^\u22121/2", svg::LegendEntry::Kind::dashed}});
-  // The points with an interval (allan.hpp: too few degrees of freedom, none, and not drawn).
-  std::array<std::vector<double>, 3> tau, adev, lo, hi;
-  for (std::size_t k = 0; k < 3; ++k) {
-    for (std::size_t i = 0; i < a.tau_s.size(); ++i) {
-      const auto& ci = a.ci95_arcsec[k][i];
-      if (!ci) continue;
-      tau[k].push_back(a.tau_s[i]);
-      adev[k].push_back(a.adev_arcsec[k][i]);
-      lo[k].push_back((*ci)[0]);
-      hi[k].push_back((*ci)[1]);
-    }
-  }
+  auto [tau, adev, lo, hi] = allan_points(a);
   if (tau[0].empty() && tau[1].empty() && tau[2].empty()) {
     p.set_x({{0.1, 1000.0}, svg::Scale::log10, "averaging time \u03c4 (s)", {}});
     p.set_y({{0.1, 100.0}, svg::Scale::log10, "Allan deviation (arcsec)", {}});

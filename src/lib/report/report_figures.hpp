@@ -30,6 +30,13 @@ class JsonView {
 
 /// Mean and standard deviation (N-1) of the finite values; NaN when there are too few (mean:
 /// none, std: fewer than 2).
+/// An Allan result's points that have a 95 % interval, per axis (allan.hpp: a point without one
+/// has too few degrees of freedom and is not drawn). The night's page and the joint page.
+struct AllanPoints {
+  std::array<std::vector<double>, 3> tau, adev, lo, hi;
+};
+AllanPoints allan_points(const AllanResult& a);
+
 struct MeanStd {
   double mean;
   double std;
