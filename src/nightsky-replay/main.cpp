@@ -130,6 +130,11 @@ int main(int argc, char** argv) {
         const JointCampaign c =
             run_joint_campaign(captures, JointOptions{config_path, apply_flags, max_skew_s, {}});
         for (const auto& e : c.errors) std::cerr << "nightsky-replay: " << e << "\n";
+        for (std::size_t i = 0; i < c.nights.size(); ++i)
+          if (c.nights[i].run)
+            for (const auto& t : c.nights[i].run->trackers)
+              for (const auto& n : t.session_notes)
+                std::cerr << "nightsky-replay: joint night " << i + 1 << ": " << n << "\n";
         if (json)
           std::cout << json_text(make_joint_campaign_json(c), 2) << "\n";
         else

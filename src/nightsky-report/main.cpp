@@ -77,9 +77,14 @@ int joint_campaign_page(const std::vector<std::string>& dirs, const JointOptions
     page.night_pages[i] = name;
   }
   for (const auto& e : c.errors) std::cerr << "nightsky-report: " << e << "\n";
-  for (std::size_t i = 0; i < c.nights.size(); ++i)
+  for (std::size_t i = 0; i < c.nights.size(); ++i) {
     if (!c.nights[i].error.empty())
       std::cerr << "nightsky-report: joint night " << i + 1 << ": " << c.nights[i].error << "\n";
+    if (c.nights[i].run)
+      for (const auto& t : c.nights[i].run->trackers)
+        for (const auto& n : t.session_notes)
+          std::cerr << "nightsky-report: joint night " << i + 1 << ": " << n << "\n";
+  }
   const std::string html = render_joint_campaign_html(make_joint_campaign_json(c), page);
   if (const int rc = write_page(out_path, html); rc != kExitOk) return rc;
   note_stream(out_path) << "nightsky-report: wrote " << output_name(out_path) << " (" << html.size()

@@ -39,6 +39,9 @@ struct JointTracker {
   Config config;
   ConfigProvenance provenance;
   std::vector<std::string> notes;  ///< the configuration used, keys differing from the recording
+  /// The sessions after the first recorded under another configuration, with the keys (also in
+  /// notes): a campaign prints these.
+  std::vector<std::string> session_notes;
   double poll_period_s = 0.0;  ///< recorded acquisition.poll_interval_s, else the capture's rate
   EstimatorSummary summary;    ///< every accepted sample (the single-tracker figures)
   std::uint64_t paired = 0;

@@ -118,7 +118,8 @@ Expected<JointRun, std::string> run_joint_nights(
         if (keys.empty()) continue;
         std::string note = inputs[k][i] + " recorded another configuration (keys:";
         for (const auto& key : keys) note += " " + key;
-        tr.notes.push_back(note + "); the night is replayed under the first session's");
+        tr.session_notes.push_back(note + "); the night is replayed under the first session's");
+        tr.notes.push_back(tr.session_notes.back());
       }
     }
     tr.name = file_name(inputs[k].front());

@@ -213,6 +213,9 @@ TEST(JointReplay, ATrackersNightSplitIntoSessionsGivesTheUnsplitFigures) {
   EXPECT_NE(notes.str().find("s2.cap recorded another configuration"), std::string::npos)
       << notes.str();
   EXPECT_NE(notes.str().find("cross_boresight"), std::string::npos) << notes.str();
+  ASSERT_EQ(split->trackers[0].session_notes.size(), 1u);
+  EXPECT_NE(split->trackers[0].session_notes[0].find("s2.cap"), std::string::npos);
+  EXPECT_TRUE(split->trackers[1].session_notes.empty());
 }
 
 TEST(JointReplay, NeedsTwoInputsAndNamesAnUnreadableOne) {
