@@ -97,7 +97,7 @@ nightsky_module(capture
   DEPENDS nightsky::core PRIVATE_DEPENDS nlohmann_json::nlohmann_json PkgConfig::ZSTD)
 nightsky_module(pipeline
   SOURCES ${L}/pipeline/clock_rule.cpp ${L}/pipeline/mark_log.cpp ${L}/pipeline/pipeline.cpp
-          ${L}/pipeline/prometheus_text.cpp ${L}/pipeline/replay.cpp ${L}/pipeline/sample_screen.cpp
+          ${L}/pipeline/prometheus_text.cpp ${L}/pipeline/replay.cpp ${L}/pipeline/pipeline_front.cpp
           ${L}/pipeline/reading_probe.cpp ${L}/pipeline/samples_csv.cpp
           ${L}/pipeline/stats_json.cpp
   DEPENDS nightsky::estimator nightsky::protocol nightsky::capture nlohmann_json::nlohmann_json)

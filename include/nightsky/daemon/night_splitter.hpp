@@ -8,7 +8,7 @@
 //     and the day between.
 //
 // A sample counts when it passes every check before the estimator (a complete reply, a valid
-// return code and quaternion, the clock rule: pipeline/sample_screen.hpp), whatever the
+// return code and quaternion, the clock rule: pipeline/pipeline_front.hpp), whatever the
 // estimator's outlier gate then says: after a day the mount may have settled by more than the
 // gate, and judging the first sample of the next night against the previous night's frame would
 // reject that whole night as outliers. In daylight the tracker has no valid solution, so the day

@@ -51,8 +51,6 @@ class EarthOrientation {
   Mat3 C_body_itrs(const Mat3& C_body_cirs, UtcNs t) const;
 
   const TimeScales& time_scales() const { return ts_; }
-  /// Number of full eraC2i06a evaluations made by the cache (for benchmarks and tests).
-  std::uint64_t node_evaluations() const { return node_evaluations_; }
 
  private:
   Mat3 node(std::int64_t k);
@@ -62,7 +60,6 @@ class EarthOrientation {
   std::int64_t node_interval_ns_;
   std::int64_t node_k_ = INT64_MIN;  ///< cached nodes k and k+1
   Mat3 node_a_, node_b_;
-  std::uint64_t node_evaluations_ = 0;
   // era_rad()'s reference: the UT1 date (jd1 + jd2) of the last eraEra00 call and its result.
   mutable double era_ref_jd1_ = 0.0;
   mutable double era_ref_k_ = 0.0;  ///< the reference's cell: jd2_ref = k * kEraReferenceSpanDays

@@ -1,6 +1,7 @@
 // The one path from link bytes to figures, for live acquisition and replay alike:
-//   capture record (tx/rx bytes, ev events) -> LinkTracker -> outcome -> validity, convention,
-//   clock gate -> Estimator.
+//   capture record (tx/rx bytes, ev events) -> front (pipeline_front.hpp: LinkTracker ->
+//   outcome -> validity, convention, clock gate; typed events) -> back (this class: Estimator,
+//   counters, marks, the stats document).
 // nightskyd feeds each record to the pipeline as it appends it to the capture; nightsky-replay
 // feeds the records it reads back. Same records, same order, same figures.
 #pragma once
@@ -21,23 +22,10 @@
 #include "nightsky/estimator/estimator.hpp"
 #include "nightsky/pipeline/mark_log.hpp"
 #include "nightsky/pipeline/pipeline_config.hpp"
+#include "nightsky/pipeline/pipeline_front.hpp"
 #include "nightsky/protocol/link_tracker.hpp"
 
 namespace nightsky {
-
-/// One sample with its final decision (for CSV export, the report, `watch`). Samples reach the
-/// hook in request order, each once, after the estimator has decided them (samples waiting for
-/// the start-up consensus are held back until it is reached).
-struct SampleEvent {
-  UtcNs t;                            ///< time tag
-  std::optional<Rejection> rejected;  ///< link/validity/clock/outlier reason; nullopt: accepted
-  std::optional<Mat3> C_body_gcrs;    ///< when the quaternion was valid
-  std::optional<nsp::TrackerSolution> solution;
-  /// When the sample reached the estimator (valid, clock ok): the sample in Earth-fixed axes and
-  /// its error about the frame it was judged against (SampleDecision).
-  std::optional<Observation> obs;
-  std::optional<Vec3> error_rad;
-};
 
 /// The last sample the estimator decided (for `watch` and status).
 struct LastDecision {
@@ -67,7 +55,19 @@ struct ClockSummary {
   std::uint64_t unsynchronised_events = 0;
 };
 
-class Pipeline {
+/// Watches the front of a Pipeline (nightskyd's night boundary), called synchronously from
+/// inside Pipeline::on_record / end_stream, in record order.
+class FrontObserver {
+ public:
+  virtual ~FrontObserver() = default;
+  /// A sample closed (request order); `rejected`: the front's reason (link, invalid, clock),
+  /// nullopt: it reached the estimator (which may still reject it as an outlier).
+  virtual void on_screened(UtcNs t, const std::optional<Rejection>& rejected) = 0;
+  /// A `clock_step` event.
+  virtual void on_clock_step(double step_s) = 0;
+};
+
+class Pipeline : private FrontSink {
  public:
   enum class Source { replay, live };
   using SampleHook = std::function<void(const SampleEvent&)>;
@@ -85,6 +85,10 @@ class Pipeline {
   void finish();
 
   void set_sample_hook(SampleHook hook) { hook_ = std::move(hook); }
+  /// The observer of the front's events (nullptr: none). It must outlive its use here.
+  void set_front_observer(FrontObserver* o) { observer_ = o; }
+  /// The front (a look-ahead copies it: PipelineFront's copy constructor).
+  const PipelineFront& front() const { return front_; }
 
   /// The stats document (stats-json.md), computed now.
   nlohmann::json stats_json() const;
@@ -110,26 +114,28 @@ class Pipeline {
   /// The stats document's `clock_segments` block (only meaningful after a step).
   nlohmann::json clock_segments_json() const;
   static constexpr std::size_t kMaxListedSegments = 64;
-  const nsp::LinkCounters& link() const { return link_.counters(); }
+  const nsp::LinkCounters& link() const { return front_.link(); }
   /// A request is waiting for its reply (nightskyd's request engine: one request in flight).
-  bool request_pending() const { return link_.request_pending(); }
+  bool request_pending() const { return front_.request_pending(); }
   const std::string& ident() const { return ident_; }
   const ClockSummary& clock() const { return clock_; }
   /// The newest kMaxMarks marks, oldest first.
   const std::deque<Mark>& marks() const { return marks_.kept(); }
   const MarkLog& mark_log() const { return marks_; }
   std::uint64_t link_resets() const { return link_resets_; }
-  std::uint64_t records() const { return records_; }
-  std::uint64_t bad_events() const { return bad_events_; }
-  std::optional<UtcNs> last_record_t() const { return last_t_; }
   const std::optional<LastDecision>& last_decision() const { return last_decision_; }
   const PipelineConfig& config() const { return cfg_; }
   void set_config_provenance(ConfigProvenance p) { provenance_ = std::move(p); }
   const ConfigProvenance& config_provenance() const { return provenance_; }
 
  private:
-  void on_outcome(const nsp::LinkOutcome& o);
-  void on_event(UtcNs t, const std::string& text);
+  // FrontSink: the back.
+  void on_sample(SampleEvent&& ev) override;
+  void on_ident(const std::string& raw) override;
+  void on_clock(const ClockState& clock) override;
+  void on_clock_step(UtcNs t, double step_s) override;
+  void on_mark(UtcNs t, const std::string& text) override;
+  void on_link_reset() override { ++link_resets_; }
   void on_decision(const SampleDecision& d);
   /// A `clock_step` event: the current segment ends (its start-up samples decided, its figures
   /// frozen) and a new one begins.
@@ -137,7 +143,6 @@ class Pipeline {
   std::unique_ptr<Estimator> make_estimator();
   nlohmann::json segment_json(const Estimator& e, const ClockSegmentInfo& info) const;
   void emit(SampleEvent ev, bool awaits_decision);
-  bool clock_ok_now() const;
 
   PipelineConfig cfg_;
   ConfigProvenance provenance_;
@@ -150,9 +155,9 @@ class Pipeline {
   std::deque<ClockSegmentInfo> segments_;
   std::uint64_t segments_dropped_ = 0;
   std::uint64_t clock_steps_ = 0;
-  std::size_t pending_segment_ = 0;  ///< segment index at the tx of the pending request
-  nsp::LinkTracker link_;
+  PipelineFront front_;
   SampleHook hook_;
+  FrontObserver* observer_ = nullptr;
   /// Samples not yet given to the hook, in request order (only while a hook is set): those with
   /// `awaiting` wait for the estimator's decision, the others for the ones before them.
   struct Held {
@@ -163,15 +168,8 @@ class Pipeline {
   std::optional<LastDecision> last_decision_;
   std::string ident_;
   ClockSummary clock_;
-  bool pending_clock_ok_ = true;  ///< clock verdict at the tx of the pending request
   MarkLog marks_;
   std::uint64_t link_resets_ = 0;
-  /// No byte since the last reset: an end of the file right after the daemon's `link closed`
-  /// (a clean stop) is the same reset, not a second one (so live and replay count alike).
-  bool link_idle_since_reset_ = false;
-  std::uint64_t records_ = 0;
-  std::uint64_t bad_events_ = 0;
-  std::optional<UtcNs> last_t_;
 };
 
 }  // namespace nightsky

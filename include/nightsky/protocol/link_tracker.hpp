@@ -84,6 +84,10 @@ class LinkTracker {
   /// sink receives each outcome, synchronously, from inside on_tx / on_rx / finish; it must not
   /// call back into this tracker's on_tx / on_rx / finish.
   LinkTracker(const ProtocolConfig& cfg, Sink sink);
+  /// A copy of `other`'s state (decoders, counters, the pending request) that gives its outcomes
+  /// to `sink`: a look-ahead that leaves `other` as it was (nightskyd's night boundary).
+  LinkTracker(const LinkTracker& other, Sink sink);
+  LinkTracker& operator=(const LinkTracker&) = delete;
 
   /// Bytes the host wrote; t = when the write finished.
   void on_tx(UtcNs t, std::span<const std::uint8_t> wire);
@@ -101,6 +105,7 @@ class LinkTracker {
   const ProtocolConfig& config() const noexcept { return cfg_; }
 
  private:
+  LinkTracker(const LinkTracker&) = default;  // keeps the sink: only with a new one, above
   enum class PendingKind : std::uint8_t { sample, ping, init, other };
 
   void handle_tx_frame(UtcNs t, std::span<const std::uint8_t> frame);

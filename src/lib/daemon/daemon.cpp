@@ -235,6 +235,8 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
     // (A new night begun by the boundary keeps the sample that began it.)
     if (!splitting_) night_.reset(std::nullopt);
   }
+  // From now on every record written is fed to pipeline_, whose front the boundary watches.
+  night_.attach(*pipeline_);
   stats_builder_->reset(std::move(replica));
   CaptureMetadata meta = {{"device", cfg_.acquisition.device},
                           {"baud", std::to_string(cfg_.acquisition.baud)},
@@ -462,7 +464,8 @@ IoResult<UtcNs> Daemon::send_request(std::span<const std::uint8_t> wire) {
 }
 
 bool Daemon::reply_pending() const {
-  // Held records (night_boundary.hpp) are not in the pipeline yet; the boundary saw them all.
+  // pipeline_'s front, or while records are held back (night_boundary.hpp) its look-ahead copy,
+  // which has read them.
   return night_.request_pending();
 }
 

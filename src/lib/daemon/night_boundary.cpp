@@ -3,81 +3,115 @@
 #include <cmath>
 #include <utility>
 
-#include "nightsky/capture/capture_event.hpp"
-
 namespace nightsky {
+
+namespace {
+
+std::int64_t step_ns(double step_s) {
+  return static_cast<std::int64_t>(std::llround(step_s * 1e9));
+}
+
+}  // namespace
 
 NightBoundary::NightBoundary(const PipelineConfig& pipeline, const SessionConfig& session,
                              const SiteConfig& site)
-    : screen_(pipeline),
-      splitter_(session, site, pipeline.earth),
-      latency_ns_(pipeline.tracker.protocol.latency_ns) {}
+    : splitter_(session, site, pipeline.earth), latency_ns_(pipeline.tracker.protocol.latency_ns) {}
 
-void NightBoundary::note_usable() {
-  for (const auto& c : screen_.closed()) {
-    if (c.usable) splitter_.add(UtcNs{c.t.ns + closed_shift_ns_});
-  }
+void NightBoundary::attach(Pipeline& p) {
+  // (The previous session's pipeline may be gone already: it is not touched.)
+  pipeline_ = &p;
+  look_.reset();
+  p.set_front_observer(this);
 }
 
-void NightBoundary::on_clock_step(const CaptureRecord& rec) {
-  if (rec.text.find("clock_step") == std::string::npos) return;  // cheap test first
-  auto ev = parse_event(rec.text);
-  if (!ev) return;
-  if (const auto* s = std::get_if<ClockStepEvent>(&ev.value())) {
-    const auto ns = static_cast<std::int64_t>(std::llround(s->step_s * 1e9));
-    splitter_.shift(ns);
-    shift_since_tx_ns_ += ns;
-  }
+bool NightBoundary::request_pending() const {
+  if (look_) return look_->front.request_pending();
+  return pipeline_ && pipeline_->request_pending();
+}
+
+void NightBoundary::on_screened(UtcNs t, const std::optional<Rejection>& rejected) {
+  if (!rejected) splitter_.add(t);
+}
+
+void NightBoundary::on_clock_step(double step_s) {
+  splitter_.shift(step_ns(step_s));
+}
+
+void NightBoundary::Lookahead::on_sample(SampleEvent&& ev) {
+  closed.emplace_back(ev.t, !ev.rejected.has_value());
+}
+
+void NightBoundary::Lookahead::on_clock_step(UtcNs /*t*/, double step_s) {
+  shift_ns += step_ns(step_s);
+}
+
+bool NightBoundary::holds(Lookahead& look, UtcNs t) {
+  if (!look.front.request_pending()) return false;
+  // The splitter as it will be once the records before this tx are fed: moved by their steps
+  // (exact in integers, undone at once). A request closed by a tx is never usable.
+  splitter_.shift(look.shift_ns);
+  const bool starts = splitter_.starts_new_night(UtcNs{t.ns + latency_ns_});
+  splitter_.shift(-look.shift_ns);
+  return starts;
 }
 
 NightBoundary::Release NightBoundary::feed(CaptureRecord rec) {
   const bool is_tx = rec.dir == CaptureRecord::Dir::tx;
   const UtcNs t{rec.t_ns};
-  if (rec.dir == CaptureRecord::Dir::ev) on_clock_step(rec);
-  // A tx closes the previous request (sent in the time base of the steps since its own tx);
-  // anything else closes the pending one.
-  closed_shift_ns_ = shift_since_tx_ns_;
-  if (is_tx) shift_since_tx_ns_ = 0;
-  screen_.on_record(rec);
   Release out;
-  if (!held_.empty()) {
+  if (look_) {
+    look_->closed.clear();
+    look_->front.on_record(rec);
     if (is_tx) {
       // The next request closed the held one (a timeout, or it had closed unusable before):
-      // the held records stay in the current night; this tx may start a new hold below.
+      // the held records stay in the current night; this tx may start a new hold.
       out.records = std::exchange(held_, {});
-      note_usable();
-    } else if (!screen_.request_pending()) {
-      // This record closed the held request: it goes with it.
-      held_.push_back(std::move(rec));
-      for (const auto& c : screen_.closed()) {
-        const UtcNs ct{c.t.ns + closed_shift_ns_};
-        if (c.usable && splitter_.starts_new_night(ct)) {
-          out.new_night = true;
-          out.gap_s = seconds_between(*splitter_.last(), ct);
-          out.dusk = splitter_.dusk_before(ct);
-          splitter_.reset();
-          break;
-        }
+      if (holds(*look_, t)) {
+        // The look-ahead has read the released records and this tx: it reads on from here.
+        look_->shift_ns = 0;
+        held_.push_back(std::move(rec));
+      } else {
+        look_.reset();
+        out.records.push_back(std::move(rec));
       }
-      note_usable();
-      out.records = std::exchange(held_, {});
       return out;
-    } else {
+    }
+    held_.push_back(std::move(rec));
+    if (look_->front.request_pending()) return out;
+    // This record closed the held request: it goes with it. (Its tag is in the splitter's time
+    // base: a step since its tx would have made it a `clock` rejection, not usable.)
+    for (const auto& [ct, usable] : look_->closed) {
+      if (usable && splitter_.starts_new_night(ct)) {
+        out.new_night = true;
+        out.gap_s = seconds_between(*splitter_.last(), ct);
+        out.dusk = splitter_.dusk_before(ct);
+        splitter_.reset();
+        break;
+      }
+    }
+    look_.reset();
+    out.records = std::exchange(held_, {});
+    return out;
+  }
+  // A sample request may start a new night only if its sample would (the tag is tx + latency):
+  // only then is the front copied to see whether this tx opens a request.
+  if (is_tx && pipeline_ && splitter_.starts_new_night(UtcNs{t.ns + latency_ns_})) {
+    auto look = std::make_unique<Lookahead>(pipeline_->front());
+    look->front.on_record(rec);
+    if (holds(*look, t)) {
+      look->closed.clear();
+      look->shift_ns = 0;
+      look_ = std::move(look);
       held_.push_back(std::move(rec));
       return out;
     }
-  } else {
-    note_usable();
-  }
-  if (is_tx && screen_.request_pending() && splitter_.starts_new_night(UtcNs{t.ns + latency_ns_})) {
-    held_.push_back(std::move(rec));
-    return out;
   }
   out.records.push_back(std::move(rec));
   return out;
 }
 
 std::vector<CaptureRecord> NightBoundary::release() {
+  look_.reset();
   return std::exchange(held_, {});
 }
 

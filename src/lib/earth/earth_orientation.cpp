@@ -89,7 +89,6 @@ Mat3 EarthOrientation::C_itrs_gcrs_full(UtcNs t) const {
 }
 
 Mat3 EarthOrientation::node(std::int64_t k) {
-  ++node_evaluations_;
   return C_cirs_gcrs_full(UtcNs{k * node_interval_ns_});
 }
 

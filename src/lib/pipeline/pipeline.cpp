@@ -1,6 +1,5 @@
 #include "nightsky/pipeline/pipeline.hpp"
 
-#include "nightsky/pipeline/sample_screen.hpp"
 #include "nightsky/pipeline/stats_json.hpp"
 
 #include <cmath>
@@ -13,10 +12,7 @@
 namespace nightsky {
 
 Pipeline::Pipeline(const PipelineConfig& cfg, Source source)
-    : cfg_(cfg),
-      source_(source),
-      current_(make_estimator()),
-      link_(cfg.tracker.protocol, [this](const nsp::LinkOutcome& o) { on_outcome(o); }) {
+    : cfg_(cfg), source_(source), current_(make_estimator()), front_(cfg_, *this) {
   segments_.push_back(ClockSegmentInfo{});
 }
 
@@ -57,67 +53,38 @@ void Pipeline::begin_segment(UtcNs t, double step_s) {
   }
 }
 
-bool Pipeline::clock_ok_now() const {
-  // Before any clock event (a capture from the simulator or another tool) the time tags are
-  // taken as they are; nightskyd writes its first clock event before its first request.
-  if (!clock_.last) return true;
-  return clock_ok(*clock_.last, cfg_.clock);
-}
-
 void Pipeline::on_record(const CaptureRecord& r) {
-  ++records_;
-  const UtcNs t{r.t_ns};
-  last_t_ = t;
-  switch (r.dir) {
-    case CaptureRecord::Dir::tx:
-      link_idle_since_reset_ = false;
-      // Outcomes emitted inside on_tx close the *previous* request: they keep its clock verdict.
-      link_.on_tx(t, r.bytes);
-      pending_clock_ok_ = clock_ok_now();
-      pending_segment_ = clock_steps_;
-      break;
-    case CaptureRecord::Dir::rx:
-      link_idle_since_reset_ = false;
-      link_.on_rx(t, r.bytes);
-      break;
-    case CaptureRecord::Dir::ev:
-      on_event(t, r.text);
-      break;
-    case CaptureRecord::Dir::other:
-      break;
-  }
+  front_.on_record(r);
 }
 
 void Pipeline::end_stream() {
-  link_.finish();
-  if (link_idle_since_reset_) return;
-  link_idle_since_reset_ = true;
-  ++link_resets_;
+  front_.end_stream();
 }
 
 void Pipeline::finish() {
   current_->finish();
 }
 
-void Pipeline::on_event(UtcNs t, const std::string& text) {
-  auto parsed = parse_event(text);
-  if (!parsed) {
-    ++bad_events_;
-    return;
-  }
-  if (const auto* st = std::get_if<ClockStepEvent>(&parsed.value())) {
-    begin_segment(t, st->step_s);
-  } else if (const auto* c = std::get_if<ClockEvent>(&parsed.value())) {
-    clock_.last = c->clock;
-    ++clock_.events;
-    clock_.worst_esterror_s = std::max(clock_.worst_esterror_s, c->clock.esterror_s);
-    if (!c->clock.synchronised) ++clock_.unsynchronised_events;
-  } else if (auto* m = std::get_if<MarkEvent>(&parsed.value())) {
-    marks_.add(t, m->text);
-  } else if (const auto* l = std::get_if<LinkEvent>(&parsed.value())) {
-    // The daemon closed the port (device lost, stop): the same reset happens in replay.
-    if (l->state == LinkEvent::State::closed) end_stream();
-  }
+void Pipeline::on_clock_step(UtcNs t, double step_s) {
+  begin_segment(t, step_s);
+  if (observer_) observer_->on_clock_step(step_s);
+}
+
+void Pipeline::on_clock(const ClockState& c) {
+  clock_.last = c;
+  ++clock_.events;
+  clock_.worst_esterror_s = std::max(clock_.worst_esterror_s, c.esterror_s);
+  if (!c.synchronised) ++clock_.unsynchronised_events;
+}
+
+void Pipeline::on_mark(UtcNs t, const std::string& text) {
+  marks_.add(t, text);
+}
+
+void Pipeline::on_ident(const std::string& raw) {
+  // The tracker's bytes as they came (any bytes: a flipped bit, another firmware); the stats
+  // document and status carry text, so ill-formed UTF-8 becomes U+FFFD here, at the boundary.
+  ident_ = sanitize_utf8(raw);
 }
 
 void Pipeline::emit(SampleEvent ev, bool awaits_decision) {
@@ -147,26 +114,8 @@ void Pipeline::on_decision(const SampleDecision& d) {
   }
 }
 
-void Pipeline::on_outcome(const nsp::LinkOutcome& o) {
-  using Kind = nsp::LinkOutcome::Kind;
-  if (o.kind == Kind::ping_reply) {
-    // The tracker's bytes as they came (any bytes: a flipped bit, another firmware); the stats
-    // document and status carry text, so ill-formed UTF-8 becomes U+FFFD here, at the boundary.
-    ident_ = sanitize_utf8(o.ident);
-    return;
-  }
-  if (o.kind == Kind::init_reply) return;
-  SampleEvent ev;
-  ev.t = o.t_request;
-  if (o.kind == Kind::rejected) {
-    ev.rejected = o.reason;
-  } else {
-    ev.solution = o.solution;
-    ev.rejected = screen_solution(o.solution, cfg_.tracker, pending_clock_ok_, ev.C_body_gcrs);
-    // A request sent before a clock step and answered after it: its time tag is of the old time
-    // base, the segment it belonged to has ended. Rejected as `clock` (one sample per step).
-    if (!ev.rejected && pending_segment_ != clock_steps_) ev.rejected = Rejection::clock;
-  }
+void Pipeline::on_sample(SampleEvent&& ev) {
+  if (observer_) observer_->on_screened(ev.t, ev.rejected);
   if (ev.rejected) {
     current_->reject(*ev.rejected);
     emit(std::move(ev), false);

@@ -49,6 +49,10 @@ LinkTracker::LinkTracker(const ProtocolConfig& cfg, Sink sink)
   assembler_.set_image_base(cfg.image_base_offset);
 }
 
+LinkTracker::LinkTracker(const LinkTracker& other, Sink sink) : LinkTracker(other) {
+  sink_ = std::move(sink);
+}
+
 std::optional<UtcNs> LinkTracker::pending_t_request() const noexcept {
   if (!active_) return std::nullopt;
   return t_request_;

@@ -1,18 +1,21 @@
-// NightBoundary over a real record stream (the committed faulty night, with a day cut into it):
-// every record comes out once, in order; the cut falls just before the request whose usable
-// sample ends the gap, so that sample is the new night's first and the old night holds none
-// after the gap; records wait only while a new night would start.
+// NightBoundary over a real record stream (the committed faulty night, with a day cut into it),
+// driven as nightskyd drives it (Rig): each record fed to the boundary, the records it releases
+// fed to the session's Pipeline, whose front the boundary watches; a new night gets a new
+// Pipeline. Every record comes out once, in order; the cut falls just before the request whose
+// usable sample ends the gap, so that sample is the new night's first and the old night holds
+// none after the gap; records wait only while a new night would start; and the look-ahead that
+// reads the held records leaves each session's pipeline exactly as its records replay.
 #include "nightsky/daemon/night_boundary.hpp"
 
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "nightsky/capture/capture_event.hpp"
 #include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
-#include "nightsky/pipeline/sample_screen.hpp"
 
 namespace nightsky {
 namespace {
@@ -38,17 +41,63 @@ bool same(const CaptureRecord& a, const CaptureRecord& b) {
   return a.t_ns == b.t_ns && a.dir == b.dir && a.bytes == b.bytes && a.text == b.text;
 }
 
-/// The usable samples' time tags a stream gives (the screen is the Pipeline's front half).
-std::vector<std::int64_t> usable_tags(const std::vector<CaptureRecord>& recs) {
-  SampleScreen screen(PipelineConfig{});
-  std::vector<std::int64_t> out;
-  for (const auto& r : recs) {
-    screen.on_record(r);
-    for (const auto& c : screen.closed())
-      if (c.usable) out.push_back(c.t.ns);
+/// The usable samples' time tags a stream gives: those its Pipeline's front passes on.
+struct UsableTags final : FrontObserver {
+  std::vector<std::int64_t> tags;
+  std::vector<double> steps_s;
+  void on_screened(UtcNs t, const std::optional<Rejection>& rejected) override {
+    if (!rejected) tags.push_back(t.ns);
   }
-  return out;
+  void on_clock_step(double step_s) override { steps_s.push_back(step_s); }
+};
+
+std::vector<std::int64_t> usable_tags(const std::vector<CaptureRecord>& recs) {
+  UsableTags u;
+  Pipeline p(PipelineConfig{}, Pipeline::Source::replay);
+  p.set_front_observer(&u);
+  for (const auto& r : recs) p.on_record(r);
+  return u.tags;
 }
+
+/// What nightskyd does around its boundary (Daemon::emit / begin_new_night / write_record).
+struct Rig {
+  explicit Rig(double night_gap_s) : nb(PipelineConfig{}, session(night_gap_s)) { begin(); }
+  static SessionConfig session(double night_gap_s) {
+    SessionConfig sc;
+    sc.new_night_after_gap_s = night_gap_s;
+    return sc;
+  }
+  void begin() {
+    pipes.push_back(std::make_unique<Pipeline>(PipelineConfig{}, Pipeline::Source::replay));
+    nb.attach(*pipes.back());
+    nights.emplace_back();
+  }
+  void feed(const CaptureRecord& r) {
+    auto out = nb.feed(r);
+    ++fed;
+    if (out.new_night) {
+      ++cuts;
+      gap_s = out.gap_s;
+      begin();
+    }
+    for (auto& o : out.records) write(std::move(o));
+    most_held = std::max(most_held, fed - written);
+  }
+  void write(CaptureRecord r) {
+    pipes.back()->on_record(r);
+    nights.back().push_back(std::move(r));
+    ++written;
+  }
+  void finish() {
+    for (auto& o : nb.release()) write(std::move(o));
+  }
+  NightBoundary nb;
+  std::vector<std::unique_ptr<Pipeline>> pipes;
+  std::vector<std::vector<CaptureRecord>> nights;
+  int cuts = 0;
+  double gap_s = 0.0;
+  std::size_t fed = 0, written = 0, most_held = 0;
+};
 
 class NightBoundaryTest : public ::testing::Test {
  protected:
@@ -68,28 +117,13 @@ class NightBoundaryTest : public ::testing::Test {
 };
 
 TEST_F(NightBoundaryTest, CutsOnceBeforeTheFirstUsableSampleAfterTheGap) {
-  SessionConfig sc;
-  sc.new_night_after_gap_s = 3600.0;
-  NightBoundary nb(PipelineConfig{}, sc);
-  std::vector<std::vector<CaptureRecord>> nights(1);
-  int cuts = 0;
-  double gap_s = 0.0;
-  std::size_t most_held = 0;
-  std::size_t fed = 0;
-  for (const auto& r : recs_) {
-    auto out = nb.feed(r);
-    ++fed;
-    if (out.new_night) {
-      ++cuts;
-      gap_s = out.gap_s;
-      nights.emplace_back();
-    }
-    for (auto& o : out.records) nights.back().push_back(std::move(o));
-    std::size_t written = 0;
-    for (const auto& n : nights) written += n.size();
-    most_held = std::max(most_held, fed - written);
-  }
-  for (auto& o : nb.release()) nights.back().push_back(std::move(o));
+  Rig rig(3600.0);
+  for (const auto& r : recs_) rig.feed(r);
+  rig.finish();
+  const int cuts = rig.cuts;
+  const double gap_s = rig.gap_s;
+  const std::size_t most_held = rig.most_held;
+  const auto& nights = rig.nights;
 
   ASSERT_EQ(cuts, 1);
   ASSERT_EQ(nights.size(), 2u);
@@ -120,30 +154,61 @@ TEST_F(NightBoundaryTest, CutsOnceBeforeTheFirstUsableSampleAfterTheGap) {
 
 TEST_F(NightBoundaryTest, AGapBelowTheThresholdOrZeroNeverCuts) {
   for (double g : {0.0, 5001.0 + 3600.0}) {
-    SessionConfig sc;
-    sc.new_night_after_gap_s = g;
-    NightBoundary nb(PipelineConfig{}, sc);
-    std::size_t out_n = 0;
+    Rig rig(g);
     for (const auto& r : recs_) {
-      auto out = nb.feed(r);
-      EXPECT_FALSE(out.new_night) << g;
-      out_n += out.records.size();
-      EXPECT_FALSE(nb.holding()) << g;  // nothing ever waits when no night can start
+      rig.feed(r);
+      EXPECT_FALSE(rig.nb.holding()) << g;  // nothing ever waits when no night can start
     }
-    EXPECT_EQ(out_n, recs_.size());
+    EXPECT_EQ(rig.cuts, 0) << g;
+    EXPECT_EQ(rig.written, recs_.size()) << g;
   }
 }
 
 TEST_F(NightBoundaryTest, RequestPendingFollowsTheHeldRecordsToo) {
-  SessionConfig sc;
-  sc.new_night_after_gap_s = 3600.0;
-  NightBoundary nb(PipelineConfig{}, sc);
+  Rig rig(3600.0);
   Pipeline reference(PipelineConfig{}, Pipeline::Source::replay);
+  std::size_t held_and_pending = 0;
   for (const auto& r : recs_) {
-    (void)nb.feed(r);
+    rig.feed(r);
     reference.on_record(r);
-    ASSERT_EQ(nb.request_pending(), reference.request_pending());
+    ASSERT_EQ(rig.nb.request_pending(), reference.request_pending());
+    if (rig.nb.holding() && rig.nb.request_pending()) ++held_and_pending;
   }
+  EXPECT_GT(held_and_pending, 0u);  // the look-ahead, not the session's pipeline, answered
+}
+
+// The look-ahead reads the held records with a copy of the session's front: the session's
+// pipeline sees each record once, when it is written, so each night's pipeline is exactly its
+// records replayed alone (documents equal), and the two nights' link counters add up to the
+// whole stream's.
+TEST_F(NightBoundaryTest, EachSessionsPipelineIsItsRecordsReplayed) {
+  Rig rig(3600.0);
+  for (const auto& r : recs_) {
+    const std::uint64_t requests = rig.pipes.back()->link().requests;
+    const bool was_holding = rig.nb.holding();
+    rig.feed(r);
+    // While held, nothing reaches the session's pipeline.
+    if (was_holding && rig.nb.holding() && r.dir != CaptureRecord::Dir::tx) {
+      EXPECT_EQ(rig.pipes.back()->link().requests, requests);
+    }
+  }
+  rig.finish();
+  ASSERT_EQ(rig.pipes.size(), 2u);
+  Pipeline whole(PipelineConfig{}, Pipeline::Source::replay);
+  for (const auto& r : recs_) whole.on_record(r);
+  std::uint64_t requests = 0, solutions = 0, timeouts = 0;
+  for (std::size_t i = 0; i < 2; ++i) {
+    Pipeline alone(PipelineConfig{}, Pipeline::Source::replay);
+    for (const auto& r : rig.nights[i]) alone.on_record(r);
+    EXPECT_EQ(rig.pipes[i]->stats_json().dump(), alone.stats_json().dump()) << i;
+    EXPECT_GT(rig.pipes[i]->estimator().accepted(), 100u) << i;
+    requests += rig.pipes[i]->link().requests;
+    solutions += rig.pipes[i]->link().solutions;
+    timeouts += rig.pipes[i]->link().timeouts;
+  }
+  EXPECT_EQ(requests, whole.link().requests);
+  EXPECT_EQ(solutions, whole.link().solutions);
+  EXPECT_EQ(timeouts, whole.link().timeouts);
 }
 
 // Issue 21: a clock step is never a new night. The same records without a day, the wall clock
@@ -160,19 +225,11 @@ CaptureRecord step_event(std::int64_t t_ns, double step_s) {
 }
 
 int cuts_of(const std::vector<CaptureRecord>& recs, double gap_s) {
-  SessionConfig sc;
-  sc.new_night_after_gap_s = gap_s;
-  NightBoundary nb(PipelineConfig{}, sc);
-  int cuts = 0;
-  std::size_t out_n = 0;
-  for (const auto& r : recs) {
-    auto out = nb.feed(r);
-    cuts += out.new_night ? 1 : 0;
-    out_n += out.records.size();
-  }
-  out_n += nb.release().size();
-  EXPECT_EQ(out_n, recs.size());
-  return cuts;
+  Rig rig(gap_s);
+  for (const auto& r : recs) rig.feed(r);
+  rig.finish();
+  EXPECT_EQ(rig.written, recs.size());
+  return rig.cuts;
 }
 
 TEST(NightBoundaryClockStep, AStepIsNeverANewNight) {

@@ -13,7 +13,6 @@
 #include "nightsky/capture/capture_event.hpp"
 #include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
-#include "nightsky/pipeline/sample_screen.hpp"
 #include "support/json_compare.hpp"
 
 namespace nightsky {
@@ -160,12 +159,18 @@ TEST(ClockSegments, ARequestAnsweredAcrossTheStepIsRejectedAsClock) {
   // The step between a request whose sample is usable and its reply.
   std::set<std::int64_t> usable;
   {
-    SampleScreen screen(PipelineConfig{});
-    for (const auto& r : recs) {
-      screen.on_record(r);
-      for (const auto& c : screen.closed())
-        if (c.usable) usable.insert(c.t.ns);
-    }
+    // The samples the front passes to the estimator (Pipeline's FrontObserver).
+    struct Usable final : FrontObserver {
+      std::set<std::int64_t>* out = nullptr;
+      void on_screened(UtcNs t, const std::optional<Rejection>& rejected) override {
+        if (!rejected) out->insert(t.ns);
+      }
+      void on_clock_step(double /*step_s*/) override {}
+    } observer;
+    observer.out = &usable;
+    Pipeline p(PipelineConfig{}, Pipeline::Source::replay);
+    p.set_front_observer(&observer);
+    for (const auto& r : recs) p.on_record(r);
   }
   std::size_t tx = recs.size() / 2;
   while (recs[tx].dir != CaptureRecord::Dir::tx || recs[tx + 1].dir != CaptureRecord::Dir::rx ||
