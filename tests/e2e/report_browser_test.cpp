@@ -338,23 +338,23 @@ TEST_F(ReportBrowser, JointCampaignPageShowsTheJointCampaignDocumentsFigures) {
   const char* const states[3] = {"a", "b", "c"};
   for (int k = 0; k < 3; ++k) {
     const std::string K = std::to_string(k + 1);
-    place(states[k], "s1", slurp(work_ / ("n1." + K + ".cap")));
+    place(states[k], "s1", nightsky::test::read_file(work_ / ("n1." + K + ".cap")));
     if (k == 0) {
       const auto halves = nightsky::test::cut_capture((work_ / "n2.1.cap").string());
       place("a", "s2", halves.header + halves.first);
       place("a", "s3", halves.header + halves.second);
     } else {
-      place(states[k], "s2", slurp(work_ / ("n2." + K + ".cap")));
+      place(states[k], "s2", nightsky::test::read_file(work_ / ("n2." + K + ".cap")));
     }
   }
-  place("c", "s9", slurp(work_ / "lone.cap"));
+  place("c", "s9", nightsky::test::read_file(work_ / "lone.cap"));
   const std::string dirs = " " + quote((work_ / "a").string()) + " " +
                            quote((work_ / "b").string()) + " " + quote((work_ / "c").string());
   const fs::path doc_path = work_ / "joint-campaign.json";
   ASSERT_EQ(sh("timeout 300 " + kBin + "/nightsky-replay --campaign --joint --json" + dirs + " >" +
                quote(doc_path.string()) + " 2>/dev/null"),
             0);
-  const auto doc = nlohmann::json::parse(slurp(doc_path));
+  const auto doc = nlohmann::json::parse(nightsky::test::read_file(doc_path));
   ASSERT_EQ(doc["nights"].size(), 2u);
   ASSERT_EQ(doc["unpaired"].size(), 1u);
 
@@ -365,9 +365,10 @@ TEST_F(ReportBrowser, JointCampaignPageShowsTheJointCampaignDocumentsFigures) {
   ASSERT_EQ(sh("timeout 300 " + kBin + "/nightsky-report --campaign --joint --night-pages" + dirs +
                " -o " + quote(html.string()) + " >" + quote(out.string()) + " 2>&1"),
             0)
-      << slurp(out);
-  EXPECT_NE(slurp(out).find("2 joint nights, 1 without a joint night"), std::string::npos)
-      << slurp(out);
+      << nightsky::test::read_file(out);
+  EXPECT_NE(nightsky::test::read_file(out).find("2 joint nights, 1 without a joint night"),
+            std::string::npos)
+      << nightsky::test::read_file(out);
 
   const BrowserRun dom = chromium(work_.path, "--dump-dom", html, "joint-campaign-dom");
   EXPECT_EQ(dom.status, 0) << dom.log;
@@ -410,7 +411,7 @@ TEST_F(ReportBrowser, JointCampaignPageShowsTheJointCampaignDocumentsFigures) {
     ASSERT_NE(at, std::string::npos) << N;
     const std::size_t b = at + link.size();
     const std::string page = dom.out.substr(b, dom.out.find('"', b) - b);
-    const std::string night_html = slurp(artifacts / page);
+    const std::string night_html = nightsky::test::read_file(artifacts / page);
     EXPECT_EQ(page_number(night_html, "epochs"), joint["epochs"].get<double>()) << page;
     EXPECT_NEAR(page_number(night_html, "own-1-x"), hat_value(joint["trackers"][1]["own"]["x"]),
                 kShown);
