@@ -148,6 +148,16 @@ int main(int argc, char** argv) {
     std::cerr << "nightsky-report: --night-pages goes with --campaign --joint\n";
     return kExitUsage;
   }
+  // --config and the flags, the same for every night: checked once, before any night is read.
+  const auto config_is_valid = [&] {
+    try {
+      (void)resolve_replay_config(std::nullopt, config_path, apply_flags);
+      return true;
+    } catch (const ConfigError& e) {
+      std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
+      return false;
+    }
+  };
   if (joint && campaign) {
     if (captures.size() < 2 || std::find(captures.begin(), captures.end(), "-") != captures.end()) {
       std::cerr << "nightsky-report: --campaign --joint takes two or more state directories, one "
@@ -158,12 +168,7 @@ int main(int argc, char** argv) {
       std::cerr << "nightsky-report: --night-pages writes beside the output: not with -o -\n";
       return kExitUsage;
     }
-    try {
-      (void)resolve_replay_config(std::nullopt, config_path, apply_flags);
-    } catch (const ConfigError& e) {
-      std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
-      return kExitConfig;
-    }
+    if (!config_is_valid()) return kExitConfig;
     return joint_campaign_page(captures, {config_path, apply_flags, max_skew_s, {}}, out_path,
                                night_pages, app.count("--title") ? options.title : "");
   }
@@ -206,12 +211,7 @@ int main(int argc, char** argv) {
       std::cerr << "nightsky-report: --campaign reads files and session directories, not -\n";
       return kExitUsage;
     }
-    try {
-      (void)resolve_replay_config(std::nullopt, config_path, apply_flags);
-    } catch (const ConfigError& e) {
-      std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
-      return kExitConfig;
-    }
+    if (!config_is_valid()) return kExitConfig;
     const auto nights =
         replay_campaign(group_campaign_inputs(captures), {config_path, apply_flags, jobs});
     for (const auto& n : nights)

@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <cstring>
 #include <deque>
+#include <initializer_list>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -103,6 +104,22 @@ std::int64_t now_ns(clockid_t clock) {
 
 std::int64_t ns_of(double s) {
   return static_cast<std::int64_t>(std::llround(s * 1e9));
+}
+
+/// The signals blocked and read through a descriptor in the poll set (a clean stop, the link
+/// removed); SIGPIPE ignored. An invalid descriptor, with the reason on stderr, if that fails.
+UniqueFd signals_as_descriptor(std::initializer_list<int> signals) {
+  sigset_t mask;
+  sigemptyset(&mask);
+  for (const int s : signals) sigaddset(&mask, s);
+  if (::sigprocmask(SIG_BLOCK, &mask, nullptr) != 0) {
+    std::fprintf(stderr, "nightsky-sim: sigprocmask: %s\n", errno_description(errno).c_str());
+    return UniqueFd();
+  }
+  UniqueFd fd(::signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC));
+  if (!fd) std::fprintf(stderr, "nightsky-sim: signalfd: %s\n", errno_description(errno).c_str());
+  ::signal(SIGPIPE, SIG_IGN);
+  return fd;
 }
 
 std::string seconds_text(double s) {
@@ -484,21 +501,8 @@ int PtySim::poll_timeout_ms(std::int64_t now) const {
 
 int PtySim::run() {
   // Signals arrive through a descriptor in the poll set: a clean stop, the link removed.
-  sigset_t mask;
-  sigemptyset(&mask);
-  sigaddset(&mask, SIGTERM);
-  sigaddset(&mask, SIGINT);
-  sigaddset(&mask, SIGUSR1);
-  if (::sigprocmask(SIG_BLOCK, &mask, nullptr) != 0) {
-    log("sigprocmask: " + errno_description(errno));
-    return kExitIoErr;
-  }
-  UniqueFd sigfd(::signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC));
-  if (!sigfd) {
-    log("signalfd: " + errno_description(errno));
-    return kExitIoErr;
-  }
-  ::signal(SIGPIPE, SIG_IGN);
+  UniqueFd sigfd = signals_as_descriptor({SIGTERM, SIGINT, SIGUSR1});
+  if (!sigfd) return kExitIoErr;
 
   start_ns_ = now_ns(CLOCK_MONOTONIC);
   if (const int failed = open_new_pty(); failed != 0) return failed;
@@ -707,20 +711,8 @@ int MountPtySim::run() {
       return kExitCantCreate;
     }
   }
-  sigset_t mask;
-  sigemptyset(&mask);
-  sigaddset(&mask, SIGTERM);
-  sigaddset(&mask, SIGINT);
-  if (::sigprocmask(SIG_BLOCK, &mask, nullptr) != 0) {
-    log("sigprocmask: " + errno_description(errno));
-    return kExitIoErr;
-  }
-  UniqueFd sigfd(::signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC));
-  if (!sigfd) {
-    log("signalfd: " + errno_description(errno));
-    return kExitIoErr;
-  }
-  ::signal(SIGPIPE, SIG_IGN);
+  UniqueFd sigfd = signals_as_descriptor({SIGTERM, SIGINT});
+  if (!sigfd) return kExitIoErr;
 
   start_ns_ = now_ns(CLOCK_MONOTONIC);
   // The mount's motion and the clock's rate error run from the start-up.
