@@ -73,7 +73,8 @@ std::string format_stats_text(const nlohmann::json& s) {
   const auto ci_text = [](const nlohmann::json& a) {
     const auto it = a.find("std_ci95");
     if (it == a.end() || !it->is_array() || it->size() != 2) return std::string("-");
-    return "[" + fmt((*it)[0]) + ", " + fmt((*it)[1]) + "]";
+    // Appended, not "[" + ...: GCC 12 at -O3 warns falsely (-Wrestrict) on a literal + string.
+    return std::string("[").append(fmt((*it)[0])).append(", ").append(fmt((*it)[1])).append("]");
   };
   for (int k = 0; k < 3; ++k) {
     const auto& a = e[keys[k]];
@@ -113,7 +114,7 @@ std::string format_stats_text(const nlohmann::json& s) {
       const auto cls = [&](const char* key) {
         const json* iv = ci.is_object() && ci[k].is_object() ? &ci[k][key] : nullptr;
         if (iv && iv->is_object() && !iv->value("significant", true))
-          return "<" + fmt((*iv)["upper_bound"]);
+          return std::string("<").append(fmt((*iv)["upper_bound"]));
         return fmt(a[key]);
       };
       char line[200];

@@ -172,9 +172,12 @@ void night_section(std::ostringstream& o, const json& n, std::size_t index) {
     const json& ci = a.value("std_ci95", json(nullptr));
     const std::string v = s["verdict"][k].value("result", "none");
     o << "<tr><td class=\"l\">" << k << "</td><td>" << num_text(a["std"], 3) << "</td><td>"
-      << (ci.is_array() && ci.size() == 2
-              ? "[" + num_text(ci[0], 3) + ", " + num_text(ci[1], 3) + "]"
-              : std::string("n/a"))
+      << (ci.is_array() && ci.size() == 2 ? std::string("[")
+                                                .append(num_text(ci[0], 3))
+                                                .append(", ")
+                                                .append(num_text(ci[1], 3))
+                                                .append("]")
+                                          : std::string("n/a"))
       << "</td><td>" << num_text(a.value("n_eff", json(nullptr)), 0) << "</td><td>"
       << num_text(a["rms"], 3) << "</td><td>" << num_text(a["three_sigma"], 3)
       << "</td><td class=\"" << verdict_class(v) << "\">" << escape(v) << "</td></tr>\n";

@@ -287,10 +287,13 @@ void spec_table(std::ostringstream& o, const ReportData& d) {
     const JsonView a = e[report::kAxisNames[k]];
     const double spec = k == 2 ? v.spec_boresight : v.spec_cross_boresight;
     const json& ci = a["std_ci95"].json();
-    const std::string interval =
-        ci.is_array() && ci.size() == 2
-            ? "[" + fixed(ci[0].get<double>(), 3) + ", " + fixed(ci[1].get<double>(), 3) + "]"
-            : std::string("n/a");
+    const std::string interval = ci.is_array() && ci.size() == 2
+                                     ? std::string("[")
+                                           .append(fixed(ci[0].get<double>(), 3))
+                                           .append(", ")
+                                           .append(fixed(ci[1].get<double>(), 3))
+                                           .append("]")
+                                     : std::string("n/a");
     const auto sd = num(a["std"]);
     o << "<tr><td class=\"l\">" << kLabel[k] << "</td><td>" << opt_fixed(a["mean"], 3)
       << "</td><td>" << opt_fixed(a["std"], 3) << "</td><td>" << interval << "</td><td>"
