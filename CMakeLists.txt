@@ -64,7 +64,7 @@ function(nightsky_module name)
   target_link_libraries(nightsky_${name} PUBLIC ${M_DEPENDS} PRIVATE nightsky_warnings ${M_PRIVATE_DEPENDS})
   set_target_properties(nightsky_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   # Position-independent, but never interposed (static libraries): lets the compiler inline and
-  # call directly within a module (about 1 % of a replay's instructions).
+  # call directly within a module (its share of a replay's instructions: docs/performance.md).
   target_compile_options(nightsky_${name} PRIVATE -fno-semantic-interposition)
 endfunction()
 

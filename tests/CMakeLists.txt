@@ -12,8 +12,8 @@ target_compile_definitions(nightsky_unit_tests PRIVATE
 gtest_discover_tests(nightsky_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # The headers (nearly) every test parses, precompiled once per test binary: a test file's own
-# includes still say what it uses, this only saves the compiler re-reading them (about a quarter
-# of a test file's compile time, docs/performance.md).
+# includes still say what it uses, this only saves the compiler re-reading them (what it saves
+# per test file: docs/performance.md, build times).
 option(NIGHTSKY_TEST_PCH "Precompile the test binaries' common headers" ON)
 set(NIGHTSKY_TEST_PCH_HEADERS <gtest/gtest.h> <nlohmann/json.hpp> <Eigen/Core> <Eigen/Geometry>
     <filesystem> <fstream> <optional> <sstream> <string> <vector>)

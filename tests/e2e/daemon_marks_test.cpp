@@ -103,9 +103,9 @@ TEST(DaemonMarks, TwentyThousandMarksKeepTheStatsReplyBoundedAlsoAfterResume) {
   // 1000 marks of ~260 bytes each and the rest of the document: far under the 1 MiB queue.
   EXPECT_LT(bytes, 400u * 1024u) << bytes;
   EXPECT_GT(rss_2k, 0);
-  // Marks kept are bounded, so 18,000 more do not grow the daemon: kept unbounded, 40,000 once
-  // took 43 MiB, so 18,000 in the loop's pipeline and the replica would be ~35 MiB. What the
-  // allocator keeps of the freed queue (glibc does not give it back at once) stays well under 8.
+  // Marks kept are bounded, so 18,000 more do not grow the daemon (what unbounded marks cost:
+  // docs/performance.md, far above this bound). What the allocator keeps of the freed queue
+  // (glibc does not give it back at once) stays well under 8 MiB.
   if (kRssIsMeaningful) {
     EXPECT_LT(rss_20k - rss_2k, 8 * 1024) << "VmRSS " << rss_2k << " -> " << rss_20k << " KiB";
   }

@@ -1,5 +1,5 @@
 // Compressed archives of finished capture files: `capture` becomes `capture.zst` (zstd, read
-// back transparently by CaptureReader), a night's ~120 MB of hex text in ~1/4 of the space.
+// back transparently by CaptureReader), a night's ~120 MB of hex text in a fraction of the space.
 // The capture is the record of the night, so the plain file is removed only once a verified
 // archive is durably in its place:
 //   1. a `capture.zst.tmp` left by an interrupted attempt is removed;
@@ -49,7 +49,7 @@ std::string_view to_string(ArchiveStep step) noexcept;
 
 struct ArchiveOptions {
   /// zstd level. On capture text (hex of noisy quaternions) level 1 beats zstd's default 3 on
-  /// every count: ratio 3.8 vs 3.4, compression ~2x faster, replay faster (docs/performance.md).
+  /// every count: better ratio, faster compression, faster replay (docs/performance.md).
   int level = 1;
   std::size_t read_bytes = std::size_t{1} << 20;  ///< read(2) size for the capture
   /// The write(2) used for the `.tmp`; empty = ::write. A seam for tests (a disk that fills).
@@ -71,7 +71,7 @@ struct ArchiveResult {
 std::string archive_path_for(const std::string& path);
 
 /// Compresses the finished capture `path` into `path.zst` and removes `path` (steps above).
-/// Blocking (a 12 h night: ~0.5 s of one core at level 1, plus the disk), no shared state: run
+/// Blocking (a whole night's compression and verification, plus the disk), no shared state: run
 /// it on a background thread. The capture must no longer be written to; a change of its size or
 /// modification time while it is archived fails the call (capture kept). Errors name the
 /// capture and, where one is at fault, the other file; the capture is then left as it was.

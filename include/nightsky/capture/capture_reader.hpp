@@ -28,7 +28,7 @@ namespace nightsky {
 struct CaptureReaderOptions {
   bool return_other = false;  ///< return unknown record types as Dir::other (else skip)
   /// read(2) size. Larger buys nothing (a night is ~500 reads at this size) and costs page
-  /// faults: each page of the buffer is faulted in once, ~10 us apiece on a virtual machine.
+  /// faults: each page of the buffer is faulted in once, dear on a virtual machine.
   std::size_t buffer_bytes = 256 << 10;
   std::size_t max_line_bytes = 64 << 20;  ///< a longer line is a (fatal) error
   /// A compressed regular file is decompressed ahead of the parser on a thread of its own

@@ -1,11 +1,10 @@
 // The blocking durability calls of nightskyd, off the event loop: fdatasync of
 // the capture every daemon.fsync_interval_s and the atomic rewrite of stats.json (write, fsync,
 // rename, fsync of the directory) every daemon.stats_interval_s. On a busy or slow disk (an SD
-// card, a VM sharing its disk) each of these can block for tens to hundreds of milliseconds
-// (measured on the project VM: fsync of stats.json.tmp 104 ms, fdatasync of the capture 34 ms),
-// more than half a poll period at 10-20 Hz: done in the loop, they made poll slots be missed at
-// every fsync instant. One worker thread does them instead; the loop hands the work over and
-// reads the outcome (counters and the latest error) when it likes.
+// card, a VM sharing its disk) each of these can block for longer than half a poll period at
+// 10-20 Hz (the strace figures are in docs/performance.md): done in the loop, they made poll
+// slots be missed at every fsync instant. One worker thread does them instead; the loop hands
+// the work over and reads the outcome (counters and the latest error) when it likes.
 //
 // The capture's write(2) calls stay in the loop (they only reach the page cache, and their order
 // is the file's invariant); fdatasync acts on the file, not the descriptor, so syncing another

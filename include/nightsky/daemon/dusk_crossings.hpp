@@ -30,8 +30,8 @@ class DuskCrossings {
   static constexpr std::int64_t kGridNs = 60 * kNsPerSecond;
   /// A query spanning more than this many cells is searched over its last kMaxCells only (a
   /// resumed session weeks old, a clock step of years, must not stall the daemon): 8 days,
-  /// 11,520 evaluations (~0.3 s at ~25 us each). Outside the polar circles the Sun sets every
-  /// day, so a gap that long holds a dusk in its last 8 days anyway.
+  /// 11,520 Sun evaluations (their cost: docs/performance.md, the dusk rule). Outside the polar
+  /// circles the Sun sets every day, so a gap that long holds a dusk in its last 8 days anyway.
   static constexpr std::int64_t kMaxCells = 8 * 1440;
 
   DuskCrossings(double altitude_deg, double latitude_deg, double longitude_deg,

@@ -1,7 +1,7 @@
 // How many marks a socket client may add (nightskyctl(1) "mark"; issue 21): each mark is a
-// capture record, so a client that floods `mark` would cost the disk (20,000 marks in 0.6 s grew
-// a capture by 4.8 MB). Two token buckets, one per connection and one for all of them, and a
-// budget per session ([daemon] keys, defaults here):
+// capture record, so a client that floods `mark` would cost the disk (what a flood grew a capture
+// by before these limits: docs/performance.md). Two token buckets, one per connection and one
+// for all of them, and a budget per session ([daemon] keys, defaults here):
 //   - per connection: a burst of mark_burst (10), then mark_rate_hz (1) marks per second;
 //   - all connections together: a burst of mark_total_burst (30), then mark_total_rate_hz (5)
 //     per second;

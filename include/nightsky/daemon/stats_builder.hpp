@@ -1,8 +1,8 @@
 // nightskyd's stats document, built off the event loop. The document is the estimator's full
-// summary (both rolling windows: exact two-pass figures over every sample they hold, O(window):
-// ~10 ms at 10 Hz, ~20 ms at 20 Hz on the project VM, docs/performance.md) plus the pipeline's
-// counters and the daemon's own block. Built in the loop, one build at 20 Hz is most of the 25 ms
-// a poll slot may be late before it is missed (request_engine.hpp).
+// summary (both rolling windows: exact two-pass figures over every sample they hold, so its cost
+// grows with the window's samples, i.e. with the rate; docs/performance.md) plus the pipeline's
+// counters and the daemon's own block. Built in the loop, one build at 20 Hz takes most of the
+// half period a poll slot may be late before it is missed (request_engine.hpp).
 //
 // A worker thread keeps a replica of the daemon's Pipeline: the loop hands it every record it
 // feeds its own pipeline (a copy of the record: O(1) per record, whatever the night's length),
@@ -14,8 +14,9 @@
 // watches, in request order; a request at the same state as the previous one (no record fed
 // since, the same facts) reuses its document.
 //
-// Copying the estimator instead would cost the loop 3-4 ms per document (its frame grids and
-// the window's samples, measured by nightsky-bench-stats), and the copy grows with the window.
+// Copying the estimator instead would cost the loop a copy of its frame grids and the window's
+// samples per document (nightsky-bench-stats; docs/performance.md), and the copy grows with the
+// window.
 //
 // The worker touches nothing of the daemon's (only what it was handed), blocks every signal
 // (worker_thread.hpp) and runs at nice 10, below the loop.

@@ -114,7 +114,7 @@ std::optional<double> batch_means_variance_of_mean(std::span<const double> block
 /// the exact errors of the stored M_i instead; the fold replays them through add_anchored(), which
 /// feeds them here in order, so the accumulator is complete from then on.
 /// Fed errors directly (about a fixed frame), call result() with the defaults.
-/// result() is O(K) (~0.5 ms with 2048 blocks): a query, not a per-sample call.
+/// result() is O(K) (docs/performance.md): a query, not a per-sample call.
 class StdIntervalAccumulator {
  public:
   /// K in [1024, 2048] once N >= 2048: the batch-means estimate of Var(s^2) then has a relative

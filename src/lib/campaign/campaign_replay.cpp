@@ -51,8 +51,8 @@ CampaignNight replay_night(const CampaignNightInput& in, const CampaignOptions& 
   Pipeline pipeline(rc.config, Pipeline::Source::replay);
   pipeline.set_config_provenance(rc.provenance);
   // No sample hook: the temperature range comes from the estimator's thermal accumulator, which
-  // sees the same samples (accepted, with telemetry); a hook cost 3 % of the replay
-  // (docs/performance.md).
+  // sees the same samples (accepted, with telemetry); a hook cost a measurable share of the
+  // replay (docs/performance.md).
   CaptureReaderOptions reader;
   reader.decompress_thread = decompress_thread;
   auto rep = replay_captures(in.captures, pipeline, {}, reader);
