@@ -64,6 +64,8 @@ if [[ "$all" == 1 ]]; then
     "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG" \
     -DNIGHTSKY_FUZZ=ON -DNIGHTSKY_BUILD_TESTS=OFF -DNIGHTSKY_BUILD_BENCHMARKS=OFF >/dev/null
   cmake --build build-fuzz -j"$JOBS" --target fuzz_capture fuzz_stats fuzz_control fuzz_config
-  ctest --test-dir build-fuzz --output-on-failure
+  # One fuzzer a core (each is single-threaded): the capture target's 60 s beside the other three's
+  # 20 s each, so every fuzzer gets the whole core it had when they ran one after another.
+  ctest --test-dir build-fuzz --output-on-failure -j"$JOBS"
 fi
 stamp "passed"
