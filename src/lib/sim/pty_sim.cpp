@@ -122,6 +122,27 @@ UniqueFd signals_as_descriptor(std::initializer_list<int> signals) {
   return fd;
 }
 
+/// The signal waiting on a signals_as_descriptor() descriptor, or 0 if none could be read.
+int read_signal(int fd) {
+  signalfd_siginfo si{};
+  if (::read(fd, &si, sizeof si) != static_cast<ssize_t>(sizeof si)) return 0;
+  return static_cast<int>(si.ssi_signo);
+}
+
+/// How a stop signal is named in the last log line.
+std::string stop_reason_of(int signo) {
+  return signo == SIGINT ? "SIGINT" : "SIGTERM";
+}
+
+/// poll()'s timeout for the next thing due at `next` (monotonic ns): -1 if nothing is due
+/// (`next` is the maximum), 0 if it is due, else the milliseconds to it rounded up, at most a
+/// minute.
+int poll_timeout_until(std::int64_t next, std::int64_t now) {
+  if (next == std::numeric_limits<std::int64_t>::max()) return -1;
+  if (next <= now) return 0;
+  return static_cast<int>(std::min<std::int64_t>((next - now + 999'999) / 1'000'000, 60'000));
+}
+
 std::string seconds_text(double s) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g s", s);
@@ -494,9 +515,7 @@ int PtySim::poll_timeout_ms(std::int64_t now) const {
   if (!pending_.empty()) next = std::min(next, pending_.front().due_ns);
   if (garbage_left_ > 0 && backlog() < kGarbageLowWater) next = now;
   if (hangup_due_) next = now;
-  if (next == std::numeric_limits<std::int64_t>::max()) return -1;
-  if (next <= now) return 0;
-  return static_cast<int>(std::min<std::int64_t>((next - now + 999'999) / 1'000'000, 60'000));
+  return poll_timeout_until(next, now);
 }
 
 int PtySim::run() {
@@ -531,9 +550,8 @@ int PtySim::run() {
       break;
     }
     if (fds[0].revents & POLLIN) {
-      signalfd_siginfo si{};
-      if (::read(sigfd.get(), &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
-        if (si.ssi_signo == SIGUSR1) {
+      if (const int signo = read_signal(sigfd.get()); signo != 0) {
+        if (signo == SIGUSR1) {
           if (!awaiting_usr1_) {
             log("SIGUSR1 ignored: not hung up, or not waiting for it");
           } else {
@@ -542,7 +560,7 @@ int PtySim::run() {
           }
           continue;
         }
-        stop_reason = si.ssi_signo == SIGINT ? "SIGINT" : "SIGTERM";
+        stop_reason = stop_reason_of(signo);
         break;
       }
     }
@@ -604,6 +622,10 @@ class MountPtySim {
   void read_master(std::size_t k);
   void handle_frame(std::size_t k, std::span<const std::uint8_t> frame, std::int64_t t_real_ns);
   void flush_out(Port& p);
+  int open_ports();
+  void announce_ports() const;
+  std::int64_t queue_due_replies(std::int64_t now, std::int64_t end_ns);
+  nlohmann::json summary_json() const;
   int write_truth(double run_s);
 
   static constexpr std::size_t kMaxBacklog = 1 << 20;  ///< replies beyond this are dropped
@@ -704,6 +726,83 @@ int MountPtySim::write_truth(double run_s) {
   return 0;
 }
 
+/// One pseudo-terminal (and its link, if asked) per tracker; on a failure every link made is
+/// removed again and the exit code returned.
+int MountPtySim::open_ports() {
+  for (std::size_t k = 0; k < mc_.trackers.size(); ++k) {
+    ports_.push_back(std::make_unique<Port>(mount_tracker_config(mc_, k), proto_));
+    Port& p = *ports_.back();
+    std::string err;
+    auto pty = open_pty(err);
+    int failed = 0;
+    if (!pty) {
+      log("cannot open a pseudo-terminal: " + err);
+      failed = kExitIoErr;
+    } else {
+      p.pty = std::move(*pty);
+      if (!pty_opt_.link.empty()) {
+        const std::string link = tracker_capture_path(pty_opt_.link, k + 1);
+        if (point_link(link, p.pty.path, err)) {
+          p.link = link;
+        } else {
+          log(err);
+          failed = kExitCantCreate;
+        }
+      }
+    }
+    if (failed != 0) {
+      for (const auto& q : ports_) remove_link_if_ours(q->link, q->pty.path);
+      return failed;
+    }
+  }
+  return 0;
+}
+
+/// Every link first, then the paths, one a line in tracker order: whoever reads the lines may
+/// open the links at once.
+void MountPtySim::announce_ports() const {
+  for (const auto& p : ports_) std::cout << p->pty.path << "\n";
+  std::cout << std::flush;
+  for (std::size_t k = 0; k < ports_.size(); ++k)
+    log("tracker " + std::to_string(k + 1) + " serving on " + ports_[k]->pty.path +
+        (ports_[k]->link.empty() ? "" : " (link " + ports_[k]->link + ")"));
+}
+
+/// Moves every reply due by `now` to its port's output (dropping it, counted, past the
+/// backlog limit) and writes what it can; returns the next instant something is due.
+std::int64_t MountPtySim::queue_due_replies(std::int64_t now, std::int64_t end_ns) {
+  std::int64_t next = end_ns;
+  for (auto& pp : ports_) {
+    Port& p = *pp;
+    while (!p.pending.empty() && p.pending.front().due_ns <= now) {
+      if (p.backlog() + p.pending.front().bytes.size() > kMaxBacklog) {
+        if (p.dropped_backlog++ == 0)
+          log(p.pty.path + ": host is not reading: dropping replies (counted)");
+      } else {
+        p.out.insert(p.out.end(), p.pending.front().bytes.begin(), p.pending.front().bytes.end());
+      }
+      p.pending.pop_front();
+    }
+    flush_out(p);
+    if (!p.pending.empty()) next = std::min(next, p.pending.front().due_ns);
+  }
+  return next;
+}
+
+/// Each tracker's counts for the last log line.
+nlohmann::json MountPtySim::summary_json() const {
+  nlohmann::json summary = nlohmann::json::array();
+  for (const auto& p : ports_) {
+    nlohmann::json j = p->responder.counts().to_json();
+    j["frames_received"] = p->frames;
+    j["answered"] = p->answered;
+    j["unparseable_frames"] = p->parse_errors;
+    j["dropped_backlog"] = p->dropped_backlog;
+    summary.push_back(std::move(j));
+  }
+  return summary;
+}
+
 int MountPtySim::run() {
   if (!truth_path_.empty()) {
     if (auto t = resolve_output(truth_path_); !t) {
@@ -718,39 +817,8 @@ int MountPtySim::run() {
   // The mount's motion and the clock's rate error run from the start-up.
   mc_.base.start = UtcNs{now_ns(CLOCK_REALTIME)};
   common_.emplace(mc_);
-  int failed = 0;
-  for (std::size_t k = 0; k < mc_.trackers.size() && failed == 0; ++k) {
-    ports_.push_back(std::make_unique<Port>(mount_tracker_config(mc_, k), proto_));
-    Port& p = *ports_.back();
-    std::string err;
-    auto pty = open_pty(err);
-    if (!pty) {
-      log("cannot open a pseudo-terminal: " + err);
-      failed = kExitIoErr;
-      break;
-    }
-    p.pty = std::move(*pty);
-    if (!pty_opt_.link.empty()) {
-      const std::string link = tracker_capture_path(pty_opt_.link, k + 1);
-      if (!point_link(link, p.pty.path, err)) {
-        log(err);
-        failed = kExitCantCreate;
-        break;
-      }
-      p.link = link;
-    }
-  }
-  if (failed != 0) {
-    for (const auto& p : ports_) remove_link_if_ours(p->link, p->pty.path);
-    return failed;
-  }
-  // Every link first, then the paths, one a line in tracker order: whoever reads the lines may
-  // open the links at once.
-  for (const auto& p : ports_) std::cout << p->pty.path << "\n";
-  std::cout << std::flush;
-  for (std::size_t k = 0; k < ports_.size(); ++k)
-    log("tracker " + std::to_string(k + 1) + " serving on " + ports_[k]->pty.path +
-        (ports_[k]->link.empty() ? "" : " (link " + ports_[k]->link + ")"));
+  if (const int failed = open_ports(); failed != 0) return failed;
+  announce_ports();
 
   const std::int64_t end_ns = pty_opt_.duration_s > 0.0 ? start_ns_ + ns_of(pty_opt_.duration_s)
                                                         : std::numeric_limits<std::int64_t>::max();
@@ -759,30 +827,13 @@ int MountPtySim::run() {
   for (;;) {
     std::int64_t now = now_ns(CLOCK_MONOTONIC);
     if (now >= end_ns) break;
-    std::int64_t next = end_ns;
-    for (auto& pp : ports_) {
-      Port& p = *pp;
-      while (!p.pending.empty() && p.pending.front().due_ns <= now) {
-        if (p.backlog() + p.pending.front().bytes.size() > kMaxBacklog) {
-          if (p.dropped_backlog++ == 0)
-            log(p.pty.path + ": host is not reading: dropping replies (counted)");
-        } else {
-          p.out.insert(p.out.end(), p.pending.front().bytes.begin(), p.pending.front().bytes.end());
-        }
-        p.pending.pop_front();
-      }
-      flush_out(p);
-      if (!p.pending.empty()) next = std::min(next, p.pending.front().due_ns);
-    }
+    const std::int64_t next = queue_due_replies(now, end_ns);
     fds[0] = {sigfd.get(), POLLIN, 0};
     for (std::size_t k = 0; k < ports_.size(); ++k)
       fds[k + 1] = {ports_[k]->pty.master.get(),
                     static_cast<short>(POLLIN | (ports_[k]->backlog() > 0 ? POLLOUT : 0)), 0};
     now = now_ns(CLOCK_MONOTONIC);
-    const int timeout = next == std::numeric_limits<std::int64_t>::max()
-                            ? -1
-                            : static_cast<int>(std::clamp<std::int64_t>(
-                                  (next - now + 999'999) / 1'000'000, 0, 60'000));
+    const int timeout = poll_timeout_until(next, now);
     const int rc = ::poll(fds.data(), static_cast<nfds_t>(fds.size()), timeout);
     if (rc < 0) {
       if (errno == EINTR) continue;
@@ -790,9 +841,8 @@ int MountPtySim::run() {
       break;
     }
     if (fds[0].revents & POLLIN) {
-      signalfd_siginfo si{};
-      if (::read(sigfd.get(), &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
-        stop_reason = si.ssi_signo == SIGINT ? "SIGINT" : "SIGTERM";
+      if (const int signo = read_signal(sigfd.get()); signo != 0) {
+        stop_reason = stop_reason_of(signo);
         break;
       }
     }
@@ -802,16 +852,7 @@ int MountPtySim::run() {
     }
   }
   for (const auto& p : ports_) remove_link_if_ours(p->link, p->pty.path);
-  nlohmann::json summary = nlohmann::json::array();
-  for (const auto& p : ports_) {
-    nlohmann::json j = p->responder.counts().to_json();
-    j["frames_received"] = p->frames;
-    j["answered"] = p->answered;
-    j["unparseable_frames"] = p->parse_errors;
-    j["dropped_backlog"] = p->dropped_backlog;
-    summary.push_back(std::move(j));
-  }
-  log("stopping (" + stop_reason + "): " + json_text(summary));
+  log("stopping (" + stop_reason + "): " + json_text(summary_json()));
   return write_truth(static_cast<double>(now_ns(CLOCK_MONOTONIC) - start_ns_) * 1e-9);
 }
 
