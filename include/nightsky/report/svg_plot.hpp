@@ -138,6 +138,11 @@ class Plot {
   double data_height_px() const { return height_ - kTop - kBottom; }
   std::vector<Tick> x_ticks() const;
   std::vector<Tick> y_ticks() const;
+  // render()'s parts, appended to s.
+  void append_grid(std::string& s, const std::vector<Tick>& xt, const std::vector<Tick>& yt) const;
+  void append_labels(std::string& s, const std::vector<Tick>& xt,
+                     const std::vector<Tick>& yt) const;
+  void append_legend(std::string& s) const;
 
   std::string id_;
   std::string classes_ = "plot";

@@ -66,12 +66,10 @@ std::string tally(const std::vector<std::string>& results) {
   return t;
 }
 
-}  // namespace
-
-std::string render_joint_campaign_html(const json& doc, const JointCampaignPageOptions& opt) {
+/// The page's head, title and the line naming the trackers and counting the nights.
+void write_page_head(std::ostream& o, const json& doc, const JointCampaignPageOptions& opt) {
   const json& nights = doc["nights"];
   const std::size_t nt = doc["inputs"].size();
-  std::ostringstream o;
   o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>"
     << escape(opt.title) << "</title>\n<style>" << report_page_css() << campaign_page_css()
@@ -83,8 +81,11 @@ std::string render_joint_campaign_html(const json& doc, const JointCampaignPageO
   o << " &middot; <span id=\"jc-count\">" << nights.size() << "</span> joint nights, "
     << doc["unpaired"].size() << " without a joint night, " << doc["errors"].size()
     << " not analysed</p>\n";
+}
 
-  // The nights.
+/// "Joint nights": one row per night with its common part's figures.
+void write_nights_table(std::ostream& o, const json& doc, const JointCampaignPageOptions& opt) {
+  const json& nights = doc["nights"];
   bool enu = false;
   for (const auto& n : nights) enu = enu || at(at(n["joint"], "common"), "east").is_object();
   o << "<h2>Joint nights</h2>\n<table id=\"jc-nights\"><tr><th class=\"l\">night</th>"
@@ -120,6 +121,10 @@ std::string render_joint_campaign_html(const json& doc, const JointCampaignPageO
     o << "</tr>\n";
   }
   o << "</table>\n";
+}
+
+/// The figure of the common part's std per night and ITRS axis.
+void write_common_plot(std::ostream& o, const json& nights, const JointCampaignPageOptions& opt) {
   std::vector<StdGroup> common_groups;
   for (std::size_t i = 0; i < nights.size(); ++i)
     for (std::size_t a = 0; a < 3; ++a)
@@ -137,8 +142,12 @@ std::string render_joint_campaign_html(const json& doc, const JointCampaignPageO
     << "<figcaption>Per joint night and ITRS axis, the std of the rotation common to the mount "
        "with its 95 % interval (docs/method.md section 11); a variance too small to be "
        "significant is drawn as a bar up to its upper bound.</figcaption></figure>\n";
+}
 
-  // The verdicts across the nights, then each tracker.
+/// "Verdicts per tracker": each tracker's verdicts counted over the nights.
+void write_verdict_tally(std::ostream& o, const json& doc) {
+  const json& nights = doc["nights"];
+  const std::size_t nt = doc["inputs"].size();
   o << "<h2>Verdicts per tracker</h2>\n<table id=\"jc-verdicts\"><tr><th class=\"l\">tracker"
        "</th><th>joint nights</th><th>single-tracker verdicts<br><small>(mount and environment "
        "included)</small></th><th>verdicts on its own noise<br><small>(common part removed)"
@@ -157,66 +166,72 @@ std::string render_joint_campaign_html(const json& doc, const JointCampaignPageO
       << "</td><td id=\"jc-tally-own-" << k << "\">" << tally(own) << "</td></tr>\n";
   }
   o << "</table>\n";
-  for (std::size_t k = 0; k < nt; ++k) {
-    const std::string K = std::to_string(k);
-    json spec;
-    o << "<section class=\"night\" id=\"jc-tracker-" << K << "\"><h2>Tracker " << K << ": "
-      << escape(tracker_label(doc, k)) << "</h2>\n<table id=\"jc-tracker-" << K
-      << "-table\"><tr><th class=\"l\">night</th><th class=\"l\">sessions</th><th>axis</th>"
-         "<th>spec</th><th>single</th><th>own noise</th><th>verdict single</th>"
-         "<th>verdict own</th></tr>\n";
-    std::vector<StdGroup> cross, bore;
-    for (std::size_t i = 0; i < nights.size(); ++i) {
-      const json& t = tracker_in(nights[i], k);
-      if (!t.is_object()) continue;
-      const std::string N = std::to_string(i + 1);
-      const json& vs = at(t["verdict"], "single");
-      const json& vo = at(t["verdict"], "own");
-      if (spec.is_null()) spec = at(vs, "spec_1sigma_arcsec");
-      std::string sessions;
-      for (const auto& m : nights[i]["members"])
-        if (m["tracker"].get<std::size_t>() == k) sessions = sessions_of(m);
-      for (std::size_t a = 0; a < 3; ++a) {
-        const char* ax = kAxes[a];
-        o << "<tr>";
-        if (a == 0)
-          o << "<td class=\"l\" rowspan=\"3\">night " << N << "</td><td class=\"l\" rowspan=\"3\">"
-            << escape(sessions) << "</td>";
-        o << "<td>" << ax << "</td><td>" << num(at(at(vs, "spec_1sigma_arcsec"), ax), 1) << "</td>"
-          << figure_cell(t["single"][ax], "jc-single-" + K + "-" + N + "-" + ax)
-          << figure_cell(at(t["own"], ax), "jc-own-" + K + "-" + N + "-" + ax);
-        const std::string rs = joint_page::axis_result(vs, ax);
-        const std::string ro = joint_page::axis_result(vo, ax);
-        o << "<td class=\"" << joint_page::result_class(rs) << "\">" << escape(rs)
-          << "</td><td class=\"" << joint_page::result_class(ro) << "\">" << escape(ro)
-          << "</td></tr>\n";
-        (a == 2 ? bore : cross)
-            .push_back({"night " + N + " " + ax, &t["single"][ax], &at(t["own"], ax),
-                        a == 0 || a == 2 ? 0.5 : 0.0});
-      }
-      o << "<tr><td class=\"l\" colspan=\"6\">night " << N << ", whole verdict</td>"
-        << verdict_cell(vs, "jc-verdict-single-" + K + "-" + N)
-        << verdict_cell(vo, "jc-verdict-own-" + K + "-" + N) << "</tr>\n";
-    }
-    o << "</table>\n";
-    const double spec_cross = at(spec, "x").is_number() ? spec["x"].get<double>() : 0.0;
-    const double spec_bore = at(spec, "z").is_number() ? spec["z"].get<double>() : 0.0;
-    joint_page::StdPlotLabels labels;
-    labels.x = "night, body axis";
-    o << "<figure>"
-      << joint_page::std_plot("plot-jc-tracker-" + K + "-cross",
-                              "Cross-boresight axes (x, y) per night", cross, spec_cross,
-                              opt.plot_width_px, labels)
-      << joint_page::std_plot("plot-jc-tracker-" + K + "-boresight",
-                              "About the boresight (z) per night", bore, spec_bore,
-                              opt.plot_width_px, labels)
-      << "<figcaption>Per night and axis: left (purple) the single-tracker std over all its "
-         "samples, which holds the common part; right (blue) its own noise from that night's "
-         "joint figures, each with its 95 % interval (orange: an upper bound). Red dashed: the "
-         "specified 1&sigma; (its [spec]).</figcaption></figure>\n</section>\n";
-  }
+}
 
-  // Without a joint night.
+/// Tracker k's section: its figures and verdicts per night and axis, and their two plots.
+void write_tracker_section(std::ostream& o, const json& doc, std::size_t k,
+                           const JointCampaignPageOptions& opt) {
+  const json& nights = doc["nights"];
+  const std::string K = std::to_string(k);
+  json spec;
+  o << "<section class=\"night\" id=\"jc-tracker-" << K << "\"><h2>Tracker " << K << ": "
+    << escape(tracker_label(doc, k)) << "</h2>\n<table id=\"jc-tracker-" << K
+    << "-table\"><tr><th class=\"l\">night</th><th class=\"l\">sessions</th><th>axis</th>"
+       "<th>spec</th><th>single</th><th>own noise</th><th>verdict single</th>"
+       "<th>verdict own</th></tr>\n";
+  std::vector<StdGroup> cross, bore;
+  for (std::size_t i = 0; i < nights.size(); ++i) {
+    const json& t = tracker_in(nights[i], k);
+    if (!t.is_object()) continue;
+    const std::string N = std::to_string(i + 1);
+    const json& vs = at(t["verdict"], "single");
+    const json& vo = at(t["verdict"], "own");
+    if (spec.is_null()) spec = at(vs, "spec_1sigma_arcsec");
+    std::string sessions;
+    for (const auto& m : nights[i]["members"])
+      if (m["tracker"].get<std::size_t>() == k) sessions = sessions_of(m);
+    for (std::size_t a = 0; a < 3; ++a) {
+      const char* ax = kAxes[a];
+      o << "<tr>";
+      if (a == 0)
+        o << "<td class=\"l\" rowspan=\"3\">night " << N << "</td><td class=\"l\" rowspan=\"3\">"
+          << escape(sessions) << "</td>";
+      o << "<td>" << ax << "</td><td>" << num(at(at(vs, "spec_1sigma_arcsec"), ax), 1) << "</td>"
+        << figure_cell(t["single"][ax], "jc-single-" + K + "-" + N + "-" + ax)
+        << figure_cell(at(t["own"], ax), "jc-own-" + K + "-" + N + "-" + ax);
+      const std::string rs = joint_page::axis_result(vs, ax);
+      const std::string ro = joint_page::axis_result(vo, ax);
+      o << "<td class=\"" << joint_page::result_class(rs) << "\">" << escape(rs)
+        << "</td><td class=\"" << joint_page::result_class(ro) << "\">" << escape(ro)
+        << "</td></tr>\n";
+      (a == 2 ? bore : cross)
+          .push_back({"night " + N + " " + ax, &t["single"][ax], &at(t["own"], ax),
+                      a == 0 || a == 2 ? 0.5 : 0.0});
+    }
+    o << "<tr><td class=\"l\" colspan=\"6\">night " << N << ", whole verdict</td>"
+      << verdict_cell(vs, "jc-verdict-single-" + K + "-" + N)
+      << verdict_cell(vo, "jc-verdict-own-" + K + "-" + N) << "</tr>\n";
+  }
+  o << "</table>\n";
+  const double spec_cross = at(spec, "x").is_number() ? spec["x"].get<double>() : 0.0;
+  const double spec_bore = at(spec, "z").is_number() ? spec["z"].get<double>() : 0.0;
+  joint_page::StdPlotLabels labels;
+  labels.x = "night, body axis";
+  o << "<figure>"
+    << joint_page::std_plot("plot-jc-tracker-" + K + "-cross",
+                            "Cross-boresight axes (x, y) per night", cross, spec_cross,
+                            opt.plot_width_px, labels)
+    << joint_page::std_plot("plot-jc-tracker-" + K + "-boresight",
+                            "About the boresight (z) per night", bore, spec_bore, opt.plot_width_px,
+                            labels)
+    << "<figcaption>Per night and axis: left (purple) the single-tracker std over all its "
+       "samples, which holds the common part; right (blue) its own noise from that night's "
+       "joint figures, each with its 95 % interval (orange: an upper bound). Red dashed: the "
+       "specified 1&sigma; (its [spec]).</figcaption></figure>\n</section>\n";
+}
+
+/// "Nights without a joint night" and, if any, the inputs not analysed.
+void write_unpaired_and_errors(std::ostream& o, const json& doc) {
   o << "<h2>Nights without a joint night</h2>\n";
   if (doc["unpaired"].empty()) {
     o << "<p id=\"jc-unpaired-none\">None: every tracker's night had another tracker's beside "
@@ -237,6 +252,18 @@ std::string render_joint_campaign_html(const json& doc, const JointCampaignPageO
       o << "<li class=\"reason\">" << escape(e.get<std::string>()) << "</li>\n";
     o << "</ul>\n";
   }
+}
+
+}  // namespace
+
+std::string render_joint_campaign_html(const json& doc, const JointCampaignPageOptions& opt) {
+  std::ostringstream o;
+  write_page_head(o, doc, opt);
+  write_nights_table(o, doc, opt);
+  write_common_plot(o, doc["nights"], opt);
+  write_verdict_tally(o, doc);
+  for (std::size_t k = 0; k < doc["inputs"].size(); ++k) write_tracker_section(o, doc, k, opt);
+  write_unpaired_and_errors(o, doc);
   o << "<footer>nightsky " << NIGHTSKY_VERSION
     << "; the figures are those of nightsky-replay --campaign --joint --json "
        "(nightsky-joint-campaign/1, docs/joint-json-extensions.md); method: docs/method.md "

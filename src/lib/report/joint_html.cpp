@@ -395,10 +395,12 @@ std::string std_plot(const std::string& id, const std::string& title,
 
 }  // namespace joint_page
 
-std::string render_joint_report_html(const JointReportData& d, const JointReportOptions& opt) {
-  const json& doc = d.doc;
+namespace {
+
+/// The page's head and title, the line naming the trackers and the span, and the note on what
+/// the own figures assume.
+void write_joint_head(std::ostringstream& o, const json& doc, const JointReportOptions& opt) {
   const std::size_t nt = doc["trackers"].size();
-  std::ostringstream o;
   o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
        "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>"
     << escape(opt.title) << "</title>\n<style>" << report_page_css()
@@ -423,8 +425,11 @@ std::string render_joint_report_html(const JointReportData& d, const JointReport
                : ". Each tracker's own noise is separated from the common part (mount, clock, "
                  "environment) without an external reference (docs/method.md section 11).")
     << "</p>\n";
+}
 
-  // Verdicts.
+/// The verdict per tracker against its specification, single and on its own noise.
+void write_verdict_table(std::ostringstream& o, const json& doc) {
+  const std::size_t nt = doc["trackers"].size();
   o << "<section id=\"summary\"><div class=\"tables\"><div>\n<table id=\"verdicts\"><caption>"
        "Verdict per tracker against its specification</caption>\n<tr><th class=\"l\">tracker</th>"
        "<th>single-tracker verdict<br><small>(all its samples; mount and environment "
@@ -441,8 +446,11 @@ std::string render_joint_report_html(const JointReportData& d, const JointReport
       << "</td></tr>\n";
   }
   o << "</table></div></div>\n";
+}
 
-  // Per tracker and axis.
+/// Single-tracker and own std per tracker and body axis, with the verdict on each.
+void write_axis_table(std::ostringstream& o, const json& doc) {
+  const std::size_t nt = doc["trackers"].size();
   o << "<div class=\"tables\"><div>\n<table id=\"own-table\"><caption>Single-tracker and own std "
        "per body axis, arcsec (1&sigma;, 95 % interval; &lt; u: upper bound)</caption>\n"
        "<tr><th class=\"l\">tracker</th><th>axis</th><th>spec</th><th>single</th>"
@@ -465,8 +473,10 @@ std::string render_joint_report_html(const JointReportData& d, const JointReport
     }
   }
   o << "</table></div></div>\n";
+}
 
-  // Common part and pairs.
+/// The common part's table, the pairs' table and the check single² = own² + common².
+void write_common_and_pairs(std::ostringstream& o, const json& doc) {
   o << "<div class=\"tables\"><div>\n<table id=\"common-table\"><caption>Common part (mount, "
        "clock, environment), arcsec</caption>\n<tr><th class=\"l\">axis</th><th>std</th></tr>\n";
   for (const char* ax : {"x", "y", "z", "east", "north", "up"})
@@ -499,8 +509,23 @@ std::string render_joint_report_html(const JointReportData& d, const JointReport
     << (ok ? "met" : "NOT MET") << "</b>";
   for (const auto& r : doc["checks"]["reasons"]) o << "<br>" << escape(r.get<std::string>());
   o << "</p>\n</section>\n";
+}
 
-  // Figures.
+/// The hours of the paired epochs, their plotted range and the gap that breaks a line.
+TimeAxis time_axis_of(const JointReportData& d) {
+  TimeAxis ta;
+  ta.hours.reserve(d.t_s.size());
+  for (double t : d.t_s) ta.hours.push_back(d.day_offset_h + t / 3600.0);
+  ta.range = svg::padded({ta.hours.front(), ta.hours.back()}, 0.0);
+  if (!ta.range.valid()) ta.range = {ta.hours.front() - 0.01, ta.hours.front() + 0.01};
+  ta.gap_h = kGapPeriods * d.period_s / 3600.0;
+  return ta;
+}
+
+/// The single-tracker and own std against the specification.
+void write_std_figure(std::ostringstream& o, const JointReportData& d,
+                      const JointReportOptions& opt) {
+  const json& doc = d.doc;
   const auto& tr0 = d.run.trackers.front().config.spec;
   figure(o, "fig-std", "Single-tracker and own noise against the specification",
          joint_page::std_plot("plot-joint-std-cross", "Cross-boresight axes (x, y)",
@@ -514,12 +539,11 @@ std::string render_joint_report_html(const JointReportData& d, const JointReport
          "each with its 95 % interval; an own variance too small to be significant is drawn as "
          "a bar up to its upper bound (orange). Red dashed: the specified 1&sigma; (the first "
          "tracker's [spec]).");
-  TimeAxis ta;
-  ta.hours.reserve(d.t_s.size());
-  for (double t : d.t_s) ta.hours.push_back(d.day_offset_h + t / 3600.0);
-  ta.range = svg::padded({ta.hours.front(), ta.hours.back()}, 0.0);
-  if (!ta.range.valid()) ta.range = {ta.hours.front() - 0.01, ta.hours.front() + 0.01};
-  ta.gap_h = kGapPeriods * d.period_s / 3600.0;
+}
+
+/// The common part through the night, and its Allan deviation.
+void write_common_figures(std::ostringstream& o, const JointReportData& d, const TimeAxis& ta,
+                          const JointReportOptions& opt) {
   const char* const* cn = d.common_enu ? kEnu : kAxes;
   std::string common_svgs;
   for (std::size_t a = 0; a < 3; ++a)
@@ -541,6 +565,12 @@ std::string render_joint_report_html(const JointReportData& d, const JointReport
          common_allan_plot(d, opt.plot_width_px),
          "Where the curve lies above the dashed line (the own-noise residual, averaging down as "
          "white noise) the common motion dominates at that averaging time.");
+}
+
+/// Each pair's inter-boresight angle through the night.
+void write_angle_figure(std::ostringstream& o, const JointReportData& d, const TimeAxis& ta,
+                        const JointReportOptions& opt) {
+  const json& doc = d.doc;
   std::string angle_svgs;
   for (std::size_t p = 0; p < d.angle_dev_arcsec.size(); ++p) {
     const json& pj = doc["pairs"][p];
@@ -556,6 +586,21 @@ std::string render_joint_report_html(const JointReportData& d, const JointReport
          "The angle between two trackers' boresights at every paired epoch, minus its mean: free "
          "of the common part, it holds the two trackers' cross-boresight noise; a trend is the "
          "mount deforming between them (the pair's frame drift in the table).");
+}
+
+}  // namespace
+
+std::string render_joint_report_html(const JointReportData& d, const JointReportOptions& opt) {
+  const json& doc = d.doc;
+  std::ostringstream o;
+  write_joint_head(o, doc, opt);
+  write_verdict_table(o, doc);
+  write_axis_table(o, doc);
+  write_common_and_pairs(o, doc);
+  write_std_figure(o, d, opt);
+  const TimeAxis ta = time_axis_of(d);
+  write_common_figures(o, d, ta, opt);
+  write_angle_figure(o, d, ta, opt);
   o << "<footer>nightsky-report --joint &middot; nightsky-joint/1 (docs/joint-json-extensions.md)"
        " &middot; method: docs/method.md section 11</footer>\n</main></body></html>\n";
   return o.str();

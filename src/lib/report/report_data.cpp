@@ -52,6 +52,51 @@ double median_interval_s(std::vector<std::int64_t> t_ns) {
   return static_cast<double>(*mid) * 1e-9;
 }
 
+/// The report's time origin: the first request, and its hour of the day.
+std::int64_t set_time_origin(ReportData& r, const std::vector<std::int64_t>& request_ns) {
+  std::int64_t t0_ns = 0;
+  if (!request_ns.empty()) t0_ns = *std::min_element(request_ns.begin(), request_ns.end());
+  r.t0 = UtcNs{t0_ns};
+  constexpr std::int64_t kNsPerDay = 86400LL * kNsPerSecond;
+  const std::int64_t day0 =
+      (t0_ns >= 0 ? t0_ns / kNsPerDay : (t0_ns - kNsPerDay + 1) / kNsPerDay) * kNsPerDay;
+  r.day_offset_h = static_cast<double>(t0_ns - day0) / (3600.0 * kNsPerSecond);
+  return t0_ns;
+}
+
+/// The plotted series from the accepted samples in time order: the errors about the final frame
+/// (A_RT: the anchor times the final R^T), the declination deviations, RA and temperature.
+void fill_sample_series(ReportData& r, std::vector<ValidSample>& valid, const Mat3& A_RT,
+                        std::int64_t t0_ns) {
+  const auto rel_s = [&](std::int64_t t) { return static_cast<double>(t - t0_ns) * 1e-9; };
+  const auto by_time = [](const ValidSample& a, const ValidSample& b) { return a.t_ns < b.t_ns; };
+  if (!std::is_sorted(valid.begin(), valid.end(), by_time))
+    std::stable_sort(valid.begin(), valid.end(), by_time);
+  r.t_s.reserve(valid.size());
+  for (auto& v : r.error_arcsec) v.reserve(valid.size());
+  std::array<double, 3> dec_sum{};
+  std::vector<std::array<double, 3>> dec;
+  dec.reserve(valid.size());
+  for (const ValidSample& s : valid) {
+    const Vec3 e = -so3_log(so3_exp(-s.d_rad) * A_RT);
+    r.t_s.push_back(rel_s(s.t_ns));
+    for (std::size_t k = 0; k < 3; ++k) {
+      r.error_arcsec[k].push_back(rad_to_arcsec(e[static_cast<Eigen::Index>(k)]));
+      dec_sum[k] += s.dec_rad[k];
+    }
+    dec.push_back(s.dec_rad);
+    r.ra_z_rad.push_back(s.ra_z_rad);
+    r.detector_temp_c.push_back(static_cast<double>(s.temp_c));
+    if (!std::isnan(s.temp_c)) r.has_telemetry = true;
+  }
+  const std::size_t n = r.t_s.size();
+  for (std::size_t k = 0; k < 3; ++k) {
+    const double mean = n ? dec_sum[k] / static_cast<double>(n) : 0.0;
+    r.dec_dev_arcsec[k].reserve(n);
+    for (const auto& d : dec) r.dec_dev_arcsec[k].push_back(rad_to_arcsec(d[k] - mean));
+  }
+}
+
 }  // namespace
 
 Expected<ReportData, std::string> collect_report_data(const std::vector<std::string>& captures,
@@ -124,13 +169,7 @@ Expected<ReportData, std::string> collect_report_data(const std::vector<std::str
     anchor = anchors[0];
   }
 
-  std::int64_t t0_ns = 0;
-  if (!request_ns.empty()) t0_ns = *std::min_element(request_ns.begin(), request_ns.end());
-  r.t0 = UtcNs{t0_ns};
-  constexpr std::int64_t kNsPerDay = 86400LL * kNsPerSecond;
-  const std::int64_t day0 =
-      (t0_ns >= 0 ? t0_ns / kNsPerDay : (t0_ns - kNsPerDay + 1) / kNsPerDay) * kNsPerDay;
-  r.day_offset_h = static_cast<double>(t0_ns - day0) / (3600.0 * kNsPerSecond);
+  const std::int64_t t0_ns = set_time_origin(r, request_ns);
   const auto rel_s = [&](std::int64_t t) { return static_cast<double>(t - t0_ns) * 1e-9; };
 
   r.period_s = median_interval_s(request_ns);
@@ -142,32 +181,8 @@ Expected<ReportData, std::string> collect_report_data(const std::vector<std::str
   // Errors about the final R: M_i = exp(-[d_i x]) A, e_i = -log(M_i R^T).
   const Mat3 A_RT =
       anchor ? Mat3(*anchor * summary.figures.C_body_itrs_opt.transpose()) : Mat3(Mat3::Identity());
-  const auto by_time = [](const ValidSample& a, const ValidSample& b) { return a.t_ns < b.t_ns; };
-  if (!std::is_sorted(valid.begin(), valid.end(), by_time))
-    std::stable_sort(valid.begin(), valid.end(), by_time);
-  r.t_s.reserve(valid.size());
-  for (auto& v : r.error_arcsec) v.reserve(valid.size());
-  std::array<double, 3> dec_sum{};
-  std::vector<std::array<double, 3>> dec;
-  dec.reserve(valid.size());
-  for (const ValidSample& s : valid) {
-    const Vec3 e = -so3_log(so3_exp(-s.d_rad) * A_RT);
-    r.t_s.push_back(rel_s(s.t_ns));
-    for (std::size_t k = 0; k < 3; ++k) {
-      r.error_arcsec[k].push_back(rad_to_arcsec(e[static_cast<Eigen::Index>(k)]));
-      dec_sum[k] += s.dec_rad[k];
-    }
-    dec.push_back(s.dec_rad);
-    r.ra_z_rad.push_back(s.ra_z_rad);
-    r.detector_temp_c.push_back(static_cast<double>(s.temp_c));
-    if (!std::isnan(s.temp_c)) r.has_telemetry = true;
-  }
+  fill_sample_series(r, valid, A_RT, t0_ns);
   const std::size_t n = r.t_s.size();
-  for (std::size_t k = 0; k < 3; ++k) {
-    const double mean = n ? dec_sum[k] / static_cast<double>(n) : 0.0;
-    r.dec_dev_arcsec[k].reserve(n);
-    for (const auto& d : dec) r.dec_dev_arcsec[k].push_back(rad_to_arcsec(d[k] - mean));
-  }
 
   // Gaps (evenly spaced samples assumed). The Allan deviation is the estimator's, the one the
   // stats document publishes, with its intervals.

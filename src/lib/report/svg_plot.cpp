@@ -406,32 +406,10 @@ void Plot::message(std::string_view text) {
   body_.append("</text>");
 }
 
-std::string Plot::render() const {
-  std::string s;
-  s.reserve(body_.size() + 4096);
+/// The grid: one path for the labelled ticks, one for the minor ones.
+void Plot::append_grid(std::string& s, const std::vector<Tick>& xt,
+                       const std::vector<Tick>& yt) const {
   const double w = data_width_px(), h = data_height_px();
-  const std::string clip = "clip-" + id_;
-  s.append("<svg id=\"" + escape(id_) + "\" class=\"" + escape(classes_) + "\" viewBox=\"0 0 " +
-           std::to_string(width_) + ' ' + std::to_string(height_) + "\" width=\"" +
-           std::to_string(width_) + "\" height=\"" + std::to_string(height_) +
-           "\" role=\"img\" aria-label=\"" + escape(title_) + "\">");
-  s.append("<defs><clipPath id=\"" + escape(clip) + "\"><rect");
-  attr(s, "x", kLeft);
-  attr(s, "y", kTop);
-  attr(s, "width", w);
-  attr(s, "height", h);
-  s.append("/></clipPath></defs>");
-  s.append("<rect class=\"area\"");
-  attr(s, "x", kLeft);
-  attr(s, "y", kTop);
-  attr(s, "width", w);
-  attr(s, "height", h);
-  s.append("/>");
-
-  // Grid: one path for the labelled ticks, one for the minor ones.
-  const bool have_axes = x_.range.valid() && y_.range.valid();
-  const std::vector<Tick> xt = have_axes ? x_ticks() : std::vector<Tick>{};
-  const std::vector<Tick> yt = have_axes ? y_ticks() : std::vector<Tick>{};
   std::string major, minor;
   for (const Tick& t : xt) {
     const double v = px(t.value);
@@ -451,18 +429,12 @@ std::string Plot::render() const {
   }
   if (!minor.empty()) s.append("<path class=\"grid minor\" d=\"" + minor + "\"/>");
   if (!major.empty()) s.append("<path class=\"grid\" d=\"" + major + "\"/>");
+}
 
-  s.append("<g clip-path=\"url(#" + escape(clip) + ")\">");
-  s.append(body_);
-  s.append("</g>");
-  s.append("<rect class=\"frame\"");
-  attr(s, "x", kLeft);
-  attr(s, "y", kTop);
-  attr(s, "width", w);
-  attr(s, "height", h);
-  s.append("/>");
-
-  // Tick labels.
+/// The tick labels, the axis labels and the title.
+void Plot::append_labels(std::string& s, const std::vector<Tick>& xt,
+                         const std::vector<Tick>& yt) const {
+  const double w = data_width_px(), h = data_height_px();
   for (const Tick& t : xt) {
     if (t.label.empty()) continue;
     const double v = px(t.value);
@@ -504,8 +476,10 @@ std::string Plot::render() const {
     attr(s, "y", 15.0);
     s.append(">").append(escape(title_)).append("</text>");
   }
+}
 
-  // Legend: the second header row, left-aligned under the title.
+/// The legend: the second header row, left-aligned under the title.
+void Plot::append_legend(std::string& s) const {
   double x = kLeft;
   const double y = 33.0;
   for (const LegendEntry& entry : legend_) {
@@ -541,6 +515,47 @@ std::string Plot::render() const {
     s.append(">").append(escape(entry.label)).append("</text>");
     x += kCharWidthPx * static_cast<double>(entry.label.size()) + 16.0;
   }
+}
+
+std::string Plot::render() const {
+  std::string s;
+  s.reserve(body_.size() + 4096);
+  const double w = data_width_px(), h = data_height_px();
+  const std::string clip = "clip-" + id_;
+  s.append("<svg id=\"" + escape(id_) + "\" class=\"" + escape(classes_) + "\" viewBox=\"0 0 " +
+           std::to_string(width_) + ' ' + std::to_string(height_) + "\" width=\"" +
+           std::to_string(width_) + "\" height=\"" + std::to_string(height_) +
+           "\" role=\"img\" aria-label=\"" + escape(title_) + "\">");
+  s.append("<defs><clipPath id=\"" + escape(clip) + "\"><rect");
+  attr(s, "x", kLeft);
+  attr(s, "y", kTop);
+  attr(s, "width", w);
+  attr(s, "height", h);
+  s.append("/></clipPath></defs>");
+  s.append("<rect class=\"area\"");
+  attr(s, "x", kLeft);
+  attr(s, "y", kTop);
+  attr(s, "width", w);
+  attr(s, "height", h);
+  s.append("/>");
+
+  const bool have_axes = x_.range.valid() && y_.range.valid();
+  const std::vector<Tick> xt = have_axes ? x_ticks() : std::vector<Tick>{};
+  const std::vector<Tick> yt = have_axes ? y_ticks() : std::vector<Tick>{};
+  append_grid(s, xt, yt);
+
+  s.append("<g clip-path=\"url(#" + escape(clip) + ")\">");
+  s.append(body_);
+  s.append("</g>");
+  s.append("<rect class=\"frame\"");
+  attr(s, "x", kLeft);
+  attr(s, "y", kTop);
+  attr(s, "width", w);
+  attr(s, "height", h);
+  s.append("/>");
+
+  append_labels(s, xt, yt);
+  append_legend(s);
   s.append("</svg>");
   return s;
 }
