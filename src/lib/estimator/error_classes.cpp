@@ -272,35 +272,15 @@ std::string seconds_text(double s) {
   return buf;
 }
 
-}  // namespace
-
-std::optional<ErrorClassesResult> ErrorClassAccumulator::result(
-    const ErrorClassTimescales& tau) const {
-  if (n_ < 3) return std::nullopt;
-  const double dt_s = contiguous_dt_count_ > 0
-                          ? contiguous_dt_sum_s_ / static_cast<double>(contiguous_dt_count_)
-                          : nominal_period_s_;
-  if (!(dt_s > 0.0)) return std::nullopt;
-
-  ErrorClassesResult r;
-  r.tau = tau;
-  r.sample_interval_s = dt_s;
-  r.longest_run_s = static_cast<double>(longest_run_samples_) * dt_s;
-  r.count = n_;
-  r.runs = runs_;
-
-  // Class ranges in period (file comment), and whether the longest run holds them.
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  const std::array<double, kErrorClassCount + 1> bound = {0.0, tau.tau_px_s / 4.0,
-                                                          10.0 * tau.tau_px_s, tau.tau_fov_s, kInf};
+/// Which classes the data resolve (the details' levels, K, and the longest contiguous run hold
+/// their periods); the reason in r.null_reason for each that is not.
+std::array<bool, kErrorClassCount> resolved_classes(std::size_t K, const ErrorClassTimescales& tau,
+                                                    ErrorClassesResult& r) {
   const std::array<double, kErrorClassCount> needs_s = {0.0, 10.0 * tau.tau_px_s, tau.tau_fov_s,
                                                         2.0 * tau.tau_fov_s};
   const std::array<const char*, kErrorClassCount> needs_what = {"", "10 tau_px", "tau_fov",
                                                                 "2 tau_fov"};
   std::array<bool, kErrorClassCount> resolved{};
-  // The levels holding details (contiguous from the first: a level pairs the one below's blocks).
-  std::size_t K = 0;
-  while (K < levels_.size() && K < LeakageTable::kLevels && levels_[K].details > 0) ++K;
   resolved[0] = K > 0;
   if (K == 0) r.null_reason[0] = "temporal_noise needs at least 2 consecutive samples";
   for (std::size_t c = 1; c < kErrorClassCount; ++c) {
@@ -311,17 +291,22 @@ std::optional<ErrorClassesResult> ErrorClassAccumulator::result(
                          "); the longest run is " + seconds_text(r.longest_run_s) + " s";
   }
 
-  const double n = static_cast<double>(n_), dof = n - 1.0;
-  double detail_dims = 0.0;
-  for (std::size_t k = 0; k < K; ++k) detail_dims += static_cast<double>(levels_[k].details);
-  const double residual_dims = std::max(0.0, dof - detail_dims);
+  return resolved;
+}
 
-  // The linear map from the bands' mean squares to the classes' variances (file comment,
-  // "Leakage"), for each band shape: x = B^-1 s, s_k = S_k^2 the levels' mean squares,
-  // x = (white variance, the variances p_1 .. p_(K-1) of the non-white bands);
-  // V_c = w_c . x (+ R / (N - 1) for slow). The coefficients on s, lambda_c = B^-T w_c, are the
-  // same on every axis. lambda[shape][c]: on the K levels, then R.
-  std::array<std::array<std::vector<double>, kErrorClassCount>, kBandShapes> lambda;
+/// lambda[shape][c]: the coefficients on the K levels' mean squares, then R's.
+using LeakageMap = std::array<std::array<std::vector<double>, kErrorClassCount>, kBandShapes>;
+
+// The linear map from the bands' mean squares to the classes' variances (file comment,
+// "Leakage"), for each band shape: x = B^-1 s, s_k = S_k^2 the levels' mean squares,
+// x = (white variance, the variances p_1 .. p_(K-1) of the non-white bands);
+// V_c = w_c . x (+ R / (N - 1) for slow). The coefficients on s, lambda_c = B^-T w_c, are the
+// same on every axis. details[k]: level k's number of details (K of them); n samples.
+LeakageMap leakage_map(const std::vector<double>& details, double dt_s, double n, double dof,
+                       double residual_dims,
+                       const std::array<double, kErrorClassCount + 1>& bound) {
+  const std::size_t K = details.size();
+  LeakageMap lambda;
   for (auto& by_class : lambda)
     for (auto& l : by_class) l.assign(K + 1, 0.0);
   const LeakageTable& table = LeakageTable::get();
@@ -345,8 +330,7 @@ std::optional<ErrorClassesResult> ErrorClassAccumulator::result(
         double wi = octave_share(lo_s, bound[c], bound[c + 1]) * n / dof;
         if (c == 3) {
           double in_levels = 0.0;
-          for (std::size_t k = 0; k < K; ++k)
-            in_levels += static_cast<double>(levels_[k].details) * table.g(sh, k, i);
+          for (std::size_t k = 0; k < K; ++k) in_levels += details[k] * table.g(sh, k, i);
           // ... and what the drift's removal took out of the levels into R.
           wi -= (n - in_levels + n * trend_share(sh, i, n)) / dof;
         }
@@ -358,10 +342,96 @@ std::optional<ErrorClassesResult> ErrorClassAccumulator::result(
         lambda[shape][c][K] = residual_dims / dof;  // R / (N - 1) = dim(R) S_R^2 / (N - 1)
     }
   }
+  return lambda;
+}
+
+/// One axis's classes from its bands' mean squares: the point estimates (adding up to the
+/// total), each resolved class's std and 95 % interval, the unresolved rest and the additivity.
+void fill_axis_classes(AxisErrorClasses& out, const std::vector<Band>& bands,
+                       const std::vector<MlsFactors>& factors, const LeakageMap& lambda,
+                       const std::array<bool, kErrorClassCount>& resolved, double total_ss,
+                       double dof) {
+  const std::size_t K = bands.size() - 1;
+  const double white_ms = K > 0 ? bands[0].mean_square : 0.0;
+  out.total_std_rad = std::sqrt(total_ss / dof);
+  const double total_var = total_ss / dof;
+  double unresolved = 0.0, sum_var = 0.0;
+  // The classes' point estimates, clamped at zero; temporal noise is what the others leave of
+  // the total (its linear estimate differs from that by the clamped parts), so that the
+  // partition adds up.
+  std::array<double, kErrorClassCount> var{};
+  double others = 0.0;
+  for (std::size_t c = 0; c < kErrorClassCount; ++c) {
+    const auto& flat = lambda[static_cast<std::size_t>(BandShape::kFlat)][c];
+    for (std::size_t q = 0; q <= K; ++q) var[c] += flat[q] * bands[q].mean_square;
+    var[c] = std::max(var[c], 0.0);
+    if (c > 0) others += var[c];
+  }
+  if (K > 0) var[0] = std::max(0.0, total_var - others);
+  for (std::size_t c = 0; c < kErrorClassCount; ++c) {
+    const auto& flat = lambda[static_cast<std::size_t>(BandShape::kFlat)][c];
+    const double v = var[c];
+    sum_var += v;
+    if (!resolved[c]) {
+      unresolved += v;
+      continue;
+    }
+    out.std_rad[c] = std::sqrt(v);
+    // The interval: the envelope of the shapes' intervals; the detection limit the flat one's.
+    ClassInterval iv = class_interval(bands, factors, flat, white_ms);
+    for (std::size_t shape = 1; shape < kBandShapes; ++shape) {
+      const ClassInterval other = class_interval(bands, factors, lambda[shape][c], white_ms);
+      iv.ci95_std_rad[0] = std::min(iv.ci95_std_rad[0], other.ci95_std_rad[0]);
+      iv.ci95_std_rad[1] = std::max(iv.ci95_std_rad[1], other.ci95_std_rad[1]);
+      iv.significant = iv.significant && other.significant;
+    }
+    // The published std stays inside its interval (a point estimate clamped at zero, or
+    // temporal noise as the remainder, can sit past the linear estimate's bounds).
+    iv.ci95_std_rad[0] = std::min(iv.ci95_std_rad[0], *out.std_rad[c]);
+    iv.ci95_std_rad[1] = std::max(iv.ci95_std_rad[1], *out.std_rad[c]);
+    out.interval[c] = iv;
+  }
+  out.unresolved_std_rad = std::sqrt(unresolved);
+  out.additivity = total_var > 0.0 ? sum_var / total_var : 1.0;
+}
+
+}  // namespace
+
+std::optional<ErrorClassesResult> ErrorClassAccumulator::result(
+    const ErrorClassTimescales& tau) const {
+  if (n_ < 3) return std::nullopt;
+  const double dt_s = contiguous_dt_count_ > 0
+                          ? contiguous_dt_sum_s_ / static_cast<double>(contiguous_dt_count_)
+                          : nominal_period_s_;
+  if (!(dt_s > 0.0)) return std::nullopt;
+
+  ErrorClassesResult r;
+  r.tau = tau;
+  r.sample_interval_s = dt_s;
+  r.longest_run_s = static_cast<double>(longest_run_samples_) * dt_s;
+  r.count = n_;
+  r.runs = runs_;
+
+  // Class ranges in period (file comment), and whether the longest run holds them.
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const std::array<double, kErrorClassCount + 1> bound = {0.0, tau.tau_px_s / 4.0,
+                                                          10.0 * tau.tau_px_s, tau.tau_fov_s, kInf};
+  // The levels holding details (contiguous from the first: a level pairs the one below's blocks).
+  std::size_t K = 0;
+  while (K < levels_.size() && K < LeakageTable::kLevels && levels_[K].details > 0) ++K;
+  const std::array<bool, kErrorClassCount> resolved = resolved_classes(K, tau, r);
+
+  const double n = static_cast<double>(n_), dof = n - 1.0;
+  std::vector<double> details;  // per level: its number of details
+  for (std::size_t k = 0; k < K; ++k) details.push_back(static_cast<double>(levels_[k].details));
+  double detail_dims = 0.0;
+  for (std::size_t k = 0; k < K; ++k) detail_dims += details[k];
+  const double residual_dims = std::max(0.0, dof - detail_dims);
+
+  const LeakageMap lambda = leakage_map(details, dt_s, n, dof, residual_dims, bound);
   // The bands' degrees of freedom are the same on every axis: their interval factors once.
   std::vector<MlsFactors> factors;
-  for (std::size_t k = 0; k < K; ++k)
-    factors.push_back(mls_factors(static_cast<double>(levels_[k].details)));
+  for (std::size_t k = 0; k < K; ++k) factors.push_back(mls_factors(details[k]));
   factors.push_back(mls_factors(residual_dims));
 
   // A linear drift in time: its least-squares slope per sample (rad), removed from every detail
@@ -387,47 +457,8 @@ std::optional<ErrorClassesResult> ErrorClassAccumulator::result(
     const double white_ms = K > 0 ? bands[0].mean_square : 0.0;
     bands[K] = {residual_dims, residual_dims >= 1.0 ? residual / residual_dims : white_ms};
 
-    AxisErrorClasses& out = r.axis[static_cast<std::size_t>(a)];
-    out.total_std_rad = std::sqrt(total_ss / dof);
-    const double total_var = total_ss / dof;
-    double unresolved = 0.0, sum_var = 0.0;
-    // The classes' point estimates, clamped at zero; temporal noise is what the others leave of
-    // the total (its linear estimate differs from that by the clamped parts), so that the
-    // partition adds up.
-    std::array<double, kErrorClassCount> var{};
-    double others = 0.0;
-    for (std::size_t c = 0; c < kErrorClassCount; ++c) {
-      const auto& flat = lambda[static_cast<std::size_t>(BandShape::kFlat)][c];
-      for (std::size_t q = 0; q <= K; ++q) var[c] += flat[q] * bands[q].mean_square;
-      var[c] = std::max(var[c], 0.0);
-      if (c > 0) others += var[c];
-    }
-    if (K > 0) var[0] = std::max(0.0, total_var - others);
-    for (std::size_t c = 0; c < kErrorClassCount; ++c) {
-      const auto& flat = lambda[static_cast<std::size_t>(BandShape::kFlat)][c];
-      const double v = var[c];
-      sum_var += v;
-      if (!resolved[c]) {
-        unresolved += v;
-        continue;
-      }
-      out.std_rad[c] = std::sqrt(v);
-      // The interval: the envelope of the shapes' intervals; the detection limit the flat one's.
-      ClassInterval iv = class_interval(bands, factors, flat, white_ms);
-      for (std::size_t shape = 1; shape < kBandShapes; ++shape) {
-        const ClassInterval other = class_interval(bands, factors, lambda[shape][c], white_ms);
-        iv.ci95_std_rad[0] = std::min(iv.ci95_std_rad[0], other.ci95_std_rad[0]);
-        iv.ci95_std_rad[1] = std::max(iv.ci95_std_rad[1], other.ci95_std_rad[1]);
-        iv.significant = iv.significant && other.significant;
-      }
-      // The published std stays inside its interval (a point estimate clamped at zero, or
-      // temporal noise as the remainder, can sit past the linear estimate's bounds).
-      iv.ci95_std_rad[0] = std::min(iv.ci95_std_rad[0], *out.std_rad[c]);
-      iv.ci95_std_rad[1] = std::max(iv.ci95_std_rad[1], *out.std_rad[c]);
-      out.interval[c] = iv;
-    }
-    out.unresolved_std_rad = std::sqrt(unresolved);
-    out.additivity = total_var > 0.0 ? sum_var / total_var : 1.0;
+    fill_axis_classes(r.axis[static_cast<std::size_t>(a)], bands, factors, lambda, resolved,
+                      total_ss, dof);
   }
   return r;
 }

@@ -248,6 +248,93 @@ FigureIntervals intervals_of(const ErrorFigures& f, const StdIntervals& spread) 
   return out;
 }
 
+/// The Earth-rate check (method.md section 6): the boresight's RA rate z against the Earth's
+/// rotation rate within `tolerance` (relative); failed if most samples are outliers.
+void check_earth_rate(EarthRateCheck& er, const RunningLine& z, bool mostly_outliers,
+                      double tolerance) {
+  er.reference_rad_s = kEraRateRadPerS;
+  er.measured_rad_s = z.slope();
+  er.slope_sigma_rad_s = z.slope_sigma();
+  const double span_s = z.n > 1 ? 2.0 * std::sqrt(3.0 * z.m2_x / static_cast<double>(z.n))
+                                : 0.0;  // ~ time span for uniform sampling
+  if (er.measured_rad_s) {
+    const double diff = *er.measured_rad_s - er.reference_rad_s;
+    er.relative_error = diff / er.reference_rad_s;
+    const bool significant =
+        !er.slope_sigma_rad_s || std::abs(diff) > kSlopeSignificance * *er.slope_sigma_rad_s;
+    // Under 60 s the check decides only when the slope's own standard error allows it: a
+    // failure far outside its sigma (a wrong convention is off by orders of magnitude), or a
+    // pass whose whole 5-sigma band lies inside the tolerance.
+    const double tol_rad_s = tolerance * er.reference_rad_s;
+    const bool sigma_known = er.slope_sigma_rad_s && z.n >= kMinShortCheckSamples;
+    const bool short_fail = sigma_known && std::abs(diff) > tol_rad_s && significant;
+    const bool short_pass =
+        sigma_known && std::abs(diff) + kSlopeSignificance * *er.slope_sigma_rad_s <= tol_rad_s;
+    if (span_s < kMinCheckSpanS && !short_fail && !short_pass) {
+      er.verdict = EarthRateVerdict::insufficient;
+      er.reason = "less than 60 s of data: the Earth-rate check needs a longer span";
+    } else if (std::abs(*er.relative_error) > tolerance && significant) {
+      er.verdict = EarthRateVerdict::fail;
+      char buf[400];
+      std::snprintf(buf, sizeof buf,
+                    "boresight RA rate %.6e rad/s differs from the Earth rotation rate %.6e rad/s "
+                    "by %.3g %% (tolerance %.3g %%): the quaternion order or direction is wrong "
+                    "(tracker.quaternion_order / quaternion_direction), the sensor is not fixed, "
+                    "or the clock drifts (method.md section 6)",
+                    *er.measured_rad_s, er.reference_rad_s, 100.0 * *er.relative_error,
+                    100.0 * tolerance);
+      er.reason = buf;
+    } else {
+      er.verdict = EarthRateVerdict::pass;
+    }
+  }
+  if (mostly_outliers) {
+    if (!er.reason.empty()) er.reason += "; ";
+    er.reason +=
+        "most samples are outliers about one Earth-fixed frame: the quaternion "
+        "convention is wrong or the sensor moved";
+    if (er.verdict == EarthRateVerdict::pass) er.verdict = EarthRateVerdict::fail;
+  }
+}
+
+/// The rolling windows' figures, from the samples of the longest (M, their times t_ns).
+void window_figures(std::vector<WindowFigures>& out, const Ring<Mat3>& M,
+                    const Ring<std::int64_t>& t_ns, const EstimatorConfig& cfg,
+                    double nominal_period_s) {
+  if (!t_ns.empty()) {
+    const std::int64_t t_end_ns = t_ns.back();
+    for (double w : cfg.windows_s) {
+      const auto horizon_ns = static_cast<std::int64_t>(w * 1e9);
+      std::size_t count = 0;
+      while (count < t_ns.size() && t_ns[t_ns.size() - 1 - count] > t_end_ns - horizon_ns) {
+        ++count;
+      }
+      const std::size_t first = t_ns.size() - count;
+      WindowFigures wf{
+          w,
+          exact_figures(count, [&](std::size_t i) -> const Mat3& { return M[first + i]; }),
+          {},
+          std::nullopt};
+      if (count >= 2) {
+        std::vector<Vec3> e(count);
+        const Mat3 RT = wf.figures.C_body_itrs_opt.transpose();
+        for (std::size_t i = 0; i < count; ++i) e[i] = -so3_log(M[first + i] * RT);
+        wf.intervals = intervals_of(wf.figures, std_intervals(e));
+        if (count >= 3) {
+          // At the night's nominal period, so that a window's gaps are told as the night's are.
+          ErrorClassAccumulator classes(nominal_period_s);
+          for (std::size_t i = 0; i < count; ++i) classes.add(UtcNs{t_ns[first + i]}, e[i]);
+          wf.error_classes = classes.result(tau_scales(
+              boresight_dec_rad(wf.figures.C_body_itrs_opt), cfg.pixel_scale_arcsec, cfg.fov_deg));
+        }
+      }
+      out.push_back(std::move(wf));
+    }
+  } else {
+    for (double w : cfg.windows_s) out.push_back({w, ErrorFigures{}, {}, std::nullopt});
+  }
+}
+
 }  // namespace
 
 EstimatorSummary Estimator::summary(Scope scope) const {
@@ -297,87 +384,10 @@ void Estimator::finalize(EstimatorSummary& s, Scope scope) const {
     if (auto sd = dec_[k].stddev()) s.axes[k].dec_std_arcsec = *sd * kArcsecPerRad;
     s.axes[k].ra_rate_rad_s = ra.line(k).slope();
   }
-  EarthRateCheck& er = s.earth_rate;
-  er.reference_rad_s = kEraRateRadPerS;
-  const RunningLine z = ra.line(2);
-  er.measured_rad_s = z.slope();
-  er.slope_sigma_rad_s = z.slope_sigma();
-  const double span_s = z.n > 1 ? 2.0 * std::sqrt(3.0 * z.m2_x / static_cast<double>(z.n))
-                                : 0.0;  // ~ time span for uniform sampling
-  if (er.measured_rad_s) {
-    const double diff = *er.measured_rad_s - er.reference_rad_s;
-    er.relative_error = diff / er.reference_rad_s;
-    const bool significant =
-        !er.slope_sigma_rad_s || std::abs(diff) > kSlopeSignificance * *er.slope_sigma_rad_s;
-    // Under 60 s the check decides only when the slope's own standard error allows it: a
-    // failure far outside its sigma (a wrong convention is off by orders of magnitude), or a
-    // pass whose whole 5-sigma band lies inside the tolerance.
-    const double tol_rad_s = cfg_.earth_rate_tolerance * er.reference_rad_s;
-    const bool sigma_known = er.slope_sigma_rad_s && z.n >= kMinShortCheckSamples;
-    const bool short_fail = sigma_known && std::abs(diff) > tol_rad_s && significant;
-    const bool short_pass =
-        sigma_known && std::abs(diff) + kSlopeSignificance * *er.slope_sigma_rad_s <= tol_rad_s;
-    if (span_s < kMinCheckSpanS && !short_fail && !short_pass) {
-      er.verdict = EarthRateVerdict::insufficient;
-      er.reason = "less than 60 s of data: the Earth-rate check needs a longer span";
-    } else if (std::abs(*er.relative_error) > cfg_.earth_rate_tolerance && significant) {
-      er.verdict = EarthRateVerdict::fail;
-      char buf[400];
-      std::snprintf(buf, sizeof buf,
-                    "boresight RA rate %.6e rad/s differs from the Earth rotation rate %.6e rad/s "
-                    "by %.3g %% (tolerance %.3g %%): the quaternion order or direction is wrong "
-                    "(tracker.quaternion_order / quaternion_direction), the sensor is not fixed, "
-                    "or the clock drifts (method.md section 6)",
-                    *er.measured_rad_s, er.reference_rad_s, 100.0 * *er.relative_error,
-                    100.0 * cfg_.earth_rate_tolerance);
-      er.reason = buf;
-    } else {
-      er.verdict = EarthRateVerdict::pass;
-    }
-  }
-  if (mostly_outliers) {
-    if (!er.reason.empty()) er.reason += "; ";
-    er.reason +=
-        "most samples are outliers about one Earth-fixed frame: the quaternion "
-        "convention is wrong or the sensor moved";
-    if (er.verdict == EarthRateVerdict::pass) er.verdict = EarthRateVerdict::fail;
-  }
+  check_earth_rate(s.earth_rate, ra.line(2), mostly_outliers, cfg_.earth_rate_tolerance);
   if (allan_) s.allan = allan_->result();
   if (scope == Scope::without_windows) return;
-  if (!window_t_ns_.empty()) {
-    const std::int64_t t_end_ns = window_t_ns_.back();
-    for (double w : cfg_.windows_s) {
-      const auto horizon_ns = static_cast<std::int64_t>(w * 1e9);
-      std::size_t count = 0;
-      while (count < window_t_ns_.size() &&
-             window_t_ns_[window_t_ns_.size() - 1 - count] > t_end_ns - horizon_ns) {
-        ++count;
-      }
-      const std::size_t first = window_t_ns_.size() - count;
-      WindowFigures wf{
-          w,
-          exact_figures(count, [&](std::size_t i) -> const Mat3& { return window_M_[first + i]; }),
-          {},
-          std::nullopt};
-      if (count >= 2) {
-        std::vector<Vec3> e(count);
-        const Mat3 RT = wf.figures.C_body_itrs_opt.transpose();
-        for (std::size_t i = 0; i < count; ++i) e[i] = -so3_log(window_M_[first + i] * RT);
-        wf.intervals = intervals_of(wf.figures, std_intervals(e));
-        if (count >= 3) {
-          // At the night's nominal period, so that a window's gaps are told as the night's are.
-          ErrorClassAccumulator classes(classes_.nominal_period_s());
-          for (std::size_t i = 0; i < count; ++i) classes.add(UtcNs{window_t_ns_[first + i]}, e[i]);
-          wf.error_classes =
-              classes.result(tau_scales(boresight_dec_rad(wf.figures.C_body_itrs_opt),
-                                        cfg_.pixel_scale_arcsec, cfg_.fov_deg));
-        }
-      }
-      s.windows.push_back(std::move(wf));
-    }
-  } else {
-    for (double w : cfg_.windows_s) s.windows.push_back({w, ErrorFigures{}, {}, std::nullopt});
-  }
+  window_figures(s.windows, window_M_, window_t_ns_, cfg_, classes_.nominal_period_s());
 }
 
 }  // namespace nightsky
