@@ -131,6 +131,9 @@ class JointAccumulator {
   void add_anchored(std::span<const Mat3> M, std::span<const UtcNs> t);
   void push_block();
   Block fresh_block() const;
+  /// The covariance of u = T x + t0 over the epochs, and each full block's scatter about the
+  /// mean (result()).
+  void u_moments(const MatX& T, const VecX& t0, MatX& cov, std::vector<MatX>& Pb) const;
 
   std::size_t trackers_;
   std::size_t dim_;

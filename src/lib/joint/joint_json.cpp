@@ -50,53 +50,42 @@ json single_block(const EstimatorSummary& s, std::size_t a) {
   return j;
 }
 
-}  // namespace
-
-json make_joint_json(const JointRun& run) {
-  json doc;
-  doc["schema"] = "nightsky-joint/1";
-  doc["span"] = {{"first_utc", run.first_t ? json(format_utc_iso(*run.first_t)) : json(nullptr)},
-                 {"last_utc", run.last_t ? json(format_utc_iso(*run.last_t)) : json(nullptr)}};
-  doc["max_skew_s"] = run.max_skew_s;
+/// Tracker k's entry: its samples, single and own figures per axis, verdicts and boresight.
+json tracker_json(const JointRun& run, std::size_t k, const JointFigures* f, bool wide) {
   const std::size_t nt = run.trackers.size();
-  doc["assumption"] =
-      nt >= 3 ? "three or more trackers: N-cornered hat" : "two trackers: equal trackers assumed";
-  const JointFigures* f = run.figures ? &*run.figures : nullptr;
-  const bool wide = f && f->max_boresight_separation_rad * (180.0 / kPi) > kJointGeometryLimitDeg;
-  doc["epochs"] = f ? f->epochs : 0;
-  json trackers = json::array();
-  for (std::size_t k = 0; k < nt; ++k) {
-    const JointTracker& tr = run.trackers[k];
-    json t;
-    t["name"] = tr.name;
-    t["input"] = tr.input;
-    t["inputs"] = tr.inputs;
-    t["config_source"] = tr.provenance.source;
-    t["samples"] = {{"accepted", tr.summary.accepted}, {"paired", tr.paired}};
-    json single, own;
-    for (std::size_t a = 0; a < 3; ++a) {
-      single[kAxes[a]] = single_block(tr.summary, a);
-      own[kAxes[a]] = f ? hat_block(f->own[k][a], limitation(f->own[k][a], wide)) : json(nullptr);
-      if (f)
-        single[kAxes[a]]["std_paired"] =
-            f->single_paired_std_rad[k][static_cast<int>(a)] * kArcsecPerRad;
-    }
-    t["single"] = single;
-    t["own"] = own;
-    // The verdict on the tracker's own noise beside its single-tracker verdict (the same [spec]).
-    json own_verdict = tr.own_verdict ? verdict_json(*tr.own_verdict) : json(nullptr);
-    if (tr.own_verdict)
-      own_verdict["basis"] = nt >= 3 ? "own noise: N-cornered hat, common part removed"
-                                     : "own noise: equal trackers assumed, common part removed";
-    t["verdict"] = {{"single", verdict_json(tr.single_verdict)}, {"own", own_verdict}};
+  const JointTracker& tr = run.trackers[k];
+  json t;
+  t["name"] = tr.name;
+  t["input"] = tr.input;
+  t["inputs"] = tr.inputs;
+  t["config_source"] = tr.provenance.source;
+  t["samples"] = {{"accepted", tr.summary.accepted}, {"paired", tr.paired}};
+  json single, own;
+  for (std::size_t a = 0; a < 3; ++a) {
+    single[kAxes[a]] = single_block(tr.summary, a);
+    own[kAxes[a]] = f ? hat_block(f->own[k][a], limitation(f->own[k][a], wide)) : json(nullptr);
     if (f)
-      t["boresight_itrs"] = {f->boresight_itrs[k].x(), f->boresight_itrs[k].y(),
-                             f->boresight_itrs[k].z()};
-    else
-      t["boresight_itrs"] = nullptr;
-    trackers.push_back(t);
+      single[kAxes[a]]["std_paired"] =
+          f->single_paired_std_rad[k][static_cast<int>(a)] * kArcsecPerRad;
   }
-  doc["trackers"] = trackers;
+  t["single"] = single;
+  t["own"] = own;
+  // The verdict on the tracker's own noise beside its single-tracker verdict (the same [spec]).
+  json own_verdict = tr.own_verdict ? verdict_json(*tr.own_verdict) : json(nullptr);
+  if (tr.own_verdict)
+    own_verdict["basis"] = nt >= 3 ? "own noise: N-cornered hat, common part removed"
+                                   : "own noise: equal trackers assumed, common part removed";
+  t["verdict"] = {{"single", verdict_json(tr.single_verdict)}, {"own", own_verdict}};
+  if (f)
+    t["boresight_itrs"] = {f->boresight_itrs[k].x(), f->boresight_itrs[k].y(),
+                           f->boresight_itrs[k].z()};
+  else
+    t["boresight_itrs"] = nullptr;
+  return t;
+}
+
+/// Each pair's relative std, inter-boresight angle and frame drift.
+json pairs_json(const JointFigures* f) {
   json pairs = json::array();
   if (f) {
     for (const PairFigures& p : f->pairs) {
@@ -115,20 +104,25 @@ json make_joint_json(const JointRun& run) {
            {"relative_frame_drift_arcsec_per_h", p.drift_rad_per_s * kArcsecPerRad * 3600.0}});
     }
   }
-  doc["pairs"] = pairs;
-  if (f) {
-    json common;
+  return pairs;
+}
+
+/// The common part per ITRS axis (and east, north, up where the site is known), or null.
+json common_json(const JointFigures* f, bool wide) {
+  if (!f) return nullptr;
+  json common;
+  for (std::size_t a = 0; a < 3; ++a)
+    common[kAxes[a]] = hat_block(f->common_itrs[a], limitation(f->common_itrs[a], wide));
+  if (f->common_enu)
     for (std::size_t a = 0; a < 3; ++a)
-      common[kAxes[a]] = hat_block(f->common_itrs[a], limitation(f->common_itrs[a], wide));
-    if (f->common_enu)
-      for (std::size_t a = 0; a < 3; ++a)
-        common[kEnu[a]] = hat_block((*f->common_enu)[a], limitation((*f->common_enu)[a], wide));
-    doc["common"] = common;
-  } else {
-    doc["common"] = nullptr;
-  }
-  // Checks: single = own + common per tracker and body axis, at a family-wise 95 % over the 3 N
-  // figures (Bonferroni), so that a sound night passes 95 % of the time.
+      common[kEnu[a]] = hat_block((*f->common_enu)[a], limitation((*f->common_enu)[a], wide));
+  return common;
+}
+
+/// Checks: single = own + common per tracker and body axis, at a family-wise 95 % over the 3 N
+/// figures (Bonferroni), so that a sound night passes 95 % of the time.
+json checks_json(const JointRun& run, const JointFigures* f, bool wide) {
+  const std::size_t nt = run.trackers.size();
   json reasons = json::array();
   bool ok = f != nullptr;
   if (!f) reasons.push_back("fewer than 2 paired epochs: no joint figures");
@@ -157,7 +151,29 @@ json make_joint_json(const JointRun& run) {
       reasons.push_back(buf);
     }
   }
-  doc["checks"] = {{"single_equals_own_plus_common", ok}, {"reasons", reasons}};
+  return {{"single_equals_own_plus_common", ok}, {"reasons", reasons}};
+}
+
+}  // namespace
+
+json make_joint_json(const JointRun& run) {
+  json doc;
+  doc["schema"] = "nightsky-joint/1";
+  doc["span"] = {{"first_utc", run.first_t ? json(format_utc_iso(*run.first_t)) : json(nullptr)},
+                 {"last_utc", run.last_t ? json(format_utc_iso(*run.last_t)) : json(nullptr)}};
+  doc["max_skew_s"] = run.max_skew_s;
+  const std::size_t nt = run.trackers.size();
+  doc["assumption"] =
+      nt >= 3 ? "three or more trackers: N-cornered hat" : "two trackers: equal trackers assumed";
+  const JointFigures* f = run.figures ? &*run.figures : nullptr;
+  const bool wide = f && f->max_boresight_separation_rad * (180.0 / kPi) > kJointGeometryLimitDeg;
+  doc["epochs"] = f ? f->epochs : 0;
+  json trackers = json::array();
+  for (std::size_t k = 0; k < nt; ++k) trackers.push_back(tracker_json(run, k, f, wide));
+  doc["trackers"] = trackers;
+  doc["pairs"] = pairs_json(f);
+  doc["common"] = common_json(f, wide);
+  doc["checks"] = checks_json(run, f, wide);
   doc["geometry"] = {{"max_boresight_separation_deg",
                       f ? json(f->max_boresight_separation_rad * (180.0 / kPi)) : json(nullptr)},
                      {"limited", wide}};

@@ -74,6 +74,98 @@ std::string file_name(const std::string& path) {
   return std::filesystem::path(p).filename().string();
 }
 
+/// A later session recorded under another configuration: the night keeps the first's (one
+/// pipeline, one fixed frame); the differing keys are named in the tracker's notes. An error
+/// message if a session's configuration cannot be read.
+std::optional<std::string> note_later_configs(JointTracker& tr, const ConfigEvent& recorded,
+                                              const std::vector<std::string>& night) {
+  const Config first = load_config_string(recorded.toml, "the recorded configuration");
+  for (std::size_t i = 1; i < night.size(); ++i) {
+    const auto later = find_recorded_config({night[i]});
+    if (!later) return later.error().to_string();
+    if (!later.value() || later.value()->toml == recorded.toml) continue;
+    const auto keys =
+        config_differences(first, load_config_string(later.value()->toml, night[i] + ": recorded"));
+    if (keys.empty()) continue;
+    std::string note = night[i] + " recorded another configuration (keys:";
+    for (const auto& key : keys) note += " " + key;
+    tr.session_notes.push_back(note + "); the night is replayed under the first session's");
+    tr.notes.push_back(tr.session_notes.back());
+  }
+  return std::nullopt;
+}
+
+/// Tracker k's configuration (recorded, or the one given), name and poll period, and the reader
+/// of its night's first capture. An error message if any of it fails.
+std::optional<std::string> open_tracker(JointTracker& tr, Stream& stream,
+                                        const std::vector<std::string>& night,
+                                        const JointOptions& options) {
+  tr.input = night.front();
+  tr.inputs = night;
+  const auto found = find_recorded_config(night);
+  if (!found) return found.error().to_string();
+  const std::optional<ConfigEvent> recorded = found.value();
+  ReplayConfig rc = resolve_replay_config(recorded, options.config_path, options.apply_flags);
+  tr.config = rc.config;
+  tr.provenance = rc.provenance;
+  tr.notes = rc.notes;
+  if (recorded && options.config_path.empty()) {
+    if (auto failed = note_later_configs(tr, *recorded, night)) return failed;
+  }
+  tr.name = file_name(night.front());
+  if (recorded && !tr.config.acquisition.device.empty())
+    tr.name = file_name(tr.config.acquisition.device);
+  auto opened = CaptureReader::open(night.front());
+  if (!opened) return opened.error().to_string();
+  stream.reader.emplace(std::move(opened.value()));
+  tr.poll_period_s = tr.config.acquisition.poll_interval_s;
+  if (!recorded) {
+    // A capture without a recorded configuration (another tool, the simulator): its rate.
+    if (auto r = stream.reader->metadata_value("rate_hz")) {
+      const double hz = std::atof(std::string(*r).c_str());
+      if (hz > 0.0) tr.poll_period_s = 1.0 / hz;
+    }
+  }
+  return std::nullopt;
+}
+
+/// Reads the trackers' nights in step: the tracker furthest behind advances until it has given
+/// one more sample (or ended). An error message if a capture cannot be read.
+std::optional<std::string> replay_in_step(std::vector<Stream>& streams,
+                                          const std::vector<std::vector<std::string>>& inputs,
+                                          JointRun& run) {
+  const std::size_t nt = streams.size();
+  CaptureRecord rec;
+  for (;;) {
+    std::size_t k = nt;
+    for (std::size_t j = 0; j < nt; ++j)
+      if (!streams[j].done && (k == nt || streams[j].last_t_ns < streams[k].last_t_ns)) k = j;
+    if (k == nt) break;
+    Stream& s = streams[k];
+    const std::uint64_t before = s.pushed;
+    while (s.pushed == before) {
+      auto more = s.reader->next(rec);
+      if (!more) return more.error().to_string();
+      if (!more.value()) {
+        s.pipeline->end_stream();
+        if (!s.reader->warning().empty()) run.trackers[k].warnings.push_back(s.reader->warning());
+        if (++s.file < inputs[k].size()) {
+          // The tracker's next session: the same pipeline reads on.
+          auto next = CaptureReader::open(inputs[k][s.file]);
+          if (!next) return next.error().to_string();
+          s.reader.emplace(std::move(next.value()));
+          continue;
+        }
+        s.pipeline->finish();
+        s.done = true;
+        break;
+      }
+      s.pipeline->on_record(rec);
+    }
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 Expected<JointRun, std::string> run_joint(const std::vector<std::string>& inputs,
@@ -94,49 +186,9 @@ Expected<JointRun, std::string> run_joint_nights(
   run.trackers.resize(nt);
   std::vector<Stream> streams(nt);
   // Configurations first (a bad one is named before any replay), then the readers.
-  for (std::size_t k = 0; k < nt; ++k) {
-    JointTracker& tr = run.trackers[k];
-    tr.input = inputs[k].front();
-    tr.inputs = inputs[k];
-    const auto found = find_recorded_config(inputs[k]);
-    if (!found) return Unexpected{found.error().to_string()};
-    const std::optional<ConfigEvent> recorded = found.value();
-    ReplayConfig rc = resolve_replay_config(recorded, options.config_path, options.apply_flags);
-    tr.config = rc.config;
-    tr.provenance = rc.provenance;
-    tr.notes = rc.notes;
-    if (recorded && options.config_path.empty()) {
-      // A later session recorded under another configuration: the night keeps the first's (one
-      // pipeline, one fixed frame); the differing keys are named.
-      const Config first = load_config_string(recorded->toml, "the recorded configuration");
-      for (std::size_t i = 1; i < inputs[k].size(); ++i) {
-        const auto later = find_recorded_config({inputs[k][i]});
-        if (!later) return Unexpected{later.error().to_string()};
-        if (!later.value() || later.value()->toml == recorded->toml) continue;
-        const auto keys = config_differences(
-            first, load_config_string(later.value()->toml, inputs[k][i] + ": recorded"));
-        if (keys.empty()) continue;
-        std::string note = inputs[k][i] + " recorded another configuration (keys:";
-        for (const auto& key : keys) note += " " + key;
-        tr.session_notes.push_back(note + "); the night is replayed under the first session's");
-        tr.notes.push_back(tr.session_notes.back());
-      }
-    }
-    tr.name = file_name(inputs[k].front());
-    if (recorded && !tr.config.acquisition.device.empty())
-      tr.name = file_name(tr.config.acquisition.device);
-    auto opened = CaptureReader::open(inputs[k].front());
-    if (!opened) return Unexpected{opened.error().to_string()};
-    streams[k].reader.emplace(std::move(opened.value()));
-    tr.poll_period_s = tr.config.acquisition.poll_interval_s;
-    if (!recorded) {
-      // A capture without a recorded configuration (another tool, the simulator): its rate.
-      if (auto r = streams[k].reader->metadata_value("rate_hz")) {
-        const double hz = std::atof(std::string(*r).c_str());
-        if (hz > 0.0) tr.poll_period_s = 1.0 / hz;
-      }
-    }
-  }
+  for (std::size_t k = 0; k < nt; ++k)
+    if (auto failed = open_tracker(run.trackers[k], streams[k], inputs[k], options))
+      return Unexpected{std::move(*failed)};
   double longest = 0.0;
   for (const auto& tr : run.trackers) longest = std::max(longest, tr.poll_period_s);
   run.max_skew_s = options.max_skew_s ? *options.max_skew_s : 0.5 * longest;
@@ -163,35 +215,7 @@ Expected<JointRun, std::string> run_joint_nights(
       streams[k].last_t_ns = ev.t.ns;
     });
   }
-  // Advance the tracker furthest behind until it has given one more sample (or ended).
-  CaptureRecord rec;
-  for (;;) {
-    std::size_t k = nt;
-    for (std::size_t j = 0; j < nt; ++j)
-      if (!streams[j].done && (k == nt || streams[j].last_t_ns < streams[k].last_t_ns)) k = j;
-    if (k == nt) break;
-    Stream& s = streams[k];
-    const std::uint64_t before = s.pushed;
-    while (s.pushed == before) {
-      auto more = s.reader->next(rec);
-      if (!more) return Unexpected{more.error().to_string()};
-      if (!more.value()) {
-        s.pipeline->end_stream();
-        if (!s.reader->warning().empty()) run.trackers[k].warnings.push_back(s.reader->warning());
-        if (++s.file < inputs[k].size()) {
-          // The tracker's next session: the same pipeline reads on.
-          auto next = CaptureReader::open(inputs[k][s.file]);
-          if (!next) return Unexpected{next.error().to_string()};
-          s.reader.emplace(std::move(next.value()));
-          continue;
-        }
-        s.pipeline->finish();
-        s.done = true;
-        break;
-      }
-      s.pipeline->on_record(rec);
-    }
-  }
+  if (auto failed = replay_in_step(streams, inputs, run)) return Unexpected{std::move(*failed)};
   pairer.finish();
   acc.flush();
   std::vector<Mat3> R(nt);
