@@ -265,14 +265,8 @@ std::optional<std::string> silence_text(const nlohmann::json& acq) {
   return t + " (no valid reply; warned after " + threshold + "; " + count + " this run)";
 }
 
-}  // namespace
-
-std::string format_status_summary(const nlohmann::json& status_reply,
-                                  const nlohmann::json& stats_reply) {
-  const nlohmann::json& st = payload(status_reply);
-  const nlohmann::json& stats = stats_reply.is_object() ? stats_document(stats_reply) : stats_reply;
-  std::string s;
-
+/// The daemon, its device and the link's counts.
+void daemon_rows(std::string& s, const nlohmann::json& st) {
   row(s, "Daemon",
       "nightskyd " + str(at(st, {"version"})) + ", pid " + std::to_string(u64(at(st, {"pid"}))) +
           ", up " +
@@ -300,7 +294,10 @@ std::string format_status_summary(const nlohmann::json& status_reply,
           std::to_string(u64(at(link, {"timeouts"}))) + " timeouts, " +
           std::to_string(u64(at(link, {"crc_errors"}))) + " CRC errors, " +
           std::to_string(u64(at(link, {"bad_frames"}))) + " bad frames");
+}
 
+/// The last reply, a silent tracker and the clock.
+void acquisition_rows(std::string& s, const nlohmann::json& st) {
   const auto& acq = at(st, {"acquisition"});
   std::string last = "none yet";
   if (at(acq, {"last_reply_age_s"}).is_number())
@@ -323,7 +320,10 @@ std::string format_status_summary(const nlohmann::json& status_reply,
     clock = "state unknown (" + std::to_string(u64(at(clk, {"read_errors"}))) + " read errors)";
   }
   row(s, "Clock", clock);
+}
 
+/// The session, its directory and its capture.
+void session_rows(std::string& s, const nlohmann::json& st) {
   const std::string dir = str(at(st, {"session", "dir"}), "");
   const std::string id = dir.empty() ? "-" : dir.substr(dir.find_last_of('/') + 1);
   std::string session = id;
@@ -340,55 +340,71 @@ std::string format_status_summary(const nlohmann::json& status_reply,
       c += ", " + std::to_string(u64(at(cap, {"dropped_records"}))) + " records dropped";
     row(s, "Capture", c);
   }
+}
 
-  if (stats.is_object()) {
-    const auto& smp = at(stats, {"samples"});
-    std::string samples = std::to_string(u64(at(smp, {"accepted"}))) + " accepted";
-    std::string reasons;
-    const auto& rej = at(smp, {"rejected"});
-    if (rej.is_object()) {
-      for (const auto& [k, v] : rej.items())
-        if (u64(v) > 0) reasons += (reasons.empty() ? "" : ", ") + std::to_string(u64(v)) + " " + k;
-    }
-    samples += reasons.empty() ? ", none rejected" : "; rejected: " + reasons;
-    row(s, "Samples", samples);
-    const char* axes[3] = {"x", "y", "z"};
-    const char* labels[3] = {"Error x (std)", "Error y (std)", "Error z (std)"};
-    for (int k = 0; k < 3; ++k) {
-      const auto& a = at(stats, {"error_arcsec", axes[k]});
-      std::string v = number(at(a, {"std"}), "%.3f") + "\"";
-      const auto& ci = at(a, {"std_ci95"});
-      if (ci.is_array() && ci.size() == 2)
-        v += "  95 % [" + number(ci[0], "%.3f") + ", " + number(ci[1], "%.3f") + "]";
-      if (at(a, {"std"}).is_null()) v = "-";
-      row(s, labels[k], v);
-    }
-    const auto& verdict = at(stats, {"verdict"});
-    std::string vt = str(at(verdict, {"result"}));
-    if (verdict.is_object()) {
-      vt += " (";
-      for (int k = 0; k < 3; ++k)
-        vt += std::string(k ? ", " : "") + axes[k] + " " + str(at(verdict, {axes[k], "result"}));
-      vt += ")";
-      const auto& reasons_v = at(verdict, {"reasons"});
-      if (reasons_v.is_array() && !reasons_v.empty() && reasons_v[0].is_string()) {
-        std::string r = reasons_v[0].get<std::string>();
-        if (r.size() > 60) r = utf8_prefix(r, 57) + "...";
-        vt += ": " + r;
-      }
-    }
-    row(s, "Verdict", vt);
-    if (at(stats, {"marks"}).is_array()) {
-      const auto& marks = at(stats, {"marks"});
-      std::string m = std::to_string(
-          at(stats, {"marks_total"}).is_number() ? u64(at(stats, {"marks_total"})) : marks.size());
-      if (!marks.empty()) {
-        const auto& lm = marks.back();
-        m += ", last " + str(at(lm, {"utc"})) + " \"" + str(at(lm, {"text"}), "") + "\"";
-      }
-      row(s, "Marks", m);
+/// The stats document's samples, std per axis, verdict and marks (nothing without one).
+void stats_rows(std::string& s, const nlohmann::json& stats) {
+  if (!stats.is_object()) return;
+  const auto& smp = at(stats, {"samples"});
+  std::string samples = std::to_string(u64(at(smp, {"accepted"}))) + " accepted";
+  std::string reasons;
+  const auto& rej = at(smp, {"rejected"});
+  if (rej.is_object()) {
+    for (const auto& [k, v] : rej.items())
+      if (u64(v) > 0) reasons += (reasons.empty() ? "" : ", ") + std::to_string(u64(v)) + " " + k;
+  }
+  samples += reasons.empty() ? ", none rejected" : "; rejected: " + reasons;
+  row(s, "Samples", samples);
+  const char* axes[3] = {"x", "y", "z"};
+  const char* labels[3] = {"Error x (std)", "Error y (std)", "Error z (std)"};
+  for (int k = 0; k < 3; ++k) {
+    const auto& a = at(stats, {"error_arcsec", axes[k]});
+    std::string v = number(at(a, {"std"}), "%.3f") + "\"";
+    const auto& ci = at(a, {"std_ci95"});
+    if (ci.is_array() && ci.size() == 2)
+      v += "  95 % [" + number(ci[0], "%.3f") + ", " + number(ci[1], "%.3f") + "]";
+    if (at(a, {"std"}).is_null()) v = "-";
+    row(s, labels[k], v);
+  }
+  const auto& verdict = at(stats, {"verdict"});
+  std::string vt = str(at(verdict, {"result"}));
+  if (verdict.is_object()) {
+    vt += " (";
+    for (int k = 0; k < 3; ++k)
+      vt += std::string(k ? ", " : "") + axes[k] + " " + str(at(verdict, {axes[k], "result"}));
+    vt += ")";
+    const auto& reasons_v = at(verdict, {"reasons"});
+    if (reasons_v.is_array() && !reasons_v.empty() && reasons_v[0].is_string()) {
+      std::string r = reasons_v[0].get<std::string>();
+      if (r.size() > 60) r = utf8_prefix(r, 57) + "...";
+      vt += ": " + r;
     }
   }
+  row(s, "Verdict", vt);
+  if (at(stats, {"marks"}).is_array()) {
+    const auto& marks = at(stats, {"marks"});
+    std::string m = std::to_string(
+        at(stats, {"marks_total"}).is_number() ? u64(at(stats, {"marks_total"})) : marks.size());
+    if (!marks.empty()) {
+      const auto& lm = marks.back();
+      m += ", last " + str(at(lm, {"utc"})) + " \"" + str(at(lm, {"text"}), "") + "\"";
+    }
+    row(s, "Marks", m);
+  }
+}
+
+}  // namespace
+
+std::string format_status_summary(const nlohmann::json& status_reply,
+                                  const nlohmann::json& stats_reply) {
+  const nlohmann::json& st = payload(status_reply);
+  const nlohmann::json& stats = stats_reply.is_object() ? stats_document(stats_reply) : stats_reply;
+  std::string s;
+
+  daemon_rows(s, st);
+  acquisition_rows(s, st);
+  session_rows(s, st);
+  stats_rows(s, stats);
   const auto& sock = at(st, {"socket"});
   if (sock.is_object())
     row(s, "Socket",
@@ -567,6 +583,32 @@ std::string stats_text(const nlohmann::json& doc, std::ostream& err) {
   return format_status_text(doc);
 }
 
+/// The request's line, and for a person's status summary the stats request's after it.
+std::string request_lines(const CtlRequest& req, bool summary) {
+  std::string lines = format_control_request(req) + "\n";
+  if (summary) {
+    CtlRequest stats_req = req;
+    stats_req.command = ControlCommand::stats;
+    lines += format_control_request(stats_req) + "\n";
+  }
+  return lines;
+}
+
+/// A one-reply command's reply: the line itself with --json, else the command's text.
+void print_reply(const CtlRequest& req, const std::string& line, const nlohmann::json& reply,
+                 std::ostream& out, std::ostream& err) {
+  if (req.json) {
+    out << line << "\n";
+  } else if (req.command == ControlCommand::stats) {
+    out << stats_text(stats_document(reply), err);
+  } else if (req.command == ControlCommand::sessions) {
+    out << format_sessions_text(reply);
+  } else {
+    out << format_status_text(reply);
+  }
+  out << std::flush;
+}
+
 }  // namespace
 
 int run_request(int fd, const CtlRequest& req, std::ostream& out, std::ostream& err, bool tty,
@@ -576,12 +618,7 @@ int run_request(int fd, const CtlRequest& req, std::ostream& out, std::ostream& 
   // The person's status summary also shows the samples and figures: the stats document, asked
   // for on the same connection (the status document stays cheap for the daemon to build).
   const bool summary = req.command == ControlCommand::status && !req.json;
-  std::string lines = format_control_request(req) + "\n";
-  if (summary) {
-    CtlRequest stats_req = req;
-    stats_req.command = ControlCommand::stats;
-    lines += format_control_request(stats_req) + "\n";
-  }
+  const std::string lines = request_lines(req, summary);
   std::optional<nlohmann::json> status_reply;  // summary: the first of its two replies
   // summary: a reply that did not come shows the status without the figures, and fails.
   const auto status_only = [&] {
@@ -652,16 +689,7 @@ int run_request(int fd, const CtlRequest& req, std::ostream& out, std::ostream& 
       return 0;
     }
     if (!watch) {
-      if (req.json) {
-        out << line << "\n";
-      } else if (req.command == ControlCommand::stats) {
-        out << stats_text(stats_document(reply), err);
-      } else if (req.command == ControlCommand::sessions) {
-        out << format_sessions_text(reply);
-      } else {
-        out << format_status_text(reply);
-      }
-      out << std::flush;
+      print_reply(req, line, reply, out, err);
       return 0;
     }
     if (req.json) {
