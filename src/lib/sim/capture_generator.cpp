@@ -26,6 +26,47 @@ constexpr std::int64_t ns_of(double s) {
   return static_cast<std::int64_t>(s * 1e9);
 }
 
+/// The capture's metadata: the simulated device, its rate and the seed.
+CaptureMetadata capture_metadata(const GeneratorConfig& cfg) {
+  char rate[32];
+  std::snprintf(rate, sizeof rate, "%g", cfg.rate_hz);
+  return {{"device", "nightsky-sim"},
+          {"baud", "115200"},
+          {"generator", "nightsky-sim capture generator"},
+          {"rate_hz", rate},
+          {"seed", std::to_string(cfg.sky.seed)}};
+}
+
+/// Closes the capture and renames it over its path; throws if any record was not written.
+void close_and_commit(CaptureWriter& writer, AtomicOutput& out, const std::string& path) {
+  writer.close();
+  if (writer.status().last_errno != 0 && writer.status().backlog_bytes > 0)
+    throw std::runtime_error("could not write " + path);
+  if (writer.status().dropped_records > 0)
+    throw std::runtime_error("could not write " + path + ": " +
+                             std::to_string(writer.status().dropped_records) + " records lost");
+  if (auto c = out.commit(); !c) throw std::runtime_error(c.error().message);
+}
+
+/// The sky's truth with the night's parameters and the faults asked and injected.
+nlohmann::json truth_json(const GeneratorConfig& cfg, nlohmann::json truth,
+                          const InjectedCounts& injected) {
+  truth["start_utc"] = format_utc_iso(cfg.start);
+  truth["duration_s"] = cfg.duration_s;
+  truth["rate_hz"] = cfg.rate_hz;
+  if (cfg.leap_midnight) truth["leap_midnight_utc"] = format_utc_iso(*cfg.leap_midnight);
+  if (cfg.gap_s > 0.0) truth["gap"] = {{"start_s", cfg.gap_start_s}, {"duration_s", cfg.gap_s}};
+  truth["injected"] = injected.to_json();
+  truth["faults"] = {{"outlier", cfg.faults.outlier},
+                     {"invalid", cfg.faults.invalid},
+                     {"crc", cfg.faults.crc},
+                     {"timeout", cfg.faults.timeout},
+                     {"nack", cfg.faults.nack},
+                     {"junk", cfg.faults.junk},
+                     {"max_chunk", cfg.faults.max_chunk}};
+  return truth;
+}
+
 }  // namespace
 
 GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& path) {
@@ -35,14 +76,7 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
   if (!out) throw std::runtime_error(out.error().message);
   const std::string write_path =
       out->target().to_stdout ? "/proc/self/fd/" + std::to_string(out->fd()) : out->temp_path();
-  char rate[32];
-  std::snprintf(rate, sizeof rate, "%g", cfg.rate_hz);
-  const CaptureMetadata meta = {{"device", "nightsky-sim"},
-                                {"baud", "115200"},
-                                {"generator", "nightsky-sim capture generator"},
-                                {"rate_hz", rate},
-                                {"seed", std::to_string(cfg.sky.seed)}};
-  auto opened = CaptureWriter::open(write_path, meta);
+  auto opened = CaptureWriter::open(write_path, capture_metadata(cfg));
   if (!opened) throw std::runtime_error(opened.error().to_string());
   CaptureWriter& writer = opened.value();
   Emitter emit{writer};
@@ -102,31 +136,12 @@ GeneratorResult generate_capture(const GeneratorConfig& cfg, const std::string& 
     if (cfg.leap_midnight && t_req >= cfg.leap_midnight->ns) t_req -= kNsPerSecond;
     transact(t_req, combination);
   }
-  writer.close();
-  if (writer.status().last_errno != 0 && writer.status().backlog_bytes > 0)
-    throw std::runtime_error("could not write " + path);
-  if (writer.status().dropped_records > 0)
-    throw std::runtime_error("could not write " + path + ": " +
-                             std::to_string(writer.status().dropped_records) + " records lost");
-  if (auto c = out->commit(); !c) throw std::runtime_error(c.error().message);
+  close_and_commit(writer, *out, path);
 
   GeneratorResult res;
   res.records = emit.records;
   res.injected = tracker.counts();
-  res.truth = tracker.sky().truth_json();
-  res.truth["start_utc"] = format_utc_iso(cfg.start);
-  res.truth["duration_s"] = cfg.duration_s;
-  res.truth["rate_hz"] = cfg.rate_hz;
-  if (cfg.leap_midnight) res.truth["leap_midnight_utc"] = format_utc_iso(*cfg.leap_midnight);
-  if (cfg.gap_s > 0.0) res.truth["gap"] = {{"start_s", cfg.gap_start_s}, {"duration_s", cfg.gap_s}};
-  res.truth["injected"] = res.injected.to_json();
-  res.truth["faults"] = {{"outlier", cfg.faults.outlier},
-                         {"invalid", cfg.faults.invalid},
-                         {"crc", cfg.faults.crc},
-                         {"timeout", cfg.faults.timeout},
-                         {"nack", cfg.faults.nack},
-                         {"junk", cfg.faults.junk},
-                         {"max_chunk", cfg.faults.max_chunk}};
+  res.truth = truth_json(cfg, tracker.sky().truth_json(), res.injected);
   return res;
 }
 

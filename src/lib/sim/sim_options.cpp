@@ -13,9 +13,9 @@ bool inserted_leap_second_before(UtcNs midnight) {
              before.tai_minus_utc_s(UtcNs{midnight.ns - 3600 * kNsPerSecond}) >
          0.5;
 }
-}  // namespace
 
-void add_model_options(CLI::App& app, SimOptions& o) {
+/// The night, the rate and where the tracker looks: start, site and mounting.
+void add_site_options(CLI::App& app, SimOptions& o) {
   GeneratorConfig& g = o.gen;
   app.add_option("--start", o.start_iso, "UTC start of the night (ISO 8601)")
       ->capture_default_str();
@@ -31,6 +31,12 @@ void add_model_options(CLI::App& app, SimOptions& o) {
       ->capture_default_str();
   app.add_option("--roll-deg", g.sky.mounting.roll_deg, "roll about the boresight")
       ->capture_default_str();
+}
+
+/// The error model: white, slow, drift, the pixel and FOV bands, the thermal error and the
+/// detector temperature it follows.
+void add_error_model_options(CLI::App& app, SimOptions& o) {
+  GeneratorConfig& g = o.gen;
   app.add_option("--noise-arcsec", o.noise, "white error 1-sigma per body axis: X Y Z")
       ->expected(3);
   app.add_option("--slow-arcsec", o.slow, "slow sinusoidal error amplitude per axis: X Y Z")
@@ -69,12 +75,22 @@ void add_model_options(CLI::App& app, SimOptions& o) {
   app.add_option("--temp-period-s", tp.period_s, "sine: the period")->capture_default_str();
   app.add_option("--temp-rate-degC-per-h", tp.rate_degC_per_h, "ramp: the rate")
       ->capture_default_str();
+}
+
+/// Events in the night: a leap second, a gap without samples.
+void add_night_events_options(CLI::App& app, SimOptions& o) {
+  GeneratorConfig& g = o.gen;
   app.add_option("--leap-midnight", o.leap_midnight_iso,
                  "0h UTC after an inserted leap second inside the night (e.g. "
                  "2017-01-01T00:00:00Z): the host's tags repeat 23:59:59 as Linux's do");
   app.add_option("--gap-start-s", g.gap_start_s, "start of a gap without samples (after --start)")
       ->capture_default_str();
   app.add_option("--gap-s", g.gap_s, "length of that gap (0: none)")->capture_default_str();
+}
+
+/// The faults drawn per reply.
+void add_fault_options(CLI::App& app, SimOptions& o) {
+  GeneratorConfig& g = o.gen;
   app.add_option("--outliers", g.faults.outlier, "probability of a misidentified solution")
       ->capture_default_str();
   app.add_option("--invalid", g.faults.invalid, "probability of a non-consistent solution")
@@ -88,6 +104,12 @@ void add_model_options(CLI::App& app, SimOptions& o) {
       ->capture_default_str();
   app.add_option("--max-chunk", g.faults.max_chunk, "image bytes per reply frame (0: one frame)")
       ->capture_default_str();
+}
+
+/// The observations' conventions and the clocks: aberration, quaternion order and
+/// direction, inertial frame, the host clock's offset and the sky's UT1-UTC.
+void add_convention_options(CLI::App& app, SimOptions& o) {
+  GeneratorConfig& g = o.gen;
   app.add_option("--aberration", o.aberration, "annual aberration in the observations: annual|none")
       ->capture_default_str();
   app.add_option("--quaternion-order", o.order, "scalar-first|scalar-last")->capture_default_str();
@@ -98,6 +120,12 @@ void add_model_options(CLI::App& app, SimOptions& o) {
       ->capture_default_str();
   app.add_option("--dut1-true-s", g.sky.dut1_true_s, "true UT1-UTC of the simulated sky")
       ->capture_default_str();
+}
+
+/// The tracker itself: telemetry, identification, the random seed and which reading of the
+/// public sources it follows.
+void add_tracker_options(CLI::App& app, SimOptions& o) {
+  GeneratorConfig& g = o.gen;
   app.add_flag("--telemetry", g.telemetry, "select hardware telemetry (detector temperature)");
   app.add_option("--ident", g.ident,
                  "the PING reply's identification string, sent as the bytes given (any bytes: "
@@ -121,6 +149,17 @@ void add_model_options(CLI::App& app, SimOptions& o) {
                  "a slow INIT: requests within this many ms after an INIT are not answered")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+}
+
+}  // namespace
+
+void add_model_options(CLI::App& app, SimOptions& o) {
+  add_site_options(app, o);
+  add_error_model_options(app, o);
+  add_night_events_options(app, o);
+  add_fault_options(app, o);
+  add_convention_options(app, o);
+  add_tracker_options(app, o);
 }
 
 void finish_model_options(SimOptions& o) {
