@@ -10,6 +10,8 @@
 #include <chrono>
 #include <cstring>
 #include <memory>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "nightsky/core/unique_fd.hpp"
@@ -135,6 +137,90 @@ Expected<void, CaptureError> compare_streams(int zfd, const std::string& zname, 
   return {};
 }
 
+/// Why a step of archive_capture failed: the message and the errno (0: none).
+struct StepFailure {
+  std::string message;
+  int err = 0;
+};
+
+/// Compresses in_fd (plain_bytes long) into out_fd (the .tmp), streaming, with a checksum;
+/// the bytes written are added to `written`.
+std::optional<StepFailure> compress_into(int in_fd, int out_fd, const std::string& tmp,
+                                         std::uint64_t plain_bytes, const ArchiveOptions& options,
+                                         std::uint64_t& written) {
+  std::unique_ptr<ZSTD_CCtx, CCtxFree> c(ZSTD_createCCtx());
+  if (!c) return StepFailure{"cannot create a zstd encoder"};
+  const auto set = [&](ZSTD_cParameter p, int v) {
+    return !ZSTD_isError(ZSTD_CCtx_setParameter(c.get(), p, v));
+  };
+  if (!set(ZSTD_c_compressionLevel, options.level) || !set(ZSTD_c_checksumFlag, 1) ||
+      ZSTD_isError(ZSTD_CCtx_setPledgedSrcSize(c.get(), plain_bytes))) {
+    return StepFailure{"bad zstd parameters (level " + std::to_string(options.level) + ")"};
+  }
+  std::vector<char> in_buf(std::max<std::size_t>(options.read_bytes, 4096));
+  std::vector<char> out_buf(ZSTD_CStreamOutSize());
+  const auto write_all = [&](const char* p, std::size_t n) -> bool {
+    while (n > 0) {
+      const ssize_t w = options.write_fn ? options.write_fn(out_fd, p, n) : ::write(out_fd, p, n);
+      if (w < 0) {
+        if (errno == EINTR) continue;
+        return false;
+      }
+      if (w == 0) {  // not expected from a regular file; do not spin
+        errno = EIO;
+        return false;
+      }
+      p += w;
+      n -= static_cast<std::size_t>(w);
+      written += static_cast<std::uint64_t>(w);
+    }
+    return true;
+  };
+  for (bool last = false; !last;) {
+    const ssize_t n = read_full(in_fd, in_buf.data(), in_buf.size());
+    if (n < 0) return StepFailure{"cannot read", errno};
+    last = n == 0;
+    ZSTD_inBuffer in{in_buf.data(), static_cast<std::size_t>(n), 0};
+    const ZSTD_EndDirective mode = last ? ZSTD_e_end : ZSTD_e_continue;
+    for (;;) {
+      ZSTD_outBuffer o{out_buf.data(), out_buf.size(), 0};
+      const std::size_t r = ZSTD_compressStream2(c.get(), &o, &in, mode);
+      if (ZSTD_isError(r)) {
+        // srcSize_wrong: the capture grew or shrank while it was read.
+        return StepFailure{std::string("zstd compression failed (") + ZSTD_getErrorName(r) +
+                           "; was the capture still being written?)"};
+      }
+      if (o.pos > 0) {
+        if (!write_all(out_buf.data(), o.pos)) return StepFailure{"cannot write " + tmp, errno};
+        if (options.step_hook) options.step_hook(ArchiveStep::chunk_written);
+      }
+      if (last ? r == 0 : in.pos == in.size) break;
+    }
+  }
+  return std::nullopt;
+}
+
+/// Reads the .tmp back through a new descriptor and compares it with the capture, read again
+/// from its start; the capture must not have changed (size, mtime) since `st`.
+std::optional<StepFailure> verify_tmp(const std::string& tmp, int plain_fd, const std::string& path,
+                                      const struct stat& st) {
+  {
+    UniqueFd z(::open(tmp.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC));
+    if (!z) return StepFailure{"cannot reopen " + tmp, errno};
+    if (::lseek(plain_fd, 0, SEEK_SET) != 0) return StepFailure{"cannot seek", errno};
+    if (auto v = compare_streams(z.get(), tmp, plain_fd, path); !v) {
+      return StepFailure{"verification failed: " + v.error().to_string()};
+    }
+  }
+  struct stat st2 {};
+  if (::fstat(plain_fd, &st2) != 0) return StepFailure{"cannot stat", errno};
+  if (st2.st_size != st.st_size || st2.st_mtim.tv_sec != st.st_mtim.tv_sec ||
+      st2.st_mtim.tv_nsec != st.st_mtim.tv_nsec) {
+    return StepFailure{"changed while it was archived (still being written?)"};
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::string_view to_string(ArchiveStep step) noexcept {
@@ -224,56 +310,9 @@ Expected<ArchiveResult, CaptureError> archive_capture(const std::string& path,
 
   // 2. Compress, streaming.
   const double t0 = now_s();
-  std::unique_ptr<ZSTD_CCtx, CCtxFree> c(ZSTD_createCCtx());
-  if (!c) return fail_tmp("cannot create a zstd encoder");
-  const auto set = [&](ZSTD_cParameter p, int v) {
-    return !ZSTD_isError(ZSTD_CCtx_setParameter(c.get(), p, v));
-  };
-  if (!set(ZSTD_c_compressionLevel, options.level) || !set(ZSTD_c_checksumFlag, 1) ||
-      ZSTD_isError(ZSTD_CCtx_setPledgedSrcSize(c.get(), res.plain_bytes))) {
-    return fail_tmp("bad zstd parameters (level " + std::to_string(options.level) + ")");
-  }
-  std::vector<char> in_buf(std::max<std::size_t>(options.read_bytes, 4096));
-  std::vector<char> out_buf(ZSTD_CStreamOutSize());
-  const auto write_all = [&](const char* p, std::size_t n) -> bool {
-    while (n > 0) {
-      const ssize_t w =
-          options.write_fn ? options.write_fn(out.get(), p, n) : ::write(out.get(), p, n);
-      if (w < 0) {
-        if (errno == EINTR) continue;
-        return false;
-      }
-      if (w == 0) {  // not expected from a regular file; do not spin
-        errno = EIO;
-        return false;
-      }
-      p += w;
-      n -= static_cast<std::size_t>(w);
-      res.compressed_bytes += static_cast<std::uint64_t>(w);
-    }
-    return true;
-  };
-  for (bool last = false; !last;) {
-    const ssize_t n = read_full(plain.get(), in_buf.data(), in_buf.size());
-    if (n < 0) return fail_tmp("cannot read", errno);
-    last = n == 0;
-    ZSTD_inBuffer in{in_buf.data(), static_cast<std::size_t>(n), 0};
-    const ZSTD_EndDirective mode = last ? ZSTD_e_end : ZSTD_e_continue;
-    for (;;) {
-      ZSTD_outBuffer o{out_buf.data(), out_buf.size(), 0};
-      const std::size_t r = ZSTD_compressStream2(c.get(), &o, &in, mode);
-      if (ZSTD_isError(r)) {
-        // srcSize_wrong: the capture grew or shrank while it was read.
-        return fail_tmp(std::string("zstd compression failed (") + ZSTD_getErrorName(r) +
-                        "; was the capture still being written?)");
-      }
-      if (o.pos > 0) {
-        if (!write_all(out_buf.data(), o.pos)) return fail_tmp("cannot write " + tmp, errno);
-        step(ArchiveStep::chunk_written);
-      }
-      if (last ? r == 0 : in.pos == in.size) break;
-    }
-  }
+  if (auto f = compress_into(plain.get(), out.get(), tmp, res.plain_bytes, options,
+                             res.compressed_bytes))
+    return fail_tmp(std::move(f->message), f->err);
   step(ArchiveStep::compressed);
   if (::fsync(out.get()) != 0) return fail_tmp("cannot fsync " + tmp, errno);
   res.compress_s = now_s() - t0;
@@ -284,20 +323,8 @@ Expected<ArchiveResult, CaptureError> archive_capture(const std::string& path,
   const double t1 = now_s();
   (void)::posix_fadvise(out.get(), 0, 0, POSIX_FADV_DONTNEED);
   out.reset();
-  {
-    UniqueFd z(::open(tmp.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC));
-    if (!z) return fail_tmp("cannot reopen " + tmp, errno);
-    if (::lseek(plain.get(), 0, SEEK_SET) != 0) return fail_tmp("cannot seek", errno);
-    if (auto v = compare_streams(z.get(), tmp, plain.get(), path); !v) {
-      return fail_tmp("verification failed: " + v.error().to_string());
-    }
-  }
-  struct stat st2 {};
-  if (::fstat(plain.get(), &st2) != 0) return fail_tmp("cannot stat", errno);
-  if (st2.st_size != st.st_size || st2.st_mtim.tv_sec != st.st_mtim.tv_sec ||
-      st2.st_mtim.tv_nsec != st.st_mtim.tv_nsec) {
-    return fail_tmp("changed while it was archived (still being written?)");
-  }
+  if (auto f = verify_tmp(tmp, plain.get(), path, st))
+    return fail_tmp(std::move(f->message), f->err);
   res.verify_s = now_s() - t1;
   step(ArchiveStep::verified);
 

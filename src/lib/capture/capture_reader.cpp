@@ -392,6 +392,49 @@ class ZstdAhead {
   std::thread thread_;
 };
 
+/// Decodes the 2 nb hex digits at `hex` into nb bytes at `out`; the result has high bits set
+/// (kBadNibble) if any digit is not hex. Eight bytes at a time (SSE2), else four (SWAR), else
+/// byte-wise. The last few bytes are done by one more block ending at nb, overlapping the
+/// previous one: it rewrites those bytes with the same values and re-checks the same characters.
+/// Inlined into the reader's hot path (parse_record), as it was written there.
+[[gnu::always_inline]] inline unsigned decode_hex_bytes(const char* hex, std::size_t nb,
+                                                        std::uint8_t* out) noexcept {
+  const auto* s = reinterpret_cast<const unsigned char*>(hex);
+  unsigned bad = 0;
+  std::size_t k = 0;
+#if defined(__SSE2__)
+  if (nb >= 8) {
+    for (; k + 8 <= nb; k += 8) {
+      if (!decode_sixteen_hex(hex + 2 * k, out + k)) bad = kBadNibble;
+    }
+    if (k < nb && !decode_sixteen_hex(hex + 2 * (nb - 8), out + nb - 8)) {
+      bad = kBadNibble;
+    }
+    k = nb;
+  }
+#endif
+  if constexpr (kSwar) {
+    if (nb - k >= 4) {
+      std::uint64_t bad_bits = 0;
+      const auto four_at = [&](std::size_t at) {
+        const std::uint32_t four = decode_eight_hex(load_word(hex + 2 * at), bad_bits);
+        std::memcpy(out + at, &four, sizeof four);
+      };
+      for (; k + 4 <= nb; k += 4) four_at(k);
+      if (k < nb) four_at(nb - 4);
+      k = nb;
+      if (bad_bits != 0) bad = kBadNibble;
+    }
+  }
+  for (; k < nb; ++k) {
+    const unsigned hi = kHex[s[2 * k]];
+    const unsigned lo = kHex[s[2 * k + 1]];
+    bad |= hi | lo;
+    out[k] = static_cast<std::uint8_t>((hi << 4) | lo);
+  }
+  return bad;
+}
+
 }  // namespace
 
 struct CaptureReader::Impl {
@@ -881,43 +924,8 @@ struct CaptureReader::Impl {
     }
     const std::size_t nb = rest.size() / 2;
     rec.bytes.resize(nb);
-    std::uint8_t* out = rec.bytes.data();
     const auto* s = reinterpret_cast<const unsigned char*>(rest.data());
-    unsigned bad = 0;
-    std::size_t k = 0;
-    // Eight bytes at a time (SSE2), else four (SWAR), else byte-wise. The last few bytes are
-    // done by one more block ending at nb, overlapping the previous one: it rewrites those
-    // bytes with the same values and re-checks the same characters.
-#if defined(__SSE2__)
-    if (nb >= 8) {
-      for (; k + 8 <= nb; k += 8) {
-        if (!decode_sixteen_hex(rest.data() + 2 * k, out + k)) bad = kBadNibble;
-      }
-      if (k < nb && !decode_sixteen_hex(rest.data() + 2 * (nb - 8), out + nb - 8)) {
-        bad = kBadNibble;
-      }
-      k = nb;
-    }
-#endif
-    if constexpr (kSwar) {
-      if (nb - k >= 4) {
-        std::uint64_t bad_bits = 0;
-        const auto four_at = [&](std::size_t at) {
-          const std::uint32_t four = decode_eight_hex(load_word(rest.data() + 2 * at), bad_bits);
-          std::memcpy(out + at, &four, sizeof four);
-        };
-        for (; k + 4 <= nb; k += 4) four_at(k);
-        if (k < nb) four_at(nb - 4);
-        k = nb;
-        if (bad_bits != 0) bad = kBadNibble;
-      }
-    }
-    for (; k < nb; ++k) {
-      const unsigned hi = kHex[s[2 * k]];
-      const unsigned lo = kHex[s[2 * k + 1]];
-      bad |= hi | lo;
-      out[k] = static_cast<std::uint8_t>((hi << 4) | lo);
-    }
+    const unsigned bad = decode_hex_bytes(rest.data(), nb, rec.bytes.data());
     if ((bad & 0xF0U) != 0) {  // only kBadNibble has high bits set: report the first one
       std::size_t at = 0;
       while (kHex[s[at]] != kBadNibble) ++at;

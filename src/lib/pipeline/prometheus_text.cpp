@@ -119,18 +119,9 @@ void error_std(const json& error_block, const std::string& window, std::vector<S
   }
 }
 
-}  // namespace
-
-std::optional<int> prometheus_verdict_value(std::string_view result) {
-  if (result == "pass") return 1;
-  if (result == "inconclusive") return 0;
-  if (result == "fail") return -1;
-  return std::nullopt;
-}
-
-std::string format_prometheus_textfile(const json& stats, UtcNs now) {
-  Textfile t;
-
+/// The night's figures: samples by outcome, the std per axis and window, the specification
+/// and the verdict per axis.
+void add_figure_families(Textfile& t, const json& stats) {
   std::vector<Sample> samples;
   if (const json* a = find(stats, {"samples", "accepted"}); a && a->is_number())
     samples.push_back({{{"result", "accepted"}}, integer(*a)});
@@ -175,7 +166,10 @@ std::string format_prometheus_textfile(const json& stats, UtcNs now) {
            "Verdict per axis against the specification at 95 % confidence: 1 pass, 0 "
            "inconclusive, -1 fail (absent before there is one).",
            verdicts);
+}
 
+/// The link's, the clock's, the device's and the capture's health, and the tracker's identity.
+void add_health_families(Textfile& t, const json& stats, UtcNs now) {
   if (const json* s = find(stats, {"clock", "synchronised"}); s && s->is_boolean()) {
     t.family("nightsky_clock_synchronised", "gauge",
              "1 when the kernel said the system clock was synchronised at the latest clock "
@@ -227,6 +221,21 @@ std::string format_prometheus_textfile(const json& stats, UtcNs now) {
              "Always 1; the tracker's identification (PING reply) as a label.",
              {{{{"ident", id->get<std::string>()}}, "1"}});
   }
+}
+
+}  // namespace
+
+std::optional<int> prometheus_verdict_value(std::string_view result) {
+  if (result == "pass") return 1;
+  if (result == "inconclusive") return 0;
+  if (result == "fail") return -1;
+  return std::nullopt;
+}
+
+std::string format_prometheus_textfile(const json& stats, UtcNs now) {
+  Textfile t;
+  add_figure_families(t, stats);
+  add_health_families(t, stats, now);
   t.family("nightsky_build_info", "gauge", "Always 1; the version of nightsky as a label.",
            {{{{"version", NIGHTSKY_VERSION}}, "1"}});
   return t.take();

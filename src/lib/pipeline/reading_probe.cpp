@@ -50,6 +50,61 @@ ImageBaseEvidence judge_image_base(std::span<const CaptureRecord> records, Pipel
   return e;
 }
 
+/// How well the records read under convention c (cfg otherwise) follow the Earth's rate.
+ConventionEvidence judge_convention(std::span<const CaptureRecord> records,
+                                    const PipelineConfig& cfg, const TrackerConvention& c) {
+  PipelineConfig cc = cfg;
+  cc.tracker.convention = c;
+  ConventionEvidence e;
+  e.convention = c;
+  Pipeline p(cc, Pipeline::Source::replay);
+  run(records, cc, p, [](const SampleEvent&) {});
+  const EstimatorSummary s = p.summary(Estimator::Scope::without_windows);
+  e.accepted = s.accepted;
+  e.valid = s.accepted + s.rejected[Rejection::outlier];
+  e.rate_rad_s = s.earth_rate.measured_rad_s;
+  e.sigma_rad_s = s.earth_rate.slope_sigma_rad_s;
+  e.relative_error = s.earth_rate.relative_error;
+  const double ref = kEraRateRadPerS;
+  if (e.valid < kMinEvidenceSamples || !e.relative_error || !e.sigma_rad_s) {
+    e.note = "too few valid samples to measure the boresight's rate";
+  } else {
+    e.band = std::max(cc.estimator.earth_rate_tolerance, 5.0 * *e.sigma_rad_s / ref);
+    const bool mostly_outliers = 2 * (e.valid - e.accepted) > e.valid;
+    e.consistent = *e.sigma_rad_s / ref <= kMaxRelativeSigma &&
+                   std::abs(*e.relative_error) <= e.band && !mostly_outliers;
+    if (mostly_outliers) {
+      e.note = "most samples are outliers about one Earth-fixed frame";
+    } else if (std::abs(*e.relative_error) > e.band) {
+      e.note = "the boresight does not move at the Earth's rate";
+    }
+  }
+  return e;
+}
+
+/// Whether the one reading that fits (best) is decided: every other excluded by its rate
+/// (outside its own 5-sigma band) or by its scatter; the others' notes say why, or that they
+/// cannot be excluded yet.
+bool others_excluded(std::vector<ConventionEvidence>& evidence, const ConventionEvidence& best) {
+  bool all_excluded = true;
+  for (ConventionEvidence& e : evidence) {
+    if (&e == &best) continue;
+    if (e.relative_error && std::abs(*e.relative_error) > e.band) continue;
+    if (e.sigma_rad_s && *e.sigma_rad_s >= kScatterRatio * *best.sigma_rad_s) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf,
+                    "the boresight wanders: its rate's sigma is %.0f times that of the reading "
+                    "that fits",
+                    *e.sigma_rad_s / *best.sigma_rad_s);
+      e.note = buf;
+      continue;
+    }
+    all_excluded = false;
+    if (e.note.empty()) e.note = "cannot be excluded yet (poll longer: --duration)";
+  }
+  return all_excluded;
+}
+
 }  // namespace
 
 ReadingAnalysis analyse_readings(std::span<const CaptureRecord> records, const PipelineConfig& base,
@@ -77,35 +132,8 @@ ReadingAnalysis analyse_readings(std::span<const CaptureRecord> records, const P
         conventions.push_back(c);
     }
   }
-  for (const TrackerConvention& c : conventions) {
-    PipelineConfig cc = cfg;
-    cc.tracker.convention = c;
-    ConventionEvidence e;
-    e.convention = c;
-    Pipeline p(cc, Pipeline::Source::replay);
-    run(records, cc, p, [](const SampleEvent&) {});
-    const EstimatorSummary s = p.summary(Estimator::Scope::without_windows);
-    e.accepted = s.accepted;
-    e.valid = s.accepted + s.rejected[Rejection::outlier];
-    e.rate_rad_s = s.earth_rate.measured_rad_s;
-    e.sigma_rad_s = s.earth_rate.slope_sigma_rad_s;
-    e.relative_error = s.earth_rate.relative_error;
-    const double ref = kEraRateRadPerS;
-    if (e.valid < kMinEvidenceSamples || !e.relative_error || !e.sigma_rad_s) {
-      e.note = "too few valid samples to measure the boresight's rate";
-    } else {
-      e.band = std::max(cc.estimator.earth_rate_tolerance, 5.0 * *e.sigma_rad_s / ref);
-      const bool mostly_outliers = 2 * (e.valid - e.accepted) > e.valid;
-      e.consistent = *e.sigma_rad_s / ref <= kMaxRelativeSigma &&
-                     std::abs(*e.relative_error) <= e.band && !mostly_outliers;
-      if (mostly_outliers) {
-        e.note = "most samples are outliers about one Earth-fixed frame";
-      } else if (std::abs(*e.relative_error) > e.band) {
-        e.note = "the boresight does not move at the Earth's rate";
-      }
-    }
-    a.convention.push_back(e);
-  }
+  for (const TrackerConvention& c : conventions)
+    a.convention.push_back(judge_convention(records, cfg, c));
   // One reading fits: every other must be excluded, by its rate (outside its own 5-sigma band)
   // or by its scatter: the same samples read right follow a line with the tracker's noise, read
   // wrong the "boresight" wanders and its rate's sigma is many times larger.
@@ -116,26 +144,8 @@ ReadingAnalysis analyse_readings(std::span<const CaptureRecord> records, const P
       std::none_of(a.convention.begin(), a.convention.end(), [](const ConventionEvidence& e) {
         return e.sigma_rad_s.has_value() && *e.sigma_rad_s / kEraRateRadPerS <= kMaxRelativeSigma;
       });
-  if (fits.size() == 1) {
-    const ConventionEvidence& best = a.convention[fits.front()];
-    bool all_excluded = true;
-    for (ConventionEvidence& e : a.convention) {
-      if (&e == &best) continue;
-      if (e.relative_error && std::abs(*e.relative_error) > e.band) continue;
-      if (e.sigma_rad_s && *e.sigma_rad_s >= kScatterRatio * *best.sigma_rad_s) {
-        char buf[160];
-        std::snprintf(buf, sizeof buf,
-                      "the boresight wanders: its rate's sigma is %.0f times that of the reading "
-                      "that fits",
-                      *e.sigma_rad_s / *best.sigma_rad_s);
-        e.note = buf;
-        continue;
-      }
-      all_excluded = false;
-      if (e.note.empty()) e.note = "cannot be excluded yet (poll longer: --duration)";
-    }
-    if (all_excluded) a.convention_decided = best.convention;
-  }
+  if (fits.size() == 1 && others_excluded(a.convention, a.convention[fits.front()]))
+    a.convention_decided = a.convention[fits.front()].convention;
 
   // Link health and the temperatures under the decided (else configured) reading.
   PipelineConfig fin = cfg;
