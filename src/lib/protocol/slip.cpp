@@ -71,6 +71,11 @@ std::size_t find_fend(const std::uint8_t* p, std::size_t i, std::size_t n) noexc
   return at == nullptr ? n : static_cast<std::size_t>(static_cast<const std::uint8_t*>(at) - p);
 }
 
+/// The byte that FESC followed by b stands for (TFEND: FEND, TFESC: FESC), or -1 for a bad escape.
+int unescaped(std::uint8_t b) noexcept {
+  return b == kTfend ? kFend : b == kTfesc ? kFesc : -1;
+}
+
 }  // namespace
 
 void slip_encode_append(std::span<const std::uint8_t> payload, std::vector<std::uint8_t>& out) {
@@ -189,12 +194,8 @@ void SlipDecoder::feed(std::span<const std::uint8_t> bytes, SlipSink& sink) {
       }
       case State::escape: {
         const std::uint8_t b = p[i];
-        std::uint8_t decoded = 0;
-        if (b == kTfend) {
-          decoded = kFend;
-        } else if (b == kTfesc) {
-          decoded = kFesc;
-        } else {
+        const int decoded = unescaped(b);
+        if (decoded < 0) {
           ++counters_.bad_escapes;
           len_ = 0;
           // A FEND right after FESC still delimits: the next frame starts there.
@@ -211,7 +212,7 @@ void SlipDecoder::feed(std::span<const std::uint8_t> bytes, SlipSink& sink) {
           sink.on_error(SlipError::oversize);
           break;
         }
-        buf_[len_++] = decoded;
+        buf_[len_++] = static_cast<std::uint8_t>(decoded);
         state_ = State::frame;
         break;
       }
