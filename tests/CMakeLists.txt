@@ -1,19 +1,27 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Tiers 1-3 (maths properties, components with fakes, replay of committed captures): one binary.
-file(GLOB_RECURSE NIGHTSKY_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
-add_executable(nightsky_unit_tests ${NIGHTSKY_UNIT_TESTS})
-target_link_libraries(nightsky_unit_tests PRIVATE nightsky::daemon nightsky::campaign nightsky::joint nightsky::report nightsky::sim nightsky_warnings GTest::gtest_main GTest::gmock)
-target_include_directories(nightsky_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(nightsky_unit_tests PRIVATE
+# Tiers 1-3 (maths properties, components with fakes, replay of committed captures): one binary
+# per module, tests/unit/<module>/ -> nightsky_<module>_tests, linking only that module (the ones
+# below it come with it), so the layer guard (include/nightsky/<module>/layer.hpp) applies to the
+# tests as to the code: a test that includes a higher module's header fails to build. A test that
+# needs modules no single one links (e.g. an estimator test on a night the simulator generates)
+# lives in tests/unit/integration, whose binary links what those tests name.
+# tests/support: the shared helpers (each includes only the modules its users link), the test
+# data and source paths, GoogleTest, and ERFA (the reference computations call it directly).
+add_library(nightsky_test_support INTERFACE)
+target_include_directories(nightsky_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(nightsky_test_support INTERFACE
   NIGHTSKY_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   NIGHTSKY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(nightsky_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+target_link_libraries(nightsky_test_support INTERFACE nightsky_warnings GTest::gtest_main
+                      nlohmann_json::nlohmann_json PkgConfig::ERFA)
 
-# The headers (nearly) every test parses, precompiled once per test binary: a test file's own
-# includes still say what it uses, this only saves the compiler re-reading them (about a quarter
-# of a test file's compile time, docs/performance.md).
+# The headers (nearly) every test parses, precompiled once for all the test binaries: a test
+# file's own includes still say what it uses, this only saves the compiler re-reading them. The
+# first test binary builds the header, the others reuse it (REUSE_FROM): the binaries differ only
+# in -D macros (the NIGHTSKY_LAYER_* ones, spdlog's) that none of these headers mentions, which
+# is the condition for GCC to accept a precompiled header.
 option(NIGHTSKY_TEST_PCH "Precompile the test binaries' common headers" ON)
 set(NIGHTSKY_TEST_PCH_HEADERS <gtest/gtest.h> <nlohmann/json.hpp> <Eigen/Core> <Eigen/Geometry>
     <filesystem> <fstream> <optional> <sstream> <string> <vector>)
@@ -22,21 +30,61 @@ set(NIGHTSKY_TEST_PCH_HEADERS <gtest/gtest.h> <nlohmann/json.hpp> <Eigen/Core> <
 # operator+, GCC bugs 105329 and 105651) would fail the -Werror build of the tests; they are
 # turned off for the test binaries only, never for the code the tests test.
 set(NIGHTSKY_TEST_PCH_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds -Wno-stringop-overflow -Wno-restrict>)
-if(NIGHTSKY_TEST_PCH)
-  target_precompile_headers(nightsky_unit_tests PRIVATE ${NIGHTSKY_TEST_PCH_HEADERS})
-  target_compile_options(nightsky_unit_tests PRIVATE ${NIGHTSKY_TEST_PCH_OPTIONS})
-endif()
+set(NIGHTSKY_TEST_PCH_DONOR "")
+function(nightsky_test_pch target)
+  if(NOT NIGHTSKY_TEST_PCH)
+    return()
+  endif()
+  target_compile_options(${target} PRIVATE ${NIGHTSKY_TEST_PCH_OPTIONS})
+  if(NIGHTSKY_TEST_PCH_DONOR)
+    target_precompile_headers(${target} REUSE_FROM ${NIGHTSKY_TEST_PCH_DONOR})
+  else()
+    target_precompile_headers(${target} PRIVATE ${NIGHTSKY_TEST_PCH_HEADERS})
+    set(NIGHTSKY_TEST_PCH_DONOR ${target} PARENT_SCOPE)
+  endif()
+endfunction()
+
+# nightsky_unit_tests(<dir> <libraries>...): tests/unit/<dir>/*.cpp -> nightsky_<dir>_tests.
+function(nightsky_unit_tests dir)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${dir}/*.cpp)
+  add_executable(nightsky_${dir}_tests ${sources})
+  target_link_libraries(nightsky_${dir}_tests PRIVATE ${ARGN} nightsky_test_support)
+  gtest_discover_tests(nightsky_${dir}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  nightsky_test_pch(nightsky_${dir}_tests)
+  set(NIGHTSKY_TEST_PCH_DONOR ${NIGHTSKY_TEST_PCH_DONOR} PARENT_SCOPE)
+endfunction()
+
+# Bottom up, as the modules are (CMakeLists.txt at the top).
+nightsky_unit_tests(core nightsky::core)
+nightsky_unit_tests(earth nightsky::earth)
+nightsky_unit_tests(estimator nightsky::estimator)
+nightsky_unit_tests(protocol nightsky::protocol)
+nightsky_unit_tests(capture nightsky::capture)
+nightsky_unit_tests(pipeline nightsky::pipeline)
+nightsky_unit_tests(config nightsky::config)
+nightsky_unit_tests(report nightsky::report)
+nightsky_unit_tests(control nightsky::control)
+nightsky_unit_tests(sim nightsky::sim)
+nightsky_unit_tests(daemon nightsky::daemon)
+# Across modules: the simulator's nights fed to the estimator, the pipeline, the campaigns, the
+# joint replay and the daemon's request engine; the pipeline's mark log rendered by control.
+nightsky_unit_tests(integration nightsky::report nightsky::daemon nightsky::sim)
+# Every directory of tests/unit has its binary (a new one must be added above).
+file(GLOB NIGHTSKY_UNIT_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/unit/*)
+foreach(d ${NIGHTSKY_UNIT_DIRS})
+  get_filename_component(n ${d} NAME)
+  if(IS_DIRECTORY ${d} AND NOT TARGET nightsky_${n}_tests)
+    message(FATAL_ERROR "tests/unit/${n} has no test binary: add nightsky_unit_tests(${n} ...) in tests/CMakeLists.txt")
+  endif()
+endforeach()
 
 # Tier 4: the real binaries, over pseudo-terminals and sockets.
 file(GLOB_RECURSE NIGHTSKY_E2E_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/*.cpp)
 if(NIGHTSKY_E2E_TESTS)
   add_executable(nightsky_e2e_tests ${NIGHTSKY_E2E_TESTS})
-  target_link_libraries(nightsky_e2e_tests PRIVATE nightsky::daemon nightsky::report nightsky::sim nightsky_warnings GTest::gtest_main)
-  target_include_directories(nightsky_e2e_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(nightsky_e2e_tests PRIVATE nightsky::daemon nightsky::report nightsky::sim nightsky_test_support)
   target_compile_definitions(nightsky_e2e_tests PRIVATE
     NIGHTSKY_BIN_DIR="${PROJECT_BINARY_DIR}"
-    NIGHTSKY_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    NIGHTSKY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     NIGHTSKY_HARDENED_BUILD=$<BOOL:$<AND:$<BOOL:${NIGHTSKY_HARDENING}>,$<NOT:$<BOOL:${NIGHTSKY_SANITIZE}>>,$<NOT:$<BOOL:${NIGHTSKY_FUZZ}>>>>)
   # Most end-to-end tests wait on a daemon, a pty or a browser and run beside the others. Those
   # that measure the daemon's timing at 10-20 Hz (and the libfaketime ones, whose preloaded clock
@@ -50,10 +98,7 @@ if(NIGHTSKY_E2E_TESTS)
                        PROPERTIES TIMEOUT 900 RESOURCE_LOCK cpack)
   gtest_discover_tests(nightsky_e2e_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${NIGHTSKY_E2E_ALONE}"
                        PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
-  if(NIGHTSKY_TEST_PCH)
-    target_precompile_headers(nightsky_e2e_tests PRIVATE ${NIGHTSKY_TEST_PCH_HEADERS})
-    target_compile_options(nightsky_e2e_tests PRIVATE ${NIGHTSKY_TEST_PCH_OPTIONS})
-  endif()
+  nightsky_test_pch(nightsky_e2e_tests)
 endif()
 
 # The build enforces the layers (docs/architecture.md).

@@ -190,7 +190,7 @@ TEST(DaemonAcquisition, ThreeHundredPollsAtTenHzWithFaultsMatchReplay) {
   ASSERT_FALSE(replay.is_discarded()) << replay_out;
   EXPECT_EQ(replay["source"], "replay");
   EXPECT_EQ(replay["config"]["source"], "capture");
-  EXPECT_EQ(nightsky::testing::json_diff(comparable(live), comparable(replay), 1e-9, 1e-9), "");
+  EXPECT_EQ(nightsky::test::json_diff(comparable(live), comparable(replay), 1e-9, 1e-9), "");
   // Issue 21: link.resets too (it was 1 live and 2 in replay: the end of the file after the
   // clean stop's `link closed` was counted as a second reset).
   EXPECT_EQ(live["link"]["resets"], 1);

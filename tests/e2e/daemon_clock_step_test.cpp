@@ -113,7 +113,7 @@ TEST(DaemonClockStep, StepsForwardAndBackAreSegmentsNotOutliersNorNights) {
     j->erase("daemon");
     (*j)["link"].erase("resets");  // replay ends one more stream (the end of the file)
   }
-  EXPECT_EQ(nightsky::testing::json_diff(live, replayed, 1e-12, 0.0), "");
+  EXPECT_EQ(nightsky::test::json_diff(live, replayed, 1e-12, 0.0), "");
 }
 
 }  // namespace

@@ -242,7 +242,7 @@ TEST(DaemonFullDisk, AcquisitionGoesOnAndNoRecordIsLostAcrossAFullDisk) {
   ASSERT_FALSE(replay.is_discarded()) << out;
   EXPECT_EQ(u64(replay, {"samples", "accepted"}), accepted);
   EXPECT_EQ(rejected_total(replay), rejected_total(live));
-  EXPECT_EQ(nightsky::testing::json_diff(comparable(live), comparable(replay), 1e-9, 1e-9), "");
+  EXPECT_EQ(nightsky::test::json_diff(comparable(live), comparable(replay), 1e-9, 1e-9), "");
 }
 
 }  // namespace

@@ -64,17 +64,17 @@ TEST(ReadingReplay, WrongOrderNightReplayedWithSetGivesTheRightNightsFigures) {
   // nights' quaternions agree to the last bit or two, not bit for bit.
   for (const char* k :
        {"samples", "error_arcsec", "axes", "earth_rate", "fixed_frame", "verdict"}) {
-    EXPECT_EQ(nightsky::testing::json_diff(a[k], b[k], 1e-9, 1e-9), "") << k;
+    EXPECT_EQ(nightsky::test::json_diff(a[k], b[k], 1e-9, 1e-9), "") << k;
   }
   // The error classes and the Allan deviation likewise, with 1e-6" for a class whose variance is
   // zero within rounding (its sqrt(1e-16) ~ 1e-8": the square root amplifies the last bits).
   for (const char* k :
        {"error_classes_arcsec", "error_classes_ci95_arcsec", "allan_deviation_arcsec"})
-    EXPECT_EQ(nightsky::testing::json_diff(a[k], b[k], 1e-9, 1e-6), "") << k;
+    EXPECT_EQ(nightsky::test::json_diff(a[k], b[k], 1e-9, 1e-6), "") << k;
   for (const auto& [w, fig] : a["windows"].items()) {
-    EXPECT_EQ(nightsky::testing::json_diff(fig["error_arcsec"], b["windows"][w]["error_arcsec"],
-                                           1e-9, 1e-9),
-              "")
+    EXPECT_EQ(
+        nightsky::test::json_diff(fig["error_arcsec"], b["windows"][w]["error_arcsec"], 1e-9, 1e-9),
+        "")
         << w;
   }
   // The override is visible: the configuration block names the key that differs.

@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-namespace nightsky::testing {
+namespace nightsky::test {
 
 inline std::string json_diff(const nlohmann::json& a, const nlohmann::json& b, double rel_tol,
                              double abs_tol, const std::string& path = "$") {
@@ -37,4 +37,4 @@ inline std::string json_diff(const nlohmann::json& a, const nlohmann::json& b, d
   return a == b ? "" : path + ": " + a.dump() + " vs " + b.dump();
 }
 
-}  // namespace nightsky::testing
+}  // namespace nightsky::test

@@ -15,7 +15,7 @@
 #include "nightsky/sim/mount_motion.hpp"
 #include "nightsky/sim/sky_model.hpp"
 
-namespace nightsky::testing {
+namespace nightsky::test {
 
 struct MountNightSpec {
   std::vector<sim::Mounting> mountings;
@@ -92,4 +92,4 @@ inline Mat3 polar_factor(const Mat3& B) {
   return svd.matrixU() * D * svd.matrixV().transpose();
 }
 
-}  // namespace nightsky::testing
+}  // namespace nightsky::test

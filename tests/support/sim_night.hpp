@@ -7,8 +7,9 @@
 
 #include "nightsky/core/time.hpp"
 #include "nightsky/sim/sky_model.hpp"
+#include "support/utc.hpp"
 
-namespace nightsky::testing {
+namespace nightsky::test {
 
 struct NightSample {
   UtcNs t;
@@ -20,10 +21,6 @@ struct NightSample {
   /// deg C: the temperature the thermo-elastic error (noise.thermal_arcsec_per_degC) follows.
   double detector_temp_degC = 0.0;
 };
-
-inline UtcNs utc(const char* iso) {
-  return *parse_utc_iso(iso);
-}
 
 /// `n` samples every `period_s` from `start`, reported by a SkyModel of `cfg`; every
 /// `outlier_every`-th sample (if > 0) is a misidentification (turned by 0.2-5 deg).
@@ -82,4 +79,4 @@ inline std::vector<NightSample> simulate_night(const sim::SkyConfig& cfg, const 
   return out;
 }
 
-}  // namespace nightsky::testing
+}  // namespace nightsky::test

@@ -14,7 +14,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace nightsky::testing {
+namespace nightsky::test {
 
 using M3 = Eigen::Matrix3d;
 using V3 = Eigen::Vector3d;
@@ -228,4 +228,4 @@ inline double tolerance(double reference) {
   return std::max(0.001, 1e-4 * std::abs(reference));
 }
 
-}  // namespace nightsky::testing
+}  // namespace nightsky::test

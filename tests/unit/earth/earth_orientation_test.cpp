@@ -11,11 +11,11 @@
 #include "nightsky/core/units.hpp"
 #include "nightsky/earth/aberration.hpp"
 #include "nightsky/earth/earth_orientation.hpp"
-#include "support/sim_night.hpp"
 #include "support/two_pass.hpp"
+#include "support/utc.hpp"
 
 using namespace nightsky;
-using nightsky::testing::utc;
+using nightsky::test::utc;
 
 TEST(TimeScales, LeapSecondsFromErfa) {
   TimeScales ts;
@@ -124,8 +124,8 @@ TEST(EarthOrientation, MatchesErfaOneCallMatrix) {
   cfg.yp_arcsec = 0.31;
   cfg.dut1_s = -0.3;
   EarthOrientation eo(cfg);
-  const nightsky::testing::RefSample s{utc("2026-06-01T03:04:05.678Z").ns, Mat3::Identity()};
-  const Mat3 ref = nightsky::testing::ref_M(s, false, cfg.dut1_s, cfg.xp_arcsec, cfg.yp_arcsec)
+  const nightsky::test::RefSample s{utc("2026-06-01T03:04:05.678Z").ns, Mat3::Identity()};
+  const Mat3 ref = nightsky::test::ref_M(s, false, cfg.dut1_s, cfg.xp_arcsec, cfg.yp_arcsec)
                        .transpose();  // C_itrs_gcrs
   EXPECT_LT(rad_to_arcsec(so3_log(eo.C_itrs_gcrs_full(UtcNs{s.t_ns}) * ref.transpose()).norm()),
             1e-6);

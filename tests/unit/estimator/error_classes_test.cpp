@@ -558,7 +558,7 @@ double thread_cpu_s() {
 }  // namespace
 
 // Hand-run throughput loop (not a test: it asserts nothing):
-//   nightsky_unit_tests --gtest_also_run_disabled_tests --gtest_filter='*DISABLED_Throughput*'
+//   nightsky_estimator_tests --gtest_also_run_disabled_tests --gtest_filter='*DISABLED_Throughput*'
 TEST(ErrorClasses, DISABLED_ThroughputNsPerSample) {
   const std::size_t n = 1u << 23;
   std::vector<Vec3> e(4096);

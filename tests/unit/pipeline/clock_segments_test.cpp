@@ -92,8 +92,8 @@ TEST_P(ClockSegments, EachSegmentHasTheFiguresOfItsRecordsAlone) {
   EXPECT_EQ(s1["samples"]["accepted"], second["samples"]["accepted"]);
   EXPECT_EQ(s0["samples"]["rejected"]["outlier"], first["samples"]["rejected"]["outlier"]);
   EXPECT_EQ(s1["samples"]["rejected"]["outlier"], second["samples"]["rejected"]["outlier"]);
-  EXPECT_EQ(testing::json_diff(s0["error_arcsec"], first["error_arcsec"], 1e-12, 0.0), "");
-  EXPECT_EQ(testing::json_diff(s1["error_arcsec"], second["error_arcsec"], 1e-12, 0.0), "");
+  EXPECT_EQ(test::json_diff(s0["error_arcsec"], first["error_arcsec"], 1e-12, 0.0), "");
+  EXPECT_EQ(test::json_diff(s1["error_arcsec"], second["error_arcsec"], 1e-12, 0.0), "");
   // No outlier flood: the night's outliers are the injected ones of the two parts.
   std::uint64_t outliers = 0;
   for (const auto& s : cs["segments"])
@@ -102,7 +102,7 @@ TEST_P(ClockSegments, EachSegmentHasTheFiguresOfItsRecordsAlone) {
   // The headline is the longer second segment: the top-level figures are its own.
   EXPECT_EQ(cs["headline"], 1);
   EXPECT_EQ(got["samples"]["accepted"], second["samples"]["accepted"]);
-  EXPECT_EQ(testing::json_diff(got["error_arcsec"], second["error_arcsec"], 1e-12, 0.0), "");
+  EXPECT_EQ(test::json_diff(got["error_arcsec"], second["error_arcsec"], 1e-12, 0.0), "");
   EXPECT_EQ(got["verdict"], second["verdict"]);
   EXPECT_EQ(got["first_utc"], second["first_utc"]);
 }
@@ -118,7 +118,7 @@ TEST_P(ClockSegments, ReplayOfTheRecordsGivesTheLiveDocument) {
   json r = replay.stats_json();
   l.erase("source");
   r.erase("source");
-  EXPECT_EQ(testing::json_diff(l, r, 0.0, 0.0), "");
+  EXPECT_EQ(test::json_diff(l, r, 0.0, 0.0), "");
 }
 
 INSTANTIATE_TEST_SUITE_P(Steps, ClockSegments, ::testing::Values(3600.0, -600.0));
@@ -137,7 +137,7 @@ TEST(ClockSegments, TheEarlierSegmentIsTheHeadlineWhileItIsLonger) {
   const json first = run(before);
   EXPECT_EQ(got["clock_segments"]["headline"], 0);
   EXPECT_EQ(got["samples"]["accepted"], first["samples"]["accepted"]);
-  EXPECT_EQ(testing::json_diff(got["error_arcsec"], first["error_arcsec"], 1e-12, 0.0), "");
+  EXPECT_EQ(test::json_diff(got["error_arcsec"], first["error_arcsec"], 1e-12, 0.0), "");
 }
 
 TEST(ClockSegments, ARequestAnsweredAcrossTheStepIsRejectedAsClock) {

@@ -43,7 +43,7 @@ std::string write_temp(const std::string& name, const std::string& content) {
 TEST(Replay, CommittedCaptureGivesTheCommittedFigures) {
   const json got = replay_json({kData + "/night-faults.cap"});
   const json want = read_json(kData + "/night-faults.expected.json");
-  EXPECT_EQ(nightsky::testing::json_diff(got, want, 1e-9, 1e-9), "");
+  EXPECT_EQ(nightsky::test::json_diff(got, want, 1e-9, 1e-9), "");
 }
 
 TEST(Replay, RejectionsMatchTheInjectedFaultsExactly) {

@@ -8,7 +8,7 @@
 #include "support/temp_files.hpp"
 
 using namespace nightsky;
-using nightsky::testing::utc;
+using nightsky::test::utc;
 
 TEST(SimDrift, BodyTurnsAtTheConfiguredRateRelativeToItrs) {
   sim::SkyConfig c;

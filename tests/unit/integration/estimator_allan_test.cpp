@@ -8,7 +8,7 @@
 #include "support/sim_night.hpp"
 
 using namespace nightsky;
-using namespace nightsky::testing;
+using namespace nightsky::test;
 
 TEST(EstimatorAllan, WhiteNoiseFallsAsTheSquareRootOfTau) {
   sim::SkyConfig c;

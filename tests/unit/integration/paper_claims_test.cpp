@@ -9,7 +9,7 @@
 #include "support/sim_night.hpp"
 
 using namespace nightsky;
-using namespace nightsky::testing;
+using namespace nightsky::test;
 
 namespace {
 

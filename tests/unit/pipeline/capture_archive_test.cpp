@@ -60,7 +60,7 @@ TEST_F(CaptureArchive, RoundTripReplaysLikeThePlainCapture) {
   EXPECT_FALSE(fs::exists(tmp()));
   EXPECT_TRUE(verify_archive(zst(), kNight));
   EXPECT_EQ(replay_json({zst()}), want);
-  EXPECT_EQ(nightsky::testing::json_diff(
+  EXPECT_EQ(nightsky::test::json_diff(
                 replay_json({zst()}),
                 json::parse(test::read_file(kData + "/night-faults.expected.json")), 1e-9, 1e-9),
             "");

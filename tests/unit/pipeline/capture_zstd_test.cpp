@@ -118,8 +118,8 @@ class CaptureZstd : public ::testing::Test {
 TEST_F(CaptureZstd, CompressedNightReplaysToTheCommittedFigures) {
   const json plain = replay_json({kNight});
   const json packed = replay_json({zst_});
-  EXPECT_EQ(nightsky::testing::json_diff(packed, read_json(kData + "/night-faults.expected.json"),
-                                         1e-9, 1e-9),
+  EXPECT_EQ(nightsky::test::json_diff(packed, read_json(kData + "/night-faults.expected.json"),
+                                      1e-9, 1e-9),
             "");
   EXPECT_EQ(packed, plain);  // to the bit
 }

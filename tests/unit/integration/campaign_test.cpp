@@ -36,7 +36,7 @@ constexpr double kElevationBDeg = 80.01;  ///< 36" between the nights: the mount
 
 sim::GeneratorConfig night_config(const char* start_iso, double elevation_deg, unsigned seed) {
   sim::GeneratorConfig g;
-  g.start = nightsky::testing::utc(start_iso);
+  g.start = nightsky::test::utc(start_iso);
   g.duration_s = 900.0;
   g.rate_hz = 2.0;
   g.telemetry = true;
@@ -97,7 +97,7 @@ struct Campaign {
     ga.session_id = "2026-12-18T19-00-00Z";
     a1 = (dir / "a-part1.cap").string();
     truth_a = sim::generate_capture(ga, a1).truth;
-    ga.start = nightsky::testing::utc("2026-12-18T19:20:00Z");
+    ga.start = nightsky::test::utc("2026-12-18T19:20:00Z");
     ga.sky.seed = 12;
     a2 = (dir / "a-part2.cap").string();
     sim::generate_capture(ga, a2);
@@ -143,7 +143,7 @@ TEST(CampaignInputs, StateDirectoryGivesItsSessionsOnceAndAnEmptySessionIsMissin
   auto g = night_config("2026-12-19T19:00:00Z", 90.0, 1);
   g.duration_s = 20.0;
   sim::generate_capture(g, (dir / "2026-12-19T19-00-00Z/capture").string());
-  g.start = nightsky::testing::utc("2026-12-18T19:00:00Z");
+  g.start = nightsky::test::utc("2026-12-18T19:00:00Z");
   sim::generate_capture(g, (dir / "2026-12-18T19-00-00Z/capture").string());
   fs::create_directory_symlink(dir / "2026-12-19T19-00-00Z", dir / "current");
   const auto nights = group_campaign_inputs({dir.path});

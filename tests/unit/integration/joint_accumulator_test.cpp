@@ -20,14 +20,14 @@ double tolerance(double v) {
   return std::max(1e-3, 1e-4 * std::abs(v));
 }
 
-using testing::MountNightSpec;
+using test::MountNightSpec;
 
 constexpr double kAs2 = kArcsecPerRad * kArcsecPerRad;
 
 // Every figure equals the two-pass computation over stored samples: errors about the final
 // frames (polar factor of the sum), u_k = R_k^T e_k, covariances from the explicit series.
 TEST(JointAccumulator, MatchesExactTwoPass) {
-  MountNightSpec spec = testing::coaligned_three();
+  MountNightSpec spec = test::coaligned_three();
   // Far apart and noisy, so that the anchor offsets (the first sample's error) are large.
   spec.mountings = {{0.0, 90.0, 0.0}, {90.0, 50.0, 10.0}, {200.0, 70.0, -60.0}};
   spec.sigma_arcsec = {Vec3(20, 10, 150), Vec3(3, 3, 30), Vec3(60, 60, 60)};
@@ -37,7 +37,7 @@ TEST(JointAccumulator, MatchesExactTwoPass) {
   JointAccumulator acc(3, 16);  // small: many block merges
   std::vector<std::vector<Mat3>> kept(3);
   std::vector<double> times;
-  testing::simulate_mount_night(spec, [&](const std::vector<Mat3>& M, const std::vector<UtcNs>& t) {
+  test::simulate_mount_night(spec, [&](const std::vector<Mat3>& M, const std::vector<UtcNs>& t) {
     acc.add(M, t);
     for (std::size_t k = 0; k < 3; ++k) kept[k].push_back(M[k]);
     times.push_back(seconds_between(UtcNs{1797620400000000000}, t[0]) + 0.001);  // mean offset
@@ -47,7 +47,7 @@ TEST(JointAccumulator, MatchesExactTwoPass) {
   for (std::size_t k = 0; k < 3; ++k) {
     Mat3 B = Mat3::Zero();
     for (const Mat3& M : kept[k]) B += M;
-    R[k] = testing::polar_factor(B);
+    R[k] = test::polar_factor(B);
   }
   // Two pass: u per epoch, the 9 x 9 covariance.
   std::vector<Eigen::Matrix<double, 9, 1>> u(n);
@@ -146,13 +146,13 @@ TEST(JointAccumulator, MatchesExactTwoPass) {
 // A tracker with no noise of its own beside noisy ones: its hat variance scatters about zero, and
 // is published as an upper bound, never as a negative or imaginary std.
 TEST(JointAccumulator, InsignificantVarianceIsAnUpperBound) {
-  MountNightSpec spec = testing::coaligned_three();
+  MountNightSpec spec = test::coaligned_three();
   spec.sigma_arcsec = {Vec3(0, 0, 0), Vec3(5, 5, 50), Vec3(5, 5, 50)};
   spec.duration_s = 3600.0;
   JointAccumulator acc(3);
   std::vector<Vec3> sum(3, Vec3::Zero());
   std::vector<std::vector<Mat3>> kept(3);
-  testing::simulate_mount_night(spec, [&](const std::vector<Mat3>& M, const std::vector<UtcNs>& t) {
+  test::simulate_mount_night(spec, [&](const std::vector<Mat3>& M, const std::vector<UtcNs>& t) {
     acc.add(M, t);
     for (std::size_t k = 0; k < 3; ++k) kept[k].push_back(M[k]);
   });
@@ -160,7 +160,7 @@ TEST(JointAccumulator, InsignificantVarianceIsAnUpperBound) {
   for (std::size_t k = 0; k < 3; ++k) {
     Mat3 B = Mat3::Zero();
     for (const Mat3& M : kept[k]) B += M;
-    R[k] = testing::polar_factor(B);
+    R[k] = test::polar_factor(B);
   }
   const JointFigures f = acc.result(R);
   for (std::size_t a = 0; a < 3; ++a) {
@@ -216,17 +216,17 @@ TEST(JointAccumulator, ThreeCoalignedTrackersOwnNoiseAndCoverageOver20Seeds) {
   CoverageResult res;
   constexpr int kSeeds = 20;
   for (int seed = 1; seed <= kSeeds; ++seed) {
-    MountNightSpec spec = testing::coaligned_three();
+    MountNightSpec spec = test::coaligned_three();
     spec.seed = static_cast<std::uint64_t>(seed);
     JointAccumulator acc(3);
     std::vector<Mat3> B(3, Mat3::Zero());
-    const auto common = testing::simulate_mount_night(
+    const auto common = test::simulate_mount_night(
         spec, [&](const std::vector<Mat3>& M, const std::vector<UtcNs>& t) {
           acc.add(M, t);
           for (std::size_t k = 0; k < 3; ++k) B[k] += M[k];
         });
     std::vector<Mat3> R(3);
-    for (std::size_t k = 0; k < 3; ++k) R[k] = testing::polar_factor(B[k]);
+    for (std::size_t k = 0; k < 3; ++k) R[k] = test::polar_factor(B[k]);
     const JointFigures f = acc.result(R, sim::site_C_enu_itrs(spec.site));
     for (std::size_t k = 0; k < 3; ++k) {
       for (std::size_t a = 0; a < 3; ++a) {
@@ -275,7 +275,7 @@ TEST(JointAccumulator, ThreeCoalignedTrackersOwnNoiseAndCoverageOver20Seeds) {
 // Two trackers: the pair's relative std per ITRS axis matches the truth (the sum of the two own
 // covariances in ITRS) within 3 %, and the split is labelled as the equal-trackers assumption.
 TEST(JointAccumulator, TwoTrackersPairRelativeStd) {
-  MountNightSpec spec = testing::coaligned_three();
+  MountNightSpec spec = test::coaligned_three();
   spec.mountings.resize(2);
   spec.sigma_arcsec = {Vec3(5, 5, 55), Vec3(3, 3, 30)};
   double worst = 0.0;
@@ -283,13 +283,12 @@ TEST(JointAccumulator, TwoTrackersPairRelativeStd) {
     spec.seed = static_cast<std::uint64_t>(seed);
     JointAccumulator acc(2);
     std::vector<Mat3> B(2, Mat3::Zero());
-    testing::simulate_mount_night(spec,
-                                  [&](const std::vector<Mat3>& M, const std::vector<UtcNs>& t) {
-                                    acc.add(M, t);
-                                    for (std::size_t k = 0; k < 2; ++k) B[k] += M[k];
-                                  });
+    test::simulate_mount_night(spec, [&](const std::vector<Mat3>& M, const std::vector<UtcNs>& t) {
+      acc.add(M, t);
+      for (std::size_t k = 0; k < 2; ++k) B[k] += M[k];
+    });
     std::vector<Mat3> R(2);
-    for (std::size_t k = 0; k < 2; ++k) R[k] = testing::polar_factor(B[k]);
+    for (std::size_t k = 0; k < 2; ++k) R[k] = test::polar_factor(B[k]);
     const JointFigures f = acc.result(R);
     EXPECT_TRUE(f.equal_trackers_assumed);
     ASSERT_EQ(f.pairs.size(), 1u);

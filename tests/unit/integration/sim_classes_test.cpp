@@ -21,7 +21,7 @@
 #include "support/temp_files.hpp"
 
 using namespace nightsky;
-using nightsky::testing::utc;
+using nightsky::test::utc;
 
 namespace {
 /// The injected error n of the attitude reported for t (reported = exp(-[n x]) true), arcsec.
@@ -182,11 +182,11 @@ TEST(SimClasses, NightPlanCarriesTheTemperatureTheEstimatorFits) {
   c.temperature.kind = sim::TemperatureProfile::Kind::sine;
   c.temperature.amplitude_degC = 5.0;
   c.temperature.period_s = 2400.0;
-  nightsky::testing::NightPlan plan;
+  nightsky::test::NightPlan plan;
   plan.start = utc("2026-12-18T19:00:00Z");
   plan.n = 7200;
   plan.period_s = 1.0;
-  const auto night = nightsky::testing::simulate_night(c, plan);
+  const auto night = nightsky::test::simulate_night(c, plan);
   Estimator est(EstimatorConfig{}, EarthConfig{});
   for (const auto& s : night) est.add(s.t, s.C_body_gcrs, s.detector_temp_degC);
   const EstimatorSummary sum = est.summary(Estimator::Scope::without_windows);

@@ -13,7 +13,7 @@
 #include "support/two_pass.hpp"
 
 using namespace nightsky;
-using namespace nightsky::testing;
+using namespace nightsky::test;
 
 namespace {
 
