@@ -1,5 +1,5 @@
-// The daemon's clock and PPS sources driven by hand, for the unit tests (the daemon itself reads
-// the kernel's: KernelClockSource, KernelPpsSource).
+// The daemon's clock, PPS and time sources driven by hand, for the unit tests (the daemon itself
+// reads the kernel's: KernelClockSource, KernelPpsSource, KernelTimeSource).
 #pragma once
 
 #include <cstdint>
@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "nightsky/daemon/clock_monitor.hpp"
+#include "nightsky/daemon/clock_step.hpp"
 #include "nightsky/daemon/pps_monitor.hpp"
 
 namespace nightsky::test {
@@ -45,6 +46,25 @@ class FakePpsSource final : public PpsSource {
  private:
   std::uint64_t sequence_ = 0;
   IoResult<std::optional<PpsSample>> next_{std::optional<PpsSample>{}};
+};
+
+/// Two clocks a test moves by hand: advance() moves both, step() the wall clock only.
+class FakeTimeSource final : public TimeSource {
+ public:
+  explicit FakeTimeSource(std::int64_t realtime_ns = 1'797'620'400'000'000'000,
+                          std::int64_t monotonic_ns = 1'000'000'000)
+      : realtime_(realtime_ns), monotonic_(monotonic_ns) {}
+  void advance(std::int64_t ns) {
+    realtime_ += ns;
+    monotonic_ += ns;
+  }
+  void step(std::int64_t ns) { realtime_ += ns; }
+  std::int64_t realtime_ns() override { return realtime_; }
+  std::int64_t monotonic_ns() override { return monotonic_; }
+
+ private:
+  std::int64_t realtime_;
+  std::int64_t monotonic_;
 };
 
 }  // namespace nightsky::test

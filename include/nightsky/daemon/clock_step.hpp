@@ -19,7 +19,7 @@
 
 namespace nightsky {
 
-/// Where the two clocks come from: the kernel, or a test's hand.
+/// Where the two clocks come from: the kernel, or a test's hand (tests/support/fake_sources.hpp).
 class TimeSource {
  public:
   virtual ~TimeSource() = default;
@@ -32,25 +32,6 @@ class KernelTimeSource final : public TimeSource {
  public:
   std::int64_t realtime_ns() override;
   std::int64_t monotonic_ns() override;
-};
-
-/// Two clocks a test moves by hand: advance() moves both, step() the wall clock only.
-class FakeTimeSource final : public TimeSource {
- public:
-  explicit FakeTimeSource(std::int64_t realtime_ns = 1'797'620'400'000'000'000,
-                          std::int64_t monotonic_ns = 1'000'000'000)
-      : realtime_(realtime_ns), monotonic_(monotonic_ns) {}
-  void advance(std::int64_t ns) {
-    realtime_ += ns;
-    monotonic_ += ns;
-  }
-  void step(std::int64_t ns) { realtime_ += ns; }
-  std::int64_t realtime_ns() override { return realtime_; }
-  std::int64_t monotonic_ns() override { return monotonic_; }
-
- private:
-  std::int64_t realtime_;
-  std::int64_t monotonic_;
 };
 
 /// A step of the wall clock, as seen between two reads.

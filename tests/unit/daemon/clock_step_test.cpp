@@ -7,8 +7,12 @@
 
 #include <ctime>
 
+#include "support/fake_sources.hpp"
+
 namespace nightsky {
 namespace {
+
+using test::FakeTimeSource;
 
 constexpr std::int64_t kMs = 1'000'000;
 constexpr std::int64_t kS = 1'000'000'000;
