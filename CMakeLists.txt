@@ -101,14 +101,15 @@ nightsky_module(pipeline
           ${L}/pipeline/reading_probe.cpp ${L}/pipeline/samples_csv.cpp
           ${L}/pipeline/stats_json.cpp
   DEPENDS nightsky::estimator nightsky::protocol nightsky::capture nlohmann_json::nlohmann_json)
-# The daemon's own settings, header only, so that the configuration can aggregate them.
-add_library(nightsky_daemon_config INTERFACE)
-add_library(nightsky::daemon_config ALIAS nightsky_daemon_config)
-target_include_directories(nightsky_daemon_config INTERFACE ${PROJECT_SOURCE_DIR}/include)
-target_compile_definitions(nightsky_daemon_config INTERFACE NIGHTSKY_LAYER_DAEMON_CONFIG=1)
+# The acquisition daemon's settings ([acquisition], [daemon], [session]) and their ranges: plain
+# data below config, so that config reads them (a recorded configuration holds them) without
+# linking the daemon, and the daemon runs on them.
+nightsky_module(acquisition
+  SOURCES ${L}/acquisition/acquisition_config.cpp
+  DEPENDS nightsky::earth)
 nightsky_module(config
   SOURCES ${L}/config/config.cpp ${L}/config/replay_config.cpp
-  DEPENDS nightsky::pipeline nightsky::daemon_config PRIVATE_DEPENDS PkgConfig::TOMLPP)
+  DEPENDS nightsky::pipeline nightsky::acquisition PRIVATE_DEPENDS PkgConfig::TOMLPP)
 # Campaigns: several nights grouped by session and replayed in parallel (docs/campaign-json.md).
 nightsky_module(campaign
   SOURCES ${L}/campaign/campaign_inputs.cpp ${L}/campaign/campaign_json.cpp

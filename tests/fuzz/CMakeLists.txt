@@ -24,6 +24,7 @@ file(GLOB NIGHTSKY_FUZZ_DOC_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/src/lib/protocol/*.cpp
   ${PROJECT_SOURCE_DIR}/src/lib/capture/*.cpp
   ${PROJECT_SOURCE_DIR}/src/lib/pipeline/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/lib/acquisition/*.cpp
   ${PROJECT_SOURCE_DIR}/src/lib/config/*.cpp)
 add_library(nightsky_fuzz_docs STATIC ${NIGHTSKY_FUZZ_DOC_SOURCES}
             ${PROJECT_SOURCE_DIR}/src/lib/control/control_protocol.cpp
@@ -32,7 +33,7 @@ target_include_directories(nightsky_fuzz_docs PUBLIC ${PROJECT_SOURCE_DIR}/inclu
 target_compile_definitions(nightsky_fuzz_docs PUBLIC NIGHTSKY_VERSION="${PROJECT_VERSION}"
   NIGHTSKY_LAYER_CORE=1 NIGHTSKY_LAYER_EARTH=1 NIGHTSKY_LAYER_ESTIMATOR=1
   NIGHTSKY_LAYER_PROTOCOL=1 NIGHTSKY_LAYER_CAPTURE=1 NIGHTSKY_LAYER_PIPELINE=1
-  NIGHTSKY_LAYER_CONFIG=1 NIGHTSKY_LAYER_CONTROL=1 NIGHTSKY_LAYER_DAEMON_CONFIG=1)
+  NIGHTSKY_LAYER_CONFIG=1 NIGHTSKY_LAYER_CONTROL=1 NIGHTSKY_LAYER_ACQUISITION=1)
 target_compile_options(nightsky_fuzz_docs PRIVATE -fsanitize=fuzzer-no-link,address,undefined
                        -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
 target_link_libraries(nightsky_fuzz_docs PRIVATE nightsky_warnings PUBLIC Eigen3::Eigen

@@ -9,14 +9,18 @@
 #include <vector>
 
 #include "nightsky/config/layer.hpp"
-#include "nightsky/daemon/daemon_config.hpp"
+
+#include "nightsky/acquisition/acquisition_config.hpp"
 #include "nightsky/earth/site_config.hpp"
+#include "nightsky/pipeline/export_config.hpp"
 #include "nightsky/pipeline/pipeline_config.hpp"
 
 namespace nightsky {
 
-/// The whole configuration: the pipeline's sections (the figures depend on them) and the
-/// daemon's. Every module owns the struct of its own section; this only aggregates them.
+/// The whole configuration: the pipeline's sections (the figures depend on them), the
+/// acquisition daemon's (nightsky/acquisition: plain data below this layer, so that a recorded
+/// configuration reads back without the daemon) and [export]. Every module owns the struct of its
+/// own section; this only aggregates them.
 struct Config : PipelineConfig {
   AcquisitionConfig acquisition;
   DaemonConfig daemon;

@@ -33,10 +33,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "nightsky/acquisition/acquisition_config.hpp"
 #include "nightsky/control/control_protocol.hpp"
 #include "nightsky/core/io_error.hpp"
 #include "nightsky/core/unique_fd.hpp"
-#include "nightsky/daemon/daemon_config.hpp"
 #include "nightsky/daemon/event_loop.hpp"
 
 namespace nightsky {

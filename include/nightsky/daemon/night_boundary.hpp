@@ -28,8 +28,8 @@
 #include <optional>
 #include <vector>
 
+#include "nightsky/acquisition/acquisition_config.hpp"
 #include "nightsky/capture/capture_record.hpp"
-#include "nightsky/daemon/daemon_config.hpp"
 #include "nightsky/daemon/night_splitter.hpp"
 #include "nightsky/earth/site_config.hpp"
 #include "nightsky/pipeline/pipeline.hpp"

@@ -20,8 +20,8 @@
 #include <cstdint>
 #include <optional>
 
+#include "nightsky/acquisition/acquisition_config.hpp"
 #include "nightsky/core/time.hpp"
-#include "nightsky/daemon/daemon_config.hpp"
 #include "nightsky/daemon/dusk_crossings.hpp"
 #include "nightsky/earth/earth_config.hpp"
 #include "nightsky/earth/site_config.hpp"

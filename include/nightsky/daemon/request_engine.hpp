@@ -35,9 +35,9 @@
 #include <string_view>
 #include <vector>
 
+#include "nightsky/acquisition/acquisition_config.hpp"
 #include "nightsky/core/io_error.hpp"
 #include "nightsky/core/time.hpp"
-#include "nightsky/daemon/daemon_config.hpp"
 #include "nightsky/protocol/protocol_config.hpp"
 
 namespace nightsky {

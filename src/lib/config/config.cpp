@@ -1,7 +1,8 @@
-// Configuration from TOML. Every key is described once, in kKeys below: its
-// section, name and how it is read. Reading never stops at the first problem: syntax aside, every
-// unknown key, wrong type and out-of-range value is collected, then all are thrown together in
-// one ConfigError, each line naming the full key (and, from a file, where it is).
+// Configuration from TOML. Every key is described once, in key_specs() below (a table per group
+// of sections): its section, name and how it is read. Reading never stops at the first problem:
+// syntax aside, every unknown key, wrong type and out-of-range value is collected, then all are
+// thrown together in one ConfigError, each line naming the full key (and, from a file, where it
+// is). The acquisition daemon's ranges are its module's (acquisition/acquisition_config.hpp).
 #include "nightsky/config/config.hpp"
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/protocol/temperature.hpp"
@@ -226,9 +227,9 @@ constexpr std::int64_t kU32 = 0xFFFF'FFFF;
 constexpr std::int64_t kMaxSize = kMaxInt;  // sizes: range-checked in check_ranges
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 
-// The one list of keys. A key missing here is "unknown"; nightsky.toml must name them all.
-const std::vector<KeySpec>& key_specs() {
-  static const std::vector<KeySpec> specs = {
+// [earth] and [estimator].
+std::vector<KeySpec> earth_and_estimator_keys() {
+  return {
       {"earth", "dut1_s", real([](Config& c) -> double& { return c.earth.dut1_s; })},
       {"earth", "xp_arcsec", real([](Config& c) -> double& { return c.earth.xp_arcsec; })},
       {"earth", "yp_arcsec", real([](Config& c) -> double& { return c.earth.yp_arcsec; })},
@@ -248,7 +249,12 @@ const std::vector<KeySpec>& key_specs() {
        reals([](Config& c) -> std::vector<double>& { return c.estimator.windows_s; })},
       {"estimator", "earth_rate_tolerance",
        real([](Config& c) -> double& { return c.estimator.earth_rate_tolerance; })},
+  };
+}
 
+// [tracker]: the sensor, its quaternion convention and its temperature readings.
+std::vector<KeySpec> tracker_keys() {
+  return {
       {"tracker", "pixel_scale_arcsec",
        real([](Config& c) -> double& { return c.estimator.pixel_scale_arcsec; })},
       {"tracker", "fov_deg", real([](Config& c) -> double& { return c.estimator.fov_deg; })},
@@ -281,7 +287,12 @@ const std::vector<KeySpec>& key_specs() {
        real([](Config& c) -> double& { return c.tracker.processor_temp.scale_degC_per_count; })},
       {"tracker", "processor_temp_offset_degC",
        real([](Config& c) -> double& { return c.tracker.processor_temp.offset_degC; })},
+  };
+}
 
+// [protocol]: addresses, selection and the reply layout.
+std::vector<KeySpec> protocol_keys() {
+  return {
       {"protocol", "host_address",
        integer<std::uint8_t>(
            [](Config& c) -> std::uint8_t& { return c.tracker.protocol.host_address; }, 0, kU8)},
@@ -314,7 +325,12 @@ const std::vector<KeySpec>& key_specs() {
                     64)},
       {"protocol", "init_to_ping_delay_ms",
        real([](Config& c) -> double& { return c.tracker.protocol.init_to_ping_delay_ms; })},
+  };
+}
 
+// [acquisition], [daemon] and [session]: the acquisition daemon's (nightsky/acquisition).
+std::vector<KeySpec> acquisition_keys() {
+  return {
       {"acquisition", "device",
        text([](Config& c) -> std::string& { return c.acquisition.device; })},
       {"acquisition", "baud",
@@ -363,7 +379,12 @@ const std::vector<KeySpec>& key_specs() {
        optional_real([](Config& c) -> std::optional<double>& {
          return c.session.new_night_at_sun_altitude_deg;
        })},
+  };
+}
 
+// [site], [clock], [export] and [spec].
+std::vector<KeySpec> site_clock_export_spec_keys() {
+  return {
       {"site", "latitude_deg",
        optional_real([](Config& c) -> std::optional<double>& { return c.site.latitude_deg; })},
       {"site", "longitude_deg",
@@ -385,40 +406,29 @@ const std::vector<KeySpec>& key_specs() {
       {"spec", "boresight_1sigma_arcsec",
        real([](Config& c) -> double& { return c.spec.boresight_1sigma_arcsec; })},
   };
+}
+
+// The one list of keys, by section (to_toml writes them in this order). A key missing here is
+// "unknown"; nightsky.toml must name them all.
+const std::vector<KeySpec>& key_specs() {
+  static const std::vector<KeySpec> specs = [] {
+    std::vector<KeySpec> all;
+    for (const auto& part : {earth_and_estimator_keys(), tracker_keys(), protocol_keys(),
+                             acquisition_keys(), site_clock_export_spec_keys()})
+      all.insert(all.end(), part.begin(), part.end());
+    return all;
+  }();
   return specs;
 }
 
-// ---- ranges of a whole configuration (shared by loading and validate_config) ----------------
+// ---- ranges of a whole configuration (each section's, collected by check_ranges) -----------
 
-// Baud rates a Linux tty accepts by name (termios B* constants); others need custom divisors
-// that USB adapters handle inconsistently.
-constexpr int kStandardBauds[] = {1200,    2400,    4800,    9600,    19200,   38400,   57600,
-                                  115200,  230400,  460800,  500000,  576000,  921600,  1000000,
-                                  1152000, 1500000, 2000000, 2500000, 3000000, 3500000, 4000000};
+void positive(const SettingProblem& bad, const char* key, double v) {
+  if (!(v > 0.0)) bad(key, "must be > 0 (got " + num(v) + ")");
+}
 
-// Below this a stats document does not fit in a client's queue and every `stats` would drop it.
-constexpr std::size_t kMinClientQueueBytes = 64 * 1024;
-constexpr std::size_t kMaxClientQueueBytes = std::size_t{1} << 30;
-// sockaddr_un.sun_path is 108 bytes including the terminating NUL.
-constexpr std::size_t kMaxSocketPath = 107;
-
-void check_ranges(const Config& c, std::vector<Problem>& out) {
-  auto bad = [&](std::string key, std::string message) {
-    out.push_back(Problem{std::move(key), std::move(message)});
-  };
-  auto positive = [&](const char* key, double v) {
-    if (!(v > 0.0)) bad(key, "must be > 0 (got " + num(v) + ")");
-  };
-  // Intervals and limits in seconds: below `lo` a timer spins a core, above `hi` it never fires
-  // (or overflows the nanosecond clock), both an error rather than a night lost (issue 21).
-  auto seconds = [&](const char* key, double v, double lo, double hi) {
-    if (!(v >= lo && v <= hi)) {
-      std::ostringstream range;  // the bounds as written here, not to 17 digits
-      range << "must be between " << lo << " and " << hi << " s (got " << num(v) << ")";
-      bad(key, range.str());
-    }
-  };
-
+// [earth]: the Earth-orientation parameters.
+void check_earth(const Config& c, const SettingProblem& bad) {
   // UT1 - UTC is kept within 0.9 s by leap seconds (IERS): anything else is a typo.
   if (!(std::abs(c.earth.dut1_s) < 0.9)) {
     bad("earth.dut1_s", "must satisfy |dut1| < 0.9 s (got " + num(c.earth.dut1_s) + ")");
@@ -434,8 +444,11 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
     bad("earth.bpn_node_interval_s",
         "must be > 0 and <= 86400 s (got " + num(c.earth.bpn_node_interval_s) + ")");
   }
+}
 
-  positive("estimator.outlier_gate_arcsec", c.estimator.outlier_gate_arcsec);
+// [estimator] and the sensor geometry of [tracker].
+void check_estimator(const Config& c, const SettingProblem& bad) {
+  positive(bad, "estimator.outlier_gate_arcsec", c.estimator.outlier_gate_arcsec);
   if (c.estimator.startup_samples < 1 || c.estimator.startup_samples > 10'000) {
     bad("estimator.startup_samples",
         "must be between 1 and 10000 (got " + std::to_string(c.estimator.startup_samples) + ")");
@@ -466,6 +479,10 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
   if (!(c.estimator.fov_deg > 0.0 && c.estimator.fov_deg <= 90.0)) {
     bad("tracker.fov_deg", "must be > 0 and <= 90 deg (got " + num(c.estimator.fov_deg) + ")");
   }
+}
+
+// [protocol] and the temperature readings of [tracker].
+void check_protocol(const Config& c, const SettingProblem& bad) {
   if (c.tracker.protocol.host_address == c.tracker.protocol.tracker_address) {
     bad("protocol.host_address", "must differ from protocol.tracker_address (both " +
                                      std::to_string(c.tracker.protocol.host_address) + ")");
@@ -492,77 +509,10 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
     bad("protocol.latency_ns",
         "must be within +-1 s (got " + std::to_string(c.tracker.protocol.latency_ns) + " ns)");
   }
+}
 
-  if (std::find(std::begin(kStandardBauds), std::end(kStandardBauds), c.acquisition.baud) ==
-      std::end(kStandardBauds)) {
-    std::string list;
-    for (int b : kStandardBauds) list += (list.empty() ? "" : ", ") + std::to_string(b);
-    bad("acquisition.baud",
-        "must be a standard rate (" + list + "; got " + std::to_string(c.acquisition.baud) + ")");
-  }
-  seconds("acquisition.poll_interval_s", c.acquisition.poll_interval_s, 0.01, 3600.0);
-  seconds("acquisition.reply_timeout_s", c.acquisition.reply_timeout_s, 0.001, 60.0);
-  seconds("acquisition.silence_warning_s", c.acquisition.silence_warning_s, 0.1, 86400.0);
-
-  if (c.daemon.state_dir.empty()) bad("daemon.state_dir", "must not be empty");
-  if (c.daemon.socket.size() > kMaxSocketPath) {
-    bad("daemon.socket", "must be at most " + std::to_string(kMaxSocketPath) +
-                             " bytes (a Unix socket path limit; got " +
-                             std::to_string(c.daemon.socket.size()) + ")");
-  }
-  seconds("daemon.fsync_interval_s", c.daemon.fsync_interval_s, 0.01, 3600.0);
-  seconds("daemon.stats_interval_s", c.daemon.stats_interval_s, 0.1, 3600.0);
-  if (c.daemon.max_clients < 1 || c.daemon.max_clients > 1024) {
-    bad("daemon.max_clients",
-        "must be between 1 and 1024 (got " + std::to_string(c.daemon.max_clients) + ")");
-  }
-  if (c.daemon.max_request_bytes < 64 || c.daemon.max_request_bytes > (1u << 20)) {
-    bad("daemon.max_request_bytes",
-        "must be between 64 and 1048576 (got " + std::to_string(c.daemon.max_request_bytes) + ")");
-  }
-  if (c.daemon.client_queue_bytes < kMinClientQueueBytes ||
-      c.daemon.client_queue_bytes > kMaxClientQueueBytes) {
-    bad("daemon.client_queue_bytes", "must be between " + std::to_string(kMinClientQueueBytes) +
-                                         " and " + std::to_string(kMaxClientQueueBytes) + " (got " +
-                                         std::to_string(c.daemon.client_queue_bytes) + ")");
-  }
-  seconds("daemon.client_idle_timeout_s", c.daemon.client_idle_timeout_s, 0.1, 604800.0);
-  const auto between = [&](const char* key, double v, double lo, double hi, const char* what) {
-    if (!(v >= lo && v <= hi))
-      bad(key, std::string("must be between ") + num(lo) + " and " + num(hi) + " " + what +
-                   " (got " + num(v) + ")");
-  };
-  between("daemon.mark_burst", c.daemon.mark_burst, 1.0, 1e6, "marks");
-  between("daemon.mark_rate_hz", c.daemon.mark_rate_hz, 1e-3, 1e6, "marks per second");
-  between("daemon.mark_total_burst", c.daemon.mark_total_burst, 1.0, 1e6, "marks");
-  between("daemon.mark_total_rate_hz", c.daemon.mark_total_rate_hz, 1e-3, 1e6, "marks per second");
-  if (c.daemon.max_marks_per_session < 1 || c.daemon.max_marks_per_session > 10'000'000) {
-    bad("daemon.max_marks_per_session", "must be between 1 and 10000000 (got " +
-                                            std::to_string(c.daemon.max_marks_per_session) + ")");
-  }
-  if (!(c.session.new_night_after_gap_s >= 0.0 && c.session.new_night_after_gap_s <= 1e9)) {
-    bad("session.new_night_after_gap_s", "must be >= 0 s (0: never) and at most 1e9 (got " +
-                                             num(c.session.new_night_after_gap_s) + ")");
-  }
-
-  // Dusk: from sunset (0 deg) to the end of astronomical twilight (-18 deg); +5 deg allows a new
-  // night before sunset. Beyond those the Sun is high in the sky or, at -18, the sky is dark.
-  if (const auto& h = c.session.new_night_at_sun_altitude_deg; h) {
-    if (!(*h >= -18.0 && *h <= 5.0)) {
-      bad("session.new_night_at_sun_altitude_deg",
-          "must be between -18 and +5 deg (the Sun's altitude at dusk; got " + num(*h) + ")");
-    }
-    if (!c.site.latitude_deg) {
-      bad("site.latitude_deg",
-          "must be set when session.new_night_at_sun_altitude_deg is (the site's geodetic "
-          "latitude, deg, north +)");
-    }
-    if (!c.site.longitude_deg) {
-      bad("site.longitude_deg",
-          "must be set when session.new_night_at_sun_altitude_deg is (the site's longitude, deg, "
-          "east +)");
-    }
-  }
+// [site] and [export].
+void check_site_and_export(const Config& c, const SettingProblem& bad) {
   if (const auto& v = c.site.latitude_deg; v && !(*v >= -90.0 && *v <= 90.0)) {
     bad("site.latitude_deg", "must be between -90 and 90 deg (got " + num(*v) + ")");
   }
@@ -577,8 +527,15 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
         "got '" +
             p + "')");
   }
+}
 
-  seconds("clock.check_interval_s", c.clock.check_interval_s, 0.1, 3600.0);
+// [clock] and [spec].
+void check_clock_and_spec(const Config& c, const SettingProblem& bad) {
+  // A timer: below 0.1 s it spins a core, above an hour it never fires (issue 21).
+  if (!(c.clock.check_interval_s >= 0.1 && c.clock.check_interval_s <= 3600.0)) {
+    bad("clock.check_interval_s",
+        "must be between 0.1 and 3600 s (got " + num(c.clock.check_interval_s) + ")");
+  }
   if (!(c.clock.max_error_s > 0.0 && c.clock.max_error_s <= 86400.0)) {
     bad("clock.max_error_s",
         "must be > 0 and at most 86400 s (got " + num(c.clock.max_error_s) + ")");
@@ -590,8 +547,20 @@ void check_ranges(const Config& c, std::vector<Problem>& out) {
             num(c.clock.step_threshold_s) + ")");
   }
 
-  positive("spec.cross_boresight_1sigma_arcsec", c.spec.cross_boresight_1sigma_arcsec);
-  positive("spec.boresight_1sigma_arcsec", c.spec.boresight_1sigma_arcsec);
+  positive(bad, "spec.cross_boresight_1sigma_arcsec", c.spec.cross_boresight_1sigma_arcsec);
+  positive(bad, "spec.boresight_1sigma_arcsec", c.spec.boresight_1sigma_arcsec);
+}
+
+void check_ranges(const Config& c, std::vector<Problem>& out) {
+  const SettingProblem bad = [&](std::string key, std::string message) {
+    out.push_back(Problem{std::move(key), std::move(message)});
+  };
+  check_earth(c, bad);
+  check_estimator(c, bad);
+  check_protocol(c, bad);
+  check_acquisition_ranges(c.acquisition, c.daemon, c.session, c.site, bad);
+  check_site_and_export(c, bad);
+  check_clock_and_spec(c, bad);
 }
 
 std::vector<std::string> format(const std::vector<Problem>& problems, const std::string& origin) {

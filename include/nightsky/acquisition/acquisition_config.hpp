@@ -1,16 +1,17 @@
-// Settings of the acquisition daemon ([acquisition] and [daemon] in nightsky.toml). Header only
-// (target nightsky::daemon_config), so that the configuration loader can hold them without
-// linking the daemon.
+// Settings of the acquisition daemon nightskyd ([acquisition], [daemon] and [session] in
+// nightsky.toml) and their ranges. Plain data below config: config's parser fills them (a
+// capture records them, and nightsky-replay reads a recorded configuration back), the daemon
+// runs on them, and neither has to link the other.
 #pragma once
 
+#include "nightsky/acquisition/layer.hpp"
+
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <string>
 
-#ifndef NIGHTSKY_LAYER_DAEMON_CONFIG
-#error \
-    "nightsky/daemon/daemon_config.hpp is included by a target that does not link nightsky::daemon_config (an upward include; see docs/architecture.md)"
-#endif
+#include "nightsky/earth/site_config.hpp"
 
 namespace nightsky {
 
@@ -60,11 +61,13 @@ struct SessionConfig {
   std::optional<double> new_night_at_sun_altitude_deg;
 };
 
-/// [export]: figures for other tools (docs/monitoring.md).
-struct ExportConfig {
-  /// [export.prometheus_textfile] node-exporter textfile rewritten at every stats interval
-  /// (atomically, mode 0644); empty: off.
-  std::string prometheus_textfile;
-};
+/// Reports one out-of-range value: the dotted key and what is wrong with it.
+using SettingProblem = std::function<void(std::string key, std::string message)>;
+
+/// The ranges of [acquisition], [daemon] and [session] (and the [site] keys a dusk rule needs),
+/// each problem reported through `bad` (config/config.cpp collects them with the others).
+void check_acquisition_ranges(const AcquisitionConfig& acquisition, const DaemonConfig& daemon,
+                              const SessionConfig& session, const SiteConfig& site,
+                              const SettingProblem& bad);
 
 }  // namespace nightsky
