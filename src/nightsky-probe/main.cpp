@@ -15,6 +15,7 @@
 
 #include "nightsky/config/config.hpp"
 #include "nightsky/core/exit_codes.hpp"
+#include "nightsky/core/result.hpp"
 #include "nightsky/core/time.hpp"
 #include "nightsky/core/units.hpp"
 #include "nightsky/daemon/probe_link.hpp"
@@ -61,79 +62,64 @@ double quantile(std::vector<double> v, double q) {
   return v[std::clamp<std::size_t>(rank, 1, v.size()) - 1];
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{
-      "nightsky-probe: talks to a star tracker for a few minutes and decides, from what it sends "
-      "and from the sky, how nightsky must read it; prints the evidence and a TOML fragment"};
+/// The command line.
+struct Args {
   std::string device, config_path, capture_path;
   std::vector<std::string> assignments;
   double duration_s = 300.0;
   std::optional<double> poll_s, timeout_s;
-  app.add_option("--device", device, "serial device (default: acquisition.device)");
-  app.add_option("--config", config_path, "TOML configuration: the reading to try first")
+};
+
+void add_options(CLI::App& app, Args& a) {
+  app.add_option("--device", a.device, "serial device (default: acquisition.device)");
+  app.add_option("--config", a.config_path, "TOML configuration: the reading to try first")
       ->check(CLI::ExistingFile);
-  app.add_option("--set", assignments, "override one configuration key, SECTION.KEY=VALUE");
-  app.add_option("--duration", duration_s, "seconds of polling after the start-up (default 300)")
+  app.add_option("--set", a.assignments, "override one configuration key, SECTION.KEY=VALUE");
+  app.add_option("--duration", a.duration_s, "seconds of polling after the start-up (default 300)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--poll-interval", poll_s,
+  app.add_option("--poll-interval", a.poll_s,
                  "seconds between COMBINATION requests (default: acquisition.poll_interval_s)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--reply-timeout", timeout_s,
+  app.add_option("--reply-timeout", a.timeout_s,
                  "seconds to wait for each reply (default: acquisition.reply_timeout_s)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--capture", capture_path,
+  app.add_option("--capture", a.capture_path,
                  "capture of every byte (default nightsky-probe-<UTC time>.cap here)");
   add_version_flag(app, "nightsky-probe");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return command_line_exit(app, e, "nightsky-probe");
-  }
+}
 
+/// The configuration to try first: defaults, --config, --set, --device; or the exit status.
+Expected<Config, int> probe_config(const Args& a) {
   Config cfg;
   try {
-    if (!config_path.empty()) cfg = load_config_file(config_path);
-    for (const auto& a : assignments) apply_assignment(cfg, a);
-    if (!device.empty()) cfg.acquisition.device = device;
+    if (!a.config_path.empty()) cfg = load_config_file(a.config_path);
+    for (const auto& s : a.assignments) apply_assignment(cfg, s);
+    if (!a.device.empty()) cfg.acquisition.device = a.device;
     validate_config(cfg);
   } catch (const ConfigError& e) {
     std::cerr << "nightsky-probe: configuration error:\n" << e.what() << "\n";
-    return kExitConfig;
+    return Unexpected{int{kExitConfig}};
   }
   if (cfg.acquisition.device.empty()) {
     std::cerr << "nightsky-probe: no device: give --device or acquisition.device\n";
-    return kExitUsage;
+    return Unexpected{int{kExitUsage}};
   }
-  if (capture_path.empty()) {
-    std::string t = format_utc_iso(now_utc());
-    std::replace(t.begin(), t.end(), ':', '-');
-    capture_path = "nightsky-probe-" + t + ".cap";
-  }
+  return cfg;
+}
+
+ProbeLinkOptions link_options(const Args& a, const Config& cfg) {
   ProbeLinkOptions opt;
-  opt.duration_s = duration_s;
-  opt.poll_interval_s = poll_s.value_or(cfg.acquisition.poll_interval_s);
-  opt.reply_timeout_s = timeout_s.value_or(cfg.acquisition.reply_timeout_s);
-  opt.capture_path = capture_path;
+  opt.duration_s = a.duration_s;
+  opt.poll_interval_s = a.poll_s.value_or(cfg.acquisition.poll_interval_s);
+  opt.reply_timeout_s = a.timeout_s.value_or(cfg.acquisition.reply_timeout_s);
+  opt.capture_path = a.capture_path;
   opt.image_bases.assign(std::begin(nsp::kImageBaseCandidates),
                          std::end(nsp::kImageBaseCandidates));
-  ::signal(SIGINT, on_signal);
-  ::signal(SIGTERM, on_signal);
+  return opt;
+}
 
-  std::cout << "nightsky-probe: " << cfg.acquisition.device << ", polling for " << duration_s
-            << " s every " << opt.poll_interval_s << " s; every byte goes to " << capture_path
-            << std::endl;
-  const ProbeLinkResult link = run_probe_link(cfg, opt, &g_stop);
-  if (link.open_error) {
-    std::cerr << "nightsky-probe: " << link.open_error->message << "\n";
-    return device_open_exit(link.open_error->errno_value);
-  }
-  if (link.capture_error) {
-    std::cerr << "nightsky-probe: capture: " << link.capture_error->message << "\n";
-    return kExitCantCreate;
-  }
-  std::ostringstream o;
+/// What the start-up exchange gave: INIT, PING and the GO bytes tried.
+void print_start_up(std::ostream& o, const ProbeLinkResult& link, const Config& cfg) {
   o << "device     " << link.device_description << "\n";
   o << "INIT       " << (link.init_answered ? "answered" : "no reply") << ", then "
     << cfg.tracker.protocol.init_to_ping_delay_ms << " ms before PING\n";
@@ -142,24 +128,32 @@ int main(int argc, char** argv) {
   o << "GO flags  ";
   for (const auto& g : link.go_attempts) o << " " << hex2(g.flags) << ": " << g.outcome << ";";
   o << "\n";
-  const bool anything = link.init_answered || link.ping_answered || link.answered > 0 ||
-                        std::any_of(link.go_attempts.begin(), link.go_attempts.end(),
-                                    [](const GoAttempt& g) { return g.outcome != "timeout"; });
-  if (!anything) {
-    std::cout << o.str();
-    std::cout << "\nno tracker answering on " << cfg.acquisition.device
-              << ": check the wiring (RS-485 A/B swapped?), the baud rate (acquisition.baud = "
-              << cfg.acquisition.baud << "), the tracker's address (protocol.tracker_address = "
-              << hex2(cfg.tracker.protocol.tracker_address) << ") and its power. Send "
-              << capture_path << " with a report.\n";
-    return kExitUnavailable;
-  }
+}
 
-  const std::vector<int> bases(std::begin(nsp::kImageBaseCandidates),
-                               std::end(nsp::kImageBaseCandidates));
-  const ReadingAnalysis a = analyse_readings(link.records, cfg, bases);
-  bool contradiction = false, undecided = false;
+bool anything_answered(const ProbeLinkResult& link) {
+  return link.init_answered || link.ping_answered || link.answered > 0 ||
+         std::any_of(link.go_attempts.begin(), link.go_attempts.end(),
+                     [](const GoAttempt& g) { return g.outcome != "timeout"; });
+}
 
+/// Nothing answered at all: what to check (exit 69).
+int no_tracker(const std::ostringstream& o, const Config& cfg, const std::string& capture_path) {
+  std::cout << o.str();
+  std::cout << "\nno tracker answering on " << cfg.acquisition.device
+            << ": check the wiring (RS-485 A/B swapped?), the baud rate (acquisition.baud = "
+            << cfg.acquisition.baud << "), the tracker's address (protocol.tracker_address = "
+            << hex2(cfg.tracker.protocol.tracker_address) << ") and its power. Send "
+            << capture_path << " with a report.\n";
+  return kExitUnavailable;
+}
+
+/// Which readings were decided: a contradiction (no candidate fits) or undecided (several do).
+struct Decisions {
+  bool contradiction = false;
+  bool undecided = false;
+};
+
+void print_image_base(std::ostream& o, const ReadingAnalysis& a, Decisions& d) {
   o << "\nresult image base (candidates: configured, 0, -2, +2; needs unit quaternions and "
        "counting sequence numbers)\n";
   for (const auto& e : a.image_base) {
@@ -173,12 +167,14 @@ int main(int argc, char** argv) {
   } else if (std::none_of(a.image_base.begin(), a.image_base.end(),
                           [](const ImageBaseEvidence& e) { return e.consistent; })) {
     o << "  CONTRADICTION: no candidate decodes the replies\n";
-    contradiction = true;
+    d.contradiction = true;
   } else {
     o << "  undecided: several candidates fit\n";
-    undecided = true;
+    d.undecided = true;
   }
+}
 
+void print_convention(std::ostream& o, const ReadingAnalysis& a, Decisions& d) {
   o << "\nquaternion order and direction (a fixed sensor's boresight must move at the Earth's "
        "rate, "
     << fmt("%.6e", kEraRateRadPerS) << " rad/s)\n";
@@ -201,28 +197,34 @@ int main(int argc, char** argv) {
     o << "  decided: " << convention_text(*a.convention_decided) << "\n";
   } else if (a.convention_undecidable) {
     o << "  undecided: too little data for the Earth-rate check (poll longer: --duration)\n";
-    undecided = true;
+    d.undecided = true;
   } else if (std::none_of(a.convention.begin(), a.convention.end(),
                           [](const ConventionEvidence& e) { return e.consistent; })) {
     o << "  CONTRADICTION: no convention follows the Earth's rotation (is the sensor fixed? the "
          "clock steady?)\n";
-    contradiction = true;
+    d.contradiction = true;
   } else {
     o << "  undecided: several conventions fit (poll longer: --duration)\n";
-    undecided = true;
+    d.undecided = true;
   }
+}
 
+void print_go_flags(std::ostream& o, const ProbeLinkResult& link, Decisions& d) {
   o << "\nGO flags\n";
   if (link.go_acked) {
     o << "  decided: go_flags = " << hex2(*link.go_acked) << " (ACKed)\n";
   } else if (!link.go_attempts.empty() && link.go_attempts.back().outcome == "nack") {
     o << "  CONTRADICTION: every GO byte tried was NACKed\n";
-    contradiction = true;
+    d.contradiction = true;
   } else {
     o << "  undecided: COMBINATION was not answered\n";
-    undecided = true;
+    d.undecided = true;
   }
+}
 
+/// The link's counters and latencies; returns the poll interval to suggest.
+double print_link_health(std::ostream& o, const ProbeLinkResult& link, const ReadingAnalysis& a,
+                         const Config& cfg) {
   o << "\nlink health (under the decided reading)\n";
   o << "  requests " << a.link.requests << ", CRC errors " << a.link.crc_errors << ", NACKs "
     << a.link.nacks << ", timeouts " << a.link.timeouts << ", bad frames " << a.link.bad_frames
@@ -246,30 +248,37 @@ int main(int argc, char** argv) {
       << " replies; a first look, not the night's figures): x " << fmt("%.3f", *a.std_arcsec[0])
       << ", y " << fmt("%.3f", *a.std_arcsec[1]) << ", z " << fmt("%.3f", *a.std_arcsec[2]) << "\n";
   }
+  return suggested;
+}
 
+void print_temperatures(std::ostream& o, const ReadingAnalysis& a) {
   o << "\ntemperatures: NOT decidable from the sky (docs/protocol.md \"Temperatures\")\n";
   const nsp::TempConversion cosmos{nsp::TempFormula::cosmos, 1.0, 0.0};
   const nsp::TempConversion tenth{nsp::TempFormula::linear, nsp::kDetectorTempDegCPerCount, 0.0};
-  if (a.detector_raw) {
-    const auto d = [&](const nsp::TempConversion& c, double raw) {
-      return fmt("%.1f", nsp::detector_temp_degC(c, static_cast<std::int16_t>(raw)));
-    };
-    const auto p = [&](const nsp::TempConversion& c, double raw) {
-      return fmt("%.1f", nsp::processor_temp_degC(c, static_cast<std::uint16_t>(raw)));
-    };
-    o << "  detector raw " << a.detector_raw->min << " .. " << a.detector_raw->max
-      << ": 0.1 deg C/count -> " << d(tenth, a.detector_raw->min) << " .. "
-      << d(tenth, a.detector_raw->max) << " deg C; COSMOS -> " << d(cosmos, a.detector_raw->min)
-      << " .. " << d(cosmos, a.detector_raw->max) << " deg C\n";
-    o << "  processor raw " << a.processor_raw->min << " .. " << a.processor_raw->max
-      << ": COSMOS -> " << p(cosmos, a.processor_raw->min) << " .. "
-      << p(cosmos, a.processor_raw->max) << " deg C\n";
-    o << "  compare with a thermometer on the tracker's case, then set tracker.detector_temp_* "
-         "and tracker.processor_temp_* yourself\n";
-  } else {
+  if (!a.detector_raw) {
     o << "  the tracker sent no hardware telemetry\n";
+    return;
   }
+  const auto d = [&](const nsp::TempConversion& c, double raw) {
+    return fmt("%.1f", nsp::detector_temp_degC(c, static_cast<std::int16_t>(raw)));
+  };
+  const auto p = [&](const nsp::TempConversion& c, double raw) {
+    return fmt("%.1f", nsp::processor_temp_degC(c, static_cast<std::uint16_t>(raw)));
+  };
+  o << "  detector raw " << a.detector_raw->min << " .. " << a.detector_raw->max
+    << ": 0.1 deg C/count -> " << d(tenth, a.detector_raw->min) << " .. "
+    << d(tenth, a.detector_raw->max) << " deg C; COSMOS -> " << d(cosmos, a.detector_raw->min)
+    << " .. " << d(cosmos, a.detector_raw->max) << " deg C\n";
+  o << "  processor raw " << a.processor_raw->min << " .. " << a.processor_raw->max
+    << ": COSMOS -> " << p(cosmos, a.processor_raw->min) << " .. "
+    << p(cosmos, a.processor_raw->max) << " deg C\n";
+  o << "  compare with a thermometer on the tracker's case, then set tracker.detector_temp_* "
+       "and tracker.processor_temp_* yourself\n";
+}
 
+/// The TOML fragment for nightsky.toml: what was decided, the rest marked NOT DECIDED.
+void print_fragment(std::ostream& o, const ProbeLinkResult& link, const ReadingAnalysis& a,
+                    const Config& cfg, double suggested) {
   const TrackerConvention conv = a.convention_decided.value_or(cfg.tracker.convention);
   o << "\n# ---- nightsky-probe " << format_utc_iso(now_utc()) << ": put this in "
     << "/etc/nightsky/nightsky.toml ----\n";
@@ -292,16 +301,75 @@ int main(int argc, char** argv) {
     << fmt("%.3f", std::min(0.9 * suggested, cfg.acquisition.reply_timeout_s)) << "\n";
   o << "align_to_utc = true\n";  // a new configuration polls on the UTC grid (several daemons pair)
   o << "# ---- end ----\n";
+}
+
+/// Everything the tracker sent, read under every candidate: the evidence, the fragment and the
+/// exit status (65 a contradiction, 75 something undecided).
+int report_readings(std::ostringstream& o, const ProbeLinkResult& link, const Config& cfg,
+                    const std::string& capture_path) {
+  const std::vector<int> bases(std::begin(nsp::kImageBaseCandidates),
+                               std::end(nsp::kImageBaseCandidates));
+  const ReadingAnalysis a = analyse_readings(link.records, cfg, bases);
+  Decisions d;
+  print_image_base(o, a, d);
+  print_convention(o, a, d);
+  print_go_flags(o, link, d);
+  const double suggested = print_link_health(o, link, a, cfg);
+  print_temperatures(o, a);
+  print_fragment(o, link, a, cfg, suggested);
   std::cout << o.str();
-  if (contradiction) {
+  if (d.contradiction) {
     std::cout << "nightsky-probe: the data contradict every candidate reading: send "
               << capture_path << " with a report\n";
     return kExitDataErr;
   }
-  if (undecided) {
+  if (d.undecided) {
     std::cout << "nightsky-probe: not everything was decided: run again with a longer --duration\n";
     return kExitTempFail;
   }
   std::cout << "nightsky-probe: every decidable reading decided (exit 0)\n";
   return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "nightsky-probe: talks to a star tracker for a few minutes and decides, from what it sends "
+      "and from the sky, how nightsky must read it; prints the evidence and a TOML fragment"};
+  Args args;
+  add_options(app, args);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return command_line_exit(app, e, "nightsky-probe");
+  }
+  const auto loaded = probe_config(args);
+  if (!loaded) return loaded.error();
+  const Config& cfg = loaded.value();
+  if (args.capture_path.empty()) {
+    std::string t = format_utc_iso(now_utc());
+    std::replace(t.begin(), t.end(), ':', '-');
+    args.capture_path = "nightsky-probe-" + t + ".cap";
+  }
+  const ProbeLinkOptions opt = link_options(args, cfg);
+  ::signal(SIGINT, on_signal);
+  ::signal(SIGTERM, on_signal);
+
+  std::cout << "nightsky-probe: " << cfg.acquisition.device << ", polling for " << args.duration_s
+            << " s every " << opt.poll_interval_s << " s; every byte goes to " << args.capture_path
+            << std::endl;
+  const ProbeLinkResult link = run_probe_link(cfg, opt, &g_stop);
+  if (link.open_error) {
+    std::cerr << "nightsky-probe: " << link.open_error->message << "\n";
+    return device_open_exit(link.open_error->errno_value);
+  }
+  if (link.capture_error) {
+    std::cerr << "nightsky-probe: capture: " << link.capture_error->message << "\n";
+    return kExitCantCreate;
+  }
+  std::ostringstream o;
+  print_start_up(o, link, cfg);
+  if (!anything_answered(link)) return no_tracker(o, cfg, args.capture_path);
+  return report_readings(o, link, cfg, args.capture_path);
 }

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <span>
 
@@ -25,6 +26,8 @@
 using namespace nightsky;
 
 namespace {
+
+using ApplyFlags = std::function<void(Config&)>;
 
 /// Written next to the target and renamed, so that a reader never sees half a page
 /// (core/safe_output.hpp: symlinks followed, only regular files replaced; - is standard output).
@@ -93,167 +96,179 @@ int joint_campaign_page(const std::vector<std::string>& dirs, const JointOptions
   return c.exit_code;
 }
 
+/// The command line.
+struct Args {
+  std::vector<std::string> captures;
+  std::string out_path, config_path, aberration;
+  ReportOptions options;
+  bool title_given = false;
+  bool campaign = false, joint = false, night_pages = false;
+  std::optional<double> max_skew_s;
+  unsigned jobs = 0;
+
+  bool reads_stdin() const {
+    return std::find(captures.begin(), captures.end(), "-") != captures.end();
+  }
+};
+
+void add_options(CLI::App& app, Args& a, int argc, char** argv) {
+  add_capture_inputs(app, a.captures, argc, argv);
+  app.add_flag("--campaign", a.campaign,
+               "one page over the nights of a campaign (captures and session directories, "
+               "grouped by session)");
+  app.add_flag("--joint", a.joint,
+               "one page over several trackers of one mount (captures or session directories of "
+               "the same night, one per tracker): own noise, common part, inter-boresight angles");
+  app.add_flag("--night-pages", a.night_pages,
+               "--campaign --joint: also write each joint night's page beside the output "
+               "(NAME.night-N.html), linked from the campaign page");
+  app.add_option("--max-skew-s", a.max_skew_s,
+                 "--joint: largest difference of time tags within a paired epoch (default: half "
+                 "the longest poll period)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--jobs", a.jobs, "campaign: worker threads (default: every core)");
+  app.add_option("-o,--output", a.out_path,
+                 "HTML file to write (replaced atomically; - for standard output)")
+      ->required();
+  app.add_option("--config", a.config_path,
+                 "TOML configuration replacing the one recorded in the capture (nightsky.toml)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--aberration", a.aberration, "annual|none (default annual)");
+  app.add_option("--title", a.options.title, "page title")->capture_default_str();
+  add_version_flag(app, "nightsky-report");
+}
+
+ApplyFlags flags_applier(const Args& a) {
+  return [&a](Config& cfg) {
+    if (a.aberration.empty()) return;
+    const auto m = parse_aberration_mode(a.aberration);
+    if (!m)
+      throw ConfigError({"--aberration: expected annual or none, got '" + a.aberration + "'"});
+    cfg.estimator.aberration = *m;
+  };
+}
+
+int start_error(const ReplayStartError& e) {
+  std::cerr << "nightsky-report: " << e.message << "\n";
+  return e.exit_code;
+}
+
+/// --campaign --joint: the joint campaign page (and with --night-pages each joint night's).
+int joint_campaign_mode(const Args& a, const ApplyFlags& apply_flags) {
+  if (a.captures.size() < 2 || a.reads_stdin()) {
+    std::cerr << "nightsky-report: --campaign --joint takes two or more state directories, one "
+                 "per tracker (not -)\n";
+    return kExitUsage;
+  }
+  if (a.night_pages && a.out_path == "-") {
+    std::cerr << "nightsky-report: --night-pages writes beside the output: not with -o -\n";
+    return kExitUsage;
+  }
+  if (const auto bad = check_campaign_config(a.config_path, apply_flags)) return start_error(*bad);
+  return joint_campaign_page(a.captures, {a.config_path, apply_flags, a.max_skew_s, {}}, a.out_path,
+                             a.night_pages, a.title_given ? a.options.title : "");
+}
+
+/// --joint: one page over several trackers of one night.
+int joint_mode(const Args& a, const ApplyFlags& apply_flags) {
+  if (a.captures.size() < 2) {
+    std::cerr << "nightsky-report: --joint needs at least two captures (one per tracker)\n";
+    return kExitUsage;
+  }
+  if (a.reads_stdin()) {
+    std::cerr << "nightsky-report: --joint reads files and session directories, not -\n";
+    return kExitUsage;
+  }
+  Expected<JointReportData, std::string> data = Unexpected{std::string()};
+  try {
+    data = collect_joint_report_data(a.captures, {a.config_path, apply_flags, a.max_skew_s, {}});
+  } catch (const ConfigError& e) {
+    std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
+    return kExitConfig;
+  }
+  if (!data) {
+    std::cerr << "nightsky-report: " << data.error() << "\n";
+    return kExitDataErr;
+  }
+  for (const auto& t : data.value().run.trackers) {
+    for (const auto& n : t.notes) std::cerr << "nightsky-report: " << t.name << ": " << n << "\n";
+    for (const auto& w : t.warnings)
+      std::cerr << "nightsky-report: " << t.name << ": " << w << "\n";
+  }
+  JointReportOptions page;
+  if (a.title_given) page.title = a.options.title;
+  const std::string html = render_joint_report_html(data.value(), page);
+  if (const int rc = write_page(a.out_path, html); rc != kExitOk) return rc;
+  note_stream(a.out_path) << "nightsky-report: wrote " << output_name(a.out_path) << " ("
+                          << html.size() << " bytes, " << data.value().run.trackers.size()
+                          << " trackers, " << data.value().t_s.size() << " paired epochs)\n";
+  return kExitOk;
+}
+
+/// --campaign: one page over the nights of a campaign.
+int campaign_mode(const Args& a, const ApplyFlags& apply_flags) {
+  if (a.reads_stdin()) {
+    std::cerr << "nightsky-report: --campaign reads files and session directories, not -\n";
+    return kExitUsage;
+  }
+  if (const auto bad = check_campaign_config(a.config_path, apply_flags)) return start_error(*bad);
+  const auto nights =
+      replay_campaign(group_campaign_inputs(a.captures), {a.config_path, apply_flags, a.jobs});
+  for (const auto& n : nights)
+    if (!n.ok) std::cerr << "nightsky-report: night " << n.input.session << ": " << n.error << "\n";
+  CampaignPageOptions page;
+  if (a.title_given) page.title = a.options.title;
+  const std::string html = render_campaign_html(make_campaign_json(nights), page);
+  if (const int rc = write_page(a.out_path, html); rc != kExitOk) return rc;
+  note_stream(a.out_path) << "nightsky-report: wrote " << output_name(a.out_path) << " ("
+                          << html.size() << " bytes, " << nights.size() << " nights)\n";
+  return campaign_exit_status(nights);
+}
+
+/// One night's report.
+int night_mode(const Args& a, const ApplyFlags& apply_flags) {
+  auto started = start_night_replay(a.captures, a.config_path, apply_flags);
+  if (!started) return start_error(started.error());
+  const ReplayConfig& rc = started.value();
+  for (const auto& n : rc.notes) std::cerr << "nightsky-report: " << n << "\n";
+
+  auto data = collect_report_data(a.captures, rc.config, rc.provenance);
+  if (!data) {
+    std::cerr << "nightsky-report: " << data.error() << "\n";
+    return kExitDataErr;
+  }
+  const std::string html = render_report_html(data.value(), a.options);
+  if (const int rc_write = write_page(a.out_path, html); rc_write != kExitOk) return rc_write;
+  note_stream(a.out_path) << "nightsky-report: wrote " << output_name(a.out_path) << " ("
+                          << html.size() << " bytes, " << data.value().t_s.size()
+                          << " samples plotted)\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"nightsky-report: the night's relative-accuracy figures as one HTML page"};
-  std::vector<std::string> captures;
-  std::string out_path, config_path, aberration;
-  ReportOptions options;
-  bool campaign = false, joint = false, night_pages = false;
-  std::optional<double> max_skew_s;
-  unsigned jobs = 0;
-  add_capture_inputs(app, captures, argc, argv);
-  app.add_flag("--campaign", campaign,
-               "one page over the nights of a campaign (captures and session directories, "
-               "grouped by session)");
-  app.add_flag("--joint", joint,
-               "one page over several trackers of one mount (captures or session directories of "
-               "the same night, one per tracker): own noise, common part, inter-boresight angles");
-  app.add_flag("--night-pages", night_pages,
-               "--campaign --joint: also write each joint night's page beside the output "
-               "(NAME.night-N.html), linked from the campaign page");
-  app.add_option("--max-skew-s", max_skew_s,
-                 "--joint: largest difference of time tags within a paired epoch (default: half "
-                 "the longest poll period)")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--jobs", jobs, "campaign: worker threads (default: every core)");
-  app.add_option("-o,--output", out_path,
-                 "HTML file to write (replaced atomically; - for standard output)")
-      ->required();
-  app.add_option("--config", config_path,
-                 "TOML configuration replacing the one recorded in the capture (nightsky.toml)")
-      ->check(CLI::ExistingFile);
-  app.add_option("--aberration", aberration, "annual|none (default annual)");
-  app.add_option("--title", options.title, "page title")->capture_default_str();
-  add_version_flag(app, "nightsky-report");
+  Args args;
+  add_options(app, args, argc, argv);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return nightsky::command_line_exit(app, e, "nightsky-report");
   }
+  args.title_given = app.count("--title") > 0;
   // Before any replay (minutes for a long night): a FIFO, device or directory is refused now.
-  if (auto t = resolve_output(out_path); !t) {
+  if (auto t = resolve_output(args.out_path); !t) {
     std::cerr << "nightsky-report: " << t.error().message << "\n";
     return kExitCantCreate;
   }
-
-  const auto apply_flags = [&](Config& cfg) {
-    if (aberration.empty()) return;
-    const auto m = parse_aberration_mode(aberration);
-    if (!m) throw ConfigError({"--aberration: expected annual or none, got '" + aberration + "'"});
-    cfg.estimator.aberration = *m;
-  };
-  if (night_pages && !(joint && campaign)) {
+  if (args.night_pages && !(args.joint && args.campaign)) {
     std::cerr << "nightsky-report: --night-pages goes with --campaign --joint\n";
     return kExitUsage;
   }
-  // --config and the flags, the same for every night: checked once, before any night is read.
-  const auto config_is_valid = [&] {
-    try {
-      (void)resolve_replay_config(std::nullopt, config_path, apply_flags);
-      return true;
-    } catch (const ConfigError& e) {
-      std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
-      return false;
-    }
-  };
-  if (joint && campaign) {
-    if (captures.size() < 2 || std::find(captures.begin(), captures.end(), "-") != captures.end()) {
-      std::cerr << "nightsky-report: --campaign --joint takes two or more state directories, one "
-                   "per tracker (not -)\n";
-      return kExitUsage;
-    }
-    if (night_pages && out_path == "-") {
-      std::cerr << "nightsky-report: --night-pages writes beside the output: not with -o -\n";
-      return kExitUsage;
-    }
-    if (!config_is_valid()) return kExitConfig;
-    return joint_campaign_page(captures, {config_path, apply_flags, max_skew_s, {}}, out_path,
-                               night_pages, app.count("--title") ? options.title : "");
-  }
-  if (joint) {
-    if (captures.size() < 2) {
-      std::cerr << "nightsky-report: --joint needs at least two captures (one per tracker)\n";
-      return kExitUsage;
-    }
-    if (std::find(captures.begin(), captures.end(), "-") != captures.end()) {
-      std::cerr << "nightsky-report: --joint reads files and session directories, not -\n";
-      return kExitUsage;
-    }
-    Expected<JointReportData, std::string> data = Unexpected{std::string()};
-    try {
-      data = collect_joint_report_data(captures, {config_path, apply_flags, max_skew_s, {}});
-    } catch (const ConfigError& e) {
-      std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
-      return kExitConfig;
-    }
-    if (!data) {
-      std::cerr << "nightsky-report: " << data.error() << "\n";
-      return kExitDataErr;
-    }
-    for (const auto& t : data.value().run.trackers) {
-      for (const auto& n : t.notes) std::cerr << "nightsky-report: " << t.name << ": " << n << "\n";
-      for (const auto& w : t.warnings)
-        std::cerr << "nightsky-report: " << t.name << ": " << w << "\n";
-    }
-    JointReportOptions page;
-    if (app.count("--title")) page.title = options.title;
-    const std::string html = render_joint_report_html(data.value(), page);
-    if (const int rc = write_page(out_path, html); rc != kExitOk) return rc;
-    note_stream(out_path) << "nightsky-report: wrote " << output_name(out_path) << " ("
-                          << html.size() << " bytes, " << data.value().run.trackers.size()
-                          << " trackers, " << data.value().t_s.size() << " paired epochs)\n";
-    return kExitOk;
-  }
-  if (campaign) {
-    if (std::find(captures.begin(), captures.end(), "-") != captures.end()) {
-      std::cerr << "nightsky-report: --campaign reads files and session directories, not -\n";
-      return kExitUsage;
-    }
-    if (!config_is_valid()) return kExitConfig;
-    const auto nights =
-        replay_campaign(group_campaign_inputs(captures), {config_path, apply_flags, jobs});
-    for (const auto& n : nights)
-      if (!n.ok)
-        std::cerr << "nightsky-report: night " << n.input.session << ": " << n.error << "\n";
-    CampaignPageOptions page;
-    if (app.count("--title")) page.title = options.title;
-    const std::string html = render_campaign_html(make_campaign_json(nights), page);
-    if (const int rc = write_page(out_path, html); rc != kExitOk) return rc;
-    note_stream(out_path) << "nightsky-report: wrote " << output_name(out_path) << " ("
-                          << html.size() << " bytes, " << nights.size() << " nights)\n";
-    return campaign_exit_status(nights);
-  }
-
-  // A stream (-, a FIFO, <(...)) is read once, into a temporary file that every later read
-  // starts from (stream_inputs.hpp).
-  if (auto spooled = spool_stream_inputs(captures); !spooled) {
-    std::cerr << "nightsky-report: " << spooled.error().to_string() << "\n";
-    return spooled.error().errno_value == ENOENT ? kExitNoInput : kExitIoErr;
-  }
-  ReplayConfig rc;
-  try {
-    // A capture that cannot be read is reported by the replay itself (after the configuration,
-    // so that a bad configuration is named first).
-    const auto found = find_recorded_config(captures);
-    const std::optional<ConfigEvent> recorded = found ? found.value() : std::nullopt;
-    rc = resolve_replay_config(recorded, config_path, apply_flags);
-  } catch (const ConfigError& e) {
-    std::cerr << "nightsky-report: configuration error:\n" << e.what() << "\n";
-    return kExitConfig;
-  }
-  for (const auto& n : rc.notes) std::cerr << "nightsky-report: " << n << "\n";
-  const Config& cfg = rc.config;
-
-  auto data = collect_report_data(captures, cfg, rc.provenance);
-  if (!data) {
-    std::cerr << "nightsky-report: " << data.error() << "\n";
-    return kExitDataErr;
-  }
-  const std::string html = render_report_html(data.value(), options);
-  if (const int rc_write = write_page(out_path, html); rc_write != kExitOk) return rc_write;
-  note_stream(out_path) << "nightsky-report: wrote " << output_name(out_path) << " (" << html.size()
-                        << " bytes, " << data.value().t_s.size() << " samples plotted)\n";
-  return 0;
+  const ApplyFlags apply_flags = flags_applier(args);
+  if (args.joint && args.campaign) return joint_campaign_mode(args, apply_flags);
+  if (args.joint) return joint_mode(args, apply_flags);
+  if (args.campaign) return campaign_mode(args, apply_flags);
+  return night_mode(args, apply_flags);
 }

@@ -39,4 +39,25 @@ ReplayConfig resolve_replay_config(const std::optional<ConfigEvent>& recorded,
                                    const std::string& config_path,
                                    const std::function<void(Config&)>& apply_flags = {});
 
+/// Why a replay stops before its first record: the text for stderr (after the program's name and
+/// ": ") and the exit status.
+struct ReplayStartError {
+  std::string message;
+  int exit_code = 0;
+};
+
+/// The start of one night's replay (nightsky-replay, nightsky-report): the streams among
+/// `captures` spooled (capture/stream_inputs.hpp: 66 when one is missing, else 74), then the
+/// configuration resolved as resolve_replay_config() does, from what the captures record (78 for
+/// a ConfigError). A capture that cannot be read is left to the replay itself, so that a bad
+/// configuration is named first.
+Expected<ReplayConfig, ReplayStartError> start_night_replay(
+    const std::vector<std::string>& captures, const std::string& config_path,
+    const std::function<void(Config&)>& apply_flags);
+
+/// --config and the flags alone, as a campaign takes them for every night: checked once, before
+/// any night is read. The ConfigError as ReplayStartError (78), or nothing.
+std::optional<ReplayStartError> check_campaign_config(
+    const std::string& config_path, const std::function<void(Config&)>& apply_flags);
+
 }  // namespace nightsky

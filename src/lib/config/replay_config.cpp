@@ -2,6 +2,9 @@
 
 #include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/capture/stream_inputs.hpp"
+#include "nightsky/core/exit_codes.hpp"
+
+#include <cerrno>
 
 namespace nightsky {
 
@@ -65,6 +68,41 @@ ReplayConfig resolve_replay_config(const std::optional<ConfigEvent>& recorded,
         std::string(config_path.empty() ? "built-in defaults" : config_path) + " used");
   }
   return r;
+}
+
+namespace {
+
+ReplayStartError config_start_error(const ConfigError& e) {
+  return {std::string("configuration error:\n") + e.what(), kExitConfig};
+}
+
+}  // namespace
+
+Expected<ReplayConfig, ReplayStartError> start_night_replay(
+    const std::vector<std::string>& captures, const std::string& config_path,
+    const std::function<void(Config&)>& apply_flags) {
+  if (auto spooled = spool_stream_inputs(captures); !spooled) {
+    return Unexpected{
+        ReplayStartError{spooled.error().to_string(),
+                         spooled.error().errno_value == ENOENT ? kExitNoInput : kExitIoErr}};
+  }
+  try {
+    const auto found = find_recorded_config(captures);
+    const std::optional<ConfigEvent> recorded = found ? found.value() : std::nullopt;
+    return resolve_replay_config(recorded, config_path, apply_flags);
+  } catch (const ConfigError& e) {
+    return Unexpected{config_start_error(e)};
+  }
+}
+
+std::optional<ReplayStartError> check_campaign_config(
+    const std::string& config_path, const std::function<void(Config&)>& apply_flags) {
+  try {
+    (void)resolve_replay_config(std::nullopt, config_path, apply_flags);
+    return std::nullopt;
+  } catch (const ConfigError& e) {
+    return config_start_error(e);
+  }
 }
 
 }  // namespace nightsky
