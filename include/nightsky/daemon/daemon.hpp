@@ -162,6 +162,13 @@ class Daemon final : public ControlHandler, private RequestPort {
   /// Starts stats_builder_ (once) and watches its descriptor.
   Expected<void, StartupError> start_stats_builder();
   nlohmann::json status_document() const;
+  /// The status document's parts: the device and the link, the request engine and the
+  /// tracker's silence, the clock (steps, PPS), and what the daemon writes (session, capture,
+  /// socket).
+  void add_device_status(nlohmann::json& j) const;
+  void add_acquisition_status(nlohmann::json& j) const;
+  void add_clock_status(nlohmann::json& j) const;
+  void add_output_status(nlohmann::json& j) const;
   nlohmann::json watch_line() const;
 
   DaemonOptions opts_;

@@ -48,15 +48,25 @@ nlohmann::json Daemon::sessions_document(const nlohmann::json& stats) const {
 }
 
 nlohmann::json Daemon::status_document() const {
-  using nlohmann::json;
-  const auto& l = pipeline_->link();
-  const auto& e = engine_.counters();
-  json j;
+  nlohmann::json j;
   j["class"] = "status";
   j["version"] = NIGHTSKY_VERSION;
   j["pid"] = static_cast<long long>(::getpid());
   j["uptime_s"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  add_device_status(j);
+  add_acquisition_status(j);
+  j["signals"] = {{"hangups", counters_.hangups}};
+  // Not summary(): that computes every figure and window; status must stay cheap under load.
+  j["samples"] = {{"accepted", pipeline_->estimator().accepted()},
+                  {"current_segment_accepted", pipeline_->current_estimator().accepted()}};
+  add_clock_status(j);
+  add_output_status(j);
+  return j;
+}
+
+void Daemon::add_device_status(nlohmann::json& j) const {
+  const auto& l = pipeline_->link();
   j["device"] = {{"path", cfg_.acquisition.device},
                  {"open", port_.has_value()},
                  {"node", port_ ? port_node_ : std::string{}},
@@ -76,6 +86,11 @@ nlohmann::json Daemon::status_document() const {
                {"nacks", l.nacks},
                {"timeouts", l.timeouts},
                {"crc_rejections", l.crc_rejections}};
+}
+
+void Daemon::add_acquisition_status(nlohmann::json& j) const {
+  using nlohmann::json;
+  const auto& e = engine_.counters();
   j["acquisition"] = {
       {"phase", std::string(to_string(engine_.phase()))},
       {"poll_interval_s", cfg_.acquisition.poll_interval_s},
@@ -106,10 +121,10 @@ nlohmann::json Daemon::status_document() const {
     j["acquisition"]["silence_warnings"] = silence_.warnings();
     j["acquisition"]["silence_warning_s"] = cfg_.acquisition.silence_warning_s;
   }
-  j["signals"] = {{"hangups", counters_.hangups}};
-  // Not summary(): that computes every figure and window; status must stay cheap under load.
-  j["samples"] = {{"accepted", pipeline_->estimator().accepted()},
-                  {"current_segment_accepted", pipeline_->current_estimator().accepted()}};
+}
+
+void Daemon::add_clock_status(nlohmann::json& j) const {
+  using nlohmann::json;
   if (clock_now_) {
     j["clock"] = {{"synchronised", clock_now_->synchronised},
                   {"ok", clock_ok(*clock_now_, cfg_.clock)},
@@ -144,6 +159,9 @@ nlohmann::json Daemon::status_document() const {
         {"offset_s", pps_last_ ? json(pps_last_->offset_s) : json(nullptr)},
         {"assert_utc", pps_last_ ? json(format_utc_iso(pps_last_->assert_time)) : json(nullptr)}};
   }
+}
+
+void Daemon::add_output_status(nlohmann::json& j) const {
   j["session"] = {{"dir", session_.path},
                   {"resumed", session_.resumed},
                   {"stats_writes", counters_.stats_writes},
@@ -184,7 +202,6 @@ nlohmann::json Daemon::status_document() const {
       j["socket"]["sessions_index"] = {{"scans", ic.scans}, {"stats_reads", ic.stats_reads}};
     }
   }
-  return j;
 }
 
 bool Daemon::defer(const ControlRequest& request, const ControlClientInfo& /*client*/,
