@@ -105,6 +105,12 @@ endif()
 # The build enforces the layers (docs/architecture.md).
 add_subdirectory(layering)
 
+# No function in the library is over 100 lines (tools/check-function-length.py: src/lib and
+# include).
+add_test(NAME function_length
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check-function-length.py
+                 --root ${PROJECT_SOURCE_DIR})
+
 # The monitoring files the package ships (docs/monitoring.md): the dashboard's and the rules'
 # queries name only exported metrics; promtool checks the rules (skipped without promtool).
 add_test(NAME monitoring_dashboard
