@@ -49,6 +49,14 @@ _PUNCT2 = {
 }
 
 
+def skip_block_comment(text: str, i: int, line: int) -> tuple[int, int]:
+    """Past the /* ... */ that starts at text[i]: the index after it and the line it ends on."""
+    end = text.find("*/", i + 2)
+    if end < 0:
+        raise ScanError(f"line {line}: unterminated comment")
+    return end + 2, line + text.count("\n", i, end)
+
+
 def tokenize(text: str) -> list[Token]:
     """Split C++ source into tokens, dropping comments and preprocessor directives."""
     tokens: list[Token] = []
@@ -77,11 +85,7 @@ def tokenize(text: str) -> list[Token]:
                     line += 1
                     continue
                 if text.startswith("/*", i):
-                    end = text.find("*/", i + 2)
-                    if end < 0:
-                        raise ScanError(f"line {line}: unterminated comment")
-                    line += text.count("\n", i, end)
-                    i = end + 2
+                    i, line = skip_block_comment(text, i, line)
                     continue
                 if text.startswith("//", i):
                     while i < n and text[i] != "\n":
@@ -95,11 +99,7 @@ def tokenize(text: str) -> list[Token]:
                 i += 1
             continue
         if text.startswith("/*", i):
-            end = text.find("*/", i + 2)
-            if end < 0:
-                raise ScanError(f"line {line}: unterminated comment")
-            line += text.count("\n", i, end)
-            i = end + 2
+            i, line = skip_block_comment(text, i, line)
             continue
         if c.isalpha() or c == "_":
             j = i

@@ -522,21 +522,21 @@ std::string Plot::render() const {
   s.reserve(body_.size() + 4096);
   const double w = data_width_px(), h = data_height_px();
   const std::string clip = "clip-" + id_;
+  const auto data_rect = [&] {  // the data area's x, y, width and height attributes
+    attr(s, "x", kLeft);
+    attr(s, "y", kTop);
+    attr(s, "width", w);
+    attr(s, "height", h);
+  };
   s.append("<svg id=\"" + escape(id_) + "\" class=\"" + escape(classes_) + "\" viewBox=\"0 0 " +
            std::to_string(width_) + ' ' + std::to_string(height_) + "\" width=\"" +
            std::to_string(width_) + "\" height=\"" + std::to_string(height_) +
            "\" role=\"img\" aria-label=\"" + escape(title_) + "\">");
   s.append("<defs><clipPath id=\"" + escape(clip) + "\"><rect");
-  attr(s, "x", kLeft);
-  attr(s, "y", kTop);
-  attr(s, "width", w);
-  attr(s, "height", h);
+  data_rect();
   s.append("/></clipPath></defs>");
   s.append("<rect class=\"area\"");
-  attr(s, "x", kLeft);
-  attr(s, "y", kTop);
-  attr(s, "width", w);
-  attr(s, "height", h);
+  data_rect();
   s.append("/>");
 
   const bool have_axes = x_.range.valid() && y_.range.valid();
@@ -548,10 +548,7 @@ std::string Plot::render() const {
   s.append(body_);
   s.append("</g>");
   s.append("<rect class=\"frame\"");
-  attr(s, "x", kLeft);
-  attr(s, "y", kTop);
-  attr(s, "width", w);
-  attr(s, "height", h);
+  data_rect();
   s.append("/>");
 
   append_labels(s, xt, yt);
