@@ -64,6 +64,13 @@ struct SessionConfig {
 /// Reports one out-of-range value: the dotted key and what is wrong with it.
 using SettingProblem = std::function<void(std::string key, std::string message)>;
 
+/// A value as a problem quotes it: to 17 significant digits, so that it reads back the same.
+std::string setting_number(double v);
+
+/// An interval or limit in seconds: below `lo` a timer spins a core, above `hi` it never fires
+/// (or overflows the nanosecond clock); outside [lo, hi] is one problem for `key`.
+void check_seconds(const SettingProblem& bad, const char* key, double v, double lo, double hi);
+
 /// The ranges of [acquisition], [daemon] and [session] (and the [site] keys a dusk rule needs),
 /// each problem reported through `bad` (config/config.cpp collects them with the others).
 void check_acquisition_ranges(const AcquisitionConfig& acquisition, const DaemonConfig& daemon,

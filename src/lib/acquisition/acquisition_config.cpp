@@ -8,13 +8,6 @@ namespace nightsky {
 
 namespace {
 
-std::string num(double v) {
-  std::ostringstream o;
-  o.precision(17);
-  o << v;
-  return o.str();
-}
-
 // Baud rates a Linux tty accepts by name (termios B* constants); others need custom divisors
 // that USB adapters handle inconsistently.
 constexpr int kStandardBauds[] = {1200,    2400,    4800,    9600,    19200,   38400,   57600,
@@ -27,16 +20,6 @@ constexpr std::size_t kMaxClientQueueBytes = std::size_t{1} << 30;
 // sockaddr_un.sun_path is 108 bytes including the terminating NUL.
 constexpr std::size_t kMaxSocketPath = 107;
 
-// Intervals and limits in seconds: below `lo` a timer spins a core, above `hi` it never fires
-// (or overflows the nanosecond clock), both an error rather than a night lost (issue 21).
-void seconds(const SettingProblem& bad, const char* key, double v, double lo, double hi) {
-  if (!(v >= lo && v <= hi)) {
-    std::ostringstream range;  // the bounds as written here, not to 17 digits
-    range << "must be between " << lo << " and " << hi << " s (got " << num(v) << ")";
-    bad(key, range.str());
-  }
-}
-
 void check_acquisition(const AcquisitionConfig& a, const SettingProblem& bad) {
   if (std::find(std::begin(kStandardBauds), std::end(kStandardBauds), a.baud) ==
       std::end(kStandardBauds)) {
@@ -45,9 +28,9 @@ void check_acquisition(const AcquisitionConfig& a, const SettingProblem& bad) {
     bad("acquisition.baud",
         "must be a standard rate (" + list + "; got " + std::to_string(a.baud) + ")");
   }
-  seconds(bad, "acquisition.poll_interval_s", a.poll_interval_s, 0.01, 3600.0);
-  seconds(bad, "acquisition.reply_timeout_s", a.reply_timeout_s, 0.001, 60.0);
-  seconds(bad, "acquisition.silence_warning_s", a.silence_warning_s, 0.1, 86400.0);
+  check_seconds(bad, "acquisition.poll_interval_s", a.poll_interval_s, 0.01, 3600.0);
+  check_seconds(bad, "acquisition.reply_timeout_s", a.reply_timeout_s, 0.001, 60.0);
+  check_seconds(bad, "acquisition.silence_warning_s", a.silence_warning_s, 0.1, 86400.0);
 }
 
 void check_daemon_limits(const DaemonConfig& d, const SettingProblem& bad) {
@@ -57,8 +40,8 @@ void check_daemon_limits(const DaemonConfig& d, const SettingProblem& bad) {
                              " bytes (a Unix socket path limit; got " +
                              std::to_string(d.socket.size()) + ")");
   }
-  seconds(bad, "daemon.fsync_interval_s", d.fsync_interval_s, 0.01, 3600.0);
-  seconds(bad, "daemon.stats_interval_s", d.stats_interval_s, 0.1, 3600.0);
+  check_seconds(bad, "daemon.fsync_interval_s", d.fsync_interval_s, 0.01, 3600.0);
+  check_seconds(bad, "daemon.stats_interval_s", d.stats_interval_s, 0.1, 3600.0);
   if (d.max_clients < 1 || d.max_clients > 1024) {
     bad("daemon.max_clients",
         "must be between 1 and 1024 (got " + std::to_string(d.max_clients) + ")");
@@ -72,14 +55,14 @@ void check_daemon_limits(const DaemonConfig& d, const SettingProblem& bad) {
                                          " and " + std::to_string(kMaxClientQueueBytes) + " (got " +
                                          std::to_string(d.client_queue_bytes) + ")");
   }
-  seconds(bad, "daemon.client_idle_timeout_s", d.client_idle_timeout_s, 0.1, 604800.0);
+  check_seconds(bad, "daemon.client_idle_timeout_s", d.client_idle_timeout_s, 0.1, 604800.0);
 }
 
 void check_mark_limits(const DaemonConfig& d, const SettingProblem& bad) {
   const auto between = [&](const char* key, double v, double lo, double hi, const char* what) {
     if (!(v >= lo && v <= hi))
-      bad(key, std::string("must be between ") + num(lo) + " and " + num(hi) + " " + what +
-                   " (got " + num(v) + ")");
+      bad(key, std::string("must be between ") + setting_number(lo) + " and " + setting_number(hi) +
+                   " " + what + " (got " + setting_number(v) + ")");
   };
   between("daemon.mark_burst", d.mark_burst, 1.0, 1e6, "marks");
   between("daemon.mark_rate_hz", d.mark_rate_hz, 1e-3, 1e6, "marks per second");
@@ -93,15 +76,16 @@ void check_mark_limits(const DaemonConfig& d, const SettingProblem& bad) {
 
 void check_session(const SessionConfig& s, const SiteConfig& site, const SettingProblem& bad) {
   if (!(s.new_night_after_gap_s >= 0.0 && s.new_night_after_gap_s <= 1e9)) {
-    bad("session.new_night_after_gap_s",
-        "must be >= 0 s (0: never) and at most 1e9 (got " + num(s.new_night_after_gap_s) + ")");
+    bad("session.new_night_after_gap_s", "must be >= 0 s (0: never) and at most 1e9 (got " +
+                                             setting_number(s.new_night_after_gap_s) + ")");
   }
   // Dusk: from sunset (0 deg) to the end of astronomical twilight (-18 deg); +5 deg allows a new
   // night before sunset. Beyond those the Sun is high in the sky or, at -18, the sky is dark.
   if (const auto& h = s.new_night_at_sun_altitude_deg; h) {
     if (!(*h >= -18.0 && *h <= 5.0)) {
       bad("session.new_night_at_sun_altitude_deg",
-          "must be between -18 and +5 deg (the Sun's altitude at dusk; got " + num(*h) + ")");
+          "must be between -18 and +5 deg (the Sun's altitude at dusk; got " + setting_number(*h) +
+              ")");
     }
     if (!site.latitude_deg) {
       bad("site.latitude_deg",
@@ -117,6 +101,21 @@ void check_session(const SessionConfig& s, const SiteConfig& site, const Setting
 }
 
 }  // namespace
+
+std::string setting_number(double v) {
+  std::ostringstream o;
+  o.precision(17);
+  o << v;
+  return o.str();
+}
+
+void check_seconds(const SettingProblem& bad, const char* key, double v, double lo, double hi) {
+  if (!(v >= lo && v <= hi)) {
+    std::ostringstream range;  // the bounds as written here, not to 17 digits
+    range << "must be between " << lo << " and " << hi << " s (got " << setting_number(v) << ")";
+    bad(key, range.str());
+  }
+}
 
 void check_acquisition_ranges(const AcquisitionConfig& acquisition, const DaemonConfig& daemon,
                               const SessionConfig& session, const SiteConfig& site,

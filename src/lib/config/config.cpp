@@ -65,13 +65,6 @@ std::string type_name(const toml::node& n) {
   }
 }
 
-std::string num(double v) {
-  std::ostringstream o;
-  o.precision(17);
-  o << v;
-  return o.str();
-}
-
 // ---- readers: each returns an error text, or nothing when the value was stored -------------
 
 using Apply = std::function<std::optional<std::string>(const toml::node&, Config&)>;
@@ -424,25 +417,27 @@ const std::vector<KeySpec>& key_specs() {
 // ---- ranges of a whole configuration (each section's, collected by check_ranges) -----------
 
 void positive(const SettingProblem& bad, const char* key, double v) {
-  if (!(v > 0.0)) bad(key, "must be > 0 (got " + num(v) + ")");
+  if (!(v > 0.0)) bad(key, "must be > 0 (got " + setting_number(v) + ")");
 }
 
 // [earth]: the Earth-orientation parameters.
 void check_earth(const Config& c, const SettingProblem& bad) {
   // UT1 - UTC is kept within 0.9 s by leap seconds (IERS): anything else is a typo.
   if (!(std::abs(c.earth.dut1_s) < 0.9)) {
-    bad("earth.dut1_s", "must satisfy |dut1| < 0.9 s (got " + num(c.earth.dut1_s) + ")");
+    bad("earth.dut1_s", "must satisfy |dut1| < 0.9 s (got " + setting_number(c.earth.dut1_s) + ")");
   }
   // Polar motion stays within about 0.6 arcsec of the pole (IERS EOP C04); 1 arcsec is generous.
   if (!(std::abs(c.earth.xp_arcsec) <= 1.0)) {
-    bad("earth.xp_arcsec", "must satisfy |xp| <= 1 arcsec (got " + num(c.earth.xp_arcsec) + ")");
+    bad("earth.xp_arcsec",
+        "must satisfy |xp| <= 1 arcsec (got " + setting_number(c.earth.xp_arcsec) + ")");
   }
   if (!(std::abs(c.earth.yp_arcsec) <= 1.0)) {
-    bad("earth.yp_arcsec", "must satisfy |yp| <= 1 arcsec (got " + num(c.earth.yp_arcsec) + ")");
+    bad("earth.yp_arcsec",
+        "must satisfy |yp| <= 1 arcsec (got " + setting_number(c.earth.yp_arcsec) + ")");
   }
   if (!(c.earth.bpn_node_interval_s > 0.0 && c.earth.bpn_node_interval_s <= 86400.0)) {
     bad("earth.bpn_node_interval_s",
-        "must be > 0 and <= 86400 s (got " + num(c.earth.bpn_node_interval_s) + ")");
+        "must be > 0 and <= 86400 s (got " + setting_number(c.earth.bpn_node_interval_s) + ")");
   }
 }
 
@@ -461,23 +456,26 @@ void check_estimator(const Config& c, const SettingProblem& bad) {
       const double w = c.estimator.windows_s[i];
       if (!(w > 0.0 && w <= 1e7)) {
         bad("estimator.windows_s", "element " + std::to_string(i + 1) +
-                                       " must be > 0 and at most 1e7 s (got " + num(w) + ")");
+                                       " must be > 0 and at most 1e7 s (got " + setting_number(w) +
+                                       ")");
       } else if (!seen.insert(w).second) {
-        bad("estimator.windows_s", "window " + num(w) + " s is listed twice");
+        bad("estimator.windows_s", "window " + setting_number(w) + " s is listed twice");
       }
     }
   }
   if (!(c.estimator.earth_rate_tolerance > 0.0 && c.estimator.earth_rate_tolerance < 1.0)) {
-    bad("estimator.earth_rate_tolerance",
-        "must be > 0 and < 1 (relative; got " + num(c.estimator.earth_rate_tolerance) + ")");
+    bad("estimator.earth_rate_tolerance", "must be > 0 and < 1 (relative; got " +
+                                              setting_number(c.estimator.earth_rate_tolerance) +
+                                              ")");
   }
 
   if (!(c.estimator.pixel_scale_arcsec > 0.0 && c.estimator.pixel_scale_arcsec <= 3600.0)) {
-    bad("tracker.pixel_scale_arcsec",
-        "must be > 0 and <= 3600 arcsec (got " + num(c.estimator.pixel_scale_arcsec) + ")");
+    bad("tracker.pixel_scale_arcsec", "must be > 0 and <= 3600 arcsec (got " +
+                                          setting_number(c.estimator.pixel_scale_arcsec) + ")");
   }
   if (!(c.estimator.fov_deg > 0.0 && c.estimator.fov_deg <= 90.0)) {
-    bad("tracker.fov_deg", "must be > 0 and <= 90 deg (got " + num(c.estimator.fov_deg) + ")");
+    bad("tracker.fov_deg",
+        "must be > 0 and <= 90 deg (got " + setting_number(c.estimator.fov_deg) + ")");
   }
 }
 
@@ -496,8 +494,9 @@ void check_protocol(const Config& c, const SettingProblem& bad) {
   }
   if (!(c.tracker.protocol.init_to_ping_delay_ms >= 0.0 &&
         c.tracker.protocol.init_to_ping_delay_ms <= 10'000.0)) {
-    bad("protocol.init_to_ping_delay_ms", "must be between 0 and 10000 ms (got " +
-                                              num(c.tracker.protocol.init_to_ping_delay_ms) + ")");
+    bad("protocol.init_to_ping_delay_ms",
+        "must be between 0 and 10000 ms (got " +
+            setting_number(c.tracker.protocol.init_to_ping_delay_ms) + ")");
   }
   if (c.tracker.detector_temp.scale_degC_per_count == 0.0) {
     bad("tracker.detector_temp_scale_degC_per_count", "must not be 0");
@@ -514,10 +513,11 @@ void check_protocol(const Config& c, const SettingProblem& bad) {
 // [site] and [export].
 void check_site_and_export(const Config& c, const SettingProblem& bad) {
   if (const auto& v = c.site.latitude_deg; v && !(*v >= -90.0 && *v <= 90.0)) {
-    bad("site.latitude_deg", "must be between -90 and 90 deg (got " + num(*v) + ")");
+    bad("site.latitude_deg", "must be between -90 and 90 deg (got " + setting_number(*v) + ")");
   }
   if (const auto& v = c.site.longitude_deg; v && !(*v >= -180.0 && *v <= 360.0)) {
-    bad("site.longitude_deg", "must be between -180 and 360 deg, east + (got " + num(*v) + ")");
+    bad("site.longitude_deg",
+        "must be between -180 and 360 deg, east + (got " + setting_number(*v) + ")");
   }
 
   if (const std::string& p = c.exports.prometheus_textfile;
@@ -531,20 +531,16 @@ void check_site_and_export(const Config& c, const SettingProblem& bad) {
 
 // [clock] and [spec].
 void check_clock_and_spec(const Config& c, const SettingProblem& bad) {
-  // A timer: below 0.1 s it spins a core, above an hour it never fires (issue 21).
-  if (!(c.clock.check_interval_s >= 0.1 && c.clock.check_interval_s <= 3600.0)) {
-    bad("clock.check_interval_s",
-        "must be between 0.1 and 3600 s (got " + num(c.clock.check_interval_s) + ")");
-  }
+  check_seconds(bad, "clock.check_interval_s", c.clock.check_interval_s, 0.1, 3600.0);
   if (!(c.clock.max_error_s > 0.0 && c.clock.max_error_s <= 86400.0)) {
     bad("clock.max_error_s",
-        "must be > 0 and at most 86400 s (got " + num(c.clock.max_error_s) + ")");
+        "must be > 0 and at most 86400 s (got " + setting_number(c.clock.max_error_s) + ")");
   }
   if (!(c.clock.step_threshold_s >= 1e-3 && c.clock.step_threshold_s <= 3600.0)) {
     bad("clock.step_threshold_s",
         "must be between 0.001 and 3600 s (a change of the wall clock against the monotonic "
         "clock above it is a clock step; got " +
-            num(c.clock.step_threshold_s) + ")");
+            setting_number(c.clock.step_threshold_s) + ")");
   }
 
   positive(bad, "spec.cross_boresight_1sigma_arcsec", c.spec.cross_boresight_1sigma_arcsec);
