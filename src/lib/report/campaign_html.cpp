@@ -205,11 +205,8 @@ std::string render_campaign_html(const json& c, const CampaignPageOptions& opt) 
   const json& sum = c["summary"];
   const std::vector<double> days = night_days(nights);
   std::ostringstream o;
-  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
-       "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>"
-    << escape(opt.title) << "</title>\n<style>" << report_page_css() << campaign_page_css()
-    << "</style></head>\n<body><main>\n<h1>" << escape(opt.title) << "</h1>\n<p class=\"sub\">"
-    << sum["nights"].get<std::size_t>() << " nights: " << sum["ok"].get<std::size_t>()
+  write_page_start(o, opt.title, {report_page_css(), campaign_page_css()});
+  o << sum["nights"].get<std::size_t>() << " nights: " << sum["ok"].get<std::size_t>()
     << " analysed, " << sum["failed"].get<std::size_t>() << " failed. Verdicts: pass "
     << sum["verdicts"]["pass"].get<int>() << ", fail " << sum["verdicts"]["fail"].get<int>()
     << ", inconclusive " << sum["verdicts"]["inconclusive"].get<int>() << ", none "

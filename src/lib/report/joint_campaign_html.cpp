@@ -70,11 +70,8 @@ std::string tally(const std::vector<std::string>& results) {
 void write_page_head(std::ostream& o, const json& doc, const JointCampaignPageOptions& opt) {
   const json& nights = doc["nights"];
   const std::size_t nt = doc["inputs"].size();
-  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
-       "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>"
-    << escape(opt.title) << "</title>\n<style>" << report_page_css() << campaign_page_css()
-    << "td .v{font-weight:bold}</style></head>\n<body><main>\n<h1>" << escape(opt.title)
-    << "</h1>\n<p class=\"sub\">";
+  write_page_start(o, opt.title,
+                   {report_page_css(), campaign_page_css(), joint_page::kBoldValueCss});
   for (std::size_t k = 0; k < nt; ++k)
     o << (k ? ", " : "trackers: ") << escape(tracker_label(doc, k)) << " (<code>"
       << escape(doc["inputs"][k].get<std::string>()) << "</code>)";

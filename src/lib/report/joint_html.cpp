@@ -401,11 +401,7 @@ namespace {
 /// the own figures assume.
 void write_joint_head(std::ostringstream& o, const json& doc, const JointReportOptions& opt) {
   const std::size_t nt = doc["trackers"].size();
-  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
-       "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>"
-    << escape(opt.title) << "</title>\n<style>" << report_page_css()
-    << "td .v{font-weight:bold}</style></head>\n<body><main>\n";
-  o << "<h1>" << escape(opt.title) << "</h1>\n<p class=\"sub\">";
+  write_page_start(o, opt.title, {report_page_css(), joint_page::kBoldValueCss});
   for (std::size_t k = 0; k < nt; ++k)
     o << (k ? ", " : "trackers: ") << escape(doc["trackers"][k]["name"].get<std::string>()) << " ("
       << escape(doc["trackers"][k]["input"].get<std::string>()) << ")";

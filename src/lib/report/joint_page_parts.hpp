@@ -4,11 +4,15 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 namespace nightsky::joint_page {
+
+/// What both joint pages add to the report's style sheet: a figure cell's value in bold.
+inline constexpr std::string_view kBoldValueCss = "td .v{font-weight:bold}";
 
 /// j[key], or null (j not an object, or without key).
 const nlohmann::json& at(const nlohmann::json& j, const char* key);

@@ -106,6 +106,15 @@ std::string_view report_page_css() {
   return kCss;
 }
 
+void write_page_start(std::ostream& o, std::string_view title,
+                      std::initializer_list<std::string_view> css) {
+  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
+       "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>"
+    << escape(title) << "</title>\n<style>";
+  for (std::string_view sheet : css) o << sheet;
+  o << "</style></head>\n<body><main>\n<h1>" << escape(title) << "</h1>\n<p class=\"sub\">";
+}
+
 namespace {
 
 JsonView stats(const ReportData& d) {
@@ -483,11 +492,7 @@ std::string render_report_html(const ReportData& d, const ReportOptions& opt) {
   using namespace report;
   const FigureContext c(d, opt.plot_width_px);
   std::ostringstream o;
-  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n"
-       "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
-       "<title>"
-    << escape(opt.title) << "</title>\n<style>" << kCss << "</style></head>\n<body><main>\n";
-  o << "<h1>" << escape(opt.title) << "</h1>\n<p class=\"sub\">";
+  write_page_start(o, opt.title, {kCss});
   for (std::size_t i = 0; i < d.captures.size(); ++i)
     o << (i ? ", " : "capture: ") << escape(d.captures[i]);
   o << " &middot; " << escape(text_or(stats(d)["first_utc"])) << " &ndash; "
