@@ -11,20 +11,17 @@
 // descriptor of the same file makes them durable.
 //
 // The worker touches nothing of the daemon's (only paths and strings it was given) and blocks
-// every signal (the loop takes SIGTERM/SIGINT through a signalfd).
+// every signal (the loop takes SIGTERM/SIGINT through a signalfd): job_queue.hpp.
 #pragma once
 
 #include "nightsky/daemon/layer.hpp"
 
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <thread>
 
 #include "nightsky/core/io_error.hpp"
+#include "nightsky/daemon/job_queue.hpp"
 
 namespace nightsky {
 
@@ -73,16 +70,10 @@ class BackgroundWriter {
   };
   BackgroundWriter() = default;
   void enqueue(Job job);
-  void run();
+  JobQueue<Job>::Record run(Job& job);  ///< on the worker
 
-  mutable std::mutex mu_;
-  std::condition_variable work_cv_;  ///< a job was queued, or stop_
-  std::condition_variable idle_cv_;  ///< the queue emptied and no job runs
-  std::deque<Job> queue_;
-  bool busy_ = false;  ///< a job is being done (outside the lock)
-  bool stop_ = false;
-  Snapshot counts_;
-  std::thread thread_;
+  Snapshot counts_;                                            ///< under the queue's lock
+  JobQueue<Job> queue_{JobQueue<Job>::AtStop::finish_queued};  ///< last: stopped first
 };
 
 }  // namespace nightsky

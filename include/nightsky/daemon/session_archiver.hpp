@@ -6,23 +6,20 @@
 // (done()) and logs them.
 //
 // The worker touches nothing of the daemon's (only the paths it was given) and blocks every
-// signal, like the BackgroundWriter. On stop, the archive in progress is finished (a few seconds
-// for a night) and the rest of the queue dropped: the next start-up finds those sessions again
-// (session_catalog.hpp).
+// signal, like the BackgroundWriter (job_queue.hpp). On stop, the archive in progress is finished
+// (a few seconds for a night) and the rest of the queue dropped: the next start-up finds those
+// sessions again (session_catalog.hpp).
 #pragma once
 
 #include "nightsky/daemon/layer.hpp"
 
-#include <condition_variable>
-#include <deque>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "nightsky/capture/capture_archive.hpp"
 #include "nightsky/core/io_error.hpp"
+#include "nightsky/daemon/job_queue.hpp"
 
 namespace nightsky {
 
@@ -50,16 +47,12 @@ class SessionArchiver {
 
  private:
   explicit SessionArchiver(ArchiveOptions options) : options_(std::move(options)) {}
-  void run();
+  JobQueue<std::string>::Record run(std::string& capture);  ///< on the worker
 
   ArchiveOptions options_;
-  mutable std::mutex mu_;
-  std::condition_variable work_cv_, idle_cv_;
-  std::deque<std::string> queue_;
-  std::vector<Outcome> done_;
-  bool busy_ = false;
-  bool stop_ = false;
-  std::thread thread_;
+  std::vector<Outcome> done_;  ///< under the queue's lock
+  /// Last: stopped first. On stop the rest of the queue is dropped.
+  JobQueue<std::string> queue_{JobQueue<std::string>::AtStop::drop_queued};
 };
 
 }  // namespace nightsky

@@ -1,18 +1,14 @@
 #include "nightsky/daemon/background_writer.hpp"
 
 #include <fcntl.h>
-#include <pthread.h>
-#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
-#include <system_error>
 
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/safe_output.hpp"
 #include "nightsky/core/unique_fd.hpp"
 #include "nightsky/daemon/session.hpp"
-#include "nightsky/daemon/worker_thread.hpp"
 
 namespace nightsky {
 
@@ -33,19 +29,14 @@ IoResult<void> sync_path(const std::string& path) {
 
 IoResult<std::unique_ptr<BackgroundWriter>> BackgroundWriter::start() {
   std::unique_ptr<BackgroundWriter> w(new BackgroundWriter());
-  auto thread = start_worker_thread([p = w.get()] { p->run(); }, "the background writer thread");
-  if (!thread) return Unexpected{thread.error()};
-  w->thread_ = std::move(thread.value());
+  auto started = w->queue_.start([p = w.get()](Job& job) { return p->run(job); },
+                                 "the background writer thread");
+  if (!started) return Unexpected{started.error()};
   return w;
 }
 
 BackgroundWriter::~BackgroundWriter() {
-  {
-    std::lock_guard lk(mu_);
-    stop_ = true;
-  }
-  work_cv_.notify_all();
-  if (thread_.joinable()) thread_.join();
+  queue_.stop();  // the queued work is done first
 }
 
 void BackgroundWriter::sync_file(std::string path) {
@@ -61,74 +52,52 @@ void BackgroundWriter::write_output_file(std::string path, std::string content, 
 }
 
 void BackgroundWriter::enqueue(Job job) {
-  {
-    std::lock_guard lk(mu_);
-    for (auto& q : queue_) {
-      if (q.kind == job.kind && q.path == job.path) {
-        q.content = std::move(job.content);  // merged: the queue holds one job per path and kind
-        return;
-      }
-    }
-    queue_.push_back(std::move(job));
-  }
-  work_cv_.notify_one();
+  // Merged: the queue holds one job per path and kind, with the latest content.
+  queue_.push(std::move(job), [](Job& queued, Job& j) {
+    if (queued.kind != j.kind || queued.path != j.path) return false;
+    queued.content = std::move(j.content);
+    return true;
+  });
 }
 
 void BackgroundWriter::drain() {
-  std::unique_lock lk(mu_);
-  idle_cv_.wait(lk, [&] { return queue_.empty() && !busy_; });
+  queue_.drain();
 }
 
 BackgroundWriter::Snapshot BackgroundWriter::snapshot() const {
-  std::lock_guard lk(mu_);
-  return counts_;
+  return queue_.locked([&] { return counts_; });
 }
 
 std::size_t BackgroundWriter::queued() const {
-  std::lock_guard lk(mu_);
-  return queue_.size();
+  return queue_.queued();
 }
 
-void BackgroundWriter::run() {
-  for (;;) {
-    Job job;
-    {
-      std::unique_lock lk(mu_);
-      work_cv_.wait(lk, [&] { return stop_ || !queue_.empty(); });
-      if (queue_.empty()) return;  // stopping, and everything queued is done
-      job = std::move(queue_.front());
-      queue_.pop_front();
-      busy_ = true;
-    }
-    IoResult<void> r;
-    switch (job.kind) {
-      case Job::Kind::sync:
-        r = sync_path(job.path);
-        break;
-      case Job::Kind::write:
-        r = write_file_atomic(job.path, job.content);
-        break;
-      case Job::Kind::output:
-        r = write_output(job.path, job.content, OutputOptions{job.mode});
-        break;
-    }
-    {
-      std::lock_guard lk(mu_);
-      Counters& c = job.kind == Job::Kind::sync    ? counts_.syncs
-                    : job.kind == Job::Kind::write ? counts_.writes
-                                                   : counts_.outputs;
-      if (r) {
-        ++c.done;
-        c.last_ok = true;
-      } else {
-        ++c.failed;
-        c.last_ok = false;
-        c.last_error = r.error().message;
-      }
-      busy_ = false;
-      if (queue_.empty()) idle_cv_.notify_all();
-    }
+JobQueue<BackgroundWriter::Job>::Record BackgroundWriter::run(Job& job) {
+  IoResult<void> r;
+  switch (job.kind) {
+    case Job::Kind::sync:
+      r = sync_path(job.path);
+      break;
+    case Job::Kind::write:
+      r = write_file_atomic(job.path, job.content);
+      break;
+    case Job::Kind::output:
+      r = write_output(job.path, job.content, OutputOptions{job.mode});
+      break;
   }
+  return [this, kind = job.kind, r = std::move(r)] {
+    Counters& c = kind == Job::Kind::sync    ? counts_.syncs
+                  : kind == Job::Kind::write ? counts_.writes
+                                             : counts_.outputs;
+    if (r) {
+      ++c.done;
+      c.last_ok = true;
+    } else {
+      ++c.failed;
+      c.last_ok = false;
+      c.last_error = r.error().message;
+    }
+  };
 }
 
 }  // namespace nightsky

@@ -1,18 +1,13 @@
 #include "nightsky/daemon/session_archiver.hpp"
 
-#include <pthread.h>
-#include <signal.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <chrono>
-#include <system_error>
 #include <utility>
 
 #include "nightsky/core/errno_text.hpp"
-#include "nightsky/daemon/worker_thread.hpp"
 
 namespace nightsky {
 
@@ -40,69 +35,41 @@ void lower_this_thread() {
 
 IoResult<std::unique_ptr<SessionArchiver>> SessionArchiver::start(ArchiveOptions options) {
   std::unique_ptr<SessionArchiver> a(new SessionArchiver(std::move(options)));
-  auto thread = start_worker_thread([p = a.get()] { p->run(); }, "the archiver thread");
-  if (!thread) return Unexpected{thread.error()};
-  a->thread_ = std::move(thread.value());
+  auto started = a->queue_.start([p = a.get()](std::string& capture) { return p->run(capture); },
+                                 "the archiver thread", lower_this_thread);
+  if (!started) return Unexpected{started.error()};
   return a;
 }
 
 SessionArchiver::~SessionArchiver() {
-  {
-    std::lock_guard lk(mu_);
-    stop_ = true;
-    queue_.clear();
-  }
-  work_cv_.notify_all();
-  if (thread_.joinable()) thread_.join();
+  queue_.stop();  // the archive in progress is finished, the rest dropped
 }
 
 void SessionArchiver::enqueue(std::string capture) {
-  {
-    std::lock_guard lk(mu_);
-    if (std::find(queue_.begin(), queue_.end(), capture) != queue_.end()) return;
-    queue_.push_back(std::move(capture));
-  }
-  work_cv_.notify_one();
+  // A path queued twice is archived once.
+  queue_.push(std::move(capture), [](std::string& queued, std::string& c) { return queued == c; });
 }
 
 std::vector<SessionArchiver::Outcome> SessionArchiver::done() {
-  std::lock_guard lk(mu_);
-  return std::exchange(done_, {});
+  return queue_.locked([&] { return std::exchange(done_, {}); });
 }
 
 std::size_t SessionArchiver::pending() const {
-  std::lock_guard lk(mu_);
-  return queue_.size() + (busy_ ? 1 : 0);
+  return queue_.pending();
 }
 
 void SessionArchiver::drain() {
-  std::unique_lock lk(mu_);
-  idle_cv_.wait(lk, [&] { return queue_.empty() && !busy_; });
+  queue_.drain();
 }
 
-void SessionArchiver::run() {
-  lower_this_thread();
-  for (;;) {
-    std::string path;
-    {
-      std::unique_lock lk(mu_);
-      work_cv_.wait(lk, [&] { return stop_ || !queue_.empty(); });
-      if (queue_.empty()) return;
-      path = std::move(queue_.front());
-      queue_.pop_front();
-      busy_ = true;
-    }
-    const auto t0 = std::chrono::steady_clock::now();
-    auto r = archive_capture(path, options_);
-    const double wall_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    {
-      std::lock_guard lk(mu_);
-      done_.push_back(Outcome{std::move(path), std::move(r), wall_s});
-      busy_ = false;
-      if (queue_.empty()) idle_cv_.notify_all();
-    }
-  }
+JobQueue<std::string>::Record SessionArchiver::run(std::string& capture) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto r = archive_capture(capture, options_);
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return [this, o = Outcome{std::move(capture), std::move(r), wall_s}]() mutable {
+    done_.push_back(std::move(o));
+  };
 }
 
 }  // namespace nightsky
