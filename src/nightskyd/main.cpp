@@ -5,6 +5,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <variant>
 
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -29,47 +30,42 @@ void startup_failure(const std::string& text) {
   std::cerr.flush();
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"nightskyd: polls the star tracker, captures the link, publishes figures"};
+/// The command line.
+struct Args {
   std::string device, state_dir, config_file, socket;
   bool new_session = false, list = false, verbose = false;
-  app.add_option("--device", device, "serial device (e.g. /dev/serial/by-id/...)");
-  app.add_option("--state-dir", state_dir, "state directory (sessions, lock)");
-  app.add_option("--config", config_file, "TOML configuration file")->check(CLI::ExistingFile);
-  app.add_option("--socket", socket, "control socket path");
-  app.add_flag("--new-session", new_session, "start a new session instead of resuming");
-  app.add_flag("--list-ports", list, "list serial ports and exit");
-  app.add_flag("-v,--verbose", verbose, "debug logging");
+};
+
+void add_options(CLI::App& app, Args& a) {
+  app.add_option("--device", a.device, "serial device (e.g. /dev/serial/by-id/...)");
+  app.add_option("--state-dir", a.state_dir, "state directory (sessions, lock)");
+  app.add_option("--config", a.config_file, "TOML configuration file")->check(CLI::ExistingFile);
+  app.add_option("--socket", a.socket, "control socket path");
+  app.add_flag("--new-session", a.new_session, "start a new session instead of resuming");
+  app.add_flag("--list-ports", a.list, "list serial ports and exit");
+  app.add_flag("-v,--verbose", a.verbose, "debug logging");
   nightsky::add_version_flag(app, "nightskyd");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    std::ostringstream err;
-    const int rc = nightsky::command_line_exit(app, e, "nightskyd", std::cout, err);
-    startup_failure(err.str());
-    return rc;
-  }
-  // Logs go to stderr, with "<N>" priorities and no timestamp when that is the journal
-  // (journal_log.hpp); stdout is for --list-ports.
-  nightsky::setup_daemon_logging("nightskyd", verbose ? spdlog::level::debug : spdlog::level::info);
+}
 
-  if (list) {
-    auto ports = nightsky::list_ports();
-    if (!ports) {
-      startup_failure("nightskyd: " + ports.error().message);
-      return nightsky::kExitIoErr;
-    }
-    for (const auto& p : ports.value()) std::cout << nightsky::describe(p) << "\n";
-    return 0;
+/// --list-ports: one line per serial port on stdout.
+int list_ports() {
+  auto ports = nightsky::list_ports();
+  if (!ports) {
+    startup_failure("nightskyd: " + ports.error().message);
+    return nightsky::kExitIoErr;
   }
+  for (const auto& p : ports.value()) std::cout << nightsky::describe(p) << "\n";
+  return nightsky::kExitOk;
+}
 
+/// The configuration file, the flags over it, validated; the daemon's options, or the exit
+/// status of a start-up failure (already reported).
+std::variant<nightsky::DaemonOptions, int> daemon_options(const Args& a) {
   nightsky::DaemonOptions opts;
   try {
-    if (!config_file.empty()) opts.config = nightsky::load_config_file(config_file);
-    if (!device.empty()) opts.config.acquisition.device = device;
-    if (!state_dir.empty()) opts.config.daemon.state_dir = state_dir;
+    if (!a.config_file.empty()) opts.config = nightsky::load_config_file(a.config_file);
+    if (!a.device.empty()) opts.config.acquisition.device = a.device;
+    if (!a.state_dir.empty()) opts.config.daemon.state_dir = a.state_dir;
     nightsky::validate_config(opts.config);
   } catch (const nightsky::ConfigError& e) {
     std::string text = "nightskyd: configuration errors:";
@@ -92,9 +88,12 @@ int main(int argc, char** argv) {
       return nightsky::kExitCantCreate;
     }
   }
-  opts.socket_path = nightsky::daemon_socket_path(socket, opts.config);
-  opts.new_session = new_session;
+  opts.socket_path = nightsky::daemon_socket_path(a.socket, opts.config);
+  opts.new_session = a.new_session;
+  return opts;
+}
 
+int run_daemon(nightsky::DaemonOptions opts) {
   ::signal(SIGPIPE, SIG_IGN);  // sockets use MSG_NOSIGNAL; this is belt and braces
   auto d = nightsky::Daemon::create(std::move(opts));
   if (!d) {
@@ -102,4 +101,28 @@ int main(int argc, char** argv) {
     return d.error().code;
   }
   return d.value()->run() == 0 ? nightsky::kExitOk : nightsky::kExitIoErr;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"nightskyd: polls the star tracker, captures the link, publishes figures"};
+  Args args;
+  add_options(app, args);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    std::ostringstream err;
+    const int rc = nightsky::command_line_exit(app, e, "nightskyd", std::cout, err);
+    startup_failure(err.str());
+    return rc;
+  }
+  // Logs go to stderr, with "<N>" priorities and no timestamp when that is the journal
+  // (journal_log.hpp); stdout is for --list-ports.
+  nightsky::setup_daemon_logging("nightskyd",
+                                 args.verbose ? spdlog::level::debug : spdlog::level::info);
+  if (args.list) return list_ports();
+  auto opts = daemon_options(args);
+  if (const int* rc = std::get_if<int>(&opts)) return *rc;
+  return run_daemon(std::move(std::get<nightsky::DaemonOptions>(opts)));
 }
