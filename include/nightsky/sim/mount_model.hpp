@@ -14,7 +14,6 @@
 
 #include "nightsky/sim/layer.hpp"
 
-#include <CLI/CLI.hpp>
 #include <cstdint>
 #include <string>
 #include <vector>

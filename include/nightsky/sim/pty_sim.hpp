@@ -8,7 +8,6 @@
 
 #include "nightsky/sim/layer.hpp"
 
-#include <CLI/CLI.hpp>
 #include <cstddef>
 #include <optional>
 #include <string>

@@ -3,11 +3,18 @@
 
 #include "nightsky/sim/layer.hpp"
 
-#include <CLI/CLI.hpp>
 #include <string>
 #include <vector>
 
 #include "nightsky/sim/capture_generator.hpp"
+
+// The option-adding functions of this header, mount_model.hpp and pty_sim.hpp take a CLI11 app
+// by reference: <CLI/CLI.hpp> (seconds of compile time, its validators built in every file that
+// includes it) is included only where the options are added (sim_options.cpp) and by the programs
+// that parse them, not by every file using the simulator.
+namespace CLI {
+class App;
+}  // namespace CLI
 
 namespace nightsky::sim {
 

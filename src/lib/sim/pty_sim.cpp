@@ -35,65 +35,6 @@
 
 namespace nightsky::sim {
 
-void add_pty_options(CLI::App& app, PtyOptions& o) {
-  app.add_option("--link", o.link,
-                 "symlink to the pty slave (replaced atomically, removed at exit)");
-  app.add_option("--duration-s", o.duration_s, "run time in seconds (0 = until SIGTERM/SIGINT)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--reply-delay-ms", o.reply_delay_ms,
-                 "request -> reply delay (capped at 0.4 / --rate-hz)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  auto* hang = app.add_option("--hangup-after", o.hangup_after_s,
-                              "close the pty after S seconds (the host sees a hang-up)")
-                   ->check(CLI::NonNegativeNumber);
-  auto* hang_n = app.add_option("--hangup-after-requests", o.hangup_after_requests,
-                                "answer N requests, then close the pty when the next one arrives")
-                     ->check(CLI::NonNegativeNumber);
-  hang->excludes(hang_n);
-  auto* ret = app.add_option("--return-after", o.return_after_s,
-                             "open a new pty S seconds after the hang-up and repoint --link to it")
-                  ->check(CLI::NonNegativeNumber);
-  auto* usr1 = app.add_flag("--return-on-usr1", o.return_on_usr1,
-                            "stay away after the hang-up until SIGUSR1, then open a new pty and "
-                            "repoint --link to it");
-  ret->excludes(usr1);
-  auto* gat = app.add_option("--garbage-after", o.garbage_after_s,
-                             "send a burst of random bytes (no FEND) after S seconds")
-                  ->check(CLI::NonNegativeNumber);
-  auto* gbytes = app.add_option("--garbage-bytes", o.garbage_bytes, "length of the garbage burst")
-                     ->check(CLI::PositiveNumber);
-  gat->needs(gbytes);
-  gbytes->needs(gat);
-  auto* sat = app.add_option("--stall-after", o.stall_after_s,
-                             "stop answering after S seconds (requests are read and ignored)")
-                  ->check(CLI::NonNegativeNumber);
-  auto* sat_n = app.add_option("--stall-after-requests", o.stall_after_requests,
-                               "stop answering once N requests were answered")
-                    ->check(CLI::NonNegativeNumber);
-  sat->excludes(sat_n);
-  auto* slen =
-      app.add_option("--stall-s", o.stall_s, "length of the stall")->check(CLI::PositiveNumber);
-  auto* slen_n = app.add_option("--stall-requests", o.stall_requests,
-                                "end the stall after ignoring N requests")
-                     ->check(CLI::PositiveNumber);
-  slen->excludes(slen_n);
-  app.callback([&o] {
-    if ((o.return_after_s || o.return_on_usr1) && !o.hangup_after_s && !o.hangup_after_requests) {
-      throw CLI::ValidationError("--return-after/--return-on-usr1",
-                                 "needs --hangup-after or --hangup-after-requests");
-    }
-    const bool start = o.stall_after_s || o.stall_after_requests;
-    const bool length = o.stall_s || o.stall_requests;
-    if (start != length) {
-      throw CLI::ValidationError("a stall",
-                                 "needs a start (--stall-after or --stall-after-requests) "
-                                 "and a length (--stall-s or --stall-requests)");
-    }
-  });
-}
-
 namespace {
 
 std::int64_t now_ns(clockid_t clock) {

@@ -1,8 +1,13 @@
 #include "nightsky/sim/sim_options.hpp"
+
+#include <CLI/CLI.hpp>
+
 #include "nightsky/core/date_range.hpp"
 
 #include "nightsky/core/rotation.hpp"
 #include "nightsky/earth/time_scales.hpp"
+#include "nightsky/sim/mount_model.hpp"
+#include "nightsky/sim/pty_sim.hpp"
 
 namespace nightsky::sim {
 
@@ -228,6 +233,148 @@ void finish_model_options(SimOptions& o) {
   }
   g.variant.nack_go_flags.clear();
   for (int f : o.nack_go_flags) g.variant.nack_go_flags.push_back(static_cast<std::uint8_t>(f));
+}
+
+// `--trackers N` and the mount's options (mount_model.hpp).
+
+void add_mount_options(CLI::App& app, MountOptions& o, bool live) {
+  app.add_option("--trackers", o.trackers,
+                 live ? "several trackers on one mount: serve N pseudo-terminals (one slave path "
+                        "a line, --link LINK.1 ...), each tracker with its own mounting and noise, "
+                        "all moved by the common mount motion (docs/method.md section 11)"
+                      : "several trackers on one mount: write N captures of one night (OUT.1.cap "
+                        "...), each with its own mounting and noise, all moved by the common mount "
+                        "motion (docs/method.md section 11)")
+      ->check(CLI::Range(1, 16));
+  app.add_option("--tracker-noise-arcsec", o.noise,
+                 "with --trackers: white error 1-sigma per body axis, X Y Z for each tracker")
+      ->expected(3, 48);
+  app.add_option("--tracker-roll-deg", o.roll_deg, "with --trackers: roll of each tracker")
+      ->expected(1, 16);
+  app.add_option("--tracker-elevation-deg", o.elevation_deg,
+                 "with --trackers: boresight elevation of each tracker")
+      ->expected(1, 16);
+  app.add_option("--tracker-azimuth-deg", o.azimuth_deg,
+                 "with --trackers: boresight azimuth of each tracker")
+      ->expected(1, 16);
+  app.add_option("--mount-tilt-arcsec", o.tilt,
+                 "with --trackers: thermal tilt amplitude about east, north (in quadrature), up")
+      ->expected(3);
+  app.add_option("--mount-tilt-period-s", o.tilt_period_s, "with --trackers: its period")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--mount-walk-arcsec-per-sqrt-h", o.walk_arcsec_per_sqrt_h,
+                 "with --trackers: random walk of the mount per east/north/up axis")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--clock-rate-ppm", o.clock_rate_ppm,
+                 "with --trackers: the host clock's rate error, common to every tracker");
+}
+
+std::vector<std::string> given_mount_options(const CLI::App& app) {
+  std::vector<std::string> given;
+  for (const char* name :
+       {"--tracker-noise-arcsec", "--tracker-roll-deg", "--tracker-elevation-deg",
+        "--tracker-azimuth-deg", "--mount-tilt-arcsec", "--mount-tilt-period-s",
+        "--mount-walk-arcsec-per-sqrt-h", "--clock-rate-ppm"})
+    if (app.count(name) > 0) given.emplace_back(name);
+  return given;
+}
+
+MountConfig make_mount_config(const SimOptions& model, const MountOptions& o) {
+  const std::size_t n = o.trackers;
+  const auto need = [&](const std::vector<double>& v, std::size_t size, const char* name) {
+    if (!v.empty() && v.size() != size)
+      throw CLI::ValidationError(name, "expected " + std::to_string(size) + " values for " +
+                                           std::to_string(n) + " trackers, got " +
+                                           std::to_string(v.size()));
+  };
+  need(o.noise, 3 * n, "--tracker-noise-arcsec");
+  need(o.roll_deg, n, "--tracker-roll-deg");
+  need(o.elevation_deg, n, "--tracker-elevation-deg");
+  need(o.azimuth_deg, n, "--tracker-azimuth-deg");
+  MountConfig mc;
+  mc.base = model.gen;
+  mc.clock_rate_ppm = o.clock_rate_ppm;
+  mc.motion.tilt_arcsec = Vec3(o.tilt[0], o.tilt[1], o.tilt[2]);
+  mc.motion.tilt_period_s = o.tilt_period_s;
+  mc.motion.walk_arcsec_per_sqrt_h = o.walk_arcsec_per_sqrt_h;
+  mc.motion.seed = model.gen.sky.seed;
+  const Mounting& base = model.gen.sky.mounting;
+  for (std::size_t k = 0; k < n; ++k) {
+    MountTracker t;
+    const double dk = static_cast<double>(k);
+    t.mounting.roll_deg = o.roll_deg.empty() ? base.roll_deg + 40.0 * dk : o.roll_deg[k];
+    t.mounting.elevation_deg =
+        o.elevation_deg.empty() ? base.elevation_deg - (k == 0 ? 0.0 : 1.5) : o.elevation_deg[k];
+    t.mounting.azimuth_deg =
+        o.azimuth_deg.empty() ? base.azimuth_deg + 120.0 * dk : o.azimuth_deg[k];
+    t.noise = model.gen.sky.noise;
+    if (!o.noise.empty())
+      t.noise.white_arcsec = Vec3(o.noise[3 * k], o.noise[3 * k + 1], o.noise[3 * k + 2]);
+    t.seed = model.gen.sky.seed + 1000003ULL * (k + 1);
+    mc.trackers.push_back(t);
+  }
+  return mc;
+}
+
+// The live simulator's link options (pty_sim.hpp).
+
+void add_pty_options(CLI::App& app, PtyOptions& o) {
+  app.add_option("--link", o.link,
+                 "symlink to the pty slave (replaced atomically, removed at exit)");
+  app.add_option("--duration-s", o.duration_s, "run time in seconds (0 = until SIGTERM/SIGINT)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--reply-delay-ms", o.reply_delay_ms,
+                 "request -> reply delay (capped at 0.4 / --rate-hz)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  auto* hang = app.add_option("--hangup-after", o.hangup_after_s,
+                              "close the pty after S seconds (the host sees a hang-up)")
+                   ->check(CLI::NonNegativeNumber);
+  auto* hang_n = app.add_option("--hangup-after-requests", o.hangup_after_requests,
+                                "answer N requests, then close the pty when the next one arrives")
+                     ->check(CLI::NonNegativeNumber);
+  hang->excludes(hang_n);
+  auto* ret = app.add_option("--return-after", o.return_after_s,
+                             "open a new pty S seconds after the hang-up and repoint --link to it")
+                  ->check(CLI::NonNegativeNumber);
+  auto* usr1 = app.add_flag("--return-on-usr1", o.return_on_usr1,
+                            "stay away after the hang-up until SIGUSR1, then open a new pty and "
+                            "repoint --link to it");
+  ret->excludes(usr1);
+  auto* gat = app.add_option("--garbage-after", o.garbage_after_s,
+                             "send a burst of random bytes (no FEND) after S seconds")
+                  ->check(CLI::NonNegativeNumber);
+  auto* gbytes = app.add_option("--garbage-bytes", o.garbage_bytes, "length of the garbage burst")
+                     ->check(CLI::PositiveNumber);
+  gat->needs(gbytes);
+  gbytes->needs(gat);
+  auto* sat = app.add_option("--stall-after", o.stall_after_s,
+                             "stop answering after S seconds (requests are read and ignored)")
+                  ->check(CLI::NonNegativeNumber);
+  auto* sat_n = app.add_option("--stall-after-requests", o.stall_after_requests,
+                               "stop answering once N requests were answered")
+                    ->check(CLI::NonNegativeNumber);
+  sat->excludes(sat_n);
+  auto* slen =
+      app.add_option("--stall-s", o.stall_s, "length of the stall")->check(CLI::PositiveNumber);
+  auto* slen_n = app.add_option("--stall-requests", o.stall_requests,
+                                "end the stall after ignoring N requests")
+                     ->check(CLI::PositiveNumber);
+  slen->excludes(slen_n);
+  app.callback([&o] {
+    if ((o.return_after_s || o.return_on_usr1) && !o.hangup_after_s && !o.hangup_after_requests) {
+      throw CLI::ValidationError("--return-after/--return-on-usr1",
+                                 "needs --hangup-after or --hangup-after-requests");
+    }
+    const bool start = o.stall_after_s || o.stall_after_requests;
+    const bool length = o.stall_s || o.stall_requests;
+    if (start != length) {
+      throw CLI::ValidationError("a stall",
+                                 "needs a start (--stall-after or --stall-after-requests) "
+                                 "and a length (--stall-s or --stall-requests)");
+    }
+  });
 }
 
 }  // namespace nightsky::sim

@@ -2,6 +2,7 @@
 // configured, the detector temperature in the telemetry's unit, the command-line options, and
 // the leap-second tags of --leap-midnight.
 #include <gtest/gtest.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <cmath>
