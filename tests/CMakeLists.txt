@@ -45,12 +45,18 @@ function(nightsky_test_pch target)
   endif()
 endfunction()
 
-# nightsky_unit_tests(<dir> <libraries>...): tests/unit/<dir>/*.cpp -> nightsky_<dir>_tests.
+# nightsky_unit_tests(<dir> [PROCESSORS n] <libraries>...): tests/unit/<dir>/*.cpp ->
+# nightsky_<dir>_tests; PROCESSORS: the ctest slots each of its tests takes (default 1).
 function(nightsky_unit_tests dir)
+  cmake_parse_arguments(U "" "PROCESSORS" "" ${ARGN})
+  if(NOT U_PROCESSORS)
+    set(U_PROCESSORS 1)
+  endif()
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${dir}/*.cpp)
   add_executable(nightsky_${dir}_tests ${sources})
-  target_link_libraries(nightsky_${dir}_tests PRIVATE ${ARGN} nightsky_test_support)
-  gtest_discover_tests(nightsky_${dir}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  target_link_libraries(nightsky_${dir}_tests PRIVATE ${U_UNPARSED_ARGUMENTS} nightsky_test_support)
+  gtest_discover_tests(nightsky_${dir}_tests DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 600 PROCESSORS ${U_PROCESSORS})
   nightsky_test_pch(nightsky_${dir}_tests)
   set(NIGHTSKY_TEST_PCH_DONOR ${NIGHTSKY_TEST_PCH_DONOR} PARENT_SCOPE)
 endfunction()
@@ -58,7 +64,7 @@ endfunction()
 # Bottom up, as the modules are (CMakeLists.txt at the top).
 nightsky_unit_tests(core nightsky::core)
 nightsky_unit_tests(earth nightsky::earth)
-nightsky_unit_tests(estimator nightsky::estimator)
+nightsky_unit_tests(estimator PROCESSORS 2 nightsky::estimator)
 nightsky_unit_tests(protocol nightsky::protocol)
 nightsky_unit_tests(capture nightsky::capture)
 nightsky_unit_tests(pipeline nightsky::pipeline)
@@ -69,7 +75,10 @@ nightsky_unit_tests(sim nightsky::sim)
 nightsky_unit_tests(daemon nightsky::daemon)
 # Across modules: the simulator's nights fed to the estimator, the pipeline, the campaigns, the
 # joint replay and the daemon's request engine; the pipeline's mark log rendered by control.
-nightsky_unit_tests(integration nightsky::report nightsky::daemon nightsky::sim)
+# Whole simulated nights computed flat out (the campaign ones on every core): each test takes two
+# of ctest's slots, so that run-tests.sh's twice-the-cores slots (most end-to-end tests wait on a
+# pty or a daemon) never put more than two of these on the two cores.
+nightsky_unit_tests(integration PROCESSORS 2 nightsky::report nightsky::daemon nightsky::sim)
 # Every directory of tests/unit has its binary (a new one must be added above).
 file(GLOB NIGHTSKY_UNIT_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/unit/*)
 foreach(d ${NIGHTSKY_UNIT_DIRS})
