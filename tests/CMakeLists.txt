@@ -32,7 +32,25 @@ set(NIGHTSKY_TEST_PCH_HEADERS <gtest/gtest.h> <nlohmann/json.hpp> <Eigen/Core> <
 # turned off for the test binaries only, never for the code the tests test.
 set(NIGHTSKY_TEST_PCH_OPTIONS $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds -Wno-stringop-overflow -Wno-restrict>)
 set(NIGHTSKY_TEST_PCH_DONOR "")
+# The test files of a binary compiled a few at a time as one unit (CMake's unity build): most of
+# a test file's compile time is the headers and GoogleTest's templates it shares with the others
+# (docs/performance.md, build times). Each file keeps its own anonymous namespace for its
+# helpers; a file whose helpers would collide with another's is marked
+# SKIP_UNITY_BUILD_INCLUSION below and compiled alone.
+option(NIGHTSKY_TEST_UNITY "Compile each test binary's files in batches (unity build)" ON)
+set(NIGHTSKY_TEST_UNITY_BATCH 6)
+set_source_files_properties(
+  e2e/daemon_full_disk_test.cpp e2e/package_test.cpp unit/config/config_test.cpp
+  unit/daemon/dusk_crossings_test.cpp unit/daemon/operator_warnings_test.cpp
+  unit/estimator/variance_interval_test.cpp
+  unit/pipeline/capture_zstd_test.cpp unit/pipeline/clock_segments_test.cpp
+  unit/pipeline/replay_test.cpp unit/pipeline/session_capture_test.cpp
+  PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 function(nightsky_test_pch target)
+  if(NIGHTSKY_TEST_UNITY)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE BATCH
+                          UNITY_BUILD_BATCH_SIZE ${NIGHTSKY_TEST_UNITY_BATCH})
+  endif()
   if(NOT NIGHTSKY_TEST_PCH)
     return()
   endif()
