@@ -74,6 +74,11 @@ nightsky_module(core
           ${L}/core/safe_output.cpp ${L}/core/time.cpp ${L}/core/utf8.cpp
   DEPENDS Eigen3::Eigen)
 target_compile_definitions(nightsky_core PUBLIC NIGHTSKY_VERSION="${PROJECT_VERSION}")
+# The stats document as C++ values, with its one serialisation (stats/stats_snapshot.hpp): below
+# the pipeline that fills it and every reader (control, report, daemon) that renders it.
+nightsky_module(stats
+  SOURCES ${L}/stats/stats_snapshot.cpp
+  DEPENDS nightsky::core nlohmann_json::nlohmann_json)
 nightsky_module(earth
   SOURCES ${L}/earth/aberration.cpp ${L}/earth/earth_orientation.cpp ${L}/earth/sun_position.cpp
           ${L}/earth/time_scales.cpp
@@ -100,7 +105,8 @@ nightsky_module(pipeline
           ${L}/pipeline/prometheus_text.cpp ${L}/pipeline/replay.cpp ${L}/pipeline/pipeline_front.cpp
           ${L}/pipeline/reading_probe.cpp ${L}/pipeline/samples_csv.cpp
           ${L}/pipeline/stats_json.cpp
-  DEPENDS nightsky::estimator nightsky::protocol nightsky::capture nlohmann_json::nlohmann_json)
+  DEPENDS nightsky::estimator nightsky::protocol nightsky::capture nightsky::stats
+          nlohmann_json::nlohmann_json)
 # The acquisition daemon's settings ([acquisition], [daemon], [session]) and their ranges: plain
 # data below config, so that config reads them (a recorded configuration holds them) without
 # linking the daemon, and the daemon runs on them.
@@ -129,7 +135,7 @@ nightsky_module(report
 nightsky_module(control
   SOURCES ${L}/control/control_client.cpp ${L}/control/control_protocol.cpp
           ${L}/control/sessions_text.cpp ${L}/control/stats_text.cpp
-  DEPENDS nightsky::core nlohmann_json::nlohmann_json)
+  DEPENDS nightsky::stats nlohmann_json::nlohmann_json)
 nightsky_module(sim
   SOURCES ${L}/sim/capture_generator.cpp ${L}/sim/mount_model.cpp ${L}/sim/pty_sim.cpp ${L}/sim/responder.cpp
           ${L}/sim/sim_options.cpp ${L}/sim/sky_model.cpp

@@ -57,6 +57,7 @@ endfunction()
 
 # Bottom up, as the modules are (CMakeLists.txt at the top).
 nightsky_unit_tests(core nightsky::core)
+nightsky_unit_tests(stats nightsky::stats)
 nightsky_unit_tests(earth nightsky::earth)
 nightsky_unit_tests(estimator nightsky::estimator)
 nightsky_unit_tests(protocol nightsky::protocol)

@@ -19,6 +19,7 @@ set(NIGHTSKY_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-omit-frame-poin
 #   build-fuzz/tests/fuzz/fuzz_stats -max_total_time=600 tests/fuzz/corpus_stats
 file(GLOB NIGHTSKY_FUZZ_DOC_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/src/lib/core/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/lib/stats/*.cpp
   ${PROJECT_SOURCE_DIR}/src/lib/earth/*.cpp
   ${PROJECT_SOURCE_DIR}/src/lib/estimator/*.cpp
   ${PROJECT_SOURCE_DIR}/src/lib/protocol/*.cpp
@@ -31,7 +32,7 @@ add_library(nightsky_fuzz_docs STATIC ${NIGHTSKY_FUZZ_DOC_SOURCES}
             ${PROJECT_SOURCE_DIR}/src/lib/control/stats_text.cpp)
 target_include_directories(nightsky_fuzz_docs PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_definitions(nightsky_fuzz_docs PUBLIC NIGHTSKY_VERSION="${PROJECT_VERSION}"
-  NIGHTSKY_LAYER_CORE=1 NIGHTSKY_LAYER_EARTH=1 NIGHTSKY_LAYER_ESTIMATOR=1
+  NIGHTSKY_LAYER_CORE=1 NIGHTSKY_LAYER_STATS=1 NIGHTSKY_LAYER_EARTH=1 NIGHTSKY_LAYER_ESTIMATOR=1
   NIGHTSKY_LAYER_PROTOCOL=1 NIGHTSKY_LAYER_CAPTURE=1 NIGHTSKY_LAYER_PIPELINE=1
   NIGHTSKY_LAYER_CONFIG=1 NIGHTSKY_LAYER_CONTROL=1 NIGHTSKY_LAYER_ACQUISITION=1)
 target_compile_options(nightsky_fuzz_docs PRIVATE -fsanitize=fuzzer-no-link,address,undefined

@@ -4,7 +4,8 @@
 // document is built (make_stats_json) and written with nlohmann's *strict* dump(): text that
 // entered it must already be UTF-8 (core/utf8.hpp), or dump() throws type_error.316 and the
 // fuzzer reports the uncaught exception. The readable summary and the Prometheus textfile are
-// made from it too. Seeds: tests/fuzz/corpus_stats/ (and tests/fuzz/corpus/).
+// made from it too, and it is read back as a StatsSnapshot (stats/stats_snapshot.hpp) and
+// written again to the same text. Seeds: tests/fuzz/corpus_stats/ (and tests/fuzz/corpus/).
 #include <cstdint>
 #include <cstdio>
 #include <string>
@@ -19,6 +20,7 @@
 #include "nightsky/pipeline/prometheus_text.hpp"
 #include "nightsky/pipeline/stats_json.hpp"
 #include "nightsky/protocol/nsp.hpp"
+#include "nightsky/stats/stats_snapshot.hpp"
 
 #define NIGHTSKY_FUZZ_TARGET "fuzz_stats"
 #include "fuzz_check.hpp"
@@ -46,6 +48,10 @@ void check_document(Pipeline& p, std::uint64_t hooked) {
   const auto back = nlohmann::json::parse(text, nullptr, false);
   check(!back.is_discarded(), "the dumped document parses");
   check(back["tracker"]["ident"] == stats["tracker"]["ident"], "ident survives the round trip");
+  // The typed document reads what the writer wrote (a StatsDocumentError would be an uncaught
+  // exception) and writes the same text again.
+  check(to_json(stats_from_json(back)).dump() == text,
+        "the document read as a StatsSnapshot and written again is the same text");
   (void)format_stats_text(stats);
   const std::string prom = format_prometheus_textfile(stats, UtcNs{1797620400000000000});
   check(prom.empty() || prom.back() == '\n', "textfile ends with a newline");

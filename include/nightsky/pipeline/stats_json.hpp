@@ -11,6 +11,7 @@
 
 #include "nightsky/estimator/estimator.hpp"
 #include "nightsky/estimator/verdict.hpp"
+#include "nightsky/stats/stats_snapshot.hpp"
 
 namespace nightsky {
 
@@ -24,11 +25,19 @@ Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p);
 /// The stats document's `verdict` block of a verdict (also the joint document's, per tracker).
 nlohmann::json verdict_json(const Verdict& v);
 
-/// Builds the stats document from the pieces (used by Pipeline::stats_json).
+/// The stats document's values from the pieces (without clock_segments and daemon, which the
+/// pipeline and the daemon add).
+StatsSnapshot make_stats_snapshot(const EstimatorSummary& s, const Pipeline& p,
+                                  const std::string& source);
+
+/// to_json(make_stats_snapshot(...)) (used by Pipeline::stats_json).
 nlohmann::json make_stats_json(const EstimatorSummary& s, const Pipeline& p,
                                const std::string& source);
 
 /// One clock segment's entry of `clock_segments.segments` (docs/stats-json-extensions.md).
+StatsClockSegment make_segment(const EstimatorSummary& s, const Pipeline& p,
+                               const ClockSegmentInfo& info);
+/// to_json(make_segment(...)).
 nlohmann::json make_segment_json(const EstimatorSummary& s, const Pipeline& p,
                                  const ClockSegmentInfo& info);
 

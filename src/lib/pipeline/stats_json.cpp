@@ -9,6 +9,7 @@
 #include "nightsky/core/rotation.hpp"
 #include "nightsky/core/units.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
+#include "nightsky/stats/stats_snapshot.hpp"
 
 namespace nightsky {
 
@@ -16,154 +17,143 @@ namespace {
 
 using json = nlohmann::json;
 
-json num(std::optional<double> v) {
-  if (!v || !std::isfinite(*v)) return nullptr;
-  return *v;
+std::optional<double> num(std::optional<double> v) {
+  if (!v || !std::isfinite(*v)) return std::nullopt;
+  return v;
 }
 
-json series(const std::optional<SeriesStats>& s) {
-  if (!s) {
-    return {{"mean", nullptr},
-            {"rms", nullptr},
-            {"std", nullptr},
-            {"three_sigma", nullptr},
-            {"max_abs", nullptr}};
+std::optional<std::string> utc(const std::optional<UtcNs>& t) {
+  if (!t) return std::nullopt;
+  return format_utc_iso(*t);
+}
+
+template <class T>
+T series(const std::optional<SeriesStats>& s) {
+  T out;
+  if (s) {
+    out.mean = s->mean_arcsec;
+    out.rms = s->rms_arcsec;
+    out.std = s->std_arcsec;
+    out.three_sigma = s->three_sigma_arcsec;
+    out.max_abs = s->max_abs_arcsec;
   }
-  return {{"mean", s->mean_arcsec},
-          {"rms", s->rms_arcsec},
-          {"std", s->std_arcsec},
-          {"three_sigma", s->three_sigma_arcsec},
-          {"max_abs", s->max_abs_arcsec}};
+  return out;
 }
 
-/// n_eff and std_ci95 of one std (method.md section 9), added to its block.
-void add_interval(json& block, const std::optional<SpreadInterval>& iv) {
-  if (iv) {
-    block["n_eff"] = iv->n_eff;
-    block["std_ci95"] = {iv->ci95_arcsec.lower, iv->ci95_arcsec.upper};
-  } else {
-    block["n_eff"] = nullptr;
-    block["std_ci95"] = nullptr;
+/// n_eff and std_ci95 of one std (method.md section 9).
+template <class T>
+void add_interval(T& block, const std::optional<SpreadInterval>& iv) {
+  if (!iv) return;
+  block.n_eff = iv->n_eff;
+  block.std_ci95 = std::array<double, 2>{iv->ci95_arcsec.lower, iv->ci95_arcsec.upper};
+}
+
+StatsErrorBlock error_block(const ErrorFigures& f, const FigureIntervals& iv) {
+  StatsErrorBlock e;
+  for (std::size_t k = 0; k < 3; ++k) {
+    e[k] = series<StatsAxisError>(f.error[k]);
+    add_interval(e[k], iv.axis[k]);
   }
-}
-
-json error_block(const ErrorFigures& f, const FigureIntervals& iv) {
-  json e = {{"x", series(f.error[0])}, {"y", series(f.error[1])}, {"z", series(f.error[2])}};
-  for (std::size_t k = 0; k < 3; ++k) add_interval(e[std::string(1, "xyz"[k])], iv.axis[k]);
   if (f.cross_boresight) {
-    e["cross_boresight"] = {{"rms", f.cross_boresight->rms_arcsec},
-                            {"three_sigma", f.cross_boresight->three_sigma_arcsec},
-                            {"std", f.cross_boresight->three_sigma_arcsec / 3.0}};
-  } else {
-    e["cross_boresight"] = {{"rms", nullptr}, {"three_sigma", nullptr}, {"std", nullptr}};
+    e.cross_boresight.rms = f.cross_boresight->rms_arcsec;
+    e.cross_boresight.three_sigma = f.cross_boresight->three_sigma_arcsec;
+    e.cross_boresight.std = f.cross_boresight->three_sigma_arcsec / 3.0;
   }
-  add_interval(e["cross_boresight"], iv.cross_boresight);
+  add_interval(e.cross_boresight, iv.cross_boresight);
   return e;
 }
 
 /// The error budget by time scale (docs/method.md section 10): standard deviations, arcsec.
-json classes_json(const ErrorClassesResult& r) {
-  json j = {{"tau_px_s", r.tau.tau_px_s},
-            {"tau_fov_s", r.tau.tau_fov_s},
-            {"bias", "not observable in a relative test: it is part of the fixed frame"}};
+StatsErrorClasses classes_of(const ErrorClassesResult& r) {
+  StatsErrorClasses j;
+  j.tau_px_s = r.tau.tau_px_s;
+  j.tau_fov_s = r.tau.tau_fov_s;
+  j.bias = "not observable in a relative test: it is part of the fixed frame";
   for (std::size_t k = 0; k < 3; ++k) {
-    json a;
+    StatsClassesAxis& a = j[k];
+    std::optional<double>* cls[kErrorClassCount] = {&a.temporal_noise, &a.pixel_spatial,
+                                                    &a.fov_spatial, &a.slow};
     for (std::size_t c = 0; c < kErrorClassCount; ++c) {
       const auto& v = r.axis[k].std_rad[c];
-      a[to_key(static_cast<ErrorClass>(c))] = v ? json(rad_to_arcsec(*v)) : json(nullptr);
+      if (v) *cls[c] = rad_to_arcsec(*v);
     }
-    a["total"] = rad_to_arcsec(r.axis[k].total_std_rad);
-    a["unresolved"] = rad_to_arcsec(r.axis[k].unresolved_std_rad);
-    j[std::string(1, "xyz"[k])] = a;
+    a.total = rad_to_arcsec(r.axis[k].total_std_rad);
+    a.unresolved = rad_to_arcsec(r.axis[k].unresolved_std_rad);
   }
-  json reasons = json::object();
   for (std::size_t c = 0; c < kErrorClassCount; ++c)
-    if (!r.null_reason[c].empty()) reasons[to_key(static_cast<ErrorClass>(c))] = r.null_reason[c];
-  j["reasons"] = reasons;
+    if (!r.null_reason[c].empty()) j.reasons[to_key(static_cast<ErrorClass>(c))] = r.null_reason[c];
   return j;
 }
 
 /// The classes' 95 % intervals (docs/stats-json-extensions.md), arcsec; null per class where the
 /// class itself is null, and the whole block null without classes.
-json classes_ci_json(const std::optional<ErrorClassesResult>& r) {
-  if (!r) return nullptr;
-  json j = json::object();
+std::optional<StatsErrorClassesCi> classes_ci_of(const std::optional<ErrorClassesResult>& r) {
+  if (!r) return std::nullopt;
+  StatsErrorClassesCi j;
   for (std::size_t k = 0; k < 3; ++k) {
-    json a = json::object();
+    StatsClassesCiAxis& a = j[k];
+    std::optional<StatsClassInterval>* cls[kErrorClassCount] = {&a.temporal_noise, &a.pixel_spatial,
+                                                                &a.fov_spatial, &a.slow};
     for (std::size_t c = 0; c < kErrorClassCount; ++c) {
       const auto& iv = r->axis[k].interval[c];
-      const char* key = to_key(static_cast<ErrorClass>(c));
-      if (!iv) {
-        a[key] = nullptr;
-        continue;
-      }
+      if (!iv) continue;
+      StatsClassInterval out;
       const double upper = rad_to_arcsec(iv->ci95_std_rad[1]);
-      a[key] = {{"ci95", {rad_to_arcsec(iv->ci95_std_rad[0]), upper}},
-                {"significant", iv->significant},
-                {"upper_bound", iv->significant ? json(nullptr) : json(upper)},
-                {"detection_limit", rad_to_arcsec(iv->detection_limit_std_rad)}};
+      out.ci95 = {rad_to_arcsec(iv->ci95_std_rad[0]), upper};
+      out.significant = iv->significant;
+      if (!iv->significant) out.upper_bound = upper;
+      out.detection_limit = rad_to_arcsec(iv->detection_limit_std_rad);
+      *cls[c] = out;
     }
-    j[std::string(1, "xyz"[k])] = a;
   }
   return j;
 }
 
 /// The Allan deviation with its intervals and degrees of freedom (allan.hpp).
-json allan_json(const AllanResult& a) {
-  json j = {{"tau_s", a.tau_s},          {"x", a.adev_arcsec[0]},        {"y", a.adev_arcsec[1]},
-            {"z", a.adev_arcsec[2]},     {"differences", a.differences}, {"terms", a.terms},
-            {"estimator", "overlapping"}};
-  json ci = json::object(), edf = json::object(), alpha = json::object();
+StatsAllan allan_of(const AllanResult& a) {
+  StatsAllan j;
+  j.tau_s = a.tau_s;
+  j.differences = a.differences;
+  j.terms = a.terms;
+  j.estimator = "overlapping";
   for (std::size_t k = 0; k < 3; ++k) {
-    json points = json::array();
-    for (const auto& p : a.ci95_arcsec[k])
-      points.push_back(p ? json({(*p)[0], (*p)[1]}) : json(nullptr));
-    const std::string axis(1, "xyz"[k]);
-    ci[axis] = points;
-    edf[axis] = a.edf[k];
-    alpha[axis] = a.noise_alpha[k];
+    j[k] = a.adev_arcsec[k];
+    j.ci95[k] = a.ci95_arcsec[k];
+    j.edf[k] = a.edf[k];
+    j.noise_alpha[k] = a.noise_alpha[k];
   }
-  j["ci95"] = ci;
-  j["edf"] = edf;
-  j["noise_alpha"] = alpha;
   return j;
 }
 
-json classes_block(const EstimatorSummary& s) {
-  if (!s.error_classes) return nullptr;
-  json j = classes_json(*s.error_classes);
+std::optional<StatsErrorClasses> classes_block(const EstimatorSummary& s) {
+  if (!s.error_classes) return std::nullopt;
+  StatsErrorClasses j = classes_of(*s.error_classes);
   if (s.thermal) {
-    json t = {{"samples", s.thermal->count},
-              {"temperature_std_degC", s.thermal->temperature_std_degC}};
+    StatsThermal t;
+    t.samples = s.thermal->count;
+    t.temperature_std_degC = s.thermal->temperature_std_degC;
     for (std::size_t k = 0; k < 3; ++k) {
       const ThermalSlopeAxis& a = s.thermal->axis[k];
-      t[std::string(1, "xyz"[k])] = {
-          {"slope_arcsec_per_degC", rad_to_arcsec(a.slope_rad_per_degC)},
-          {"ci95", {rad_to_arcsec(a.ci95_rad_per_degC[0]), rad_to_arcsec(a.ci95_rad_per_degC[1])}},
-          {"n_eff", a.n_eff}};
+      t[k].slope_arcsec_per_degC = rad_to_arcsec(a.slope_rad_per_degC);
+      t[k].ci95 = {rad_to_arcsec(a.ci95_rad_per_degC[0]), rad_to_arcsec(a.ci95_rad_per_degC[1])};
+      t[k].n_eff = a.n_eff;
     }
-    j["thermal"] = t;
+    j.thermal = t;
   }
   return j;
 }
 
-json hours(const std::optional<double>& h) {
-  return h ? json(*h) : json(nullptr);
-}
-
-json verdict_block(const Verdict& v) {
-  json j = {
-      {"confidence", v.confidence},
-      {"spec_1sigma_arcsec",
-       {{"x", v.spec_cross_boresight}, {"y", v.spec_cross_boresight}, {"z", v.spec_boresight}}}};
+StatsVerdict verdict_block(const Verdict& v) {
+  StatsVerdict j;
+  j.confidence = v.confidence;
+  j.spec_1sigma_arcsec = {v.spec_cross_boresight, v.spec_cross_boresight, v.spec_boresight};
   for (std::size_t k = 0; k < 3; ++k) {
-    json a = {{"result", to_string(v.axis[k].result)},
-              {"hours_to_conclusive", hours(v.axis[k].hours_to_conclusive)}};
-    if (!v.axis[k].reason.empty()) a["reason"] = v.axis[k].reason;
-    j[std::string(1, "xyz"[k])] = a;
+    j[k].result = to_string(v.axis[k].result);
+    j[k].hours_to_conclusive = v.axis[k].hours_to_conclusive;
+    if (!v.axis[k].reason.empty()) j[k].reason = v.axis[k].reason;
   }
-  j["result"] = to_string(v.result);
-  j["reasons"] = v.reasons;
+  j.result = to_string(v.result);
+  j.reasons = v.reasons;
   return j;
 }
 
@@ -176,7 +166,7 @@ std::string window_key(double seconds) {
 }  // namespace
 
 json verdict_json(const Verdict& v) {
-  return verdict_block(v);
+  return to_json(verdict_block(v));
 }
 
 Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p) {
@@ -232,111 +222,99 @@ Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p) {
   return v;
 }
 
-json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::string& source) {
-  json j;
-  j["schema"] = "nightsky-stats/1";
-  j["source"] = source;
-  json rejected = json::object();
-  for (std::size_t i = 0; i < kRejectionCount; ++i)
-    rejected[std::string(kRejectionNames[i])] = s.rejected.n[i];
-  j["samples"] = {{"accepted", s.accepted}, {"rejected", rejected}};
+StatsSnapshot make_stats_snapshot(const EstimatorSummary& s, const Pipeline& p,
+                                  const std::string& source) {
+  StatsSnapshot j;
+  j.source = source;
+  j.samples = {s.accepted, s.rejected};
   const nsp::LinkCounters& l = p.link();
-  j["link"] = {{"bad_frames", l.bad_frames},     {"crc_errors", l.crc_errors},
-               {"junk_runs", l.junk_runs},       {"framing_errors", l.framing_errors},
-               {"stray_frames", l.stray_frames}, {"frames_ok", l.frames_ok},
-               {"requests", l.requests},         {"bytes_rx", l.bytes_rx},
-               {"bytes_tx", l.bytes_tx},         {"resets", p.link_resets()}};
-  j["first_utc"] = s.first_t ? json(format_utc_iso(*s.first_t)) : json(nullptr);
-  j["last_utc"] = s.last_t ? json(format_utc_iso(*s.last_t)) : json(nullptr);
-  j["span_s"] =
-      (s.first_t && s.last_t) ? json(seconds_between(*s.first_t, *s.last_t)) : json(nullptr);
+  j.link = {l.bad_frames, l.crc_errors, l.junk_runs, l.framing_errors, l.stray_frames,
+            l.frames_ok,  l.requests,   l.bytes_rx,  l.bytes_tx,       p.link_resets()};
+  j.first_utc = utc(s.first_t);
+  j.last_utc = utc(s.last_t);
+  if (s.first_t && s.last_t) j.span_s = seconds_between(*s.first_t, *s.last_t);
   const PipelineConfig& cfg = p.config();
-  j["corrections"] = {{"aberration", to_string(s.aberration)},
-                      {"inertial_frame", to_string(cfg.tracker.convention.frame)},
-                      {"dut1_s", cfg.earth.dut1_s},
-                      {"polar_motion_arcsec", {cfg.earth.xp_arcsec, cfg.earth.yp_arcsec}}};
-  j["error_arcsec"] = error_block(s.figures, s.intervals);
-  j["verdict"] = verdict_block(night_verdict(s, p));
-  j["error_classes_arcsec"] = classes_block(s);
-  j["error_classes_ci95_arcsec"] = classes_ci_json(s.error_classes);
-  j["axis_angle_arcsec"] = {{"x", series(s.figures.axis_angle[0])},
-                            {"y", series(s.figures.axis_angle[1])},
-                            {"z", series(s.figures.axis_angle[2])}};
-  j["earth_rate"] = {{"measured_rad_s", num(s.earth_rate.measured_rad_s)},
-                     {"reference_rad_s", s.earth_rate.reference_rad_s},
-                     {"relative_error", num(s.earth_rate.relative_error)},
-                     {"slope_sigma_rad_s", num(s.earth_rate.slope_sigma_rad_s)},
-                     {"check", to_string(s.earth_rate.verdict)},
-                     {"reason", s.earth_rate.reason}};
-  const char* names[3] = {"x", "y", "z"};
-  json axes = json::object();
+  j.corrections = {to_string(s.aberration), std::string(to_string(cfg.tracker.convention.frame)),
+                   cfg.earth.dut1_s,
+                   std::array<double, 2>{cfg.earth.xp_arcsec, cfg.earth.yp_arcsec}};
+  j.error_arcsec = error_block(s.figures, s.intervals);
+  j.verdict = verdict_block(night_verdict(s, p));
+  j.error_classes_arcsec = classes_block(s);
+  j.error_classes_ci95_arcsec = classes_ci_of(s.error_classes);
   for (std::size_t k = 0; k < 3; ++k)
-    axes[names[k]] = {{"dec_std_arcsec", num(s.axes[k].dec_std_arcsec)},
-                      {"ra_rate_rad_s", num(s.axes[k].ra_rate_rad_s)}};
-  j["axes"] = axes;
+    j.axis_angle_arcsec[k] = series<StatsSeries>(s.figures.axis_angle[k]);
+  j.earth_rate = {num(s.earth_rate.measured_rad_s),
+                  s.earth_rate.reference_rad_s,
+                  num(s.earth_rate.relative_error),
+                  num(s.earth_rate.slope_sigma_rad_s),
+                  std::string(to_string(s.earth_rate.verdict)),
+                  s.earth_rate.reason};
+  for (std::size_t k = 0; k < 3; ++k)
+    j.axes[k] = {num(s.axes[k].dec_std_arcsec), num(s.axes[k].ra_rate_rad_s)};
   if (s.accepted >= 1) {
     const Quat q = quat_from_dcm(s.figures.C_body_itrs_opt);
-    j["fixed_frame"] = {{"q_body_itrs", {q.q0, q.q1, q.q2, q.q3}}};
+    j.fixed_frame.q_body_itrs = std::array<double, 4>{q.q0, q.q1, q.q2, q.q3};
     const Quat m = quat_from_dcm(*s.C_body_itrs_mean_of_axes);
-    j["fixed_frame"]["mean_of_axes"] = {{"q_body_itrs", {m.q0, m.q1, m.q2, m.q3}},
-                                        {"angle_from_wahba_arcsec", *s.mean_of_axes_angle_arcsec}};
-  } else {
-    j["fixed_frame"] = {{"q_body_itrs", nullptr}};
+    j.fixed_frame.mean_of_axes =
+        StatsMeanOfAxes{{m.q0, m.q1, m.q2, m.q3}, *s.mean_of_axes_angle_arcsec};
   }
-  json windows = json::object();
   for (const WindowFigures& w : s.windows) {
-    windows[window_key(w.seconds)] = {{"seconds", w.seconds},
-                                      {"samples", w.figures.count},
-                                      {"error_arcsec", error_block(w.figures, w.intervals)}};
+    StatsWindow& wj = j.windows[window_key(w.seconds)];
+    wj.seconds = w.seconds;
+    wj.samples = w.figures.count;
+    wj.error_arcsec = error_block(w.figures, w.intervals);
     // The night's thermal slope is not repeated per window (a window's temperature range is
     // too small for it).
-    json& wj = windows[window_key(w.seconds)];
-    wj["error_classes_arcsec"] = w.error_classes ? classes_json(*w.error_classes) : json(nullptr);
-    wj["error_classes_ci95_arcsec"] = classes_ci_json(w.error_classes);
-    if (!w.error_classes) wj["error_classes_reason"] = "fewer than 3 samples in the window";
+    if (w.error_classes) wj.error_classes_arcsec = classes_of(*w.error_classes);
+    wj.error_classes_ci95_arcsec = classes_ci_of(w.error_classes);
+    if (!w.error_classes) wj.error_classes_reason = "fewer than 3 samples in the window";
   }
-  j["windows"] = windows;
-  j["allan_deviation_arcsec"] = allan_json(s.allan);
+  j.allan_deviation_arcsec = allan_of(s.allan);
   const ClockSummary& c = p.clock();
-  j["clock"] = {{"events", c.events},
-                {"unsynchronised_events", c.unsynchronised_events},
-                {"worst_esterror_s", c.events ? json(c.worst_esterror_s) : json(nullptr)},
-                {"synchronised", c.last ? json(c.last->synchronised) : json(nullptr)},
-                {"esterror_s", c.last ? json(c.last->esterror_s) : json(nullptr)},
-                {"max_error_s", cfg.clock.max_error_s}};
-  json marks = json::array();
-  for (const Mark& m : p.marks())
-    marks.push_back({{"utc", format_utc_iso(m.t)}, {"t_ns", m.t.ns}, {"text", m.text}});
-  j["marks"] = marks;
+  StatsClock& cj = j.clock.emplace();
+  cj.events = c.events;
+  cj.unsynchronised_events = c.unsynchronised_events;
+  if (c.events) cj.worst_esterror_s = c.worst_esterror_s;
+  if (c.last) {
+    cj.synchronised = c.last->synchronised;
+    cj.esterror_s = c.last->esterror_s;
+  }
+  cj.max_error_s = cfg.clock.max_error_s;
+  auto& marks = j.marks.emplace();
+  for (const Mark& m : p.marks()) marks.push_back({format_utc_iso(m.t), m.t.ns, m.text});
   const MarkLog& ml = p.mark_log();
-  j["marks_total"] = ml.total();
-  j["marks_dropped"] = ml.dropped();
-  j["marks_dropped_utc"] =
-      ml.dropped_first()
-          ? json::array({format_utc_iso(*ml.dropped_first()), format_utc_iso(*ml.dropped_last())})
-          : json(nullptr);
-  j["config"] = {{"source", p.config_provenance().source},
-                 {"differs_from_capture", p.config_provenance().differs_from_capture}};
-  j["tracker"] = {{"ident", p.ident()},
-                  {"quaternion_order", to_string(cfg.tracker.convention.order)},
-                  {"quaternion_direction", to_string(cfg.tracker.convention.direction)}};
+  j.marks_total = ml.total();
+  j.marks_dropped = ml.dropped();
+  if (ml.dropped_first())
+    j.marks_dropped_utc = std::array<std::string, 2>{format_utc_iso(*ml.dropped_first()),
+                                                     format_utc_iso(*ml.dropped_last())};
+  j.config = StatsConfig{p.config_provenance().source, p.config_provenance().differs_from_capture};
+  j.tracker = StatsTracker{p.ident(), std::string(to_string(cfg.tracker.convention.order)),
+                           std::string(to_string(cfg.tracker.convention.direction))};
+  return j;
+}
+
+json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::string& source) {
+  return to_json(make_stats_snapshot(s, p, source));
+}
+
+StatsClockSegment make_segment(const EstimatorSummary& s, const Pipeline& p,
+                               const ClockSegmentInfo& info) {
+  StatsClockSegment j;
+  j.index = info.index;
+  j.step_before_s = num(info.step_before_s);
+  j.began_utc = utc(info.began_t);
+  j.samples = {s.accepted, s.rejected};
+  j.first_utc = utc(s.first_t);
+  j.last_utc = utc(s.last_t);
+  if (s.first_t && s.last_t) j.span_s = seconds_between(*s.first_t, *s.last_t);
+  j.error_arcsec = error_block(s.figures, s.intervals);
+  j.verdict = to_string(night_verdict(s, p).result);
   return j;
 }
 
 json make_segment_json(const EstimatorSummary& s, const Pipeline& p, const ClockSegmentInfo& info) {
-  json rejected = json::object();
-  for (std::size_t i = 0; i < kRejectionCount; ++i)
-    rejected[std::string(kRejectionNames[i])] = s.rejected.n[i];
-  return {{"index", info.index},
-          {"step_before_s", num(info.step_before_s)},
-          {"began_utc", info.began_t ? json(format_utc_iso(*info.began_t)) : json(nullptr)},
-          {"samples", {{"accepted", s.accepted}, {"rejected", rejected}}},
-          {"first_utc", s.first_t ? json(format_utc_iso(*s.first_t)) : json(nullptr)},
-          {"last_utc", s.last_t ? json(format_utc_iso(*s.last_t)) : json(nullptr)},
-          {"span_s",
-           (s.first_t && s.last_t) ? json(seconds_between(*s.first_t, *s.last_t)) : json(nullptr)},
-          {"error_arcsec", error_block(s.figures, s.intervals)},
-          {"verdict", std::string(to_string(night_verdict(s, p).result))}};
+  return to_json(make_segment(s, p, info));
 }
 
 }  // namespace nightsky
