@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "nightsky/core/time.hpp"
+#include "nightsky/stats/stats_snapshot.hpp"
 
 namespace nightsky {
 
@@ -23,7 +24,10 @@ std::optional<int> prometheus_verdict_value(std::string_view result);
 /// The textfile of a stats document (nightsky-stats/1, with the daemon's `daemon` block when
 /// there is one), every family with # HELP and # TYPE lines. `now` is when it is written: the
 /// age of the last sample is taken against it. Statistics that are null are left out (a
-/// Prometheus sample has no null), so is a family whose source key is missing.
+/// Prometheus sample has no null), so is a family whose source block is absent (the daemon's
+/// counters from a replay's document).
+std::string format_prometheus_textfile(const StatsSnapshot& stats, UtcNs now);
+/// The same of stats_from_json(stats): throws StatsDocumentError for a document that is not one.
 std::string format_prometheus_textfile(const nlohmann::json& stats, UtcNs now);
 
 }  // namespace nightsky

@@ -22,6 +22,8 @@
 #include <cstring>
 #include <ctime>
 #include <initializer_list>
+#include <map>
+#include <string_view>
 #include <utility>
 
 namespace nightsky::ctl {
@@ -342,52 +344,72 @@ void session_rows(std::string& s, const nlohmann::json& st) {
   }
 }
 
-/// The stats document's samples, std per axis, verdict and marks (nothing without one).
-void stats_rows(std::string& s, const nlohmann::json& stats) {
-  if (!stats.is_object()) return;
-  const auto& smp = at(stats, {"samples"});
-  std::string samples = std::to_string(u64(at(smp, {"accepted"}))) + " accepted";
-  std::string reasons;
-  const auto& rej = at(smp, {"rejected"});
-  if (rej.is_object()) {
-    for (const auto& [k, v] : rej.items())
-      if (u64(v) > 0) reasons += (reasons.empty() ? "" : ", ") + std::to_string(u64(v)) + " " + k;
+std::string number(const std::optional<double>& v, const char* f) {
+  if (!v || std::isnan(*v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, *v);
+  return buf;
+}
+
+std::string number(double v, const char* f) {
+  return number(std::optional<double>(v), f);
+}
+
+std::string text_or(const std::string& v, const std::string& fallback = "-") {
+  return v.empty() ? fallback : sanitize_utf8(v);
+}
+
+/// The stats document's samples, std per axis, verdict and marks (nothing without one; one row
+/// naming what is wrong for a document that is not one).
+void stats_rows(std::string& s, const nlohmann::json& doc) {
+  if (!doc.is_object()) return;
+  StatsSnapshot stats;
+  try {
+    stats = stats_from_json(doc);
+  } catch (const StatsDocumentError& e) {
+    row(s, "Samples", std::string("- (") + e.what() + ")");
+    return;
   }
+  std::string samples = std::to_string(stats.samples.accepted) + " accepted";
+  std::string reasons;
+  std::map<std::string_view, std::uint64_t> rejected;  // by name, as the document's keys are
+  for (std::size_t i = 0; i < kRejectionCount; ++i)
+    rejected[kRejectionNames[i]] = stats.samples.rejected.n[i];
+  for (const auto& [k, v] : rejected)
+    if (v > 0) reasons += (reasons.empty() ? "" : ", ") + std::to_string(v) + " " + std::string(k);
   samples += reasons.empty() ? ", none rejected" : "; rejected: " + reasons;
   row(s, "Samples", samples);
   const char* axes[3] = {"x", "y", "z"};
   const char* labels[3] = {"Error x (std)", "Error y (std)", "Error z (std)"};
-  for (int k = 0; k < 3; ++k) {
-    const auto& a = at(stats, {"error_arcsec", axes[k]});
-    std::string v = number(at(a, {"std"}), "%.3f") + "\"";
-    const auto& ci = at(a, {"std_ci95"});
-    if (ci.is_array() && ci.size() == 2)
-      v += "  95 % [" + number(ci[0], "%.3f") + ", " + number(ci[1], "%.3f") + "]";
-    if (at(a, {"std"}).is_null()) v = "-";
+  for (std::size_t k = 0; k < 3; ++k) {
+    const StatsAxisError& a = stats.error_arcsec[k];
+    std::string v = number(a.std, "%.3f") + "\"";
+    if (a.std_ci95)
+      v += "  95 % [" + number((*a.std_ci95)[0], "%.3f") + ", " + number((*a.std_ci95)[1], "%.3f") +
+           "]";
+    if (!a.std) v = "-";
     row(s, labels[k], v);
   }
-  const auto& verdict = at(stats, {"verdict"});
-  std::string vt = str(at(verdict, {"result"}));
-  if (verdict.is_object()) {
-    vt += " (";
-    for (int k = 0; k < 3; ++k)
-      vt += std::string(k ? ", " : "") + axes[k] + " " + str(at(verdict, {axes[k], "result"}));
+  std::string vt = "-";
+  if (stats.verdict) {
+    const StatsVerdict& verdict = *stats.verdict;
+    vt = text_or(verdict.result) + " (";
+    for (std::size_t k = 0; k < 3; ++k)
+      vt += std::string(k ? ", " : "") + axes[k] + " " + text_or(verdict[k].result);
     vt += ")";
-    const auto& reasons_v = at(verdict, {"reasons"});
-    if (reasons_v.is_array() && !reasons_v.empty() && reasons_v[0].is_string()) {
-      std::string r = reasons_v[0].get<std::string>();
+    if (!verdict.reasons.empty()) {
+      std::string r = verdict.reasons[0];
       if (r.size() > 60) r = utf8_prefix(r, 57) + "...";
       vt += ": " + r;
     }
   }
   row(s, "Verdict", vt);
-  if (at(stats, {"marks"}).is_array()) {
-    const auto& marks = at(stats, {"marks"});
-    std::string m = std::to_string(
-        at(stats, {"marks_total"}).is_number() ? u64(at(stats, {"marks_total"})) : marks.size());
+  if (stats.marks) {
+    const auto& marks = *stats.marks;
+    std::string m = std::to_string(stats.marks_total.value_or(marks.size()));
     if (!marks.empty()) {
-      const auto& lm = marks.back();
-      m += ", last " + str(at(lm, {"utc"})) + " \"" + str(at(lm, {"text"}), "") + "\"";
+      const StatsMark& lm = marks.back();
+      m += ", last " + text_or(lm.utc) + " \"" + text_or(lm.text, "") + "\"";
     }
     row(s, "Marks", m);
   }
@@ -563,23 +585,17 @@ bool write_all(int fd, const std::string& data, int timeout_ms, std::string& err
   return true;
 }
 
-/// format_stats_text() when the document has what it reads (it indexes a const document, which
-/// must not meet a missing key); otherwise, or if it throws, the generic key/value view.
+/// format_stats_text() of the typed document; a document that is not one (stats_from_json names
+/// the key) is shown as keys instead.
 std::string stats_text(const nlohmann::json& doc, std::ostream& err) {
-  static constexpr const char* kNeeded[] = {
-      "samples",           "link",       "corrections", "error_arcsec",
-      "axis_angle_arcsec", "earth_rate", "axes",        "windows",
-      "first_utc",         "last_utc",   "span_s"};
-  bool complete = doc.is_object();
-  for (const char* k : kNeeded) complete = complete && doc.contains(k);
-  if (complete) {
-    try {
-      return sanitize_utf8(format_stats_text(doc));
-    } catch (const std::exception&) {
-      // fall through to the generic view
-    }
+  std::string why;
+  try {
+    return sanitize_utf8(format_stats_text(stats_from_json(doc)));
+  } catch (const StatsDocumentError& e) {
+    why = e.what();  // and the generic view
   }
-  err << "nightskyctl: the stats document is not in the expected form; showing it as keys\n";
+  err << "nightskyctl: the stats document is not in the expected form (" << sanitize_utf8(why)
+      << "); showing it as keys\n";
   return format_status_text(doc);
 }
 

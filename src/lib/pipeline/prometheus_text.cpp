@@ -3,14 +3,14 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 namespace nightsky {
 
 namespace {
-
-using json = nlohmann::json;
 
 /// A label value between double quotes: backslash, quote and newline escaped (exposition
 /// format). The text is already UTF-8 (sanitised where it entered the document).
@@ -81,29 +81,6 @@ class Textfile {
   std::string out_;
 };
 
-const json* find(const json& j, std::initializer_list<std::string_view> path) {
-  const json* at = &j;
-  for (std::string_view k : path) {
-    if (!at->is_object()) return nullptr;
-    const auto it = at->find(k);
-    if (it == at->end()) return nullptr;
-    at = &*it;
-  }
-  return at;
-}
-
-std::optional<double> number_at(const json& j, std::initializer_list<std::string_view> path) {
-  const json* v = find(j, path);
-  if (v == nullptr || !v->is_number()) return std::nullopt;
-  return v->get<double>();
-}
-
-std::string integer(const json& v) {
-  if (v.is_number_unsigned()) return std::to_string(v.get<std::uint64_t>());
-  if (v.is_number_integer()) return std::to_string(v.get<std::int64_t>());
-  return number(v.get<double>());
-}
-
 constexpr const char* kAxes[3] = {"x", "y", "z"};
 
 /// Whole seconds and the fraction apart: a double of the nanosecond count itself is off by up to
@@ -112,56 +89,49 @@ double unix_seconds(UtcNs t) {
   return static_cast<double>(t.ns / kNsPerSecond) + static_cast<double>(t.ns % kNsPerSecond) * 1e-9;
 }
 
-void error_std(const json& error_block, const std::string& window, std::vector<Sample>& out) {
-  for (const char* axis : kAxes) {
-    if (const auto v = number_at(error_block, {axis, "std"}))
-      out.push_back({{{"axis", axis}, {"window", window}}, number(*v)});
+void error_std(const StatsErrorBlock& e, const std::string& window, std::vector<Sample>& out) {
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (const auto& v = e[k].std)
+      out.push_back({{{"axis", kAxes[k]}, {"window", window}}, number(*v)});
   }
 }
 
 /// The night's figures: samples by outcome, the std per axis and window, the specification
 /// and the verdict per axis.
-void add_figure_families(Textfile& t, const json& stats) {
+void add_figure_families(Textfile& t, const StatsSnapshot& stats) {
   std::vector<Sample> samples;
-  if (const json* a = find(stats, {"samples", "accepted"}); a && a->is_number())
-    samples.push_back({{{"result", "accepted"}}, integer(*a)});
-  if (const json* r = find(stats, {"samples", "rejected"}); r && r->is_object()) {
-    for (const auto& [reason, n] : r->items())
-      if (n.is_number()) samples.push_back({{{"result", reason}}, integer(n)});
-  }
+  samples.push_back({{{"result", "accepted"}}, std::to_string(stats.samples.accepted)});
+  std::map<std::string_view, std::uint64_t> rejected;  // by name, as the document's keys are
+  for (std::size_t i = 0; i < kRejectionCount; ++i)
+    rejected[kRejectionNames[i]] = stats.samples.rejected.n[i];
+  for (const auto& [reason, n] : rejected)
+    samples.push_back({{{"result", std::string(reason)}}, std::to_string(n)});
   t.family("nightsky_samples_total", "counter",
            "Samples (COMBINATION requests) by outcome: accepted, or the rejection reason "
            "(docs/method.md section 7).",
            samples);
 
   std::vector<Sample> stds;
-  if (const json* e = find(stats, {"error_arcsec"})) error_std(*e, "night", stds);
-  if (const json* w = find(stats, {"windows"}); w && w->is_object()) {
-    for (const auto& [name, block] : w->items())
-      if (const json* e = find(block, {"error_arcsec"})) error_std(*e, name, stds);
-  }
+  error_std(stats.error_arcsec, "night", stds);
+  for (const auto& [name, w] : stats.windows) error_std(w.error_arcsec, name, stds);
   t.family("nightsky_error_std_arcsec", "gauge",
            "Standard deviation of the attitude error about each body axis, arcseconds, over the "
            "night or a rolling window.",
            stds);
 
   std::vector<Sample> specs;
-  for (const char* axis : kAxes) {
-    if (const auto v = number_at(stats, {"verdict", "spec_1sigma_arcsec", axis}))
-      specs.push_back({{{"axis", axis}}, number(*v)});
+  std::vector<Sample> verdicts;
+  if (stats.verdict) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      specs.push_back({{{"axis", kAxes[k]}}, number(stats.verdict->spec_1sigma_arcsec[k])});
+      if (const auto v = prometheus_verdict_value((*stats.verdict)[k].result))
+        verdicts.push_back({{{"axis", kAxes[k]}}, std::to_string(*v)});
+    }
   }
   t.family("nightsky_spec_std_arcsec", "gauge",
            "The specification the verdict judges each axis against: its 1-sigma error, "
            "arcseconds.",
            specs);
-
-  std::vector<Sample> verdicts;
-  for (const char* axis : kAxes) {
-    const json* r = find(stats, {"verdict", axis, "result"});
-    if (r == nullptr || !r->is_string()) continue;
-    if (const auto v = prometheus_verdict_value(r->get<std::string>()))
-      verdicts.push_back({{{"axis", axis}}, std::to_string(*v)});
-  }
   t.family("nightsky_verdict", "gauge",
            "Verdict per axis against the specification at 95 % confidence: 1 pass, 0 "
            "inconclusive, -1 fail (absent before there is one).",
@@ -169,21 +139,21 @@ void add_figure_families(Textfile& t, const json& stats) {
 }
 
 /// The link's, the clock's, the device's and the capture's health, and the tracker's identity.
-void add_health_families(Textfile& t, const json& stats, UtcNs now) {
-  if (const json* s = find(stats, {"clock", "synchronised"}); s && s->is_boolean()) {
+void add_health_families(Textfile& t, const StatsSnapshot& stats, UtcNs now) {
+  const StatsClock clock = stats.clock.value_or(StatsClock{});
+  if (clock.synchronised) {
     t.family("nightsky_clock_synchronised", "gauge",
              "1 when the kernel said the system clock was synchronised at the latest clock "
              "check, else 0.",
-             {{{}, s->get<bool>() ? "1" : "0"}});
+             {{{}, *clock.synchronised ? "1" : "0"}});
   }
-  if (const json* d = find(stats, {"daemon", "device_open"}); d && d->is_boolean()) {
+  if (stats.daemon && stats.daemon->device_open) {
     t.family("nightsky_device_connected", "gauge",
              "1 while nightskyd has the tracker's serial device open, else 0.",
-             {{{}, d->get<bool>() ? "1" : "0"}});
+             {{{}, *stats.daemon->device_open ? "1" : "0"}});
   }
-  const json* last = find(stats, {"last_utc"});
-  if (last && last->is_string()) {
-    if (const auto t_last = parse_utc_iso(last->get<std::string>())) {
+  if (stats.last_utc) {
+    if (const auto t_last = parse_utc_iso(*stats.last_utc)) {
       t.family("nightsky_last_sample_age_seconds", "gauge",
                "Seconds from the last accepted sample to when this file was written.",
                {{{}, number(static_cast<double>(now.ns - t_last->ns) / 1e9)}});
@@ -193,33 +163,40 @@ void add_health_families(Textfile& t, const json& stats, UtcNs now) {
                {{{}, number(unix_seconds(*t_last))}});
     }
   }
-  if (const auto e = number_at(stats, {"clock", "esterror_s"})) {
+  if (clock.esterror_s) {
     t.family("nightsky_clock_estimated_error_seconds", "gauge",
              "The kernel's estimated error of the system clock at the latest clock check "
              "(adjtimex esterror), seconds.",
-             {{{}, number(*e)}});
+             {{{}, number(*clock.esterror_s)}});
   }
   // Counters of the live daemon's block (absent from a replay's document).
-  const auto counter = [&](std::string_view name, std::initializer_list<std::string_view> path,
+  const auto counter = [&](std::string_view name, const std::optional<std::uint64_t>& v,
                            std::string_view help) {
-    if (const json* v = find(stats, path); v && v->is_number())
-      t.family(name, "counter", help, {{{}, integer(*v)}});
+    if (v) t.family(name, "counter", help, {{{}, std::to_string(*v)}});
   };
-  counter("nightsky_link_bad_frames_total", {"link", "bad_frames"},
+  const auto daemon = [&](std::uint64_t StatsDaemon::*field) -> std::optional<std::uint64_t> {
+    if (!stats.daemon) return std::nullopt;
+    return (*stats.daemon).*field;
+  };
+  const auto daemon_opt = [&](std::optional<std::uint64_t> StatsDaemon::*field) {
+    return stats.daemon ? (*stats.daemon).*field : std::nullopt;
+  };
+  counter("nightsky_link_bad_frames_total", stats.link.bad_frames,
           "Frames on the serial link that could not be decoded (CRC, framing, junk, strays).");
-  counter("nightsky_link_reconnects_total", {"daemon", "reconnects"},
+  counter("nightsky_link_reconnects_total", daemon(&StatsDaemon::reconnects),
           "Times nightskyd reopened the tracker's serial device after losing it.");
-  counter("nightsky_device_losses_total", {"daemon", "device_losses"},
+  counter("nightsky_device_losses_total", daemon(&StatsDaemon::device_losses),
           "Times the tracker's serial device was lost (unplugged, I/O error).");
-  counter("nightsky_capture_write_errors_total", {"daemon", "capture_write_errors"},
+  counter("nightsky_capture_write_errors_total", daemon_opt(&StatsDaemon::capture_write_errors),
           "Failed writes of the session's capture (the records wait in the writer's backlog).");
-  counter("nightsky_capture_dropped_records_total", {"daemon", "capture_dropped_records"},
+  counter("nightsky_capture_dropped_records_total",
+          daemon_opt(&StatsDaemon::capture_dropped_records),
           "Capture records the writer could not keep (backlog overflow, disk still full at the "
           "stop).");
-  if (const json* id = find(stats, {"tracker", "ident"}); id && id->is_string()) {
+  if (stats.tracker) {
     t.family("nightsky_tracker_info", "gauge",
              "Always 1; the tracker's identification (PING reply) as a label.",
-             {{{{"ident", id->get<std::string>()}}, "1"}});
+             {{{{"ident", stats.tracker->ident}}, "1"}});
   }
 }
 
@@ -232,7 +209,11 @@ std::optional<int> prometheus_verdict_value(std::string_view result) {
   return std::nullopt;
 }
 
-std::string format_prometheus_textfile(const json& stats, UtcNs now) {
+std::string format_prometheus_textfile(const nlohmann::json& stats, UtcNs now) {
+  return format_prometheus_textfile(stats_from_json(stats), now);
+}
+
+std::string format_prometheus_textfile(const StatsSnapshot& stats, UtcNs now) {
   Textfile t;
   add_figure_families(t, stats);
   add_health_families(t, stats, now);

@@ -308,7 +308,9 @@ void read(const json& v, const std::string& p, double& out) {
   }
 }
 void read(const json& v, const std::string& p, std::uint64_t& out) {
-  if (!v.is_number_unsigned()) fail(p, "a non-negative integer", v);
+  // A document built in C++ holds a literal 3 as a signed integer; parsed, as an unsigned one.
+  if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<std::int64_t>() >= 0))
+    fail(p, "a non-negative integer", v);
   out = v.get<std::uint64_t>();
 }
 void read(const json& v, const std::string& p, std::int64_t& out) {

@@ -4,6 +4,7 @@
 // parser.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -15,35 +16,39 @@ using json = nlohmann::json;
 
 namespace {
 
+/// The committed night's document (a full stats document, as the textfile reads only those)
+/// with the values the tests look for, and the daemon's block.
 json document() {
-  json rejected = {{"crc", 3},     {"timeout", 2}, {"nack", 0},
-                   {"invalid", 1}, {"outlier", 4}, {"clock", 0}};
-  auto axis = [](json std_arcsec) { return json{{"mean", 0.0}, {"std", std_arcsec}}; };
-  return {
-      {"schema", "nightsky-stats/1"},
-      {"samples", {{"accepted", 7100}, {"rejected", rejected}}},
-      {"last_utc", "2026-12-18T20:00:00.250Z"},
-      {"error_arcsec", {{"x", axis(4.987)}, {"y", axis(5.009)}, {"z", axis(55.086)}}},
-      {"windows",
-       {{"last_600s",
-         {{"seconds", 600.0},
-          {"error_arcsec", {{"x", axis(4.5)}, {"y", axis(nullptr)}, {"z", axis(50.25)}}}}}}},
-      {"verdict",
-       {{"x", {{"result", "pass"}}},
-        {"y", {{"result", "inconclusive"}}},
-        {"z", {{"result", "fail"}}},
-        {"result", "fail"},
-        {"spec_1sigma_arcsec", {{"x", 5.0}, {"y", 5.0}, {"z", 55.0}}}}},
-      {"clock", {{"synchronised", true}, {"esterror_s", 2.5e-05}}},
-      {"link", {{"bad_frames", 91}}},
-      {"daemon",
-       {{"device_open", false},
-        {"reconnects", 2},
-        {"device_losses", 3},
-        {"capture_write_errors", 5},
-        {"capture_dropped_records", 7}}},
-      {"tracker", {{"ident", "ST-16RT2 \"a\\b\"\nv2"}}},
-  };
+  std::ifstream f(std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.expected.json");
+  json d = json::parse(f);
+  d["samples"] = {
+      {"accepted", 7100},
+      {"rejected",
+       {{"crc", 3}, {"timeout", 2}, {"nack", 0}, {"invalid", 1}, {"outlier", 4}, {"clock", 0}}}};
+  d["last_utc"] = "2026-12-18T20:00:00.250Z";
+  d["error_arcsec"]["x"]["std"] = 4.987;
+  d["error_arcsec"]["y"]["std"] = 5.009;
+  d["error_arcsec"]["z"]["std"] = 55.086;
+  json w = d["windows"]["last_600s"];
+  w["error_arcsec"]["x"]["std"] = 4.5;
+  w["error_arcsec"]["y"]["std"] = nullptr;
+  w["error_arcsec"]["z"]["std"] = 50.25;
+  d["windows"] = {{"last_600s", w}};
+  d["verdict"]["x"]["result"] = "pass";
+  d["verdict"]["y"]["result"] = "inconclusive";
+  d["verdict"]["z"]["result"] = "fail";
+  d["verdict"]["result"] = "fail";
+  d["verdict"]["spec_1sigma_arcsec"] = {{"x", 5.0}, {"y", 5.0}, {"z", 55.0}};
+  d["clock"]["synchronised"] = true;
+  d["clock"]["esterror_s"] = 2.5e-05;
+  d["link"]["bad_frames"] = 91;
+  d["daemon"] = {
+      {"device_open", false},      {"reconnects", 2},
+      {"device_losses", 3},        {"polls_sent", 7200},
+      {"slots_missed", 0},         {"session", "/var/lib/nightsky/sessions/2026-12-18T19-00-00Z"},
+      {"capture_write_errors", 5}, {"capture_dropped_records", 7}};
+  d["tracker"]["ident"] = "ST-16RT2 \"a\\b\"\nv2";
+  return d;
 }
 
 const UtcNs kNow{1797624010250000000};  // 2026-12-18T20:00:10.250Z: 10 s after last_utc
@@ -160,4 +165,15 @@ TEST(PrometheusText, BeforeAnySampleOnlyWhatIsKnown) {
         "nightsky_last_sample_age_seconds", "nightsky_clock_estimated_error_seconds"})
     EXPECT_EQ(t.find(absent), std::string::npos) << absent << "\n" << t;
   EXPECT_TRUE(has_line(t, "nightsky_device_connected 0"));
+}
+
+TEST(PrometheusText, ADocumentThatIsNotOneIsRefusedNamingTheKey) {
+  json d = document();
+  d["samples"]["accepted"] = "many";
+  try {
+    (void)format_prometheus_textfile(d, kNow);
+    ADD_FAILURE() << "accepted";
+  } catch (const StatsDocumentError& e) {
+    EXPECT_EQ(e.key(), "samples.accepted");
+  }
 }
