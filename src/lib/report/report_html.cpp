@@ -9,6 +9,7 @@
 #include "nightsky/report/report.hpp"
 
 #include "nightsky/estimator/verdict.hpp"
+#include "nightsky/stats/stats_snapshot.hpp"
 #include "report_classes.hpp"
 #include "report_css.hpp"
 #include "report_figures.hpp"
@@ -148,40 +149,39 @@ std::string duration_text(double s) {
   return buf;
 }
 
-/// The night's verdict (docs/method.md section 9) against the report's specification: each
-/// axis's std with its 95 % interval and n_eff from the stats document, judged like the stats
-/// document's own "verdict" (the same function), so that a report with another [spec] follows it.
+VerdictResult verdict_result(const std::string& r) {
+  for (const VerdictResult v :
+       {VerdictResult::pass, VerdictResult::fail, VerdictResult::inconclusive})
+    if (r == to_string(v)) return v;
+  return VerdictResult::none;
+}
+
+/// The night's verdict (docs/method.md section 9) as the estimator made it: the stats document's
+/// `verdict` (the replay ran under the report's configuration, [spec] included), read through
+/// the typed document. A document that is not one, or has no verdict, is no verdict, and says why.
 Verdict report_verdict(const ReportData& d) {
-  std::array<AxisEvidence, 3> ev;
-  const double span_h = num(stats(d)["span_s"]).value_or(0.0) / 3600.0;
-  for (std::size_t k = 0; k < 3; ++k) {
-    const JsonView a = stats(d)["error_arcsec"][report::kAxisNames[k]];
-    ev[k].count = static_cast<std::uint64_t>(num(stats(d)["samples"]["accepted"]).value_or(0.0));
-    ev[k].elapsed_hours = span_h;
-    const json& ci = a["std_ci95"].json();
-    if (num(a["std"]) && num(a["n_eff"]) && ci.is_array() && ci.size() == 2) {
-      ev[k].std_dev = num(a["std"]);
-      ev[k].n_eff = *num(a["n_eff"]);
-      ev[k].ci = {ci[0].get<double>(), ci[1].get<double>()};
-    }
+  Verdict v;
+  v.spec_cross_boresight = d.config.spec.cross_boresight_1sigma_arcsec;
+  v.spec_boresight = d.config.spec.boresight_1sigma_arcsec;
+  std::optional<StatsVerdict> sv;
+  try {
+    sv = stats_from_json(d.stats).verdict;
+  } catch (const StatsDocumentError& e) {
+    v.reasons = {e.what()};
+    return v;
   }
-  Verdict v =
-      judge(ev, d.config.spec.cross_boresight_1sigma_arcsec, d.config.spec.boresight_1sigma_arcsec);
-  // A night the stats document could not judge (a wrong reading, issue 20) is not judged here
-  // under another [spec] either.
-  if (stats(d)["verdict"]["result"].json() == "none") {
-    for (AxisVerdict& a : v.axis) a = AxisVerdict{VerdictResult::none, std::nullopt, {}};
-    v.result = VerdictResult::none;
+  if (!sv) {
+    v.reasons = {"the stats document has no verdict"};
+    return v;
   }
-  // The stats document's reasons say why nothing could be judged (e.g. the clock).
-  if (v.result == VerdictResult::none) {
-    const json& r = stats(d)["verdict"]["reasons"].json();
-    if (r.is_array() && !r.empty()) {
-      v.reasons.clear();
-      for (const auto& x : r)
-        if (x.is_string()) v.reasons.push_back(x.get<std::string>());
-    }
-  }
+  v.confidence = sv->confidence;
+  v.spec_cross_boresight = sv->spec_1sigma_arcsec.x;
+  v.spec_boresight = sv->spec_1sigma_arcsec.z;
+  for (std::size_t k = 0; k < 3; ++k)
+    v.axis[k] = AxisVerdict{verdict_result((*sv)[k].result), (*sv)[k].hours_to_conclusive,
+                            (*sv)[k].reason.value_or("")};
+  v.result = verdict_result(sv->result);
+  v.reasons = sv->reasons;
   return v;
 }
 

@@ -303,20 +303,28 @@ TEST(ReportHtml, WithoutTelemetryTheTemperaturePlotsBecomeANote) {
   expect_self_contained(html);
 }
 
-TEST(ReportHtml, VerdictFollowsTheConfiguredSpecification) {
-  ReportData d = faults_night();
-  d.config.spec.cross_boresight_1sigma_arcsec = 50.0;
-  d.config.spec.boresight_1sigma_arcsec = 500.0;
-  EXPECT_NE(render_report_html(d).find("verdict pass"), std::string::npos);
-  d.config.spec.boresight_1sigma_arcsec = 10.0;  // z (55") now fails, x and y pass
-  std::string html = render_report_html(d);
+TEST(ReportHtml, VerdictIsTheOneTheNightWasJudgedWithUnderItsSpecification) {
+  // The page shows the estimator's verdict (the stats document's), made under the [spec] the
+  // night was replayed with.
+  const auto night = [](double cross, double bore) {
+    PipelineConfig cfg;
+    cfg.spec.cross_boresight_1sigma_arcsec = cross;
+    cfg.spec.boresight_1sigma_arcsec = bore;
+    auto r = collect_report_data({kData + "/night-faults.cap"}, cfg);
+    EXPECT_TRUE(r) << (r ? "" : r.error());
+    return std::move(r).value();
+  };
+  EXPECT_NE(render_report_html(night(50.0, 500.0)).find("verdict pass"), std::string::npos);
+  ReportData z_fails = night(50.0, 10.0);  // z (55") now fails, x and y pass
+  ASSERT_EQ(z_fails.stats["verdict"]["z"]["result"], "fail");
+  std::string html = render_report_html(z_fails);
   EXPECT_NE(html.find("verdict fail"), std::string::npos);
   EXPECT_NE(html.find("FAIL: axis z above"), std::string::npos);
   EXPECT_EQ(occurrences(html, "<td class=\"pass\">PASS</td>"), 2u);
   EXPECT_EQ(occurrences(html, "<td class=\"fail\">FAIL</td>"), 1u);
   // At the injected noise (5"/5"/55", 1,717 samples) the intervals contain the specification:
   // a tracker at its specification is inconclusive, never failed, and the page says how long.
-  d.config.spec = SpecConfig{};
+  ReportData d = faults_night();
   html = render_report_html(d);
   EXPECT_NE(html.find("INCONCLUSIVE: axis x, y, z"), std::string::npos);
   EXPECT_NE(html.find(" h more of such data would decide"), std::string::npos);
