@@ -7,6 +7,7 @@
 #include <system_error>
 
 #include "nightsky/capture/session_capture.hpp"
+#include "nightsky/stats/stats_snapshot.hpp"
 
 namespace nightsky {
 
@@ -65,30 +66,24 @@ nlohmann::json session_row(const SessionEntry& s, const std::optional<nlohmann::
                                           : ""},
               {"capture_bytes", s.capture_bytes},
               {"archived", s.has_archive && !s.has_capture}};
-  const auto get = [&](const json* obj, const char* key) -> json {
-    if (obj == nullptr || !obj->is_object()) return nullptr;
-    const auto it = obj->find(key);
-    return it == obj->end() ? json(nullptr) : *it;
-  };
-  const json* doc = stats && stats->is_object() ? &*stats : nullptr;
-  row["first_utc"] = get(doc, "first_utc");
-  row["last_utc"] = get(doc, "last_utc");
-  row["span_s"] = get(doc, "span_s");
-  const json samples = get(doc, "samples");
-  row["accepted"] = get(&samples, "accepted");
-  const json rejected = get(&samples, "rejected");
-  if (rejected.is_object()) {
-    std::uint64_t total = 0;
-    for (const auto& [k, v] : rejected.items()) {
-      if (v.is_number_unsigned()) total += v.get<std::uint64_t>();
+  // Read as the typed document; one that is not one is named, its figures null ({}: none yet).
+  std::optional<StatsSnapshot> doc;
+  std::string error = stats_error;
+  if (stats && stats->is_object() && !stats->empty()) {
+    try {
+      doc = stats_from_json(*stats);
+    } catch (const StatsDocumentError& e) {
+      if (error.empty()) error = e.what();
     }
-    row["rejected"] = total;
-  } else {
-    row["rejected"] = nullptr;
   }
-  const json verdict = get(doc, "verdict");
-  row["verdict"] = get(&verdict, "result");
-  if (!stats_error.empty()) row["stats_error"] = stats_error;
+  const auto or_null = [](const auto& v) { return v ? json(*v) : json(nullptr); };
+  row["first_utc"] = doc ? or_null(doc->first_utc) : json(nullptr);
+  row["last_utc"] = doc ? or_null(doc->last_utc) : json(nullptr);
+  row["span_s"] = doc ? or_null(doc->span_s) : json(nullptr);
+  row["accepted"] = doc ? json(doc->samples.accepted) : json(nullptr);
+  row["rejected"] = doc ? json(doc->samples.rejected.total()) : json(nullptr);
+  row["verdict"] = doc && doc->verdict ? json(doc->verdict->result) : json(nullptr);
+  if (!error.empty()) row["stats_error"] = error;
   return row;
 }
 

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "nightsky/control/sessions_text.hpp"
+#include "support/stats_document.hpp"
 #include "support/temp_files.hpp"
 
 namespace nightsky {
@@ -20,9 +21,10 @@ void write(const std::string& path, const std::string& text) {
   std::ofstream(path) << text;
 }
 
-const char* kStats = R"({"samples":{"accepted":35604,"rejected":{"crc":72,"timeout":28}},
- "first_utc":"2026-12-18T19:00:00.001Z","last_utc":"2026-12-19T04:59:59.002Z","span_s":35999.0,
- "verdict":{"result":"pass"}})";
+const std::string kStats =
+    test::stats_document(35604, {{"crc", 72}, {"timeout", 28}}, "2026-12-18T19:00:00.001Z",
+                         "2026-12-19T04:59:59.002Z", 35999.0, "pass")
+        .dump();
 
 TEST(SessionCatalog, ListsSessionDirsWithTheirFilesAndMarksCurrent) {
   test::TempDir state("nightsky-catalog");
@@ -57,9 +59,8 @@ TEST(SessionCatalog, ListsSessionDirsWithTheirFilesAndMarksCurrent) {
   ASSERT_EQ(todo.size(), 1u);
   EXPECT_EQ(todo[0].id, "2026-12-19T18-00-00Z");
 
-  const nlohmann::json live = nlohmann::json::parse(
-      R"({"samples":{"accepted":7,"rejected":{"clock":3}},"first_utc":null,"last_utc":null,
-          "span_s":null,"verdict":{"result":"inconclusive"}})");
+  const nlohmann::json live =
+      test::stats_document(7, {{"clock", 3}}, nullptr, nullptr, nullptr, "inconclusive");
   const auto rows = sessions_document(s, live);
   ASSERT_EQ(rows.size(), 3u);
   EXPECT_EQ(rows[0]["accepted"], 35604);
@@ -84,6 +85,28 @@ TEST(SessionCatalog, ListsSessionDirsWithTheirFilesAndMarksCurrent) {
       << text;
   EXPECT_NE(text.find("*  2026-12-20T18-00-00Z"), std::string::npos) << text;
   EXPECT_NE(text.find("[no stats.json]"), std::string::npos) << text;
+}
+
+TEST(SessionCatalog, AStatsFileThatIsNotAStatsDocumentIsNamed) {
+  test::TempDir state("nightsky-catalog");
+  const std::string a = state.path + "/2026-12-18T18-00-00Z";
+  const std::string b = state.path + "/2026-12-19T18-00-00Z";
+  fs::create_directory(a);
+  fs::create_directory(b);
+  nlohmann::json doc = nlohmann::json::parse(kStats);
+  doc["samples"]["accepted"] = "many";
+  write(a + "/stats.json", doc.dump());
+  write(b + "/capture", "# nightsky-capture 1\n");
+  const auto rows = sessions_document(scan_sessions(state.path), nlohmann::json::object());
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0]["stats_error"],
+            "stats document: `samples.accepted`: expected a non-negative integer, found string");
+  EXPECT_TRUE(rows[0]["accepted"].is_null());
+  EXPECT_TRUE(rows[0]["first_utc"].is_null());
+  // A live session before its first document ({}): no figures, and nothing wrong.
+  const auto live = session_row(scan_sessions(state.path)[1], nlohmann::json::object());
+  EXPECT_TRUE(live["accepted"].is_null());
+  EXPECT_FALSE(live.contains("stats_error"));
 }
 
 TEST(SessionCatalog, AnUnreadableStatsFileIsNamedNotFatal) {

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "support/stats_document.hpp"
 #include "support/temp_files.hpp"
 
 namespace nightsky {
@@ -18,9 +19,8 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string stats(int accepted) {
-  return nlohmann::json{{"samples", {{"accepted", accepted}, {"rejected", {{"crc", 2}}}}},
-                        {"first_utc", "2026-12-18T19:00:00.001Z"},
-                        {"verdict", {{"result", "pass"}}}}
+  return test::stats_document(static_cast<std::uint64_t>(accepted), {{"crc", 2}},
+                              "2026-12-18T19:00:00.001Z", nullptr, nullptr, "pass")
       .dump();
 }
 
