@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "support/daemon_harness.hpp"
+#include "support/stats_document.hpp"
 
 namespace nightsky::test {
 namespace {
@@ -53,19 +54,22 @@ TEST(DaemonSessionsFlood, SixteenClientsOverAThousandSessionsDoNotHoldTheLoop) {
   // archive at start-up).
   std::filesystem::create_directories(rig.state);
   constexpr int kSessions = 1000;
+  // A whole stats document (the catalog reads it as one), kept small: no windows, Allan
+  // deviation or error classes.
+  nlohmann::json doc = stats_document(0, {{"crc", 1}}, "2025-01-01T19:00:00.000Z",
+                                      "2025-01-02T05:00:00.000Z", 36000.0, "pass");
+  doc["windows"] = nlohmann::json::object();
+  doc.erase("allan_deviation_arcsec");
+  doc["error_classes_arcsec"] = nullptr;
+  doc["error_classes_ci95_arcsec"] = nullptr;
   for (int i = 0; i < kSessions; ++i) {
     char id[64];
     std::snprintf(id, sizeof id, "2025-%02d-%02dT%02d-00-00Z", 1 + i / 84, 1 + (i / 3) % 28,
                   (i % 3) * 6);
     const std::string dir = rig.state + "/" + id;
     ASSERT_TRUE(std::filesystem::create_directory(dir)) << dir;
-    std::ofstream(dir + "/stats.json") << nlohmann::json{
-        {"schema", "nightsky-stats/1"},
-        {"first_utc", "2025-01-01T19:00:00.000Z"},
-        {"last_utc", "2025-01-02T05:00:00.000Z"},
-        {"span_s", 36000.0},
-        {"samples", {{"accepted", 1000 + i}, {"rejected", {{"crc", 1}}}}},
-        {"verdict", {{"result", "pass"}}}}.dump();
+    doc["samples"]["accepted"] = 1000 + i;
+    std::ofstream(dir + "/stats.json") << doc.dump();
   }
   ASSERT_TRUE(rig.start_sim({"--seed", "12"}));
   ASSERT_TRUE(rig.start_daemon());
