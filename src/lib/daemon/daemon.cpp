@@ -816,16 +816,18 @@ void Daemon::write_stats_document(const std::string& path, const StatsDocument& 
   // The Prometheus textfile from the same document (docs/monitoring.md); outside the state
   // directory, so by the safe-output rule. 0644: node-exporter runs as another user, and the
   // unit's UMask=0027 would hide the file from it.
+  // The textfile and STATUS render the typed document (stats/stats_snapshot.hpp).
+  const StatsSnapshot snap = stats_from_json(j);
   if (!cfg_.exports.prometheus_textfile.empty()) {
     writer_->write_output_file(cfg_.exports.prometheus_textfile,
-                               format_prometheus_textfile(j, realtime_now()), 0644);
+                               format_prometheus_textfile(snap, realtime_now()), 0644);
   }
   std::string sigma = "n/a";
-  const auto& cb = j["error_arcsec"]["cross_boresight"]["rms"];
-  if (cb.is_number()) sigma = fmt::format("{:.3f}\"", cb.get<double>());
+  if (const auto& cb = snap.error_arcsec.cross_boresight.rms; cb && !std::isnan(*cb))
+    sigma = fmt::format("{:.3f}\"", *cb);
   (void)systemd::status(fmt::format("{} samples accepted, cross-boresight sigma {}, verdict {}, {}",
-                                    j["samples"]["accepted"].get<std::uint64_t>(), sigma,
-                                    j["verdict"]["result"].get<std::string>(),
+                                    snap.samples.accepted, sigma,
+                                    snap.verdict ? snap.verdict->result : std::string("none"),
                                     port_       ? "acquiring"
                                     : stopping_ ? "stopping"
                                                 : "device lost"));
