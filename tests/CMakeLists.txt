@@ -81,6 +81,7 @@ endfunction()
 
 # Bottom up, as the modules are (CMakeLists.txt at the top).
 nightsky_unit_tests(core nightsky::core)
+nightsky_unit_tests(stats nightsky::stats)
 nightsky_unit_tests(earth nightsky::earth)
 nightsky_unit_tests(acquisition nightsky::acquisition)
 nightsky_unit_tests(estimator PROCESSORS 2 nightsky::estimator)
