@@ -1,7 +1,7 @@
 // The one path from link bytes to figures, for live acquisition and replay alike:
 //   capture record (tx/rx bytes, ev events) -> front (pipeline_front.hpp: LinkTracker ->
-//   outcome -> validity, convention, clock gate; typed events) -> back (this class: Estimator,
-//   counters, marks, the stats document).
+//   outcome -> validity, convention, clock gate; typed events) -> back (pipeline_back.hpp:
+//   Estimator, counters, marks, the stats document). This class composes the two.
 // nightskyd feeds each record to the pipeline as it appends it to the capture; nightsky-replay
 // feeds the records it reads back. Same records, same order, same figures.
 #pragma once
@@ -21,41 +21,14 @@
 #include "nightsky/capture/capture_record.hpp"
 #include "nightsky/estimator/estimator.hpp"
 #include "nightsky/pipeline/mark_log.hpp"
+#include "nightsky/pipeline/pipeline_back.hpp"
 #include "nightsky/pipeline/pipeline_config.hpp"
 #include "nightsky/pipeline/pipeline_front.hpp"
 #include "nightsky/protocol/link_tracker.hpp"
 
 namespace nightsky {
 
-/// The last sample the estimator decided (for `watch` and status).
-struct LastDecision {
-  UtcNs t;
-  bool accepted = false;
-  Vec3 error_rad = Vec3::Zero();
-};
-
-/// One clock segment of the night: the samples between two clock steps (`clock_step` events,
-/// docs/method.md "Clock steps"). Each has its own estimator, so no sample is judged against a
-/// frame built in another time base.
-struct ClockSegmentInfo {
-  std::size_t index = 0;
-  std::optional<double> step_before_s;  ///< the step that began it (nullopt: the first)
-  std::optional<UtcNs> began_t;         ///< time tag of that step's record
-  /// Its figures (the stats document's `clock_segments.segments[]` entry), frozen when it ended;
-  /// empty for the current segment (computed when asked).
-  nlohmann::json frozen;
-  std::uint64_t accepted = 0;
-};
-
-/// Counters of the clock-discipline events seen in the capture.
-struct ClockSummary {
-  std::uint64_t events = 0;
-  std::optional<ClockState> last;
-  double worst_esterror_s = 0.0;
-  std::uint64_t unsynchronised_events = 0;
-};
-
-/// Watches the front of a Pipeline (nightskyd's night boundary), called synchronously from
+/// Watches the front of a Pipeline (a test's, or any composer's), called synchronously from
 /// inside Pipeline::on_record / end_stream, in record order.
 class FrontObserver {
  public:
@@ -67,10 +40,11 @@ class FrontObserver {
   virtual void on_clock_step(double step_s) = 0;
 };
 
+/// The front and the back composed: records in, figures out, in one thread.
 class Pipeline : private FrontSink {
  public:
-  enum class Source { replay, live };
-  using SampleHook = std::function<void(const SampleEvent&)>;
+  using Source = PipelineBack::Source;
+  using SampleHook = PipelineBack::SampleHook;
 
   Pipeline(const PipelineConfig& cfg, Source source);
   Pipeline(const Pipeline&) = delete;
@@ -82,94 +56,58 @@ class Pipeline : private FrontSink {
   void end_stream();
   /// End of all the data (replay): samples still awaiting the start-up consensus are decided
   /// (Estimator::finish) and reach the hook.
-  void finish();
+  void finish() { back_.finish(); }
 
-  void set_sample_hook(SampleHook hook) { hook_ = std::move(hook); }
+  void set_sample_hook(SampleHook hook) { back_.set_sample_hook(std::move(hook)); }
   /// The observer of the front's events (nullptr: none). It must outlive its use here.
   void set_front_observer(FrontObserver* o) { observer_ = o; }
   /// The front (a look-ahead copies it: PipelineFront's copy constructor).
   const PipelineFront& front() const { return front_; }
+  /// The back (the figures and the counters of the stats document).
+  const PipelineBack& back() const { return back_; }
 
   /// The stats document (stats-json.md), computed now.
-  nlohmann::json stats_json() const;
+  nlohmann::json stats_json() const { return back_.stats_json(); }
   /// The headline segment's figures (the whole night when the clock never stepped).
   EstimatorSummary summary(Estimator::Scope scope = Estimator::Scope::all) const {
-    return estimator().summary(scope);
+    return back_.summary(scope);
   }
-
-  /// The headline segment's estimator: the clock segment with the most accepted samples (the
-  /// earlier on a tie); the only one when the clock never stepped.
-  const Estimator& estimator() const {
-    return best_ && best_->accepted() >= current_->accepted() ? *best_ : *current_;
-  }
+  /// The headline segment's estimator (PipelineBack::estimator).
+  const Estimator& estimator() const { return back_.estimator(); }
   /// The estimator of the clock segment being recorded (the latest).
-  const Estimator& current_estimator() const { return *current_; }
-  /// The headline segment's number (its ClockSegmentInfo::index: 0 before the first step).
-  std::size_t headline_segment() const;
-  /// Every clock segment so far, oldest first (at most kMaxListedSegments kept: the first and
-  /// the latest ones; segments_dropped() counts the others).
-  const std::deque<ClockSegmentInfo>& segments() const { return segments_; }
-  std::uint64_t segments_dropped() const { return segments_dropped_; }
-  std::uint64_t clock_steps() const { return clock_steps_; }
-  /// The stats document's `clock_segments` block (only meaningful after a step).
-  nlohmann::json clock_segments_json() const;
-  static constexpr std::size_t kMaxListedSegments = 64;
+  const Estimator& current_estimator() const { return back_.current_estimator(); }
+  std::size_t headline_segment() const { return back_.headline_segment(); }
+  const std::deque<ClockSegmentInfo>& segments() const { return back_.segments(); }
+  std::uint64_t segments_dropped() const { return back_.segments_dropped(); }
+  std::uint64_t clock_steps() const { return back_.clock_steps(); }
+  nlohmann::json clock_segments_json() const { return back_.clock_segments_json(); }
+  static constexpr std::size_t kMaxListedSegments = PipelineBack::kMaxListedSegments;
   const nsp::LinkCounters& link() const { return front_.link(); }
   /// A request is waiting for its reply (nightskyd's request engine: one request in flight).
   bool request_pending() const { return front_.request_pending(); }
-  const std::string& ident() const { return ident_; }
-  const ClockSummary& clock() const { return clock_; }
+  const std::string& ident() const { return back_.ident(); }
+  const ClockSummary& clock() const { return back_.clock(); }
   /// The newest kMaxMarks marks, oldest first.
-  const std::deque<Mark>& marks() const { return marks_.kept(); }
-  const MarkLog& mark_log() const { return marks_; }
-  std::uint64_t link_resets() const { return link_resets_; }
-  const std::optional<LastDecision>& last_decision() const { return last_decision_; }
-  const PipelineConfig& config() const { return cfg_; }
-  void set_config_provenance(ConfigProvenance p) { provenance_ = std::move(p); }
-  const ConfigProvenance& config_provenance() const { return provenance_; }
+  const std::deque<Mark>& marks() const { return back_.marks(); }
+  const MarkLog& mark_log() const { return back_.mark_log(); }
+  std::uint64_t link_resets() const { return back_.link_resets(); }
+  const std::optional<LastDecision>& last_decision() const { return back_.last_decision(); }
+  const PipelineConfig& config() const { return back_.config(); }
+  void set_config_provenance(ConfigProvenance p) { back_.set_config_provenance(std::move(p)); }
+  const ConfigProvenance& config_provenance() const { return back_.config_provenance(); }
 
  private:
-  // FrontSink: the back.
+  // FrontSink: the front's events, to the observer and the back.
   void on_sample(SampleEvent&& ev) override;
-  void on_ident(const std::string& raw) override;
-  void on_clock(const ClockState& clock) override;
+  void on_ident(const std::string& raw) override { back_.on_ident(raw); }
+  void on_clock(const ClockState& clock) override { back_.on_clock(clock); }
   void on_clock_step(UtcNs t, double step_s) override;
-  void on_mark(UtcNs t, const std::string& text) override;
-  void on_link_reset() override { ++link_resets_; }
-  void on_decision(const SampleDecision& d);
-  /// A `clock_step` event: the current segment ends (its start-up samples decided, its figures
-  /// frozen) and a new one begins.
-  void begin_segment(UtcNs t, double step_s);
-  std::unique_ptr<Estimator> make_estimator();
-  nlohmann::json segment_json(const Estimator& e, const ClockSegmentInfo& info) const;
-  void emit(SampleEvent ev, bool awaits_decision);
+  void on_mark(UtcNs t, const std::string& text) override { back_.on_mark(t, text); }
+  void on_link_reset() override { back_.on_link_reset(); }
 
-  PipelineConfig cfg_;
-  ConfigProvenance provenance_;
-  Source source_;
-  std::unique_ptr<Estimator> current_;  ///< the segment being recorded
-  /// The finished segment with the most accepted samples (the headline while it has at least as
-  /// many as current_), replaced only by a finished segment with more.
-  std::unique_ptr<Estimator> best_;
-  std::size_t best_index_ = 0;
-  std::deque<ClockSegmentInfo> segments_;
-  std::uint64_t segments_dropped_ = 0;
-  std::uint64_t clock_steps_ = 0;
-  PipelineFront front_;
-  SampleHook hook_;
+  PipelineBack back_;
   FrontObserver* observer_ = nullptr;
-  /// Samples not yet given to the hook, in request order (only while a hook is set): those with
-  /// `awaiting` wait for the estimator's decision, the others for the ones before them.
-  struct Held {
-    SampleEvent ev;
-    bool awaiting = false;
-  };
-  std::deque<Held> held_;
-  std::optional<LastDecision> last_decision_;
-  std::string ident_;
-  ClockSummary clock_;
-  MarkLog marks_;
-  std::uint64_t link_resets_ = 0;
+  PipelineFront front_;
 };
 
 }  // namespace nightsky

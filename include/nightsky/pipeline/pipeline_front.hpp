@@ -4,9 +4,10 @@
 //   a complete reply (else crc / timeout / nack, from the LinkTracker), a valid return code and
 //   a unit quaternion (else invalid), the clock rule at the request's tx (else clock), the same
 //   clock segment at the reply as at the request (else clock: its tag is of the old time base).
-// The Pipeline (pipeline.hpp) is its sink: the back, the estimator and the counters of the
-// stats document. nightskyd's night boundary (daemon/night_boundary.hpp) observes the
-// Pipeline's front and, while it holds a request back, looks ahead with a copy of it.
+// Its sink is the back (pipeline_back.hpp: the estimator and the counters of the stats
+// document), directly or through a composer (Pipeline, nightskyd's loop). nightskyd's night
+// boundary (daemon/night_boundary.hpp) observes the front's events and, while it holds a
+// request back, looks ahead with a copy of it.
 #pragma once
 
 #include "nightsky/pipeline/layer.hpp"

@@ -14,22 +14,22 @@
 
 namespace nightsky {
 
-class Pipeline;
+class PipelineBack;
 struct ClockSegmentInfo;
 
 /// The night's verdict against [spec] (method.md section 9); when nothing can be judged, its
 /// reasons name the cause (e.g. every sample rejected because the clock is not synchronised).
-Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p);
+Verdict night_verdict(const EstimatorSummary& s, const PipelineBack& p);
 
 /// The stats document's `verdict` block of a verdict (also the joint document's, per tracker).
 nlohmann::json verdict_json(const Verdict& v);
 
-/// Builds the stats document from the pieces (used by Pipeline::stats_json).
-nlohmann::json make_stats_json(const EstimatorSummary& s, const Pipeline& p,
+/// Builds the stats document from the pieces (used by PipelineBack::stats_json).
+nlohmann::json make_stats_json(const EstimatorSummary& s, const PipelineBack& p,
                                const std::string& source);
 
 /// One clock segment's entry of `clock_segments.segments` (docs/stats-json-extensions.md).
-nlohmann::json make_segment_json(const EstimatorSummary& s, const Pipeline& p,
+nlohmann::json make_segment_json(const EstimatorSummary& s, const PipelineBack& p,
                                  const ClockSegmentInfo& info);
 
 }  // namespace nightsky

@@ -28,7 +28,7 @@ nlohmann::json Daemon::watch_line() const {
                                         : nlohmann::json(nullptr);
   j["z_std_arcsec"] =
       s.figures.error[2] ? nlohmann::json(s.figures.error[2]->std_arcsec) : nlohmann::json(nullptr);
-  j["verdict"] = std::string(to_string(night_verdict(s, *pipeline_).result));
+  j["verdict"] = std::string(to_string(night_verdict(s, pipeline_->back()).result));
   j["acquiring"] = port_.has_value();
   j["slots_missed"] = engine_.counters().slots_missed;
   // The estimator's own decision about the latest judged sample (never a second gate).

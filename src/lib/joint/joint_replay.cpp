@@ -231,7 +231,7 @@ Expected<JointRun, std::string> run_joint_nights(
       run.first_t && run.last_t ? seconds_between(*run.first_t, *run.last_t) / 3600.0 : 0.0;
   for (std::size_t k = 0; k < nt; ++k) {
     JointTracker& tr = run.trackers[k];
-    tr.single_verdict = night_verdict(tr.summary, *streams[k].pipeline);
+    tr.single_verdict = night_verdict(tr.summary, streams[k].pipeline->back());
     if (run.figures)
       tr.own_verdict =
           judge_own_noise(run.figures->own[k], run.figures->epochs, span_h, tr.config.spec);

@@ -12,21 +12,44 @@
 namespace nightsky {
 
 Pipeline::Pipeline(const PipelineConfig& cfg, Source source)
-    : cfg_(cfg), source_(source), current_(make_estimator()), front_(cfg_, *this) {
+    : back_(cfg, source), front_(back_.config(), *this) {}
+
+void Pipeline::on_record(const CaptureRecord& r) {
+  front_.on_record(r);
+  back_.set_link(front_.link());
+}
+
+void Pipeline::end_stream() {
+  front_.end_stream();
+  back_.set_link(front_.link());
+}
+
+void Pipeline::on_sample(SampleEvent&& ev) {
+  if (observer_) observer_->on_screened(ev.t, ev.rejected);
+  back_.on_sample(std::move(ev));
+}
+
+void Pipeline::on_clock_step(UtcNs t, double step_s) {
+  back_.on_clock_step(t, step_s);
+  if (observer_) observer_->on_clock_step(step_s);
+}
+
+PipelineBack::PipelineBack(const PipelineConfig& cfg, Source source)
+    : cfg_(cfg), source_(source), current_(make_estimator()) {
   segments_.push_back(ClockSegmentInfo{});
 }
 
-std::unique_ptr<Estimator> Pipeline::make_estimator() {
+std::unique_ptr<Estimator> PipelineBack::make_estimator() {
   auto e = std::make_unique<Estimator>(cfg_.estimator, cfg_.earth);
   e->set_decision_sink([this](const SampleDecision& d) { on_decision(d); });
   return e;
 }
 
-std::size_t Pipeline::headline_segment() const {
+std::size_t PipelineBack::headline_segment() const {
   return best_ && best_->accepted() >= current_->accepted() ? best_index_ : clock_steps_;
 }
 
-void Pipeline::begin_segment(UtcNs t, double step_s) {
+void PipelineBack::begin_segment(UtcNs t, double step_s) {
   // The segment's samples still awaiting the start-up consensus are decided now, in their own
   // time base, as a capture ending here would decide them.
   current_->finish();
@@ -53,41 +76,32 @@ void Pipeline::begin_segment(UtcNs t, double step_s) {
   }
 }
 
-void Pipeline::on_record(const CaptureRecord& r) {
-  front_.on_record(r);
-}
-
-void Pipeline::end_stream() {
-  front_.end_stream();
-}
-
-void Pipeline::finish() {
+void PipelineBack::finish() {
   current_->finish();
 }
 
-void Pipeline::on_clock_step(UtcNs t, double step_s) {
+void PipelineBack::on_clock_step(UtcNs t, double step_s) {
   begin_segment(t, step_s);
-  if (observer_) observer_->on_clock_step(step_s);
 }
 
-void Pipeline::on_clock(const ClockState& c) {
+void PipelineBack::on_clock(const ClockState& c) {
   clock_.last = c;
   ++clock_.events;
   clock_.worst_esterror_s = std::max(clock_.worst_esterror_s, c.esterror_s);
   if (!c.synchronised) ++clock_.unsynchronised_events;
 }
 
-void Pipeline::on_mark(UtcNs t, const std::string& text) {
+void PipelineBack::on_mark(UtcNs t, const std::string& text) {
   marks_.add(t, text);
 }
 
-void Pipeline::on_ident(const std::string& raw) {
+void PipelineBack::on_ident(const std::string& raw) {
   // The tracker's bytes as they came (any bytes: a flipped bit, another firmware); the stats
   // document and status carry text, so ill-formed UTF-8 becomes U+FFFD here, at the boundary.
   ident_ = sanitize_utf8(raw);
 }
 
-void Pipeline::emit(SampleEvent ev, bool awaits_decision) {
+void PipelineBack::emit(SampleEvent ev, bool awaits_decision) {
   if (!hook_) return;
   if (held_.empty() && !awaits_decision) {
     hook_(ev);
@@ -96,7 +110,7 @@ void Pipeline::emit(SampleEvent ev, bool awaits_decision) {
   held_.push_back({std::move(ev), awaits_decision});
 }
 
-void Pipeline::on_decision(const SampleDecision& d) {
+void PipelineBack::on_decision(const SampleDecision& d) {
   last_decision_ = LastDecision{d.obs->t, d.accepted, d.error_rad};
   if (!hook_) return;
   // Decisions come in the order the samples were added: the first one still awaiting is this.
@@ -114,8 +128,7 @@ void Pipeline::on_decision(const SampleDecision& d) {
   }
 }
 
-void Pipeline::on_sample(SampleEvent&& ev) {
-  if (observer_) observer_->on_screened(ev.t, ev.rejected);
+void PipelineBack::on_sample(SampleEvent&& ev) {
   if (ev.rejected) {
     current_->reject(*ev.rejected);
     emit(std::move(ev), false);
@@ -131,7 +144,7 @@ void Pipeline::on_sample(SampleEvent&& ev) {
   }
 }
 
-nlohmann::json Pipeline::stats_json() const {
+nlohmann::json PipelineBack::stats_json() const {
   auto j =
       make_stats_json(estimator().summary(), *this, source_ == Source::live ? "live" : "replay");
   // Only after a step: a night without one keeps the document it always had.
@@ -139,11 +152,11 @@ nlohmann::json Pipeline::stats_json() const {
   return j;
 }
 
-nlohmann::json Pipeline::segment_json(const Estimator& e, const ClockSegmentInfo& info) const {
+nlohmann::json PipelineBack::segment_json(const Estimator& e, const ClockSegmentInfo& info) const {
   return make_segment_json(e.summary(Estimator::Scope::without_windows), *this, info);
 }
 
-nlohmann::json Pipeline::clock_segments_json() const {
+nlohmann::json PipelineBack::clock_segments_json() const {
   nlohmann::json list = nlohmann::json::array();
   for (const ClockSegmentInfo& s : segments_) {
     list.push_back(s.frozen.is_null() ? segment_json(*current_, s) : s.frozen);

@@ -179,7 +179,7 @@ json verdict_json(const Verdict& v) {
   return verdict_block(v);
 }
 
-Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p) {
+Verdict night_verdict(const EstimatorSummary& s, const PipelineBack& p) {
   const double span_h =
       (s.first_t && s.last_t) ? seconds_between(*s.first_t, *s.last_t) / 3600.0 : 0.0;
   std::array<AxisEvidence, 3> ev;
@@ -232,7 +232,7 @@ Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p) {
   return v;
 }
 
-json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::string& source) {
+json make_stats_json(const EstimatorSummary& s, const PipelineBack& p, const std::string& source) {
   json j;
   j["schema"] = "nightsky-stats/1";
   j["source"] = source;
@@ -323,7 +323,8 @@ json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::st
   return j;
 }
 
-json make_segment_json(const EstimatorSummary& s, const Pipeline& p, const ClockSegmentInfo& info) {
+json make_segment_json(const EstimatorSummary& s, const PipelineBack& p,
+                       const ClockSegmentInfo& info) {
   json rejected = json::object();
   for (std::size_t i = 0; i < kRejectionCount; ++i)
     rejected[std::string(kRejectionNames[i])] = s.rejected.n[i];
