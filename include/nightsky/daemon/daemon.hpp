@@ -1,13 +1,14 @@
 // nightskyd: the single-threaded event loop that owns the serial port, the
 // session (capture + stats.json), the clock and PPS monitors, the control socket and systemd
-// notifications, and wires them to the RequestEngine and the Pipeline. Other threads: the
-// BackgroundWriter's, which does the blocking fdatasync/fsync calls (capture, stats.json) so
+// notifications, and wires them to the RequestEngine and the pipeline's front. Other threads:
+// the BackgroundWriter's, which does the blocking fdatasync/fsync calls (capture, stats.json) so
 // that a slow disk cannot make the loop miss poll slots (background_writer.hpp); the
-// StatsBuilder's, which builds the stats document from a replica of the pipeline
-// (stats_builder.hpp); the session archiver's.
+// StatsBuilder's, which owns the pipeline's back (the estimators) and builds the stats document
+// from the front's events (stats_builder.hpp); the session archiver's.
 //
-// Every capture record the daemon writes (tx, rx, ev) is fed to the Pipeline in the same order,
-// so `nightsky-replay --json DIR/current/capture` reproduces the published figures.
+// Every capture record the daemon writes (tx, rx, ev) is fed to the loop's PipelineFront in the
+// same order (the only decode of a record); its events go to the night boundary and, queued, to
+// the back, so `nightsky-replay --json DIR/current/capture` reproduces the published figures.
 //
 // Device loss (read() == 0, EIO/ENXIO/ENODEV, EPOLLHUP/EPOLLERR, a failed write, or the path
 // vanishing or pointing at another node): the port is closed, a LinkEvent (closed) record is
@@ -50,7 +51,7 @@
 #include "nightsky/daemon/sessions_index.hpp"
 #include "nightsky/daemon/startup.hpp"
 #include "nightsky/daemon/stats_builder.hpp"
-#include "nightsky/pipeline/pipeline.hpp"
+#include "nightsky/pipeline/pipeline_front.hpp"
 
 namespace nightsky {
 
@@ -116,6 +117,8 @@ class Daemon final : public ControlHandler, private RequestPort {
   bool reply_pending() const override;
 
   Expected<void, StartupError> start_session(bool new_session);
+  /// A new session's front (the loop's) and back (handed to the stats builder).
+  void begin_pipeline();
   void end_session();
   /// Through the night boundary (night_boundary.hpp), then write_record.
   void emit(CaptureRecord rec);
@@ -126,9 +129,8 @@ class Daemon final : public ControlHandler, private RequestPort {
   void begin_new_night(double gap_s, std::optional<UtcNs> dusk);
   /// A closed session's capture, to archive once the background writer has nothing queued.
   void queue_archive(const std::string& session_dir);
-  void archive_finished_sessions();  ///< start-up: every finished, not yet archived session
-  void collect_archives();           ///< once a second: hand over queued ones, log outcomes
-  nlohmann::json sessions_document(const nlohmann::json& stats) const;
+  void archive_finished_sessions();         ///< start-up: every finished, not yet archived session
+  void collect_archives();                  ///< once a second: hand over queued ones, log outcomes
   void emit_event(const CaptureEvent& ev);  ///< an `ev` record, appended and fed
   /// A record's time tag (CLOCK_REALTIME). A clock step seen by this read is logged and written
   /// (a `clock_step` event) first, so the record that saw it is the first of the new segment.
@@ -153,15 +155,16 @@ class Daemon final : public ControlHandler, private RequestPort {
   void collect_background();  ///< the background writer's outcomes: counters, logs
   void watchdog_tick();
   DaemonStatsFacts stats_facts() const;
-  /// The stats document of now, built in the loop (the reference the worker's equals).
-  nlohmann::json stats_document() const;
   /// The stats document of now, built off the loop by stats_builder_; `done` runs in the loop
   /// when it is ready, after every earlier request's (at once when nothing changed since the
   /// last one). file_text: with its stats.json text.
   void request_stats_document(bool file_text, StatsBuilder::Done done);
   /// Starts stats_builder_ (once) and watches its descriptor.
   Expected<void, StartupError> start_stats_builder();
+  /// The status document of now without what the back holds (add_back_status).
   nlohmann::json status_document() const;
+  /// The back's part of status (samples, clock segments), from the counts of the same instant.
+  static void add_back_status(nlohmann::json& j, const BackCounts& c);
   /// The status document's parts: the device and the link, the request engine and the
   /// tracker's silence, the clock (steps, PPS), and what the daemon writes (session, capture,
   /// socket).
@@ -169,7 +172,21 @@ class Daemon final : public ControlHandler, private RequestPort {
   void add_acquisition_status(nlohmann::json& j) const;
   void add_clock_status(nlohmann::json& j) const;
   void add_output_status(nlohmann::json& j) const;
-  nlohmann::json watch_line() const;
+  /// A watch line: the loop's facts of now and the back's latest counts (`watch` is answered
+  /// at once by ControlServer, so its line uses the counts of housekeeping's latest query).
+  nlohmann::json watch_line(const BackCounts& c) const;
+
+  /// Where the front's events go: the night boundary (once attached) and the back's queue.
+  struct LoopSink final : FrontSink {
+    explicit LoopSink(Daemon& daemon) : d(daemon) {}
+    void on_sample(SampleEvent&& ev) override;
+    void on_ident(const std::string& raw) override;
+    void on_clock(const ClockState& c) override;
+    void on_clock_step(UtcNs t, double step_s) override;
+    void on_mark(UtcNs t, const std::string& text) override;
+    void on_link_reset() override;
+    Daemon& d;
+  };
 
   DaemonOptions opts_;
   const Config& cfg_;
@@ -180,7 +197,13 @@ class Daemon final : public ControlHandler, private RequestPort {
   std::string port_node_;  ///< resolved node of the open port (a change means a new device)
   std::string ident_logged_;
   SessionDir session_;
-  std::unique_ptr<Pipeline> pipeline_;
+  LoopSink front_sink_{*this};
+  /// The session's front: the only LinkTracker and decode of the records written.
+  std::unique_ptr<PipelineFront> front_;
+  std::string ident_;              ///< the tracker's identification (the front's PING reply)
+  std::uint64_t marks_total_ = 0;  ///< marks in this session's records fed so far
+  bool night_observes_ = false;    ///< the boundary observes the front (not a resume's read)
+  BackCounts watch_counts_;        ///< the back's counts of housekeeping's latest query
   std::optional<CaptureWriter> capture_;
   RequestEngine engine_;
   KernelClockSource clock_src_;
@@ -216,6 +239,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   std::shared_ptr<const StatsDocument> stats_last_;
   std::uint64_t stats_last_generation_ = 0;
   DaemonStatsFacts stats_last_facts_;
+  nsp::LinkCounters stats_last_link_;
   NightBoundary night_;
   bool splitting_ = false;  ///< begin_new_night's own records bypass the night boundary
   std::unique_ptr<SessionArchiver> archiver_;

@@ -7,8 +7,8 @@
 // monotonic clock and a step is never a new night (docs/clock.md).
 //
 // Every record the daemon writes passes through feed() first; the boundary decodes nothing
-// itself. It watches the front of the session's Pipeline (attach(): FrontObserver, the samples
-// that reach the estimator and the clock steps, as the daemon feeds the records it writes), and
+// itself. It observes the session's front (FrontObserver: the samples that reach the estimator
+// and the clock steps, as the daemon feeds the records it writes to that front; attach()), and
 // asks that front whether a request is pending. While a new night would start -- the last
 // usable sample is at least the gap ago -- a sample request's `tx` record and everything after
 // it are held back (not written, not fed) until the request closes; meanwhile a copy of the
@@ -38,7 +38,7 @@
 
 namespace nightsky {
 
-class NightBoundary : private FrontObserver {
+class NightBoundary : public FrontObserver {
  public:
   NightBoundary(const PipelineConfig& pipeline, const SessionConfig& session,
                 const SiteConfig& site = {});
@@ -46,10 +46,17 @@ class NightBoundary : private FrontObserver {
   NightBoundary(const NightBoundary&) = delete;
   NightBoundary& operator=(const NightBoundary&) = delete;
 
-  /// The session's pipeline, to which the daemon feeds every record it writes (after a resume's
-  /// replay): the boundary observes its front from now on. Again for each new session. The
-  /// pipeline keeps a pointer to the boundary: it is not fed once the boundary is gone.
+  /// The session's front, to which the daemon feeds every record it writes (after a resume's
+  /// read) and whose events it gives to this observer (on_screened, on_clock_step): the
+  /// boundary asks it whether a request is pending and copies it to look ahead. Again for each
+  /// new session; it is not fed once the boundary is gone.
+  void attach(const PipelineFront& front);
+  /// The same for a Pipeline's front, observed through the pipeline (tests, a replay).
   void attach(Pipeline& p);
+
+  // FrontObserver: the attached front's events.
+  void on_screened(UtcNs t, const std::optional<Rejection>& rejected) override;
+  void on_clock_step(double step_s) override;
 
   struct Release {
     /// The records are the first of a new night: close the session, open the next, then write
@@ -62,7 +69,7 @@ class NightBoundary : private FrontObserver {
     std::vector<CaptureRecord> records;  ///< to write now, in order (empty: held)
   };
 
-  /// The next record of the stream. The records released must be fed to the attached pipeline
+  /// The next record of the stream. The records released must be fed to the attached front
   /// (after a new night: to the next session's, attached first) before the next feed().
   Release feed(CaptureRecord rec);
   /// Whatever is held, for the current session (it ends, or the daemon stops).
@@ -76,11 +83,7 @@ class NightBoundary : private FrontObserver {
   const NightSplitter& splitter() const { return splitter_; }
 
  private:
-  // FrontObserver: the attached pipeline's front.
-  void on_screened(UtcNs t, const std::optional<Rejection>& rejected) override;
-  void on_clock_step(double step_s) override;
-
-  /// The copy of the pipeline's front that reads the held records (only while holding).
+  /// The copy of the session's front that reads the held records (only while holding).
   struct Lookahead final : FrontSink {
     explicit Lookahead(const PipelineFront& of) : front(of, *this) {}
     void on_sample(SampleEvent&& ev) override;
@@ -94,7 +97,7 @@ class NightBoundary : private FrontObserver {
   /// Whether this tx, read by a look-ahead that also read the records before it, holds.
   bool holds(Lookahead& look, UtcNs t);
 
-  Pipeline* pipeline_ = nullptr;
+  const PipelineFront* front_ = nullptr;
   NightSplitter splitter_;
   std::int64_t latency_ns_ = 0;
   std::vector<CaptureRecord> held_;

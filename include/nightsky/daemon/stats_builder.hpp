@@ -1,22 +1,19 @@
-// nightskyd's stats document, built off the event loop. The document is the estimator's full
-// summary (both rolling windows: exact two-pass figures over every sample they hold, so its cost
-// grows with the window's samples, i.e. with the rate; docs/performance.md) plus the pipeline's
-// counters and the daemon's own block. Built in the loop, one build at 20 Hz takes most of the
-// half period a poll slot may be late before it is missed (request_engine.hpp).
+// nightskyd's back, off the event loop: the stats builder's worker owns the session's
+// PipelineBack (pipeline_back.hpp: the estimators, the counters, the stats document). The loop
+// owns the only front (pipeline_front.hpp: the only LinkTracker, the only decode): it hands the
+// worker the front's typed events (events(): a FrontSink that queues them, O(1) each), the
+// session resets (a new back) and finish(), in record order. A request carries what the loop
+// knows at that instant (DaemonStatsFacts, and the front's link counters) and is queued behind
+// the events handed over before it, so its answer is the back's state after exactly those
+// events: the document the loop would have built then, to the bit (the back never reads a
+// clock). Documents (request) and the back's counts (query: status, watch, the log lines) come
+// back through an eventfd the loop watches, in request order; a document request at the same
+// state as the previous one (no event since, the same facts) reuses its document.
 //
-// A worker thread keeps a replica of the daemon's Pipeline: the loop hands it every record it
-// feeds its own pipeline (a copy of the record: O(1) per record, whatever the night's length),
-// the same session resets and finish() calls, in the same order. Replay is deterministic (the
-// pipeline never reads a clock), so after the same records the replica's document is the
-// loop's, to the bit. A request carries the daemon's counters taken in the loop at the request
-// (DaemonStatsFacts) and is queued behind the records fed before it: its document is the one
-// the loop would have built at that instant. Documents come back through an eventfd the loop
-// watches, in request order; a request at the same state as the previous one (no record fed
-// since, the same facts) reuses its document.
-//
-// Copying the estimator instead would cost the loop a copy of its frame grids and the window's
-// samples per document (nightsky-bench-stats; docs/performance.md), and the copy grows with the
-// window.
+// The document is the estimator's full summary (both rolling windows: exact two-pass figures
+// over every sample they hold, so its cost grows with the window's samples, i.e. with the
+// rate); built in the loop, one build at 20 Hz would take most of the half period a poll slot
+// may be late before it is missed (request_engine.hpp). Figures: docs/performance.md.
 //
 // The worker touches nothing of the daemon's (only what it was handed), blocks every signal
 // (worker_thread.hpp) and runs at nice 10, below the loop.
@@ -36,10 +33,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "nightsky/capture/capture_record.hpp"
 #include "nightsky/core/io_error.hpp"
 #include "nightsky/core/unique_fd.hpp"
-#include "nightsky/pipeline/pipeline.hpp"
+#include "nightsky/pipeline/pipeline_back.hpp"
+#include "nightsky/pipeline/pipeline_front.hpp"
 
 namespace nightsky {
 
@@ -56,9 +53,27 @@ struct DaemonStatsFacts {
   bool operator==(const DaemonStatsFacts&) const = default;
 };
 
-/// The daemon's stats document: p.stats_json() and the "daemon" block. The one definition, for
-/// the loop's synchronous build and the worker's.
-nlohmann::json daemon_stats_document(const Pipeline& p, const DaemonStatsFacts& facts);
+/// The daemon's stats document: back.stats_json() and the "daemon" block.
+nlohmann::json daemon_stats_document(const PipelineBack& back, const DaemonStatsFacts& facts);
+
+/// The same link counters (the front's, as a request carries them).
+bool same_counters(const nsp::LinkCounters& a, const nsp::LinkCounters& b);
+
+/// What the loop's replies read from the back (status, watch, the log lines), taken on the
+/// worker in queue order (StatsBuilder::query).
+struct BackCounts {
+  bool has_back = false;       ///< false: no session yet (the rest is empty)
+  std::uint64_t accepted = 0;  ///< the headline segment's
+  std::uint64_t current_segment_accepted = 0;
+  std::uint64_t clock_steps = 0;
+  std::size_t headline_segment = 0;
+  /// With `summary` asked: the headline summary without windows (watch), its verdict, the last
+  /// decision, and the current segment's last sample (a resume's night boundary).
+  std::optional<EstimatorSummary> summary;
+  std::string verdict;
+  std::optional<LastDecision> last_decision;
+  std::optional<UtcNs> current_last_t;
+};
 
 /// One built document and its serialisations, shared by every request answered with it.
 struct StatsDocument {
@@ -72,6 +87,7 @@ struct StatsDocument {
 class StatsBuilder {
  public:
   using Done = std::function<void(const std::shared_ptr<const StatsDocument>&)>;
+  using Counted = std::function<void(const BackCounts&)>;
   struct Counters {
     std::uint64_t requests = 0;
     std::uint64_t builds = 0;  ///< documents built (requests - builds reused one)
@@ -88,21 +104,28 @@ class StatsBuilder {
   /// Readable when documents are ready: the loop then calls collect().
   int notify_fd() const { return notify_.get(); }
 
-  /// The replica for a new session: a fresh pipeline, or one already fed (a resumed capture
-  /// replayed into it by the loop). It is the worker's from now on.
-  void reset(std::unique_ptr<Pipeline> replica);
-  void feed(CaptureRecord rec);  ///< Pipeline::on_record on the replica
-  void finish();                 ///< Pipeline::finish on the replica
-  /// The document of the state after everything handed over so far, with `facts`. `done` runs
-  /// in collect(), after the Done of every earlier request. file_text: also serialise it as
-  /// stats.json.
-  void request(DaemonStatsFacts facts, bool file_text, Done done);
+  /// The back of a new session (nothing fed yet). It is the worker's from now on.
+  void reset(std::unique_ptr<PipelineBack> back);
+  /// The front's events for the back, queued in the order they come (the loop's front sink).
+  FrontSink& events() { return events_; }
+  void finish();  ///< PipelineBack::finish on the back
+  /// The document of the state after everything handed over so far, with `facts` and the
+  /// front's `link` counters of now. `done` runs in collect(), after the Done of every earlier
+  /// request. file_text: also serialise it as stats.json.
+  void request(DaemonStatsFacts facts, const nsp::LinkCounters& link, bool file_text, Done done);
+  /// The back's counts after everything handed over so far (`summary`: with the summary
+  /// without windows, for watch); `done` runs in collect(), in request order.
+  void query(bool summary, Counted done);
+  /// query() answered now: drain() and collect() (start-up and stop only: it blocks the loop).
+  BackCounts query_now(bool summary);
   /// Runs the Done of the documents built so far, in request order. Loop thread only.
   void collect();
   /// Blocks until every request made so far is built (then collect() runs all their Done).
   void drain();
+  /// Blocks while more than `n` commands wait (a resume's bulk feed: the queue stays bounded).
+  void wait_below(std::size_t n);
 
-  /// Commands handed over (reset, feed, finish): with the facts, the state a request is of.
+  /// Commands handed over (reset, events, finish): with the facts, the state a request is of.
   std::uint64_t generation() const { return generation_; }
   std::size_t outstanding() const { return done_.size(); }  ///< requests not yet collected
   Counters counters() const;
@@ -111,36 +134,76 @@ class StatsBuilder {
   struct Build {
     std::uint64_t seq = 0;
     DaemonStatsFacts facts;
+    nsp::LinkCounters link;
     bool file_text = false;
   };
+  struct Query {
+    std::uint64_t seq = 0;
+    bool summary = false;
+  };
   struct Finish {};
-  using Command = std::variant<std::unique_ptr<Pipeline>, CaptureRecord, Finish, Build>;
+  struct Ident {
+    std::string raw;
+  };
+  struct ClockStep {
+    UtcNs t;
+    double step_s = 0.0;
+  };
+  struct MarkAt {
+    UtcNs t;
+    std::string text;
+  };
+  struct LinkReset {};
+  using Command = std::variant<std::unique_ptr<PipelineBack>, SampleEvent, Ident, ClockState,
+                               ClockStep, MarkAt, LinkReset, Finish, Build, Query>;
+  /// The loop's FrontSink: each event becomes a command.
+  struct Events final : FrontSink {
+    StatsBuilder* b = nullptr;
+    void on_sample(SampleEvent&& ev) override { b->hand(std::move(ev)); }
+    void on_ident(const std::string& raw) override { b->hand(Ident{raw}); }
+    void on_clock(const ClockState& c) override { b->hand(c); }
+    void on_clock_step(UtcNs t, double step_s) override { b->hand(ClockStep{t, step_s}); }
+    void on_mark(UtcNs t, const std::string& text) override { b->hand(MarkAt{t, text}); }
+    void on_link_reset() override { b->hand(LinkReset{}); }
+  };
+  /// A document or the counts, for the request of that number.
+  struct Answer {
+    std::shared_ptr<const StatsDocument> doc;
+    BackCounts counts;
+  };
+  using Callback = std::variant<Done, Counted>;
 
-  StatsBuilder() = default;
+  StatsBuilder() { events_.b = this; }
+  void hand(Command c);  ///< a command that changes the back (generation_ + 1)
   void enqueue(Command c);
   void run();
+  void apply(Command& c);  ///< worker: an event, reset or finish on the back
   std::shared_ptr<const StatsDocument> build(const Build& b);
+  BackCounts count(const Query& q) const;
 
   // Loop side.
+  Events events_;
   std::uint64_t generation_ = 0;
   std::uint64_t next_seq_ = 0;
-  std::deque<std::pair<std::uint64_t, Done>> done_;  ///< waiting for their document
+  std::deque<std::pair<std::uint64_t, Callback>> done_;  ///< waiting for their answer
 
   UniqueFd notify_;  ///< eventfd
   mutable std::mutex mu_;
   std::condition_variable work_cv_;  ///< a command was queued, or stop_
-  std::condition_variable idle_cv_;  ///< the queue emptied and no command runs
+  std::condition_variable idle_cv_;  ///< the queue emptied and no command runs, or room_below_
   std::deque<Command> queue_;
-  std::deque<std::pair<std::uint64_t, std::shared_ptr<const StatsDocument>>> ready_;
+  std::deque<std::pair<std::uint64_t, Answer>> ready_;
   bool busy_ = false;
   bool stop_ = false;
+  std::size_t room_below_ = 0;  ///< wait_below() is waiting for the queue to be this short
   Counters counts_;
 
   // Worker side (only the worker touches these once started).
-  std::unique_ptr<Pipeline> replica_;
-  bool changed_ = true;  ///< a command changed the replica since the last build
+  std::unique_ptr<PipelineBack> back_;
+  bool changed_ = true;  ///< a command changed the back since the last build
   std::shared_ptr<const StatsDocument> last_;
   DaemonStatsFacts last_facts_;
+  nsp::LinkCounters last_link_;
 
   std::thread thread_;
 };

@@ -14,6 +14,7 @@
 #include "nightsky/capture/capture_record.hpp"
 #include "nightsky/core/result.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
+#include "nightsky/pipeline/pipeline_front.hpp"
 
 namespace nightsky {
 
@@ -35,5 +36,11 @@ Expected<ReplayReport, CaptureError> replay_captures(
     const std::vector<std::string>& paths, Pipeline& pipeline,
     const std::function<void(const ReplayProgress&)>& progress = {},
     const CaptureReaderOptions& reader = {});
+
+/// The same for a front alone (nightskyd's resume: its events go to the front's sink), with
+/// `after_record` (if set) called after each record it was fed.
+Expected<ReplayReport, CaptureError> replay_captures(const std::vector<std::string>& paths,
+                                                     PipelineFront& front,
+                                                     const std::function<void()>& after_record);
 
 }  // namespace nightsky

@@ -16,6 +16,7 @@
 #include "nightsky/capture/session_capture.hpp"
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/json_text.hpp"
+#include "nightsky/core/utf8.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
 #include "nightsky/daemon/session_catalog.hpp"
 #include "nightsky/pipeline/prometheus_text.hpp"
@@ -52,6 +53,8 @@ constexpr std::chrono::milliseconds kBackoffFirst{1000};
 constexpr std::chrono::milliseconds kBackoffMax{30'000};
 constexpr std::size_t kReadBuffer = 4096;
 constexpr int kReadsPerEvent = 16;  ///< then yield to the loop (level-triggered: called again)
+/// Commands a resume's read may queue ahead of the worker: the queue's memory stays small.
+constexpr std::size_t kResumeQueue = 4096;
 
 /// Resolved node of `path`, empty when it does not exist.
 std::string node_of(const std::string& path) {
@@ -173,6 +176,18 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
   return d;
 }
 
+void Daemon::begin_pipeline() {
+  // The session's back goes to the stats builder's worker (stats_builder.hpp); the loop keeps
+  // the front, whose events are queued to it from now on.
+  auto back = std::make_unique<PipelineBack>(cfg_, PipelineBack::Source::live);
+  back->set_config_provenance({"capture", {}});  // the configuration this capture records
+  stats_builder_->reset(std::move(back));
+  night_observes_ = false;  // a resume's records are read before the boundary is reset
+  front_ = std::make_unique<PipelineFront>(cfg_, front_sink_);
+  ident_.clear();
+  marks_total_ = 0;
+}
+
 Expected<void, StartupError> Daemon::start_session(bool new_session) {
   if (auto bad_clock = unsupported_clock_date()) {
     // A session is named after the clock (and its records time-tagged by it): not after a clock
@@ -193,11 +208,7 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
   session_ = s.value();
   if (sessions_index_) sessions_index_->refresh_soon();
   if (auto b = start_stats_builder(); !b) return b;
-  pipeline_ = std::make_unique<Pipeline>(cfg_, Pipeline::Source::live);
-  pipeline_->set_config_provenance({"capture", {}});  // the configuration this capture records
-  // The stats builder's replica of pipeline_ (stats_builder.hpp): fed the same records.
-  auto replica = std::make_unique<Pipeline>(cfg_, Pipeline::Source::live);
-  replica->set_config_provenance({"capture", {}});
+  begin_pipeline();
   ++counters_.sessions;
   const std::string cap = session_.capture_path();
   if (session_.resumed && capture_without_header(cap)) {
@@ -210,34 +221,36 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
     session_.resumed = false;
   }
   if (session_.resumed && std::filesystem::exists(cap, ec)) {
-    auto rep = replay_captures({cap}, *pipeline_);
-    // The same file again for the replica, before anything is appended to it (a second read
-    // at start-up, ~1 s for 12 h at 20 Hz, instead of a copy of the estimator).
-    auto again = rep ? replay_captures({cap}, *replica) : rep;
-    if (!again) {
+    // Read once, through the loop's front; the back's queue is kept short meanwhile (the
+    // worker estimates while the loop decodes).
+    auto rep =
+        replay_captures({cap}, *front_, [this] { stats_builder_->wait_below(kResumeQueue); });
+    if (!rep) {
       // A night that cannot be resumed must not end the acquisition (under systemd: a restart
       // loop for the rest of the night). Its session is left exactly as it was, to look at.
       spdlog::error(
           "cannot resume session {}: {}; the session is left as it was and a new "
           "one is started",
-          session_.path, again.error().to_string());
+          session_.path, rep.error().to_string());
       --counters_.sessions;
       return start_session(true);
     }
     for (const auto& w : rep.value().warnings) spdlog::warn("resume: {}", w);
+    // The back's counts once the worker has every event of the read (start-up: the loop waits).
+    watch_counts_ = stats_builder_->query_now(true);
     spdlog::info("resumed session {} ({} records, {} samples accepted)", session_.path,
-                 rep.value().records, pipeline_->estimator().accepted());
+                 rep.value().records, watch_counts_.accepted);
     // The gap to a new night runs from the resumed night's last accepted sample, in the time
     // base of now: the current clock segment's (after a step, the headline's may be another).
-    night_.reset(pipeline_->current_estimator().summary(Estimator::Scope::without_windows).last_t);
+    night_.reset(watch_counts_.current_last_t);
   } else {
     spdlog::info("new session {}", session_.path);
     // (A new night begun by the boundary keeps the sample that began it.)
     if (!splitting_) night_.reset(std::nullopt);
   }
-  // From now on every record written is fed to pipeline_, whose front the boundary watches.
-  night_.attach(*pipeline_);
-  stats_builder_->reset(std::move(replica));
+  // From now on every record written is fed to front_, whose events the boundary observes.
+  night_.attach(*front_);
+  night_observes_ = true;
   CaptureMetadata meta = {{"device", cfg_.acquisition.device},
                           {"baud", std::to_string(cfg_.acquisition.baud)},
                           {"writer", std::string("nightskyd ") + NIGHTSKY_VERSION}};
@@ -274,7 +287,7 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
 }
 
 void Daemon::end_session() {
-  if (!pipeline_) return;
+  if (!front_) return;
   if (!splitting_) flush_held();
   if (port_) emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "session end"});
   emit_event(SessionEvent{SessionEvent::State::end,
@@ -284,7 +297,6 @@ void Daemon::end_session() {
                           std::filesystem::path(session_.path).filename().string()});
   // The night is over: samples still awaiting the start-up consensus are decided, as a replay of
   // this capture decides them at its end, so the final stats.json is what the capture replays to.
-  pipeline_->finish();
   stats_builder_->finish();
   write_stats();
   if (capture_) capture_->close();
@@ -414,8 +426,36 @@ void Daemon::write_record(CaptureRecord rec) {
     spdlog::info("capture {}: writing again (dropped {} records)", capture_->path(),
                  st.dropped_records);
   }
-  pipeline_->on_record(rec);
-  stats_builder_->feed(std::move(rec));
+  front_->on_record(rec);  // its events go to the boundary and the back (LoopSink)
+}
+
+void Daemon::LoopSink::on_sample(SampleEvent&& ev) {
+  if (d.night_observes_) d.night_.on_screened(ev.t, ev.rejected);
+  d.stats_builder_->events().on_sample(std::move(ev));
+}
+
+void Daemon::LoopSink::on_ident(const std::string& raw) {
+  // As the back keeps it (PipelineBack::on_ident): ill-formed UTF-8 becomes U+FFFD.
+  d.ident_ = sanitize_utf8(raw);
+  d.stats_builder_->events().on_ident(raw);
+}
+
+void Daemon::LoopSink::on_clock(const ClockState& c) {
+  d.stats_builder_->events().on_clock(c);
+}
+
+void Daemon::LoopSink::on_clock_step(UtcNs t, double step_s) {
+  d.stats_builder_->events().on_clock_step(t, step_s);
+  if (d.night_observes_) d.night_.on_clock_step(step_s);
+}
+
+void Daemon::LoopSink::on_mark(UtcNs t, const std::string& text) {
+  ++d.marks_total_;  // as the back's MarkLog::total() counts them
+  d.stats_builder_->events().on_mark(t, text);
+}
+
+void Daemon::LoopSink::on_link_reset() {
+  d.stats_builder_->events().on_link_reset();
 }
 
 UtcNs Daemon::tag_now() {
@@ -464,7 +504,7 @@ IoResult<UtcNs> Daemon::send_request(std::span<const std::uint8_t> wire) {
 }
 
 bool Daemon::reply_pending() const {
-  // pipeline_'s front, or while records are held back (night_boundary.hpp) its look-ahead copy,
+  // front_, or while records are held back (night_boundary.hpp) its look-ahead copy,
   // which has read them.
   return night_.request_pending();
 }
@@ -484,7 +524,7 @@ void Daemon::install_port(SerialPort port) {
   port_watch_ = w.value();
   backoff_ = kBackoffFirst;
   emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
-  silence_.start(pipeline_->link().replies, std::chrono::steady_clock::now());
+  silence_.start(front_->link().replies, std::chrono::steady_clock::now());
   engine_.start(std::chrono::steady_clock::now());
   service_engine();
 }
@@ -568,8 +608,8 @@ void Daemon::service_engine() {
     lose_device(device_lost_reason_);
     return;
   }
-  if (pipeline_->ident() != ident_logged_) {
-    ident_logged_ = pipeline_->ident();
+  if (ident_ != ident_logged_) {
+    ident_logged_ = ident_;
     spdlog::info("tracker identification: {}", ident_logged_);
   }
   check_silence();
@@ -640,7 +680,7 @@ void Daemon::log_clock_state(const ClockState& st, bool force) {
 }
 
 void Daemon::check_silence() {
-  const auto ev = silence_.update(pipeline_->link().replies, std::chrono::steady_clock::now());
+  const auto ev = silence_.update(front_->link().replies, std::chrono::steady_clock::now());
   if (!ev) return;
   const double silent_s = std::chrono::duration<double>(ev->silent_for).count();
   if (ev->kind == SilenceMonitor::Event::Kind::host_stall) {
@@ -653,7 +693,7 @@ void Daemon::check_silence() {
     spdlog::warn(
         "tracker silent: no valid reply for {:.1f} s (acquisition.silence_warning_s = {}); "
         "polling goes on ({} timeouts so far)",
-        silent_s, cfg_.acquisition.silence_warning_s, pipeline_->link().timeouts);
+        silent_s, cfg_.acquisition.silence_warning_s, front_->link().timeouts);
   } else {
     spdlog::info("tracker answering again after {:.1f} s of silence", silent_s);
   }
@@ -663,11 +703,14 @@ void Daemon::on_hangup(const SignalEvent& s) {
   ++counters_.hangups;
   // A closed terminal or ssh session sends SIGHUP to what it started: that must not end the
   // night. Nothing is reloaded; the status goes to the log and stats.json is rewritten now.
-  spdlog::info(
-      "SIGHUP from pid {}: the night goes on (session {}, {} samples accepted, device {}); "
-      "the configuration is not reloaded (restart nightskyd to apply a changed one)",
-      s.sender_pid, session_.path, pipeline_->estimator().accepted(),
-      port_ ? "open" : "lost, reopening");
+  // The count is the back's after the records written so far (answered in queue order).
+  stats_builder_->query(false, [this, pid = s.sender_pid, session = session_.path,
+                                device = port_ ? "open" : "lost, reopening"](const BackCounts& c) {
+    spdlog::info(
+        "SIGHUP from pid {}: the night goes on (session {}, {} samples accepted, device {}); "
+        "the configuration is not reloaded (restart nightskyd to apply a changed one)",
+        pid, session, c.accepted, device);
+  });
   write_stats();
 }
 
@@ -707,7 +750,11 @@ void Daemon::housekeeping() {
     try_reopen();
   }
   if (port_) check_silence();
-  if (control_ && control_->watcher_count() > 0) control_->broadcast(watch_line());
+  // The back's counts for watch lines, in queue order; the watchers get their line with them.
+  stats_builder_->query(true, [this](const BackCounts& c) {
+    watch_counts_ = c;
+    if (control_ && control_->watcher_count() > 0) control_->broadcast(watch_line(c));
+  });
   // A capture that could not be written is retried on every append; retry also when idle.
   if (capture_ && !capture_->status().ok) (void)capture_->sync();
   collect_background();
@@ -762,10 +809,6 @@ DaemonStatsFacts Daemon::stats_facts() const {
   return f;
 }
 
-nlohmann::json Daemon::stats_document() const {
-  return daemon_stats_document(*pipeline_, stats_facts());
-}
-
 Expected<void, StartupError> Daemon::start_stats_builder() {
   if (stats_builder_) return {};
   auto b = StatsBuilder::start();
@@ -781,19 +824,22 @@ Expected<void, StartupError> Daemon::start_stats_builder() {
 void Daemon::request_stats_document(bool file_text, StatsBuilder::Done done) {
   const std::uint64_t generation = stats_builder_->generation();
   DaemonStatsFacts facts = stats_facts();
+  const nsp::LinkCounters link = front_ ? front_->link() : nsp::LinkCounters{};
   // Nothing changed since the last document and nothing is being built: answer with it now.
   if (stats_last_ && stats_builder_->outstanding() == 0 && stats_last_generation_ == generation &&
-      stats_last_facts_ == facts && (!file_text || !stats_last_->file_text.empty())) {
+      stats_last_facts_ == facts && same_counters(stats_last_link_, link) &&
+      (!file_text || !stats_last_->file_text.empty())) {
     done(stats_last_);
     return;
   }
-  stats_builder_->request(facts, file_text,
-                          [this, generation, facts, done = std::move(done)](
+  stats_builder_->request(facts, link, file_text,
+                          [this, generation, facts, link, done = std::move(done)](
                               const std::shared_ptr<const StatsDocument>& doc) {
                             if (doc) {
                               stats_last_ = doc;
                               stats_last_generation_ = generation;
                               stats_last_facts_ = facts;
+                              stats_last_link_ = link;
                             }
                             done(doc);
                           });
@@ -875,6 +921,8 @@ int Daemon::run() {
         [this](std::uint64_t) { watchdog_tick(); });
   }
   write_stats();
+  // The back's counts for the first watch lines (start-up: the loop may wait for them).
+  watch_counts_ = stats_builder_->query_now(true);
   if (auto r = systemd::ready(); !r) spdlog::warn("sd_notify: {}", r.error().message);
   spdlog::info("nightskyd {} running: session {}, socket {}", NIGHTSKY_VERSION, session_.path,
                control_->path());
@@ -903,7 +951,7 @@ int Daemon::run() {
   stats_builder_->collect();  // (their clients get them, as far as their sockets take them)
   writer_->drain();           // the final stats.json is on disk before we exit
   collect_background();
-  spdlog::info("stopped; {} samples accepted", pipeline_->estimator().accepted());
+  spdlog::info("stopped; {} samples accepted", stats_builder_->query_now(false).accepted);
   return exit_code_;
 }
 

@@ -7,15 +7,13 @@
 
 #include "nightsky/core/units.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
-#include "nightsky/daemon/session_catalog.hpp"
 #include "nightsky/pipeline/mark_log.hpp"
-#include "nightsky/pipeline/stats_json.hpp"
 
 namespace nightsky {
 
-nlohmann::json Daemon::watch_line() const {
+nlohmann::json Daemon::watch_line(const BackCounts& c) const {
   // The estimator's global summary only (no rolling windows): cheap enough for 1 Hz.
-  const auto s = pipeline_->summary(Estimator::Scope::without_windows);
+  const EstimatorSummary s = c.summary.value_or(EstimatorSummary{});
   nlohmann::json j;
   j["class"] = "watch";
   j["t"] = format_utc_iso(UtcNs{std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -28,11 +26,11 @@ nlohmann::json Daemon::watch_line() const {
                                         : nlohmann::json(nullptr);
   j["z_std_arcsec"] =
       s.figures.error[2] ? nlohmann::json(s.figures.error[2]->std_arcsec) : nlohmann::json(nullptr);
-  j["verdict"] = std::string(to_string(night_verdict(s, pipeline_->back()).result));
+  j["verdict"] = c.verdict;
   j["acquiring"] = port_.has_value();
   j["slots_missed"] = engine_.counters().slots_missed;
   // The estimator's own decision about the latest judged sample (never a second gate).
-  if (const auto& d = pipeline_->last_decision()) {
+  if (const auto& d = c.last_decision) {
     j["last_sample"] = {{"t", format_utc_iso(d->t)},
                         {"result", d->accepted ? "accepted" : "outlier"},
                         {"error_arcsec", rad_to_arcsec(d->error_rad.norm())}};
@@ -40,11 +38,6 @@ nlohmann::json Daemon::watch_line() const {
     j["last_sample"] = nullptr;
   }
   return j;
-}
-
-nlohmann::json Daemon::sessions_document(const nlohmann::json& stats) const {
-  return {{"class", "sessions"},
-          {"sessions", nightsky::sessions_document(scan_sessions(cfg_.daemon.state_dir), stats)}};
 }
 
 nlohmann::json Daemon::status_document() const {
@@ -57,21 +50,26 @@ nlohmann::json Daemon::status_document() const {
   add_device_status(j);
   add_acquisition_status(j);
   j["signals"] = {{"hangups", counters_.hangups}};
-  // Not summary(): that computes every figure and window; status must stay cheap under load.
-  j["samples"] = {{"accepted", pipeline_->estimator().accepted()},
-                  {"current_segment_accepted", pipeline_->current_estimator().accepted()}};
   add_clock_status(j);
   add_output_status(j);
   return j;
 }
 
+void Daemon::add_back_status(nlohmann::json& j, const BackCounts& c) {
+  // Counts, not summary(): that computes every figure and window; status must stay cheap.
+  j["samples"] = {{"accepted", c.accepted},
+                  {"current_segment_accepted", c.current_segment_accepted}};
+  j["clock"]["segments"] = c.clock_steps + 1;
+  j["clock"]["headline_segment"] = c.headline_segment;
+}
+
 void Daemon::add_device_status(nlohmann::json& j) const {
-  const auto& l = pipeline_->link();
+  const auto& l = front_->link();
   j["device"] = {{"path", cfg_.acquisition.device},
                  {"open", port_.has_value()},
                  {"node", port_ ? port_node_ : std::string{}},
                  {"description", port_ ? describe(port_->info()) : std::string{}},
-                 {"identification", pipeline_->ident()},
+                 {"identification", ident_},
                  {"reconnects", counters_.reconnects},
                  {"losses", counters_.device_losses},
                  {"open_failures", counters_.open_failures}};
@@ -145,8 +143,6 @@ void Daemon::add_clock_status(nlohmann::json& j) const {
     j["clock"]["step_threshold_s"] = cfg_.clock.step_threshold_s;
     j["clock"]["last_step_s"] = last ? json(last->step_s) : json(nullptr);
     j["clock"]["last_step_utc"] = last ? json(format_utc_iso(last->now)) : json(nullptr);
-    j["clock"]["segments"] = pipeline_->clock_steps() + 1;
-    j["clock"]["headline_segment"] = pipeline_->headline_segment();
   }
   if (cfg_.clock.pps_device.empty()) {
     j["pps"] = nullptr;
@@ -209,6 +205,13 @@ bool Daemon::defer(const ControlRequest& request, const ControlClientInfo& /*cli
   // The stats document is built off the loop (stats_builder.hpp): these replies are sent when
   // it is ready; the control server keeps each client's replies in order meanwhile.
   switch (request.command) {
+    case ControlCommand::status:
+      // The loop's part now; the back's counts of the same instant come in queue order.
+      stats_builder_->query(false, [later, j = status_document()](const BackCounts& c) mutable {
+        add_back_status(j, c);
+        later.send(std::move(j));
+      });
+      return true;
     case ControlCommand::stats:
       request_stats_document(false, [later](const std::shared_ptr<const StatsDocument>& doc) {
         if (!doc) {
@@ -246,21 +249,20 @@ bool Daemon::defer(const ControlRequest& request, const ControlClientInfo& /*cli
 
 nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClientInfo& client) {
   switch (request.command) {
-    case ControlCommand::stats: {  // (answered by defer(); this is the synchronous build)
-      auto j = stats_document();
-      j["class"] = "stats";
-      return j;
-    }
+    case ControlCommand::stats:
     case ControlCommand::status:
-      return status_document();
     case ControlCommand::sessions:
-      return sessions_document(stats_document());
+      // Answered by defer(): the back is the stats builder's worker's, never read here.
+      return control_error("internal error: " + std::string(to_string(request.command)) +
+                           " is answered later");
     case ControlCommand::watch:
-      return watch_line();
+      // ControlServer answers `watch` at once (it then counts the client a watcher): the line
+      // uses the back's counts of the latest query (housekeeping, once a second).
+      return watch_line(watch_counts_);
     case ControlCommand::mark: {
       // Rate-limited and budgeted before anything is written (mark_limiter.hpp).
       const MarkLimits& lim = mark_limiter_.limits();
-      if (pipeline_->mark_log().total() >= lim.per_session) {
+      if (marks_total_ >= lim.per_session) {
         ++counters_.marks_refused_budget;
         return control_error("mark refused: this session holds " + std::to_string(lim.per_session) +
                              " marks, daemon.max_marks_per_session (nightskyctl(1))");
@@ -290,7 +292,7 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
               {"command", "mark"},
               {"text", text},
               {"truncated", cut},
-              {"marks_total", pipeline_->mark_log().total()}};
+              {"marks_total", marks_total_}};
     }
     case ControlCommand::new_session: {
       const std::string old = session_.path;

@@ -17,16 +17,20 @@ NightBoundary::NightBoundary(const PipelineConfig& pipeline, const SessionConfig
                              const SiteConfig& site)
     : splitter_(session, site, pipeline.earth), latency_ns_(pipeline.tracker.protocol.latency_ns) {}
 
-void NightBoundary::attach(Pipeline& p) {
-  // (The previous session's pipeline may be gone already: it is not touched.)
-  pipeline_ = &p;
+void NightBoundary::attach(const PipelineFront& front) {
+  // (The previous session's front may be gone already: it is not touched.)
+  front_ = &front;
   look_.reset();
+}
+
+void NightBoundary::attach(Pipeline& p) {
+  attach(p.front());
   p.set_front_observer(this);
 }
 
 bool NightBoundary::request_pending() const {
   if (look_) return look_->front.request_pending();
-  return pipeline_ && pipeline_->request_pending();
+  return front_ && front_->request_pending();
 }
 
 void NightBoundary::on_screened(UtcNs t, const std::optional<Rejection>& rejected) {
@@ -95,8 +99,8 @@ NightBoundary::Release NightBoundary::feed(CaptureRecord rec) {
   }
   // A sample request may start a new night only if its sample would (the tag is tx + latency):
   // only then is the front copied to see whether this tx opens a request.
-  if (is_tx && pipeline_ && splitter_.starts_new_night(UtcNs{t.ns + latency_ns_})) {
-    auto look = std::make_unique<Lookahead>(pipeline_->front());
+  if (is_tx && front_ && splitter_.starts_new_night(UtcNs{t.ns + latency_ns_})) {
+    auto look = std::make_unique<Lookahead>(*front_);
     look->front.on_record(rec);
     if (holds(*look, t)) {
       look->closed.clear();

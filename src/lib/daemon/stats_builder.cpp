@@ -6,19 +6,29 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstring>
+#include <type_traits>
 
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/json_text.hpp"
 #include "nightsky/daemon/worker_thread.hpp"
+#include "nightsky/pipeline/stats_json.hpp"
 
 namespace nightsky {
 
 namespace {
 constexpr int kNice = 10;
+
 }  // namespace
 
-nlohmann::json daemon_stats_document(const Pipeline& p, const DaemonStatsFacts& f) {
-  auto j = p.stats_json();
+bool same_counters(const nsp::LinkCounters& a, const nsp::LinkCounters& b) {
+  // A struct of integers only: equal bytes, equal values.
+  static_assert(std::has_unique_object_representations_v<nsp::LinkCounters>);
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+nlohmann::json daemon_stats_document(const PipelineBack& back, const DaemonStatsFacts& f) {
+  auto j = back.stats_json();
   j["daemon"] = {
       {"reconnects", f.reconnects}, {"device_losses", f.device_losses},
       {"polls_sent", f.polls_sent}, {"slots_missed", f.slots_missed},
@@ -55,42 +65,67 @@ void StatsBuilder::enqueue(Command c) {
   work_cv_.notify_one();
 }
 
-void StatsBuilder::reset(std::unique_ptr<Pipeline> replica) {
+void StatsBuilder::hand(Command c) {
   ++generation_;
-  enqueue(std::move(replica));
+  enqueue(std::move(c));
 }
 
-void StatsBuilder::feed(CaptureRecord rec) {
-  ++generation_;
-  enqueue(std::move(rec));
+void StatsBuilder::reset(std::unique_ptr<PipelineBack> back) {
+  hand(std::move(back));
 }
 
 void StatsBuilder::finish() {
-  ++generation_;
-  enqueue(Finish{});
+  hand(Finish{});
 }
 
-void StatsBuilder::request(DaemonStatsFacts facts, bool file_text, Done done) {
+void StatsBuilder::request(DaemonStatsFacts facts, const nsp::LinkCounters& link, bool file_text,
+                           Done done) {
   const std::uint64_t seq = next_seq_++;
   done_.emplace_back(seq, std::move(done));
-  enqueue(Build{seq, std::move(facts), file_text});
+  enqueue(Build{seq, std::move(facts), link, file_text});
+}
+
+void StatsBuilder::query(bool summary, Counted done) {
+  const std::uint64_t seq = next_seq_++;
+  done_.emplace_back(seq, std::move(done));
+  enqueue(Query{seq, summary});
+}
+
+BackCounts StatsBuilder::query_now(bool summary) {
+  BackCounts out;
+  query(summary, [&out](const BackCounts& c) { out = c; });
+  drain();
+  collect();
+  return out;
+}
+
+void StatsBuilder::wait_below(std::size_t n) {
+  std::unique_lock lk(mu_);
+  if (queue_.size() < n) return;
+  room_below_ = n;
+  idle_cv_.wait(lk, [&] { return queue_.size() < n; });
+  room_below_ = 0;
 }
 
 void StatsBuilder::collect() {
   std::uint64_t n = 0;
   while (::read(notify_.get(), &n, sizeof n) < 0 && errno == EINTR) {
   }
-  std::deque<std::pair<std::uint64_t, std::shared_ptr<const StatsDocument>>> ready;
+  std::deque<std::pair<std::uint64_t, Answer>> ready;
   {
     std::lock_guard lk(mu_);
     ready.swap(ready_);
   }
-  for (auto& [seq, doc] : ready) {
-    // The worker answers in queue order, so the oldest callback is this document's.
+  for (auto& [seq, answer] : ready) {
+    // The worker answers in queue order, so the oldest callback is this answer's.
     if (done_.empty() || done_.front().first != seq) continue;
-    Done done = std::move(done_.front().second);
+    Callback cb = std::move(done_.front().second);
     done_.pop_front();
-    if (done) done(doc);
+    if (auto* d = std::get_if<Done>(&cb)) {
+      if (*d) (*d)(answer.doc);
+    } else if (auto* q = std::get_if<Counted>(&cb)) {
+      if (*q) (*q)(answer.counts);
+    }
   }
 }
 
@@ -105,15 +140,17 @@ StatsBuilder::Counters StatsBuilder::counters() const {
 }
 
 std::shared_ptr<const StatsDocument> StatsBuilder::build(const Build& b) {
-  if (!replica_) return nullptr;  // a request before any session: nothing to say
-  if (!changed_ && last_ && last_facts_ == b.facts && (!b.file_text || !last_->file_text.empty()))
-    return last_;
+  if (!back_) return nullptr;  // a request before any session: nothing to say
+  const bool same =
+      !changed_ && last_ && last_facts_ == b.facts && same_counters(last_link_, b.link);
+  if (same && (!b.file_text || !last_->file_text.empty())) return last_;
   auto doc = std::make_shared<StatsDocument>();
-  if (!changed_ && last_ && last_facts_ == b.facts) {
+  if (same) {
     doc->json = last_->json;  // the same document, now with its stats.json text
     doc->stats_line = last_->stats_line;
   } else {
-    doc->json = daemon_stats_document(*replica_, b.facts);
+    back_->set_link(b.link);
+    doc->json = daemon_stats_document(*back_, b.facts);
     auto reply = doc->json;
     reply["class"] = "stats";
     doc->stats_line = std::make_shared<const std::string>(json_text(reply));
@@ -124,7 +161,57 @@ std::shared_ptr<const StatsDocument> StatsBuilder::build(const Build& b) {
   changed_ = false;
   last_ = doc;
   last_facts_ = b.facts;
+  last_link_ = b.link;
   return doc;
+}
+
+BackCounts StatsBuilder::count(const Query& q) const {
+  BackCounts c;
+  if (!back_) return c;
+  c.has_back = true;
+  c.accepted = back_->estimator().accepted();
+  c.current_segment_accepted = back_->current_estimator().accepted();
+  c.clock_steps = back_->clock_steps();
+  c.headline_segment = back_->headline_segment();
+  if (q.summary) {
+    c.summary = back_->summary(Estimator::Scope::without_windows);
+    c.verdict = std::string(to_string(night_verdict(*c.summary, *back_).result));
+    c.last_decision = back_->last_decision();
+    c.current_last_t = back_->current_estimator().summary(Estimator::Scope::without_windows).last_t;
+  }
+  return c;
+}
+
+void StatsBuilder::apply(Command& c) {
+  struct Apply {
+    StatsBuilder& s;
+    void operator()(std::unique_ptr<PipelineBack>& b) { s.back_ = std::move(b); }
+    void operator()(SampleEvent& ev) {
+      if (s.back_) s.back_->on_sample(std::move(ev));
+    }
+    void operator()(Ident& i) {
+      if (s.back_) s.back_->on_ident(i.raw);
+    }
+    void operator()(ClockState& c) {
+      if (s.back_) s.back_->on_clock(c);
+    }
+    void operator()(ClockStep& st) {
+      if (s.back_) s.back_->on_clock_step(st.t, st.step_s);
+    }
+    void operator()(MarkAt& m) {
+      if (s.back_) s.back_->on_mark(m.t, m.text);
+    }
+    void operator()(LinkReset&) {
+      if (s.back_) s.back_->on_link_reset();
+    }
+    void operator()(Finish&) {
+      if (s.back_) s.back_->finish();
+    }
+    void operator()(Build&) {}
+    void operator()(Query&) {}
+  };
+  std::visit(Apply{*this}, c);
+  changed_ = true;
 }
 
 void StatsBuilder::run() {
@@ -142,28 +229,21 @@ void StatsBuilder::run() {
       queue_.pop_front();
       busy_ = true;
     }
-    std::optional<std::pair<std::uint64_t, std::shared_ptr<const StatsDocument>>> out;
-    if (auto* p = std::get_if<std::unique_ptr<Pipeline>>(&c)) {
-      replica_ = std::move(*p);
-      changed_ = true;
-    } else if (auto* r = std::get_if<CaptureRecord>(&c)) {
-      if (replica_) replica_->on_record(*r);
-      changed_ = true;
-    } else if (std::holds_alternative<Finish>(c)) {
-      if (replica_) replica_->finish();
-      changed_ = true;
+    std::optional<std::pair<std::uint64_t, Answer>> out;
+    if (const auto* b = std::get_if<Build>(&c)) {
+      out.emplace(b->seq, Answer{build(*b), {}});
+    } else if (const auto* q = std::get_if<Query>(&c)) {
+      out.emplace(q->seq, Answer{nullptr, count(*q)});
     } else {
-      const Build& b = std::get<Build>(c);
-      out.emplace(b.seq, build(b));
+      apply(c);
     }
     {
       std::lock_guard lk(mu_);
-      if (out) {
-        ++counts_.requests;
-        ready_.push_back(std::move(*out));
-      }
+      if (out && std::holds_alternative<Build>(c)) ++counts_.requests;
+      if (out) ready_.push_back(std::move(*out));
       busy_ = false;
-      if (queue_.empty()) idle_cv_.notify_all();
+      if (queue_.empty() || (room_below_ != 0 && queue_.size() < room_below_))
+        idle_cv_.notify_all();
     }
     if (out) {
       const std::uint64_t one = 1;

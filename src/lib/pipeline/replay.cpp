@@ -7,8 +7,12 @@
 
 namespace nightsky {
 
-Expected<ReplayReport, CaptureError> replay_captures(
-    const std::vector<std::string>& paths, Pipeline& pipeline,
+namespace {
+
+/// Feeds the records of `paths` to `sink` (on_record(rec), end_stream()).
+template <typename Sink>
+Expected<ReplayReport, CaptureError> replay_into(
+    const std::vector<std::string>& paths, Sink& pipeline,
     const std::function<void(const ReplayProgress&)>& progress,
     const CaptureReaderOptions& reader_options) {
   ReplayReport rep;
@@ -47,6 +51,33 @@ Expected<ReplayReport, CaptureError> replay_captures(
     if (progress) progress(prog);
   }
   return rep;
+}
+
+/// A front and what runs after each record.
+struct FrontFeed {
+  PipelineFront& front;
+  const std::function<void()>& after_record;
+  void on_record(const CaptureRecord& r) {
+    front.on_record(r);
+    if (after_record) after_record();
+  }
+  void end_stream() { front.end_stream(); }
+};
+
+}  // namespace
+
+Expected<ReplayReport, CaptureError> replay_captures(
+    const std::vector<std::string>& paths, Pipeline& pipeline,
+    const std::function<void(const ReplayProgress&)>& progress,
+    const CaptureReaderOptions& reader_options) {
+  return replay_into(paths, pipeline, progress, reader_options);
+}
+
+Expected<ReplayReport, CaptureError> replay_captures(const std::vector<std::string>& paths,
+                                                     PipelineFront& front,
+                                                     const std::function<void()>& after_record) {
+  FrontFeed feed{front, after_record};
+  return replay_into(paths, feed, {}, {});
 }
 
 }  // namespace nightsky

@@ -1,5 +1,6 @@
-// StatsBuilder: the stats document built on its worker thread from a replica of the pipeline
-// equals the one built synchronously from the same records, request by request, in order.
+// StatsBuilder: the stats document built on its worker thread by a back fed the front's events
+// (nightskyd: the loop's front, the worker's back) equals the one a Pipeline builds from the same
+// records, request by request, in order; the back's counts come in the same order.
 #include "nightsky/daemon/stats_builder.hpp"
 
 #include <poll.h>
@@ -11,6 +12,8 @@
 #include <gtest/gtest.h>
 
 #include "nightsky/core/json_text.hpp"
+#include "nightsky/pipeline/pipeline.hpp"
+#include "nightsky/pipeline/stats_json.hpp"
 #include "support/capture_records.hpp"
 
 namespace nightsky {
@@ -35,6 +38,10 @@ std::unique_ptr<StatsBuilder> start_builder() {
   return b ? std::move(b.value()) : nullptr;
 }
 
+std::unique_ptr<PipelineBack> new_back(const PipelineConfig& cfg = {}) {
+  return std::make_unique<PipelineBack>(cfg, PipelineBack::Source::live);
+}
+
 TEST(StatsBuilder, EveryDocumentEqualsTheSynchronousBuildOfTheSameStateInRequestOrder) {
   const auto records = read_capture_records(kCapture);
   ASSERT_GT(records.size(), 1000u);
@@ -42,15 +49,16 @@ TEST(StatsBuilder, EveryDocumentEqualsTheSynchronousBuildOfTheSameStateInRequest
   Pipeline sync(cfg, Pipeline::Source::live);
   auto builder = start_builder();
   ASSERT_TRUE(builder);
-  builder->reset(std::make_unique<Pipeline>(cfg, Pipeline::Source::live));
+  builder->reset(new_back(cfg));
+  PipelineFront front(cfg, builder->events());  // the loop's: the only decode
 
   std::vector<nlohmann::json> expected;
   std::vector<std::shared_ptr<const StatsDocument>> got;
   std::vector<std::size_t> order;
   const auto ask = [&](std::uint64_t i, bool file_text) {
     const std::size_t n = expected.size();
-    expected.push_back(daemon_stats_document(sync, facts_at(i)));
-    builder->request(facts_at(i), file_text,
+    expected.push_back(daemon_stats_document(sync.back(), facts_at(i)));
+    builder->request(facts_at(i), front.link(), file_text,
                      [&, n](const std::shared_ptr<const StatsDocument>& doc) {
                        order.push_back(n);
                        got.push_back(doc);
@@ -59,13 +67,15 @@ TEST(StatsBuilder, EveryDocumentEqualsTheSynchronousBuildOfTheSameStateInRequest
   const std::size_t step = records.size() / 17;
   for (std::size_t i = 0; i < records.size(); ++i) {
     sync.on_record(records[i]);
-    builder->feed(records[i]);
+    front.on_record(records[i]);
     if (i % step == 0) {
       ask(i, i % (2 * step) == 0);
       ask(i, true);  // the same state again: the same document
     }
     if (i % (3 * step) == 0) builder->collect();  // some collected while records still come
   }
+  sync.end_stream();
+  front.end_stream();
   sync.finish();
   builder->finish();
   ask(records.size(), true);
@@ -98,14 +108,15 @@ TEST(StatsBuilder, OtherFactsOrANewSessionMakeANewDocument) {
   const PipelineConfig cfg;
   auto builder = start_builder();
   ASSERT_TRUE(builder);
-  builder->reset(std::make_unique<Pipeline>(cfg, Pipeline::Source::live));
-  for (const auto& r : records) builder->feed(r);
+  builder->reset(new_back(cfg));
+  PipelineFront front(cfg, builder->events());
+  for (const auto& r : records) front.on_record(r);
   std::vector<nlohmann::json> got;
   const auto keep = [&](const std::shared_ptr<const StatsDocument>& d) { got.push_back(d->json); };
-  builder->request(facts_at(1), false, keep);
-  builder->request(facts_at(2), false, keep);
-  builder->reset(std::make_unique<Pipeline>(cfg, Pipeline::Source::live));  // an empty session
-  builder->request(facts_at(2), false, keep);
+  builder->request(facts_at(1), front.link(), false, keep);
+  builder->request(facts_at(2), front.link(), false, keep);
+  builder->reset(new_back(cfg));  // an empty session
+  builder->request(facts_at(2), nsp::LinkCounters{}, false, keep);
   builder->drain();
   builder->collect();
   ASSERT_EQ(got.size(), 3u);
@@ -121,7 +132,7 @@ TEST(StatsBuilder, ARequestBeforeAnySessionGetsNoDocument) {
   auto builder = start_builder();
   ASSERT_TRUE(builder);
   int calls = 0;
-  builder->request(facts_at(0), true, [&](const std::shared_ptr<const StatsDocument>& d) {
+  builder->request(facts_at(0), {}, true, [&](const std::shared_ptr<const StatsDocument>& d) {
     ++calls;
     EXPECT_EQ(d, nullptr);
   });
@@ -137,10 +148,11 @@ TEST(StatsBuilder, StoppingWithABuildInFlightAbandonsItsReply) {
   {
     auto builder = start_builder();
     ASSERT_TRUE(builder);
-    builder->reset(std::make_unique<Pipeline>(cfg, Pipeline::Source::live));
-    for (const auto& r : records) builder->feed(r);
+    builder->reset(new_back(cfg));
+    PipelineFront front(cfg, builder->events());
+    for (const auto& r : records) front.on_record(r);
     for (int i = 0; i < 4; ++i) {
-      builder->request(facts_at(static_cast<std::uint64_t>(i)), true,
+      builder->request(facts_at(static_cast<std::uint64_t>(i)), front.link(), true,
                        [&](const std::shared_ptr<const StatsDocument>&) { ++calls; });
     }
     // Destroyed while its worker is feeding or building: it stops after the command in hand.
@@ -151,9 +163,9 @@ TEST(StatsBuilder, StoppingWithABuildInFlightAbandonsItsReply) {
 TEST(StatsBuilder, TheNotifyDescriptorIsReadableWhenADocumentIsReady) {
   auto builder = start_builder();
   ASSERT_TRUE(builder);
-  builder->reset(std::make_unique<Pipeline>(PipelineConfig{}, Pipeline::Source::live));
+  builder->reset(new_back());
   bool done = false;
-  builder->request(facts_at(0), false,
+  builder->request(facts_at(0), {}, false,
                    [&](const std::shared_ptr<const StatsDocument>& d) { done = d != nullptr; });
   pollfd p{builder->notify_fd(), POLLIN, 0};
   ASSERT_EQ(::poll(&p, 1, 60'000), 1);  // a failure bound, not a timing: it is ready at once
@@ -161,6 +173,57 @@ TEST(StatsBuilder, TheNotifyDescriptorIsReadableWhenADocumentIsReady) {
   EXPECT_TRUE(done);
   p.revents = 0;
   EXPECT_EQ(::poll(&p, 1, 0), 0);  // collected: no longer readable
+}
+
+TEST(StatsBuilder, TheBacksCountsAreOfTheEventsHandedBeforeTheQueryInRequestOrder) {
+  const auto records = read_capture_records(kCapture);
+  const PipelineConfig cfg;
+  Pipeline sync(cfg, Pipeline::Source::live);
+  auto builder = start_builder();
+  ASSERT_TRUE(builder);
+  builder->reset(new_back(cfg));
+  PipelineFront front(cfg, builder->events());
+  struct Expected {
+    std::uint64_t accepted, current;
+    std::optional<UtcNs> last_t;
+    std::string verdict;
+  };
+  std::vector<Expected> expected;
+  std::vector<BackCounts> got;
+  std::vector<int> kinds;  // 0: a count, 1: a document (interleaved: one order for both)
+  const std::size_t step = records.size() / 5;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    sync.on_record(records[i]);
+    front.on_record(records[i]);
+    if (i % step != step - 1) continue;
+    const auto s = sync.summary(Estimator::Scope::without_windows);
+    expected.push_back({sync.estimator().accepted(), sync.current_estimator().accepted(),
+                        sync.current_estimator().summary(Estimator::Scope::without_windows).last_t,
+                        std::string(to_string(night_verdict(s, sync.back()).result))});
+    builder->query(true, [&](const BackCounts& c) {
+      kinds.push_back(0);
+      got.push_back(c);
+    });
+    builder->request(facts_at(i), front.link(), false,
+                     [&](const std::shared_ptr<const StatsDocument>&) { kinds.push_back(1); });
+  }
+  const BackCounts now = builder->query_now(false);  // drains: every answer above is collected
+  ASSERT_EQ(got.size(), expected.size());
+  ASSERT_EQ(kinds.size(), 2 * expected.size());
+  for (std::size_t k = 0; k < kinds.size(); ++k) EXPECT_EQ(kinds[k], static_cast<int>(k % 2));
+  for (std::size_t k = 0; k < got.size(); ++k) {
+    EXPECT_TRUE(got[k].has_back);
+    EXPECT_EQ(got[k].accepted, expected[k].accepted) << k;
+    EXPECT_EQ(got[k].current_segment_accepted, expected[k].current) << k;
+    EXPECT_EQ(got[k].current_last_t, expected[k].last_t) << k;
+    EXPECT_EQ(got[k].verdict, expected[k].verdict) << k;
+    ASSERT_TRUE(got[k].summary);
+    EXPECT_EQ(got[k].summary->accepted, expected[k].accepted) << k;
+  }
+  EXPECT_LT(got.front().accepted, got.back().accepted);
+  EXPECT_EQ(now.accepted, sync.estimator().accepted());
+  EXPECT_FALSE(now.summary);  // not asked for
+  EXPECT_EQ(builder->outstanding(), 0u);
 }
 
 }  // namespace
