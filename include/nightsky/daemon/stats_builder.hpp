@@ -30,6 +30,7 @@
 #include <string>
 #include <thread>
 #include <variant>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -154,8 +155,11 @@ class StatsBuilder {
     std::string text;
   };
   struct LinkReset {};
-  using Command = std::variant<std::unique_ptr<PipelineBack>, SampleEvent, Ident, ClockState,
-                               ClockStep, MarkAt, LinkReset, Finish, Build, Query>;
+  using Event = std::variant<SampleEvent, Ident, ClockState, ClockStep, MarkAt, LinkReset>;
+  /// Events handed over together (one lock and one wake-up for up to kBatch of them).
+  using Batch = std::vector<Event>;
+  static constexpr std::size_t kBatch = 256;
+  using Command = std::variant<std::unique_ptr<PipelineBack>, Batch, Finish, Build, Query>;
   /// The loop's FrontSink: each event becomes a command.
   struct Events final : FrontSink {
     StatsBuilder* b = nullptr;
@@ -174,15 +178,17 @@ class StatsBuilder {
   using Callback = std::variant<Done, Counted>;
 
   StatsBuilder() { events_.b = this; }
-  void hand(Command c);  ///< a command that changes the back (generation_ + 1)
+  void hand(Event e);  ///< an event for the back (generation_ + 1), batched
+  void flush();        ///< the batched events, queued (before any other command)
   void enqueue(Command c);
   void run();
-  void apply(Command& c);  ///< worker: an event, reset or finish on the back
+  void apply(Command& c);  ///< worker: events, reset or finish on the back
   std::shared_ptr<const StatsDocument> build(const Build& b);
   BackCounts count(const Query& q) const;
 
   // Loop side.
   Events events_;
+  Batch pending_;  ///< events not yet queued
   std::uint64_t generation_ = 0;
   std::uint64_t next_seq_ = 0;
   std::deque<std::pair<std::uint64_t, Callback>> done_;  ///< waiting for their answer

@@ -53,8 +53,9 @@ constexpr std::chrono::milliseconds kBackoffFirst{1000};
 constexpr std::chrono::milliseconds kBackoffMax{30'000};
 constexpr std::size_t kReadBuffer = 4096;
 constexpr int kReadsPerEvent = 16;  ///< then yield to the loop (level-triggered: called again)
-/// Commands a resume's read may queue ahead of the worker: the queue's memory stays small.
-constexpr std::size_t kResumeQueue = 4096;
+/// Commands (batches of StatsBuilder::kBatch events) a resume's read may queue ahead of the
+/// worker: the queue's memory stays small.
+constexpr std::size_t kResumeQueue = 16;
 
 /// Resolved node of `path`, empty when it does not exist.
 std::string node_of(const std::string& path) {

@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cstring>
 #include <type_traits>
+#include <utility>
 
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/json_text.hpp"
@@ -65,27 +66,40 @@ void StatsBuilder::enqueue(Command c) {
   work_cv_.notify_one();
 }
 
-void StatsBuilder::hand(Command c) {
+void StatsBuilder::hand(Event e) {
   ++generation_;
-  enqueue(std::move(c));
+  if (pending_.empty()) pending_.reserve(kBatch);
+  pending_.push_back(std::move(e));
+  if (pending_.size() >= kBatch) flush();
+}
+
+void StatsBuilder::flush() {
+  if (pending_.empty()) return;
+  enqueue(std::exchange(pending_, {}));
 }
 
 void StatsBuilder::reset(std::unique_ptr<PipelineBack> back) {
-  hand(std::move(back));
+  flush();
+  ++generation_;
+  enqueue(std::move(back));
 }
 
 void StatsBuilder::finish() {
-  hand(Finish{});
+  flush();
+  ++generation_;
+  enqueue(Finish{});
 }
 
 void StatsBuilder::request(DaemonStatsFacts facts, const nsp::LinkCounters& link, bool file_text,
                            Done done) {
+  flush();
   const std::uint64_t seq = next_seq_++;
   done_.emplace_back(seq, std::move(done));
   enqueue(Build{seq, std::move(facts), link, file_text});
 }
 
 void StatsBuilder::query(bool summary, Counted done) {
+  flush();
   const std::uint64_t seq = next_seq_++;
   done_.emplace_back(seq, std::move(done));
   enqueue(Query{seq, summary});
@@ -130,6 +144,7 @@ void StatsBuilder::collect() {
 }
 
 void StatsBuilder::drain() {
+  flush();
   std::unique_lock lk(mu_);
   idle_cv_.wait(lk, [&] { return queue_.empty() && !busy_; });
 }
@@ -186,6 +201,9 @@ void StatsBuilder::apply(Command& c) {
   struct Apply {
     StatsBuilder& s;
     void operator()(std::unique_ptr<PipelineBack>& b) { s.back_ = std::move(b); }
+    void operator()(Batch& batch) {
+      for (Event& e : batch) std::visit(*this, e);
+    }
     void operator()(SampleEvent& ev) {
       if (s.back_) s.back_->on_sample(std::move(ev));
     }
@@ -207,7 +225,7 @@ void StatsBuilder::apply(Command& c) {
     void operator()(Finish&) {
       if (s.back_) s.back_->finish();
     }
-    void operator()(Build&) {}
+    void operator()(Build&) {}  // (not commands that change the back: run())
     void operator()(Query&) {}
   };
   std::visit(Apply{*this}, c);
