@@ -1,8 +1,9 @@
 // nightskyd's back, off the event loop: the stats builder's worker owns the session's
 // PipelineBack (pipeline_back.hpp: the estimators, the counters, the stats document). The loop
 // owns the only front (pipeline_front.hpp: the only LinkTracker, the only decode): it hands the
-// worker the front's typed events (events(): a FrontSink that queues them, O(1) each), the
-// session resets (a new back) and finish(), in record order. A request carries what the loop
+// worker the front's typed events (events(): a FrontSink that queues them, O(1) each, in
+// batches of up to kBatch, flushed before any other command), the session resets (a new back)
+// and finish(), in record order. A request carries what the loop
 // knows at that instant (DaemonStatsFacts, and the front's link counters) and is queued behind
 // the events handed over before it, so its answer is the back's state after exactly those
 // events: the document the loop would have built then, to the bit (the back never reads a
