@@ -79,12 +79,15 @@ int main(int argc, char** argv) {
     copy_ms.push_back(1e3 * (c3 - c2));
     if (g.accepted != a.accepted || copy.accepted() != a.accepted) return 1;
   }
-  // What nightskyd's loop pays for the document now (stats_builder.hpp): handing each record to
-  // the builder's replica, timed in this thread only (the worker's CPU is not the loop's).
+  // What nightskyd's loop pays for the document now (stats_builder.hpp): each record decoded by
+  // the loop's front and its events handed to the builder's back, timed in this thread only
+  // (the worker's CPU is not the loop's).
   {
     auto builder = StatsBuilder::start();
     if (!builder) return 1;
-    builder.value()->reset(std::make_unique<Pipeline>(PipelineConfig{}, Pipeline::Source::live));
+    builder.value()->reset(
+        std::make_unique<PipelineBack>(PipelineConfig{}, PipelineBack::Source::live));
+    PipelineFront front(PipelineConfig{}, builder.value()->events());
     auto reader = CaptureReader::open(capture);
     if (!reader) return 1;
     CaptureRecord rec;
@@ -95,15 +98,17 @@ int main(int argc, char** argv) {
       if (!more || !more.value()) break;
       timespec a{}, b{};
       ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &a);
-      builder.value()->feed(rec);  // a copy, as the daemon's write_record hands it over
+      front.on_record(rec);  // as the daemon's write_record feeds it
       ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &b);
       loop_s += static_cast<double>(b.tv_sec - a.tv_sec) +
                 1e-9 * static_cast<double>(b.tv_nsec - a.tv_nsec);
       ++n;
     }
     builder.value()->drain();
-    std::printf("loop side of the builder: %llu records handed over, %.0f ns each (thread CPU)\n",
-                static_cast<unsigned long long>(n), 1e9 * loop_s / static_cast<double>(n));
+    std::printf(
+        "loop side of the builder: %llu records decoded and their events handed over, %.0f "
+        "ns each (thread CPU)\n",
+        static_cast<unsigned long long>(n), 1e9 * loop_s / static_cast<double>(n));
   }
   std::vector<double> build_ms, dump_ms;
   std::size_t bytes = 0, marks_in_doc = 0;
