@@ -267,6 +267,8 @@ nlohmann::json to_json(const StatsSnapshot& s);
 nlohmann::json to_json(const StatsClockSegment& s);
 nlohmann::json to_json(const StatsClockSegments& s);
 nlohmann::json to_json(const StatsVerdict& v);
+/// The `daemon` block (nightskyd's own counters: the stats builder adds it).
+nlohmann::json to_json(const StatsDaemon& d);
 
 /// Reads a document; throws StatsDocumentError naming the key and what was expected.
 StatsSnapshot stats_from_json(const nlohmann::json& j);

@@ -169,7 +169,7 @@ json verdict_json(const Verdict& v) {
   return to_json(verdict_block(v));
 }
 
-Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p) {
+Verdict night_verdict(const EstimatorSummary& s, const PipelineBack& p) {
   const double span_h =
       (s.first_t && s.last_t) ? seconds_between(*s.first_t, *s.last_t) / 3600.0 : 0.0;
   std::array<AxisEvidence, 3> ev;
@@ -222,7 +222,7 @@ Verdict night_verdict(const EstimatorSummary& s, const Pipeline& p) {
   return v;
 }
 
-StatsSnapshot make_stats_snapshot(const EstimatorSummary& s, const Pipeline& p,
+StatsSnapshot make_stats_snapshot(const EstimatorSummary& s, const PipelineBack& p,
                                   const std::string& source) {
   StatsSnapshot j;
   j.source = source;
@@ -294,11 +294,11 @@ StatsSnapshot make_stats_snapshot(const EstimatorSummary& s, const Pipeline& p,
   return j;
 }
 
-json make_stats_json(const EstimatorSummary& s, const Pipeline& p, const std::string& source) {
+json make_stats_json(const EstimatorSummary& s, const PipelineBack& p, const std::string& source) {
   return to_json(make_stats_snapshot(s, p, source));
 }
 
-StatsClockSegment make_segment(const EstimatorSummary& s, const Pipeline& p,
+StatsClockSegment make_segment(const EstimatorSummary& s, const PipelineBack& p,
                                const ClockSegmentInfo& info) {
   StatsClockSegment j;
   j.index = info.index;
@@ -313,7 +313,7 @@ StatsClockSegment make_segment(const EstimatorSummary& s, const Pipeline& p,
   return j;
 }
 
-json make_segment_json(const EstimatorSummary& s, const Pipeline& p, const ClockSegmentInfo& info) {
+json make_segment_json(const EstimatorSummary& s, const PipelineBack& p, const ClockSegmentInfo& info) {
   return to_json(make_segment(s, p, info));
 }
 

@@ -517,6 +517,10 @@ void opt_block(const json& o, const std::string& p, const char* key, std::option
 
 }  // namespace
 
+json to_json(const StatsDaemon& d) {
+  return daemon_json(d);
+}
+
 json to_json(const StatsVerdict& v) {
   return verdict_json_of(v);
 }

@@ -69,7 +69,7 @@ TEST(StatsSnapshotNight, TheDaemonsDocumentOfASteppedNightReadAndWrittenIsTheSam
   facts.session = "/var/lib/nightsky/sessions/2026-12-18T19-00-00Z";
   facts.capture_write_errors = 1;
   facts.device_open = true;
-  const json doc = daemon_stats_document(p, facts);
+  const json doc = daemon_stats_document(p.back(), facts);
   ASSERT_TRUE(doc.contains("clock_segments"));
   ASSERT_TRUE(doc.contains("daemon"));
   const std::string text = json_text(doc, 2);
