@@ -13,8 +13,8 @@
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/json_text.hpp"
 #include "nightsky/daemon/worker_thread.hpp"
-#include "nightsky/stats/stats_snapshot.hpp"
 #include "nightsky/pipeline/stats_json.hpp"
+#include "nightsky/stats/stats_snapshot.hpp"
 
 namespace nightsky {
 
@@ -31,9 +31,9 @@ bool same_counters(const nsp::LinkCounters& a, const nsp::LinkCounters& b) {
 
 nlohmann::json daemon_stats_document(const PipelineBack& back, const DaemonStatsFacts& f) {
   auto j = back.stats_json();
-  j["daemon"] = to_json(StatsDaemon{f.reconnects, f.device_losses, f.polls_sent, f.slots_missed,
-                                    f.session, f.capture_dropped_records, f.capture_write_errors,
-                                    f.device_open});
+  j["daemon"] =
+      to_json(StatsDaemon{f.reconnects, f.device_losses, f.polls_sent, f.slots_missed, f.session,
+                          f.capture_dropped_records, f.capture_write_errors, f.device_open});
   return j;
 }
 

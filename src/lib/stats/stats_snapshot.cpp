@@ -633,59 +633,32 @@ StatsClockSegments clock_segments_from_json(const json& v) {
   return s;
 }
 
-StatsSnapshot stats_from_json(const json& j) {
+namespace {
+
+void read_link(const json& it, StatsLink& l) {
+  const std::string lp = "link";
+  req(it, lp, "bad_frames", l.bad_frames);
+  opt(it, lp, "crc_errors", l.crc_errors);
+  opt(it, lp, "junk_runs", l.junk_runs);
+  opt(it, lp, "framing_errors", l.framing_errors);
+  opt(it, lp, "stray_frames", l.stray_frames);
+  opt(it, lp, "frames_ok", l.frames_ok);
+  opt(it, lp, "requests", l.requests);
+  opt(it, lp, "bytes_rx", l.bytes_rx);
+  opt(it, lp, "bytes_tx", l.bytes_tx);
+  opt(it, lp, "resets", l.resets);
+}
+
+void read_corrections(const json& c, StatsCorrections& o) {
+  req(c, "corrections", "aberration", o.aberration);
+  opt(c, "corrections", "inertial_frame", o.inertial_frame);
+  opt(c, "corrections", "dut1_s", o.dut1_s);
+  opt(c, "corrections", "polar_motion_arcsec", o.polar_motion_arcsec);
+}
+
+/// earth_rate, axes and fixed_frame.
+void read_frame_blocks(const json& j, StatsSnapshot& s) {
   const std::string p;
-  object_at(j, p);
-  StatsSnapshot s;
-  req(j, p, "schema", s.schema);
-  if (s.schema != "nightsky-stats/1")
-    throw StatsDocumentError("schema",
-                             "stats document: `schema`: expected \"nightsky-stats/1\", "
-                             "found \"" +
-                                 s.schema + "\"");
-  req(j, p, "source", s.source);
-  req(j, p, "samples", s.samples);
-  {
-    const std::string lp = "link";
-    const json* it = &block(j, p, "link");
-    StatsLink& l = s.link;
-    req(*it, lp, "bad_frames", l.bad_frames);
-    opt(*it, lp, "crc_errors", l.crc_errors);
-    opt(*it, lp, "junk_runs", l.junk_runs);
-    opt(*it, lp, "framing_errors", l.framing_errors);
-    opt(*it, lp, "stray_frames", l.stray_frames);
-    opt(*it, lp, "frames_ok", l.frames_ok);
-    opt(*it, lp, "requests", l.requests);
-    opt(*it, lp, "bytes_rx", l.bytes_rx);
-    opt(*it, lp, "bytes_tx", l.bytes_tx);
-    opt(*it, lp, "resets", l.resets);
-  }
-  req(j, p, "first_utc", s.first_utc);
-  req(j, p, "last_utc", s.last_utc);
-  req(j, p, "span_s", s.span_s);
-  {
-    const json& c = block(j, p, "corrections");
-    req(c, "corrections", "aberration", s.corrections.aberration);
-    opt(c, "corrections", "inertial_frame", s.corrections.inertial_frame);
-    opt(c, "corrections", "dut1_s", s.corrections.dut1_s);
-    opt(c, "corrections", "polar_motion_arcsec", s.corrections.polar_motion_arcsec);
-  }
-  req(j, p, "error_arcsec", s.error_arcsec);
-  opt_block(j, p, "verdict", s.verdict, [](const json& v, const std::string& vp, StatsVerdict& o) {
-    read_xyz(v, vp, static_cast<PerAxis<StatsAxisVerdict>&>(o));
-    req(v, vp, "confidence", o.confidence);
-    {
-      read_xyz(member(v, vp, "spec_1sigma_arcsec"), join(vp, "spec_1sigma_arcsec"),
-               o.spec_1sigma_arcsec);
-    }
-    req(v, vp, "result", o.result);
-    req(v, vp, "reasons", o.reasons);
-  });
-  opt(j, p, "error_classes_arcsec", s.error_classes_arcsec);
-  opt_block(
-      j, p, "error_classes_ci95_arcsec", s.error_classes_ci95_arcsec,
-      [](const json& v, const std::string& cp, StatsErrorClassesCi& o) { read_xyz(v, cp, o); });
-  { read_xyz(member(j, p, "axis_angle_arcsec"), "axis_angle_arcsec", s.axis_angle_arcsec); }
   {
     const json& e = block(j, p, "earth_rate");
     const std::string ep = "earth_rate";
@@ -702,28 +675,33 @@ StatsSnapshot stats_from_json(const json& j) {
     req(f, "fixed_frame", "q_body_itrs", s.fixed_frame.q_body_itrs);
     opt(f, "fixed_frame", "mean_of_axes", s.fixed_frame.mean_of_axes);
   }
-  req(j, p, "windows", s.windows);
-  opt_block(j, p, "allan_deviation_arcsec", s.allan_deviation_arcsec,
-            [](const json& v, const std::string& ap, StatsAllan& a) {
-              req(v, ap, "x", a.x);
-              req(v, ap, "y", a.y);
-              req(v, ap, "z", a.z);
-              req(v, ap, "tau_s", a.tau_s);
-              req(v, ap, "differences", a.differences);
-              req(v, ap, "terms", a.terms);
-              req(v, ap, "estimator", a.estimator);
-              const auto sub = [&](const char* key, auto& per_axis) {
-                const std::string kp = join(ap, key);
-                if (!v.contains(key)) {
-                  per_axis = {};  // written before the intervals were
-                  return;
-                }
-                read_xyz(v[key], kp, per_axis);
-              };
-              sub("ci95", a.ci95);
-              sub("edf", a.edf);
-              sub("noise_alpha", a.noise_alpha);
-            });
+}
+
+void read_allan(const json& v, const std::string& ap, StatsAllan& a) {
+  req(v, ap, "x", a.x);
+  req(v, ap, "y", a.y);
+  req(v, ap, "z", a.z);
+  req(v, ap, "tau_s", a.tau_s);
+  req(v, ap, "differences", a.differences);
+  req(v, ap, "terms", a.terms);
+  req(v, ap, "estimator", a.estimator);
+  const auto sub = [&](const char* key, auto& per_axis) {
+    const std::string kp = join(ap, key);
+    if (!v.contains(key)) {
+      per_axis = {};  // written before the intervals were
+      return;
+    }
+    read_xyz(v[key], kp, per_axis);
+  };
+  sub("ci95", a.ci95);
+  sub("edf", a.edf);
+  sub("noise_alpha", a.noise_alpha);
+}
+
+/// What the daemon's and the newer documents add: clock, marks, config, tracker, clock
+/// segments, daemon.
+void read_session_blocks(const json& j, StatsSnapshot& s) {
+  const std::string p;
   opt_block(j, p, "clock", s.clock, [](const json& v, const std::string& cp, StatsClock& c) {
     req(v, cp, "events", c.events);
     req(v, cp, "unsynchronised_events", c.unsynchronised_events);
@@ -757,6 +735,47 @@ StatsSnapshot stats_from_json(const json& j) {
     opt(v, dp, "capture_write_errors", d.capture_write_errors);
     opt(v, dp, "device_open", d.device_open);
   });
+}
+
+}  // namespace
+
+StatsSnapshot stats_from_json(const json& j) {
+  const std::string p;
+  object_at(j, p);
+  StatsSnapshot s;
+  req(j, p, "schema", s.schema);
+  if (s.schema != "nightsky-stats/1")
+    throw StatsDocumentError("schema",
+                             "stats document: `schema`: expected \"nightsky-stats/1\", "
+                             "found \"" +
+                                 s.schema + "\"");
+  req(j, p, "source", s.source);
+  req(j, p, "samples", s.samples);
+  read_link(block(j, p, "link"), s.link);
+  req(j, p, "first_utc", s.first_utc);
+  req(j, p, "last_utc", s.last_utc);
+  req(j, p, "span_s", s.span_s);
+  read_corrections(block(j, p, "corrections"), s.corrections);
+  req(j, p, "error_arcsec", s.error_arcsec);
+  opt_block(j, p, "verdict", s.verdict, [](const json& v, const std::string& vp, StatsVerdict& o) {
+    read_xyz(v, vp, static_cast<PerAxis<StatsAxisVerdict>&>(o));
+    req(v, vp, "confidence", o.confidence);
+    {
+      read_xyz(member(v, vp, "spec_1sigma_arcsec"), join(vp, "spec_1sigma_arcsec"),
+               o.spec_1sigma_arcsec);
+    }
+    req(v, vp, "result", o.result);
+    req(v, vp, "reasons", o.reasons);
+  });
+  opt(j, p, "error_classes_arcsec", s.error_classes_arcsec);
+  opt_block(
+      j, p, "error_classes_ci95_arcsec", s.error_classes_ci95_arcsec,
+      [](const json& v, const std::string& cp, StatsErrorClassesCi& o) { read_xyz(v, cp, o); });
+  { read_xyz(member(j, p, "axis_angle_arcsec"), "axis_angle_arcsec", s.axis_angle_arcsec); }
+  read_frame_blocks(j, s);
+  req(j, p, "windows", s.windows);
+  opt_block(j, p, "allan_deviation_arcsec", s.allan_deviation_arcsec, read_allan);
+  read_session_blocks(j, s);
   return s;
 }
 
