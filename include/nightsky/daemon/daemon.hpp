@@ -124,8 +124,16 @@ class Daemon final : public ControlHandler, private RequestPort {
   void emit(CaptureRecord rec);
   void write_record(CaptureRecord rec);  ///< append to the capture and feed the pipeline
   void flush_held();                     ///< the night boundary's held records, to this session
-  /// The night boundary's cut: the session closes, the next opens (its start events, the clock
-  /// state in force, the link), and its capture receives the records that started it.
+  /// Why the next session starts: the night boundary's cut, or the `new-session` command.
+  enum class NextSession { night_boundary, command };
+  /// The one place a running daemon starts its next session: the current one closes and is
+  /// queued for archiving, the next opens with the link's state (a new night: the clock state
+  /// in force at the held request, and a PING; a command: the clock read now, and polling
+  /// restarted) and the port's. The previous session's directory; an error stops the daemon
+  /// with its exit status (logged).
+  Expected<std::string, StartupError> next_session(NextSession cause);
+  /// The night boundary's cut: next_session, and its capture receives the records that started
+  /// it.
   void begin_new_night(double gap_s, std::optional<UtcNs> dusk);
   /// A closed session's capture, to archive once the background writer has nothing queued.
   void queue_archive(const std::string& session_dir);

@@ -319,38 +319,55 @@ void Daemon::flush_held() {
   for (auto& r : night_.release()) write_record(std::move(r));
 }
 
-void Daemon::begin_new_night(double gap_s, std::optional<UtcNs> dusk) {
-  const std::string old = session_.path;
-  // The clock state in force when the held request was sent (the one its sample was screened
-  // by), so that the new capture gates it as it was gated live.
+Expected<std::string, StartupError> Daemon::next_session(NextSession cause) {
+  const bool night = cause == NextSession::night_boundary;
+  std::string old = session_.path;
+  // A new night: the clock state in force when the held request was sent (the one its sample
+  // was screened by), so that the new capture gates it as it was gated live.
   const std::optional<ClockState> clock_state =
       clock_rec_.last_written() ? clock_rec_.last_written() : clock_now_;
-  splitting_ = true;
+  splitting_ = night;  // the cut's own records bypass the night boundary
   end_session();
   if (auto s = start_session(true); !s) {
     splitting_ = false;
-    spdlog::error("new night: cannot start a new session: {}; stopping", s.error().message);
+    spdlog::error("{}: cannot start a new session: {}; stopping",
+                  night ? "new night" : "new session", s.error().message);
     exit_code_ = static_cast<int>(s.error().code);
     loop_->stop();
-    return;
+    return Unexpected{s.error()};
   }
-  if (clock_state) emit_event(ClockEvent{*clock_state});
+  if (night) {
+    if (clock_state) emit_event(ClockEvent{*clock_state});
+  } else {
+    check_clock(true);  // a session asked for begins with the clock read now
+  }
   if (port_) emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
   splitting_ = false;
-  // The new capture holds its own PING reply: its stats and its replay name the tracker.
-  engine_.identify();
+  if (night) {
+    // The new capture holds its own PING reply: its stats and its replay name the tracker.
+    engine_.identify();
+  } else if (port_) {
+    engine_.start(std::chrono::steady_clock::now());
+    service_engine();
+  }
+  queue_archive(old);
+  return old;
+}
+
+void Daemon::begin_new_night(double gap_s, std::optional<UtcNs> dusk) {
+  const auto old = next_session(NextSession::night_boundary);
+  if (!old) return;
   ++counters_.new_nights;
   if (dusk) {
     spdlog::info(
         "new night: session {} (the Sun set through {} deg at {}, {:.0f} s after the previous "
         "sample; previous {})",
         session_.path, *cfg_.session.new_night_at_sun_altitude_deg, format_utc_iso(*dusk), gap_s,
-        old);
+        *old);
   } else {
     spdlog::info("new night: session {} (a sample after {:.0f} s without one; previous {})",
-                 session_.path, gap_s, old);
+                 session_.path, gap_s, *old);
   }
-  queue_archive(old);
 }
 
 void Daemon::queue_archive(const std::string& session_dir) {

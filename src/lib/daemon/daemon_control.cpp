@@ -295,28 +295,15 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
               {"marks_total", marks_total_}};
     }
     case ControlCommand::new_session: {
-      const std::string old = session_.path;
-      end_session();
-      if (auto s = start_session(true); !s) {
-        spdlog::error("new session failed: {}; stopping", s.error().message);
-        exit_code_ = 1;
-        loop_->stop();
-        return control_error("new session failed: " + s.error().message);
-      }
-      check_clock(true);
-      if (port_) {
-        emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
-        engine_.start(std::chrono::steady_clock::now());
-        service_engine();
-      }
+      const auto old = next_session(NextSession::command);
+      if (!old) return control_error("new session failed: " + old.error().message);
       write_stats();
       spdlog::info("new session {} (requested by pid {}, uid {}); previous {}", session_.path,
-                   client.peer.pid, client.peer.uid, old);
-      queue_archive(old);
+                   client.peer.pid, client.peer.uid, *old);
       return {{"class", "ok"},
               {"command", "new-session"},
               {"session", session_.path},
-              {"previous", old}};
+              {"previous", *old}};
     }
   }
   return control_error("unknown command");

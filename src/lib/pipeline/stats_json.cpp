@@ -313,7 +313,8 @@ StatsClockSegment make_segment(const EstimatorSummary& s, const PipelineBack& p,
   return j;
 }
 
-json make_segment_json(const EstimatorSummary& s, const PipelineBack& p, const ClockSegmentInfo& info) {
+json make_segment_json(const EstimatorSummary& s, const PipelineBack& p,
+                       const ClockSegmentInfo& info) {
   return to_json(make_segment(s, p, info));
 }
 
