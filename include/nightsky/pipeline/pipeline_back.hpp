@@ -1,8 +1,9 @@
 // The Pipeline's back: the front's typed events in (pipeline_front.hpp: FrontSink), figures out.
 // The estimators (one per clock segment), the counters, the marks, the tracker's ident, the
 // clock summary, the last decision, the sample hook and the stats document. It decodes nothing:
-// the link counters it publishes are the front's, handed to it by whoever composes the two
-// (set_link(), after each record: Pipeline, or nightskyd's loop with each stats request).
+// the link counters it publishes are the front's, read by whoever composes the two (Pipeline:
+// read_link_from(), the front beside it on the same thread) or handed to it (set_link():
+// nightskyd's loop, with each stats request).
 // nightsky-replay composes front and back in one Pipeline (pipeline.hpp); nightskyd keeps the
 // front on its loop and the back on the stats builder's worker (daemon/stats_builder.hpp).
 #pragma once
@@ -73,6 +74,9 @@ class PipelineBack : public FrontSink {
 
   /// The front's link counters as of the events given so far (O(1): a copy).
   void set_link(const nsp::LinkCounters& l) { link_ = l; }
+  /// From now on link() reads the front's counters where they are (`front` outlives this;
+  /// the same thread): nothing is copied per record.
+  void read_link_from(const nsp::LinkCounters* front) { link_from_ = front; }
   /// End of all the data (replay): samples still awaiting the start-up consensus are decided
   /// (Estimator::finish) and reach the hook.
   void finish();
@@ -103,8 +107,8 @@ class PipelineBack : public FrontSink {
   /// The stats document's `clock_segments` block (only meaningful after a step).
   nlohmann::json clock_segments_json() const;
   static constexpr std::size_t kMaxListedSegments = 64;
-  /// The front's link counters (set_link()).
-  const nsp::LinkCounters& link() const { return link_; }
+  /// The front's link counters (read_link_from(), else set_link()).
+  const nsp::LinkCounters& link() const { return link_from_ ? *link_from_ : link_; }
   const std::string& ident() const { return ident_; }
   const ClockSummary& clock() const { return clock_; }
   /// The newest kMaxMarks marks, oldest first.
@@ -149,6 +153,7 @@ class PipelineBack : public FrontSink {
   ClockSummary clock_;
   MarkLog marks_;
   nsp::LinkCounters link_;
+  const nsp::LinkCounters* link_from_ = nullptr;
   std::uint64_t link_resets_ = 0;
 };
 

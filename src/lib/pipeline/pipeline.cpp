@@ -12,16 +12,16 @@
 namespace nightsky {
 
 Pipeline::Pipeline(const PipelineConfig& cfg, Source source)
-    : back_(cfg, source), front_(back_.config(), *this) {}
+    : back_(cfg, source), front_(back_.config(), *this) {
+  back_.read_link_from(&front_.link());
+}
 
 void Pipeline::on_record(const CaptureRecord& r) {
   front_.on_record(r);
-  back_.set_link(front_.link());
 }
 
 void Pipeline::end_stream() {
   front_.end_stream();
-  back_.set_link(front_.link());
 }
 
 void Pipeline::on_sample(SampleEvent&& ev) {
