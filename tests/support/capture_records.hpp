@@ -4,9 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
+#include "nightsky/capture/capture_event.hpp"
 #include "nightsky/capture/capture_reader.hpp"
 #include "nightsky/capture/capture_record.hpp"
 
@@ -27,6 +29,16 @@ inline std::vector<CaptureRecord> read_capture_records(const std::string& path) 
     out.push_back(rec);
   }
   return out;
+}
+
+/// An `ev` record of `ev` at t_ns, as nightskyd writes one (for inserting events into a night).
+inline CaptureRecord event_record(std::int64_t t_ns, const CaptureEvent& ev) {
+  CaptureRecord r;
+  r.t_ns = t_ns;
+  r.dir = CaptureRecord::Dir::ev;
+  r.type = "ev";
+  r.text = format_event(ev);
+  return r;
 }
 
 }  // namespace nightsky::test

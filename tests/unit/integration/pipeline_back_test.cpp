@@ -18,14 +18,7 @@
 namespace nightsky {
 namespace {
 
-CaptureRecord event_record(std::int64_t t_ns, const CaptureEvent& ev) {
-  CaptureRecord r;
-  r.t_ns = t_ns;
-  r.dir = CaptureRecord::Dir::ev;
-  r.type = "ev";
-  r.text = format_event(ev);
-  return r;
-}
+using test::event_record;
 
 /// A generated night (outliers, invalid solutions, CRC errors, timeouts, NACKs, junk) with a
 /// mark, a link reset and a clock step inserted.

@@ -23,14 +23,7 @@ namespace {
 
 using nlohmann::json;
 
-CaptureRecord event_record(std::int64_t t_ns, const CaptureEvent& e) {
-  CaptureRecord r;
-  r.t_ns = t_ns;
-  r.dir = CaptureRecord::Dir::ev;
-  r.type = "ev";
-  r.text = format_event(e);
-  return r;
-}
+using test::event_record;
 
 /// A 15-minute simulated night at 2 Hz with CRC faults and temperatures; from a third of it on,
 /// the clock stepped by +600 s (a clock_step event, then a mark).
