@@ -1,22 +1,17 @@
 #include "nightsky/capture/capture_record.hpp"
 #include "nightsky/core/errno_text.hpp"
 
+#include <array>
 #include <cstring>
 
 namespace nightsky {
 
 std::string_view to_string(CaptureRecord::Dir d) noexcept {
-  switch (d) {
-    case CaptureRecord::Dir::tx:
-      return "tx";
-    case CaptureRecord::Dir::rx:
-      return "rx";
-    case CaptureRecord::Dir::ev:
-      return "ev";
-    case CaptureRecord::Dir::other:
-      return "other";
-  }
-  return "other";
+  // Indexed by the enumerator, in capture_record.hpp's order (`other` is the last).
+  static constexpr std::array<std::string_view, 4> kNames = {"tx", "rx", "ev", "other"};
+  static_assert(static_cast<std::size_t>(CaptureRecord::Dir::other) + 1 == kNames.size());
+  const auto i = static_cast<std::size_t>(d);
+  return i < kNames.size() ? kNames[i] : kNames.back();
 }
 
 std::string CaptureError::to_string() const {

@@ -1,5 +1,6 @@
 #include "nightsky/daemon/request_engine.hpp"
 
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -15,17 +16,11 @@ std::chrono::nanoseconds seconds_to_ns(double s) {
 }  // namespace
 
 std::string_view to_string(RequestEngine::Phase p) {
-  switch (p) {
-    case RequestEngine::Phase::stopped:
-      return "stopped";
-    case RequestEngine::Phase::init:
-      return "init";
-    case RequestEngine::Phase::ping:
-      return "ping";
-    case RequestEngine::Phase::polling:
-      return "polling";
-  }
-  return "unknown";
+  // Indexed by the enumerator, in request_engine.hpp's order (`polling` is the last).
+  static constexpr std::array<std::string_view, 4> kNames = {"stopped", "init", "ping", "polling"};
+  static_assert(static_cast<std::size_t>(RequestEngine::Phase::polling) + 1 == kNames.size());
+  const auto i = static_cast<std::size_t>(p);
+  return i < kNames.size() ? kNames[i] : "unknown";
 }
 
 RequestEngine::RequestEngine(const AcquisitionConfig& acq, const nsp::ProtocolConfig& proto)
