@@ -142,7 +142,8 @@ nightsky_module(sim
   DEPENDS nightsky::earth nightsky::protocol nightsky::capture CLI11::CLI11
   PRIVATE_DEPENDS nlohmann_json::nlohmann_json)
 nightsky_module(daemon
-  SOURCES ${L}/daemon/background_writer.cpp ${L}/daemon/clock_monitor.cpp
+  SOURCES ${L}/daemon/archive_scheduler.cpp
+          ${L}/daemon/background_writer.cpp ${L}/daemon/clock_monitor.cpp
           ${L}/daemon/clock_recorder.cpp ${L}/daemon/control_server.cpp ${L}/daemon/daemon.cpp
           ${L}/daemon/daemon_control.cpp ${L}/daemon/dusk_crossings.cpp ${L}/daemon/event_loop.cpp
           ${L}/daemon/night_boundary.cpp

@@ -34,6 +34,7 @@
 #include "nightsky/config/config.hpp"
 #include "nightsky/core/io_error.hpp"
 #include "nightsky/core/unique_fd.hpp"
+#include "nightsky/daemon/archive_scheduler.hpp"
 #include "nightsky/daemon/background_writer.hpp"
 #include "nightsky/daemon/clock_monitor.hpp"
 #include "nightsky/daemon/clock_recorder.hpp"
@@ -47,7 +48,6 @@
 #include "nightsky/daemon/request_engine.hpp"
 #include "nightsky/daemon/serial_port.hpp"
 #include "nightsky/daemon/session.hpp"
-#include "nightsky/daemon/session_archiver.hpp"
 #include "nightsky/daemon/sessions_index.hpp"
 #include "nightsky/daemon/startup.hpp"
 #include "nightsky/daemon/stats_builder.hpp"
@@ -135,10 +135,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   /// The night boundary's cut: next_session, and its capture receives the records that started
   /// it.
   void begin_new_night(double gap_s, std::optional<UtcNs> dusk);
-  /// A closed session's capture, to archive once the background writer has nothing queued.
-  void queue_archive(const std::string& session_dir);
-  void archive_finished_sessions();         ///< start-up: every finished, not yet archived session
-  void collect_archives();                  ///< once a second: hand over queued ones, log outcomes
+  void collect_archives();                  ///< once a second: archives_, outcomes counted
   void emit_event(const CaptureEvent& ev);  ///< an `ev` record, appended and fed
   /// A record's time tag (CLOCK_REALTIME). A clock step seen by this read is logged and written
   /// (a `clock_step` event) first, so the record that saw it is the first of the new segment.
@@ -250,11 +247,10 @@ class Daemon final : public ControlHandler, private RequestPort {
   nsp::LinkCounters stats_last_link_;
   NightBoundary night_;
   bool splitting_ = false;  ///< begin_new_night's own records bypass the night boundary
-  std::unique_ptr<SessionArchiver> archiver_;
+  /// Finished sessions' captures, to the archiver once the background writer has nothing queued.
+  std::unique_ptr<ArchiveScheduler> archives_;
   std::unique_ptr<SessionsIndex> sessions_index_;  ///< `sessions`, off the loop
   MarkLimiter mark_limiter_;
-  /// Captures waiting for the writer to be idle (at most kArchiveWait), with their queue time.
-  std::vector<std::pair<std::string, std::chrono::steady_clock::time_point>> archive_backlog_;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   int exit_code_ = 0;
   bool stopping_ = false;  ///< the loop has ended: the port is closed by the stop, not lost

@@ -166,8 +166,10 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
   d->writer_ = std::move(writer.value());
   auto archiver = SessionArchiver::start();
   if (!archiver) return fail(kExitIoErr, archiver.error().message);
-  d->archiver_ = std::move(archiver.value());
-  d->archive_finished_sessions();
+  d->archives_ = std::make_unique<ArchiveScheduler>(std::move(archiver.value()));
+  d->archives_->queue_finished(cfg.daemon.state_dir,
+                               std::filesystem::path(d->session_.path).filename().string(),
+                               std::chrono::steady_clock::now());
   auto index = SessionsIndex::start(cfg.daemon.state_dir);
   if (!index) return fail(kExitIoErr, index.error().message);
   d->sessions_index_ = std::move(index.value());
@@ -350,7 +352,7 @@ Expected<std::string, StartupError> Daemon::next_session(NextSession cause) {
     engine_.start(std::chrono::steady_clock::now());
     service_engine();
   }
-  queue_archive(old);
+  archives_->queue(old, std::chrono::steady_clock::now());
   return old;
 }
 
@@ -370,63 +372,11 @@ void Daemon::begin_new_night(double gap_s, std::optional<UtcNs> dusk) {
   }
 }
 
-void Daemon::queue_archive(const std::string& session_dir) {
-  archive_backlog_.emplace_back(session_dir + "/capture", std::chrono::steady_clock::now());
-}
-
-void Daemon::archive_finished_sessions() {
-  for (const auto& s : sessions_to_archive(scan_sessions(cfg_.daemon.state_dir))) {
-    // Never the session being recorded.
-    if (s.id == std::filesystem::path(session_.path).filename().string()) continue;
-    spdlog::info("session {} is finished and not archived: archiving its capture", s.path);
-    queue_archive(s.path);
-  }
-  for (const auto& s : scan_sessions(cfg_.daemon.state_dir)) {
-    if (s.has_partial_tmp && !s.has_capture && !s.current) {
-      // Left by an archive interrupted after its rename: archive_capture only removes it when it
-      // runs again, and with no plain capture it will not.
-      std::error_code ec;
-      std::filesystem::remove(s.path + "/capture.zst.tmp", ec);
-    }
-  }
-}
-
 void Daemon::collect_archives() {
-  // A sync of a capture queued before its session closed should not meet the file gone (it
-  // would only log a failed fdatasync): wait for the writer to be idle, but not for ever.
-  const auto now = std::chrono::steady_clock::now();
-  const bool idle = writer_->queued() == 0;
-  for (auto it = archive_backlog_.begin(); it != archive_backlog_.end();) {
-    if (idle || now - it->second >= 5s) {
-      archiver_->enqueue(std::move(it->first));
-      it = archive_backlog_.erase(it);
-    } else {
-      ++it;
-    }
-  }
-  for (auto& o : archiver_->done()) {
-    if (!o.result) {
-      ++counters_.archive_failures;
-      spdlog::warn("archive of {} failed: {} (the capture is kept; tried again at the next start)",
-                   o.capture, o.result.error().to_string());
-      continue;
-    }
-    ++counters_.archives_done;
-    if (sessions_index_) sessions_index_->refresh_soon();
-    const auto& r = o.result.value();
-    if (r.already_archived) {
-      spdlog::info("archived {}: already done ({} bytes)", r.archive_path, r.compressed_bytes);
-      continue;
-    }
-    const double ratio = r.compressed_bytes > 0 ? static_cast<double>(r.plain_bytes) /
-                                                      static_cast<double>(r.compressed_bytes)
-                                                : 0.0;
-    spdlog::info(
-        "archived {}: {} -> {} bytes (ratio {:.2f}) in {:.2f} s (compress {:.2f} s, verify {:.2f} "
-        "s)",
-        r.archive_path, r.plain_bytes, r.compressed_bytes, ratio, o.wall_s, r.compress_s,
-        r.verify_s);
-  }
+  const auto c = archives_->collect(writer_->queued() == 0, std::chrono::steady_clock::now());
+  counters_.archives_done += c.archived;
+  counters_.archive_failures += c.failed;
+  if (c.archived > 0 && sessions_index_) sessions_index_->refresh_soon();
 }
 
 void Daemon::write_record(CaptureRecord rec) {

@@ -165,7 +165,7 @@ void Daemon::add_output_status(nlohmann::json& j) const {
                   {"new_nights", counters_.new_nights},
                   {"archives_done", counters_.archives_done},
                   {"archive_failures", counters_.archive_failures},
-                  {"archives_pending", archive_backlog_.size() + archiver_->pending()}};
+                  {"archives_pending", archives_->pending()}};
   if (capture_) {
     const auto& c = capture_->status();
     j["capture"] = {{"path", capture_->path()},
