@@ -144,7 +144,8 @@ nightsky_module(sim
 nightsky_module(daemon
   SOURCES ${L}/daemon/archive_scheduler.cpp
           ${L}/daemon/background_writer.cpp ${L}/daemon/clock_monitor.cpp
-          ${L}/daemon/clock_recorder.cpp ${L}/daemon/control_server.cpp ${L}/daemon/daemon.cpp
+          ${L}/daemon/clock_recorder.cpp ${L}/daemon/clock_watch.cpp
+          ${L}/daemon/control_server.cpp ${L}/daemon/daemon.cpp
           ${L}/daemon/daemon_control.cpp ${L}/daemon/dusk_crossings.cpp ${L}/daemon/event_loop.cpp
           ${L}/daemon/night_boundary.cpp
           ${L}/daemon/night_splitter.cpp ${L}/daemon/pps_monitor.cpp ${L}/daemon/probe_link.cpp

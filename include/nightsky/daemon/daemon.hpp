@@ -37,8 +37,8 @@
 #include "nightsky/daemon/archive_scheduler.hpp"
 #include "nightsky/daemon/background_writer.hpp"
 #include "nightsky/daemon/clock_monitor.hpp"
-#include "nightsky/daemon/clock_recorder.hpp"
 #include "nightsky/daemon/clock_step.hpp"
+#include "nightsky/daemon/clock_watch.hpp"
 #include "nightsky/daemon/control_server.hpp"
 #include "nightsky/daemon/event_loop.hpp"
 #include "nightsky/daemon/mark_limiter.hpp"
@@ -74,8 +74,6 @@ struct DaemonCounters {
   std::uint64_t stats_write_errors = 0;
   std::uint64_t capture_syncs = 0;  ///< periodic fdatasync of the capture
   std::uint64_t capture_sync_errors = 0;
-  std::uint64_t clock_events = 0;  ///< clock ev records written
-  std::uint64_t clock_read_errors = 0;
   std::uint64_t sessions = 0;       ///< sessions opened by this process
   std::uint64_t new_nights = 0;     ///< sessions started by the night boundary
   std::uint64_t archives_done = 0;  ///< finished sessions' captures archived
@@ -137,10 +135,6 @@ class Daemon final : public ControlHandler, private RequestPort {
   void begin_new_night(double gap_s, std::optional<UtcNs> dusk);
   void collect_archives();                  ///< once a second: archives_, outcomes counted
   void emit_event(const CaptureEvent& ev);  ///< an `ev` record, appended and fed
-  /// A record's time tag (CLOCK_REALTIME). A clock step seen by this read is logged and written
-  /// (a `clock_step` event) first, so the record that saw it is the first of the new segment.
-  UtcNs tag_now();
-  void on_clock_step(const ClockStep& step);
   void install_port(SerialPort port);
   void on_port_event(IoEvents ev);
   void lose_device(const std::string& why);
@@ -148,14 +142,12 @@ class Daemon final : public ControlHandler, private RequestPort {
   void schedule_reopen(std::chrono::milliseconds delay);
   void service_engine();
   void rearm_engine_timer();
-  void check_clock(bool force);
-  void log_clock_state(const ClockState& st, bool force);  ///< operator_warnings.hpp's schedule
-  void check_silence();                                    ///< the tracker's silence, logged
+  void check_clock(bool force) { clock_.check(force, std::chrono::steady_clock::now()); }
+  void check_silence();  ///< the tracker's silence, logged
   void on_hangup(const SignalEvent& s);
   void log_capture_loss();  ///< at stop: records the capture could not take, counted
-  void check_pps();
-  void housekeeping();  ///< once a second: device path, watch lines
-  void write_stats();   ///< built off the loop, then queued to the background writer
+  void housekeeping();      ///< once a second: device path, watch lines
+  void write_stats();       ///< built off the loop, then queued to the background writer
   void write_stats_document(const std::string& path, const StatsDocument& doc);
   void collect_background();  ///< the background writer's outcomes: counters, logs
   void watchdog_tick();
@@ -212,13 +204,10 @@ class Daemon final : public ControlHandler, private RequestPort {
   std::optional<CaptureWriter> capture_;
   RequestEngine engine_;
   KernelClockSource clock_src_;
-  ClockRecorder clock_rec_;
   KernelTimeSource time_src_;
-  ClockStepDetector step_detector_;
-  std::optional<ClockState> clock_now_;  ///< latest read (not necessarily written)
-  std::unique_ptr<KernelPpsSource> pps_;
-  std::optional<PpsSample> pps_last_;
-  std::string pps_error_;
+  /// Time tags, clock steps, the clock state and PPS (its `ev` records through emit_event).
+  ClockWatch clock_{cfg_.clock, clock_src_, time_src_,
+                    [this](const CaptureEvent& ev) { emit_event(ev); }};
   std::unique_ptr<ControlServer> control_;
   TimerId engine_timer_ = 0;
   TimerId reopen_timer_ = 0;
@@ -233,11 +222,9 @@ class Daemon final : public ControlHandler, private RequestPort {
   std::uint64_t stats_failures_seen_ = 0, sync_failures_seen_ = 0;
   bool export_error_logged_ = false;  ///< the same for [export] prometheus_textfile
   std::uint64_t export_failures_seen_ = 0;
-  bool clock_error_logged_ = false;
   std::uint64_t watchdog_progress_mark_ = 0;
   DaemonCounters counters_;
   SilenceMonitor silence_;
-  ClockWarningSchedule clock_warning_;
   std::unique_ptr<StatsBuilder> stats_builder_;  ///< the stats document, off the loop
   WatchId stats_watch_ = 0;
   /// The last document collected, and the state it is of (StatsBuilder::generation, facts).

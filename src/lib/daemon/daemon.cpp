@@ -80,8 +80,6 @@ Daemon::Daemon(DaemonOptions opts)
     : opts_(std::move(opts)),
       cfg_(opts_.config),
       engine_(cfg_.acquisition, cfg_.tracker.protocol),
-      clock_rec_(cfg_.clock),
-      step_detector_(cfg_.clock.step_threshold_s),
       silence_(seconds_ns(cfg_.acquisition.silence_warning_s), SilenceMonitor::kStallGap),
       night_(cfg_, cfg_.session, cfg_.site),
       mark_limiter_(
@@ -152,10 +150,10 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
   if (!cfg.clock.pps_device.empty()) {
     auto pps = KernelPpsSource::open(cfg.clock.pps_device);
     if (pps) {
-      d->pps_ = std::move(pps.value());
+      d->clock_.set_pps(std::move(pps.value()));
     } else {
-      d->pps_error_ = pps.error().message;
-      spdlog::warn("PPS monitor off: {}", d->pps_error_);
+      spdlog::warn("PPS monitor off: {}", pps.error().message);
+      d->clock_.set_pps_error(pps.error().message);
     }
   }
 
@@ -279,7 +277,7 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
                    std::filesystem::path(session_.path).filename().string()});
   // The effective configuration, so that a plain replay of this capture gives these figures.
   emit_event(ConfigEvent{NIGHTSKY_VERSION, to_toml(cfg_)});
-  clock_rec_.reset();
+  clock_.forget_written();
   if (loop_ && engine_timer_ == 0) {
     // Timers are created once (the first session); a new session reuses them.
     auto t = loop_->add_timer(1h, 1h, [this](std::uint64_t) { service_engine(); });
@@ -326,8 +324,7 @@ Expected<std::string, StartupError> Daemon::next_session(NextSession cause) {
   std::string old = session_.path;
   // A new night: the clock state in force when the held request was sent (the one its sample
   // was screened by), so that the new capture gates it as it was gated live.
-  const std::optional<ClockState> clock_state =
-      clock_rec_.last_written() ? clock_rec_.last_written() : clock_now_;
+  const std::optional<ClockState> clock_state = clock_.state_for_next_night();
   splitting_ = night;  // the cut's own records bypass the night boundary
   end_session();
   if (auto s = start_session(true); !s) {
@@ -426,25 +423,9 @@ void Daemon::LoopSink::on_link_reset() {
   d.stats_builder_->events().on_link_reset();
 }
 
-UtcNs Daemon::tag_now() {
-  const auto r = step_detector_.read(time_src_);
-  if (r.step) on_clock_step(*r.step);
-  return r.t;
-}
-
-void Daemon::on_clock_step(const ClockStep& step) {
-  spdlog::warn(
-      "clock step: the system clock moved by {:+.3f} s against the monotonic clock (now {}, "
-      "expected {}; clock.step_threshold_s = {}): a new clock segment begins, the night's "
-      "figures are computed per segment (docs/clock.md)",
-      step.step_s, format_utc_iso(step.now), format_utc_iso(step.expected),
-      cfg_.clock.step_threshold_s);
-  emit_event(ClockStepEvent{step.step_s, step.expected.ns});
-}
-
 void Daemon::emit_event(const CaptureEvent& ev) {
   CaptureRecord r;
-  r.t_ns = tag_now().ns;
+  r.t_ns = clock_.tag_now().ns;
   r.dir = CaptureRecord::Dir::ev;
   r.type = "ev";
   r.text = format_event(ev);
@@ -462,7 +443,7 @@ IoResult<UtcNs> Daemon::send_request(std::span<const std::uint8_t> wire) {
     return Unexpected{w.error()};
   }
   CaptureRecord r;
-  r.t_ns = tag_now().ns;  // the time tag: right after the write returned
+  r.t_ns = clock_.tag_now().ns;  // the time tag: right after the write returned
   r.dir = CaptureRecord::Dir::tx;
   r.type = "tx";
   r.bytes.assign(wire.begin(), wire.end());
@@ -504,7 +485,7 @@ void Daemon::on_port_event(IoEvents ev) {
     const auto r = port_->read_some(buf);
     if (r.status == ReadResult::Status::data) {
       CaptureRecord rec;
-      rec.t_ns = tag_now().ns;
+      rec.t_ns = clock_.tag_now().ns;
       rec.dir = CaptureRecord::Dir::rx;
       rec.type = "rx";
       rec.bytes.assign(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(r.bytes));
@@ -596,57 +577,6 @@ void Daemon::rearm_engine_timer() {
                            std::chrono::duration_cast<std::chrono::nanoseconds>(delay), 1h);
 }
 
-void Daemon::check_clock(bool force) {
-  (void)tag_now();  // a step is seen within a check interval even while nothing is recorded
-  auto st = clock_src_.read();
-  if (!st) {
-    ++counters_.clock_read_errors;
-    if (!clock_error_logged_) {
-      clock_error_logged_ = true;
-      spdlog::error("cannot read the clock state: {}", st.error().message);
-    }
-    return;
-  }
-  clock_error_logged_ = false;
-  const auto now = std::chrono::steady_clock::now();
-  if (force) clock_rec_.reset();
-  clock_now_ = st.value();
-  if (clock_rec_.should_record(st.value(), now)) {
-    ++counters_.clock_events;
-    emit_event(ClockEvent{st.value()});
-  }
-  log_clock_state(st.value(), force);
-}
-
-void Daemon::log_clock_state(const ClockState& st, bool force) {
-  // Where to look and what to change, in every warning: the log may be all a person reads.
-  static constexpr std::string_view kWhatToDo =
-      "discipline the clock with chrony + gpsd + PPS (docs/clock.md), or relax the rule "
-      "(clock.require_sync, clock.max_error_s)";
-  const auto now = std::chrono::steady_clock::now();
-  switch (clock_warning_.update(clock_ok(st, cfg_.clock), now, force)) {
-    case ClockWarningSchedule::Say::nothing:
-      return;
-    case ClockWarningSchedule::Say::ok:
-      spdlog::info("clock: synchronised={} esterror={} s: samples accepted", st.synchronised,
-                   st.esterror_s);
-      return;
-    case ClockWarningSchedule::Say::warn:
-      spdlog::warn("clock: synchronised={} esterror={} s: samples are rejected (clock); {}",
-                   st.synchronised, st.esterror_s, kWhatToDo);
-      return;
-    case ClockWarningSchedule::Say::warn_again: {
-      const auto failing = clock_warning_.failing_for(now).value_or(std::chrono::nanoseconds{0});
-      spdlog::warn(
-          "clock: still failing the rule after {:.0f} min (synchronised={} esterror={} s): "
-          "samples are rejected (clock); {}",
-          std::chrono::duration<double>(failing).count() / 60.0, st.synchronised, st.esterror_s,
-          kWhatToDo);
-      return;
-    }
-  }
-}
-
 void Daemon::check_silence() {
   const auto ev = silence_.update(front_->link().replies, std::chrono::steady_clock::now());
   if (!ev) return;
@@ -693,16 +623,6 @@ void Daemon::log_capture_loss() {
       c.last_errno != 0 ? errno_description(c.last_errno) + " (" + errno_name(c.last_errno) + ")"
                         : std::string("backlog full"),
       capture_->path());
-}
-
-void Daemon::check_pps() {
-  if (!pps_) return;
-  auto s = pps_->latest();
-  if (!s) {
-    pps_error_ = s.error().message;
-    return;
-  }
-  if (s.value()) pps_last_ = s.value();
 }
 
 void Daemon::housekeeping() {
@@ -883,7 +803,7 @@ int Daemon::run() {
   });
   add(seconds_ns(cfg_.clock.check_interval_s), [this](std::uint64_t) {
     check_clock(false);
-    check_pps();
+    clock_.check_pps();
   });
   add(1s, [this](std::uint64_t) { housekeeping(); });
   if (const auto wd = systemd::watchdog_interval(); wd && wd->count() > 0) {

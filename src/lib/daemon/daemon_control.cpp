@@ -123,23 +123,24 @@ void Daemon::add_acquisition_status(nlohmann::json& j) const {
 
 void Daemon::add_clock_status(nlohmann::json& j) const {
   using nlohmann::json;
-  if (clock_now_) {
-    j["clock"] = {{"synchronised", clock_now_->synchronised},
-                  {"ok", clock_ok(*clock_now_, cfg_.clock)},
-                  {"state", std::string(clock_state_name(clock_now_->state))},
-                  {"esterror_s", clock_now_->esterror_s},
-                  {"maxerror_s", clock_now_->maxerror_s},
-                  {"offset_s", clock_now_->offset_s},
-                  {"frequency_ppm", clock_now_->frequency_ppm},
-                  {"events_written", counters_.clock_events},
-                  {"read_errors", counters_.clock_read_errors}};
+  const auto& n = clock_.counters();
+  if (const auto& st = clock_.latest()) {
+    j["clock"] = {{"synchronised", st->synchronised},
+                  {"ok", clock_ok(*st, cfg_.clock)},
+                  {"state", std::string(clock_state_name(st->state))},
+                  {"esterror_s", st->esterror_s},
+                  {"maxerror_s", st->maxerror_s},
+                  {"offset_s", st->offset_s},
+                  {"frequency_ppm", st->frequency_ppm},
+                  {"events_written", n.events_written},
+                  {"read_errors", n.read_errors}};
   } else {
-    j["clock"] = {{"ok", nullptr}, {"read_errors", counters_.clock_read_errors}};
+    j["clock"] = {{"ok", nullptr}, {"read_errors", n.read_errors}};
   }
   {
     // Clock steps seen by this process (clock_step.hpp), and the segments of this session.
-    const auto& last = step_detector_.last_step();
-    j["clock"]["steps"] = step_detector_.steps();
+    const auto& last = clock_.steps().last_step();
+    j["clock"]["steps"] = clock_.steps().steps();
     j["clock"]["step_threshold_s"] = cfg_.clock.step_threshold_s;
     j["clock"]["last_step_s"] = last ? json(last->step_s) : json(nullptr);
     j["clock"]["last_step_utc"] = last ? json(format_utc_iso(last->now)) : json(nullptr);
@@ -147,13 +148,13 @@ void Daemon::add_clock_status(nlohmann::json& j) const {
   if (cfg_.clock.pps_device.empty()) {
     j["pps"] = nullptr;
   } else {
-    j["pps"] = {
-        {"device", cfg_.clock.pps_device},
-        {"open", pps_ != nullptr},
-        {"error", pps_error_},
-        {"sequence", pps_last_ ? json(pps_last_->sequence) : json(nullptr)},
-        {"offset_s", pps_last_ ? json(pps_last_->offset_s) : json(nullptr)},
-        {"assert_utc", pps_last_ ? json(format_utc_iso(pps_last_->assert_time)) : json(nullptr)}};
+    const auto& p = clock_.pps_last();
+    j["pps"] = {{"device", cfg_.clock.pps_device},
+                {"open", clock_.pps_open()},
+                {"error", clock_.pps_error()},
+                {"sequence", p ? json(p->sequence) : json(nullptr)},
+                {"offset_s", p ? json(p->offset_s) : json(nullptr)},
+                {"assert_utc", p ? json(format_utc_iso(p->assert_time)) : json(nullptr)}};
   }
 }
 
