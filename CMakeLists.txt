@@ -152,7 +152,7 @@ nightsky_module(daemon
           ${L}/daemon/startup.cpp ${L}/daemon/journal_log.cpp ${L}/daemon/operator_warnings.cpp
           ${L}/daemon/worker_thread.cpp
           ${L}/daemon/stats_builder.cpp ${L}/daemon/state_dir_guard.cpp ${L}/daemon/clock_step.cpp
-          ${L}/daemon/mark_limiter.cpp ${L}/daemon/sessions_index.cpp
+          ${L}/daemon/mark_limiter.cpp ${L}/daemon/sessions_index.cpp ${L}/daemon/stats_publisher.cpp
   DEPENDS nightsky::config nightsky::control nightsky::pipeline spdlog::spdlog
   PRIVATE_DEPENDS PkgConfig::SERIALPORT Threads::Threads)
 

@@ -25,7 +25,9 @@
 
 namespace nightsky {
 
-class BackgroundWriter {
+/// What StatsPublisher needs of the writer: files queued, and the shape of their outcomes. The
+/// BackgroundWriter is the one nightskyd uses; a test may keep the files by hand.
+class FileJobs {
  public:
   /// Outcomes of one kind of job, cumulative.
   struct Counters {
@@ -39,11 +41,19 @@ class BackgroundWriter {
     Counters writes;   ///< write_file
     Counters outputs;  ///< write_output_file
   };
+  virtual ~FileJobs() = default;
+  /// write_file_atomic(path, content) (session.hpp), off the caller's thread.
+  virtual void write_file(std::string path, std::string content) = 0;
+  /// write_output(path, content) (core/safe_output.hpp) with permission bits `mode`.
+  virtual void write_output_file(std::string path, std::string content, unsigned mode) = 0;
+};
 
+class BackgroundWriter final : public FileJobs {
+ public:
   /// Starts the worker thread; fails only if the thread cannot be created.
   static IoResult<std::unique_ptr<BackgroundWriter>> start();
   /// Finishes the queued work, then joins the thread.
-  ~BackgroundWriter();
+  ~BackgroundWriter() override;
   BackgroundWriter(const BackgroundWriter&) = delete;
   BackgroundWriter& operator=(const BackgroundWriter&) = delete;
 
@@ -52,10 +62,10 @@ class BackgroundWriter {
   void sync_file(std::string path);
   /// write_file_atomic(path, content) (session.hpp). Replaces the content of a queued, not yet
   /// started write of the same path: only the latest document matters.
-  void write_file(std::string path, std::string content);
+  void write_file(std::string path, std::string content) override;
   /// write_output(path, content) (core/safe_output.hpp: a file outside the state directory, e.g.
   /// the Prometheus textfile) with permission bits `mode`. Merged like write_file.
-  void write_output_file(std::string path, std::string content, unsigned mode);
+  void write_output_file(std::string path, std::string content, unsigned mode) override;
   /// Blocks until all work queued before the call is done.
   void drain();
   Snapshot snapshot() const;

@@ -51,6 +51,7 @@
 #include "nightsky/daemon/sessions_index.hpp"
 #include "nightsky/daemon/startup.hpp"
 #include "nightsky/daemon/stats_builder.hpp"
+#include "nightsky/daemon/stats_publisher.hpp"
 #include "nightsky/pipeline/pipeline_front.hpp"
 
 namespace nightsky {
@@ -158,9 +159,9 @@ class Daemon final : public ControlHandler, private RequestPort {
   void log_capture_loss();  ///< at stop: records the capture could not take, counted
   void check_pps();
   void housekeeping();  ///< once a second: device path, watch lines
-  void write_stats();   ///< built off the loop, then queued to the background writer
-  void write_stats_document(const std::string& path, const StatsDocument& doc);
-  void collect_background();  ///< the background writer's outcomes: counters, logs
+  void write_stats();   ///< built off the loop, then published (publisher_)
+  /// The background writer's outcomes: counters and logs (publisher_).
+  void collect_background();
   void watchdog_tick();
   DaemonStatsFacts stats_facts() const;
   /// The stats document of now, built off the loop by stats_builder_; `done` runs in the loop
@@ -229,13 +230,9 @@ class Daemon final : public ControlHandler, private RequestPort {
   std::string node_at_last_attempt_;  ///< resolved device path at the last open attempt
   bool device_lost_pending_ = false;
   std::string device_lost_reason_;
-  bool disk_error_logged_ = false;
   std::unique_ptr<BackgroundWriter> writer_;  ///< fdatasync and stats.json, off the loop
-  bool stats_error_logged_ = false;  ///< a failed stats.json write was logged, no success since
-  bool sync_error_logged_ = false;   ///< the same for the capture's periodic fdatasync
-  std::uint64_t stats_failures_seen_ = 0, sync_failures_seen_ = 0;
-  bool export_error_logged_ = false;  ///< the same for [export] prometheus_textfile
-  std::uint64_t export_failures_seen_ = 0;
+  /// stats.json, the export and STATUS from each document; the writes' outcomes logged.
+  StatsPublisher publisher_;
   bool clock_error_logged_ = false;
   std::uint64_t watchdog_progress_mark_ = 0;
   DaemonCounters counters_;

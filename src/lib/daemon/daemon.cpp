@@ -19,7 +19,6 @@
 #include "nightsky/core/utf8.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
 #include "nightsky/daemon/session_catalog.hpp"
-#include "nightsky/pipeline/prometheus_text.hpp"
 #include "nightsky/pipeline/replay.hpp"
 
 namespace nightsky {
@@ -82,6 +81,9 @@ Daemon::Daemon(DaemonOptions opts)
       engine_(cfg_.acquisition, cfg_.tracker.protocol),
       clock_rec_(cfg_.clock),
       step_detector_(cfg_.clock.step_threshold_s),
+      publisher_(time_src_, StatsPublisher::Settings{cfg_.exports.prometheus_textfile,
+                                                     cfg_.daemon.stats_interval_s,
+                                                     cfg_.daemon.fsync_interval_s}),
       silence_(seconds_ns(cfg_.acquisition.silence_warning_s), SilenceMonitor::kStallGap),
       night_(cfg_, cfg_.session, cfg_.site),
       mark_limiter_(
@@ -432,18 +434,7 @@ void Daemon::collect_archives() {
 void Daemon::write_record(CaptureRecord rec) {
   if (!capture_) return;
   capture_->append(rec);
-  const auto& st = capture_->status();
-  if (!st.ok && !disk_error_logged_) {
-    disk_error_logged_ = true;
-    spdlog::error(
-        "capture {}: writing fails ({}); records are kept in memory (backlog {} bytes) "
-        "and written when possible; acquisition continues",
-        capture_->path(), errno_name(st.last_errno), st.backlog_bytes);
-  } else if (st.ok && disk_error_logged_) {
-    disk_error_logged_ = false;
-    spdlog::info("capture {}: writing again (dropped {} records)", capture_->path(),
-                 st.dropped_records);
-  }
+  publisher_.capture_status(capture_->path(), capture_->status());
   front_->on_record(rec);  // its events go to the boundary and the back (LoopSink)
 }
 
@@ -779,38 +770,13 @@ void Daemon::housekeeping() {
   collect_archives();
 }
 
-namespace {
-
-/// Logs the first failure of a stretch and the recovery, not every failure (style.md: repeated
-/// faults are logged rate-limited; on a full disk these fail at every interval).
-void report_outcome(const BackgroundWriter::Counters& c, std::uint64_t& seen_failed, bool& logged,
-                    std::string_view what, double retry_s) {
-  if (c.failed > seen_failed && !logged) {
-    logged = true;
-    spdlog::warn("{}: {} (retried every {} s; not logged again until it succeeds)", what,
-                 c.last_error, retry_s);
-  }
-  seen_failed = c.failed;
-  if (c.last_ok && logged) {
-    logged = false;
-    spdlog::info("{}: writing again ({} failures so far)", what, c.failed);
-  }
-}
-
-}  // namespace
-
 void Daemon::collect_background() {
-  const auto s = writer_->snapshot();
-  counters_.stats_writes = s.writes.done;
-  counters_.stats_write_errors = s.writes.failed;
-  counters_.capture_syncs = s.syncs.done;
-  counters_.capture_sync_errors = s.syncs.failed;
-  report_outcome(s.writes, stats_failures_seen_, stats_error_logged_, "stats.json",
-                 cfg_.daemon.stats_interval_s);
-  report_outcome(s.syncs, sync_failures_seen_, sync_error_logged_, "capture fdatasync",
-                 cfg_.daemon.fsync_interval_s);
-  report_outcome(s.outputs, export_failures_seen_, export_error_logged_,
-                 "export.prometheus_textfile", cfg_.daemon.stats_interval_s);
+  publisher_.collect(writer_->snapshot());
+  const auto& c = publisher_.counts();
+  counters_.stats_writes = c.stats_writes;
+  counters_.stats_write_errors = c.stats_write_errors;
+  counters_.capture_syncs = c.capture_syncs;
+  counters_.capture_sync_errors = c.capture_sync_errors;
 }
 
 DaemonStatsFacts Daemon::stats_facts() const {
@@ -868,33 +834,13 @@ void Daemon::write_stats() {
   // open when the document is ready).
   request_stats_document(
       true, [this, path = session_.stats_path()](const std::shared_ptr<const StatsDocument>& doc) {
-        if (doc) write_stats_document(path, *doc);
+        if (!doc) return;
+        using Device = StatsPublisher::Device;
+        publisher_.publish(*writer_, path, *doc,
+                           port_       ? Device::acquiring
+                           : stopping_ ? Device::stopping
+                                       : Device::lost);
       });
-}
-
-void Daemon::write_stats_document(const std::string& path, const StatsDocument& doc) {
-  const auto& j = doc.json;
-  // Written (fsync, rename, fsync of the directory) by the background writer: a slow disk
-  // must not hold up the loop. The outcome is collected in collect_background().
-  writer_->write_file(path, doc.file_text);
-  // The Prometheus textfile from the same document (docs/monitoring.md); outside the state
-  // directory, so by the safe-output rule. 0644: node-exporter runs as another user, and the
-  // unit's UMask=0027 would hide the file from it.
-  // The textfile and STATUS render the typed document (stats/stats_snapshot.hpp).
-  const StatsSnapshot snap = stats_from_json(j);
-  if (!cfg_.exports.prometheus_textfile.empty()) {
-    writer_->write_output_file(cfg_.exports.prometheus_textfile,
-                               format_prometheus_textfile(snap, realtime_now()), 0644);
-  }
-  std::string sigma = "n/a";
-  if (const auto& cb = snap.error_arcsec.cross_boresight.rms; cb && !std::isnan(*cb))
-    sigma = fmt::format("{:.3f}\"", *cb);
-  (void)systemd::status(fmt::format("{} samples accepted, cross-boresight sigma {}, verdict {}, {}",
-                                    snap.samples.accepted, sigma,
-                                    snap.verdict ? snap.verdict->result : std::string("none"),
-                                    port_       ? "acquiring"
-                                    : stopping_ ? "stopping"
-                                                : "device lost"));
 }
 
 void Daemon::watchdog_tick() {
