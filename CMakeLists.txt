@@ -153,6 +153,7 @@ nightsky_module(daemon
           ${L}/daemon/worker_thread.cpp
           ${L}/daemon/stats_builder.cpp ${L}/daemon/state_dir_guard.cpp ${L}/daemon/clock_step.cpp
           ${L}/daemon/mark_limiter.cpp ${L}/daemon/sessions_index.cpp ${L}/daemon/stats_publisher.cpp
+          ${L}/daemon/reconnect_schedule.cpp
   DEPENDS nightsky::config nightsky::control nightsky::pipeline spdlog::spdlog
   PRIVATE_DEPENDS PkgConfig::SERIALPORT Threads::Threads)
 

@@ -14,7 +14,8 @@
 // vanishing or pointing at another node): the port is closed, a LinkEvent (closed) record is
 // written and fed, and reopening is tried with back-off (1 s doubling to
 // 30 s); the path is also checked every second, and an attempt is made at once when it
-// reappears, so acquisition resumes within about a second of the device coming back.
+// reappears, so acquisition resumes within about a second of the device coming back. When to
+// try is ReconnectSchedule's decision (reconnect_schedule.hpp); the daemon opens and times.
 #pragma once
 
 #include "nightsky/daemon/layer.hpp"
@@ -44,6 +45,7 @@
 #include "nightsky/daemon/night_boundary.hpp"
 #include "nightsky/daemon/operator_warnings.hpp"
 #include "nightsky/daemon/pps_monitor.hpp"
+#include "nightsky/daemon/reconnect_schedule.hpp"
 #include "nightsky/daemon/request_engine.hpp"
 #include "nightsky/daemon/serial_port.hpp"
 #include "nightsky/daemon/session.hpp"
@@ -150,6 +152,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   void lose_device(const std::string& why);
   void try_reopen();
   void schedule_reopen(std::chrono::milliseconds delay);
+  void check_device_path();  ///< once a second: a vanished or changed path, a path back
   void service_engine();
   void rearm_engine_timer();
   void check_clock(bool force);
@@ -226,10 +229,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   std::unique_ptr<ControlServer> control_;
   TimerId engine_timer_ = 0;
   TimerId reopen_timer_ = 0;
-  std::chrono::milliseconds backoff_{1000};
-  std::string node_at_last_attempt_;  ///< resolved device path at the last open attempt
-  bool device_lost_pending_ = false;
-  std::string device_lost_reason_;
+  ReconnectSchedule reconnect_;               ///< when to try reopening a lost device
   std::unique_ptr<BackgroundWriter> writer_;  ///< fdatasync and stats.json, off the loop
   /// stats.json, the export and STATUS from each document; the writes' outcomes logged.
   StatsPublisher publisher_;

@@ -48,8 +48,6 @@ std::optional<std::string> unsupported_clock_date() {
   return std::nullopt;
 }
 
-constexpr std::chrono::milliseconds kBackoffFirst{1000};
-constexpr std::chrono::milliseconds kBackoffMax{30'000};
 constexpr std::size_t kReadBuffer = 4096;
 constexpr int kReadsPerEvent = 16;  ///< then yield to the loop (level-triggered: called again)
 /// Commands (batches of StatsBuilder::kBatch events) a resume's read may queue ahead of the
@@ -497,8 +495,7 @@ IoResult<UtcNs> Daemon::send_request(std::span<const std::uint8_t> wire) {
   auto w = port_->write_all(wire);
   if (!w) {
     if (is_device_gone(w.error().errno_value) || w.error().errno_value == ETIMEDOUT) {
-      device_lost_pending_ = true;
-      device_lost_reason_ = w.error().message;
+      reconnect_.defer_loss(w.error().message);
     }
     return Unexpected{w.error()};
   }
@@ -527,11 +524,11 @@ void Daemon::install_port(SerialPort port) {
   if (!w) {
     spdlog::error("cannot watch the port: {}", w.error().message);
     port_.reset();
-    schedule_reopen(backoff_);
+    schedule_reopen(reconnect_.backoff());
     return;
   }
   port_watch_ = w.value();
-  backoff_ = kBackoffFirst;
+  reconnect_.opened();
   emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
   silence_.start(front_->link().replies, std::chrono::steady_clock::now());
   engine_.start(std::chrono::steady_clock::now());
@@ -576,9 +573,7 @@ void Daemon::lose_device(const std::string& why) {
   ++counters_.device_losses;
   emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, why});
   spdlog::warn("device {} lost: {}; reopening with back-off", cfg_.acquisition.device, why);
-  backoff_ = kBackoffFirst;
-  node_at_last_attempt_ = node_of(cfg_.acquisition.device);
-  schedule_reopen(backoff_);
+  schedule_reopen(reconnect_.lost(node_of(cfg_.acquisition.device)));
 }
 
 void Daemon::schedule_reopen(std::chrono::milliseconds delay) {
@@ -593,14 +588,14 @@ void Daemon::schedule_reopen(std::chrono::milliseconds delay) {
 void Daemon::try_reopen() {
   if (port_) return;
   auto p = SerialPort::open(cfg_.acquisition.device, cfg_.acquisition.baud);
-  node_at_last_attempt_ = node_of(cfg_.acquisition.device);
+  std::string node = node_of(cfg_.acquisition.device);
   if (!p) {
     ++counters_.open_failures;
     spdlog::debug("reopen failed: {}", p.error().message);
-    backoff_ = std::min(backoff_ * 2, kBackoffMax);
-    schedule_reopen(backoff_);
+    schedule_reopen(reconnect_.attempt_failed(std::move(node)));
     return;
   }
+  reconnect_.attempt_succeeded(std::move(node));
   if (reopen_timer_ != 0) {
     loop_->cancel_timer(reopen_timer_);
     reopen_timer_ = 0;
@@ -610,11 +605,22 @@ void Daemon::try_reopen() {
   install_port(std::move(p.value()));
 }
 
+void Daemon::check_device_path() {
+  const auto c =
+      reconnect_.check_path(port_ ? std::optional<std::string>(port_node_) : std::nullopt,
+                            node_of(cfg_.acquisition.device));
+  if (c.what == ReconnectSchedule::PathCheck::Do::lose) {
+    lose_device(c.why);
+  } else if (c.what == ReconnectSchedule::PathCheck::Do::attempt) {
+    // The device came back (or the path names a new node): try now, not after the back-off.
+    try_reopen();
+  }
+}
+
 void Daemon::service_engine() {
   engine_.service(std::chrono::steady_clock::now(), *this);
-  if (device_lost_pending_) {
-    device_lost_pending_ = false;
-    lose_device(device_lost_reason_);
+  if (auto why = reconnect_.take_deferred_loss()) {
+    lose_device(*why);
     return;
   }
   if (ident_ != ident_logged_) {
@@ -747,17 +753,7 @@ void Daemon::check_pps() {
 }
 
 void Daemon::housekeeping() {
-  const std::string node = node_of(cfg_.acquisition.device);
-  if (port_) {
-    if (node.empty()) {
-      lose_device("device path vanished");
-    } else if (node != port_node_) {
-      lose_device("device path now names " + node);
-    }
-  } else if (!node.empty() && node != node_at_last_attempt_) {
-    // The device came back (or the path names a new node): try now, not after the back-off.
-    try_reopen();
-  }
+  check_device_path();
   if (port_) check_silence();
   // The back's counts for watch lines, in queue order; the watchers get their line with them.
   stats_builder_->query(true, [this](const BackCounts& c) {
