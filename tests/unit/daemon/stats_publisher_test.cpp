@@ -15,6 +15,7 @@
 #include "nightsky/core/json_text.hpp"
 #include "nightsky/pipeline/prometheus_text.hpp"
 #include "support/fake_sources.hpp"
+#include "support/fake_systemd.hpp"
 #include "support/log_capture.hpp"
 #include "support/stats_document.hpp"
 #include "support/temp_files.hpp"
@@ -207,6 +208,22 @@ TEST(StatsPublisher, StatusLineNamesTheFiguresAndTheDevice) {
             "1717 samples accepted, cross-boresight sigma n/a, verdict none, device lost");
   EXPECT_EQ(StatsPublisher::status_text(snap, StatsPublisher::Device::stopping),
             "1717 samples accepted, cross-boresight sigma n/a, verdict none, stopping");
+}
+
+TEST(StatsPublisher, PublishSendsSystemdTheStatusLineOfTheDocument) {
+  test::FakeSystemd systemd(test::temp_socket_path());
+  test::FakeTimeSource time;
+  KeptFileJobs jobs;
+  StatsPublisher p(time, publisher_settings());
+  const StatsDocument doc = publisher_document();
+  p.publish(jobs, "/s/stats.json", doc, StatsPublisher::Device::lost);
+  EXPECT_EQ(systemd.receive(),
+            "STATUS=1717 samples accepted, cross-boresight sigma 7.012\", verdict inconclusive, "
+            "device lost");
+  p.publish(jobs, "/s/stats.json", doc, StatsPublisher::Device::acquiring);
+  EXPECT_EQ(systemd.receive(),
+            "STATUS=1717 samples accepted, cross-boresight sigma 7.012\", verdict inconclusive, "
+            "acquiring");
 }
 
 TEST(StatsPublisher, ThroughTheBackgroundWriterAFailedExportIsLoggedOnceUntilItsDirectoryIsBack) {
