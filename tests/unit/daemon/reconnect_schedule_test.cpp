@@ -49,25 +49,27 @@ TEST(ReconnectSchedule, ALossAlwaysStartsFromOneSecond) {
   EXPECT_EQ(s.attempt_failed(""), milliseconds(2000));
 }
 
-TEST(ReconnectSchedule, AnOpenPortIsKeptWhileItsPathNamesItsNode) {
-  ReconnectSchedule s;
-  const auto c = s.check_path(std::string("/dev/pts/7"), "/dev/pts/7");
-  EXPECT_EQ(c.what, Do::nothing);
-  EXPECT_EQ(c.why, "");
-}
-
-TEST(ReconnectSchedule, AnOpenPortWhosePathVanishedIsLost) {
-  ReconnectSchedule s;
-  const auto c = s.check_path(std::string("/dev/pts/7"), "");
-  EXPECT_EQ(c.what, Do::lose);
-  EXPECT_EQ(c.why, "device path vanished");
-}
-
-TEST(ReconnectSchedule, AnOpenPortWhosePathNamesAnotherNodeIsLost) {
-  ReconnectSchedule s;
-  const auto c = s.check_path(std::string("/dev/pts/7"), "/dev/pts/9");
-  EXPECT_EQ(c.what, Do::lose);
-  EXPECT_EQ(c.why, "device path now names /dev/pts/9");
+TEST(ReconnectSchedule, AnOpenPortIsLostWhenItsPathVanishesOrNamesAnotherNode) {
+  struct Case {
+    std::string node_now;
+    Do what;
+    std::string why;
+  };
+  const std::vector<Case> cases = {
+      {"/dev/pts/7", Do::nothing, ""},
+      {"", Do::lose, "device path vanished"},
+      {"/dev/pts/9", Do::lose, "device path now names /dev/pts/9"},
+  };
+  for (const auto& c : cases) {
+    ReconnectSchedule s;
+    // Whatever the schedule saw before: an open port is judged by its own node.
+    for (int lost = 0; lost < 2; ++lost) {
+      const auto r = s.check_path(std::string("/dev/pts/7"), c.node_now);
+      EXPECT_EQ(r.what, c.what) << c.node_now;
+      EXPECT_EQ(r.why, c.why) << c.node_now;
+      (void)s.lost("/dev/pts/9");
+    }
+  }
 }
 
 TEST(ReconnectSchedule, WhileClosedAnAttemptIsMadeAtOnceWhenThePathReappears) {
