@@ -14,7 +14,8 @@
 // vanishing or pointing at another node): the port is closed, a LinkEvent (closed) record is
 // written and fed, and reopening is tried with back-off (1 s doubling to
 // 30 s); the path is also checked every second, and an attempt is made at once when it
-// reappears, so acquisition resumes within about a second of the device coming back.
+// reappears, so acquisition resumes within about a second of the device coming back. When to
+// try is ReconnectSchedule's decision (reconnect_schedule.hpp); the daemon opens and times.
 #pragma once
 
 #include "nightsky/daemon/layer.hpp"
@@ -45,12 +46,14 @@
 #include "nightsky/daemon/night_boundary.hpp"
 #include "nightsky/daemon/operator_warnings.hpp"
 #include "nightsky/daemon/pps_monitor.hpp"
+#include "nightsky/daemon/reconnect_schedule.hpp"
 #include "nightsky/daemon/request_engine.hpp"
 #include "nightsky/daemon/serial_port.hpp"
 #include "nightsky/daemon/session.hpp"
 #include "nightsky/daemon/sessions_index.hpp"
 #include "nightsky/daemon/startup.hpp"
 #include "nightsky/daemon/stats_builder.hpp"
+#include "nightsky/daemon/stats_publisher.hpp"
 #include "nightsky/pipeline/pipeline_front.hpp"
 
 namespace nightsky {
@@ -140,6 +143,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   void lose_device(const std::string& why);
   void try_reopen();
   void schedule_reopen(std::chrono::milliseconds delay);
+  void check_device_path();  ///< once a second: a vanished or changed path, a path back
   void service_engine();
   void rearm_engine_timer();
   void check_clock(bool force) { clock_.check(force, std::chrono::steady_clock::now()); }
@@ -147,9 +151,9 @@ class Daemon final : public ControlHandler, private RequestPort {
   void on_hangup(const SignalEvent& s);
   void log_capture_loss();  ///< at stop: records the capture could not take, counted
   void housekeeping();      ///< once a second: device path, watch lines
-  void write_stats();       ///< built off the loop, then queued to the background writer
-  void write_stats_document(const std::string& path, const StatsDocument& doc);
-  void collect_background();  ///< the background writer's outcomes: counters, logs
+  void write_stats();       ///< built off the loop, then published (publisher_)
+  /// The background writer's outcomes: counters and logs (publisher_).
+  void collect_background();
   void watchdog_tick();
   DaemonStatsFacts stats_facts() const;
   /// The stats document of now, built off the loop by stats_builder_; `done` runs in the loop
@@ -211,17 +215,10 @@ class Daemon final : public ControlHandler, private RequestPort {
   std::unique_ptr<ControlServer> control_;
   TimerId engine_timer_ = 0;
   TimerId reopen_timer_ = 0;
-  std::chrono::milliseconds backoff_{1000};
-  std::string node_at_last_attempt_;  ///< resolved device path at the last open attempt
-  bool device_lost_pending_ = false;
-  std::string device_lost_reason_;
-  bool disk_error_logged_ = false;
+  ReconnectSchedule reconnect_;               ///< when to try reopening a lost device
   std::unique_ptr<BackgroundWriter> writer_;  ///< fdatasync and stats.json, off the loop
-  bool stats_error_logged_ = false;  ///< a failed stats.json write was logged, no success since
-  bool sync_error_logged_ = false;   ///< the same for the capture's periodic fdatasync
-  std::uint64_t stats_failures_seen_ = 0, sync_failures_seen_ = 0;
-  bool export_error_logged_ = false;  ///< the same for [export] prometheus_textfile
-  std::uint64_t export_failures_seen_ = 0;
+  /// stats.json, the export and STATUS from each document; the writes' outcomes logged.
+  StatsPublisher publisher_;
   std::uint64_t watchdog_progress_mark_ = 0;
   DaemonCounters counters_;
   SilenceMonitor silence_;

@@ -19,7 +19,6 @@
 #include "nightsky/core/utf8.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
 #include "nightsky/daemon/session_catalog.hpp"
-#include "nightsky/pipeline/prometheus_text.hpp"
 #include "nightsky/pipeline/replay.hpp"
 
 namespace nightsky {
@@ -49,8 +48,6 @@ std::optional<std::string> unsupported_clock_date() {
   return std::nullopt;
 }
 
-constexpr std::chrono::milliseconds kBackoffFirst{1000};
-constexpr std::chrono::milliseconds kBackoffMax{30'000};
 constexpr std::size_t kReadBuffer = 4096;
 constexpr int kReadsPerEvent = 16;  ///< then yield to the loop (level-triggered: called again)
 /// Commands (batches of StatsBuilder::kBatch events) a resume's read may queue ahead of the
@@ -80,6 +77,9 @@ Daemon::Daemon(DaemonOptions opts)
     : opts_(std::move(opts)),
       cfg_(opts_.config),
       engine_(cfg_.acquisition, cfg_.tracker.protocol),
+      publisher_(time_src_, StatsPublisher::Settings{cfg_.exports.prometheus_textfile,
+                                                     cfg_.daemon.stats_interval_s,
+                                                     cfg_.daemon.fsync_interval_s}),
       silence_(seconds_ns(cfg_.acquisition.silence_warning_s), SilenceMonitor::kStallGap),
       night_(cfg_, cfg_.session, cfg_.site),
       mark_limiter_(
@@ -379,18 +379,7 @@ void Daemon::collect_archives() {
 void Daemon::write_record(CaptureRecord rec) {
   if (!capture_) return;
   capture_->append(rec);
-  const auto& st = capture_->status();
-  if (!st.ok && !disk_error_logged_) {
-    disk_error_logged_ = true;
-    spdlog::error(
-        "capture {}: writing fails ({}); records are kept in memory (backlog {} bytes) "
-        "and written when possible; acquisition continues",
-        capture_->path(), errno_name(st.last_errno), st.backlog_bytes);
-  } else if (st.ok && disk_error_logged_) {
-    disk_error_logged_ = false;
-    spdlog::info("capture {}: writing again (dropped {} records)", capture_->path(),
-                 st.dropped_records);
-  }
+  publisher_.capture_status(capture_->path(), capture_->status());
   front_->on_record(rec);  // its events go to the boundary and the back (LoopSink)
 }
 
@@ -437,8 +426,7 @@ IoResult<UtcNs> Daemon::send_request(std::span<const std::uint8_t> wire) {
   auto w = port_->write_all(wire);
   if (!w) {
     if (is_device_gone(w.error().errno_value) || w.error().errno_value == ETIMEDOUT) {
-      device_lost_pending_ = true;
-      device_lost_reason_ = w.error().message;
+      reconnect_.defer_loss(w.error().message);
     }
     return Unexpected{w.error()};
   }
@@ -467,11 +455,11 @@ void Daemon::install_port(SerialPort port) {
   if (!w) {
     spdlog::error("cannot watch the port: {}", w.error().message);
     port_.reset();
-    schedule_reopen(backoff_);
+    schedule_reopen(reconnect_.backoff());
     return;
   }
   port_watch_ = w.value();
-  backoff_ = kBackoffFirst;
+  reconnect_.opened();
   emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
   silence_.start(front_->link().replies, std::chrono::steady_clock::now());
   engine_.start(std::chrono::steady_clock::now());
@@ -516,9 +504,7 @@ void Daemon::lose_device(const std::string& why) {
   ++counters_.device_losses;
   emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, why});
   spdlog::warn("device {} lost: {}; reopening with back-off", cfg_.acquisition.device, why);
-  backoff_ = kBackoffFirst;
-  node_at_last_attempt_ = node_of(cfg_.acquisition.device);
-  schedule_reopen(backoff_);
+  schedule_reopen(reconnect_.lost(node_of(cfg_.acquisition.device)));
 }
 
 void Daemon::schedule_reopen(std::chrono::milliseconds delay) {
@@ -533,14 +519,14 @@ void Daemon::schedule_reopen(std::chrono::milliseconds delay) {
 void Daemon::try_reopen() {
   if (port_) return;
   auto p = SerialPort::open(cfg_.acquisition.device, cfg_.acquisition.baud);
-  node_at_last_attempt_ = node_of(cfg_.acquisition.device);
+  std::string node = node_of(cfg_.acquisition.device);
   if (!p) {
     ++counters_.open_failures;
     spdlog::debug("reopen failed: {}", p.error().message);
-    backoff_ = std::min(backoff_ * 2, kBackoffMax);
-    schedule_reopen(backoff_);
+    schedule_reopen(reconnect_.attempt_failed(std::move(node)));
     return;
   }
+  reconnect_.attempt_succeeded(std::move(node));
   if (reopen_timer_ != 0) {
     loop_->cancel_timer(reopen_timer_);
     reopen_timer_ = 0;
@@ -550,11 +536,22 @@ void Daemon::try_reopen() {
   install_port(std::move(p.value()));
 }
 
+void Daemon::check_device_path() {
+  const auto c =
+      reconnect_.check_path(port_ ? std::optional<std::string>(port_node_) : std::nullopt,
+                            node_of(cfg_.acquisition.device));
+  if (c.what == ReconnectSchedule::PathCheck::Do::lose) {
+    lose_device(c.why);
+  } else if (c.what == ReconnectSchedule::PathCheck::Do::attempt) {
+    // The device came back (or the path names a new node): try now, not after the back-off.
+    try_reopen();
+  }
+}
+
 void Daemon::service_engine() {
   engine_.service(std::chrono::steady_clock::now(), *this);
-  if (device_lost_pending_) {
-    device_lost_pending_ = false;
-    lose_device(device_lost_reason_);
+  if (auto why = reconnect_.take_deferred_loss()) {
+    lose_device(*why);
     return;
   }
   if (ident_ != ident_logged_) {
@@ -626,17 +623,7 @@ void Daemon::log_capture_loss() {
 }
 
 void Daemon::housekeeping() {
-  const std::string node = node_of(cfg_.acquisition.device);
-  if (port_) {
-    if (node.empty()) {
-      lose_device("device path vanished");
-    } else if (node != port_node_) {
-      lose_device("device path now names " + node);
-    }
-  } else if (!node.empty() && node != node_at_last_attempt_) {
-    // The device came back (or the path names a new node): try now, not after the back-off.
-    try_reopen();
-  }
+  check_device_path();
   if (port_) check_silence();
   // The back's counts for watch lines, in queue order; the watchers get their line with them.
   stats_builder_->query(true, [this](const BackCounts& c) {
@@ -649,38 +636,13 @@ void Daemon::housekeeping() {
   collect_archives();
 }
 
-namespace {
-
-/// Logs the first failure of a stretch and the recovery, not every failure (style.md: repeated
-/// faults are logged rate-limited; on a full disk these fail at every interval).
-void report_outcome(const BackgroundWriter::Counters& c, std::uint64_t& seen_failed, bool& logged,
-                    std::string_view what, double retry_s) {
-  if (c.failed > seen_failed && !logged) {
-    logged = true;
-    spdlog::warn("{}: {} (retried every {} s; not logged again until it succeeds)", what,
-                 c.last_error, retry_s);
-  }
-  seen_failed = c.failed;
-  if (c.last_ok && logged) {
-    logged = false;
-    spdlog::info("{}: writing again ({} failures so far)", what, c.failed);
-  }
-}
-
-}  // namespace
-
 void Daemon::collect_background() {
-  const auto s = writer_->snapshot();
-  counters_.stats_writes = s.writes.done;
-  counters_.stats_write_errors = s.writes.failed;
-  counters_.capture_syncs = s.syncs.done;
-  counters_.capture_sync_errors = s.syncs.failed;
-  report_outcome(s.writes, stats_failures_seen_, stats_error_logged_, "stats.json",
-                 cfg_.daemon.stats_interval_s);
-  report_outcome(s.syncs, sync_failures_seen_, sync_error_logged_, "capture fdatasync",
-                 cfg_.daemon.fsync_interval_s);
-  report_outcome(s.outputs, export_failures_seen_, export_error_logged_,
-                 "export.prometheus_textfile", cfg_.daemon.stats_interval_s);
+  publisher_.collect(writer_->snapshot());
+  const auto& c = publisher_.counts();
+  counters_.stats_writes = c.stats_writes;
+  counters_.stats_write_errors = c.stats_write_errors;
+  counters_.capture_syncs = c.capture_syncs;
+  counters_.capture_sync_errors = c.capture_sync_errors;
 }
 
 DaemonStatsFacts Daemon::stats_facts() const {
@@ -738,33 +700,13 @@ void Daemon::write_stats() {
   // open when the document is ready).
   request_stats_document(
       true, [this, path = session_.stats_path()](const std::shared_ptr<const StatsDocument>& doc) {
-        if (doc) write_stats_document(path, *doc);
+        if (!doc) return;
+        using Device = StatsPublisher::Device;
+        publisher_.publish(*writer_, path, *doc,
+                           port_       ? Device::acquiring
+                           : stopping_ ? Device::stopping
+                                       : Device::lost);
       });
-}
-
-void Daemon::write_stats_document(const std::string& path, const StatsDocument& doc) {
-  const auto& j = doc.json;
-  // Written (fsync, rename, fsync of the directory) by the background writer: a slow disk
-  // must not hold up the loop. The outcome is collected in collect_background().
-  writer_->write_file(path, doc.file_text);
-  // The Prometheus textfile from the same document (docs/monitoring.md); outside the state
-  // directory, so by the safe-output rule. 0644: node-exporter runs as another user, and the
-  // unit's UMask=0027 would hide the file from it.
-  // The textfile and STATUS render the typed document (stats/stats_snapshot.hpp).
-  const StatsSnapshot snap = stats_from_json(j);
-  if (!cfg_.exports.prometheus_textfile.empty()) {
-    writer_->write_output_file(cfg_.exports.prometheus_textfile,
-                               format_prometheus_textfile(snap, realtime_now()), 0644);
-  }
-  std::string sigma = "n/a";
-  if (const auto& cb = snap.error_arcsec.cross_boresight.rms; cb && !std::isnan(*cb))
-    sigma = fmt::format("{:.3f}\"", *cb);
-  (void)systemd::status(fmt::format("{} samples accepted, cross-boresight sigma {}, verdict {}, {}",
-                                    snap.samples.accepted, sigma,
-                                    snap.verdict ? snap.verdict->result : std::string("none"),
-                                    port_       ? "acquiring"
-                                    : stopping_ ? "stopping"
-                                                : "device lost"));
 }
 
 void Daemon::watchdog_tick() {
