@@ -77,7 +77,7 @@ target_compile_definitions(nightsky_core PUBLIC NIGHTSKY_VERSION="${PROJECT_VERS
 # The stats document as C++ values, with its one serialisation (stats/stats_snapshot.hpp): below
 # the pipeline that fills it and every reader (control, report, daemon) that renders it.
 nightsky_module(stats
-  SOURCES ${L}/stats/stats_snapshot.cpp
+  SOURCES ${L}/stats/daemon_status.cpp ${L}/stats/stats_snapshot.cpp
   DEPENDS nightsky::core nlohmann_json::nlohmann_json)
 nightsky_module(earth
   SOURCES ${L}/earth/aberration.cpp ${L}/earth/earth_orientation.cpp ${L}/earth/sun_position.cpp

@@ -2,7 +2,10 @@
 // daemon, start-up errors, control-socket requests.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "nightsky/core/exit_codes.hpp"
+#include "nightsky/stats/daemon_status.hpp"
 #include "support/daemon_harness.hpp"
 
 namespace nightsky::test {
@@ -151,6 +154,14 @@ TEST(DaemonFaults, SecondDaemonStartupErrorsAndSocketRequests) {
   EXPECT_EQ((*status)["id"], 42);
   EXPECT_EQ((*status)["version"], NIGHTSKY_VERSION);
   EXPECT_FALSE((*status)["device"]["identification"].get<std::string>().empty());
+  {  // the typed status (stats/daemon_status.hpp) reads a real reply and writes the same text
+    nlohmann::json doc = *status;
+    doc.erase("id");
+    const DaemonStatus typed = status_from_json(doc);
+    EXPECT_EQ(to_json(typed).dump(), doc.dump());
+    EXPECT_TRUE(typed.device.open);
+    EXPECT_EQ(typed.session.dir, std::filesystem::canonical(rig.state + "/current").string());
+  }
   auto mark = rig.request("mark focus adjusted");
   ASSERT_TRUE(mark);
   EXPECT_EQ((*mark)["class"], "ok");

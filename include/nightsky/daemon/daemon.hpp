@@ -52,6 +52,7 @@
 #include "nightsky/daemon/startup.hpp"
 #include "nightsky/daemon/stats_builder.hpp"
 #include "nightsky/pipeline/pipeline_front.hpp"
+#include "nightsky/stats/daemon_status.hpp"
 
 namespace nightsky {
 
@@ -170,16 +171,15 @@ class Daemon final : public ControlHandler, private RequestPort {
   /// Starts stats_builder_ (once) and watches its descriptor.
   Expected<void, StartupError> start_stats_builder();
   /// The status document of now without what the back holds (add_back_status).
-  nlohmann::json status_document() const;
+  DaemonStatus status_document() const;
   /// The back's part of status (samples, clock segments), from the counts of the same instant.
-  static void add_back_status(nlohmann::json& j, const BackCounts& c);
+  static void add_back_status(DaemonStatus& s, const BackCounts& c);
   /// The status document's parts: the device and the link, the request engine and the
-  /// tracker's silence, the clock (steps, PPS), and what the daemon writes (session, capture,
-  /// socket).
-  void add_device_status(nlohmann::json& j) const;
-  void add_acquisition_status(nlohmann::json& j) const;
-  void add_clock_status(nlohmann::json& j) const;
-  void add_output_status(nlohmann::json& j) const;
+  /// tracker-silence warning, the kernel clock, steps and PPS, the session, capture and socket.
+  void add_device_status(DaemonStatus& s) const;
+  void add_acquisition_status(DaemonStatus& s) const;
+  void add_clock_status(DaemonStatus& s) const;
+  void add_output_status(DaemonStatus& s) const;
   /// A watch line: the loop's facts of now and the back's latest counts (`watch` is answered
   /// at once by ControlServer, so its line uses the counts of housekeeping's latest query).
   nlohmann::json watch_line(const BackCounts& c) const;

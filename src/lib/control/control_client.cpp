@@ -5,6 +5,7 @@
 #include "nightsky/core/utf8.hpp"
 
 #include "nightsky/control/stats_text.hpp"
+#include "nightsky/stats/daemon_status.hpp"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -21,7 +22,6 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
-#include <initializer_list>
 #include <map>
 #include <string_view>
 #include <utility>
@@ -170,41 +170,12 @@ std::string format_status_text(const nlohmann::json& reply) {
 
 namespace {
 
-/// j[k0][k1]... or null when any step is missing (a const document must not meet a missing key).
-const nlohmann::json& at(const nlohmann::json& j, std::initializer_list<const char*> path) {
-  static const nlohmann::json null_json;
-  const nlohmann::json* v = &j;
-  for (const char* k : path) {
-    if (!v->is_object()) return null_json;
-    const auto it = v->find(k);
-    if (it == v->end()) return null_json;
-    v = &*it;
-  }
-  return *v;
-}
-
-std::string str(const nlohmann::json& v, const std::string& fallback = "-") {
-  if (v.is_string() && !v.get<std::string>().empty()) return sanitize_utf8(v.get<std::string>());
-  return fallback;
-}
-
 /// The first `max_bytes` of UTF-8 text `s`, not cutting a character in two.
 std::string utf8_prefix(const std::string& s, std::size_t max_bytes) {
   if (s.size() <= max_bytes) return s;
   std::size_t cut = max_bytes;
   while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;
   return s.substr(0, cut);
-}
-
-std::uint64_t u64(const nlohmann::json& v) {
-  return v.is_number_unsigned() || v.is_number_integer() ? v.get<std::uint64_t>() : 0;
-}
-
-std::string number(const nlohmann::json& v, const char* f) {
-  if (!v.is_number()) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v.get<double>());
-  return buf;
 }
 
 /// "0.4 s", "3 min 12 s", "2 h 05 min".
@@ -240,25 +211,24 @@ void row(std::string& s, const char* label, const std::string& value) {
   s += '\n';
 }
 
-/// The tracker-silence line (operator_warnings.hpp), when the status carries it: silent now
-/// (for how long, since when by this host's clock), else how many silences were warned about.
-std::optional<std::string> silence_text(const nlohmann::json& acq) {
-  const auto& silent = at(acq, {"tracker_silent"});
-  if (!silent.is_boolean()) return std::nullopt;  // a daemon without the warning
-  const std::uint64_t warnings = u64(at(acq, {"silence_warnings"}));
-  const std::string threshold = number(at(acq, {"silence_warning_s"}), "%g") + " s";
+std::string number(const std::optional<double>& v, const char* f);
+
+/// The tracker-silence line (operator_warnings.hpp): silent now (for how long, since when by
+/// this host's clock), else how many silences were warned about.
+std::string silence_text(const StatusAcquisition& acq) {
+  const std::uint64_t warnings = acq.silence_warnings;
+  const std::string threshold = number(acq.silence_warning_s, "%g") + " s";
   const std::string count = std::to_string(warnings) + (warnings == 1 ? " silence" : " silences");
-  if (silent != true) {
+  if (!acq.tracker_silent) {
     return warnings == 0 ? "answering (no silence over " + threshold + ")"
                          : "answering; " + count + " over " + threshold + " this run";
   }
   std::string t = "SILENT";
-  const auto& for_s = at(acq, {"tracker_silent_s"});
-  if (for_s.is_number()) {
-    t += " for " + duration_text(for_s.get<double>());
+  if (const auto& for_s = acq.tracker_silent_s) {
+    t += " for " + duration_text(*for_s);
     timespec now{};
     ::clock_gettime(CLOCK_REALTIME, &now);
-    const auto since = static_cast<std::time_t>(now.tv_sec - std::llround(for_s.get<double>()));
+    const auto since = static_cast<std::time_t>(now.tv_sec - std::llround(*for_s));
     std::tm tm{};
     char buf[32];
     if (::gmtime_r(&since, &tm) != nullptr && std::strftime(buf, sizeof buf, "%H:%M:%SZ", &tm) > 0)
@@ -267,79 +237,71 @@ std::optional<std::string> silence_text(const nlohmann::json& acq) {
   return t + " (no valid reply; warned after " + threshold + "; " + count + " this run)";
 }
 
-/// The daemon, its device and the link's counts.
-void daemon_rows(std::string& s, const nlohmann::json& st) {
-  row(s, "Daemon",
-      "nightskyd " + str(at(st, {"version"})) + ", pid " + std::to_string(u64(at(st, {"pid"}))) +
-          ", up " +
-          (at(st, {"uptime_s"}).is_number() ? duration_text(at(st, {"uptime_s"}).get<double>())
-                                            : std::string("-")));
+std::string text_or(const std::string& v, const std::string& fallback = "-");
 
-  const auto& dev = at(st, {"device"});
-  std::string device = str(at(dev, {"path"}));
-  if (at(dev, {"open"}) == true) {
-    const std::string node = str(at(dev, {"node"}), "");
-    if (!node.empty() && node != device) device += " -> " + node;
+/// The daemon, its device and the link's counts.
+void daemon_rows(std::string& s, const DaemonStatus& st) {
+  row(s, "Daemon",
+      "nightskyd " + text_or(st.version) + ", pid " + std::to_string(st.pid) + ", up " +
+          duration_text(st.uptime_s));
+
+  const StatusDevice& dev = st.device;
+  std::string device = text_or(dev.path);
+  if (dev.open) {
+    if (!dev.node.empty() && dev.node != dev.path) device += " -> " + sanitize_utf8(dev.node);
     device += ", open";
-    const std::string ident = str(at(dev, {"identification"}), "");
-    if (!ident.empty()) device += ", \"" + ident + "\"";
+    if (!dev.identification.empty()) device += ", \"" + sanitize_utf8(dev.identification) + "\"";
   } else {
-    device += ", NOT OPEN (" + std::to_string(u64(at(dev, {"open_failures"}))) + " open failures)";
+    device += ", NOT OPEN (" + std::to_string(dev.open_failures) + " open failures)";
   }
-  device += ", " + std::to_string(u64(at(dev, {"reconnects"}))) + " reconnects";
+  device += ", " + std::to_string(dev.reconnects) + " reconnects";
   row(s, "Device", device);
 
-  const auto& link = at(st, {"link"});
+  const StatusLink& link = st.link;
   row(s, "Link",
-      std::to_string(u64(at(link, {"requests"}))) + " requests, " +
-          std::to_string(u64(at(link, {"replies"}))) + " replies, " +
-          std::to_string(u64(at(link, {"timeouts"}))) + " timeouts, " +
-          std::to_string(u64(at(link, {"crc_errors"}))) + " CRC errors, " +
-          std::to_string(u64(at(link, {"bad_frames"}))) + " bad frames");
+      std::to_string(link.requests) + " requests, " + std::to_string(link.replies) + " replies, " +
+          std::to_string(link.timeouts) + " timeouts, " + std::to_string(link.crc_errors) +
+          " CRC errors, " + std::to_string(link.bad_frames) + " bad frames");
 }
 
 /// The last reply, a silent tracker and the clock.
-void acquisition_rows(std::string& s, const nlohmann::json& st) {
-  const auto& acq = at(st, {"acquisition"});
+void acquisition_rows(std::string& s, const DaemonStatus& st) {
+  const StatusAcquisition& acq = st.acquisition;
   std::string last = "none yet";
-  if (at(acq, {"last_reply_age_s"}).is_number())
-    last = duration_text(at(acq, {"last_reply_age_s"}).get<double>()) + " ago";
+  if (acq.last_reply_age_s) last = duration_text(*acq.last_reply_age_s) + " ago";
   row(s, "Last reply",
-      last + " (" + str(at(acq, {"phase"})) + ", every " +
-          number(at(acq, {"poll_interval_s"}), "%g") + " s, " +
-          std::to_string(u64(at(acq, {"slots_missed"}))) + " slots missed)");
-  if (const auto silence = silence_text(acq)) row(s, "Tracker", *silence);
+      last + " (" + text_or(acq.phase) + ", every " + number(acq.poll_interval_s, "%g") + " s, " +
+          std::to_string(acq.slots_missed) + " slots missed)");
+  row(s, "Tracker", silence_text(acq));
 
-  const auto& clk = at(st, {"clock"});
+  const StatusClock& clk = st.clock;
   std::string clock;
-  if (at(clk, {"synchronised"}).is_boolean()) {
-    clock = at(clk, {"synchronised"}) == true ? "synchronised" : "NOT synchronised";
-    clock += " (" + str(at(clk, {"state"})) + "), estimated error " +
-             number(at(clk, {"esterror_s"}), "%.3g") + " s, max " +
-             number(at(clk, {"maxerror_s"}), "%.3g") + " s";
-    if (at(clk, {"ok"}) == false) clock += ": samples rejected (clock)";
+  if (clk.synchronised) {
+    clock = *clk.synchronised ? "synchronised" : "NOT synchronised";
+    clock += " (" + text_or(clk.state.value_or("")) + "), estimated error " +
+             number(clk.esterror_s, "%.3g") + " s, max " + number(clk.maxerror_s, "%.3g") + " s";
+    if (clk.ok == false) clock += ": samples rejected (clock)";
   } else {
-    clock = "state unknown (" + std::to_string(u64(at(clk, {"read_errors"}))) + " read errors)";
+    clock = "state unknown (" + std::to_string(clk.read_errors) + " read errors)";
   }
   row(s, "Clock", clock);
 }
 
 /// The session, its directory and its capture.
-void session_rows(std::string& s, const nlohmann::json& st) {
-  const std::string dir = str(at(st, {"session", "dir"}), "");
+void session_rows(std::string& s, const DaemonStatus& st) {
+  const std::string& dir = st.session.dir;
   const std::string id = dir.empty() ? "-" : dir.substr(dir.find_last_of('/') + 1);
-  std::string session = id;
+  std::string session = sanitize_utf8(id);
   if (const std::string t = session_start(id); !t.empty()) session += ", started " + t;
-  if (at(st, {"session", "resumed"}) == true) session += ", resumed";
+  if (st.session.resumed) session += ", resumed";
   row(s, "Session", session);
-  row(s, "Directory", dir.empty() ? "-" : dir);
-  const auto& cap = at(st, {"capture"});
-  if (cap.is_object()) {
-    std::string c = std::to_string(u64(at(cap, {"records"}))) + " records, ";
-    c += at(cap, {"ok"}) == false ? "WRITE FAILING" : "ok";
-    c += ", backlog " + std::to_string(u64(at(cap, {"backlog_bytes"}))) + " B";
-    if (u64(at(cap, {"dropped_records"})) > 0)
-      c += ", " + std::to_string(u64(at(cap, {"dropped_records"}))) + " records dropped";
+  row(s, "Directory", text_or(dir));
+  if (const auto& cap = st.capture) {
+    std::string c = std::to_string(cap->records) + " records, ";
+    c += cap->ok ? "ok" : "WRITE FAILING";
+    c += ", backlog " + std::to_string(cap->backlog_bytes) + " B";
+    if (cap->dropped_records > 0)
+      c += ", " + std::to_string(cap->dropped_records) + " records dropped";
     row(s, "Capture", c);
   }
 }
@@ -355,7 +317,7 @@ std::string number(double v, const char* f) {
   return number(std::optional<double>(v), f);
 }
 
-std::string text_or(const std::string& v, const std::string& fallback = "-") {
+std::string text_or(const std::string& v, const std::string& fallback) {
   return v.empty() ? fallback : sanitize_utf8(v);
 }
 
@@ -419,20 +381,24 @@ void stats_rows(std::string& s, const nlohmann::json& doc) {
 
 std::string format_status_summary(const nlohmann::json& status_reply,
                                   const nlohmann::json& stats_reply) {
-  const nlohmann::json& st = payload(status_reply);
   const nlohmann::json& stats = stats_reply.is_object() ? stats_document(stats_reply) : stats_reply;
   std::string s;
-
-  daemon_rows(s, st);
-  acquisition_rows(s, st);
-  session_rows(s, st);
+  std::optional<DaemonStatus> st;
+  try {
+    st = status_from_json(payload(status_reply));
+  } catch (const DaemonStatusError& e) {
+    row(s, "Daemon", std::string("- (") + e.what() + ")");
+  }
+  if (st) {
+    daemon_rows(s, *st);
+    acquisition_rows(s, *st);
+    session_rows(s, *st);
+  }
   stats_rows(s, stats);
-  const auto& sock = at(st, {"socket"});
-  if (sock.is_object())
+  if (st && st->socket)
     row(s, "Socket",
-        std::to_string(u64(at(sock, {"clients"}))) + " clients, " +
-            std::to_string(u64(at(sock, {"watchers"}))) + " watchers, " +
-            std::to_string(u64(at(sock, {"requests"}))) + " requests");
+        std::to_string(st->socket->clients) + " clients, " + std::to_string(st->socket->watchers) +
+            " watchers, " + std::to_string(st->socket->requests) + " requests");
   return sanitize_utf8(s);
 }
 

@@ -40,163 +40,155 @@ nlohmann::json Daemon::watch_line(const BackCounts& c) const {
   return j;
 }
 
-nlohmann::json Daemon::status_document() const {
-  nlohmann::json j;
-  j["class"] = "status";
-  j["version"] = NIGHTSKY_VERSION;
-  j["pid"] = static_cast<long long>(::getpid());
-  j["uptime_s"] =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
-  add_device_status(j);
-  add_acquisition_status(j);
-  j["signals"] = {{"hangups", counters_.hangups}};
-  add_clock_status(j);
-  add_output_status(j);
-  return j;
+DaemonStatus Daemon::status_document() const {
+  DaemonStatus s;
+  s.version = NIGHTSKY_VERSION;
+  s.pid = static_cast<std::int64_t>(::getpid());
+  s.uptime_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  add_device_status(s);
+  add_acquisition_status(s);
+  s.signals.hangups = counters_.hangups;
+  add_clock_status(s);
+  add_output_status(s);
+  return s;
 }
 
-void Daemon::add_back_status(nlohmann::json& j, const BackCounts& c) {
+void Daemon::add_back_status(DaemonStatus& s, const BackCounts& c) {
   // Counts, not summary(): that computes every figure and window; status must stay cheap.
-  j["samples"] = {{"accepted", c.accepted},
-                  {"current_segment_accepted", c.current_segment_accepted}};
-  j["clock"]["segments"] = c.clock_steps + 1;
-  j["clock"]["headline_segment"] = c.headline_segment;
+  s.samples = {.accepted = c.accepted, .current_segment_accepted = c.current_segment_accepted};
+  s.clock.segments = c.clock_steps + 1;
+  s.clock.headline_segment = c.headline_segment;
 }
 
-void Daemon::add_device_status(nlohmann::json& j) const {
+void Daemon::add_device_status(DaemonStatus& s) const {
+  StatusDevice& d = s.device;
+  d.path = cfg_.acquisition.device;
+  d.open = port_.has_value();
+  if (port_) {
+    d.node = port_node_;
+    d.description = describe(port_->info());
+  }
+  d.identification = ident_;
+  d.reconnects = counters_.reconnects;
+  d.losses = counters_.device_losses;
+  d.open_failures = counters_.open_failures;
   const auto& l = front_->link();
-  j["device"] = {{"path", cfg_.acquisition.device},
-                 {"open", port_.has_value()},
-                 {"node", port_ ? port_node_ : std::string{}},
-                 {"description", port_ ? describe(port_->info()) : std::string{}},
-                 {"identification", ident_},
-                 {"reconnects", counters_.reconnects},
-                 {"losses", counters_.device_losses},
-                 {"open_failures", counters_.open_failures}};
-  j["link"] = {{"requests", l.requests},
-               {"replies", l.replies},
-               {"bad_frames", l.bad_frames},
-               {"crc_errors", l.crc_errors},
-               {"frames_ok", l.frames_ok},
-               {"bytes_rx", l.bytes_rx},
-               {"bytes_tx", l.bytes_tx},
-               {"solutions", l.solutions},
-               {"nacks", l.nacks},
-               {"timeouts", l.timeouts},
-               {"crc_rejections", l.crc_rejections}};
+  s.link = {.requests = l.requests,
+            .replies = l.replies,
+            .bad_frames = l.bad_frames,
+            .crc_errors = l.crc_errors,
+            .frames_ok = l.frames_ok,
+            .bytes_rx = l.bytes_rx,
+            .bytes_tx = l.bytes_tx,
+            .solutions = l.solutions,
+            .nacks = l.nacks,
+            .timeouts = l.timeouts,
+            .crc_rejections = l.crc_rejections};
 }
 
-void Daemon::add_acquisition_status(nlohmann::json& j) const {
-  using nlohmann::json;
+void Daemon::add_acquisition_status(DaemonStatus& s) const {
   const auto& e = engine_.counters();
-  j["acquisition"] = {
-      {"phase", std::string(to_string(engine_.phase()))},
-      {"poll_interval_s", cfg_.acquisition.poll_interval_s},
-      {"polls_sent", e.polls_sent},
-      {"slots_missed", e.slots_missed},
-      {"requests_sent", e.requests_sent},
-      {"timeouts_waited", e.timeouts},
-      {"send_errors", e.send_errors},
-      {"last_reply_latency_s",
-       engine_.last_reply_latency()
-           ? json(std::chrono::duration<double>(*engine_.last_reply_latency()).count())
-           : json(nullptr)},
-      {"last_reply_age_s", engine_.last_reply_at() ? json(std::chrono::duration<double>(
-                                                              std::chrono::steady_clock::now() -
-                                                              *engine_.last_reply_at())
-                                                              .count())
-                                                   : json(nullptr)}};
-  {
-    // Seconds since the last valid reply while the port is open (null while it is closed);
-    // tracker_silent: that passed acquisition.silence_warning_s and was warned about.
-    const auto silent = silence_.silent_for(std::chrono::steady_clock::now());
-    j["acquisition"]["tracker_silent_s"] =
-        silent ? json(std::chrono::duration<double>(*silent).count()) : json(nullptr);
-    j["acquisition"]["tracker_silent"] = silence_.warned();
-    j["acquisition"]["host_stalls"] = silence_.host_stalls();
-    j["acquisition"]["longest_host_stall_s"] =
-        std::chrono::duration<double>(silence_.longest_host_stall()).count();
-    j["acquisition"]["silence_warnings"] = silence_.warnings();
-    j["acquisition"]["silence_warning_s"] = cfg_.acquisition.silence_warning_s;
-  }
+  const auto now = std::chrono::steady_clock::now();
+  StatusAcquisition& a = s.acquisition;
+  a.phase = std::string(to_string(engine_.phase()));
+  a.poll_interval_s = cfg_.acquisition.poll_interval_s;
+  a.polls_sent = e.polls_sent;
+  a.slots_missed = e.slots_missed;
+  a.requests_sent = e.requests_sent;
+  a.timeouts_waited = e.timeouts;
+  a.send_errors = e.send_errors;
+  if (engine_.last_reply_latency())
+    a.last_reply_latency_s = std::chrono::duration<double>(*engine_.last_reply_latency()).count();
+  if (engine_.last_reply_at())
+    a.last_reply_age_s = std::chrono::duration<double>(now - *engine_.last_reply_at()).count();
+  // Seconds since the last valid reply while the port is open (null while it is closed);
+  // tracker_silent: that passed acquisition.silence_warning_s and was warned about.
+  if (const auto silent = silence_.silent_for(now))
+    a.tracker_silent_s = std::chrono::duration<double>(*silent).count();
+  a.tracker_silent = silence_.warned();
+  a.host_stalls = silence_.host_stalls();
+  a.longest_host_stall_s = std::chrono::duration<double>(silence_.longest_host_stall()).count();
+  a.silence_warnings = silence_.warnings();
+  a.silence_warning_s = cfg_.acquisition.silence_warning_s;
 }
 
-void Daemon::add_clock_status(nlohmann::json& j) const {
-  using nlohmann::json;
+void Daemon::add_clock_status(DaemonStatus& s) const {
+  StatusClock& c = s.clock;
   if (clock_now_) {
-    j["clock"] = {{"synchronised", clock_now_->synchronised},
-                  {"ok", clock_ok(*clock_now_, cfg_.clock)},
-                  {"state", std::string(clock_state_name(clock_now_->state))},
-                  {"esterror_s", clock_now_->esterror_s},
-                  {"maxerror_s", clock_now_->maxerror_s},
-                  {"offset_s", clock_now_->offset_s},
-                  {"frequency_ppm", clock_now_->frequency_ppm},
-                  {"events_written", counters_.clock_events},
-                  {"read_errors", counters_.clock_read_errors}};
-  } else {
-    j["clock"] = {{"ok", nullptr}, {"read_errors", counters_.clock_read_errors}};
+    c.synchronised = clock_now_->synchronised;
+    c.ok = clock_ok(*clock_now_, cfg_.clock);
+    c.state = std::string(clock_state_name(clock_now_->state));
+    c.esterror_s = clock_now_->esterror_s;
+    c.maxerror_s = clock_now_->maxerror_s;
+    c.offset_s = clock_now_->offset_s;
+    c.frequency_ppm = clock_now_->frequency_ppm;
+    c.events_written = counters_.clock_events;
   }
-  {
-    // Clock steps seen by this process (clock_step.hpp), and the segments of this session.
-    const auto& last = step_detector_.last_step();
-    j["clock"]["steps"] = step_detector_.steps();
-    j["clock"]["step_threshold_s"] = cfg_.clock.step_threshold_s;
-    j["clock"]["last_step_s"] = last ? json(last->step_s) : json(nullptr);
-    j["clock"]["last_step_utc"] = last ? json(format_utc_iso(last->now)) : json(nullptr);
+  c.read_errors = counters_.clock_read_errors;
+  // Clock steps seen by this process (clock_step.hpp); the segments of this session are the
+  // back's (add_back_status).
+  c.steps = step_detector_.steps();
+  c.step_threshold_s = cfg_.clock.step_threshold_s;
+  if (const auto& last = step_detector_.last_step()) {
+    c.last_step_s = last->step_s;
+    c.last_step_utc = format_utc_iso(last->now);
   }
-  if (cfg_.clock.pps_device.empty()) {
-    j["pps"] = nullptr;
-  } else {
-    j["pps"] = {
-        {"device", cfg_.clock.pps_device},
-        {"open", pps_ != nullptr},
-        {"error", pps_error_},
-        {"sequence", pps_last_ ? json(pps_last_->sequence) : json(nullptr)},
-        {"offset_s", pps_last_ ? json(pps_last_->offset_s) : json(nullptr)},
-        {"assert_utc", pps_last_ ? json(format_utc_iso(pps_last_->assert_time)) : json(nullptr)}};
+  if (!cfg_.clock.pps_device.empty()) {
+    StatusPps p;
+    p.device = cfg_.clock.pps_device;
+    p.open = pps_ != nullptr;
+    p.error = pps_error_;
+    if (pps_last_) {
+      p.sequence = pps_last_->sequence;
+      p.offset_s = pps_last_->offset_s;
+      p.assert_utc = format_utc_iso(pps_last_->assert_time);
+    }
+    s.pps = std::move(p);
   }
 }
 
-void Daemon::add_output_status(nlohmann::json& j) const {
-  j["session"] = {{"dir", session_.path},
-                  {"resumed", session_.resumed},
-                  {"stats_writes", counters_.stats_writes},
-                  {"stats_write_errors", counters_.stats_write_errors},
-                  {"new_nights", counters_.new_nights},
-                  {"archives_done", counters_.archives_done},
-                  {"archive_failures", counters_.archive_failures},
-                  {"archives_pending", archive_backlog_.size() + archiver_->pending()}};
+void Daemon::add_output_status(DaemonStatus& s) const {
+  s.session = {.dir = session_.path,
+               .resumed = session_.resumed,
+               .stats_writes = counters_.stats_writes,
+               .stats_write_errors = counters_.stats_write_errors,
+               .new_nights = counters_.new_nights,
+               .archives_done = counters_.archives_done,
+               .archive_failures = counters_.archive_failures,
+               .archives_pending = archive_backlog_.size() + archiver_->pending()};
   if (capture_) {
     const auto& c = capture_->status();
-    j["capture"] = {{"path", capture_->path()},
-                    {"ok", c.ok},
-                    {"backlog_bytes", c.backlog_bytes},
-                    {"last_errno", c.last_errno},
-                    {"records", c.records},
-                    {"bytes_written", c.bytes_written},
-                    {"write_errors", c.write_errors},
-                    {"dropped_records", c.dropped_records},
-                    {"syncs", counters_.capture_syncs},
-                    {"sync_errors", counters_.capture_sync_errors}};
+    s.capture = StatusCapture{.path = capture_->path(),
+                              .ok = c.ok,
+                              .backlog_bytes = c.backlog_bytes,
+                              .last_errno = c.last_errno,
+                              .records = c.records,
+                              .bytes_written = c.bytes_written,
+                              .write_errors = c.write_errors,
+                              .dropped_records = c.dropped_records,
+                              .syncs = counters_.capture_syncs,
+                              .sync_errors = counters_.capture_sync_errors};
   }
   if (control_) {
     const auto& c = control_->counters();
-    j["socket"] = {{"path", control_->path()},
-                   {"clients", control_->client_count()},
-                   {"watchers", control_->watcher_count()},
-                   {"requests", c.requests},
-                   {"error_replies", c.error_replies},
-                   {"dropped_slow", c.dropped_slow},
-                   {"dropped_stalled", c.dropped_stalled},
-                   {"rejected_too_many", c.rejected_too_many},
-                   {"rejected_reserved", c.rejected_reserved},
-                   {"oversize_replies", c.oversize_replies},
-                   {"marks_refused_rate", counters_.marks_refused_rate},
-                   {"marks_refused_budget", counters_.marks_refused_budget}};
+    StatusSocket k{.path = control_->path(),
+                   .clients = control_->client_count(),
+                   .watchers = control_->watcher_count(),
+                   .requests = c.requests,
+                   .error_replies = c.error_replies,
+                   .dropped_slow = c.dropped_slow,
+                   .dropped_stalled = c.dropped_stalled,
+                   .rejected_too_many = c.rejected_too_many,
+                   .rejected_reserved = c.rejected_reserved,
+                   .oversize_replies = c.oversize_replies,
+                   .marks_refused_rate = counters_.marks_refused_rate,
+                   .marks_refused_budget = counters_.marks_refused_budget,
+                   .sessions_index = std::nullopt};
     if (sessions_index_) {
       const auto ic = sessions_index_->counters();
-      j["socket"]["sessions_index"] = {{"scans", ic.scans}, {"stats_reads", ic.stats_reads}};
+      k.sessions_index = StatusSessionsIndex{.scans = ic.scans, .stats_reads = ic.stats_reads};
     }
+    s.socket = std::move(k);
   }
 }
 
@@ -207,9 +199,9 @@ bool Daemon::defer(const ControlRequest& request, const ControlClientInfo& /*cli
   switch (request.command) {
     case ControlCommand::status:
       // The loop's part now; the back's counts of the same instant come in queue order.
-      stats_builder_->query(false, [later, j = status_document()](const BackCounts& c) mutable {
-        add_back_status(j, c);
-        later.send(std::move(j));
+      stats_builder_->query(false, [later, s = status_document()](const BackCounts& c) mutable {
+        add_back_status(s, c);
+        later.send(to_json(s));
       });
       return true;
     case ControlCommand::stats:

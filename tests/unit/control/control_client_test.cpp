@@ -19,6 +19,7 @@
 #include "nightsky/control/sessions_text.hpp"
 #include "nightsky/control/stats_text.hpp"
 #include "nightsky/core/utf8.hpp"
+#include "support/status_reply.hpp"
 #include "support/temp_files.hpp"
 
 namespace {
@@ -165,30 +166,7 @@ TEST(CtlClient, ErrorMessage) {
   EXPECT_FALSE(ctl::error_message(json{{"class", "status"}}));
 }
 
-/// A status document as nightskyd sends it (daemon_control.cpp), acquiring, clock unsynchronised.
-json status_reply() {
-  return json::parse(R"({"class":"status","version":"0.9.0","pid":4242,"uptime_s":3725.0,
-    "device":{"path":"/dev/ttyUSB0","open":true,"node":"/dev/ttyUSB0","description":"FTDI",
-              "identification":"ST-16RT2 fw 3.1","reconnects":1,"losses":1,"open_failures":0},
-    "link":{"requests":3600,"replies":3590,"bad_frames":3,"crc_errors":2,"frames_ok":3590,
-            "bytes_rx":1,"bytes_tx":1,"solutions":3580,"nacks":0,"timeouts":10,
-            "crc_rejections":2},
-    "acquisition":{"phase":"polling","poll_interval_s":1.0,"polls_sent":3598,"slots_missed":0,
-                   "requests_sent":3600,"timeouts_waited":10,"send_errors":0,
-                   "last_reply_latency_s":0.031,"last_reply_age_s":0.4},
-    "samples":{"accepted":3500},
-    "clock":{"synchronised":false,"ok":false,"state":"unsynchronised","esterror_s":16.0,
-             "maxerror_s":16.0,"offset_s":0.0,"frequency_ppm":0.0,"events_written":2,
-             "read_errors":0},
-    "pps":null,
-    "session":{"dir":"/var/lib/nightsky/default/2026-12-13T12-34-56Z","resumed":true,
-               "stats_writes":10,"stats_write_errors":0},
-    "capture":{"path":"/x/capture","ok":true,"backlog_bytes":0,"last_errno":0,"records":7300,
-               "bytes_written":1,"write_errors":0,"dropped_records":0,"syncs":5,
-               "sync_errors":0},
-    "socket":{"path":"/run/nightsky/default/nightsky.sock","clients":1,"watchers":0,
-              "requests":12,"error_replies":0,"dropped_slow":0}})");
-}
+using test::status_reply;  // support/status_reply.hpp
 
 json committed_stats() {
   std::ifstream f(std::string(NIGHTSKY_TEST_DATA_DIR) + "/night-faults.expected.json");
@@ -251,7 +229,11 @@ TEST(CtlClient, StatusSummaryOfALostDeviceWithoutStats) {
   st["device"]["open"] = false;
   st["device"]["open_failures"] = 7;
   st["acquisition"]["last_reply_age_s"] = nullptr;
-  st["clock"] = {{"ok", nullptr}, {"read_errors", 3}};
+  for (const char* k : {"synchronised", "state", "esterror_s", "maxerror_s", "offset_s",
+                        "frequency_ppm", "events_written"})
+    st["clock"].erase(k);  // the clock not read yet
+  st["clock"]["ok"] = nullptr;
+  st["clock"]["read_errors"] = 3;
   const std::string text = ctl::format_status_summary(st, nullptr);
   EXPECT_NE(text.find("Device         : /dev/ttyUSB0, NOT OPEN (7 open failures)"),
             std::string::npos)
@@ -259,21 +241,22 @@ TEST(CtlClient, StatusSummaryOfALostDeviceWithoutStats) {
   EXPECT_NE(text.find("Last reply     : none yet"), std::string::npos) << text;
   EXPECT_NE(text.find("Clock          : state unknown (3 read errors)"), std::string::npos) << text;
   EXPECT_EQ(text.find("Samples"), std::string::npos) << text;
-  // A document missing everything still formats (no missing key dereferenced).
-  EXPECT_NE(ctl::format_status_summary(json{{"class", "status"}}, json::object()).find("Daemon"),
+  // A document missing everything still formats: one row naming the first missing key.
+  EXPECT_NE(ctl::format_status_summary(json{{"class", "status"}}, json::object())
+                .find("Daemon         : - (status document: `version` is missing)\n"),
             std::string::npos);
+  // A renamed key is named, not shown as "-".
+  json renamed = status_reply();
+  renamed["device"]["opened"] = renamed["device"]["open"];
+  renamed["device"].erase("open");
+  EXPECT_EQ(ctl::format_status_summary(renamed, nullptr),
+            "Daemon         : - (status document: `device.open` is missing)\n");
 }
 
 TEST(CtlClient, StatusSummaryShowsTheTrackerSilence) {
   const json stats = committed_stats();
   json st = status_reply();
-  // A daemon without the silence keys: no line for it.
-  EXPECT_EQ(ctl::format_status_summary(st, stats).find("Tracker"), std::string::npos);
-
-  st["acquisition"]["silence_warning_s"] = 10.0;
-  st["acquisition"]["tracker_silent"] = false;
-  st["acquisition"]["tracker_silent_s"] = 0.4;
-  st["acquisition"]["silence_warnings"] = 0;
+  // Answering (support/status_reply.hpp: not silent, no warning yet, threshold 10 s).
   std::string text = ctl::format_status_summary(st, stats);
   EXPECT_NE(text.find("Tracker        : answering (no silence over 10 s)\n"), std::string::npos)
       << text;
