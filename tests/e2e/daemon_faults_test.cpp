@@ -2,6 +2,11 @@
 // daemon, start-up errors, control-socket requests.
 #include <gtest/gtest.h>
 
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <filesystem>
 
 #include "nightsky/core/exit_codes.hpp"
@@ -176,12 +181,44 @@ TEST(DaemonFaults, SecondDaemonStartupErrorsAndSocketRequests) {
   ASSERT_EQ((*stats)["marks"].size(), 1u);
   EXPECT_EQ((*stats)["marks"][0]["text"], "focus adjusted");
   // new-session (we are the daemon's uid): a fresh session directory.
+  const std::uint64_t old_accepted = rig.accepted();  // > 5 (waited for above)
   auto ns = rig.request("new-session");
   ASSERT_TRUE(ns);
   EXPECT_EQ((*ns)["class"], "ok") << ns->dump();
   EXPECT_NE((*ns)["session"], (*ns)["previous"]);
   EXPECT_EQ(std::filesystem::canonical(rig.state + "/current").string(),
             (*ns)["session"].get<std::string>());
+  {  // a watch line right after new-session: the new session's counts, not the one before's
+    const auto line = rig.request("watch");
+    ASSERT_TRUE(line);
+    const DaemonWatch w = watch_from_json(*line);
+    const auto later = rig.request("status");
+    ASSERT_TRUE(later);
+    EXPECT_LE(w.accepted, (*later)["samples"]["accepted"].get<std::uint64_t>()) << line->dump();
+    EXPECT_LT(w.accepted, old_accepted) << line->dump();
+    // A watcher then gets a line a second (housekeeping's), of the same session.
+    const int fd = connect_control(rig.socket);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::send(fd, "watch\n", 6, MSG_NOSIGNAL), 6);
+    std::string buf;
+    const auto end = Clock::now() + 30s;
+    while (std::count(buf.begin(), buf.end(), '\n') < 2 && Clock::now() < end) {
+      pollfd p{fd, POLLIN, 0};
+      if (::poll(&p, 1, 100) <= 0) continue;
+      char chunk[4096];
+      const ssize_t n = ::read(fd, chunk, sizeof chunk);
+      if (n <= 0) break;
+      buf.append(chunk, static_cast<std::size_t>(n));
+    }
+    ::close(fd);
+    ASSERT_GE(std::count(buf.begin(), buf.end(), '\n'), 2) << buf;
+    const std::size_t nl = buf.find('\n');
+    const DaemonWatch first = watch_from_json(nlohmann::json::parse(buf.substr(0, nl)));
+    const DaemonWatch second =
+        watch_from_json(nlohmann::json::parse(buf.substr(nl + 1, buf.find('\n', nl + 1) - nl - 1)));
+    EXPECT_GE(second.accepted, first.accepted) << buf;
+    EXPECT_GE(second.t, first.t) << buf;
+  }
   ASSERT_TRUE(wait_until([&] { return rig.accepted() > 3; }, 120s));
   ASSERT_TRUE(rig.daemon.running());
   rig.daemon.signal(SIGTERM);

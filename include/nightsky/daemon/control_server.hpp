@@ -85,6 +85,7 @@ class DeferredReply {
   std::weak_ptr<bool> life_;
   std::uint64_t client_ = 0;
   std::optional<nlohmann::json> id_;
+  bool subscribes_ = false;  ///< a `watch`: a non-error reply makes the client a watcher
   std::shared_ptr<bool> done_ = std::make_shared<bool>(false);
 };
 
@@ -96,10 +97,10 @@ class ControlHandler {
   /// refusal). For `watch`, a non-error reply also subscribes the client to broadcast().
   /// An exception or a reply without "class" becomes an error reply; it never reaches the loop.
   virtual nlohmann::json handle(const ControlRequest& request, const ControlClientInfo& client) = 0;
-  /// Asked first (not for `watch`): true takes the request to be answered later through `later`
-  /// (then handle() is not called). Until that reply, the client's further requests wait, so its
-  /// replies stay in request order; other clients are served meanwhile. An exception counts as
-  /// false.
+  /// Asked first: true takes the request to be answered later through `later` (then handle()
+  /// is not called; for `watch`, a non-error later reply subscribes the client to broadcast()).
+  /// Until that reply, the client's further requests wait, so its replies stay in request order;
+  /// other clients are served meanwhile. An exception counts as false.
   virtual bool defer(const ControlRequest& /*request*/, const ControlClientInfo& /*client*/,
                      const DeferredReply& /*later*/) {
     return false;

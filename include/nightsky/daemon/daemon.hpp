@@ -180,9 +180,11 @@ class Daemon final : public ControlHandler, private RequestPort {
   void add_acquisition_status(DaemonStatus& s) const;
   void add_clock_status(DaemonStatus& s) const;
   void add_output_status(DaemonStatus& s) const;
-  /// A watch line: the loop's facts of now and the back's latest counts (`watch` is answered
-  /// at once by ControlServer, so its line uses the counts of housekeeping's latest query).
-  nlohmann::json watch_line(const BackCounts& c) const;
+  /// A watch line's part of now: the loop's facts (t, acquiring, slots_missed).
+  DaemonWatch watch_facts() const;
+  /// The back's part of a watch line, from the counts of the same instant (asked in queue order:
+  /// the first line in defer(), the others in housekeeping()).
+  static void add_back_watch(DaemonWatch& w, const BackCounts& c);
 
   /// Where the front's events go: the night boundary (once attached) and the back's queue.
   struct LoopSink final : FrontSink {
@@ -211,7 +213,6 @@ class Daemon final : public ControlHandler, private RequestPort {
   std::string ident_;              ///< the tracker's identification (the front's PING reply)
   std::uint64_t marks_total_ = 0;  ///< marks in this session's records fed so far
   bool night_observes_ = false;    ///< the boundary observes the front (not a resume's read)
-  BackCounts watch_counts_;        ///< the back's counts of housekeeping's latest query
   std::optional<CaptureWriter> capture_;
   RequestEngine engine_;
   KernelClockSource clock_src_;

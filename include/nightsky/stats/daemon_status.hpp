@@ -158,10 +158,35 @@ struct DaemonStatus {
   bool operator==(const DaemonStatus&) const = default;
 };
 
+/// A watch line's `last_sample`: the estimator's decision about the latest judged sample.
+struct WatchLastSample {
+  std::string t;
+  std::string result;  ///< "accepted" or "outlier"
+  double error_arcsec = 0.0;
+  bool operator==(const WatchLastSample&) const = default;
+};
+
+/// A `watch` line ("class": "watch"): the loop's facts (t, acquiring, slots_missed) and the
+/// back's counts and global figures of the same instant (the headline segment's, no windows).
+struct DaemonWatch {
+  std::string t;  ///< when the line was asked for, UTC ISO 8601
+  std::uint64_t accepted = 0, rejected = 0;
+  std::optional<double> cross_boresight_rms_arcsec, z_std_arcsec;
+  std::string verdict;
+  bool acquiring = false;
+  std::uint64_t slots_missed = 0;
+  std::optional<WatchLastSample> last_sample;
+  bool operator==(const DaemonWatch&) const = default;
+};
+
 /// The reply object, with "class": "status".
 nlohmann::json to_json(const DaemonStatus& s);
 /// Reads a status reply (its "class" and "id" are not read; other unknown keys are ignored).
 /// Throws DaemonStatusError naming the first key that is missing or of the wrong type.
 DaemonStatus status_from_json(const nlohmann::json& j);
+/// The line's object, with "class": "watch".
+nlohmann::json to_json(const DaemonWatch& w);
+/// Reads a watch line as status_from_json reads a status reply (errors name "watch line").
+DaemonWatch watch_from_json(const nlohmann::json& j);
 
 }  // namespace nightsky

@@ -404,46 +404,33 @@ std::string format_status_summary(const nlohmann::json& status_reply,
 
 namespace {
 
-/// nightskyd's watch line (Daemon::watch_line: t, accepted, rejected, cross_boresight_rms_arcsec,
-/// z_std_arcsec, verdict, acquiring, slots_missed, last_sample) as one short line (about 120
+/// nightskyd's watch line (DaemonWatch, stats/daemon_status.hpp) as one short line (about 120
 /// columns at most, 100 on a usual night): the time of day, the counts, the figures to 0.01",
 /// the verdict, the device only when it is closed, missed poll slots only when there are some,
-/// the estimator's decision about the last sample.
-std::optional<std::string> daemon_watch_text(const nlohmann::json& w) {
-  if (!w.is_object() || !w.contains("t") || !w.contains("accepted") || !w.contains("verdict"))
+/// the estimator's decision about the last sample. Not a watch line of nightskyd's: nullopt.
+std::optional<std::string> daemon_watch_text(const nlohmann::json& line) {
+  DaemonWatch w;
+  try {
+    w = watch_from_json(line);
+  } catch (const DaemonStatusError&) {
     return std::nullopt;
-  const auto time_of_day = [](const nlohmann::json& t) {
-    // 2026-12-18T20:00:01.123456789Z -> 20:00:01Z
-    if (!t.is_string() || t.get_ref<const std::string&>().size() < 19) return scalar_text(t);
-    return t.get_ref<const std::string&>().substr(11, 8) + "Z";
-  };
-  const auto arcsec = [](const nlohmann::json* v) {
-    if (v == nullptr || !v->is_number()) return std::string("-");
+  }
+  // 2026-12-18T20:00:01.123456789Z -> 20:00:01Z
+  const std::string time_of_day = w.t.size() < 19 ? w.t : w.t.substr(11, 8) + "Z";
+  const auto arcsec = [](const std::optional<double>& v) {
+    if (!v || std::isnan(*v)) return std::string("-");
     char buf[64];
-    std::snprintf(buf, sizeof buf, "%.2f\"", v->get<double>());
+    std::snprintf(buf, sizeof buf, "%.2f\"", *v);
     return std::string(buf);
   };
-  const auto text_of = [](const nlohmann::json& o, const char* key) {
-    const auto it = o.find(key);
-    return it == o.end() ? std::string("-") : scalar_text(*it);
-  };
-  const auto text = [&](const char* key) { return text_of(w, key); };
-  const auto ptr = [&](const nlohmann::json& o, const char* key) -> const nlohmann::json* {
-    const auto it = o.find(key);
-    return it == o.end() ? nullptr : &*it;
-  };
-  std::string s = time_of_day(w["t"]) + " " + text("accepted") + " accepted " + text("rejected") +
-                  " rejected | xy rms " + arcsec(ptr(w, "cross_boresight_rms_arcsec")) + " z std " +
-                  arcsec(ptr(w, "z_std_arcsec")) + " | " + text("verdict");
-  const auto acquiring = w.find("acquiring");
-  if (acquiring != w.end() && acquiring->is_boolean() && !acquiring->get<bool>())
-    s += " | device closed";
-  const auto missed = w.find("slots_missed");
-  if (missed != w.end() && missed->is_number() && missed->get<double>() > 0)
-    s += " | " + scalar_text(*missed) + " missed";
-  const auto last = w.find("last_sample");
-  if (last != w.end() && last->is_object())
-    s += " | last " + text_of(*last, "result") + " " + arcsec(ptr(*last, "error_arcsec"));
+  std::string s = time_of_day + " " + std::to_string(w.accepted) + " accepted " +
+                  std::to_string(w.rejected) + " rejected | xy rms " +
+                  arcsec(w.cross_boresight_rms_arcsec) + " z std " + arcsec(w.z_std_arcsec) +
+                  " | " + w.verdict;
+  if (!w.acquiring) s += " | device closed";
+  if (w.slots_missed > 0) s += " | " + std::to_string(w.slots_missed) + " missed";
+  if (w.last_sample)
+    s += " | last " + w.last_sample->result + " " + arcsec(w.last_sample->error_arcsec);
   return sanitize_utf8(s);
 }
 

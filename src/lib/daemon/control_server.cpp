@@ -362,25 +362,24 @@ void ControlServer::answer(Client& c, std::string_view raw) {
                           std::to_string(daemon_uid_) + " (the daemon's) or root; you are uid " +
                           std::to_string(c.info.peer.uid));
   } else {
-    if (req->command != ControlCommand::watch) {
-      DeferredReply later;
-      later.server_ = this;
-      later.life_ = life_;
-      later.client_ = c.info.id;
-      later.id_ = req->id;
-      bool deferred = false;
-      c.awaiting = true;  // a reply sent from inside defer() finds the client waiting for it
-      try {
-        deferred = handler_.defer(*req, c.info, later);
-      } catch (const std::exception&) {
-        deferred = false;
-      }
-      if (deferred) {
-        ++counters_.deferred;
-        return;
-      }
-      c.awaiting = false;
+    DeferredReply later;
+    later.server_ = this;
+    later.life_ = life_;
+    later.client_ = c.info.id;
+    later.id_ = req->id;
+    later.subscribes_ = req->command == ControlCommand::watch;
+    bool deferred = false;
+    c.awaiting = true;  // a reply sent from inside defer() finds the client waiting for it
+    try {
+      deferred = handler_.defer(*req, c.info, later);
+    } catch (const std::exception&) {
+      deferred = false;
     }
+    if (deferred) {
+      ++counters_.deferred;
+      return;
+    }
+    c.awaiting = false;
     try {
       reply = handler_.handle(*req, c.info);
     } catch (const std::exception& e) {
@@ -441,8 +440,11 @@ void DeferredReply::send(nlohmann::json reply) const {
   if (*done_ || life_.expired()) return;
   *done_ = true;
   if (!has_class(reply)) reply = control_error("internal error: reply without a \"class\"");
-  server_->deferred_done(
-      client_, [&](ControlServer::Client& c) { server_->finish_reply(c, id_, std::move(reply)); });
+  const bool subscribe = subscribes_ && reply["class"] != "error";
+  server_->deferred_done(client_, [&](ControlServer::Client& c) {
+    server_->finish_reply(c, id_, std::move(reply));
+    if (subscribe && !c.doomed) c.watching = true;
+  });
 }
 
 void DeferredReply::send_line(std::shared_ptr<const std::string> line) const {
@@ -452,8 +454,10 @@ void DeferredReply::send_line(std::shared_ptr<const std::string> line) const {
     return;
   }
   *done_ = true;
-  server_->deferred_done(client_,
-                         [&](ControlServer::Client& c) { server_->finish_line(c, *line); });
+  server_->deferred_done(client_, [&](ControlServer::Client& c) {
+    server_->finish_line(c, *line);
+    if (subscribes_ && !c.doomed) c.watching = true;  // a line: a non-error class (contract)
+  });
 }
 
 void ControlServer::queue_text(Client& c, std::string_view text) {

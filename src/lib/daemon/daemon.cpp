@@ -238,12 +238,12 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
     }
     for (const auto& w : rep.value().warnings) spdlog::warn("resume: {}", w);
     // The back's counts once the worker has every event of the read (start-up: the loop waits).
-    watch_counts_ = stats_builder_->query_now(true);
+    const BackCounts resumed = stats_builder_->query_now(true);
     spdlog::info("resumed session {} ({} records, {} samples accepted)", session_.path,
-                 rep.value().records, watch_counts_.accepted);
+                 rep.value().records, resumed.accepted);
     // The gap to a new night runs from the resumed night's last accepted sample, in the time
     // base of now: the current clock segment's (after a step, the headline's may be another).
-    night_.reset(watch_counts_.current_last_t);
+    night_.reset(resumed.current_last_t);
   } else {
     spdlog::info("new session {}", session_.path);
     // (A new night begun by the boundary keeps the sample that began it.)
@@ -768,11 +768,13 @@ void Daemon::housekeeping() {
     try_reopen();
   }
   if (port_) check_silence();
-  // The back's counts for watch lines, in queue order; the watchers get their line with them.
-  stats_builder_->query(true, [this](const BackCounts& c) {
-    watch_counts_ = c;
-    if (control_ && control_->watcher_count() > 0) control_->broadcast(watch_line(c));
-  });
+  // The watchers' line: the loop's facts of now and the back's counts of the same instant.
+  if (control_ && control_->watcher_count() > 0) {
+    stats_builder_->query(true, [this, w = watch_facts()](const BackCounts& c) mutable {
+      add_back_watch(w, c);
+      if (control_) control_->broadcast(to_json(w));
+    });
+  }
   // A capture that could not be written is retried on every append; retry also when idle.
   if (capture_ && !capture_->status().ok) (void)capture_->sync();
   collect_background();
@@ -941,8 +943,6 @@ int Daemon::run() {
         [this](std::uint64_t) { watchdog_tick(); });
   }
   write_stats();
-  // The back's counts for the first watch lines (start-up: the loop may wait for them).
-  watch_counts_ = stats_builder_->query_now(true);
   if (auto r = systemd::ready(); !r) spdlog::warn("sd_notify: {}", r.error().message);
   spdlog::info("nightskyd {} running: session {}, socket {}", NIGHTSKY_VERSION, session_.path,
                control_->path());

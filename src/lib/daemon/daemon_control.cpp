@@ -11,33 +11,31 @@
 
 namespace nightsky {
 
-nlohmann::json Daemon::watch_line(const BackCounts& c) const {
+DaemonWatch Daemon::watch_facts() const {
+  DaemonWatch w;
+  w.t = format_utc_iso(UtcNs{std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                 std::chrono::system_clock::now().time_since_epoch())
+                                 .count()});
+  w.acquiring = port_.has_value();
+  w.slots_missed = engine_.counters().slots_missed;
+  return w;
+}
+
+void Daemon::add_back_watch(DaemonWatch& w, const BackCounts& c) {
   // The estimator's global summary only (no rolling windows): cheap enough for 1 Hz.
   const EstimatorSummary s = c.summary.value_or(EstimatorSummary{});
-  nlohmann::json j;
-  j["class"] = "watch";
-  j["t"] = format_utc_iso(UtcNs{std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                    std::chrono::system_clock::now().time_since_epoch())
-                                    .count()});
-  j["accepted"] = s.accepted;
-  j["rejected"] = s.rejected.total();
-  j["cross_boresight_rms_arcsec"] = s.figures.cross_boresight
-                                        ? nlohmann::json(s.figures.cross_boresight->rms_arcsec)
-                                        : nlohmann::json(nullptr);
-  j["z_std_arcsec"] =
-      s.figures.error[2] ? nlohmann::json(s.figures.error[2]->std_arcsec) : nlohmann::json(nullptr);
-  j["verdict"] = c.verdict;
-  j["acquiring"] = port_.has_value();
-  j["slots_missed"] = engine_.counters().slots_missed;
+  w.accepted = s.accepted;
+  w.rejected = s.rejected.total();
+  if (s.figures.cross_boresight)
+    w.cross_boresight_rms_arcsec = s.figures.cross_boresight->rms_arcsec;
+  if (s.figures.error[2]) w.z_std_arcsec = s.figures.error[2]->std_arcsec;
+  w.verdict = c.verdict;
   // The estimator's own decision about the latest judged sample (never a second gate).
   if (const auto& d = c.last_decision) {
-    j["last_sample"] = {{"t", format_utc_iso(d->t)},
-                        {"result", d->accepted ? "accepted" : "outlier"},
-                        {"error_arcsec", rad_to_arcsec(d->error_rad.norm())}};
-  } else {
-    j["last_sample"] = nullptr;
+    w.last_sample = WatchLastSample{.t = format_utc_iso(d->t),
+                                    .result = d->accepted ? "accepted" : "outlier",
+                                    .error_arcsec = rad_to_arcsec(d->error_rad.norm())};
   }
-  return j;
 }
 
 DaemonStatus Daemon::status_document() const {
@@ -217,6 +215,14 @@ bool Daemon::defer(const ControlRequest& request, const ControlClientInfo& /*cli
         }
       });
       return true;
+    case ControlCommand::watch:
+      // The first line as the later ones (housekeeping): the loop's facts now, the back's counts
+      // of the same instant in queue order (so a line after new-session is the new session's).
+      stats_builder_->query(true, [later, w = watch_facts()](const BackCounts& c) mutable {
+        add_back_watch(w, c);
+        later.send(to_json(w));
+      });
+      return true;
     case ControlCommand::sessions:
       // The finished sessions' rows come from the index (sessions_index.hpp: read off the loop);
       // only the current session's row is made here, from the live document.
@@ -244,13 +250,10 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
     case ControlCommand::stats:
     case ControlCommand::status:
     case ControlCommand::sessions:
+    case ControlCommand::watch:
       // Answered by defer(): the back is the stats builder's worker's, never read here.
       return control_error("internal error: " + std::string(to_string(request.command)) +
                            " is answered later");
-    case ControlCommand::watch:
-      // ControlServer answers `watch` at once (it then counts the client a watcher): the line
-      // uses the back's counts of the latest query (housekeeping, once a second).
-      return watch_line(watch_counts_);
     case ControlCommand::mark: {
       // Rate-limited and budgeted before anything is written (mark_limiter.hpp).
       const MarkLimits& lim = mark_limiter_.limits();

@@ -37,6 +37,10 @@ template <class IO>
 void fields(IO& io, StatusSocket& s);
 template <class IO>
 void fields(IO& io, DaemonStatus& s);
+template <class IO>
+void fields(IO& io, WatchLastSample& l);
+template <class IO>
+void fields(IO& io, DaemonWatch& w);
 
 template <class T>
 constexpr bool is_block = std::is_class_v<T> && !std::is_same_v<T, std::string>;
@@ -74,7 +78,8 @@ class Writer {
 
 class Reader {
  public:
-  Reader(const json& o, std::string path) : o_(o), path_(std::move(path)) {
+  Reader(const json& o, std::string path, const char* what)
+      : o_(o), path_(std::move(path)), what_(what) {
     if (!o_.is_object()) fail(path_.empty() ? "(document)" : path_, "an object", o_);
   }
 
@@ -83,7 +88,7 @@ class Reader {
     const auto it = o_.find(key);
     if (it == o_.end()) {
       const std::string p = at(key);
-      throw DaemonStatusError(p, "status document: `" + p + "` is missing");
+      throw DaemonStatusError(p, std::string(what_) + ": `" + p + "` is missing");
     }
     get(*it, at(key), out);
   }
@@ -106,13 +111,13 @@ class Reader {
  private:
   std::string at(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
 
-  [[noreturn]] static void fail(const std::string& p, const char* expected, const json& v) {
-    throw DaemonStatusError(p, "status document: `" + p + "`: expected " + expected + ", found " +
-                                   (v.is_null() ? "null" : v.type_name()));
+  [[noreturn]] void fail(const std::string& p, const char* expected, const json& v) const {
+    throw DaemonStatusError(p, std::string(what_) + ": `" + p + "`: expected " + expected +
+                                   ", found " + (v.is_null() ? "null" : v.type_name()));
   }
 
   template <class T>
-  static void get(const json& v, const std::string& p, std::optional<T>& out) {
+  void get(const json& v, const std::string& p, std::optional<T>& out) const {
     if (v.is_null()) {
       out.reset();
       return;
@@ -123,9 +128,9 @@ class Reader {
   }
 
   template <class T>
-  static void get(const json& v, const std::string& p, T& out) {
+  void get(const json& v, const std::string& p, T& out) const {
     if constexpr (is_block<T>) {
-      Reader r(v, p);
+      Reader r(v, p, what_);
       fields(r, out);
     } else if constexpr (std::is_same_v<T, std::string>) {
       if (!v.is_string()) fail(p, "a string", v);
@@ -150,6 +155,7 @@ class Reader {
 
   const json& o_;
   std::string path_;
+  const char* what_;  ///< what the errors call the document
 };
 
 template <class IO>
@@ -304,6 +310,26 @@ void fields(IO& io, DaemonStatus& s) {
   io.present("socket", s.socket);
 }
 
+template <class IO>
+void fields(IO& io, WatchLastSample& l) {
+  io("t", l.t);
+  io("result", l.result);
+  io("error_arcsec", l.error_arcsec);
+}
+
+template <class IO>
+void fields(IO& io, DaemonWatch& w) {
+  io("t", w.t);
+  io("accepted", w.accepted);
+  io("rejected", w.rejected);
+  io.nullable("cross_boresight_rms_arcsec", w.cross_boresight_rms_arcsec);
+  io.nullable("z_std_arcsec", w.z_std_arcsec);
+  io("verdict", w.verdict);
+  io("acquiring", w.acquiring);
+  io("slots_missed", w.slots_missed);
+  io.nullable("last_sample", w.last_sample);
+}
+
 }  // namespace
 
 json to_json(const DaemonStatus& s) {
@@ -314,9 +340,22 @@ json to_json(const DaemonStatus& s) {
 
 DaemonStatus status_from_json(const json& j) {
   DaemonStatus s;
-  Reader r(j, "");
+  Reader r(j, "", "status document");
   fields(r, s);
   return s;
+}
+
+json to_json(const DaemonWatch& w) {
+  json j = Writer::put(w);
+  j["class"] = "watch";
+  return j;
+}
+
+DaemonWatch watch_from_json(const json& j) {
+  DaemonWatch w;
+  Reader r(j, "", "watch line");
+  fields(r, w);
+  return w;
 }
 
 }  // namespace nightsky

@@ -48,12 +48,15 @@ class RecordingHandler : public ControlHandler {
   }
   bool defer(const ControlRequest& r, const ControlClientInfo&,
              const DeferredReply& later) override {
-    if (!defer_stats || r.command != ControlCommand::stats) return false;
+    const bool later_one = (defer_stats && r.command == ControlCommand::stats) ||
+                           (defer_watch && r.command == ControlCommand::watch);
+    if (!later_one) return false;
     requests.push_back(r);
     deferred.push_back(later);
     return true;
   }
   bool defer_stats = false;  ///< stats are answered later, through `deferred`
+  bool defer_watch = false;  ///< watch too (nightskyd: its first line from the back's counts)
   std::vector<DeferredReply> deferred;
   std::vector<ControlRequest> requests;
   std::vector<ControlClientInfo> clients;
@@ -688,6 +691,35 @@ TEST(ControlServerOptions, FromDaemonConfig) {
 
 namespace nightsky {
 namespace {
+
+TEST_F(ControlServerTest, ADeferredWatchSubscribesWithItsFirstLineUnlessRefused) {
+  handler.defer_watch = true;
+  start();
+  Client a = connect();
+  Client b = connect();
+  send(a, "watch\n");
+  while (handler.deferred.empty()) ASSERT_TRUE(loop->run_once(5ms));
+  send(b, "{\"cmd\":\"watch\",\"id\":7}\n");
+  while (handler.deferred.size() < 2) ASSERT_TRUE(loop->run_once(5ms));
+  EXPECT_EQ(server->watcher_count(), 0u);  // not a watcher before its first line
+  server->broadcast(Json{{"class", "watch"}, {"n", 0}});
+  handler.deferred[0].send(Json{{"class", "watch"}, {"n", 1}});
+  handler.deferred[1].send(Json{{"class", "error"}, {"error", "no"}});
+  auto ra = reply(a);
+  auto rb = reply(b);
+  ASSERT_TRUE(ra && rb);
+  EXPECT_EQ((*ra)["n"], 1);  // the broadcast before it did not reach it
+  EXPECT_EQ((*rb)["class"], "error");
+  EXPECT_EQ((*rb)["id"], 7);
+  EXPECT_EQ(server->watcher_count(), 1u);
+  EXPECT_EQ(server->counters().deferred, 2u);
+  server->broadcast(Json{{"class", "watch"}, {"n", 2}});
+  auto next = reply(a);
+  ASSERT_TRUE(next);
+  EXPECT_EQ((*next)["n"], 2);
+  drain(b);
+  EXPECT_TRUE(b.buffer.empty()) << b.buffer;  // refused: not subscribed
+}
 
 TEST_F(ControlServerTest, DeferredRepliesKeepTheClientsOrderWhileOthersAreServed) {
   handler.defer_stats = true;

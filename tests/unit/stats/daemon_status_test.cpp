@@ -114,5 +114,28 @@ TEST(DaemonStatus, AMalformedReplyNamesTheKey) {
   EXPECT_EQ(e.key(), "(document)");
 }
 
+TEST(DaemonStatus, AWatchLineReadAndWrittenAgainIsTheSameText) {
+  const json line = json::parse(R"({"class":"watch","t":"2026-12-18T20:00:01.123456789Z",
+    "accepted":504000,"rejected":50400,"cross_boresight_rms_arcsec":7.0681234567,
+    "z_std_arcsec":null,"verdict":"inconclusive","acquiring":true,"slots_missed":1234,
+    "last_sample":{"t":"2026-12-18T20:00:00.923456789Z","result":"outlier","error_arcsec":999.994}})");
+  const DaemonWatch w = watch_from_json(line);
+  EXPECT_EQ(to_json(w).dump(), line.dump());
+  EXPECT_EQ(w.accepted, 504000u);
+  EXPECT_FALSE(w.z_std_arcsec);
+  ASSERT_TRUE(w.last_sample);
+  EXPECT_EQ(w.last_sample->result, "outlier");
+
+  json bad = line;
+  bad["last_sample"].erase("error_arcsec");
+  try {
+    (void)watch_from_json(bad);
+    ADD_FAILURE() << "accepted";
+  } catch (const DaemonStatusError& e) {
+    EXPECT_EQ(e.key(), "last_sample.error_arcsec");
+    EXPECT_STREQ(e.what(), "watch line: `last_sample.error_arcsec` is missing");
+  }
+}
+
 }  // namespace
 }  // namespace nightsky
