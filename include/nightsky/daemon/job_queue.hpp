@@ -1,4 +1,5 @@
-// The one queue of nightskyd's worker threads (the background writer, the session archiver):
+// The one queue of nightskyd's worker threads (the background writer, the session archiver, the
+// stats builder):
 // jobs the loop hands over, done in order by one thread started with every signal blocked
 // (worker_thread.hpp), outside the lock; drained, counted and stopped the same way by each.
 //
@@ -66,6 +67,7 @@ class JobQueue {
       if (at_stop_ == AtStop::drop_queued) queue_.clear();
     }
     work_cv_.notify_all();
+    idle_cv_.notify_all();  // a wait_below() of a queue just dropped
     if (thread_.joinable()) thread_.join();
   }
 
@@ -90,6 +92,16 @@ class JobQueue {
   void drain() {
     std::unique_lock lk(mu_);
     idle_cv_.wait(lk, [&] { return queue_.empty() && !busy_; });
+  }
+
+  /// Blocks while `n` jobs or more wait (not counting the one being done): a producer that
+  /// must not run ahead of the worker by more than that. One waiter at a time.
+  void wait_below(std::size_t n) {
+    std::unique_lock lk(mu_);
+    if (queue_.size() < n) return;
+    room_below_ = n;
+    idle_cv_.wait(lk, [&] { return queue_.size() < n; });
+    room_below_ = 0;
   }
 
   std::size_t queued() const {  ///< waiting, not counting the one being done
@@ -125,7 +137,8 @@ class JobQueue {
         std::lock_guard lk(mu_);
         if (record) record();
         busy_ = false;
-        if (queue_.empty()) idle_cv_.notify_all();
+        if (queue_.empty() || (room_below_ != 0 && queue_.size() < room_below_))
+          idle_cv_.notify_all();
       }
     }
   }
@@ -134,9 +147,10 @@ class JobQueue {
   Handler handler_;
   mutable std::mutex mu_;
   std::condition_variable work_cv_;  ///< a job was queued, or stop_
-  std::condition_variable idle_cv_;  ///< the queue emptied and no job runs
+  std::condition_variable idle_cv_;  ///< the queue emptied and no job runs, or room_below_
   std::deque<Job> queue_;
-  bool busy_ = false;  ///< a job is being done (outside the lock)
+  bool busy_ = false;           ///< a job is being done (outside the lock)
+  std::size_t room_below_ = 0;  ///< wait_below() waits for the queue to be this short
   bool stop_ = false;
   std::thread thread_;
 };

@@ -22,14 +22,11 @@
 
 #include "nightsky/daemon/layer.hpp"
 
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <thread>
 #include <variant>
 #include <vector>
 
@@ -37,6 +34,7 @@
 
 #include "nightsky/core/io_error.hpp"
 #include "nightsky/core/unique_fd.hpp"
+#include "nightsky/daemon/job_queue.hpp"
 #include "nightsky/pipeline/pipeline_back.hpp"
 #include "nightsky/pipeline/pipeline_front.hpp"
 
@@ -182,7 +180,8 @@ class StatsBuilder {
   void hand(Event e);  ///< an event for the back (generation_ + 1), batched
   void flush();        ///< the batched events, queued (before any other command)
   void enqueue(Command c);
-  void run();
+  /// Worker: one command; a Build's or a Query's answer is recorded (ready_, the eventfd).
+  JobQueue<Command>::Record work(Command& c);
   void apply(Command& c);  ///< worker: events, reset or finish on the back
   std::shared_ptr<const StatsDocument> build(const Build& b);
   BackCounts count(const Query& q) const;
@@ -195,14 +194,8 @@ class StatsBuilder {
   std::deque<std::pair<std::uint64_t, Callback>> done_;  ///< waiting for their answer
 
   UniqueFd notify_;  ///< eventfd
-  mutable std::mutex mu_;
-  std::condition_variable work_cv_;  ///< a command was queued, or stop_
-  std::condition_variable idle_cv_;  ///< the queue emptied and no command runs, or room_below_
-  std::deque<Command> queue_;
+  // Under jobs_'s lock (its records write them, the loop reads them through locked()).
   std::deque<std::pair<std::uint64_t, Answer>> ready_;
-  bool busy_ = false;
-  bool stop_ = false;
-  std::size_t room_below_ = 0;  ///< wait_below() is waiting for the queue to be this short
   Counters counts_;
 
   // Worker side (only the worker touches these once started).
@@ -212,7 +205,9 @@ class StatsBuilder {
   DaemonStatsFacts last_facts_;
   nsp::LinkCounters last_link_;
 
-  std::thread thread_;
+  /// The commands and the worker thread; last, so it stops before the members it uses go.
+  /// At stop, what is queued is abandoned: the daemon is going.
+  JobQueue<Command> jobs_{JobQueue<Command>::AtStop::drop_queued};
 };
 
 }  // namespace nightsky

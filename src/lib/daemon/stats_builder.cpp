@@ -12,7 +12,6 @@
 
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/json_text.hpp"
-#include "nightsky/daemon/worker_thread.hpp"
 #include "nightsky/pipeline/stats_json.hpp"
 #include "nightsky/stats/stats_snapshot.hpp"
 
@@ -41,27 +40,25 @@ IoResult<std::unique_ptr<StatsBuilder>> StatsBuilder::start() {
   std::unique_ptr<StatsBuilder> b(new StatsBuilder());
   b->notify_.reset(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
   if (!b->notify_) return Unexpected{last_os_error("eventfd for the stats builder")};
-  auto thread = start_worker_thread([p = b.get()] { p->run(); }, "the stats document thread");
-  if (!thread) return Unexpected{thread.error()};
-  b->thread_ = std::move(thread.value());
+  auto started = b->jobs_.start(
+      [p = b.get()](Command& c) { return p->work(c); }, "the stats document thread",
+      [] {
+        // Below the loop's priority: under a burst of `stats` requests
+        // this thread can use a whole core, and the loop (one poll per
+        // slot) must still get a CPU when it wakes. A failure only
+        // costs priority.
+        (void)::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), kNice);
+      });
+  if (!started) return Unexpected{started.error()};
   return b;
 }
 
 StatsBuilder::~StatsBuilder() {
-  {
-    std::lock_guard lk(mu_);
-    stop_ = true;
-  }
-  work_cv_.notify_all();
-  if (thread_.joinable()) thread_.join();
+  jobs_.stop();
 }
 
 void StatsBuilder::enqueue(Command c) {
-  {
-    std::lock_guard lk(mu_);
-    queue_.push_back(std::move(c));
-  }
-  work_cv_.notify_one();
+  jobs_.push(std::move(c));
 }
 
 void StatsBuilder::hand(Event e) {
@@ -112,11 +109,7 @@ BackCounts StatsBuilder::query_now(bool summary) {
 }
 
 void StatsBuilder::wait_below(std::size_t n) {
-  std::unique_lock lk(mu_);
-  if (queue_.size() < n) return;
-  room_below_ = n;
-  idle_cv_.wait(lk, [&] { return queue_.size() < n; });
-  room_below_ = 0;
+  jobs_.wait_below(n);
 }
 
 void StatsBuilder::collect() {
@@ -124,10 +117,7 @@ void StatsBuilder::collect() {
   while (::read(notify_.get(), &n, sizeof n) < 0 && errno == EINTR) {
   }
   std::deque<std::pair<std::uint64_t, Answer>> ready;
-  {
-    std::lock_guard lk(mu_);
-    ready.swap(ready_);
-  }
+  jobs_.locked([&] { ready.swap(ready_); });
   for (auto& [seq, answer] : ready) {
     // The worker answers in queue order, so the oldest callback is this answer's.
     if (done_.empty() || done_.front().first != seq) continue;
@@ -143,13 +133,11 @@ void StatsBuilder::collect() {
 
 void StatsBuilder::drain() {
   flush();
-  std::unique_lock lk(mu_);
-  idle_cv_.wait(lk, [&] { return queue_.empty() && !busy_; });
+  jobs_.drain();
 }
 
 StatsBuilder::Counters StatsBuilder::counters() const {
-  std::lock_guard lk(mu_);
-  return counts_;
+  return jobs_.locked([&] { return counts_; });
 }
 
 std::shared_ptr<const StatsDocument> StatsBuilder::build(const Build& b) {
@@ -167,8 +155,7 @@ std::shared_ptr<const StatsDocument> StatsBuilder::build(const Build& b) {
     auto reply = doc->json;
     reply["class"] = "stats";
     doc->stats_line = std::make_shared<const std::string>(json_text(reply));
-    std::lock_guard lk(mu_);
-    ++counts_.builds;
+    jobs_.locked([&] { ++counts_.builds; });
   }
   if (b.file_text) doc->file_text = json_text(doc->json, 2) + "\n";
   changed_ = false;
@@ -230,42 +217,24 @@ void StatsBuilder::apply(Command& c) {
   changed_ = true;
 }
 
-void StatsBuilder::run() {
-  // Below the loop's priority: under a burst of `stats` requests this thread can use a whole
-  // core, and the loop (one poll per slot) must still get a CPU when it wakes. A failure only
-  // costs priority.
-  (void)::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), kNice);
-  for (;;) {
-    Command c;
-    {
-      std::unique_lock lk(mu_);
-      work_cv_.wait(lk, [&] { return stop_ || !queue_.empty(); });
-      if (stop_) return;  // what is queued is abandoned: the daemon is going
-      c = std::move(queue_.front());
-      queue_.pop_front();
-      busy_ = true;
-    }
-    std::optional<std::pair<std::uint64_t, Answer>> out;
-    if (const auto* b = std::get_if<Build>(&c)) {
-      out.emplace(b->seq, Answer{build(*b), {}});
-    } else if (const auto* q = std::get_if<Query>(&c)) {
-      out.emplace(q->seq, Answer{nullptr, count(*q)});
-    } else {
-      apply(c);
-    }
-    {
-      std::lock_guard lk(mu_);
-      if (out && std::holds_alternative<Build>(c)) ++counts_.requests;
-      if (out) ready_.push_back(std::move(*out));
-      busy_ = false;
-      if (queue_.empty() || (room_below_ != 0 && queue_.size() < room_below_))
-        idle_cv_.notify_all();
-    }
-    if (out) {
-      const std::uint64_t one = 1;
-      [[maybe_unused]] const ssize_t w = ::write(notify_.get(), &one, sizeof one);
-    }
+JobQueue<StatsBuilder::Command>::Record StatsBuilder::work(Command& c) {
+  std::pair<std::uint64_t, Answer> out;
+  const bool is_build = std::holds_alternative<Build>(c);
+  if (const auto* b = std::get_if<Build>(&c)) {
+    out = {b->seq, Answer{build(*b), {}}};
+  } else if (const auto* q = std::get_if<Query>(&c)) {
+    out = {q->seq, Answer{nullptr, count(*q)}};
+  } else {
+    apply(c);
+    return {};
   }
+  // Recorded with the command's end (under the queue's lock), then the loop is woken.
+  return [this, is_build, answer = std::move(out)]() mutable {
+    if (is_build) ++counts_.requests;
+    ready_.push_back(std::move(answer));
+    const std::uint64_t one = 1;
+    [[maybe_unused]] const ssize_t w = ::write(notify_.get(), &one, sizeof one);
+  };
 }
 
 }  // namespace nightsky

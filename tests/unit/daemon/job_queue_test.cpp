@@ -92,6 +92,36 @@ TEST(JobQueue, AMergeTakesAJobIntoAQueuedOneButNeverIntoTheOneRunning) {
   EXPECT_EQ(r.done_now(), (std::vector<std::string>{"hold", "hold", "x"}));
 }
 
+TEST(JobQueue, WaitBelowBlocksWhileThatManyWaitAndAStopThatDropsThemReleasesIt) {
+  Recorder r(Queue::AtStop::drop_queued);
+  r.q.wait_below(1);  // nothing waits: at once
+  r.q.push("hold");
+  r.gate.wait_entered();
+  for (const char* j : {"a", "b", "c"}) r.q.push(j);
+  {
+    std::thread waiter([&] { r.q.wait_below(2); });  // until "b" is taken
+    r.gate.release();
+    waiter.join();
+    const auto done = r.done_now();
+    ASSERT_GE(done.size(), 2u);
+    EXPECT_EQ(done[0], "hold");
+    EXPECT_EQ(done[1], "a");
+    r.q.drain();
+  }
+  Recorder s(Queue::AtStop::drop_queued);
+  s.q.push("hold");
+  s.gate.wait_entered();
+  s.q.push("a");
+  s.q.push("b");
+  std::thread waiter([&] { s.q.wait_below(1); });
+  std::thread stopper([&] { s.q.stop(); });
+  waiter.join();  // released by the stop's drop while "hold" is still being done
+  EXPECT_EQ(s.q.queued(), 0u);
+  s.gate.release();
+  stopper.join();
+  EXPECT_EQ(s.done_now(), std::vector<std::string>{"hold"});
+}
+
 TEST(JobQueue, StopFinishesTheQueuedJobsOrDropsThem) {
   for (const auto at_stop : {Queue::AtStop::finish_queued, Queue::AtStop::drop_queued}) {
     Recorder r(at_stop);
