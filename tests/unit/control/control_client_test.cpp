@@ -131,8 +131,8 @@ TEST(CtlClient, WatchLineIsCompact) {
 }
 
 TEST(CtlClient, DaemonWatchLineIsShort) {
-  // Daemon::watch_line's keys, with the widest values of a long night (14 h at 10 Hz, a tenth
-  // rejected, outliers of up to 1000").
+  // DaemonWatch's keys (stats/daemon_status.hpp), with the widest values of a long night (14 h at
+  // 10 Hz, a tenth rejected, outliers of up to 1000").
   const json reply = {{"class", "watch"},
                       {"t", "2026-12-18T20:00:01.123456789Z"},
                       {"accepted", 504000},
