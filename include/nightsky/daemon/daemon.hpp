@@ -55,6 +55,7 @@
 #include "nightsky/daemon/stats_builder.hpp"
 #include "nightsky/daemon/stats_publisher.hpp"
 #include "nightsky/pipeline/pipeline_front.hpp"
+#include "nightsky/stats/daemon_status.hpp"
 
 namespace nightsky {
 
@@ -163,19 +164,20 @@ class Daemon final : public ControlHandler, private RequestPort {
   /// Starts stats_builder_ (once) and watches its descriptor.
   Expected<void, StartupError> start_stats_builder();
   /// The status document of now without what the back holds (add_back_status).
-  nlohmann::json status_document() const;
+  DaemonStatus status_document() const;
   /// The back's part of status (samples, clock segments), from the counts of the same instant.
-  static void add_back_status(nlohmann::json& j, const BackCounts& c);
+  static void add_back_status(DaemonStatus& s, const BackCounts& c);
   /// The status document's parts: the device and the link, the request engine and the
-  /// tracker's silence, the clock (steps, PPS), and what the daemon writes (session, capture,
-  /// socket).
-  void add_device_status(nlohmann::json& j) const;
-  void add_acquisition_status(nlohmann::json& j) const;
-  void add_clock_status(nlohmann::json& j) const;
-  void add_output_status(nlohmann::json& j) const;
-  /// A watch line: the loop's facts of now and the back's latest counts (`watch` is answered
-  /// at once by ControlServer, so its line uses the counts of housekeeping's latest query).
-  nlohmann::json watch_line(const BackCounts& c) const;
+  /// tracker-silence warning, the kernel clock, steps and PPS, the session, capture and socket.
+  void add_device_status(DaemonStatus& s) const;
+  void add_acquisition_status(DaemonStatus& s) const;
+  void add_clock_status(DaemonStatus& s) const;
+  void add_output_status(DaemonStatus& s) const;
+  /// A watch line's part of now: the loop's facts (t, acquiring, slots_missed).
+  DaemonWatch watch_facts() const;
+  /// The back's part of a watch line, from the counts of the same instant (asked in queue order:
+  /// the first line in defer(), the others in housekeeping()).
+  static void add_back_watch(DaemonWatch& w, const BackCounts& c);
 
   /// Where the front's events go: the night boundary (once attached) and the back's queue.
   struct LoopSink final : FrontSink {
@@ -204,7 +206,6 @@ class Daemon final : public ControlHandler, private RequestPort {
   std::string ident_;              ///< the tracker's identification (the front's PING reply)
   std::uint64_t marks_total_ = 0;  ///< marks in this session's records fed so far
   bool night_observes_ = false;    ///< the boundary observes the front (not a resume's read)
-  BackCounts watch_counts_;        ///< the back's counts of housekeeping's latest query
   std::optional<CaptureWriter> capture_;
   RequestEngine engine_;
   KernelClockSource clock_src_;

@@ -11,193 +11,182 @@
 
 namespace nightsky {
 
-nlohmann::json Daemon::watch_line(const BackCounts& c) const {
+DaemonWatch Daemon::watch_facts() const {
+  DaemonWatch w;
+  w.t = format_utc_iso(UtcNs{std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                 std::chrono::system_clock::now().time_since_epoch())
+                                 .count()});
+  w.acquiring = port_.has_value();
+  w.slots_missed = engine_.counters().slots_missed;
+  return w;
+}
+
+void Daemon::add_back_watch(DaemonWatch& w, const BackCounts& c) {
   // The estimator's global summary only (no rolling windows): cheap enough for 1 Hz.
   const EstimatorSummary s = c.summary.value_or(EstimatorSummary{});
-  nlohmann::json j;
-  j["class"] = "watch";
-  j["t"] = format_utc_iso(UtcNs{std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                    std::chrono::system_clock::now().time_since_epoch())
-                                    .count()});
-  j["accepted"] = s.accepted;
-  j["rejected"] = s.rejected.total();
-  j["cross_boresight_rms_arcsec"] = s.figures.cross_boresight
-                                        ? nlohmann::json(s.figures.cross_boresight->rms_arcsec)
-                                        : nlohmann::json(nullptr);
-  j["z_std_arcsec"] =
-      s.figures.error[2] ? nlohmann::json(s.figures.error[2]->std_arcsec) : nlohmann::json(nullptr);
-  j["verdict"] = c.verdict;
-  j["acquiring"] = port_.has_value();
-  j["slots_missed"] = engine_.counters().slots_missed;
+  w.accepted = s.accepted;
+  w.rejected = s.rejected.total();
+  if (s.figures.cross_boresight)
+    w.cross_boresight_rms_arcsec = s.figures.cross_boresight->rms_arcsec;
+  if (s.figures.error[2]) w.z_std_arcsec = s.figures.error[2]->std_arcsec;
+  w.verdict = c.verdict;
   // The estimator's own decision about the latest judged sample (never a second gate).
   if (const auto& d = c.last_decision) {
-    j["last_sample"] = {{"t", format_utc_iso(d->t)},
-                        {"result", d->accepted ? "accepted" : "outlier"},
-                        {"error_arcsec", rad_to_arcsec(d->error_rad.norm())}};
-  } else {
-    j["last_sample"] = nullptr;
+    w.last_sample = WatchLastSample{.t = format_utc_iso(d->t),
+                                    .result = d->accepted ? "accepted" : "outlier",
+                                    .error_arcsec = rad_to_arcsec(d->error_rad.norm())};
   }
-  return j;
 }
 
-nlohmann::json Daemon::status_document() const {
-  nlohmann::json j;
-  j["class"] = "status";
-  j["version"] = NIGHTSKY_VERSION;
-  j["pid"] = static_cast<long long>(::getpid());
-  j["uptime_s"] =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
-  add_device_status(j);
-  add_acquisition_status(j);
-  j["signals"] = {{"hangups", counters_.hangups}};
-  add_clock_status(j);
-  add_output_status(j);
-  return j;
+DaemonStatus Daemon::status_document() const {
+  DaemonStatus s;
+  s.version = NIGHTSKY_VERSION;
+  s.pid = static_cast<std::int64_t>(::getpid());
+  s.uptime_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  add_device_status(s);
+  add_acquisition_status(s);
+  s.signals.hangups = counters_.hangups;
+  add_clock_status(s);
+  add_output_status(s);
+  return s;
 }
 
-void Daemon::add_back_status(nlohmann::json& j, const BackCounts& c) {
+void Daemon::add_back_status(DaemonStatus& s, const BackCounts& c) {
   // Counts, not summary(): that computes every figure and window; status must stay cheap.
-  j["samples"] = {{"accepted", c.accepted},
-                  {"current_segment_accepted", c.current_segment_accepted}};
-  j["clock"]["segments"] = c.clock_steps + 1;
-  j["clock"]["headline_segment"] = c.headline_segment;
+  s.samples = {.accepted = c.accepted, .current_segment_accepted = c.current_segment_accepted};
+  s.clock.segments = c.clock_steps + 1;
+  s.clock.headline_segment = c.headline_segment;
 }
 
-void Daemon::add_device_status(nlohmann::json& j) const {
+void Daemon::add_device_status(DaemonStatus& s) const {
+  StatusDevice& d = s.device;
+  d.path = cfg_.acquisition.device;
+  d.open = port_.has_value();
+  if (port_) {
+    d.node = port_node_;
+    d.description = describe(port_->info());
+  }
+  d.identification = ident_;
+  d.reconnects = counters_.reconnects;
+  d.losses = counters_.device_losses;
+  d.open_failures = counters_.open_failures;
   const auto& l = front_->link();
-  j["device"] = {{"path", cfg_.acquisition.device},
-                 {"open", port_.has_value()},
-                 {"node", port_ ? port_node_ : std::string{}},
-                 {"description", port_ ? describe(port_->info()) : std::string{}},
-                 {"identification", ident_},
-                 {"reconnects", counters_.reconnects},
-                 {"losses", counters_.device_losses},
-                 {"open_failures", counters_.open_failures}};
-  j["link"] = {{"requests", l.requests},
-               {"replies", l.replies},
-               {"bad_frames", l.bad_frames},
-               {"crc_errors", l.crc_errors},
-               {"frames_ok", l.frames_ok},
-               {"bytes_rx", l.bytes_rx},
-               {"bytes_tx", l.bytes_tx},
-               {"solutions", l.solutions},
-               {"nacks", l.nacks},
-               {"timeouts", l.timeouts},
-               {"crc_rejections", l.crc_rejections}};
+  s.link = {.requests = l.requests,
+            .replies = l.replies,
+            .bad_frames = l.bad_frames,
+            .crc_errors = l.crc_errors,
+            .frames_ok = l.frames_ok,
+            .bytes_rx = l.bytes_rx,
+            .bytes_tx = l.bytes_tx,
+            .solutions = l.solutions,
+            .nacks = l.nacks,
+            .timeouts = l.timeouts,
+            .crc_rejections = l.crc_rejections};
 }
 
-void Daemon::add_acquisition_status(nlohmann::json& j) const {
-  using nlohmann::json;
+void Daemon::add_acquisition_status(DaemonStatus& s) const {
   const auto& e = engine_.counters();
-  j["acquisition"] = {
-      {"phase", std::string(to_string(engine_.phase()))},
-      {"poll_interval_s", cfg_.acquisition.poll_interval_s},
-      {"polls_sent", e.polls_sent},
-      {"slots_missed", e.slots_missed},
-      {"requests_sent", e.requests_sent},
-      {"timeouts_waited", e.timeouts},
-      {"send_errors", e.send_errors},
-      {"last_reply_latency_s",
-       engine_.last_reply_latency()
-           ? json(std::chrono::duration<double>(*engine_.last_reply_latency()).count())
-           : json(nullptr)},
-      {"last_reply_age_s", engine_.last_reply_at() ? json(std::chrono::duration<double>(
-                                                              std::chrono::steady_clock::now() -
-                                                              *engine_.last_reply_at())
-                                                              .count())
-                                                   : json(nullptr)}};
-  {
-    // Seconds since the last valid reply while the port is open (null while it is closed);
-    // tracker_silent: that passed acquisition.silence_warning_s and was warned about.
-    const auto silent = silence_.silent_for(std::chrono::steady_clock::now());
-    j["acquisition"]["tracker_silent_s"] =
-        silent ? json(std::chrono::duration<double>(*silent).count()) : json(nullptr);
-    j["acquisition"]["tracker_silent"] = silence_.warned();
-    j["acquisition"]["host_stalls"] = silence_.host_stalls();
-    j["acquisition"]["longest_host_stall_s"] =
-        std::chrono::duration<double>(silence_.longest_host_stall()).count();
-    j["acquisition"]["silence_warnings"] = silence_.warnings();
-    j["acquisition"]["silence_warning_s"] = cfg_.acquisition.silence_warning_s;
-  }
+  const auto now = std::chrono::steady_clock::now();
+  StatusAcquisition& a = s.acquisition;
+  a.phase = std::string(to_string(engine_.phase()));
+  a.poll_interval_s = cfg_.acquisition.poll_interval_s;
+  a.polls_sent = e.polls_sent;
+  a.slots_missed = e.slots_missed;
+  a.requests_sent = e.requests_sent;
+  a.timeouts_waited = e.timeouts;
+  a.send_errors = e.send_errors;
+  if (engine_.last_reply_latency())
+    a.last_reply_latency_s = std::chrono::duration<double>(*engine_.last_reply_latency()).count();
+  if (engine_.last_reply_at())
+    a.last_reply_age_s = std::chrono::duration<double>(now - *engine_.last_reply_at()).count();
+  // Seconds since the last valid reply while the port is open (null while it is closed);
+  // tracker_silent: that passed acquisition.silence_warning_s and was warned about.
+  if (const auto silent = silence_.silent_for(now))
+    a.tracker_silent_s = std::chrono::duration<double>(*silent).count();
+  a.tracker_silent = silence_.warned();
+  a.host_stalls = silence_.host_stalls();
+  a.longest_host_stall_s = std::chrono::duration<double>(silence_.longest_host_stall()).count();
+  a.silence_warnings = silence_.warnings();
+  a.silence_warning_s = cfg_.acquisition.silence_warning_s;
 }
 
-void Daemon::add_clock_status(nlohmann::json& j) const {
-  using nlohmann::json;
-  const auto& n = clock_.counters();
+void Daemon::add_clock_status(DaemonStatus& s) const {
+  StatusClock& c = s.clock;
   if (const auto& st = clock_.latest()) {
-    j["clock"] = {{"synchronised", st->synchronised},
-                  {"ok", clock_ok(*st, cfg_.clock)},
-                  {"state", std::string(clock_state_name(st->state))},
-                  {"esterror_s", st->esterror_s},
-                  {"maxerror_s", st->maxerror_s},
-                  {"offset_s", st->offset_s},
-                  {"frequency_ppm", st->frequency_ppm},
-                  {"events_written", n.events_written},
-                  {"read_errors", n.read_errors}};
-  } else {
-    j["clock"] = {{"ok", nullptr}, {"read_errors", n.read_errors}};
+    c.synchronised = st->synchronised;
+    c.ok = clock_ok(*st, cfg_.clock);
+    c.state = std::string(clock_state_name(st->state));
+    c.esterror_s = st->esterror_s;
+    c.maxerror_s = st->maxerror_s;
+    c.offset_s = st->offset_s;
+    c.frequency_ppm = st->frequency_ppm;
+    c.events_written = clock_.counters().events_written;
   }
-  {
-    // Clock steps seen by this process (clock_step.hpp), and the segments of this session.
-    const auto& last = clock_.steps().last_step();
-    j["clock"]["steps"] = clock_.steps().steps();
-    j["clock"]["step_threshold_s"] = cfg_.clock.step_threshold_s;
-    j["clock"]["last_step_s"] = last ? json(last->step_s) : json(nullptr);
-    j["clock"]["last_step_utc"] = last ? json(format_utc_iso(last->now)) : json(nullptr);
+  c.read_errors = clock_.counters().read_errors;
+  // Clock steps seen by this process (clock_step.hpp); the segments of this session are the
+  // back's (add_back_status).
+  c.steps = clock_.steps().steps();
+  c.step_threshold_s = cfg_.clock.step_threshold_s;
+  if (const auto& last = clock_.steps().last_step()) {
+    c.last_step_s = last->step_s;
+    c.last_step_utc = format_utc_iso(last->now);
   }
-  if (cfg_.clock.pps_device.empty()) {
-    j["pps"] = nullptr;
-  } else {
-    const auto& p = clock_.pps_last();
-    j["pps"] = {{"device", cfg_.clock.pps_device},
-                {"open", clock_.pps_open()},
-                {"error", clock_.pps_error()},
-                {"sequence", p ? json(p->sequence) : json(nullptr)},
-                {"offset_s", p ? json(p->offset_s) : json(nullptr)},
-                {"assert_utc", p ? json(format_utc_iso(p->assert_time)) : json(nullptr)}};
+  if (!cfg_.clock.pps_device.empty()) {
+    StatusPps p;
+    p.device = cfg_.clock.pps_device;
+    p.open = clock_.pps_open();
+    p.error = clock_.pps_error();
+    if (const auto& last = clock_.pps_last()) {
+      p.sequence = last->sequence;
+      p.offset_s = last->offset_s;
+      p.assert_utc = format_utc_iso(last->assert_time);
+    }
+    s.pps = std::move(p);
   }
 }
 
-void Daemon::add_output_status(nlohmann::json& j) const {
-  j["session"] = {{"dir", session_.path},
-                  {"resumed", session_.resumed},
-                  {"stats_writes", counters_.stats_writes},
-                  {"stats_write_errors", counters_.stats_write_errors},
-                  {"new_nights", counters_.new_nights},
-                  {"archives_done", counters_.archives_done},
-                  {"archive_failures", counters_.archive_failures},
-                  {"archives_pending", archives_->pending()}};
+void Daemon::add_output_status(DaemonStatus& s) const {
+  s.session = {.dir = session_.path,
+               .resumed = session_.resumed,
+               .stats_writes = counters_.stats_writes,
+               .stats_write_errors = counters_.stats_write_errors,
+               .new_nights = counters_.new_nights,
+               .archives_done = counters_.archives_done,
+               .archive_failures = counters_.archive_failures,
+               .archives_pending = archives_->pending()};
   if (capture_) {
     const auto& c = capture_->status();
-    j["capture"] = {{"path", capture_->path()},
-                    {"ok", c.ok},
-                    {"backlog_bytes", c.backlog_bytes},
-                    {"last_errno", c.last_errno},
-                    {"records", c.records},
-                    {"bytes_written", c.bytes_written},
-                    {"write_errors", c.write_errors},
-                    {"dropped_records", c.dropped_records},
-                    {"syncs", counters_.capture_syncs},
-                    {"sync_errors", counters_.capture_sync_errors}};
+    s.capture = StatusCapture{.path = capture_->path(),
+                              .ok = c.ok,
+                              .backlog_bytes = c.backlog_bytes,
+                              .last_errno = c.last_errno,
+                              .records = c.records,
+                              .bytes_written = c.bytes_written,
+                              .write_errors = c.write_errors,
+                              .dropped_records = c.dropped_records,
+                              .syncs = counters_.capture_syncs,
+                              .sync_errors = counters_.capture_sync_errors};
   }
   if (control_) {
     const auto& c = control_->counters();
-    j["socket"] = {{"path", control_->path()},
-                   {"clients", control_->client_count()},
-                   {"watchers", control_->watcher_count()},
-                   {"requests", c.requests},
-                   {"error_replies", c.error_replies},
-                   {"dropped_slow", c.dropped_slow},
-                   {"dropped_stalled", c.dropped_stalled},
-                   {"rejected_too_many", c.rejected_too_many},
-                   {"rejected_reserved", c.rejected_reserved},
-                   {"oversize_replies", c.oversize_replies},
-                   {"marks_refused_rate", counters_.marks_refused_rate},
-                   {"marks_refused_budget", counters_.marks_refused_budget}};
+    StatusSocket k{.path = control_->path(),
+                   .clients = control_->client_count(),
+                   .watchers = control_->watcher_count(),
+                   .requests = c.requests,
+                   .error_replies = c.error_replies,
+                   .dropped_slow = c.dropped_slow,
+                   .dropped_stalled = c.dropped_stalled,
+                   .rejected_too_many = c.rejected_too_many,
+                   .rejected_reserved = c.rejected_reserved,
+                   .oversize_replies = c.oversize_replies,
+                   .marks_refused_rate = counters_.marks_refused_rate,
+                   .marks_refused_budget = counters_.marks_refused_budget,
+                   .sessions_index = std::nullopt};
     if (sessions_index_) {
       const auto ic = sessions_index_->counters();
-      j["socket"]["sessions_index"] = {{"scans", ic.scans}, {"stats_reads", ic.stats_reads}};
+      k.sessions_index = StatusSessionsIndex{.scans = ic.scans, .stats_reads = ic.stats_reads};
     }
+    s.socket = std::move(k);
   }
 }
 
@@ -208,9 +197,9 @@ bool Daemon::defer(const ControlRequest& request, const ControlClientInfo& /*cli
   switch (request.command) {
     case ControlCommand::status:
       // The loop's part now; the back's counts of the same instant come in queue order.
-      stats_builder_->query(false, [later, j = status_document()](const BackCounts& c) mutable {
-        add_back_status(j, c);
-        later.send(std::move(j));
+      stats_builder_->query(false, [later, s = status_document()](const BackCounts& c) mutable {
+        add_back_status(s, c);
+        later.send(to_json(s));
       });
       return true;
     case ControlCommand::stats:
@@ -224,6 +213,14 @@ bool Daemon::defer(const ControlRequest& request, const ControlClientInfo& /*cli
         } else {
           later.send_line(doc->stats_line);  // serialised once, on the builder's thread
         }
+      });
+      return true;
+    case ControlCommand::watch:
+      // The first line as the later ones (housekeeping): the loop's facts now, the back's counts
+      // of the same instant in queue order (so a line after new-session is the new session's).
+      stats_builder_->query(true, [later, w = watch_facts()](const BackCounts& c) mutable {
+        add_back_watch(w, c);
+        later.send(to_json(w));
       });
       return true;
     case ControlCommand::sessions:
@@ -253,13 +250,10 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
     case ControlCommand::stats:
     case ControlCommand::status:
     case ControlCommand::sessions:
+    case ControlCommand::watch:
       // Answered by defer(): the back is the stats builder's worker's, never read here.
       return control_error("internal error: " + std::string(to_string(request.command)) +
                            " is answered later");
-    case ControlCommand::watch:
-      // ControlServer answers `watch` at once (it then counts the client a watcher): the line
-      // uses the back's counts of the latest query (housekeeping, once a second).
-      return watch_line(watch_counts_);
     case ControlCommand::mark: {
       // Rate-limited and budgeted before anything is written (mark_limiter.hpp).
       const MarkLimits& lim = mark_limiter_.limits();
