@@ -68,6 +68,8 @@ class Pipeline : private FrontSink {
 
   /// The stats document (stats-json.md), computed now.
   nlohmann::json stats_json() const { return back_.stats_json(); }
+  /// The same as C++ values (PipelineBack::stats_snapshot).
+  StatsSnapshot stats_snapshot() const { return back_.stats_snapshot(); }
   /// The headline segment's figures (the whole night when the clock never stepped).
   EstimatorSummary summary(Estimator::Scope scope = Estimator::Scope::all) const {
     return back_.summary(scope);

@@ -24,6 +24,7 @@
 #include "nightsky/pipeline/pipeline_config.hpp"
 #include "nightsky/pipeline/pipeline_front.hpp"
 #include "nightsky/protocol/link_tracker.hpp"
+#include "nightsky/stats/stats_snapshot.hpp"
 
 namespace nightsky {
 
@@ -85,6 +86,9 @@ class PipelineBack : public FrontSink {
 
   /// The stats document (stats-json.md), computed now.
   nlohmann::json stats_json() const;
+  /// The same document as C++ values (stats/stats_snapshot.hpp): to_json() of it is
+  /// stats_json(). For readers in the same process (the report, the campaign).
+  StatsSnapshot stats_snapshot() const;
   /// The headline segment's figures (the whole night when the clock never stepped).
   EstimatorSummary summary(Estimator::Scope scope = Estimator::Scope::all) const {
     return estimator().summary(scope);

@@ -1,6 +1,7 @@
 // The Pipeline's front: records in, typed events out, in record order. The only place a record
 // is decoded: the LinkTracker (link bytes -> outcomes), parse_event (ev records), the quaternion
-// conversion and the checks a sample passes before the estimator:
+// conversion, the detector temperature's from counts, and the checks a sample passes before the
+// estimator:
 //   a complete reply (else crc / timeout / nack, from the LinkTracker), a valid return code and
 //   a unit quaternion (else invalid), the clock rule at the request's tx (else clock), the same
 //   clock segment at the reply as at the request (else clock: its tag is of the old time base).
@@ -35,6 +36,9 @@ struct SampleEvent {
   std::optional<Rejection> rejected;  ///< link/validity/clock/outlier reason; nullopt: accepted
   std::optional<Mat3> C_body_gcrs;    ///< when the quaternion was valid
   std::optional<nsp::TrackerSolution> solution;
+  /// The solution's detector temperature (hardware telemetry) converted from counts by
+  /// [tracker.detector_temp_*]: the one conversion, which the estimator and the report both take.
+  std::optional<double> detector_temp_degC;
   /// When the sample reached the estimator (valid, clock ok): the sample in Earth-fixed axes and
   /// its error about the frame it was judged against (SampleDecision).
   std::optional<Observation> obs;

@@ -19,13 +19,12 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "nightsky/core/rejection.hpp"
 #include "nightsky/core/result.hpp"
 #include "nightsky/core/time.hpp"
 #include "nightsky/estimator/allan.hpp"
 #include "nightsky/pipeline/pipeline_config.hpp"
+#include "nightsky/stats/stats_snapshot.hpp"
 
 namespace nightsky {
 
@@ -51,7 +50,9 @@ struct ReportData {
 
   std::vector<std::string> captures;
   PipelineConfig config;
-  nlohmann::json stats;  ///< the stats document of the replay (nightsky-stats/1)
+  /// The stats document of the replay (nightsky-stats/1) as C++ values: every table reads its
+  /// fields, so a renamed key is a compile error here, not an "n/a" on the page.
+  StatsSnapshot stats;
 
   UtcNs t0;                   ///< time base of every *_s below
   double day_offset_h = 0.0;  ///< hours from 00:00 UTC of t0's day to t0 (time axes in UTC)

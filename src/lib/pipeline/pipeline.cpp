@@ -7,7 +7,6 @@
 #include "nightsky/core/rotation.hpp"
 #include "nightsky/core/units.hpp"
 #include "nightsky/core/utf8.hpp"
-#include "nightsky/protocol/temperature.hpp"
 
 namespace nightsky {
 
@@ -135,13 +134,18 @@ void PipelineBack::on_sample(SampleEvent&& ev) {
   } else {
     const UtcNs t = ev.t;
     const Mat3 C = *ev.C_body_gcrs;
-    std::optional<double> temp_degC;
-    if (ev.solution && ev.solution->hw)
-      temp_degC =
-          nsp::detector_temp_degC(cfg_.tracker.detector_temp, ev.solution->hw->detector_temp_raw);
+    const std::optional<double> temp_degC = ev.detector_temp_degC;  // the front's conversion
     emit(std::move(ev), true);  // held before add(): the decision may come from inside it
     current_->add(t, C, temp_degC);
   }
+}
+
+StatsSnapshot PipelineBack::stats_snapshot() const {
+  StatsSnapshot s = make_stats_snapshot(estimator().summary(), *this,
+                                        source_ == Source::live ? "live" : "replay");
+  // The segments' entries as stats_json() holds them (the finished ones frozen as JSON).
+  if (clock_steps_ > 0) s.clock_segments = clock_segments_from_json(clock_segments_json());
+  return s;
 }
 
 nlohmann::json PipelineBack::stats_json() const {

@@ -1,6 +1,7 @@
 #include "nightsky/pipeline/pipeline_front.hpp"
 
 #include "nightsky/core/rotation.hpp"
+#include "nightsky/protocol/temperature.hpp"
 
 namespace nightsky {
 
@@ -87,6 +88,9 @@ void PipelineFront::on_outcome(const nsp::LinkOutcome& o) {
     ev.rejected = o.reason;
   } else {
     ev.solution = o.solution;
+    if (o.solution.hw)
+      ev.detector_temp_degC =
+          nsp::detector_temp_degC(tracker_.detector_temp, o.solution.hw->detector_temp_raw);
     const std::uint32_t mask = tracker_.protocol.valid_mask;
     ev.C_body_gcrs = tracker_to_C_body_gcrs(o.solution.q_raw, tracker_.convention);
     if ((o.solution.return_code & mask) != mask || !ev.C_body_gcrs) {

@@ -7,7 +7,6 @@
 #include "nightsky/core/units.hpp"
 #include "nightsky/pipeline/pipeline.hpp"
 #include "nightsky/pipeline/replay.hpp"
-#include "nightsky/protocol/temperature.hpp"
 #include "nightsky/report/report.hpp"
 
 namespace nightsky {
@@ -145,10 +144,9 @@ Expected<ReportData, std::string> collect_report_data(const std::vector<std::str
     for (int k = 0; k < 3; ++k)
       s.dec_rad[static_cast<std::size_t>(k)] = axis_ra_dec(o.C_body_cirs, k).dec_rad;
     s.ra_z_rad = ra_z(axis_ra_dec(o.C_body_cirs, 2).ra_rad);
-    s.temp_c = std::numeric_limits<float>::quiet_NaN();
-    if (ev.solution && ev.solution->hw)
-      s.temp_c = static_cast<float>(
-          nsp::detector_temp_degC(cfg.tracker.detector_temp, ev.solution->hw->detector_temp_raw));
+    // The front's conversion from counts (the one the estimator's thermal figures took).
+    s.temp_c = ev.detector_temp_degC ? static_cast<float>(*ev.detector_temp_degC)
+                                     : std::numeric_limits<float>::quiet_NaN();
     valid.push_back(s);
   });
   CaptureReaderOptions reader;
@@ -157,7 +155,7 @@ Expected<ReportData, std::string> collect_report_data(const std::vector<std::str
   if (!replayed) return Unexpected{replayed.error().to_string()};
   pipeline.finish();
 
-  r.stats = pipeline.stats_json();
+  r.stats = pipeline.stats_snapshot();
   const EstimatorSummary summary = pipeline.summary();
   if (pipeline.clock_steps() > 0) {
     // After a clock step the figures are the headline segment's (docs/method.md, "Clock steps"):

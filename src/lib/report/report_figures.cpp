@@ -90,19 +90,6 @@ svg::Range log_range(svg::Range r, double factor) {
 
 }  // namespace
 
-JsonView JsonView::operator[](std::string_view key) const {
-  static const nlohmann::json null_json;
-  if (!j_->is_object()) return null_json;
-  const auto it = j_->find(key);
-  return it == j_->end() ? JsonView(null_json) : JsonView(*it);
-}
-
-JsonView JsonView::operator[](std::size_t index) const {
-  static const nlohmann::json null_json;
-  if (!j_->is_array() || index >= j_->size()) return null_json;
-  return (*j_)[index];
-}
-
 FigureContext::FigureContext(const ReportData& d, int width)
     : data(d), width_px(width), third_px(width / 3 - 8) {
   hours.reserve(d.t_s.size());
@@ -230,14 +217,10 @@ std::string earth_rate_residual(const FigureContext& c) {
            svg::Scale::linear,
            "RA residual (arcsec of RA)",
            {}});
-  const JsonView er = JsonView(d.stats)["earth_rate"];
-  const auto number = [](JsonView v) {
-    return v.json().is_number() ? v.json().get<double>() : kNaN;
-  };
-  const std::string verdict =
-      er["check"].json().is_string() ? er["check"].json().get<std::string>() : "insufficient";
-  const double measured = number(er["measured_rad_s"]);
-  const double rel = number(er["relative_error"]);
+  const StatsEarthRate& er = d.stats.earth_rate;
+  const std::string verdict = er.check.value_or("insufficient");
+  const double measured = er.measured_rad_s.value_or(kNaN);
+  const double rel = er.relative_error.value_or(kNaN);
   p.set_title("Earth-rate check: boresight RA minus the Earth-rotation line:  measured " +
               sci(measured, "%.9e") + " rad/s, relative error " + sci(rel, "%.2e") + "  [" +
               verdict + "]");

@@ -4,29 +4,12 @@
 
 #include <array>
 #include <string>
-#include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "nightsky/report/report.hpp"
 #include "nightsky/report/svg_plot.hpp"
 
 namespace nightsky::report {
-
-/// Read-only access to the stats document where a missing key (or index) reads as null: the
-/// report renders from any nightsky-stats/1 document, whichever optional keys it has (const
-/// nlohmann::json::operator[] on a missing key is undefined behaviour).
-class JsonView {
- public:
-  JsonView(const nlohmann::json& j) : j_(&j) {}  // NOLINT: implicit by design
-  JsonView operator[](std::string_view key) const;
-  JsonView operator[](std::size_t index) const;
-  const nlohmann::json& json() const { return *j_; }
-
- private:
-  const nlohmann::json* j_;
-};
 
 /// Mean and standard deviation (N-1) of the finite values; NaN when there are too few (mean:
 /// none, std: fewer than 2).

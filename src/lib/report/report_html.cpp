@@ -1,5 +1,7 @@
 // The report page: summary tables against the specification, then the figures
 // (report_figures.cpp), with inline CSS. Self-contained: no scripts, no external resources.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -18,8 +20,6 @@ namespace nightsky {
 
 namespace {
 
-using json = nlohmann::json;
-using report::JsonView;
 using svg::escape;
 using svg::fixed;
 
@@ -118,18 +118,10 @@ void write_page_start(std::ostream& o, std::string_view title,
 
 namespace {
 
-JsonView stats(const ReportData& d) {
-  return JsonView(d.stats);
-}
-
-std::optional<double> num(JsonView v) {
-  if (!v.json().is_number()) return std::nullopt;
-  return v.json().get<double>();
-}
-
-std::string opt_fixed(JsonView v, int decimals) {
-  const auto x = num(v);
-  return x ? fixed(*x, decimals) : std::string("n/a");
+// The stats document's values as the tables print them. The document (StatsSnapshot) holds an
+// optional value where the key may be null or absent ("n/a"), a plain one where it always has one.
+std::string opt_fixed(const std::optional<double>& v, int decimals) {
+  return v ? fixed(*v, decimals) : std::string("n/a");
 }
 
 std::string opt_sci(std::optional<double> v, const char* f) {
@@ -139,14 +131,12 @@ std::string opt_sci(std::optional<double> v, const char* f) {
   return buf;
 }
 
-std::string count(JsonView v) {
-  const json& j = v.json();
-  return j.is_number_unsigned() || j.is_number_integer() ? std::to_string(j.get<std::int64_t>())
-                                                         : std::string("n/a");
+std::string count(std::uint64_t n) {
+  return std::to_string(n);
 }
 
-std::string text_or(JsonView v, const std::string& dflt = "n/a") {
-  return v.json().is_string() ? v.json().get<std::string>() : dflt;
+std::string count(const std::optional<std::uint64_t>& n) {
+  return n ? std::to_string(*n) : std::string("n/a");
 }
 
 std::string duration_text(double s) {
@@ -158,6 +148,16 @@ std::string duration_text(double s) {
   return buf;
 }
 
+/// "[lo, hi]" of a 95 % interval, "n/a" without one.
+std::string interval_text(const std::optional<std::array<double, 2>>& ci, int decimals) {
+  if (!ci) return "n/a";
+  return std::string("[")
+      .append(fixed((*ci)[0], decimals))
+      .append(", ")
+      .append(fixed((*ci)[1], decimals))
+      .append("]");
+}
+
 VerdictResult verdict_result(const std::string& r) {
   for (const VerdictResult v :
        {VerdictResult::pass, VerdictResult::fail, VerdictResult::inconclusive})
@@ -166,19 +166,13 @@ VerdictResult verdict_result(const std::string& r) {
 }
 
 /// The night's verdict (docs/method.md section 9) as the estimator made it: the stats document's
-/// `verdict` (the replay ran under the report's configuration, [spec] included), read through
-/// the typed document. A document that is not one, or has no verdict, is no verdict, and says why.
+/// `verdict` (the replay ran under the report's configuration, [spec] included). A document
+/// without a verdict is no verdict, and says why.
 Verdict report_verdict(const ReportData& d) {
   Verdict v;
   v.spec_cross_boresight = d.config.spec.cross_boresight_1sigma_arcsec;
   v.spec_boresight = d.config.spec.boresight_1sigma_arcsec;
-  std::optional<StatsVerdict> sv;
-  try {
-    sv = stats_from_json(d.stats).verdict;
-  } catch (const StatsDocumentError& e) {
-    v.reasons = {e.what()};
-    return v;
-  }
+  const std::optional<StatsVerdict>& sv = d.stats.verdict;
   if (!sv) {
     v.reasons = {"the stats document has no verdict"};
     return v;
@@ -201,33 +195,36 @@ std::string axes_with(const Verdict& v, VerdictResult r) {
   return s;
 }
 
+std::uint64_t clock_events(const StatsSnapshot& s) {
+  return s.clock ? s.clock->events : 0;
+}
+
 /// What the clock did and whether its checks were on: a verdict is only as good as its time tags.
 std::string clock_text(const ReportData& d) {
-  const JsonView c = stats(d)["clock"];
+  const StatsSnapshot& st = d.stats;
   std::string s = d.config.clock.require_sync
                       ? "clock checks on (clock.require_sync, clock.max_error_s " +
                             opt_sci(d.config.clock.max_error_s, "%g") + " s)"
                       : "clock checks OFF (clock.require_sync = false; only clock.max_error_s " +
                             opt_sci(d.config.clock.max_error_s, "%g") + " s applies)";
-  const auto events = num(c["events"]).value_or(0.0);
-  if (events <= 0.0) {
+  if (clock_events(st) == 0) {
     s += "; the capture records no clock state (time tags taken as they are)";
   } else {
-    s += "; " + count(c["events"]) + " clock records, " + count(c["unsynchronised_events"]) +
-         " unsynchronised, worst estimated error " + opt_sci(num(c["worst_esterror_s"]), "%.3g") +
-         " s; " + count(stats(d)["samples"]["rejected"]["clock"]) + " samples rejected as clock";
+    const StatsClock& c = *st.clock;
+    s += "; " + count(c.events) + " clock records, " + count(c.unsynchronised_events) +
+         " unsynchronised, worst estimated error " + opt_sci(c.worst_esterror_s, "%.3g") + " s; " +
+         count(st.samples.rejected[Rejection::clock]) + " samples rejected as clock";
   }
-  if (const auto& j = stats(d)["clock_segments"].json(); j.is_object()) {
-    s += "; " + count(stats(d)["clock_segments"]["steps"]) +
-         " clock step(s): the figures are those of clock segment " +
-         count(stats(d)["clock_segments"]["headline"]) + ", the one with the most samples";
+  if (const auto& cs = st.clock_segments) {
+    s += "; " + count(cs->steps) + " clock step(s): the figures are those of clock segment " +
+         count(cs->headline) + ", the one with the most samples";
   }
   return s;
 }
 
 void verdict_banner(std::ostringstream& o, const ReportData& d) {
   const Verdict v = report_verdict(d);
-  const std::string check = text_or(stats(d)["earth_rate"]["check"], "insufficient");
+  const std::string check = d.stats.earth_rate.check.value_or("insufficient");
   const std::string small = "<small>Earth-rate check: " + escape(check) +
                             ". 95 % intervals of each std (docs/method.md section 9). " +
                             escape(clock_text(d)) + ".</small>";
@@ -237,7 +234,7 @@ void verdict_banner(std::ostringstream& o, const ReportData& d) {
     for (const auto& r : v.reasons) why += (why.empty() ? "" : "; ") + r;
     o << "<div class=\"verdict invalid\" id=\"verdict\">NO VERDICT (none) &mdash; MEASUREMENT "
          "NOT VALID: the Earth-rate check failed<small>"
-      << escape(why.empty() ? text_or(stats(d)["earth_rate"]["reason"], "") : why)
+      << escape(why.empty() ? d.stats.earth_rate.reason.value_or("") : why)
       << " &mdash; check the quaternion convention, the mounting and the clock before reading "
          "the figures.</small>"
       << small << "</div>\n";
@@ -282,9 +279,25 @@ void verdict_banner(std::ostringstream& o, const ReportData& d) {
   }
 }
 
+void result_cell(std::ostringstream& o, VerdictResult r) {
+  switch (r) {
+    case VerdictResult::pass:
+      o << "<td class=\"pass\">PASS</td>";
+      break;
+    case VerdictResult::fail:
+      o << "<td class=\"fail\">FAIL</td>";
+      break;
+    case VerdictResult::inconclusive:
+      o << "<td class=\"na\">INCONCLUSIVE</td>";
+      break;
+    default:
+      o << "<td class=\"na\">n/a</td>";
+  }
+}
+
 void spec_table(std::ostringstream& o, const ReportData& d) {
   const Verdict v = report_verdict(d);
-  const JsonView e = stats(d)["error_arcsec"];
+  const StatsErrorBlock& e = d.stats.error_arcsec;
   static constexpr std::array<const char*, 3> kLabel = {
       "X (cross-boresight)", "Y (cross-boresight)", "Z (about the boresight, roll)"};
   o << "<table id=\"table-spec\"><caption>Errors about the fixed frame against the "
@@ -293,79 +306,61 @@ void spec_table(std::ostringstream& o, const ReportData& d) {
        "<th>RMS</th><th>max |e|</th><th>spec 1&sigma;</th><th>std / spec</th><th>result</th>"
        "</tr>\n";
   for (std::size_t k = 0; k < 3; ++k) {
-    const JsonView a = e[report::kAxisNames[k]];
+    const StatsAxisError& a = e[k];
     const double spec = k == 2 ? v.spec_boresight : v.spec_cross_boresight;
-    const json& ci = a["std_ci95"].json();
-    const std::string interval = ci.is_array() && ci.size() == 2
-                                     ? std::string("[")
-                                           .append(fixed(ci[0].get<double>(), 3))
-                                           .append(", ")
-                                           .append(fixed(ci[1].get<double>(), 3))
-                                           .append("]")
-                                     : std::string("n/a");
-    const auto sd = num(a["std"]);
-    o << "<tr><td class=\"l\">" << kLabel[k] << "</td><td>" << opt_fixed(a["mean"], 3)
-      << "</td><td>" << opt_fixed(a["std"], 3) << "</td><td>" << interval << "</td><td>"
-      << opt_fixed(a["n_eff"], 0) << "</td><td>" << opt_fixed(a["three_sigma"], 3) << "</td><td>"
-      << opt_fixed(a["rms"], 3) << "</td><td>" << opt_fixed(a["max_abs"], 3) << "</td><td>"
-      << fixed(spec, 2) << "</td><td>" << (sd ? fixed(*sd / spec, 3) : "n/a") << "</td>";
-    switch (v.axis[k].result) {
-      case VerdictResult::pass:
-        o << "<td class=\"pass\">PASS</td>";
-        break;
-      case VerdictResult::fail:
-        o << "<td class=\"fail\">FAIL</td>";
-        break;
-      case VerdictResult::inconclusive:
-        o << "<td class=\"na\">INCONCLUSIVE</td>";
-        break;
-      default:
-        o << "<td class=\"na\">n/a</td>";
-    }
+    o << "<tr><td class=\"l\">" << kLabel[k] << "</td><td>" << opt_fixed(a.mean, 3) << "</td><td>"
+      << opt_fixed(a.std, 3) << "</td><td>" << interval_text(a.std_ci95, 3) << "</td><td>"
+      << opt_fixed(a.n_eff, 0) << "</td><td>" << opt_fixed(a.three_sigma, 3) << "</td><td>"
+      << opt_fixed(a.rms, 3) << "</td><td>" << opt_fixed(a.max_abs, 3) << "</td><td>"
+      << fixed(spec, 2) << "</td><td>" << (a.std ? fixed(*a.std / spec, 3) : "n/a") << "</td>";
+    result_cell(o, v.axis[k].result);
     o << "</tr>\n";
   }
-  o << "<tr><td class=\"l\">cross-boresight combined</td><td></td><td>"
-    << opt_fixed(e["cross_boresight"]["std"], 3) << "</td><td></td><td>"
-    << opt_fixed(e["cross_boresight"]["n_eff"], 0) << "</td><td>"
-    << opt_fixed(e["cross_boresight"]["three_sigma"], 3) << "</td><td>"
-    << opt_fixed(e["cross_boresight"]["rms"], 3)
-    << "</td><td></td><td></td><td></td><td></td></tr>\n";
+  const StatsCrossBoresight& cb = e.cross_boresight;
+  o << "<tr><td class=\"l\">cross-boresight combined</td><td></td><td>" << opt_fixed(cb.std, 3)
+    << "</td><td></td><td>" << opt_fixed(cb.n_eff, 0) << "</td><td>" << opt_fixed(cb.three_sigma, 3)
+    << "</td><td>" << opt_fixed(cb.rms, 3) << "</td><td></td><td></td><td></td><td></td></tr>\n";
   o << "</table>\n";
 }
 
+/// The rejection reasons in the order the document's object lists them (by name).
+std::array<std::size_t, kRejectionCount> rejections_by_name() {
+  std::array<std::size_t, kRejectionCount> order{};
+  for (std::size_t i = 0; i < kRejectionCount; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [](std::size_t a, std::size_t b) { return kRejectionNames[a] < kRejectionNames[b]; });
+  return order;
+}
+
 void samples_table(std::ostringstream& o, const ReportData& d) {
-  const JsonView s = stats(d)["samples"];
-  const JsonView l = stats(d)["link"];
+  const StatsSamples& s = d.stats.samples;
+  const StatsLink& l = d.stats.link;
   o << "<table id=\"table-samples\"><caption>Samples</caption>\n";
-  o << "<tr><td class=\"l\">accepted (estimator)</td><td>" << count(s["accepted"])
-    << "</td></tr>\n";
-  std::uint64_t rejected = 0;
-  for (const auto& [reason, n] : s["rejected"].json().items()) {
-    o << "<tr><td class=\"l\">rejected: " << escape(reason) << "</td><td>" << count(n)
-      << "</td></tr>\n";
-    if (n.is_number_unsigned()) rejected += n.get<std::uint64_t>();
-  }
-  o << "<tr><td class=\"l\">rejected in all</td><td>" << rejected << "</td></tr>\n";
+  o << "<tr><td class=\"l\">accepted (estimator)</td><td>" << count(s.accepted) << "</td></tr>\n";
+  for (const std::size_t i : rejections_by_name())
+    o << "<tr><td class=\"l\">rejected: " << escape(kRejectionNames[i]) << "</td><td>"
+      << count(s.rejected.n[i]) << "</td></tr>\n";
+  o << "<tr><td class=\"l\">rejected in all</td><td>" << s.rejected.total() << "</td></tr>\n";
   o << "<tr><td class=\"l\">plotted (error about the final frame within the gate)</td><td>"
     << d.t_s.size() << "</td></tr>\n";
-  o << "<tr><td class=\"l\">link: bad frames / CRC errors</td><td>" << count(l["bad_frames"])
-    << " / " << count(l["crc_errors"]) << "</td></tr>\n";
-  o << "<tr><td class=\"l\">link resets (link closed, end of each file)</td><td>"
-    << count(l["resets"]) << "</td></tr>\n";
+  o << "<tr><td class=\"l\">link: bad frames / CRC errors</td><td>" << count(l.bad_frames) << " / "
+    << count(l.crc_errors) << "</td></tr>\n";
+  o << "<tr><td class=\"l\">link resets (link closed, end of each file)</td><td>" << count(l.resets)
+    << "</td></tr>\n";
   o << "</table>\n";
 }
 
 void run_table(std::ostringstream& o, const ReportData& d) {
-  const JsonView st = d.stats;
-  const JsonView c = st["corrections"];
+  const StatsSnapshot& st = d.stats;
+  const StatsCorrections& c = st.corrections;
   double gap_s = 0.0;
   for (const ReportGap& g : d.gaps) gap_s += g.end_s - g.begin_s;
   o << "<table id=\"table-run\"><caption>Night</caption>\n";
   o << "<tr><td class=\"l\">first / last accepted sample (UTC)</td><td>"
-    << escape(text_or(st["first_utc"])) << "<br>" << escape(text_or(st["last_utc"]))
+    << escape(st.first_utc.value_or("n/a")) << "<br>" << escape(st.last_utc.value_or("n/a"))
     << "</td></tr>\n";
-  o << "<tr><td class=\"l\">span</td><td>"
-    << (num(st["span_s"]) ? duration_text(*num(st["span_s"])) : "n/a") << "</td></tr>\n";
+  o << "<tr><td class=\"l\">span</td><td>" << (st.span_s ? duration_text(*st.span_s) : "n/a")
+    << "</td></tr>\n";
   o << "<tr><td class=\"l\">nominal sample period</td><td>"
     << (d.period_s > 0.0 ? fixed(d.period_s, 3) + " s (" + fixed(1.0 / d.period_s, 2) + " Hz)"
                          : std::string("n/a"))
@@ -373,41 +368,54 @@ void run_table(std::ostringstream& o, const ReportData& d) {
   o << "<tr><td class=\"l\">gaps &gt; " << fixed(ReportData::kGapPeriods, 0)
     << " periods / reconnects</td><td>" << d.gaps.size() << " (" << fixed(gap_s, 1) << " s) / "
     << d.reconnect_t_s.size() << "</td></tr>\n";
-  o << "<tr><td class=\"l\">corrections</td><td>aberration " << escape(text_or(c["aberration"]))
-    << ", inertial frame " << escape(text_or(c["inertial_frame"])) << "<br>DUT1 "
-    << opt_fixed(c["dut1_s"], 3) << " s, polar motion "
-    << (c["polar_motion_arcsec"].json().is_array()
-            ? opt_fixed(c["polar_motion_arcsec"][0], 3) + "\u2033, " +
-                  opt_fixed(c["polar_motion_arcsec"][1], 3) + "\u2033"
-            : std::string("n/a"))
+  o << "<tr><td class=\"l\">corrections</td><td>aberration " << escape(c.aberration)
+    << ", inertial frame " << escape(c.inertial_frame.value_or("n/a")) << "<br>DUT1 "
+    << opt_fixed(c.dut1_s, 3) << " s, polar motion "
+    << (c.polar_motion_arcsec ? fixed((*c.polar_motion_arcsec)[0], 3) + "\u2033, " +
+                                    fixed((*c.polar_motion_arcsec)[1], 3) + "\u2033"
+                              : std::string("n/a"))
     << "</td></tr>\n";
-  const JsonView tr = st["tracker"];
+  const std::optional<StatsTracker>& tr = st.tracker;
+  const std::string ident = tr ? tr->ident : std::string();
   o << "<tr><td class=\"l\">tracker</td><td>"
-    << escape(text_or(tr["ident"], "").empty() ? std::string("(no PING reply)")
-                                               : text_or(tr["ident"], ""))
-    << "<br>" << escape(text_or(tr["quaternion_order"])) << ", "
-    << escape(text_or(tr["quaternion_direction"])) << "</td></tr>\n";
+    << escape(ident.empty() ? std::string("(no PING reply)") : ident) << "<br>"
+    << escape(tr ? tr->quaternion_order : std::string("n/a")) << ", "
+    << escape(tr ? tr->quaternion_direction : std::string("n/a")) << "</td></tr>\n";
   o << "<tr><td class=\"l\">outlier gate</td><td>"
     << fixed(d.config.estimator.outlier_gate_arcsec, 1) << "\u2033</td></tr>\n";
   o << "</table>\n";
 }
 
+/// The clock table's rows of the clock segments (docs/method.md, "Clock steps"): each segment
+/// measured in its own time base.
+void clock_segment_rows(std::ostringstream& o, const StatsClockSegments& cs) {
+  o << "<tr><td class=\"l\">clock steps</td><td>" << count(cs.steps)
+    << " (figures and plots: segment " << count(cs.headline)
+    << ", the one with the most accepted samples)</td></tr>\n";
+  for (const StatsClockSegment& g : cs.segments) {
+    o << "<tr class=\"clock-segment\"><td class=\"l\">segment " << count(g.index)
+      << (g.step_before_s ? " (after " + fixed(*g.step_before_s, 3) + " s at " +
+                                escape(g.began_utc.value_or("n/a")) + ")"
+                          : std::string(" (from the start)"))
+      << "</td><td>" << count(g.samples.accepted) << " accepted; std x "
+      << opt_fixed(g.error_arcsec.x.std, 3) << "\u2033, y " << opt_fixed(g.error_arcsec.y.std, 3)
+      << "\u2033, z " << opt_fixed(g.error_arcsec.z.std, 3) << "\u2033; " << escape(g.verdict)
+      << "</td></tr>\n";
+  }
+}
+
 void clock_table(std::ostringstream& o, const ReportData& d) {
-  const JsonView c = stats(d)["clock"];
   o << "<table id=\"table-clock\"><caption>Clock quality</caption>\n";
-  const bool have = num(c["events"]).value_or(0.0) > 0.0;
-  if (!have) {
+  if (clock_events(d.stats) == 0) {
     o << "<tr><td class=\"l\" colspan=\"2\">No clock-discipline events in the capture: the time "
          "tags were taken as they are (no GPS/NTP state recorded).</td></tr>\n";
   } else {
-    const auto worst = num(c["worst_esterror_s"]);
-    o << "<tr><td class=\"l\">clock events / unsynchronised</td><td>" << count(c["events"]) << " / "
-      << count(c["unsynchronised_events"]) << "</td></tr>\n";
+    const StatsClock& c = *d.stats.clock;
+    const std::optional<double>& worst = c.worst_esterror_s;
+    o << "<tr><td class=\"l\">clock events / unsynchronised</td><td>" << count(c.events) << " / "
+      << count(c.unsynchronised_events) << "</td></tr>\n";
     o << "<tr><td class=\"l\">synchronised at the end</td><td>"
-      << (c["synchronised"].json().is_boolean()
-              ? (c["synchronised"].json().get<bool>() ? "yes" : "no")
-              : "n/a")
-      << "</td></tr>\n";
+      << (c.synchronised ? (*c.synchronised ? "yes" : "no") : "n/a") << "</td></tr>\n";
     o << "<tr><td class=\"l\">worst estimated error (limit)</td><td>"
       << (worst ? fixed(*worst * 1e3, 3) + " ms" : std::string("n/a")) << " ("
       << fixed(d.config.clock.max_error_s * 1e3, 3) << " ms)</td></tr>\n";
@@ -418,56 +426,35 @@ void clock_table(std::ostringstream& o, const ReportData& d) {
     }
   }
   o << "<tr><td class=\"l\">samples rejected: clock</td><td>"
-    << count(stats(d)["samples"]["rejected"]["clock"]) << "</td></tr>\n";
-  // Clock steps (docs/method.md, "Clock steps"): each segment measured in its own time base.
-  if (const auto& cs = stats(d)["clock_segments"].json(); cs.is_object()) {
-    o << "<tr><td class=\"l\">clock steps</td><td>" << count(stats(d)["clock_segments"]["steps"])
-      << " (figures and plots: segment " << count(stats(d)["clock_segments"]["headline"])
-      << ", the one with the most accepted samples)</td></tr>\n";
-    for (const auto& g : cs.value("segments", nlohmann::json::array())) {
-      const JsonView gv(g);
-      const auto& step = g.value("step_before_s", nlohmann::json());
-      o << "<tr class=\"clock-segment\"><td class=\"l\">segment " << count(gv["index"])
-        << (step.is_number() ? " (after " + fixed(step.get<double>(), 3) + " s at " +
-                                   escape(text_or(gv["began_utc"])) + ")"
-                             : std::string(" (from the start)"))
-        << "</td><td>" << count(gv["samples"]["accepted"]) << " accepted; std x "
-        << opt_fixed(gv["error_arcsec"]["x"]["std"], 3) << "\u2033, y "
-        << opt_fixed(gv["error_arcsec"]["y"]["std"], 3) << "\u2033, z "
-        << opt_fixed(gv["error_arcsec"]["z"]["std"], 3) << "\u2033; "
-        << escape(text_or(gv["verdict"])) << "</td></tr>\n";
-    }
-  }
+    << count(d.stats.samples.rejected[Rejection::clock]) << "</td></tr>\n";
+  if (d.stats.clock_segments) clock_segment_rows(o, *d.stats.clock_segments);
   o << "</table>\n";
 }
 
 void earth_rate_table(std::ostringstream& o, const ReportData& d) {
-  const JsonView er = stats(d)["earth_rate"];
-  const std::string check = text_or(er["check"], "insufficient");
+  const StatsEarthRate& er = d.stats.earth_rate;
+  const std::string check = er.check.value_or("insufficient");
   o << "<table id=\"table-earth-rate\"><caption>Earth-rate check (docs/method.md section 6)"
        "</caption>\n";
   o << "<tr><td class=\"l\">measured (boresight RA slope)</td><td>"
-    << opt_sci(num(er["measured_rad_s"]), "%.9e") << " rad/s</td></tr>\n";
-  o << "<tr><td class=\"l\">reference (ERA rate)</td><td>"
-    << opt_sci(num(er["reference_rad_s"]), "%.9e") << " rad/s</td></tr>\n";
+    << opt_sci(er.measured_rad_s, "%.9e") << " rad/s</td></tr>\n";
+  o << "<tr><td class=\"l\">reference (ERA rate)</td><td>" << opt_sci(er.reference_rad_s, "%.9e")
+    << " rad/s</td></tr>\n";
   o << "<tr><td class=\"l\">relative error (tolerance)</td><td>"
-    << opt_sci(num(er["relative_error"]), "%.2e") << " ("
+    << opt_sci(er.relative_error, "%.2e") << " ("
     << opt_sci(d.config.estimator.earth_rate_tolerance, "%.0e") << ")</td></tr>\n";
   o << "<tr><td class=\"l\">verdict</td><td class=\""
     << (check == "pass"   ? "pass"
         : check == "fail" ? "fail"
                           : "na")
     << "\">" << escape(check) << "</td></tr>\n";
-  if (!text_or(er["reason"], "").empty())
-    o << "<tr><td class=\"l\" colspan=\"2\">" << escape(text_or(er["reason"], ""))
-      << "</td></tr>\n";
+  if (!er.reason.value_or("").empty())
+    o << "<tr><td class=\"l\" colspan=\"2\">" << escape(*er.reason) << "</td></tr>\n";
   o << "<tr><td class=\"l\">Dec std x / y / z</td><td>";
   for (std::size_t k = 0; k < 3; ++k)
-    o << (k ? " / " : "")
-      << opt_fixed(stats(d)["axes"][report::kAxisNames[k]]["dec_std_arcsec"], 2);
+    o << (k ? " / " : "") << opt_fixed(d.stats.axes[k].dec_std_arcsec, 2);
   o << "\u2033</td></tr>\n</table>\n";
 }
-
 void marks_table(std::ostringstream& o, const ReportData& d) {
   if (d.marks.empty()) return;
   o << "<table id=\"table-marks\"><caption>Operator marks</caption>\n"
@@ -495,8 +482,8 @@ std::string render_report_html(const ReportData& d, const ReportOptions& opt) {
   write_page_start(o, opt.title, {kCss});
   for (std::size_t i = 0; i < d.captures.size(); ++i)
     o << (i ? ", " : "capture: ") << escape(d.captures[i]);
-  o << " &middot; " << escape(text_or(stats(d)["first_utc"])) << " &ndash; "
-    << escape(text_or(stats(d)["last_utc"])) << "</p>\n";
+  o << " &middot; " << escape(d.stats.first_utc.value_or("n/a")) << " &ndash; "
+    << escape(d.stats.last_utc.value_or("n/a")) << "</p>\n";
 
   o << "<section id=\"summary\">\n";
   verdict_banner(o, d);
@@ -570,7 +557,7 @@ std::string render_report_html(const ReportData& d, const ReportOptions& opt) {
          "reconnected, next capture file).");
 
   o << "<footer>nightsky-report " << NIGHTSKY_VERSION
-    << " &middot; figures as in the stats document (" << escape(text_or(stats(d)["schema"]))
+    << " &middot; figures as in the stats document (" << escape(d.stats.schema)
     << "), method: docs/method.md &middot; " << d.t_s.size()
     << " samples plotted, decimated to one min/max pair per pixel column</footer>\n";
   o << "</main></body></html>\n";

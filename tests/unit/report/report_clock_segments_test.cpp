@@ -53,12 +53,12 @@ TEST(ReportClockSegments, TheClockTableListsTheSegmentsAndThePlotsAreTheHeadline
   auto d = collect_report_data({stepped_capture(tmp.path)}, PipelineConfig{});
   ASSERT_TRUE(d) << d.error();
   const auto& stats = d.value().stats;
-  ASSERT_TRUE(stats.contains("clock_segments"));
-  const auto& cs = stats["clock_segments"];
-  EXPECT_EQ(cs["steps"], 1);
-  EXPECT_EQ(cs["headline"], 1);  // two thirds of the night
+  ASSERT_TRUE(stats.clock_segments);
+  const StatsClockSegments& cs = *stats.clock_segments;
+  EXPECT_EQ(cs.steps, 1u);
+  EXPECT_EQ(cs.headline, 1u);  // two thirds of the night
   // Only the headline segment's samples are drawn: as many as it accepted.
-  EXPECT_EQ(d.value().t_s.size(), stats["samples"]["accepted"].get<std::size_t>());
+  EXPECT_EQ(d.value().t_s.size(), stats.samples.accepted);
   // Drawn about the segment's own frame: the plotted x errors have the published std.
   const auto& ex = d.value().error_arcsec[0];
   double m = 0.0, m2 = 0.0;
@@ -66,7 +66,8 @@ TEST(ReportClockSegments, TheClockTableListsTheSegmentsAndThePlotsAreTheHeadline
   m /= static_cast<double>(ex.size());
   for (double v : ex) m2 += (v - m) * (v - m);
   const double std_x = std::sqrt(m2 / static_cast<double>(ex.size() - 1));
-  EXPECT_NEAR(std_x, stats["error_arcsec"]["x"]["std"].get<double>(), 1e-3);
+  ASSERT_TRUE(stats.error_arcsec.x.std);
+  EXPECT_NEAR(std_x, *stats.error_arcsec.x.std, 1e-3);
 
   const std::string html = render_report_html(d.value());
   EXPECT_NE(html.find("clock steps</td><td>1 (figures and plots: segment 1"), std::string::npos);

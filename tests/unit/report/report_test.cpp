@@ -77,12 +77,16 @@ ReportData synthetic_night(std::size_t n, double period_s, bool telemetry) {
   }
   d.has_telemetry = telemetry;
   d.allan = allan.result();
-  d.stats = nlohmann::json::parse(R"({"schema":"nightsky-stats/1","samples":{"accepted":0,
-      "rejected":{"crc":0,"timeout":0,"nack":0,"invalid":0,"outlier":0,"clock":0}},
-      "link":{"bad_frames":0,"crc_errors":0,"resets":1},"first_utc":null,"last_utc":null,
-      "span_s":null,"corrections":{"aberration":"annual"},"error_arcsec":{"x":{"std":5.0},
-      "y":{"std":5.0},"z":{"std":55.0},"cross_boresight":{}},"earth_rate":{"check":"pass"},
-      "axes":{"x":{},"y":{},"z":{}},"clock":{"events":0},"tracker":{}})");
+  // A document with no accepted sample, link resets 1, the stds and the Earth-rate check.
+  d.stats.link.crc_errors = 0;
+  d.stats.link.resets = 1;
+  d.stats.corrections.aberration = "annual";
+  d.stats.error_arcsec.x.std = 5.0;
+  d.stats.error_arcsec.y.std = 5.0;
+  d.stats.error_arcsec.z.std = 55.0;
+  d.stats.earth_rate.check = "pass";
+  d.stats.clock = StatsClock{};
+  d.stats.tracker = StatsTracker{};
   return d;
 }
 
@@ -164,16 +168,18 @@ TEST(ReportData, ErrorsAboutTheFinalFrameMatchThePublishedFigures) {
   const auto& s = d.stats;
   // The committed capture's injected faults (night-faults.truth.json): 1717 good samples, 18
   // misidentifications; crc, timeout, nack and invalid are link/validity rejections.
-  EXPECT_EQ(d.t_s.size(), s["samples"]["accepted"].get<std::size_t>());
-  EXPECT_EQ(d.outlier_t_s.size(), s["samples"]["rejected"]["outlier"].get<std::size_t>());
+  EXPECT_EQ(d.t_s.size(), s.samples.accepted);
+  EXPECT_EQ(d.outlier_t_s.size(), s.samples.rejected[Rejection::outlier]);
   std::size_t link = 0;
-  for (const char* k : {"crc", "timeout", "nack", "invalid", "clock"})
-    link += s["samples"]["rejected"][k].get<std::size_t>();
+  for (const Rejection k :
+       {Rejection::crc, Rejection::timeout, Rejection::nack, Rejection::invalid, Rejection::clock})
+    link += s.samples.rejected[k];
   EXPECT_EQ(d.rejections.size(), link);
   // The one-pass anchor construction is the exact two-pass definition (method.md section 4:
   // 0.001" or 0.01 %): the plotted series has the published mean and std.
   for (std::size_t k = 0; k < 3; ++k) {
     const char* axis = k == 0 ? "x" : k == 1 ? "y" : "z";
+    ASSERT_TRUE(s.error_arcsec[k].std && s.error_arcsec[k].mean && s.axes[k].dec_std_arcsec);
     const auto& e = d.error_arcsec[k];
     double mean = 0.0;
     for (double v : e) mean += v;
@@ -181,9 +187,9 @@ TEST(ReportData, ErrorsAboutTheFinalFrameMatchThePublishedFigures) {
     double ss = 0.0;
     for (double v : e) ss += (v - mean) * (v - mean);
     const double sd = std::sqrt(ss / static_cast<double>(e.size() - 1));
-    const double want_std = s["error_arcsec"][axis]["std"].get<double>();
+    const double want_std = *s.error_arcsec[k].std;
     EXPECT_NEAR(sd, want_std, std::max(1e-3, 1e-4 * want_std)) << axis;
-    EXPECT_NEAR(mean, s["error_arcsec"][axis]["mean"].get<double>(), 1e-3) << axis;
+    EXPECT_NEAR(mean, *s.error_arcsec[k].mean, 1e-3) << axis;
     // Declination deviations are about their mean and have the published std.
     const auto& dd = d.dec_dev_arcsec[k];
     double dm = 0.0, dss = 0.0;
@@ -191,7 +197,7 @@ TEST(ReportData, ErrorsAboutTheFinalFrameMatchThePublishedFigures) {
     dm /= static_cast<double>(dd.size());
     for (double v : dd) dss += (v - dm) * (v - dm);
     EXPECT_NEAR(dm, 0.0, 1e-6);
-    const double want_dec = s["axes"][axis]["dec_std_arcsec"].get<double>();
+    const double want_dec = *s.axes[k].dec_std_arcsec;
     EXPECT_NEAR(std::sqrt(dss / static_cast<double>(dd.size() - 1)), want_dec,
                 std::max(1e-3, 1e-4 * want_dec))
         << axis;
@@ -204,11 +210,12 @@ TEST(ReportData, ErrorsAboutTheFinalFrameMatchThePublishedFigures) {
   // document publishes (its tau0 is the median of the first intervals, within the tags' jitter
   // of the report's median period).
   ASSERT_FALSE(d.allan.tau_s.empty());
-  const nlohmann::json& published = d.stats["allan_deviation_arcsec"];
-  ASSERT_EQ(published["tau_s"].size(), d.allan.tau_s.size());
+  ASSERT_TRUE(d.stats.allan_deviation_arcsec);
+  const StatsAllan& published = *d.stats.allan_deviation_arcsec;
+  ASSERT_EQ(published.tau_s.size(), d.allan.tau_s.size());
   for (std::size_t i = 0; i < d.allan.tau_s.size(); ++i) {
-    EXPECT_DOUBLE_EQ(d.allan.tau_s[i], published["tau_s"][i].get<double>());
-    EXPECT_DOUBLE_EQ(d.allan.adev_arcsec[2][i], published["z"][i].get<double>());
+    EXPECT_DOUBLE_EQ(d.allan.tau_s[i], published.tau_s[i]);
+    EXPECT_DOUBLE_EQ(d.allan.adev_arcsec[2][i], published.z[i]);
   }
   EXPECT_NEAR(d.allan.tau_s.front(), d.period_s, 1e-3);
   EXPECT_NEAR(d.allan.adev_arcsec[0].front(), 5.0, 0.5);
@@ -219,8 +226,8 @@ TEST(ReportData, ErrorsAboutTheFinalFrameMatchThePublishedFigures) {
 // outlier markers as the stats document's outlier count.
 TEST(ReportData, PlotsExactlyTheEstimatorsDecisions) {
   const ReportData& d = faults_night();
-  EXPECT_EQ(d.t_s.size(), d.stats["samples"]["accepted"].get<std::size_t>());
-  EXPECT_EQ(d.outlier_t_s.size(), d.stats["samples"]["rejected"]["outlier"].get<std::size_t>());
+  EXPECT_EQ(d.t_s.size(), d.stats.samples.accepted);
+  EXPECT_EQ(d.outlier_t_s.size(), d.stats.samples.rejected[Rejection::outlier]);
   EXPECT_GT(d.outlier_t_s.size(), 0u);
 }
 
@@ -316,7 +323,8 @@ TEST(ReportHtml, VerdictIsTheOneTheNightWasJudgedWithUnderItsSpecification) {
   };
   EXPECT_NE(render_report_html(night(50.0, 500.0)).find("verdict pass"), std::string::npos);
   ReportData z_fails = night(50.0, 10.0);  // z (55") now fails, x and y pass
-  ASSERT_EQ(z_fails.stats["verdict"]["z"]["result"], "fail");
+  ASSERT_TRUE(z_fails.stats.verdict);
+  ASSERT_EQ(z_fails.stats.verdict->z.result, "fail");
   std::string html = render_report_html(z_fails);
   EXPECT_NE(html.find("verdict fail"), std::string::npos);
   EXPECT_NE(html.find("FAIL: axis z above"), std::string::npos);
@@ -331,8 +339,8 @@ TEST(ReportHtml, VerdictIsTheOneTheNightWasJudgedWithUnderItsSpecification) {
   EXPECT_EQ(occurrences(html, "<td class=\"na\">INCONCLUSIVE</td>"), 3u);
   EXPECT_EQ(html.find("FAIL"), std::string::npos);
   EXPECT_NE(html.find("clock checks on"), std::string::npos);
-  d.stats["earth_rate"]["check"] = "fail";
-  d.stats["earth_rate"]["reason"] = "boresight RA rate differs from the Earth rate";
+  d.stats.earth_rate.check = "fail";
+  d.stats.earth_rate.reason = "boresight RA rate differs from the Earth rate";
   html = render_report_html(d);
   EXPECT_NE(html.find("verdict invalid"), std::string::npos);
   EXPECT_NE(html.find("MEASUREMENT NOT VALID"), std::string::npos);
@@ -378,40 +386,49 @@ std::string element(const std::string& html, const std::string& id, const std::s
 TEST(ReportHtml, ErrorClassesTableAllanBoundariesAndThermalSlope) {
   const ReportData& d = faults_night();
   const std::string html = render_report_html(d);
-  const nlohmann::json& c = d.stats["error_classes_arcsec"];
-  ASSERT_TRUE(c.is_object());
+  ASSERT_TRUE(d.stats.error_classes_arcsec);
+  ASSERT_TRUE(d.stats.error_classes_ci95_arcsec);
+  const StatsErrorClasses& c = *d.stats.error_classes_arcsec;
   EXPECT_EQ(occurrences(html, "id=\"table-error-classes\""), 1u);
   // The table: each class's std as published, and the stacked bar's variance shares.
-  for (const char* axis : {"x", "y", "z"}) {
-    const std::string row = element(html, std::string("classes-") + axis, "</tr>");
+  for (std::size_t k = 0; k < 3; ++k) {
+    const std::string axis = k == 0 ? "x" : k == 1 ? "y" : "z";
+    const std::string row = element(html, "classes-" + axis, "</tr>");
     ASSERT_FALSE(row.empty()) << axis;
-    const nlohmann::json& a = c[axis];
-    const double total = a["total"].get<double>();
+    const StatsClassesAxis& a = c[k];
+    const StatsClassesCiAxis& ci = (*d.stats.error_classes_ci95_arcsec)[k];
+    const double total = a.total;
     EXPECT_NE(row.find("<td>" + fixed_text(total, 3) + "</td>"), std::string::npos) << row;
-    for (const char* cls : {"temporal_noise", "pixel_spatial", "fov_spatial", "slow"}) {
-      if (a[cls].is_null()) {
+    const std::pair<const char*,
+                    std::pair<std::optional<double>, std::optional<StatsClassInterval>>>
+        classes[] = {{"temporal_noise", {a.temporal_noise, ci.temporal_noise}},
+                     {"pixel_spatial", {a.pixel_spatial, ci.pixel_spatial}},
+                     {"fov_spatial", {a.fov_spatial, ci.fov_spatial}},
+                     {"slow", {a.slow, ci.slow}}};
+    for (const auto& [cls, value_interval] : classes) {
+      const auto& [value, interval] = value_interval;
+      if (!value) {
         EXPECT_NE(row.find("<td>n/a</td>"), std::string::npos) << cls;
         continue;
       }
-      const double v = a[cls].get<double>();
+      const double v = *value;
       // A significant class with its interval; one that is not significant as "< upper bound"
       // and its bar segment marked.
-      const nlohmann::json& iv = d.stats["error_classes_ci95_arcsec"][axis][cls];
-      ASSERT_TRUE(iv.is_object()) << cls;
-      if (iv["significant"].get<bool>()) {
-        EXPECT_NE(row.find("<td>" + fixed_text(v, 3) + "<br><small>[" +
-                           fixed_text(iv["ci95"][0].get<double>(), 3) + ", " +
-                           fixed_text(iv["ci95"][1].get<double>(), 3) + "]</small></td>"),
+      ASSERT_TRUE(interval) << cls;
+      const StatsClassInterval& iv = *interval;
+      if (iv.significant) {
+        EXPECT_NE(row.find("<td>" + fixed_text(v, 3) + "<br><small>[" + fixed_text(iv.ci95[0], 3) +
+                           ", " + fixed_text(iv.ci95[1], 3) + "]</small></td>"),
                   std::string::npos)
             << cls << row;
       } else {
-        EXPECT_NE(row.find(">&lt; " + fixed_text(iv["upper_bound"].get<double>(), 3) + "</td>"),
-                  std::string::npos)
+        ASSERT_TRUE(iv.upper_bound) << cls;
+        EXPECT_NE(row.find(">&lt; " + fixed_text(*iv.upper_bound, 3) + "</td>"), std::string::npos)
             << cls << row;
         EXPECT_EQ(row.find("<td>" + fixed_text(v, 3) + "</td>"), std::string::npos) << cls << row;
       }
-      const std::string segment = "cls-" + std::to_string(class_index(cls)) +
-                                  (iv["significant"].get<bool>() ? "\"" : " insig\"");
+      const std::string segment =
+          "cls-" + std::to_string(class_index(cls)) + (iv.significant ? "\"" : " insig\"");
       EXPECT_NE(row.find(segment +
                          " style=\"width:" + fixed_text(100.0 * v * v / (total * total), 1) + "%"),
                 std::string::npos)
@@ -421,28 +438,28 @@ TEST(ReportHtml, ErrorClassesTableAllanBoundariesAndThermalSlope) {
   // The capture is 15 min long: FOV and slow are null, the table says why.
   EXPECT_NE(html.find("fov_spatial not published: fov_spatial needs at least"), std::string::npos);
   // The thermal slope, with its interval, per axis (the capture has temperatures).
-  for (const char* axis : {"x", "y", "z"}) {
-    const std::string row = element(html, std::string("thermal-") + axis, "</tr>");
-    const nlohmann::json& t = c["thermal"][axis];
-    EXPECT_NE(row.find(fixed_text(t["slope_arcsec_per_degC"].get<double>(), 4) + " [" +
-                       fixed_text(t["ci95"][0].get<double>(), 4) + ", " +
-                       fixed_text(t["ci95"][1].get<double>(), 4) + "]"),
+  ASSERT_TRUE(c.thermal);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const std::string axis = k == 0 ? "x" : k == 1 ? "y" : "z";
+    const std::string row = element(html, "thermal-" + axis, "</tr>");
+    const StatsThermalAxis& t = (*c.thermal)[k];
+    EXPECT_NE(row.find(fixed_text(t.slope_arcsec_per_degC, 4) + " [" + fixed_text(t.ci95[0], 4) +
+                       ", " + fixed_text(t.ci95[1], 4) + "]"),
               std::string::npos)
         << row;
   }
   // The Allan plot marks tau_px and tau_fov with their values, and draws each point that has an
   // interval with its error bar (the estimator's Allan deviation, as the stats document has it).
   const std::string allan = element(html, "plot-allan", "</svg>");
-  const nlohmann::json& adev = d.stats["allan_deviation_arcsec"];
-  ASSERT_FALSE(adev["ci95"]["x"].empty());
-  EXPECT_EQ(adev["tau_s"].size(), d.allan.tau_s.size());
+  ASSERT_TRUE(d.stats.allan_deviation_arcsec);
+  const StatsAllan& adev = *d.stats.allan_deviation_arcsec;
+  ASSERT_FALSE(adev.ci95.x.empty());
+  EXPECT_EQ(adev.tau_s.size(), d.allan.tau_s.size());
   for (const char* axis : {"x", "y", "z"})
     EXPECT_EQ(occurrences(allan, std::string("class=\"err c-") + axis + "\""), 1u) << axis;
   EXPECT_EQ(occurrences(allan, "class=\"class-bound\""), 2u);
-  EXPECT_NE(allan.find("\u03c4px " + fixed_text(c["tau_px_s"].get<double>(), 2) + " s"),
-            std::string::npos);
-  EXPECT_NE(allan.find("\u03c4fov " + fixed_text(c["tau_fov_s"].get<double>(), 0) + " s"),
-            std::string::npos);
+  EXPECT_NE(allan.find("\u03c4px " + fixed_text(c.tau_px_s, 2) + " s"), std::string::npos);
+  EXPECT_NE(allan.find("\u03c4fov " + fixed_text(c.tau_fov_s, 0) + " s"), std::string::npos);
   // Each error-vs-temperature plot draws the published slope as a line (and its legend entry).
   for (const char* axis : {"x", "y", "z"})
     EXPECT_EQ(occurrences(element(html, std::string("plot-temp-") + axis, "</svg>"),
@@ -453,14 +470,14 @@ TEST(ReportHtml, ErrorClassesTableAllanBoundariesAndThermalSlope) {
 
 TEST(ReportHtml, WithoutTemperaturesTheClassesTableSaysSo) {
   ReportData d = synthetic_night(5000, 1.0, false);
-  d.stats["error_classes_arcsec"] = nlohmann::json::parse(
-      R"({"tau_px_s": 2.27, "tau_fov_s": 4421.0, "reasons": {},
-          "x": {"temporal_noise": 3.0, "pixel_spatial": 2.0, "fov_spatial": 2.0, "slow": 1.0,
-                "total": 4.690416, "unresolved": 0.0},
-          "y": {"temporal_noise": 3.0, "pixel_spatial": 2.0, "fov_spatial": 2.0, "slow": 1.0,
-                "total": 4.690416, "unresolved": 0.0},
-          "z": {"temporal_noise": 30.0, "pixel_spatial": 20.0, "fov_spatial": 20.0, "slow": 10.0,
-                "total": 46.90416, "unresolved": 0.0}})");
+  StatsErrorClasses c;
+  c.tau_px_s = 2.27;
+  c.tau_fov_s = 4421.0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const double f = k == 2 ? 10.0 : 1.0;
+    c[k] = {3.0 * f, 2.0 * f, 2.0 * f, 1.0 * f, 4.690416 * f, 0.0};
+  }
+  d.stats.error_classes_arcsec = c;
   const std::string html = render_report_html(d);
   EXPECT_NE(html.find("id=\"thermal-none\""), std::string::npos);
   EXPECT_EQ(html.find("thermal-fit\" d="), std::string::npos);
