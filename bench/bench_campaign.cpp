@@ -54,9 +54,7 @@ std::uint64_t samples_of(const std::vector<CampaignNight>& nights) {
   std::uint64_t n = 0;
   for (const auto& night : nights) {
     if (!night.ok) continue;
-    n += night.stats["samples"]["accepted"].get<std::uint64_t>();
-    for (const auto& [k, v] : night.stats["samples"]["rejected"].items())
-      n += v.get<std::uint64_t>();
+    n += night.stats.samples.accepted + night.stats.samples.rejected.total();
   }
   return n;
 }

@@ -18,11 +18,16 @@ namespace nightsky {
 /// The nightsky-campaign/1 document of the nights (in their order).
 nlohmann::json make_campaign_json(const std::vector<CampaignNight>& nights);
 
-/// The summary block alone, from the document's nights array (each an entry of
-/// make_campaign_json's "nights").
-nlohmann::json campaign_summary(const nlohmann::json& nights);
+/// The summary block alone (make_campaign_json's "summary").
+nlohmann::json campaign_summary(const std::vector<CampaignNight>& nights);
 
-/// Readable summary of a campaign document: a line per night and the summary.
+/// The stats document of an analysed night of a campaign document (an entry of its "nights"),
+/// read as C++ values. Throws StatsDocumentError when it is not one: its key is the night's
+/// (`nights[index].stats.<key>`), its message names the session and what was expected.
+StatsSnapshot campaign_night_stats(const nlohmann::json& night, std::size_t index);
+
+/// Readable summary of a campaign document: a line per night and the summary. Throws
+/// StatsDocumentError as campaign_night_stats when a night's stats document is not one.
 std::string format_campaign_text(const nlohmann::json& campaign);
 
 }  // namespace nightsky

@@ -16,6 +16,7 @@
 
 #include "nightsky/campaign/campaign_inputs.hpp"
 #include "nightsky/config/config.hpp"
+#include "nightsky/stats/stats_snapshot.hpp"
 
 namespace nightsky {
 
@@ -29,9 +30,11 @@ struct CampaignOptions {
 struct CampaignNight {
   CampaignNightInput input;
   bool ok = false;
-  nlohmann::json stats;  ///< ok: the night's stats document (nightsky-stats/1)
-  std::string error;     ///< not ok: the reason (the reader's error, with file and offset)
-  int exit_code = 0;     ///< not ok: kExitNoInput, kExitDataErr, kExitIoErr or kExitConfig
+  /// ok: the night's stats document (nightsky-stats/1) as C++ values; to_json() of it is what
+  /// `nightsky-replay --json` prints for the night alone.
+  StatsSnapshot stats;
+  std::string error;  ///< not ok: the reason (the reader's error, with file and offset)
+  int exit_code = 0;  ///< not ok: kExitNoInput, kExitDataErr, kExitIoErr or kExitConfig
   std::vector<std::string> notes;     ///< which configuration was used (resolve_replay_config)
   std::vector<std::string> warnings;  ///< the replay's warnings (e.g. a torn last line)
   /// Detector temperature over the accepted samples, deg C (min, max); nullopt: no telemetry.

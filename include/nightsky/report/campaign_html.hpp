@@ -20,7 +20,9 @@ struct CampaignPageOptions {
 
 /// The page. Plots: <svg id="plot-campaign-std"> and <svg id="plot-campaign-drift">; the table
 /// <table id="campaign-nights">, each row linking to its night's <section id="night-N"> (N from
-/// 1, in the document's order).
+/// 1, in the document's order). Each analysed night's stats are read as a StatsSnapshot
+/// (campaign_night_stats): one that is not a stats document throws StatsDocumentError naming
+/// the night and the key.
 std::string render_campaign_html(const nlohmann::json& campaign,
                                  const CampaignPageOptions& options = {});
 

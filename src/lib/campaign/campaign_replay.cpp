@@ -66,7 +66,7 @@ CampaignNight replay_night(const CampaignNightInput& in, const CampaignOptions& 
   if (rep.value().skipped_records)
     night.warnings.push_back(std::to_string(rep.value().skipped_records) +
                              " records of unknown type skipped");
-  night.stats = pipeline.stats_json();
+  night.stats = pipeline.stats_snapshot();
   night.temperature_degC = pipeline.estimator().temperature_range_degC();
   night.ok = true;
   return night;
@@ -120,7 +120,7 @@ int campaign_exit_status(const std::vector<CampaignNight>& nights) {
   for (int code : {kExitDataErr, kExitNoInput, kExitIoErr})
     if (any(code)) return code;
   for (const CampaignNight& n : nights)
-    if (n.ok && n.stats["earth_rate"]["check"] == "fail") return kExitFailed;
+    if (n.ok && n.stats.earth_rate.check == "fail") return kExitFailed;
   return kExitOk;
 }
 

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <vector>
 
+#include "nightsky/campaign/campaign_json.hpp"
 #include "nightsky/core/time.hpp"
 #include "nightsky/report/svg_plot.hpp"
 #include "report_css.hpp"
@@ -34,23 +35,46 @@ std::string num_text(const json& v, int decimals) {
   return v.is_number() ? fixed(v.get<double>(), decimals) : std::string("n/a");
 }
 
-std::string std_cell(const json& axis) {
-  std::string s = num_text(axis["std"], 2);
-  const json& ci = axis.value("std_ci95", json(nullptr));
-  if (ci.is_array() && ci.size() == 2)
-    s += " [" + num_text(ci[0], 2) + ", " + num_text(ci[1], 2) + "]";
+std::string num_text(const std::optional<double>& v, int decimals) {
+  return v ? fixed(*v, decimals) : std::string("n/a");
+}
+
+/// "[lo, hi]" of a 95 % interval, `none` without one.
+std::string interval_text(const std::optional<std::array<double, 2>>& ci, int decimals) {
+  if (!ci) return {};
+  return std::string("[")
+      .append(fixed((*ci)[0], decimals))
+      .append(", ")
+      .append(fixed((*ci)[1], decimals))
+      .append("]");
+}
+
+std::string std_cell(const StatsAxisError& axis) {
+  std::string s = num_text(axis.std, 2);
+  if (axis.std_ci95) s += " " + interval_text(axis.std_ci95, 2);
   return s;
 }
 
-std::uint64_t rejected_total(const json& stats) {
-  std::uint64_t n = 0;
-  for (const auto& [k, v] : stats["samples"]["rejected"].items()) n += v.get<std::uint64_t>();
-  return n;
+std::string date_of(const StatsSnapshot& stats) {
+  return stats.first_utc ? stats.first_utc->substr(0, 10) : std::string("n/a");
 }
 
-std::string date_of(const json& stats) {
-  const json& f = stats["first_utc"];
-  return f.is_string() ? f.get<std::string>().substr(0, 10) : std::string("n/a");
+std::string verdict_of(const StatsSnapshot& stats) {
+  return stats.verdict ? stats.verdict->result : std::string("none");
+}
+
+std::string axis_verdict_of(const StatsSnapshot& stats, std::size_t k) {
+  return stats.verdict ? (*stats.verdict)[k].result : std::string("none");
+}
+
+/// Each night's stats document read once (nullopt: the night was not analysed).
+std::vector<std::optional<StatsSnapshot>> nights_stats(const json& nights) {
+  std::vector<std::optional<StatsSnapshot>> out;
+  for (std::size_t i = 0; i < nights.size(); ++i)
+    out.push_back(nights[i].value("ok", false)
+                      ? std::optional<StatsSnapshot>(campaign_night_stats(nights[i], i))
+                      : std::nullopt);
+  return out;
 }
 
 std::string verdict_class(const std::string& v) {
@@ -58,13 +82,13 @@ std::string verdict_class(const std::string& v) {
 }
 
 /// Days since the first analysed night's start, per night (NaN: failed or no time).
-std::vector<double> night_days(const json& nights) {
+std::vector<double> night_days(const std::vector<std::optional<StatsSnapshot>>& stats) {
   std::vector<double> d;
   std::optional<double> t0;
-  for (const json& n : nights) {
+  for (const auto& s : stats) {
     double v = kNaN;
-    if (n.value("ok", false) && n["stats"]["first_utc"].is_string())
-      if (auto t = parse_utc_iso(n["stats"]["first_utc"].get<std::string>())) {
+    if (s && s->first_utc)
+      if (auto t = parse_utc_iso(*s->first_utc)) {
         v = static_cast<double>(t->ns) * 1e-9 / 86400.0;
         if (!t0) t0 = v;
         v -= *t0;
@@ -152,43 +176,36 @@ std::string drift_plot(const json& c, const json& nights, const std::vector<doub
   return p.render();
 }
 
-void night_section(std::ostringstream& o, const json& n, std::size_t index) {
+void night_section(std::ostringstream& o, const json& n, const StatsSnapshot* stats,
+                   std::size_t index) {
   o << "<section class=\"night\" id=\"night-" << index << "\"><h2>Night " << index << ": "
     << escape(n["session"].get<std::string>()) << "</h2>\n<p class=\"sub\">Inputs:";
   for (const json& in : n["inputs"]) o << " <code>" << escape(in.get<std::string>()) << "</code>";
   o << "</p>\n";
-  if (!n.value("ok", false)) {
+  if (!stats) {
     o << "<p>Not analysed (exit status " << n.value("exit_status", 0)
       << "):</p>\n<p class=\"reason\">" << escape(n["error"].get<std::string>())
       << "</p>\n</section>\n";
     return;
   }
-  const json& s = n["stats"];
-  const json& e = s["error_arcsec"];
+  const StatsSnapshot& s = *stats;
+  const StatsErrorBlock& e = s.error_arcsec;
   o << "<table><tr><th class=\"l\">axis</th><th>std (arcsec)</th><th>95 % interval</th>"
        "<th>n_eff</th><th>rms</th><th>3-sigma</th><th>verdict</th></tr>\n";
-  for (const char* k : kAxes) {
-    const json& a = e[k];
-    const json& ci = a.value("std_ci95", json(nullptr));
-    const std::string v = s["verdict"][k].value("result", "none");
-    o << "<tr><td class=\"l\">" << k << "</td><td>" << num_text(a["std"], 3) << "</td><td>"
-      << (ci.is_array() && ci.size() == 2 ? std::string("[")
-                                                .append(num_text(ci[0], 3))
-                                                .append(", ")
-                                                .append(num_text(ci[1], 3))
-                                                .append("]")
-                                          : std::string("n/a"))
-      << "</td><td>" << num_text(a.value("n_eff", json(nullptr)), 0) << "</td><td>"
-      << num_text(a["rms"], 3) << "</td><td>" << num_text(a["three_sigma"], 3)
-      << "</td><td class=\"" << verdict_class(v) << "\">" << escape(v) << "</td></tr>\n";
+  for (std::size_t k = 0; k < 3; ++k) {
+    const StatsAxisError& a = e[k];
+    const std::string v = axis_verdict_of(s, k);
+    o << "<tr><td class=\"l\">" << kAxes[k] << "</td><td>" << num_text(a.std, 3) << "</td><td>"
+      << (a.std_ci95 ? interval_text(a.std_ci95, 3) : std::string("n/a")) << "</td><td>"
+      << num_text(a.n_eff, 0) << "</td><td>" << num_text(a.rms, 3) << "</td><td>"
+      << num_text(a.three_sigma, 3) << "</td><td class=\"" << verdict_class(v) << "\">" << escape(v)
+      << "</td></tr>\n";
   }
-  o << "</table>\n<p>"
-    << escape(s["first_utc"].is_string() ? s["first_utc"].get<std::string>() : "n/a") << " .. "
-    << escape(s["last_utc"].is_string() ? s["last_utc"].get<std::string>() : "n/a") << "; "
-    << s["samples"]["accepted"].get<std::uint64_t>() << " samples accepted, " << rejected_total(s)
-    << " rejected; verdict <b>" << escape(s["verdict"].value("result", "none"))
-    << "</b>; Earth-rate check " << escape(s["earth_rate"].value("check", "n/a"))
-    << "; cross-boresight rms " << num_text(e["cross_boresight"]["rms"], 3) << "&Prime;.</p>\n";
+  o << "</table>\n<p>" << escape(s.first_utc.value_or("n/a")) << " .. "
+    << escape(s.last_utc.value_or("n/a")) << "; " << s.samples.accepted << " samples accepted, "
+    << s.samples.rejected.total() << " rejected; verdict <b>" << escape(verdict_of(s))
+    << "</b>; Earth-rate check " << escape(s.earth_rate.check.value_or("n/a"))
+    << "; cross-boresight rms " << num_text(e.cross_boresight.rms, 3) << "&Prime;.</p>\n";
   for (const json& w : n.value("warnings", json::array()))
     o << "<p class=\"note\">warning: " << escape(w.get<std::string>()) << "</p>\n";
   o << "</section>\n";
@@ -203,7 +220,8 @@ std::string_view campaign_page_css() {
 std::string render_campaign_html(const json& c, const CampaignPageOptions& opt) {
   const json& nights = c["nights"];
   const json& sum = c["summary"];
-  const std::vector<double> days = night_days(nights);
+  const std::vector<std::optional<StatsSnapshot>> stats = nights_stats(nights);
+  const std::vector<double> days = night_days(stats);
   std::ostringstream o;
   write_page_start(o, opt.title, {report_page_css(), campaign_page_css()});
   o << sum["nights"].get<std::size_t>() << " nights: " << sum["ok"].get<std::size_t>()
@@ -226,14 +244,13 @@ std::string render_campaign_html(const json& c, const CampaignPageOptions& opt) 
         << escape(n["error"].get<std::string>()) << "</td></tr>\n";
       continue;
     }
-    const json& s = n["stats"];
+    const StatsSnapshot& s = *stats[i];
     const json& t = n["temperature_degC"];
-    const std::string v = s["verdict"].value("result", "none");
+    const std::string v = verdict_of(s);
     o << "<td class=\"l\">" << escape(date_of(s)) << "</td><td>"
-      << (s["span_s"].is_number() ? fixed(s["span_s"].get<double>() / 3600.0, 2) : "n/a")
-      << "</td><td>" << s["samples"]["accepted"].get<std::uint64_t>() << "</td><td>"
-      << rejected_total(s) << "</td>";
-    for (const char* k : kAxes) o << "<td>" << std_cell(s["error_arcsec"][k]) << "</td>";
+      << (s.span_s ? fixed(*s.span_s / 3600.0, 2) : "n/a") << "</td><td>" << s.samples.accepted
+      << "</td><td>" << s.samples.rejected.total() << "</td>";
+    for (std::size_t k = 0; k < 3; ++k) o << "<td>" << std_cell(s.error_arcsec[k]) << "</td>";
     o << "<td class=\"" << verdict_class(v) << "\">" << escape(v) << "</td><td>"
       << (t.is_object() ? num_text(t["min"], 1) + " .. " + num_text(t["max"], 1)
                         : std::string("n/a"))
@@ -254,7 +271,8 @@ std::string render_campaign_html(const json& c, const CampaignPageOptions& opt) 
        "night's frame is known to about its std / sqrt(n_eff).</figcaption></figure>\n";
 
   o << "<h2>Each night</h2>\n";
-  for (std::size_t i = 0; i < nights.size(); ++i) night_section(o, nights[i], i + 1);
+  for (std::size_t i = 0; i < nights.size(); ++i)
+    night_section(o, nights[i], stats[i] ? &*stats[i] : nullptr, i + 1);
   o << "<footer>nightsky " << NIGHTSKY_VERSION
     << "; the figures are those of nightsky-replay --campaign --json (docs/campaign-json.md)."
        "</footer>\n</main></body></html>\n";

@@ -166,10 +166,10 @@ TEST(CampaignReplay, FiguresEqualOneNightReplaysAndTheCorruptNightHasItsReason) 
 
   ASSERT_TRUE(nights[0].ok) << nights[0].error;
   ASSERT_TRUE(nights[1].ok) << nights[1].error;
-  EXPECT_EQ(nights[0].stats.dump(), single_replay({cp.a1, cp.a2}).dump());
-  EXPECT_EQ(nights[1].stats.dump(), single_replay({cp.b_dir + "/capture.zst"}).dump());
+  EXPECT_EQ(to_json(nights[0].stats).dump(), single_replay({cp.a1, cp.a2}).dump());
+  EXPECT_EQ(to_json(nights[1].stats).dump(), single_replay({cp.b_dir + "/capture.zst"}).dump());
   // Two 900 s files at 2 Hz, a few CRC rejections.
-  EXPECT_GT(nights[0].stats["samples"]["accepted"].get<int>(), 3400);
+  EXPECT_GT(nights[0].stats.samples.accepted, 3400u);
   ASSERT_TRUE(nights[0].temperature_degC);
   EXPECT_LT((*nights[0].temperature_degC)[0], (*nights[0].temperature_degC)[1]);
   const auto want = hook_temperature_range({cp.a1, cp.a2});
@@ -194,7 +194,7 @@ TEST(CampaignJson, SummaryCountsTrendAndFrameDriftEqualTheInjectedMountRotation)
   const auto doc = make_campaign_json(nights);
   EXPECT_EQ(doc["schema"], "nightsky-campaign/1");
   ASSERT_EQ(doc["nights"].size(), 3u);
-  EXPECT_EQ(doc["nights"][0]["stats"], nights[0].stats);
+  EXPECT_EQ(doc["nights"][0]["stats"], to_json(nights[0].stats));
   EXPECT_EQ(doc["nights"][2]["ok"], false);
   EXPECT_EQ(doc["nights"][2]["exit_status"], kExitDataErr);
   const auto& s = doc["summary"];
@@ -204,13 +204,14 @@ TEST(CampaignJson, SummaryCountsTrendAndFrameDriftEqualTheInjectedMountRotation)
   EXPECT_EQ(s["verdicts"]["pass"].get<int>() + s["verdicts"]["fail"].get<int>() +
                 s["verdicts"]["inconclusive"].get<int>() + s["verdicts"]["none"].get<int>(),
             2);
-  for (const char* k : {"x", "y", "z"}) {
+  for (std::size_t a = 0; a < 3; ++a) {
+    const char* k = a == 0 ? "x" : a == 1 ? "y" : "z";
     ASSERT_EQ(s["std_arcsec"][k]["per_night"].size(), 3u);
     EXPECT_TRUE(s["std_arcsec"][k]["per_night"][2].is_null());
-    EXPECT_EQ(s["std_arcsec"][k]["per_night"][1], nights[1].stats["error_arcsec"][k]["std"]);
+    ASSERT_TRUE(nights[0].stats.error_arcsec[a].std && nights[1].stats.error_arcsec[a].std);
+    EXPECT_EQ(s["std_arcsec"][k]["per_night"][1], *nights[1].stats.error_arcsec[a].std);
     // Two nights (about) a day apart: the trend is their difference per day.
-    const double d = nights[1].stats["error_arcsec"][k]["std"].get<double>() -
-                     nights[0].stats["error_arcsec"][k]["std"].get<double>();
+    const double d = *nights[1].stats.error_arcsec[a].std - *nights[0].stats.error_arcsec[a].std;
     const double days = s["frame_drift"][0]["days"].get<double>();
     EXPECT_NEAR(s["std_arcsec"][k]["trend_arcsec_per_day"].get<double>(), d / days, 1e-9);
   }
