@@ -25,6 +25,7 @@
 #include "nightsky/daemon/clock_monitor.hpp"
 #include "nightsky/daemon/clock_recorder.hpp"
 #include "nightsky/daemon/clock_step.hpp"
+#include "nightsky/daemon/failure_streak.hpp"
 #include "nightsky/daemon/operator_warnings.hpp"
 #include "nightsky/daemon/pps_monitor.hpp"
 
@@ -82,7 +83,7 @@ class ClockWatch {
   ClockStepDetector step_detector_;
   ClockWarningSchedule warning_;
   std::optional<ClockState> latest_;
-  bool read_error_logged_ = false;
+  FailureStreak read_errors_;  ///< a failed read is logged once until a read succeeds
   Counters counters_;
   std::unique_ptr<PpsSource> pps_;
   std::optional<PpsSample> pps_last_;

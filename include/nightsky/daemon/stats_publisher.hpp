@@ -21,23 +21,11 @@
 #include "nightsky/capture/capture_writer.hpp"
 #include "nightsky/daemon/background_writer.hpp"
 #include "nightsky/daemon/clock_step.hpp"
+#include "nightsky/daemon/failure_streak.hpp"
 #include "nightsky/daemon/stats_builder.hpp"
 #include "nightsky/stats/stats_snapshot.hpp"
 
 namespace nightsky {
-
-/// Logs the first failure of a streak and the recovery, not every failure.
-class FailureStreak {
- public:
-  /// A failure: true the first time since the latest success (log it), false after.
-  bool failed() { return !std::exchange(failing_, true); }
-  /// A success: true when it ends a streak of failures (log the recovery), false otherwise.
-  bool succeeded() { return std::exchange(failing_, false); }
-  bool failing() const { return failing_; }
-
- private:
-  bool failing_ = false;
-};
 
 class StatsPublisher {
  public:
@@ -46,7 +34,7 @@ class StatsPublisher {
     double stats_interval_s = 0;      ///< how often stats.json and the export are retried
     double fsync_interval_s = 0;      ///< how often the capture's fdatasync is retried
   };
-  /// The background writer's totals as of the latest collect() (DaemonCounters' four).
+  /// The background writer's totals as of the latest collect() (status reads them here).
   struct Counts {
     std::uint64_t stats_writes = 0;
     std::uint64_t stats_write_errors = 0;

@@ -38,13 +38,10 @@ void ClockWatch::check(bool force, Clock::time_point now) {
   auto st = clock_.read();
   if (!st) {
     ++counters_.read_errors;
-    if (!read_error_logged_) {
-      read_error_logged_ = true;
-      spdlog::error("cannot read the clock state: {}", st.error().message);
-    }
+    if (read_errors_.failed()) spdlog::error("cannot read the clock state: {}", st.error().message);
     return;
   }
-  read_error_logged_ = false;
+  (void)read_errors_.succeeded();  // the recovery is not logged: the state's own line follows
   if (force) recorder_.reset();
   latest_ = st.value();
   if (recorder_.should_record(st.value(), now)) {
