@@ -74,10 +74,6 @@ struct DaemonCounters {
   std::uint64_t reconnects = 0;  ///< successful reopenings after a device loss
   std::uint64_t device_losses = 0;
   std::uint64_t open_failures = 0;  ///< failed reopen attempts
-  std::uint64_t stats_writes = 0;   ///< these four: done by the background writer
-  std::uint64_t stats_write_errors = 0;
-  std::uint64_t capture_syncs = 0;  ///< periodic fdatasync of the capture
-  std::uint64_t capture_sync_errors = 0;
   std::uint64_t sessions = 0;       ///< sessions opened by this process
   std::uint64_t new_nights = 0;     ///< sessions started by the night boundary
   std::uint64_t archives_done = 0;  ///< finished sessions' captures archived
@@ -153,7 +149,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   void log_capture_loss();  ///< at stop: records the capture could not take, counted
   void housekeeping();      ///< once a second: device path, watch lines
   void write_stats();       ///< built off the loop, then published (publisher_)
-  /// The background writer's outcomes: counters and logs (publisher_).
+  /// The background writer's outcomes: counted and logged by publisher_ (status reads them there).
   void collect_background();
   void watchdog_tick();
   DaemonStatsFacts stats_facts() const;

@@ -640,11 +640,6 @@ void Daemon::housekeeping() {
 
 void Daemon::collect_background() {
   publisher_.collect(writer_->snapshot());
-  const auto& c = publisher_.counts();
-  counters_.stats_writes = c.stats_writes;
-  counters_.stats_write_errors = c.stats_write_errors;
-  counters_.capture_syncs = c.capture_syncs;
-  counters_.capture_sync_errors = c.capture_sync_errors;
 }
 
 DaemonStatsFacts Daemon::stats_facts() const {

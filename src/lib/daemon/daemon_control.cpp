@@ -148,8 +148,8 @@ void Daemon::add_clock_status(DaemonStatus& s) const {
 void Daemon::add_output_status(DaemonStatus& s) const {
   s.session = {.dir = session_.path,
                .resumed = session_.resumed,
-               .stats_writes = counters_.stats_writes,
-               .stats_write_errors = counters_.stats_write_errors,
+               .stats_writes = publisher_.counts().stats_writes,
+               .stats_write_errors = publisher_.counts().stats_write_errors,
                .new_nights = counters_.new_nights,
                .archives_done = counters_.archives_done,
                .archive_failures = counters_.archive_failures,
@@ -164,8 +164,8 @@ void Daemon::add_output_status(DaemonStatus& s) const {
                               .bytes_written = c.bytes_written,
                               .write_errors = c.write_errors,
                               .dropped_records = c.dropped_records,
-                              .syncs = counters_.capture_syncs,
-                              .sync_errors = counters_.capture_sync_errors};
+                              .syncs = publisher_.counts().capture_syncs,
+                              .sync_errors = publisher_.counts().capture_sync_errors};
   }
   if (control_) {
     const auto& c = control_->counters();
