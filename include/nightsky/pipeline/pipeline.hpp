@@ -82,7 +82,6 @@ class Pipeline : private FrontSink {
   const std::deque<ClockSegmentInfo>& segments() const { return back_.segments(); }
   std::uint64_t segments_dropped() const { return back_.segments_dropped(); }
   std::uint64_t clock_steps() const { return back_.clock_steps(); }
-  nlohmann::json clock_segments_json() const { return back_.clock_segments_json(); }
   static constexpr std::size_t kMaxListedSegments = PipelineBack::kMaxListedSegments;
   const nsp::LinkCounters& link() const { return front_.link(); }
   /// A request is waiting for its reply (nightskyd's request engine: one request in flight).

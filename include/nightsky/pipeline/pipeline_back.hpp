@@ -44,7 +44,7 @@ struct ClockSegmentInfo {
   std::optional<UtcNs> began_t;         ///< time tag of that step's record
   /// Its figures (the stats document's `clock_segments.segments[]` entry), frozen when it ended;
   /// empty for the current segment (computed when asked).
-  nlohmann::json frozen;
+  std::optional<StatsClockSegment> frozen;
   std::uint64_t accepted = 0;
 };
 
@@ -109,7 +109,7 @@ class PipelineBack : public FrontSink {
   std::uint64_t segments_dropped() const { return segments_dropped_; }
   std::uint64_t clock_steps() const { return clock_steps_; }
   /// The stats document's `clock_segments` block (only meaningful after a step).
-  nlohmann::json clock_segments_json() const;
+  StatsClockSegments clock_segments() const;
   static constexpr std::size_t kMaxListedSegments = 64;
   /// The front's link counters (read_link_from(), else set_link()).
   const nsp::LinkCounters& link() const { return link_from_ ? *link_from_ : link_; }
@@ -130,7 +130,7 @@ class PipelineBack : public FrontSink {
   /// frozen) and a new one begins.
   void begin_segment(UtcNs t, double step_s);
   std::unique_ptr<Estimator> make_estimator();
-  nlohmann::json segment_json(const Estimator& e, const ClockSegmentInfo& info) const;
+  StatsClockSegment segment(const Estimator& e, const ClockSegmentInfo& info) const;
   void emit(SampleEvent ev, bool awaits_decision);
 
   PipelineConfig cfg_;

@@ -37,8 +37,5 @@ nlohmann::json make_stats_json(const EstimatorSummary& s, const PipelineBack& p,
 /// One clock segment's entry of `clock_segments.segments` (docs/stats-json-extensions.md).
 StatsClockSegment make_segment(const EstimatorSummary& s, const PipelineBack& p,
                                const ClockSegmentInfo& info);
-/// to_json(make_segment(...)).
-nlohmann::json make_segment_json(const EstimatorSummary& s, const PipelineBack& p,
-                                 const ClockSegmentInfo& info);
 
 }  // namespace nightsky

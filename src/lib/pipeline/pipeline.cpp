@@ -54,7 +54,7 @@ void PipelineBack::begin_segment(UtcNs t, double step_s) {
   current_->finish();
   ClockSegmentInfo& done = segments_.back();
   done.accepted = current_->accepted();
-  done.frozen = segment_json(*current_, done);
+  done.frozen = segment(*current_, done);
   // Keep the finished segment with the most samples (the earlier on a tie) while the headline
   // may be it; memory holds two estimators whatever the number of steps.
   if (!best_ || current_->accepted() > best_->accepted()) {
@@ -143,8 +143,7 @@ void PipelineBack::on_sample(SampleEvent&& ev) {
 StatsSnapshot PipelineBack::stats_snapshot() const {
   StatsSnapshot s = make_stats_snapshot(estimator().summary(), *this,
                                         source_ == Source::live ? "live" : "replay");
-  // The segments' entries as stats_json() holds them (the finished ones frozen as JSON).
-  if (clock_steps_ > 0) s.clock_segments = clock_segments_from_json(clock_segments_json());
+  if (clock_steps_ > 0) s.clock_segments = clock_segments();
   return s;
 }
 
@@ -152,24 +151,24 @@ nlohmann::json PipelineBack::stats_json() const {
   auto j =
       make_stats_json(estimator().summary(), *this, source_ == Source::live ? "live" : "replay");
   // Only after a step: a night without one keeps the document it always had.
-  if (clock_steps_ > 0) j["clock_segments"] = clock_segments_json();
+  if (clock_steps_ > 0) j["clock_segments"] = to_json(clock_segments());
   return j;
 }
 
-nlohmann::json PipelineBack::segment_json(const Estimator& e, const ClockSegmentInfo& info) const {
-  return make_segment_json(e.summary(Estimator::Scope::without_windows), *this, info);
+StatsClockSegment PipelineBack::segment(const Estimator& e, const ClockSegmentInfo& info) const {
+  return make_segment(e.summary(Estimator::Scope::without_windows), *this, info);
 }
 
-nlohmann::json PipelineBack::clock_segments_json() const {
-  nlohmann::json list = nlohmann::json::array();
+StatsClockSegments PipelineBack::clock_segments() const {
+  StatsClockSegments c;
+  c.steps = clock_steps_;
+  c.headline = headline_segment();
+  c.headline_rule = "most accepted samples (the earlier on a tie)";
   for (const ClockSegmentInfo& s : segments_) {
-    list.push_back(s.frozen.is_null() ? segment_json(*current_, s) : s.frozen);
+    c.segments.push_back(s.frozen ? *s.frozen : segment(*current_, s));
   }
-  return {{"steps", clock_steps_},
-          {"headline", headline_segment()},
-          {"headline_rule", "most accepted samples (the earlier on a tie)"},
-          {"segments", list},
-          {"segments_not_listed", segments_dropped_}};
+  c.segments_not_listed = segments_dropped_;
+  return c;
 }
 
 }  // namespace nightsky

@@ -313,9 +313,4 @@ StatsClockSegment make_segment(const EstimatorSummary& s, const PipelineBack& p,
   return j;
 }
 
-json make_segment_json(const EstimatorSummary& s, const PipelineBack& p,
-                       const ClockSegmentInfo& info) {
-  return to_json(make_segment(s, p, info));
-}
-
 }  // namespace nightsky

@@ -121,6 +121,23 @@ TEST_P(ClockSegments, ReplayOfTheRecordsGivesTheLiveDocument) {
   EXPECT_EQ(test::json_diff(l, r, 0.0, 0.0), "");
 }
 
+TEST_P(ClockSegments, TheTypedSegmentsAreTheDocumentsToTheLetter) {
+  // The finished segment is kept as C++ values (not as JSON read back): the snapshot that
+  // nightskyctl, the report and the campaign read serialises to the document's own text.
+  Pipeline p(PipelineConfig{}, Pipeline::Source::replay);
+  for (const auto& r : with_event_) p.on_record(r);
+  p.end_stream();
+  p.finish();
+  const StatsSnapshot s = p.stats_snapshot();
+  ASSERT_TRUE(s.clock_segments);
+  ASSERT_EQ(s.clock_segments->segments.size(), 2u);
+  EXPECT_EQ(s.clock_segments->steps, 1u);
+  EXPECT_EQ(s.clock_segments->segments[1].step_before_s, GetParam());
+  EXPECT_GT(s.clock_segments->segments[0].samples.accepted, 0u);
+  EXPECT_EQ(to_json(s).dump(), p.stats_json().dump());
+  EXPECT_EQ(to_json(stats_from_json(p.stats_json())).dump(), p.stats_json().dump());
+}
+
 INSTANTIATE_TEST_SUITE_P(Steps, ClockSegments, ::testing::Values(3600.0, -600.0));
 
 TEST(ClockSegments, TheEarlierSegmentIsTheHeadlineWhileItIsLonger) {
