@@ -146,7 +146,8 @@ nightsky_module(daemon
           ${L}/daemon/background_writer.cpp ${L}/daemon/clock_monitor.cpp
           ${L}/daemon/clock_recorder.cpp ${L}/daemon/clock_watch.cpp
           ${L}/daemon/control_server.cpp ${L}/daemon/daemon.cpp
-          ${L}/daemon/daemon_control.cpp ${L}/daemon/dusk_crossings.cpp ${L}/daemon/event_loop.cpp
+          ${L}/daemon/daemon_control.cpp ${L}/daemon/device_link.cpp ${L}/daemon/dusk_crossings.cpp
+          ${L}/daemon/event_loop.cpp
           ${L}/daemon/night_boundary.cpp
           ${L}/daemon/night_splitter.cpp ${L}/daemon/pps_monitor.cpp ${L}/daemon/probe_link.cpp
           ${L}/daemon/request_engine.cpp ${L}/daemon/sd_notify.cpp ${L}/daemon/serial_port.cpp

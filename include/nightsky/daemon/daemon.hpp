@@ -1,4 +1,4 @@
-// nightskyd: the single-threaded event loop that owns the serial port, the
+// nightskyd: the single-threaded event loop that owns the serial device link (DeviceLink), the
 // session (capture + stats.json), the clock and PPS monitors, the control socket and systemd
 // notifications, and wires them to the RequestEngine and the pipeline's front. Other threads:
 // the BackgroundWriter's, which does the blocking fdatasync/fsync calls (capture, stats.json) so
@@ -10,12 +10,11 @@
 // same order (the only decode of a record); its events go to the night boundary and, queued, to
 // the back, so `nightsky-replay --json DIR/current/capture` reproduces the published figures.
 //
-// Device loss (read() == 0, EIO/ENXIO/ENODEV, EPOLLHUP/EPOLLERR, a failed write, or the path
-// vanishing or pointing at another node): the port is closed, a LinkEvent (closed) record is
-// written and fed, and reopening is tried with back-off (1 s doubling to
-// 30 s); the path is also checked every second, and an attempt is made at once when it
-// reappears, so acquisition resumes within about a second of the device coming back. When to
-// try is ReconnectSchedule's decision (reconnect_schedule.hpp); the daemon opens and times.
+// The serial device is DeviceLink's (device_link.hpp): it keeps the port open on the loop, reads
+// and writes it, notices its loss and reopens it with back-off (and at once when the path comes
+// back); the daemon is its Listener: the bytes read become `rx` records, an open and a loss become
+// LinkEvent records (written and fed) and start or stop the request engine and the silence
+// monitor; send_request writes through it.
 #pragma once
 
 #include "nightsky/daemon/layer.hpp"
@@ -41,12 +40,12 @@
 #include "nightsky/daemon/clock_step.hpp"
 #include "nightsky/daemon/clock_watch.hpp"
 #include "nightsky/daemon/control_server.hpp"
+#include "nightsky/daemon/device_link.hpp"
 #include "nightsky/daemon/event_loop.hpp"
 #include "nightsky/daemon/mark_limiter.hpp"
 #include "nightsky/daemon/night_boundary.hpp"
 #include "nightsky/daemon/operator_warnings.hpp"
 #include "nightsky/daemon/pps_monitor.hpp"
-#include "nightsky/daemon/reconnect_schedule.hpp"
 #include "nightsky/daemon/request_engine.hpp"
 #include "nightsky/daemon/serial_port.hpp"
 #include "nightsky/daemon/session.hpp"
@@ -69,11 +68,9 @@ struct DaemonOptions {
 /// state_dir/nightsky.sock.
 std::string daemon_socket_path(const std::string& flag, const Config& cfg);
 
-/// Counters of the daemon itself (published in status and in stats.json's "daemon" key).
+/// Counters of the daemon itself (published in status and in stats.json's "daemon" key; the
+/// device's are DeviceLink::Counters).
 struct DaemonCounters {
-  std::uint64_t reconnects = 0;  ///< successful reopenings after a device loss
-  std::uint64_t device_losses = 0;
-  std::uint64_t open_failures = 0;  ///< failed reopen attempts
   std::uint64_t sessions = 0;       ///< sessions opened by this process
   std::uint64_t new_nights = 0;     ///< sessions started by the night boundary
   std::uint64_t archives_done = 0;  ///< finished sessions' captures archived
@@ -83,7 +80,7 @@ struct DaemonCounters {
   std::uint64_t marks_refused_budget = 0;  ///< over kMaxMarksPerSession
 };
 
-class Daemon final : public ControlHandler, private RequestPort {
+class Daemon final : public ControlHandler, private RequestPort, private DeviceLink::Listener {
  public:
   /// Start-up, in an order that leaves the state directory as it was when any step fails
   /// (startup.hpp): the socket path, the state directory (if it exists) a writable directory
@@ -114,6 +111,13 @@ class Daemon final : public ControlHandler, private RequestPort {
   IoResult<UtcNs> send_request(std::span<const std::uint8_t> wire) override;
   bool reply_pending() const override;
 
+  // DeviceLink::Listener
+  void on_open(const std::string& path, const std::string& node,
+               const std::string& description) override;
+  void on_bytes(std::span<const std::uint8_t> bytes) override;  ///< an `rx` record
+  void on_lost(const std::string& why) override;
+  void on_read_done() override { service_engine(); }
+
   Expected<void, StartupError> start_session(bool new_session);
   /// A new session's front (the loop's) and back (handed to the stats builder).
   void begin_pipeline();
@@ -135,12 +139,6 @@ class Daemon final : public ControlHandler, private RequestPort {
   void begin_new_night(double gap_s, std::optional<UtcNs> dusk);
   void collect_archives();                  ///< once a second: archives_, outcomes counted
   void emit_event(const CaptureEvent& ev);  ///< an `ev` record, appended and fed
-  void install_port(SerialPort port);
-  void on_port_event(IoEvents ev);
-  void lose_device(const std::string& why);
-  void try_reopen();
-  void schedule_reopen(std::chrono::milliseconds delay);
-  void check_device_path();  ///< once a second: a vanished or changed path, a path back
   void service_engine();
   void rearm_engine_timer();
   void check_clock(bool force) { clock_.check(force, std::chrono::steady_clock::now()); }
@@ -191,9 +189,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   const Config& cfg_;
   std::unique_ptr<EventLoop> loop_;
   UniqueFd state_lock_;
-  std::optional<SerialPort> port_;
-  WatchId port_watch_ = 0;
-  std::string port_node_;  ///< resolved node of the open port (a change means a new device)
+  std::optional<DeviceLink> link_;  ///< the serial device (made with the loop)
   std::string ident_logged_;
   SessionDir session_;
   LoopSink front_sink_{*this};
@@ -211,8 +207,6 @@ class Daemon final : public ControlHandler, private RequestPort {
                     [this](const CaptureEvent& ev) { emit_event(ev); }};
   std::unique_ptr<ControlServer> control_;
   TimerId engine_timer_ = 0;
-  TimerId reopen_timer_ = 0;
-  ReconnectSchedule reconnect_;               ///< when to try reopening a lost device
   std::unique_ptr<BackgroundWriter> writer_;  ///< fdatasync and stats.json, off the loop
   /// stats.json, the export and STATUS from each document; the writes' outcomes logged.
   StatsPublisher publisher_;

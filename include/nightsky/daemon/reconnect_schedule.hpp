@@ -1,6 +1,6 @@
-// When nightskyd tries to reopen a lost device (daemon.hpp): the decisions alone, with no I/O and
-// no clock of their own. The daemon opens the port, resolves the device path (the node it names
-// now, empty when it does not exist) and runs the timers; it tells the schedule what happened
+// When nightskyd tries to reopen a lost device (device_link.hpp): the decisions alone, with no I/O
+// and no clock of their own. The DeviceLink opens the port, resolves the device path (the node it
+// names now, empty when it does not exist) and runs the timer; it tells the schedule what happened
 // and is told the delay to the next attempt, or to attempt now.
 //
 // After a loss the first attempt is 1 s later; each failed attempt doubles the delay, up to

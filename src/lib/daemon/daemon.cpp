@@ -48,17 +48,9 @@ std::optional<std::string> unsupported_clock_date() {
   return std::nullopt;
 }
 
-constexpr std::size_t kReadBuffer = 4096;
-constexpr int kReadsPerEvent = 16;  ///< then yield to the loop (level-triggered: called again)
 /// Commands (batches of StatsBuilder::kBatch events) a resume's read may queue ahead of the
 /// worker: the queue's memory stays small.
 constexpr std::size_t kResumeQueue = 16;
-
-/// Resolved node of `path`, empty when it does not exist.
-std::string node_of(const std::string& path) {
-  auto r = resolve_device_path(path);
-  return r ? r.value() : std::string{};
-}
 
 }  // namespace
 
@@ -93,7 +85,7 @@ Daemon::~Daemon() {
   if (stats_watch_ != 0 && loop_) loop_->unwatch(stats_watch_);
   stats_builder_.reset();  // before what its pending requests would answer
   control_.reset();        // unwatches before the loop goes
-  if (port_ && port_watch_ != 0 && loop_) loop_->unwatch(port_watch_);
+  link_.reset();           // likewise
 }
 
 Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opts) {
@@ -108,6 +100,8 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
   auto loop = EventLoop::create();
   if (!loop) return fail(kExitIoErr, loop.error().message);
   d->loop_ = std::move(loop.value());
+  d->link_.emplace(*d->loop_, cfg.acquisition.device, cfg.acquisition.baud, &SerialPort::open,
+                   static_cast<DeviceLink::Listener&>(*d));
 
   // The port is opened (and locked) before anything is created: a device that is missing, not a
   // serial port, busy or refusing fails here, with the state directory untouched. What can be
@@ -116,7 +110,7 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
   // same device and state directory is told the state directory, not the port, is in use).
   if (auto c = check_state_dir(cfg.daemon.state_dir); !c) return Unexpected{c.error()};
   if (auto busy = state_dir_in_use(cfg.daemon.state_dir)) return fail(kExitIoErr, busy->message);
-  auto port = SerialPort::open(cfg.acquisition.device, cfg.acquisition.baud);
+  auto port = d->link_->open_port();
   if (!port) return fail(device_open_exit(port.error().errno_value), port.error().message);
 
   // The socket is bound before the state directory is locked: a daemon refused here (another
@@ -173,7 +167,7 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
   d->sessions_index_ = std::move(index.value());
 
   d->check_clock(true);  // the first clock event precedes the first request
-  d->install_port(std::move(port.value()));
+  d->link_->install(std::move(port.value()));
   return d;
 }
 
@@ -290,7 +284,7 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
 void Daemon::end_session() {
   if (!front_) return;
   if (!splitting_) flush_held();
-  if (port_) emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "session end"});
+  if (link_->is_open()) emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "session end"});
   emit_event(SessionEvent{SessionEvent::State::end,
                           {},
                           {},
@@ -340,12 +334,14 @@ Expected<std::string, StartupError> Daemon::next_session(NextSession cause) {
   } else {
     check_clock(true);  // a session asked for begins with the clock read now
   }
-  if (port_) emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
+  if (link_->is_open()) {
+    emit_event(LinkEvent{LinkEvent::State::open, link_->path(), link_->node(), {}});
+  }
   splitting_ = false;
   if (night) {
     // The new capture holds its own PING reply: its stats and its replay name the tracker.
     engine_.identify();
-  } else if (port_) {
+  } else if (link_->is_open()) {
     engine_.start(std::chrono::steady_clock::now());
     service_engine();
   }
@@ -422,14 +418,8 @@ void Daemon::emit_event(const CaptureEvent& ev) {
 }
 
 IoResult<UtcNs> Daemon::send_request(std::span<const std::uint8_t> wire) {
-  if (!port_) return Unexpected{plain_error("port closed")};
-  auto w = port_->write_all(wire);
-  if (!w) {
-    if (is_device_gone(w.error().errno_value) || w.error().errno_value == ETIMEDOUT) {
-      reconnect_.defer_loss(w.error().message);
-    }
-    return Unexpected{w.error()};
-  }
+  // A failed write that found the device gone is acted on after the engine's service.
+  if (auto w = link_->write(wire); !w) return Unexpected{w.error()};
   CaptureRecord r;
   r.t_ns = clock_.tag_now().ns;  // the time tag: right after the write returned
   r.dir = CaptureRecord::Dir::tx;
@@ -446,114 +436,32 @@ bool Daemon::reply_pending() const {
   return night_.request_pending();
 }
 
-void Daemon::install_port(SerialPort port) {
-  spdlog::info("device open: {} ({})", describe(port.info()),
-               port.backend() == SerialPort::Backend::termios ? "termios" : "libserialport");
-  port_node_ = port.info().path;
-  port_.emplace(std::move(port));
-  auto w = loop_->watch(port_->fd(), Interest::read, [this](IoEvents ev) { on_port_event(ev); });
-  if (!w) {
-    spdlog::error("cannot watch the port: {}", w.error().message);
-    port_.reset();
-    schedule_reopen(reconnect_.backoff());
-    return;
-  }
-  port_watch_ = w.value();
-  reconnect_.opened();
-  emit_event(LinkEvent{LinkEvent::State::open, port_->path(), port_node_, {}});
+void Daemon::on_open(const std::string& path, const std::string& node,
+                     const std::string& /*description*/) {
+  emit_event(LinkEvent{LinkEvent::State::open, path, node, {}});
   silence_.start(front_->link().replies, std::chrono::steady_clock::now());
   engine_.start(std::chrono::steady_clock::now());
   service_engine();
 }
 
-void Daemon::on_port_event(IoEvents ev) {
-  if (!port_) return;
-  std::array<std::uint8_t, kReadBuffer> buf{};
-  for (int i = 0; i < kReadsPerEvent; ++i) {
-    const auto r = port_->read_some(buf);
-    if (r.status == ReadResult::Status::data) {
-      CaptureRecord rec;
-      rec.t_ns = clock_.tag_now().ns;
-      rec.dir = CaptureRecord::Dir::rx;
-      rec.type = "rx";
-      rec.bytes.assign(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(r.bytes));
-      emit(std::move(rec));
-      continue;
-    }
-    if (r.status == ReadResult::Status::would_block) break;
-    lose_device(r.status == ReadResult::Status::hangup
-                    ? (r.failure.message.empty() ? std::string("hang-up (read returned 0)")
-                                                 : r.failure.message)
-                    : r.failure.message);
-    return;
-  }
-  if (ev.error() || (ev.hangup() && !ev.readable())) {
-    lose_device(ev.error() ? "poll error on the port" : "hang-up on the port");
-    return;
-  }
-  service_engine();
+void Daemon::on_bytes(std::span<const std::uint8_t> bytes) {
+  CaptureRecord rec;
+  rec.t_ns = clock_.tag_now().ns;
+  rec.dir = CaptureRecord::Dir::rx;
+  rec.type = "rx";
+  rec.bytes.assign(bytes.begin(), bytes.end());
+  emit(std::move(rec));
 }
 
-void Daemon::lose_device(const std::string& why) {
-  if (!port_) return;
-  loop_->unwatch(port_watch_);
-  port_watch_ = 0;
-  port_.reset();
+void Daemon::on_lost(const std::string& why) {
   engine_.stop();
   silence_.stop();
-  ++counters_.device_losses;
   emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, why});
-  spdlog::warn("device {} lost: {}; reopening with back-off", cfg_.acquisition.device, why);
-  schedule_reopen(reconnect_.lost(node_of(cfg_.acquisition.device)));
-}
-
-void Daemon::schedule_reopen(std::chrono::milliseconds delay) {
-  if (reopen_timer_ != 0) loop_->cancel_timer(reopen_timer_);
-  auto t = loop_->add_timer(delay, 0ns, [this](std::uint64_t) {
-    reopen_timer_ = 0;
-    try_reopen();
-  });
-  reopen_timer_ = t ? t.value() : 0;
-}
-
-void Daemon::try_reopen() {
-  if (port_) return;
-  auto p = SerialPort::open(cfg_.acquisition.device, cfg_.acquisition.baud);
-  std::string node = node_of(cfg_.acquisition.device);
-  if (!p) {
-    ++counters_.open_failures;
-    spdlog::debug("reopen failed: {}", p.error().message);
-    schedule_reopen(reconnect_.attempt_failed(std::move(node)));
-    return;
-  }
-  reconnect_.attempt_succeeded(std::move(node));
-  if (reopen_timer_ != 0) {
-    loop_->cancel_timer(reopen_timer_);
-    reopen_timer_ = 0;
-  }
-  ++counters_.reconnects;
-  spdlog::info("device {} is back (reconnect {})", cfg_.acquisition.device, counters_.reconnects);
-  install_port(std::move(p.value()));
-}
-
-void Daemon::check_device_path() {
-  const auto c =
-      reconnect_.check_path(port_ ? std::optional<std::string>(port_node_) : std::nullopt,
-                            node_of(cfg_.acquisition.device));
-  if (c.what == ReconnectSchedule::PathCheck::Do::lose) {
-    lose_device(c.why);
-  } else if (c.what == ReconnectSchedule::PathCheck::Do::attempt) {
-    // The device came back (or the path names a new node): try now, not after the back-off.
-    try_reopen();
-  }
 }
 
 void Daemon::service_engine() {
   engine_.service(std::chrono::steady_clock::now(), *this);
-  if (auto why = reconnect_.take_deferred_loss()) {
-    lose_device(*why);
-    return;
-  }
+  if (link_->apply_deferred_loss()) return;
   if (ident_ != ident_logged_) {
     ident_logged_ = ident_;
     spdlog::info("tracker identification: {}", ident_logged_);
@@ -599,13 +507,14 @@ void Daemon::on_hangup(const SignalEvent& s) {
   // A closed terminal or ssh session sends SIGHUP to what it started: that must not end the
   // night. Nothing is reloaded; the status goes to the log and stats.json is rewritten now.
   // The count is the back's after the records written so far (answered in queue order).
-  stats_builder_->query(false, [this, pid = s.sender_pid, session = session_.path,
-                                device = port_ ? "open" : "lost, reopening"](const BackCounts& c) {
-    spdlog::info(
-        "SIGHUP from pid {}: the night goes on (session {}, {} samples accepted, device {}); "
-        "the configuration is not reloaded (restart nightskyd to apply a changed one)",
-        pid, session, c.accepted, device);
-  });
+  stats_builder_->query(
+      false, [this, pid = s.sender_pid, session = session_.path,
+              device = link_->is_open() ? "open" : "lost, reopening"](const BackCounts& c) {
+        spdlog::info(
+            "SIGHUP from pid {}: the night goes on (session {}, {} samples accepted, device {}); "
+            "the configuration is not reloaded (restart nightskyd to apply a changed one)",
+            pid, session, c.accepted, device);
+      });
   write_stats();
 }
 
@@ -623,8 +532,8 @@ void Daemon::log_capture_loss() {
 }
 
 void Daemon::housekeeping() {
-  check_device_path();
-  if (port_) check_silence();
+  link_->check_path();
+  if (link_->is_open()) check_silence();
   // The watchers' line: the loop's facts of now and the back's counts of the same instant.
   if (control_ && control_->watcher_count() > 0) {
     stats_builder_->query(true, [this, w = watch_facts()](const BackCounts& c) mutable {
@@ -645,14 +554,14 @@ void Daemon::collect_background() {
 DaemonStatsFacts Daemon::stats_facts() const {
   const auto& e = engine_.counters();
   DaemonStatsFacts f;
-  f.reconnects = counters_.reconnects;
-  f.device_losses = counters_.device_losses;
+  f.reconnects = link_->counters().reconnects;
+  f.device_losses = link_->counters().device_losses;
   f.polls_sent = e.polls_sent;
   f.slots_missed = e.slots_missed;
   f.session = session_.path;
   f.capture_dropped_records = capture_ ? capture_->status().dropped_records : 0;
   f.capture_write_errors = capture_ ? capture_->status().write_errors : 0;
-  f.device_open = port_.has_value();
+  f.device_open = link_->is_open();
   return f;
 }
 
@@ -700,9 +609,9 @@ void Daemon::write_stats() {
         if (!doc) return;
         using Device = StatsPublisher::Device;
         publisher_.publish(*writer_, path, *doc,
-                           port_       ? Device::acquiring
-                           : stopping_ ? Device::stopping
-                                       : Device::lost);
+                           link_->is_open() ? Device::acquiring
+                           : stopping_      ? Device::stopping
+                                            : Device::lost);
       });
 }
 
@@ -711,7 +620,7 @@ void Daemon::watchdog_tick() {
   // loop waiting on reconnection is the expected work.
   const auto& e = engine_.counters();
   const std::uint64_t mark = e.polls_sent + e.slots_missed;
-  if (mark != watchdog_progress_mark_ || !port_) {
+  if (mark != watchdog_progress_mark_ || !link_->is_open()) {
     watchdog_progress_mark_ = mark;
     (void)systemd::watchdog();
   }
@@ -760,10 +669,8 @@ int Daemon::run() {
   }
   (void)systemd::stopping();
   stopping_ = true;
-  if (port_) {
-    loop_->unwatch(port_watch_);
-    port_watch_ = 0;
-    port_.reset();
+  if (link_->is_open()) {
+    link_->close();
     engine_.stop();
     emit_event(LinkEvent{LinkEvent::State::closed, {}, {}, "stop"});
   }

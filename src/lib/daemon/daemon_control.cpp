@@ -16,7 +16,7 @@ DaemonWatch Daemon::watch_facts() const {
   w.t = format_utc_iso(UtcNs{std::chrono::duration_cast<std::chrono::nanoseconds>(
                                  std::chrono::system_clock::now().time_since_epoch())
                                  .count()});
-  w.acquiring = port_.has_value();
+  w.acquiring = link_->is_open();
   w.slots_missed = engine_.counters().slots_missed;
   return w;
 }
@@ -61,15 +61,15 @@ void Daemon::add_back_status(DaemonStatus& s, const BackCounts& c) {
 void Daemon::add_device_status(DaemonStatus& s) const {
   StatusDevice& d = s.device;
   d.path = cfg_.acquisition.device;
-  d.open = port_.has_value();
-  if (port_) {
-    d.node = port_node_;
-    d.description = describe(port_->info());
+  d.open = link_->is_open();
+  if (d.open) {
+    d.node = link_->node();
+    d.description = link_->description();
   }
   d.identification = ident_;
-  d.reconnects = counters_.reconnects;
-  d.losses = counters_.device_losses;
-  d.open_failures = counters_.open_failures;
+  d.reconnects = link_->counters().reconnects;
+  d.losses = link_->counters().device_losses;
+  d.open_failures = link_->counters().open_failures;
   const auto& l = front_->link();
   s.link = {.requests = l.requests,
             .replies = l.replies,
