@@ -4,9 +4,6 @@
 // never on time.
 #include "nightsky/daemon/device_link.hpp"
 
-#include <fcntl.h>
-#include <poll.h>
-#include <stdlib.h>
 #include <unistd.h>
 
 #include <array>
@@ -20,29 +17,13 @@
 #include <gtest/gtest.h>
 
 #include "nightsky/core/errno_text.hpp"
+#include "support/pty.hpp"
 #include "support/temp_files.hpp"
 
 namespace nightsky {
 namespace {
 
 using namespace std::chrono_literals;
-
-struct LinkPty {
-  UniqueFd master;
-  std::string slave;
-};
-
-LinkPty open_link_pty() {
-  LinkPty p;
-  p.master.reset(::posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
-  EXPECT_TRUE(p.master.valid());
-  EXPECT_EQ(::grantpt(p.master.get()), 0);
-  EXPECT_EQ(::unlockpt(p.master.get()), 0);
-  const char* name = ::ptsname(p.master.get());
-  EXPECT_NE(name, nullptr);
-  if (name != nullptr) p.slave = name;
-  return p;
-}
 
 /// What the link told its listener, in order.
 struct LinkRecorder final : DeviceLink::Listener {
@@ -86,22 +67,10 @@ bool run_link_loop_until(EventLoop& loop, const std::function<bool()>& done) {
   return true;
 }
 
-std::vector<std::uint8_t> read_link_master(int fd, std::size_t n) {
-  std::vector<std::uint8_t> got;
-  pollfd p{fd, POLLIN, 0};
-  while (got.size() < n && ::poll(&p, 1, 20'000) == 1) {
-    std::array<std::uint8_t, 256> buf{};
-    const ssize_t r = ::read(fd, buf.data(), buf.size());
-    if (r <= 0) break;
-    got.insert(got.end(), buf.begin(), buf.begin() + r);
-  }
-  return got;
-}
-
 /// A pty, a symlink to its slave in a temporary directory, a loop and a link on the symlink
 /// (the real SerialPort::open), opened and installed.
 struct LinkRig {
-  LinkPty pty = open_link_pty();
+  test::TestPty pty = test::open_test_pty();
   test::TempDir dir{"nightsky-device-link"};
   std::string path = dir.path + "/usb-Sinclair_ST-16RT2-if00-port0";
   std::unique_ptr<EventLoop> loop;
@@ -156,7 +125,7 @@ TEST(DeviceLink, InstallTellsTheListenerAndBytesGoBothWays) {
   // Host -> tracker.
   const std::vector<std::uint8_t> request = {0xC0, 0x0E, 0x11, 0x92, 0x2F, 0xC0};
   ASSERT_TRUE(rig.link->write(request));
-  EXPECT_EQ(read_link_master(rig.pty.master.get(), request.size()), request);
+  EXPECT_EQ(test::read_fd_until(rig.pty.master.get(), request.size(), 20'000), request);
   EXPECT_FALSE(rig.link->apply_deferred_loss());
   EXPECT_TRUE(rig.rec.losses.empty());
   EXPECT_EQ(rig.link->counters().device_losses, 0u);
@@ -205,7 +174,7 @@ TEST(DeviceLink, TheBackOffTimerRetriesAndCountsAFailedOpen) {
   EXPECT_EQ(rig.rec.opens.size(), 1u);
 
   // A new device behind the path: the path check tries at once, not after the doubled back-off.
-  LinkPty second = open_link_pty();
+  test::TestPty second = test::open_test_pty();
   rig.point_path_at(second.slave);
   rig.link->check_path();
   ASSERT_TRUE(rig.link->is_open());
@@ -254,7 +223,7 @@ TEST(DeviceLink, PathNamingAnotherNodeIsALossAndAFailedOpenIsCountedAndRetried) 
             "device path now names " + std::filesystem::canonical(not_a_tty).string());
 
   // The path names a node other than at the loss's: tried at once, and refused (not a tty).
-  LinkPty other = open_link_pty();
+  test::TestPty other = test::open_test_pty();
   rig.point_path_at("/dev/null");
   rig.link->check_path();
   EXPECT_FALSE(rig.link->is_open());

@@ -17,46 +17,23 @@
 #include <gtest/gtest.h>
 
 #include "nightsky/core/errno_text.hpp"
+#include "support/pty.hpp"
 #include "support/temp_files.hpp"
 
 namespace nightsky {
 namespace {
 
-struct Pty {
-  UniqueFd master;
-  std::string slave;
-};
-
-Pty open_pty() {
-  Pty p;
-  p.master.reset(::posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
-  EXPECT_TRUE(p.master.valid());
-  EXPECT_EQ(::grantpt(p.master.get()), 0);
-  EXPECT_EQ(::unlockpt(p.master.get()), 0);
-  const char* name = ::ptsname(p.master.get());
-  EXPECT_NE(name, nullptr);
-  if (name != nullptr) p.slave = name;
-  return p;
-}
+using test::open_test_pty;
+using test::read_fd_until;
+using Pty = test::TestPty;
 
 bool wait_readable(int fd, int timeout_ms) {
   pollfd p{fd, POLLIN, 0};
   return ::poll(&p, 1, timeout_ms) == 1;
 }
 
-std::vector<std::uint8_t> read_fd_until(int fd, std::size_t n, int timeout_ms) {
-  std::vector<std::uint8_t> got;
-  while (got.size() < n && wait_readable(fd, timeout_ms)) {
-    std::array<std::uint8_t, 256> buf{};
-    const ssize_t r = ::read(fd, buf.data(), buf.size());
-    if (r <= 0) break;
-    got.insert(got.end(), buf.begin(), buf.begin() + r);
-  }
-  return got;
-}
-
 TEST(SerialPort, OpensPtySlaveByPathAndExchangesBytesBothWays) {
-  Pty pty = open_pty();
+  Pty pty = open_test_pty();
   auto port = SerialPort::open(pty.slave, 115200);
   ASSERT_TRUE(port) << port.error().message;
   EXPECT_EQ(port->backend(), SerialPort::Backend::termios);
@@ -89,7 +66,7 @@ TEST(SerialPort, OpensPtySlaveByPathAndExchangesBytesBothWays) {
 }
 
 TEST(SerialPort, IdleLineReadsAsWouldBlockNotHangup) {
-  Pty pty = open_pty();
+  Pty pty = open_test_pty();
   auto port = SerialPort::open(pty.slave, 115200);
   ASSERT_TRUE(port) << port.error().message;
   std::array<std::uint8_t, 16> buf{};
@@ -99,7 +76,7 @@ TEST(SerialPort, IdleLineReadsAsWouldBlockNotHangup) {
 }
 
 TEST(SerialPort, DetectsHangupWhenMasterCloses) {
-  Pty pty = open_pty();
+  Pty pty = open_test_pty();
   auto port = SerialPort::open(pty.slave, 115200);
   ASSERT_TRUE(port) << port.error().message;
   pty.master.reset();
@@ -137,7 +114,7 @@ TEST(SerialPort, MissingDeviceIsAClearError) {
 }
 
 TEST(SerialPort, SecondOpenOfTheSamePortIsBusy) {
-  Pty pty = open_pty();
+  Pty pty = open_test_pty();
   auto first = SerialPort::open(pty.slave, 115200);
   ASSERT_TRUE(first) << first.error().message;
   auto second = SerialPort::open(pty.slave, 115200);
@@ -155,7 +132,7 @@ TEST(SerialPort, ExclusivityEndsWithTheCloseEvenWhileAnotherDescriptorKeepsTheTt
   // nightsky-sim keeps a slave descriptor of its own (a tty that is never fully closed keeps
   // its TIOCEXCL flag): without TIOCNXCL on close, every later non-root open failed with EBUSY.
   if (::geteuid() == 0) GTEST_SKIP() << "root opens a TIOCEXCL tty anyway";
-  Pty pty = open_pty();
+  Pty pty = open_test_pty();
   UniqueFd keeper(::open(pty.slave.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
   ASSERT_TRUE(keeper.valid());
   for (int round = 0; round < 3; ++round) {
@@ -169,7 +146,7 @@ TEST(SerialPort, ExclusivityEndsWithTheCloseEvenWhileAnotherDescriptorKeepsTheTt
 }
 
 TEST(SerialPort, OpensThroughASymlinkLikeSerialById) {
-  Pty pty = open_pty();
+  Pty pty = open_test_pty();
   const test::TempDir dir("nightsky-serial");
   const std::string link = dir.path + "/usb-Sinclair_ST-16RT2-if00-port0";
   ASSERT_EQ(::symlink(pty.slave.c_str(), link.c_str()), 0);
@@ -191,7 +168,7 @@ TEST(SerialPort, NonTtyAndBadBaudAreRejected) {
   EXPECT_EQ(null_dev.error().errno_value, ENOTTY);
   EXPECT_NE(null_dev.error().message.find("not a serial port"), std::string::npos);
 
-  Pty pty = open_pty();
+  Pty pty = open_test_pty();
   auto odd = SerialPort::open(pty.slave, 123457);
   ASSERT_FALSE(odd);
   EXPECT_NE(odd.error().message.find("unsupported baud rate 123457"), std::string::npos);
