@@ -152,7 +152,7 @@ nightsky_module(daemon
           ${L}/daemon/request_engine.cpp ${L}/daemon/sd_notify.cpp ${L}/daemon/serial_port.cpp
           ${L}/daemon/session.cpp ${L}/daemon/session_archiver.cpp ${L}/daemon/session_catalog.cpp
           ${L}/daemon/startup.cpp ${L}/daemon/journal_log.cpp ${L}/daemon/operator_warnings.cpp
-          ${L}/daemon/worker_thread.cpp
+          ${L}/daemon/session_opener.cpp ${L}/daemon/worker_thread.cpp
           ${L}/daemon/stats_builder.cpp ${L}/daemon/state_dir_guard.cpp ${L}/daemon/clock_step.cpp
           ${L}/daemon/mark_limiter.cpp ${L}/daemon/sessions_index.cpp ${L}/daemon/stats_publisher.cpp
           ${L}/daemon/reconnect_schedule.cpp

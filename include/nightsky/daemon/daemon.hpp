@@ -114,7 +114,12 @@ class Daemon final : public ControlHandler, private RequestPort {
   IoResult<UtcNs> send_request(std::span<const std::uint8_t> wire) override;
   bool reply_pending() const override;
 
+  /// The one place a session starts: chosen and its capture opened by a SessionOpener
+  /// (session_opener.hpp), a resumed one read first; then its first records.
   Expected<void, StartupError> start_session(bool new_session);
+  /// A resumed session's capture read through the front (the back and the night boundary learn
+  /// the night so far); false (logged) when it cannot be read: a new session is started instead.
+  bool resume_read(const std::string& cap);
   /// A new session's front (the loop's) and back (handed to the stats builder).
   void begin_pipeline();
   void end_session();

@@ -1,5 +1,4 @@
 #include "nightsky/daemon/daemon.hpp"
-#include "nightsky/core/date_range.hpp"
 
 #include <sys/stat.h>
 #include <time.h>
@@ -13,12 +12,12 @@
 
 #include <spdlog/spdlog.h>
 
-#include "nightsky/capture/session_capture.hpp"
 #include "nightsky/core/errno_text.hpp"
 #include "nightsky/core/json_text.hpp"
 #include "nightsky/core/utf8.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
 #include "nightsky/daemon/session_catalog.hpp"
+#include "nightsky/daemon/session_opener.hpp"
 #include "nightsky/pipeline/replay.hpp"
 
 namespace nightsky {
@@ -35,17 +34,6 @@ UtcNs realtime_now() {
   timespec ts{};
   ::clock_gettime(CLOCK_REALTIME, &ts);
   return UtcNs{static_cast<std::int64_t>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec};
-}
-
-/// Why the system clock cannot name a session (a date outside kSupportedDates), or nullopt.
-std::optional<std::string> unsupported_clock_date() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_REALTIME, &ts);
-  if (auto problem = unsupported_date(static_cast<std::int64_t>(ts.tv_sec))) {
-    return "the system clock reads " + std::to_string(static_cast<long long>(ts.tv_sec)) +
-           " s since 1970: " + *problem + "; no session is begun until the clock is set";
-  }
-  return std::nullopt;
 }
 
 constexpr std::size_t kReadBuffer = 4096;
@@ -190,60 +178,24 @@ void Daemon::begin_pipeline() {
 }
 
 Expected<void, StartupError> Daemon::start_session(bool new_session) {
-  if (auto bad_clock = unsupported_clock_date()) {
-    // A session is named after the clock (and its records time-tagged by it): not after a clock
-    // that wrapped (2263 read as 1678). 75: the clock may be set right (chrony) before a retry.
-    return Unexpected{StartupError{kExitTempFail, *bad_clock}};
-  }
-  auto s = open_session(cfg_.daemon.state_dir, new_session, realtime_now());
-  if (!s) return Unexpected{StartupError{kExitCantCreate, s.error().message}};
-  std::error_code ec;
-  if (s.value().resumed && !std::filesystem::exists(s.value().capture_path(), ec) &&
-      std::filesystem::exists(s.value().capture_path() + ".zst", ec)) {
-    // An archived session is finished: it is never appended to (a plain capture beside its
-    // archive would be a second, different night in one directory).
-    spdlog::info("session {} is archived (capture.zst): starting a new one", s.value().path);
-    s = open_session(cfg_.daemon.state_dir, true, realtime_now());
-    if (!s) return Unexpected{StartupError{kExitCantCreate, s.error().message}};
-  }
-  session_ = s.value();
+  // Which session and its capture: session_opener.hpp; here, the read of a resumed one through
+  // the loop's front and the records that begin the capture's new part.
+  const SessionOpener opener(cfg_.daemon.state_dir,
+                             {cfg_.acquisition.device, cfg_.acquisition.baud, NIGHTSKY_VERSION});
+  timespec clock{};
+  ::clock_gettime(CLOCK_REALTIME, &clock);
+  auto choice = opener.choose(new_session, clock);
+  if (!choice) return Unexpected{choice.error()};
+  session_ = choice.value().dir;
   if (sessions_index_) sessions_index_->refresh_soon();
   if (auto b = start_stats_builder(); !b) return b;
   begin_pipeline();
   ++counters_.sessions;
-  const std::string cap = session_.capture_path();
-  if (session_.resumed && capture_without_header(cap)) {
-    // Begun but never written (a crash or a full disk before the header): nothing was recorded,
-    // so the session goes on with its header written again.
-    spdlog::warn(
-        "resume: capture {} has no complete header ({} bytes, nothing recorded): "
-        "writing its header again",
-        cap, std::filesystem::file_size(cap, ec));
-    session_.resumed = false;
-  }
-  if (session_.resumed && std::filesystem::exists(cap, ec)) {
-    // Read once, through the loop's front; the back's queue is kept short meanwhile (the
-    // worker estimates while the loop decodes).
-    auto rep =
-        replay_captures({cap}, *front_, [this] { stats_builder_->wait_below(kResumeQueue); });
-    if (!rep) {
-      // A night that cannot be resumed must not end the acquisition (under systemd: a restart
-      // loop for the rest of the night). Its session is left exactly as it was, to look at.
-      spdlog::error(
-          "cannot resume session {}: {}; the session is left as it was and a new "
-          "one is started",
-          session_.path, rep.error().to_string());
+  if (choice.value().resume_capture) {
+    if (!resume_read(*choice.value().resume_capture)) {
       --counters_.sessions;
       return start_session(true);
     }
-    for (const auto& w : rep.value().warnings) spdlog::warn("resume: {}", w);
-    // The back's counts once the worker has every event of the read (start-up: the loop waits).
-    const BackCounts resumed = stats_builder_->query_now(true);
-    spdlog::info("resumed session {} ({} records, {} samples accepted)", session_.path,
-                 rep.value().records, resumed.accepted);
-    // The gap to a new night runs from the resumed night's last accepted sample, in the time
-    // base of now: the current clock segment's (after a step, the headline's may be another).
-    night_.reset(resumed.current_last_t);
   } else {
     spdlog::info("new session {}", session_.path);
     // (A new night begun by the boundary keeps the sample that began it.)
@@ -252,19 +204,8 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
   // From now on every record written is fed to front_, whose events the boundary observes.
   night_.attach(*front_);
   night_observes_ = true;
-  CaptureMetadata meta = {{"device", cfg_.acquisition.device},
-                          {"baud", std::to_string(cfg_.acquisition.baud)},
-                          {"writer", std::string("nightskyd ") + NIGHTSKY_VERSION}};
-  CaptureWriterOptions wopts;
-  wopts.durable_header = true;  // a session exists only once its header is on the disk
-  wopts.no_follow = true;       // the state directory is the daemon's alone
-  auto w = CaptureWriter::open(cap, meta, std::move(wopts));
-  if (!w) {
-    abandon_new_session(cfg_.daemon.state_dir, session_);
-    return Unexpected{StartupError{
-        kExitCantCreate, "cannot open capture: " + w.error().to_string() +
-                             (session_.resumed ? std::string{} : " (no session was begun)")}};
-  }
+  auto w = opener.open_capture(session_);
+  if (!w) return Unexpected{w.error()};
   capture_.emplace(std::move(w.value()));
   if (session_.resumed) {
     // Whatever was in flight when the previous run ended is closed before new traffic, in the
@@ -285,6 +226,30 @@ Expected<void, StartupError> Daemon::start_session(bool new_session) {
     engine_timer_ = t.value();
   }
   return {};
+}
+
+bool Daemon::resume_read(const std::string& cap) {
+  // Read once, through the loop's front; the back's queue is kept short meanwhile (the worker
+  // estimates while the loop decodes).
+  auto rep = replay_captures({cap}, *front_, [this] { stats_builder_->wait_below(kResumeQueue); });
+  if (!rep) {
+    // A night that cannot be resumed must not end the acquisition (under systemd: a restart loop
+    // for the rest of the night). Its session is left exactly as it was, to look at.
+    spdlog::error(
+        "cannot resume session {}: {}; the session is left as it was and a new "
+        "one is started",
+        session_.path, rep.error().to_string());
+    return false;
+  }
+  for (const auto& w : rep.value().warnings) spdlog::warn("resume: {}", w);
+  // The back's counts once the worker has every event of the read (start-up: the loop waits).
+  const BackCounts resumed = stats_builder_->query_now(true);
+  spdlog::info("resumed session {} ({} records, {} samples accepted)", session_.path,
+               rep.value().records, resumed.accepted);
+  // The gap to a new night runs from the resumed night's last accepted sample, in the time base
+  // of now: the current clock segment's (after a step, the headline's may be another).
+  night_.reset(resumed.current_last_t);
+  return true;
 }
 
 void Daemon::end_session() {
