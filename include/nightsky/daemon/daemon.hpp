@@ -78,9 +78,7 @@ struct DaemonCounters {
   std::uint64_t new_nights = 0;     ///< sessions started by the night boundary
   std::uint64_t archives_done = 0;  ///< finished sessions' captures archived
   std::uint64_t archive_failures = 0;
-  std::uint64_t hangups = 0;               ///< SIGHUPs received (logged; the night goes on)
-  std::uint64_t marks_refused_rate = 0;    ///< over a rate limit (mark_limiter.hpp)
-  std::uint64_t marks_refused_budget = 0;  ///< over kMaxMarksPerSession
+  std::uint64_t hangups = 0;  ///< SIGHUPs received (logged; the night goes on)
 };
 
 class Daemon final : public ControlHandler, private RequestPort {
@@ -236,7 +234,7 @@ class Daemon final : public ControlHandler, private RequestPort {
   /// Finished sessions' captures, to the archiver once the background writer has nothing queued.
   std::unique_ptr<ArchiveScheduler> archives_;
   std::unique_ptr<SessionsIndex> sessions_index_;  ///< `sessions`, off the loop
-  MarkLimiter mark_limiter_;
+  MarkDesk mark_desk_;  ///< `mark`: budget, rates, bounded text; refusals counted
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   int exit_code_ = 0;
   bool stopping_ = false;  ///< the loop has ended: the port is closed by the stop, not lost

@@ -9,14 +9,20 @@
 //     ones included: a mark record is at most ~260 bytes, so marks add at most ~0.5 MB to a
 //     night's capture by default.
 // A mark over a limit is refused with an error reply naming the limit, and counted (status
-// `socket.marks_refused_rate`, `socket.marks_refused_budget`); nothing is written.
+// `socket.marks_refused_rate`, `socket.marks_refused_budget`); nothing is written. MarkDesk is
+// the `mark` command's admission: the budget, then the limiter, then the text bounded as the
+// capture will keep it.
 #pragma once
 
 #include "nightsky/daemon/layer.hpp"
 
 #include <chrono>
 #include <cstdint>
+#include <string>
+#include <string_view>
 #include <unordered_map>
+
+#include "nightsky/core/result.hpp"
 
 namespace nightsky {
 
@@ -61,6 +67,43 @@ class MarkLimiter {
   MarkLimits limits_;
   TokenBucket overall_;
   std::unordered_map<std::uint64_t, TokenBucket> clients_;
+};
+
+/// A mark let through: its text as the capture keeps it (bounded_mark_text, mark_log.hpp).
+struct MarkAdmitted {
+  std::string text;
+  bool truncated = false;  ///< cut to kMaxMarkTextBytes
+};
+
+/// A mark refused: the error reply's text, and the status counter it counts in.
+struct MarkRefused {
+  enum class Counter { rate, budget };
+  std::string error;
+  Counter counter = Counter::rate;
+};
+
+/// The `mark` command's admission (nightskyctl(1) "mark"), before anything is written: a session
+/// that holds its budget refuses first (taking no token), then the limiter's verdict; each
+/// refusal counted. The daemon writes the admitted mark, logs it and replies.
+class MarkDesk {
+ public:
+  using Time = MarkLimiter::Time;
+  struct Counts {
+    std::uint64_t refused_rate = 0;    ///< status socket.marks_refused_rate
+    std::uint64_t refused_budget = 0;  ///< status socket.marks_refused_budget
+  };
+
+  MarkDesk(const MarkLimits& limits, Time now) : limiter_(limits, now) {}
+  /// A mark from connection `client` at `now` with `text`, the session holding
+  /// `marks_in_session` marks (resumed ones included).
+  Expected<MarkAdmitted, MarkRefused> admit(std::uint64_t client, std::string_view text,
+                                            std::uint64_t marks_in_session, Time now);
+  const Counts& counts() const { return counts_; }
+  const MarkLimits& limits() const { return limiter_.limits(); }
+
+ private:
+  MarkLimiter limiter_;
+  Counts counts_;
 };
 
 }  // namespace nightsky

@@ -70,7 +70,7 @@ Daemon::Daemon(DaemonOptions opts)
                                                      cfg_.daemon.fsync_interval_s}),
       silence_(seconds_ns(cfg_.acquisition.silence_warning_s), SilenceMonitor::kStallGap),
       night_(cfg_, cfg_.session, cfg_.site),
-      mark_limiter_(
+      mark_desk_(
           MarkLimits{cfg_.daemon.mark_burst, cfg_.daemon.mark_rate_hz, cfg_.daemon.mark_total_burst,
                      cfg_.daemon.mark_total_rate_hz, cfg_.daemon.max_marks_per_session},
           std::chrono::steady_clock::now()) {

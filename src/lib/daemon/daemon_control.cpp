@@ -7,7 +7,6 @@
 
 #include "nightsky/core/units.hpp"
 #include "nightsky/daemon/sd_notify.hpp"
-#include "nightsky/pipeline/mark_log.hpp"
 
 namespace nightsky {
 
@@ -179,8 +178,8 @@ void Daemon::add_output_status(DaemonStatus& s) const {
                    .rejected_too_many = c.rejected_too_many,
                    .rejected_reserved = c.rejected_reserved,
                    .oversize_replies = c.oversize_replies,
-                   .marks_refused_rate = counters_.marks_refused_rate,
-                   .marks_refused_budget = counters_.marks_refused_budget,
+                   .marks_refused_rate = mark_desk_.counts().refused_rate,
+                   .marks_refused_budget = mark_desk_.counts().refused_budget,
                    .sessions_index = std::nullopt};
     if (sessions_index_) {
       const auto ic = sessions_index_->counters();
@@ -255,38 +254,16 @@ nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClient
       return control_error("internal error: " + std::string(to_string(request.command)) +
                            " is answered later");
     case ControlCommand::mark: {
-      // Rate-limited and budgeted before anything is written (mark_limiter.hpp).
-      const MarkLimits& lim = mark_limiter_.limits();
-      if (marks_total_ >= lim.per_session) {
-        ++counters_.marks_refused_budget;
-        return control_error("mark refused: this session holds " + std::to_string(lim.per_session) +
-                             " marks, daemon.max_marks_per_session (nightskyctl(1))");
-      }
-      switch (mark_limiter_.admit(client.id, std::chrono::steady_clock::now())) {
-        case MarkLimiter::Verdict::ok:
-          break;
-        case MarkLimiter::Verdict::client_rate:
-          ++counters_.marks_refused_rate;
-          return control_error(
-              fmt::format("mark refused: more than {:g} marks at once or {:g} per second from this "
-                          "connection (daemon.mark_burst, daemon.mark_rate_hz; nightskyctl(1))",
-                          lim.client_burst, lim.client_rate_hz));
-        case MarkLimiter::Verdict::overall_rate:
-          ++counters_.marks_refused_rate;
-          return control_error(fmt::format(
-              "mark refused: more than {:g} marks at once or {:g} per second from all clients "
-              "(daemon.mark_total_burst, daemon.mark_total_rate_hz; nightskyctl(1))",
-              lim.total_burst, lim.total_rate_hz));
-      }
-      // Bounded before it reaches the capture: what is kept is what a replay will read.
-      bool cut = false;
-      const std::string text = bounded_mark_text(request.text, &cut);
-      emit_event(MarkEvent{text});
-      spdlog::info("mark from pid {}: {}", client.peer.pid, text);
+      // Budgeted, rate-limited and bounded before anything is written (mark_limiter.hpp).
+      auto m =
+          mark_desk_.admit(client.id, request.text, marks_total_, std::chrono::steady_clock::now());
+      if (!m) return control_error(m.error().error);
+      emit_event(MarkEvent{m.value().text});
+      spdlog::info("mark from pid {}: {}", client.peer.pid, m.value().text);
       return {{"class", "ok"},
               {"command", "mark"},
-              {"text", text},
-              {"truncated", cut},
+              {"text", m.value().text},
+              {"truncated", m.value().truncated},
               {"marks_total", marks_total_}};
     }
     case ControlCommand::new_session: {
