@@ -3,7 +3,7 @@
 // directions cannot disagree about a key.
 #include "nightsky/stats/daemon_status.hpp"
 
-#include <type_traits>
+#include "json_fields.hpp"
 
 namespace nightsky {
 
@@ -11,8 +11,16 @@ namespace {
 
 using json = nlohmann::json;
 
-// Every block's keys, in one place. Writer walks a const value through the same (non-const)
-// signature: it only reads the members.
+/// The status reply's rules (json_fields.hpp): a number is never read from null.
+struct StatusDoc {
+  using Error = DaemonStatusError;
+  static constexpr bool kNullNumberIsNaN = false;
+};
+using Writer = json_fields::Writer<StatusDoc>;
+using Reader = json_fields::Reader<StatusDoc>;
+
+// Every block's keys, in one place (json_fields.hpp: the rule of each key). Writer walks a const
+// value through the same (non-const) signature: it only reads the members.
 template <class IO>
 void fields(IO& io, StatusDevice& d);
 template <class IO>
@@ -41,122 +49,6 @@ template <class IO>
 void fields(IO& io, WatchLastSample& l);
 template <class IO>
 void fields(IO& io, DaemonWatch& w);
-
-template <class T>
-constexpr bool is_block = std::is_class_v<T> && !std::is_same_v<T, std::string>;
-
-class Writer {
- public:
-  json j = json::object();
-
-  template <class T>
-  void operator()(const char* key, const T& v) {
-    j[key] = put(v);
-  }
-  /// Written as null when not there.
-  template <class T>
-  void nullable(const char* key, const std::optional<T>& v) {
-    j[key] = v ? put(*v) : json(nullptr);
-  }
-  /// Written only when there.
-  template <class T>
-  void present(const char* key, const std::optional<T>& v) {
-    if (v) j[key] = put(*v);
-  }
-
-  template <class T>
-  static json put(const T& v) {
-    if constexpr (is_block<T>) {
-      Writer w;
-      fields(w, const_cast<T&>(v));  // fields() only reads through a Writer
-      return std::move(w.j);
-    } else {
-      return json(v);
-    }
-  }
-};
-
-class Reader {
- public:
-  Reader(const json& o, std::string path, const char* what)
-      : o_(o), path_(std::move(path)), what_(what) {
-    if (!o_.is_object()) fail(path_.empty() ? "(document)" : path_, "an object", o_);
-  }
-
-  template <class T>
-  void operator()(const char* key, T& out) {
-    const auto it = o_.find(key);
-    if (it == o_.end()) {
-      const std::string p = at(key);
-      throw DaemonStatusError(p, std::string(what_) + ": `" + p + "` is missing");
-    }
-    get(*it, at(key), out);
-  }
-  /// Must be there; null is nullopt.
-  template <class T>
-  void nullable(const char* key, std::optional<T>& out) {
-    (*this)(key, out);
-  }
-  /// May be absent (or null): nullopt.
-  template <class T>
-  void present(const char* key, std::optional<T>& out) {
-    const auto it = o_.find(key);
-    if (it == o_.end()) {
-      out.reset();
-    } else {
-      get(*it, at(key), out);
-    }
-  }
-
- private:
-  std::string at(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
-
-  [[noreturn]] void fail(const std::string& p, const char* expected, const json& v) const {
-    throw DaemonStatusError(p, std::string(what_) + ": `" + p + "`: expected " + expected +
-                                   ", found " + (v.is_null() ? "null" : v.type_name()));
-  }
-
-  template <class T>
-  void get(const json& v, const std::string& p, std::optional<T>& out) const {
-    if (v.is_null()) {
-      out.reset();
-      return;
-    }
-    T value{};
-    get(v, p, value);
-    out = std::move(value);
-  }
-
-  template <class T>
-  void get(const json& v, const std::string& p, T& out) const {
-    if constexpr (is_block<T>) {
-      Reader r(v, p, what_);
-      fields(r, out);
-    } else if constexpr (std::is_same_v<T, std::string>) {
-      if (!v.is_string()) fail(p, "a string", v);
-      out = v.get<std::string>();
-    } else if constexpr (std::is_same_v<T, bool>) {
-      if (!v.is_boolean()) fail(p, "true or false", v);
-      out = v.get<bool>();
-    } else if constexpr (std::is_same_v<T, double>) {
-      if (!v.is_number()) fail(p, "a number", v);
-      out = v.get<double>();
-    } else if constexpr (std::is_same_v<T, std::uint64_t>) {
-      // Built in C++, a count may be a signed integer; parsed, it is an unsigned one.
-      if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<std::int64_t>() >= 0))
-        fail(p, "a non-negative integer", v);
-      out = v.get<std::uint64_t>();
-    } else {
-      static_assert(std::is_same_v<T, std::int64_t>);
-      if (!v.is_number_integer()) fail(p, "an integer", v);
-      out = v.get<std::int64_t>();
-    }
-  }
-
-  const json& o_;
-  std::string path_;
-  const char* what_;  ///< what the errors call the document
-};
 
 template <class IO>
 void fields(IO& io, StatusDevice& d) {

@@ -179,6 +179,81 @@ TEST(StatsSnapshot, ADocumentWithoutTheExtensionsKeysStillReads) {
   EXPECT_EQ(to_json(s), again);
 }
 
+TEST(StatsSnapshot, AKeyAddedLaterMayBeAbsentAndIsWrittenAsItsRuleSays) {
+  // Keys always written (null when empty) that older documents lack: absent reads as nullopt
+  // and is written back as null.
+  json d = committed();
+  d["error_arcsec"]["y"].erase("n_eff");
+  d["error_arcsec"]["y"].erase("std_ci95");
+  d["error_arcsec"]["cross_boresight"].erase("std");
+  d["error_classes_arcsec"].erase("reasons");
+  d["allan_deviation_arcsec"].erase("edf");
+  StatsSnapshot s = stats_from_json(d);
+  EXPECT_FALSE(s.error_arcsec.y.n_eff);
+  EXPECT_FALSE(s.error_arcsec.y.std_ci95);
+  EXPECT_TRUE(s.error_arcsec.x.n_eff);
+  EXPECT_FALSE(s.error_arcsec.cross_boresight.std);
+  ASSERT_TRUE(s.error_classes_arcsec && s.allan_deviation_arcsec);
+  EXPECT_TRUE(s.error_classes_arcsec->reasons.empty());  // absent: none
+  EXPECT_TRUE(s.allan_deviation_arcsec->edf.z.empty());  // absent: written before the intervals
+  const json again = to_json(s);
+  EXPECT_TRUE(again["error_arcsec"]["y"]["n_eff"].is_null());
+  EXPECT_TRUE(again["error_arcsec"]["y"]["std_ci95"].is_null());
+  EXPECT_TRUE(again["error_arcsec"]["cross_boresight"]["std"].is_null());
+  EXPECT_EQ(again["error_classes_arcsec"]["reasons"], json::object());
+  EXPECT_EQ(again["allan_deviation_arcsec"]["edf"]["x"], json::array());
+  // A block only written when there: null reads as nullopt and is not written.
+  d = committed();
+  d["verdict"] = nullptr;
+  d["fixed_frame"]["mean_of_axes"] = nullptr;
+  s = stats_from_json(d);
+  EXPECT_FALSE(s.verdict);
+  EXPECT_FALSE(s.fixed_frame.mean_of_axes);
+  EXPECT_FALSE(to_json(s).contains("verdict"));
+  EXPECT_FALSE(to_json(s)["fixed_frame"].contains("mean_of_axes"));
+  // marks_dropped_utc goes with the marks: without them it is not written.
+  s.marks.reset();
+  EXPECT_FALSE(to_json(s).contains("marks_dropped_utc"));
+}
+
+TEST(StatsSnapshot, ARequiredKeyAbsentOrANullThatWasNeverWrittenNamesItsPath) {
+  const auto missing = [](const char* section, const char* key, const std::string& path) {
+    json d = committed();
+    json& at = *section ? d[json::json_pointer(section)] : d;
+    at.erase(key);
+    const auto e = refusal(d);
+    EXPECT_EQ(e.key(), path);
+    EXPECT_EQ(std::string(e.what()), "stats document: `" + path + "` is missing");
+  };
+  // A key that may be null must still be there.
+  missing("/error_arcsec/y", "rms", "error_arcsec.y.rms");
+  missing("/error_arcsec/cross_boresight", "three_sigma",
+          "error_arcsec.cross_boresight.three_sigma");
+  missing("", "first_utc", "first_utc");
+  missing("/earth_rate", "relative_error", "earth_rate.relative_error");
+  missing("/windows/last_600s", "error_arcsec", "windows.last_600s.error_arcsec");
+  missing("/error_classes_arcsec/thermal/z", "ci95", "error_classes_arcsec.thermal.z.ci95");
+  missing("/samples/rejected", "outlier", "samples.rejected.outlier");
+  // Written only when there, thermal is read only when there: null is refused.
+  json d = committed();
+  d["error_classes_arcsec"]["thermal"] = nullptr;
+  auto e = refusal(d);
+  EXPECT_EQ(e.key(), "error_classes_arcsec.thermal");
+  EXPECT_STREQ(e.what(),
+               "stats document: `error_classes_arcsec.thermal`: expected an object, found null");
+  // Always written, `reasons` may be absent but not null.
+  d = committed();
+  d["error_classes_arcsec"]["reasons"] = nullptr;
+  EXPECT_EQ(refusal(d).key(), "error_classes_arcsec.reasons");
+  // A clock segments block read alone names its keys under clock_segments.
+  try {
+    (void)clock_segments_from_json(json{{"steps", 1}, {"headline", 0}, {"headline_rule", "most"}});
+    ADD_FAILURE() << "accepted";
+  } catch (const StatsDocumentError& err) {
+    EXPECT_STREQ(err.what(), "stats document: `clock_segments.segments` is missing");
+  }
+}
+
 TEST(StatsSnapshot, AFewSamplesDocumentKeepsItsNulls) {
   json d = committed();
   for (const char* axis : {"x", "y", "z"})
