@@ -131,8 +131,11 @@ struct TempConversion {
 struct ProtocolConfig {
   std::uint8_t host_address = 0x11;     ///< [protocol.host_address]
   std::uint8_t tracker_address = 0x0E;  ///< [protocol.tracker_address]
-  std::uint8_t go_flags = 0x2F;     ///< [protocol.go_flags] ON|LOAD_NAND|NOT_OFF|COMMAND|NO_RESET
-  std::uint32_t selection = 0x01F;  ///< [protocol.selection] 24-bit result selection
+  /// [protocol.go_flags] the operational set (docs/protocol.md)
+  std::uint8_t go_flags = kGoOn | kGoLoadNand | kGoNotOff | kGoCommand | kGoNoReset;
+  /// [protocol.selection] 24-bit result selection
+  std::uint32_t selection =
+      kSelSequence | kSelReturnCode | kSelQuaternion | kSelAngularVelocity | kSelEpoch;
   std::uint32_t valid_mask = kRcConsistentSolution;  ///< [protocol.valid_mask] all bits must be set
   std::uint32_t init_address = 0x00002000;  ///< [protocol.init_address] INIT application start
   std::size_t max_data_bytes = 2048;        ///< [protocol.max_data_bytes] longer frames are errors
