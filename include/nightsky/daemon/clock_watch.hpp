@@ -28,6 +28,7 @@
 #include "nightsky/daemon/failure_streak.hpp"
 #include "nightsky/daemon/operator_warnings.hpp"
 #include "nightsky/daemon/pps_monitor.hpp"
+#include "nightsky/stats/daemon_status.hpp"
 
 namespace nightsky {
 
@@ -70,6 +71,13 @@ class ClockWatch {
   bool pps_open() const { return pps_ != nullptr; }
   const std::string& pps_error() const { return pps_error_; }
   const std::optional<PpsSample>& pps_last() const { return pps_last_; }
+
+  /// The status reply's `clock` block as this watch knows it: the latest reading (absent before
+  /// one), the read errors and the steps of this process. The session's segments and headline
+  /// segment are the back's: left 0 here.
+  StatusClock status() const;
+  /// The status reply's `pps` block; nullopt without [clock] pps_device.
+  std::optional<StatusPps> pps_status() const;
 
  private:
   void on_step(const ClockStep& step);

@@ -89,4 +89,40 @@ void ClockWatch::check_pps() {
   if (s.value()) pps_last_ = s.value();
 }
 
+StatusClock ClockWatch::status() const {
+  StatusClock c;
+  if (latest_) {
+    c.synchronised = latest_->synchronised;
+    c.ok = clock_ok(*latest_, cfg_);
+    c.state = std::string(clock_state_name(latest_->state));
+    c.esterror_s = latest_->esterror_s;
+    c.maxerror_s = latest_->maxerror_s;
+    c.offset_s = latest_->offset_s;
+    c.frequency_ppm = latest_->frequency_ppm;
+    c.events_written = counters_.events_written;
+  }
+  c.read_errors = counters_.read_errors;
+  c.steps = step_detector_.steps();
+  c.step_threshold_s = cfg_.step_threshold_s;
+  if (const auto& last = step_detector_.last_step()) {
+    c.last_step_s = last->step_s;
+    c.last_step_utc = format_utc_iso(last->now);
+  }
+  return c;
+}
+
+std::optional<StatusPps> ClockWatch::pps_status() const {
+  if (cfg_.pps_device.empty()) return std::nullopt;
+  StatusPps p;
+  p.device = cfg_.pps_device;
+  p.open = pps_ != nullptr;
+  p.error = pps_error_;
+  if (pps_last_) {
+    p.sequence = pps_last_->sequence;
+    p.offset_s = pps_last_->offset_s;
+    p.assert_utc = format_utc_iso(pps_last_->assert_time);
+  }
+  return p;
+}
+
 }  // namespace nightsky

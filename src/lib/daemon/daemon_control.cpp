@@ -46,7 +46,10 @@ DaemonStatus Daemon::status_document() const {
   add_device_status(s);
   add_acquisition_status(s);
   s.signals.hangups = counters_.hangups;
-  add_clock_status(s);
+  // The clock steps and the reading of this process; the session's segments are the back's
+  // (add_back_status).
+  s.clock = clock_.status();
+  s.pps = clock_.pps_status();
   add_output_status(s);
   return s;
 }
@@ -108,41 +111,6 @@ void Daemon::add_acquisition_status(DaemonStatus& s) const {
   a.longest_host_stall_s = std::chrono::duration<double>(silence_.longest_host_stall()).count();
   a.silence_warnings = silence_.warnings();
   a.silence_warning_s = cfg_.acquisition.silence_warning_s;
-}
-
-void Daemon::add_clock_status(DaemonStatus& s) const {
-  StatusClock& c = s.clock;
-  if (const auto& st = clock_.latest()) {
-    c.synchronised = st->synchronised;
-    c.ok = clock_ok(*st, cfg_.clock);
-    c.state = std::string(clock_state_name(st->state));
-    c.esterror_s = st->esterror_s;
-    c.maxerror_s = st->maxerror_s;
-    c.offset_s = st->offset_s;
-    c.frequency_ppm = st->frequency_ppm;
-    c.events_written = clock_.counters().events_written;
-  }
-  c.read_errors = clock_.counters().read_errors;
-  // Clock steps seen by this process (clock_step.hpp); the segments of this session are the
-  // back's (add_back_status).
-  c.steps = clock_.steps().steps();
-  c.step_threshold_s = cfg_.clock.step_threshold_s;
-  if (const auto& last = clock_.steps().last_step()) {
-    c.last_step_s = last->step_s;
-    c.last_step_utc = format_utc_iso(last->now);
-  }
-  if (!cfg_.clock.pps_device.empty()) {
-    StatusPps p;
-    p.device = cfg_.clock.pps_device;
-    p.open = clock_.pps_open();
-    p.error = clock_.pps_error();
-    if (const auto& last = clock_.pps_last()) {
-      p.sequence = last->sequence;
-      p.offset_s = last->offset_s;
-      p.assert_utc = format_utc_iso(last->assert_time);
-    }
-    s.pps = std::move(p);
-  }
 }
 
 void Daemon::add_output_status(DaemonStatus& s) const {

@@ -133,5 +133,106 @@ TEST_F(ClockWatchTest, ThePpsEdgeAndItsErrorAreKeptForStatus) {
   EXPECT_EQ(w.pps_last()->sequence, 1u);  // the last edge is kept
 }
 
+TEST_F(ClockWatchTest, TheStatusBlockBeforeAnyReadHoldsNoReading) {
+  cfg_.step_threshold_s = 0.25;
+  auto w = watch();
+  const StatusClock c = w.status();
+  EXPECT_FALSE(c.synchronised);
+  EXPECT_FALSE(c.ok);
+  EXPECT_FALSE(c.state);
+  EXPECT_FALSE(c.esterror_s);
+  EXPECT_FALSE(c.maxerror_s);
+  EXPECT_FALSE(c.offset_s);
+  EXPECT_FALSE(c.frequency_ppm);
+  EXPECT_FALSE(c.events_written);
+  EXPECT_EQ(c.read_errors, 0u);
+  EXPECT_EQ(c.steps, 0u);
+  EXPECT_DOUBLE_EQ(c.step_threshold_s, 0.25);
+  EXPECT_FALSE(c.last_step_s);
+  EXPECT_FALSE(c.last_step_utc);
+  EXPECT_EQ(c.segments, 0u);  // the back's
+  EXPECT_EQ(c.headline_segment, 0u);
+  EXPECT_FALSE(w.pps_status());  // no [clock] pps_device
+}
+
+TEST_F(ClockWatchTest, TheStatusBlockAfterASynchronisedReadAndAFailedOne) {
+  cfg_.require_sync = true;
+  cfg_.max_error_s = 1e-3;
+  ClockState st = synced_at(2e-5);
+  st.state = 3;  // TIME_OOP: a leap second in progress, still synchronised
+  st.offset_s = 3e-6;
+  st.frequency_ppm = -12.5;
+  clock_.set(st);
+  auto w = watch();
+  w.check(true, t0_);
+  StatusClock c = w.status();
+  EXPECT_EQ(c.synchronised, true);
+  EXPECT_EQ(c.ok, true);
+  EXPECT_EQ(c.state, "TIME_OOP");
+  EXPECT_EQ(c.esterror_s, 2e-5);
+  EXPECT_EQ(c.maxerror_s, 4e-5);
+  EXPECT_EQ(c.offset_s, 3e-6);
+  EXPECT_EQ(c.frequency_ppm, -12.5);
+  EXPECT_EQ(c.events_written, 1u);
+  EXPECT_EQ(c.read_errors, 0u);
+
+  clock_.set(synced_at(5e-3));  // fails the 1 ms rule
+  w.check(false, t0_ + 2s);
+  clock_.fail(IoError{EPERM, "adjtimex: Operation not permitted"});
+  w.check(false, t0_ + 4s);
+  c = w.status();
+  EXPECT_EQ(c.ok, false);  // the latest reading, kept after the failed read
+  EXPECT_EQ(c.esterror_s, 5e-3);
+  EXPECT_EQ(c.events_written, 2u);
+  EXPECT_EQ(c.read_errors, 1u);
+}
+
+TEST_F(ClockWatchTest, TheStatusBlockAfterAStep) {
+  auto w = watch();
+  (void)w.tag_now();  // the first tag: the offset a step is measured against
+  time_.advance(1'000'000'000);
+  time_.step(-2'000'000'000);
+  const UtcNs tag = w.tag_now();
+  const StatusClock c = w.status();
+  EXPECT_EQ(c.steps, 1u);
+  EXPECT_EQ(c.last_step_s, -2.0);
+  EXPECT_EQ(c.last_step_utc, format_utc_iso(tag));
+  EXPECT_FALSE(c.ok);  // a step is not a reading
+}
+
+TEST_F(ClockWatchTest, ThePpsStatusBlockWithAnEdgeAndWithAnOpenError) {
+  cfg_.pps_device = "/dev/pps0";
+  auto w = watch();
+  auto pps = std::make_unique<test::FakePpsSource>();
+  test::FakePpsSource& p = *pps;
+  w.set_pps(std::move(pps));
+  auto s = w.pps_status();
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->device, "/dev/pps0");
+  EXPECT_TRUE(s->open);
+  EXPECT_EQ(s->error, "");
+  EXPECT_FALSE(s->sequence);
+  EXPECT_FALSE(s->offset_s);
+  EXPECT_FALSE(s->assert_utc);
+  const UtcNs edge{1'797'620'400'000'120'000};
+  p.edge(edge);
+  w.check_pps();
+  s = w.pps_status();
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->sequence, 1u);
+  ASSERT_TRUE(s->offset_s);
+  EXPECT_NEAR(*s->offset_s, 120e-6, 1e-12);
+  EXPECT_EQ(s->assert_utc, format_utc_iso(edge));
+
+  auto closed = watch();  // the device could not be opened
+  closed.set_pps_error("/dev/pps0: No such file or directory");
+  s = closed.pps_status();
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->device, "/dev/pps0");
+  EXPECT_FALSE(s->open);
+  EXPECT_EQ(s->error, "/dev/pps0: No such file or directory");
+  EXPECT_FALSE(s->sequence);
+}
+
 }  // namespace
 }  // namespace nightsky
