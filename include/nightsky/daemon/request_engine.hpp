@@ -39,6 +39,7 @@
 #include "nightsky/core/io_error.hpp"
 #include "nightsky/core/time.hpp"
 #include "nightsky/protocol/protocol_config.hpp"
+#include "nightsky/stats/daemon_status.hpp"
 
 namespace nightsky {
 
@@ -130,5 +131,14 @@ class RequestEngine {
 };
 
 std::string_view to_string(RequestEngine::Phase p);
+
+class SilenceMonitor;  // operator_warnings.hpp
+
+/// The status reply's `acquisition` block at `now`: the engine's phase and counters, its last
+/// reply's latency and age, and the tracker-silence monitor's figures (tracker_silent_s null
+/// while the monitor is stopped: the port is closed); poll_interval_s and silence_warning_s
+/// from `acq`.
+StatusAcquisition acquisition_status(const RequestEngine& engine, const SilenceMonitor& silence,
+                                     const AcquisitionConfig& acq, MonoTime now);
 
 }  // namespace nightsky

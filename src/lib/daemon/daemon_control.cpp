@@ -44,7 +44,8 @@ DaemonStatus Daemon::status_document() const {
   s.pid = static_cast<std::int64_t>(::getpid());
   s.uptime_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
   add_device_status(s);
-  add_acquisition_status(s);
+  s.acquisition =
+      acquisition_status(engine_, silence_, cfg_.acquisition, std::chrono::steady_clock::now());
   s.signals.hangups = counters_.hangups;
   // The clock steps and the reading of this process; the session's segments are the back's
   // (add_back_status).
@@ -85,32 +86,6 @@ void Daemon::add_device_status(DaemonStatus& s) const {
             .nacks = l.nacks,
             .timeouts = l.timeouts,
             .crc_rejections = l.crc_rejections};
-}
-
-void Daemon::add_acquisition_status(DaemonStatus& s) const {
-  const auto& e = engine_.counters();
-  const auto now = std::chrono::steady_clock::now();
-  StatusAcquisition& a = s.acquisition;
-  a.phase = std::string(to_string(engine_.phase()));
-  a.poll_interval_s = cfg_.acquisition.poll_interval_s;
-  a.polls_sent = e.polls_sent;
-  a.slots_missed = e.slots_missed;
-  a.requests_sent = e.requests_sent;
-  a.timeouts_waited = e.timeouts;
-  a.send_errors = e.send_errors;
-  if (engine_.last_reply_latency())
-    a.last_reply_latency_s = std::chrono::duration<double>(*engine_.last_reply_latency()).count();
-  if (engine_.last_reply_at())
-    a.last_reply_age_s = std::chrono::duration<double>(now - *engine_.last_reply_at()).count();
-  // Seconds since the last valid reply while the port is open (null while it is closed);
-  // tracker_silent: that passed acquisition.silence_warning_s and was warned about.
-  if (const auto silent = silence_.silent_for(now))
-    a.tracker_silent_s = std::chrono::duration<double>(*silent).count();
-  a.tracker_silent = silence_.warned();
-  a.host_stalls = silence_.host_stalls();
-  a.longest_host_stall_s = std::chrono::duration<double>(silence_.longest_host_stall()).count();
-  a.silence_warnings = silence_.warnings();
-  a.silence_warning_s = cfg_.acquisition.silence_warning_s;
 }
 
 void Daemon::add_output_status(DaemonStatus& s) const {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "nightsky/daemon/operator_warnings.hpp"
 #include "nightsky/daemon/utc_grid.hpp"
 #include "nightsky/protocol/nsp.hpp"
 
@@ -152,6 +153,32 @@ std::optional<MonoTime> RequestEngine::next_wakeup() const {
     t = next_slot_;  // a start-up request is due (now, or a period after a failed send)
   }
   return t;
+}
+
+StatusAcquisition acquisition_status(const RequestEngine& engine, const SilenceMonitor& silence,
+                                     const AcquisitionConfig& acq, MonoTime now) {
+  using Seconds = std::chrono::duration<double>;
+  const auto& e = engine.counters();
+  StatusAcquisition a;
+  a.phase = std::string(to_string(engine.phase()));
+  a.poll_interval_s = acq.poll_interval_s;
+  a.polls_sent = e.polls_sent;
+  a.slots_missed = e.slots_missed;
+  a.requests_sent = e.requests_sent;
+  a.timeouts_waited = e.timeouts;
+  a.send_errors = e.send_errors;
+  if (engine.last_reply_latency())
+    a.last_reply_latency_s = Seconds(*engine.last_reply_latency()).count();
+  if (engine.last_reply_at()) a.last_reply_age_s = Seconds(now - *engine.last_reply_at()).count();
+  // Seconds since the last valid reply while the port is open (null while it is closed);
+  // tracker_silent: that passed acquisition.silence_warning_s and was warned about.
+  if (const auto silent = silence.silent_for(now)) a.tracker_silent_s = Seconds(*silent).count();
+  a.tracker_silent = silence.warned();
+  a.host_stalls = silence.host_stalls();
+  a.longest_host_stall_s = Seconds(silence.longest_host_stall()).count();
+  a.silence_warnings = silence.warnings();
+  a.silence_warning_s = acq.silence_warning_s;
+  return a;
 }
 
 }  // namespace nightsky
