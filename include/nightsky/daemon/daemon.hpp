@@ -161,10 +161,10 @@ class Daemon final : public ControlHandler, private RequestPort, private DeviceL
   DaemonStatus status_document() const;
   /// The back's part of status (samples, clock segments), from the counts of the same instant.
   static void add_back_status(DaemonStatus& s, const BackCounts& c);
-  /// The status document's parts: the device and the link, the session, capture and socket
-  /// (the clock's and PPS's blocks are ClockWatch's own, the acquisition block
-  /// acquisition_status()'s).
-  void add_device_status(DaemonStatus& s) const;
+  /// The status document's parts: the front's link counters, the session, capture and socket
+  /// (the device's, clock's and PPS's blocks are DeviceLink's and ClockWatch's own, the
+  /// acquisition block acquisition_status()'s).
+  void add_link_status(DaemonStatus& s) const;
   void add_output_status(DaemonStatus& s) const;
   /// A watch line's part of now: the loop's facts (t, acquiring, slots_missed).
   DaemonWatch watch_facts() const;

@@ -30,6 +30,7 @@
 #include "nightsky/daemon/event_loop.hpp"
 #include "nightsky/daemon/reconnect_schedule.hpp"
 #include "nightsky/daemon/serial_port.hpp"
+#include "nightsky/stats/daemon_status.hpp"
 
 namespace nightsky {
 
@@ -98,6 +99,10 @@ class DeviceLink {
   const std::string& node() const { return node_; }
   std::string description() const;
   const Counters& counters() const { return counters_; }
+  /// The status reply's `device` block: the configured path, whether the port is open, its node
+  /// and description (empty while closed), the counters; `identification` is the tracker's PING
+  /// reply as the daemon holds it (the link knows no frames).
+  StatusDevice status(const std::string& identification) const;
 
  private:
   void on_port_event(IoEvents ev);

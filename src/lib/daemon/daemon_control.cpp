@@ -43,7 +43,8 @@ DaemonStatus Daemon::status_document() const {
   s.version = NIGHTSKY_VERSION;
   s.pid = static_cast<std::int64_t>(::getpid());
   s.uptime_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
-  add_device_status(s);
+  s.device = link_->status(ident_);
+  add_link_status(s);
   s.acquisition =
       acquisition_status(engine_, silence_, cfg_.acquisition, std::chrono::steady_clock::now());
   s.signals.hangups = counters_.hangups;
@@ -62,18 +63,7 @@ void Daemon::add_back_status(DaemonStatus& s, const BackCounts& c) {
   s.clock.headline_segment = c.headline_segment;
 }
 
-void Daemon::add_device_status(DaemonStatus& s) const {
-  StatusDevice& d = s.device;
-  d.path = cfg_.acquisition.device;
-  d.open = link_->is_open();
-  if (d.open) {
-    d.node = link_->node();
-    d.description = link_->description();
-  }
-  d.identification = ident_;
-  d.reconnects = link_->counters().reconnects;
-  d.losses = link_->counters().device_losses;
-  d.open_failures = link_->counters().open_failures;
+void Daemon::add_link_status(DaemonStatus& s) const {
   const auto& l = front_->link();
   s.link = {.requests = l.requests,
             .replies = l.replies,

@@ -36,6 +36,21 @@ std::string DeviceLink::description() const {
   return port_ ? describe(port_->info()) : std::string{};
 }
 
+StatusDevice DeviceLink::status(const std::string& identification) const {
+  StatusDevice d;
+  d.path = path_;
+  d.open = is_open();
+  if (d.open) {
+    d.node = node_;
+    d.description = description();
+  }
+  d.identification = identification;
+  d.reconnects = counters_.reconnects;
+  d.losses = counters_.device_losses;
+  d.open_failures = counters_.open_failures;
+  return d;
+}
+
 void DeviceLink::install(SerialPort port) {
   spdlog::info("device open: {} ({})", describe(port.info()),
                port.backend() == SerialPort::Backend::termios ? "termios" : "libserialport");

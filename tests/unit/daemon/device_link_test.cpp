@@ -160,6 +160,33 @@ TEST(DeviceLink, HangUpIsALossWithItsReasonAndWritesThenFail) {
   EXPECT_EQ(rig.link->counters().device_losses, 1u);
 }
 
+TEST(DeviceLink, TheStatusBlockOfAnOpenPortAndAfterAHangUp) {
+  LinkRig rig;
+  ASSERT_TRUE(rig.link->is_open());
+  StatusDevice d = rig.link->status("ST-16RT2 test");
+  EXPECT_EQ(d.path, rig.path);
+  EXPECT_TRUE(d.open);
+  EXPECT_EQ(d.node, rig.pty.slave);
+  EXPECT_EQ(d.description, rig.rec.opens.at(0).description);
+  EXPECT_NE(d.description.find(rig.pty.slave), std::string::npos) << d.description;
+  EXPECT_EQ(d.identification, "ST-16RT2 test");
+  EXPECT_EQ(d.reconnects, 0u);
+  EXPECT_EQ(d.losses, 0u);
+  EXPECT_EQ(d.open_failures, 0u);
+
+  rig.pty.master.reset();  // hung up
+  ASSERT_TRUE(run_link_loop_until(*rig.loop, [&] { return !rig.rec.losses.empty(); }));
+  d = rig.link->status("ST-16RT2 test");
+  EXPECT_EQ(d.path, rig.path);
+  EXPECT_FALSE(d.open);
+  EXPECT_EQ(d.node, "");
+  EXPECT_EQ(d.description, "");
+  EXPECT_EQ(d.identification, "ST-16RT2 test");  // the daemon's, kept while the port is closed
+  EXPECT_EQ(d.losses, 1u);
+  EXPECT_EQ(d.reconnects, 0u);
+  EXPECT_EQ(d.open_failures, 0u);
+}
+
 TEST(DeviceLink, TheBackOffTimerRetriesAndCountsAFailedOpen) {
   LinkRig rig;
   rig.pty.master.reset();  // the pty goes, and its slave node with it
