@@ -42,10 +42,15 @@ DaemonStatus Daemon::status_document() const {
   s.version = NIGHTSKY_VERSION;
   s.pid = static_cast<std::int64_t>(::getpid());
   s.uptime_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
-  add_device_status(s);
-  add_acquisition_status(s);
+  s.device = link_->status(ident_);
+  add_link_status(s);
+  s.acquisition =
+      acquisition_status(engine_, silence_, cfg_.acquisition, std::chrono::steady_clock::now());
   s.signals.hangups = counters_.hangups;
-  add_clock_status(s);
+  // The clock steps and the reading of this process; the session's segments are the back's
+  // (add_back_status).
+  s.clock = clock_.status();
+  s.pps = clock_.pps_status();
   add_output_status(s);
   return s;
 }
@@ -57,18 +62,7 @@ void Daemon::add_back_status(DaemonStatus& s, const BackCounts& c) {
   s.clock.headline_segment = c.headline_segment;
 }
 
-void Daemon::add_device_status(DaemonStatus& s) const {
-  StatusDevice& d = s.device;
-  d.path = cfg_.acquisition.device;
-  d.open = link_->is_open();
-  if (d.open) {
-    d.node = link_->node();
-    d.description = link_->description();
-  }
-  d.identification = ident_;
-  d.reconnects = link_->counters().reconnects;
-  d.losses = link_->counters().device_losses;
-  d.open_failures = link_->counters().open_failures;
+void Daemon::add_link_status(DaemonStatus& s) const {
   const auto& l = front_->link();
   s.link = {.requests = l.requests,
             .replies = l.replies,
@@ -81,67 +75,6 @@ void Daemon::add_device_status(DaemonStatus& s) const {
             .nacks = l.nacks,
             .timeouts = l.timeouts,
             .crc_rejections = l.crc_rejections};
-}
-
-void Daemon::add_acquisition_status(DaemonStatus& s) const {
-  const auto& e = engine_.counters();
-  const auto now = std::chrono::steady_clock::now();
-  StatusAcquisition& a = s.acquisition;
-  a.phase = std::string(to_string(engine_.phase()));
-  a.poll_interval_s = cfg_.acquisition.poll_interval_s;
-  a.polls_sent = e.polls_sent;
-  a.slots_missed = e.slots_missed;
-  a.requests_sent = e.requests_sent;
-  a.timeouts_waited = e.timeouts;
-  a.send_errors = e.send_errors;
-  if (engine_.last_reply_latency())
-    a.last_reply_latency_s = std::chrono::duration<double>(*engine_.last_reply_latency()).count();
-  if (engine_.last_reply_at())
-    a.last_reply_age_s = std::chrono::duration<double>(now - *engine_.last_reply_at()).count();
-  // Seconds since the last valid reply while the port is open (null while it is closed);
-  // tracker_silent: that passed acquisition.silence_warning_s and was warned about.
-  if (const auto silent = silence_.silent_for(now))
-    a.tracker_silent_s = std::chrono::duration<double>(*silent).count();
-  a.tracker_silent = silence_.warned();
-  a.host_stalls = silence_.host_stalls();
-  a.longest_host_stall_s = std::chrono::duration<double>(silence_.longest_host_stall()).count();
-  a.silence_warnings = silence_.warnings();
-  a.silence_warning_s = cfg_.acquisition.silence_warning_s;
-}
-
-void Daemon::add_clock_status(DaemonStatus& s) const {
-  StatusClock& c = s.clock;
-  if (const auto& st = clock_.latest()) {
-    c.synchronised = st->synchronised;
-    c.ok = clock_ok(*st, cfg_.clock);
-    c.state = std::string(clock_state_name(st->state));
-    c.esterror_s = st->esterror_s;
-    c.maxerror_s = st->maxerror_s;
-    c.offset_s = st->offset_s;
-    c.frequency_ppm = st->frequency_ppm;
-    c.events_written = clock_.counters().events_written;
-  }
-  c.read_errors = clock_.counters().read_errors;
-  // Clock steps seen by this process (clock_step.hpp); the segments of this session are the
-  // back's (add_back_status).
-  c.steps = clock_.steps().steps();
-  c.step_threshold_s = cfg_.clock.step_threshold_s;
-  if (const auto& last = clock_.steps().last_step()) {
-    c.last_step_s = last->step_s;
-    c.last_step_utc = format_utc_iso(last->now);
-  }
-  if (!cfg_.clock.pps_device.empty()) {
-    StatusPps p;
-    p.device = cfg_.clock.pps_device;
-    p.open = clock_.pps_open();
-    p.error = clock_.pps_error();
-    if (const auto& last = clock_.pps_last()) {
-      p.sequence = last->sequence;
-      p.offset_s = last->offset_s;
-      p.assert_utc = format_utc_iso(last->assert_time);
-    }
-    s.pps = std::move(p);
-  }
 }
 
 void Daemon::add_output_status(DaemonStatus& s) const {
