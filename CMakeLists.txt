@@ -145,7 +145,8 @@ nightsky_module(daemon
   SOURCES ${L}/daemon/archive_scheduler.cpp
           ${L}/daemon/background_writer.cpp ${L}/daemon/clock_monitor.cpp
           ${L}/daemon/clock_recorder.cpp ${L}/daemon/clock_watch.cpp
-          ${L}/daemon/control_server.cpp ${L}/daemon/daemon.cpp
+          ${L}/daemon/control_server.cpp ${L}/daemon/control_commands.cpp
+          ${L}/daemon/daemon.cpp
           ${L}/daemon/daemon_control.cpp ${L}/daemon/device_link.cpp ${L}/daemon/dusk_crossings.cpp
           ${L}/daemon/event_loop.cpp
           ${L}/daemon/night_boundary.cpp

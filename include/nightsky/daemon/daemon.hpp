@@ -39,6 +39,7 @@
 #include "nightsky/daemon/clock_monitor.hpp"
 #include "nightsky/daemon/clock_step.hpp"
 #include "nightsky/daemon/clock_watch.hpp"
+#include "nightsky/daemon/control_commands.hpp"
 #include "nightsky/daemon/control_server.hpp"
 #include "nightsky/daemon/device_link.hpp"
 #include "nightsky/daemon/event_loop.hpp"
@@ -78,7 +79,7 @@ struct DaemonCounters {
   std::uint64_t hangups = 0;  ///< SIGHUPs received (logged; the night goes on)
 };
 
-class Daemon final : public ControlHandler, private RequestPort, private DeviceLink::Listener {
+class Daemon final : private ControlTarget, private RequestPort, private DeviceLink::Listener {
  public:
   /// Start-up, in an order that leaves the state directory as it was when any step fails
   /// (startup.hpp): the socket path, the state directory (if it exists) a writable directory
@@ -96,14 +97,17 @@ class Daemon final : public ControlHandler, private RequestPort, private DeviceL
   /// night goes on (the configuration is not reloaded).
   int run();
 
-  // ControlHandler
-  nlohmann::json handle(const ControlRequest& request, const ControlClientInfo& client) override;
-  /// `stats` and `sessions`: answered when the stats document is built (stats_builder.hpp).
-  bool defer(const ControlRequest& request, const ControlClientInfo& client,
-             const DeferredReply& later) override;
-
  private:
   explicit Daemon(DaemonOptions opts);
+
+  // ControlTarget (the control commands: control_commands.hpp)
+  void status(std::function<void(const DaemonStatus&)> done) override;
+  void watch_line(std::function<void(const DaemonWatch&)> done) override;
+  void stats_document(StatsBuilder::Done done) override;
+  std::string sessions_reply(const nlohmann::json& current) const override;
+  std::uint64_t marks_in_session() const override { return marks_total_; }
+  void write_mark(const std::string& text) override { emit_event(MarkEvent{text}); }
+  Expected<NextSessionDirs, StartupError> begin_next_session() override;
 
   // RequestPort
   IoResult<UtcNs> send_request(std::span<const std::uint8_t> wire) override;
@@ -172,7 +176,7 @@ class Daemon final : public ControlHandler, private RequestPort, private DeviceL
   /// A watch line's part of now: the loop's facts (t, acquiring, slots_missed).
   DaemonWatch watch_facts() const;
   /// The back's part of a watch line, from the counts of the same instant (asked in queue order:
-  /// the first line in defer(), the others in housekeeping()).
+  /// the first line for the `watch` command, the others in housekeeping()).
   static void add_back_watch(DaemonWatch& w, const BackCounts& c);
 
   /// Where the front's events go: the night boundary (once attached) and the back's queue.
@@ -228,6 +232,8 @@ class Daemon final : public ControlHandler, private RequestPort, private DeviceL
   std::unique_ptr<ArchiveScheduler> archives_;
   std::unique_ptr<SessionsIndex> sessions_index_;  ///< `sessions`, off the loop
   MarkDesk mark_desk_;  ///< `mark`: budget, rates, bounded text; refusals counted
+  /// The control socket's commands (control_), asking this daemon for what they reply.
+  ControlCommands commands_{*this, mark_desk_};
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   int exit_code_ = 0;
   bool stopping_ = false;  ///< the loop has ended: the port is closed by the stop, not lost

@@ -112,8 +112,8 @@ Expected<std::unique_ptr<Daemon>, StartupError> Daemon::create(DaemonOptions opt
   if (socket_in_state_dir) {
     if (auto s = prepare_state_dir(cfg.daemon.state_dir); !s) return Unexpected{s.error()};
   }
-  auto server =
-      ControlServer::start(*d->loop_, control_server_options(cfg.daemon, d->opts_.socket_path), *d);
+  auto server = ControlServer::start(
+      *d->loop_, control_server_options(cfg.daemon, d->opts_.socket_path), d->commands_);
   if (!server) return fail(kExitIoErr, server.error().message);
   d->control_ = std::move(server.value());
   if (!socket_in_state_dir) {
@@ -501,8 +501,7 @@ void Daemon::housekeeping() {
   if (link_->is_open()) check_silence();
   // The watchers' line: the loop's facts of now and the back's counts of the same instant.
   if (control_ && control_->watcher_count() > 0) {
-    stats_builder_->query(true, [this, w = watch_facts()](const BackCounts& c) mutable {
-      add_back_watch(w, c);
+    watch_line([this](const DaemonWatch& w) {
       if (control_) control_->broadcast(to_json(w));
     });
   }

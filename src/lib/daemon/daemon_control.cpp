@@ -1,4 +1,6 @@
-// nightskyd's answers on the control socket: the ControlHandler of Daemon.
+// What nightskyd's control commands ask of the daemon (ControlTarget, control_commands.hpp):
+// the status reply and the watch line composed from the parts' blocks, the stats document, the
+// next session.
 #include <unistd.h>
 
 #include <spdlog/spdlog.h>
@@ -122,96 +124,38 @@ void Daemon::add_output_status(DaemonStatus& s) const {
   }
 }
 
-bool Daemon::defer(const ControlRequest& request, const ControlClientInfo& /*client*/,
-                   const DeferredReply& later) {
-  // The stats document is built off the loop (stats_builder.hpp): these replies are sent when
-  // it is ready; the control server keeps each client's replies in order meanwhile.
-  switch (request.command) {
-    case ControlCommand::status:
-      // The loop's part now; the back's counts of the same instant come in queue order.
-      stats_builder_->query(false, [later, s = status_document()](const BackCounts& c) mutable {
+void Daemon::status(std::function<void(const DaemonStatus&)> done) {
+  // The loop's part now; the back's counts of the same instant come in queue order.
+  stats_builder_->query(
+      false, [done = std::move(done), s = status_document()](const BackCounts& c) mutable {
         add_back_status(s, c);
-        later.send(to_json(s));
+        done(s);
       });
-      return true;
-    case ControlCommand::stats:
-      request_stats_document(false, [later](const std::shared_ptr<const StatsDocument>& doc) {
-        if (!doc) {
-          later.send(control_error("no stats document (no session)"));
-        } else if (later.has_id()) {
-          auto j = doc->json;
-          j["class"] = "stats";
-          later.send(std::move(j));
-        } else {
-          later.send_line(doc->stats_line);  // serialised once, on the builder's thread
-        }
-      });
-      return true;
-    case ControlCommand::watch:
-      // The first line as the later ones (housekeeping): the loop's facts now, the back's counts
-      // of the same instant in queue order (so a line after new-session is the new session's).
-      stats_builder_->query(true, [later, w = watch_facts()](const BackCounts& c) mutable {
-        add_back_watch(w, c);
-        later.send(to_json(w));
-      });
-      return true;
-    case ControlCommand::sessions:
-      // The finished sessions' rows come from the index (sessions_index.hpp: read off the loop);
-      // only the current session's row is made here, from the live document.
-      request_stats_document(false, [this, later](const std::shared_ptr<const StatsDocument>& doc) {
-        if (!doc) {
-          later.send(control_error("no stats document (no session)"));
-          return;
-        }
-        auto line = std::make_shared<const std::string>(
-            SessionsIndex::reply_line(*sessions_index_->snapshot(), doc->json));
-        if (later.has_id()) {
-          later.send(nlohmann::json::parse(*line));
-        } else {
-          later.send_line(std::move(line));
-        }
-      });
-      return true;
-    default:
-      return false;
-  }
 }
 
-nlohmann::json Daemon::handle(const ControlRequest& request, const ControlClientInfo& client) {
-  switch (request.command) {
-    case ControlCommand::stats:
-    case ControlCommand::status:
-    case ControlCommand::sessions:
-    case ControlCommand::watch:
-      // Answered by defer(): the back is the stats builder's worker's, never read here.
-      return control_error("internal error: " + std::string(to_string(request.command)) +
-                           " is answered later");
-    case ControlCommand::mark: {
-      // Budgeted, rate-limited and bounded before anything is written (mark_limiter.hpp).
-      auto m =
-          mark_desk_.admit(client.id, request.text, marks_total_, std::chrono::steady_clock::now());
-      if (!m) return control_error(m.error().error);
-      emit_event(MarkEvent{m.value().text});
-      spdlog::info("mark from pid {}: {}", client.peer.pid, m.value().text);
-      return {{"class", "ok"},
-              {"command", "mark"},
-              {"text", m.value().text},
-              {"truncated", m.value().truncated},
-              {"marks_total", marks_total_}};
-    }
-    case ControlCommand::new_session: {
-      const auto old = next_session(NextSession::command);
-      if (!old) return control_error("new session failed: " + old.error().message);
-      write_stats();
-      spdlog::info("new session {} (requested by pid {}, uid {}); previous {}", session_.path,
-                   client.peer.pid, client.peer.uid, *old);
-      return {{"class", "ok"},
-              {"command", "new-session"},
-              {"session", session_.path},
-              {"previous", *old}};
-    }
-  }
-  return control_error("unknown command");
+void Daemon::watch_line(std::function<void(const DaemonWatch&)> done) {
+  // The loop's facts now, the back's counts of the same instant in queue order (so a line after
+  // new-session is the new session's).
+  stats_builder_->query(true,
+                        [done = std::move(done), w = watch_facts()](const BackCounts& c) mutable {
+                          add_back_watch(w, c);
+                          done(w);
+                        });
+}
+
+void Daemon::stats_document(StatsBuilder::Done done) {
+  request_stats_document(false, std::move(done));
+}
+
+std::string Daemon::sessions_reply(const nlohmann::json& current) const {
+  return SessionsIndex::reply_line(*sessions_index_->snapshot(), current);
+}
+
+Expected<NextSessionDirs, StartupError> Daemon::begin_next_session() {
+  auto old = next_session(NextSession::command);
+  if (!old) return Unexpected{old.error()};
+  write_stats();
+  return NextSessionDirs{session_.path, std::move(old.value())};
 }
 
 }  // namespace nightsky

@@ -2,6 +2,7 @@
 // non-blocking sockets, and the event loop is pumped while a client waits for its reply, which
 // is exactly how the daemon's single thread serves them.
 #include "nightsky/daemon/control_server.hpp"
+#include "nightsky/daemon/control_commands.hpp"
 #include "support/temp_files.hpp"
 
 #include <fcntl.h>
@@ -90,8 +91,9 @@ class ControlServerTest : public ::testing::Test {
     opts.path = dir / "nightsky.sock";
   }
 
-  void start() {
-    auto s = ControlServer::start(*loop, opts, handler);
+  void start() { start(handler); }
+  void start(ControlHandler& h) {
+    auto s = ControlServer::start(*loop, opts, h);
     ASSERT_TRUE(s) << s.error().message;
     server = std::move(s).value();
   }
@@ -802,6 +804,175 @@ TEST_F(ControlServerTest, ADeferredReplyToAClientThatLeftOrAGoneServerIsDropped)
   while (handler.deferred.size() < 2) ASSERT_TRUE(loop->run_once(5ms));
   server.reset();
   handler.deferred[1].send(Json{{"class", "stats"}});  // the server is gone: nothing happens
+}
+
+/// nightskyd's side of the commands, by hand: each `done` is kept until the test answers it.
+class ScriptedTarget final : public ControlTarget {
+ public:
+  void status(std::function<void(const DaemonStatus&)> done) override {
+    statuses.push_back(std::move(done));
+  }
+  void watch_line(std::function<void(const DaemonWatch&)> done) override {
+    watches.push_back(std::move(done));
+  }
+  void stats_document(StatsBuilder::Done done) override { documents.push_back(std::move(done)); }
+  std::string sessions_reply(const Json& current) const override {
+    return Json{{"class", "sessions"}, {"current_n", current["n"]}}.dump();
+  }
+  std::uint64_t marks_in_session() const override { return resumed_marks + marks.size(); }
+  void write_mark(const std::string& text) override { marks.push_back(text); }
+  Expected<NextSessionDirs, StartupError> begin_next_session() override {
+    ++next_sessions;
+    if (!next_error.empty()) return Unexpected{StartupError{kExitCantCreate, next_error}};
+    return NextSessionDirs{"/state/20261218T183000Z", "/state/20261217T180000Z"};
+  }
+
+  std::vector<std::function<void(const DaemonStatus&)>> statuses;
+  std::vector<std::function<void(const DaemonWatch&)>> watches;
+  std::vector<StatsBuilder::Done> documents;
+  std::vector<std::string> marks;
+  std::uint64_t resumed_marks = 0;
+  int next_sessions = 0;
+  std::string next_error;
+};
+
+std::shared_ptr<const StatsDocument> scripted_document(int n) {
+  auto d = std::make_shared<StatsDocument>();
+  d->json = Json{{"schema", "nightsky-stats/1"}, {"n", n}};
+  d->stats_line = std::make_shared<const std::string>(
+      R"({"class":"stats","n":)" + std::to_string(n) + R"(,"schema":"nightsky-stats/1"})");
+  return d;
+}
+
+class ControlCommandsTest : public ControlServerTest {
+ protected:
+  void SetUp() override {
+    ControlServerTest::SetUp();
+    start(commands);
+  }
+  /// Pumps the loop until `pred`, which the server's reading of a request makes true.
+  template <class Pred>
+  void pump_until(Pred pred) {
+    while (!pred()) ASSERT_TRUE(loop->run_once(5ms));
+  }
+  ScriptedTarget target;
+  /// The default rates (a burst of 10 a connection), a budget of 3 marks a session.
+  MarkDesk desk{MarkLimits{.per_session = 3}, std::chrono::steady_clock::now()};
+  ControlCommands commands{target, desk};
+};
+
+TEST_F(ControlCommandsTest, StatsAndSessionsAreAnsweredWhenTheDocumentIsReadyInTheirForm) {
+  Client bare = connect();
+  Client with_id = connect();
+  send(bare, "stats\n");
+  send(with_id, R"({"cmd":"stats","id":7})"
+                "\n");
+  pump_until([&] { return target.documents.size() == 2; });
+  drain(bare);
+  EXPECT_EQ(bare.buffer, "");  // nothing before the document
+  target.documents[0](scripted_document(1));
+  target.documents[1](scripted_document(1));
+  // Without an id: the builder's line as it is; with one: the document, its class and the id.
+  pump_until([&] {
+    drain(bare);
+    return bare.buffer.find('\n') != std::string::npos;
+  });
+  EXPECT_EQ(bare.buffer, R"({"class":"stats","n":1,"schema":"nightsky-stats/1"})"
+                         "\n");
+  bare.buffer.clear();
+  auto r = reply(with_id);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(*r, (Json{{"class", "stats"}, {"n", 1}, {"schema", "nightsky-stats/1"}, {"id", 7}}));
+
+  // No session: an error reply; `sessions` takes the current row from the live document.
+  send(bare, "stats\nsessions\n");
+  pump_until([&] { return target.documents.size() == 3; });
+  target.documents[2](nullptr);
+  auto e = reply(bare);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(*e, (Json{{"class", "error"}, {"error", "no stats document (no session)"}}));
+  pump_until([&] { return target.documents.size() == 4; });
+  target.documents[3](scripted_document(5));
+  auto s = reply(bare);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(*s, (Json{{"class", "sessions"}, {"current_n", 5}}));
+  EXPECT_EQ(server->counters().deferred, 4u);
+}
+
+TEST_F(ControlCommandsTest, StatusAndWatchAreTheTargetsDocumentsAndWatchSubscribes) {
+  Client c = connect();
+  send(c, "status\n");
+  pump_until([&] { return target.statuses.size() == 1; });
+  DaemonStatus st;
+  st.version = "9.9.9";
+  st.pid = 4242;
+  st.device.path = "/dev/ttyST16";
+  target.statuses[0](st);
+  auto r = reply(c);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(*r, to_json(st));
+  EXPECT_EQ((*r)["class"], "status");
+  EXPECT_EQ((*r)["pid"], 4242);
+
+  send(c, "watch\n");
+  pump_until([&] { return target.watches.size() == 1; });
+  EXPECT_EQ(server->watcher_count(), 0u);
+  DaemonWatch w;
+  w.t = "2026-12-18T18:30:00.000Z";
+  w.accepted = 17;
+  target.watches[0](w);
+  auto first = reply(c);
+  ASSERT_TRUE(first);
+  EXPECT_EQ(*first, to_json(w));
+  EXPECT_EQ(server->watcher_count(), 1u);
+}
+
+TEST_F(ControlCommandsTest, AMarkIsWrittenOnlyWhenAdmittedAndTheReplyCountsTheSessionsMarks) {
+  target.resumed_marks = 1;  // the session holds one mark before this run
+  Client c = connect();
+  send(c, "mark dew heater on\n");
+  auto ok = reply(c);
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(*ok, (Json{{"class", "ok"},
+                       {"command", "mark"},
+                       {"text", "dew heater on"},
+                       {"truncated", false},
+                       {"marks_total", 2}}));
+  ASSERT_EQ(target.marks, (std::vector<std::string>{"dew heater on"}));
+
+  // The session's budget is 3 (daemon.max_marks_per_session): the fourth mark is refused before
+  // any rate is asked, and nothing is written.
+  send(c, "mark focus\nmark again\n");
+  auto second = reply(c);
+  auto third = reply(c);
+  ASSERT_TRUE(second && third);
+  EXPECT_EQ((*second)["marks_total"], 3);
+  EXPECT_EQ((*third)["class"], "error");
+  EXPECT_NE((*third)["error"].get<std::string>().find("mark refused: this session holds 3 marks"),
+            std::string::npos)
+      << *third;
+  EXPECT_EQ(target.marks.size(), 2u);
+  EXPECT_EQ(desk.counts().refused_budget, 1u);
+}
+
+TEST_F(ControlCommandsTest, NewSessionRepliesBothDirectoriesOrWhyItFailed) {
+  Client c = connect();
+  send(c, "new-session\n");
+  auto ok = reply(c);
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(*ok, (Json{{"class", "ok"},
+                       {"command", "new-session"},
+                       {"session", "/state/20261218T183000Z"},
+                       {"previous", "/state/20261217T180000Z"}}));
+  target.next_error = "cannot open capture: No space left on device";
+  send(c, "new-session\n");
+  auto failed = reply(c);
+  ASSERT_TRUE(failed);
+  EXPECT_EQ(*failed, (Json{{"class", "error"},
+                           {"error",
+                            "new session failed: cannot open capture: No space left on "
+                            "device"}}));
+  EXPECT_EQ(target.next_sessions, 2);
 }
 
 }  // namespace
