@@ -3,12 +3,9 @@
 // next session.
 #include <unistd.h>
 
-#include <spdlog/spdlog.h>
-
 #include "nightsky/daemon/daemon.hpp"
 
 #include "nightsky/core/units.hpp"
-#include "nightsky/daemon/sd_notify.hpp"
 
 namespace nightsky {
 
